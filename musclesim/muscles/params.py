@@ -1,0 +1,180 @@
+"""Parameter sets of the muscle models, as frozen dataclasses.
+
+Every field carries its unit, its default and the source of the default in ``field.metadata``
+(``unit``, ``source``) and is validated when the object is built: a bad value raises
+``ValueError`` naming the field, the value and the allowed range. Derived lengths that depend on
+``l_ce_opt`` (slack lengths, the rigid tendon length) default to ``None`` and are resolved by the
+``resolved_*`` properties, so overriding ``l_ce_opt`` moves them along.
+
+All quantities are SI: metres, seconds, newtons. Velocities are positive for lengthening.
+
+Sources (full references in ``docs/models.md``):
+
+* [T]  Gruendemann, MSc thesis (seed 001), tables A.1-A.3 and sections 2.1-2.3.
+* [V]  Vardy et al., Huxley state-space muscle-tendon model (seed 000; thesis ref. [11]).
+* [Th] Thelen 2003, J. Biomech. Eng. 125:70-77 (tendon and passive curves).
+* [S]  Stroeve 1998, Acta Psychologica 100:117-131 (Hill parameters, thesis table A.2).
+* [RZ] Raasch & Zajac 1999 (first-order activation; time constants from [S]).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+__all__ = ["MuscleParams", "HuxleyParams", "HillParams", "describe"]
+
+_INF = math.inf
+
+
+def _f(default: Any, unit: str, source: str, lo: float | None = None, hi: float | None = None,
+       lo_open: bool = True, hi_open: bool = False, doc: str = "") -> Any:
+    return field(default=default, metadata={"unit": unit, "source": source, "lo": lo, "hi": hi,
+                                            "lo_open": lo_open, "hi_open": hi_open, "doc": doc})
+
+
+def _check_range(cls_name: str, f: dataclasses.Field, value: Any) -> None:
+    md = f.metadata
+    if value is None:
+        return
+    if isinstance(value, (bool, str)):
+        return
+    if not isinstance(value, (int, float)):
+        raise ValueError(f"{cls_name}.{f.name} = {value!r}: expected a number in {md.get('unit', '')}")
+    v = float(value)
+    if not math.isfinite(v):
+        raise ValueError(f"{cls_name}.{f.name} = {value!r}: must be finite")
+    lo, hi = md.get("lo"), md.get("hi")
+    bad = False
+    if lo is not None:
+        bad |= (v <= lo) if md.get("lo_open", True) else (v < lo)
+    if hi is not None:
+        bad |= (v >= hi) if md.get("hi_open", False) else (v > hi)
+    if bad:
+        lb = "(" if md.get("lo_open", True) else "["
+        rb = ")" if md.get("hi_open", False) or hi is None else "]"
+        lo_s = "-inf" if lo is None else f"{lo:g}"
+        hi_s = "inf" if hi is None else f"{hi:g}"
+        raise ValueError(f"{cls_name}.{f.name} = {value!r} {md.get('unit', '')}: allowed range is "
+                         f"{lb}{lo_s}, {hi_s}{rb}")
+
+
+_TENDON = ("compliant", "rigid")
+_SE_CURVES = ("thelen", "exponential")
+
+
+@dataclass(frozen=True)
+class MuscleParams:
+    """Parameters shared by all three muscle models (SI units)."""
+
+    f_max: float = _f(1.0, "N", "[T] 2.3: Exp 1 normalises with f_max = 1", lo=0.0)
+    l_ce_opt: float = _f(0.26716, "m", "[T] 2.3.1, Exp 1a; table A.3 region 3 (long muscle)", lo=0.0)
+    # Gaussian force-length width, F_L = exp(-((l_ce - l_ce_opt) / fl_width)**2)  ([T] eq. 2.2)
+    fl_width: float = _f(0.1225, "m", "[T] eq. 2.3 with [S] L_sh = 0.6 and the bi-articular muscle's "
+                         "length range (0.025 + 0.04 m) * pi, the muscle whose neutral length Exp 1 uses; "
+                         "gap filled, see docs/models.md", lo=0.0)
+    # series elastic element (tendon)
+    tendon: str = _f("compliant", "-", "[T] options: compliant (SE) or rigid (fixed length l_t)")
+    se_curve: str = _f("thelen", "-", "thelen: [Th] toe + linear ([T] eq. 2.34-2.38); exponential: "
+                       "[S]/[T] eq. 2.8 (pure exponential reaching f_max at se_strain)")
+    l_se_slack: float | None = _f(None, "m", "[T] table A.1: 0.2 * l_ce_opt", lo=0.0)
+    se_shape: float = _f(3.0, "-", "[Th] k_toe = 3 (table A.1 columns read as swapped, seed-notes)", lo=0.0)
+    se_strain: float = _f(0.06, "-", "[T] 2.3.1: SE_xm raised from 0.04 to 0.06", lo=0.0, hi=1.0)
+    se_f_toe: float = _f(0.33, "-", "[Th], [T] table A.1 SE_ftoe = 0.33 (normalised toe force)", lo=0.0, hi=1.0,
+                         hi_open=True)
+    l_t: float | None = _f(None, "m", "rigid tendon length; default l_se_slack ([T] eq. 2.14)", lo=0.0)
+    # parallel elastic element
+    parallel_element: bool = _f(True, "-", "[T] option (Hill_simple has none)")
+    l_pe_slack: float | None = _f(None, "m", "[T] table A.1: 1.3 * l_ce_opt", lo=0.0)
+    pe_shape: float = _f(5.0, "-", "[Th] k_PE = 5 (table A.1 read as swapped)", lo=0.0)
+    pe_strain: float = _f(0.6, "-", "[Th] passive strain at f_max 0.6 (table A.1 read as swapped)", lo=0.0)
+    force_length: bool = _f(True, "-", "[T] option: Gaussian F_L on/off")
+    # activation dynamics  da/dt = (u - a) / tau,  tau = t_act if u > a else t_deact
+    t_act: float = _f(0.040, "s", "[S] via [T] 2.2.2 (theta_act = 40 ms)", lo=0.0)
+    t_deact: float = _f(0.070, "s", "[S] via [T] 2.2.2 (theta_deact = 70 ms)", lo=0.0)
+
+    kind = "base"
+
+    def __post_init__(self) -> None:
+        name = type(self).__name__
+        for f in dataclasses.fields(self):
+            _check_range(name, f, getattr(self, f.name))
+        if self.tendon not in _TENDON:
+            raise ValueError(f"{name}.tendon = {self.tendon!r}: allowed values are {', '.join(_TENDON)}")
+        if self.se_curve not in _SE_CURVES:
+            raise ValueError(f"{name}.se_curve = {self.se_curve!r}: allowed values are {', '.join(_SE_CURVES)}")
+
+    # ---- derived values -------------------------------------------------------------------
+    @property
+    def resolved_l_se_slack(self) -> float:
+        return 0.2 * self.l_ce_opt if self.l_se_slack is None else float(self.l_se_slack)
+
+    @property
+    def resolved_l_pe_slack(self) -> float:
+        return 1.3 * self.l_ce_opt if self.l_pe_slack is None else float(self.l_pe_slack)
+
+    @property
+    def resolved_l_t(self) -> float:
+        return self.resolved_l_se_slack if self.l_t is None else float(self.l_t)
+
+    def replace(self, **changes: Any) -> "MuscleParams":
+        return dataclasses.replace(self, **changes)
+
+
+@dataclass(frozen=True)
+class HuxleyParams(MuscleParams):
+    """Huxley cross-bridge CE (Vardy state space) with Thelen SE and PE."""
+
+    f1: float = _f(275.8722, "1/s", "[V] estimated set, [T] table A.1", lo=0.0)
+    g1: float = _f(176.6001, "1/s", "[V], [T] table A.1", lo=0.0)
+    g2: float = _f(1065.6713, "1/s", "[V], [T] table A.1", lo=0.0)
+    g3: float = _f(305.0962, "1/s", "[V], [T] table A.1", lo=0.0, lo_open=False)
+    h: float = _f(2.8418e-8, "m", "[V], [T] table A.1 (maximum bond length)", lo=0.0)
+    s: float = _f(2.6e-6, "m", "[V], [T] table A.1 (sarcomere length; lambda = 2 l_ce_opt / s)", lo=0.0)
+    n_bins: int = _f(600, "-", "this project: accuracy-driven default (docs/models.md, bench/bench_muscles.py); "
+                     "must be a multiple of 6 and >= 60", lo=59)
+
+    kind = "huxley"
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if int(self.n_bins) != self.n_bins or self.n_bins % 6:
+            raise ValueError(f"HuxleyParams.n_bins = {self.n_bins!r}: must be an integer multiple of 6 "
+                             f"(so that bins align with x = 0 and x = h) and >= 60")
+
+    @property
+    def lam(self) -> float:
+        """lambda = 2 l_ce_opt / s: CE velocity per unit cross-bridge velocity ([T] eq. 2.25)."""
+        return 2.0 * self.l_ce_opt / self.s
+
+
+@dataclass(frozen=True)
+class HillParams(MuscleParams):
+    """Hill-type CE (Stroeve / Winters-Stark). Hill_simple is this with a rigid tendon and no PE."""
+
+    force_velocity: bool = _f(True, "-", "[T] option (Fig. 3.1C plots Hill_expanded without FV)")
+    v_vm: float | None = _f(None, "m/s", "[S], [T] table A.2: V_vm = 6 * l_ce_opt per second", lo=0.0)
+    v_er: float = _f(0.5, "-", "[S], [T] table A.2", lo=0.0, lo_open=False, hi=1.0, hi_open=True)
+    v_ml: float = _f(1.3, "-", "[S], [T] table A.2 (eccentric force limit, F_V -> V_ml)", lo=1.0)
+    v_sh: float = _f(0.3, "-", "[S], [T] table A.2 (concentric curvature)", lo=0.0)
+    v_shl: float = _f(0.23, "-", "[S], [T] table A.2 (eccentric curvature)", lo=0.0)
+    a_min: float = _f(0.01, "-", "this project: floor on a * F_L inside the CE so that the force-velocity "
+                      "inverse exists at zero activation (cf. OpenSim Thelen2003 min activation 0.01)",
+                      lo=0.0, hi=1.0)
+
+    kind = "hill_expanded"
+
+    @property
+    def resolved_v_vm(self) -> float:
+        return 6.0 * self.l_ce_opt if self.v_vm is None else float(self.v_vm)
+
+
+def describe(params: MuscleParams) -> list[dict[str, Any]]:
+    """Rows ``{name, value, unit, source}`` for every field: for docs, reports and summaries."""
+    rows = []
+    for f in dataclasses.fields(params):
+        rows.append({"name": f.name, "value": getattr(params, f.name), "unit": f.metadata.get("unit", ""),
+                     "source": f.metadata.get("source", "")})
+    return rows

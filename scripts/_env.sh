@@ -1,0 +1,20 @@
+# Sourced by the scripts in this folder: makes (or refreshes) ./.venv with musclesim
+# and its test extra installed, then puts it first on PATH. Needs only python3 >= 3.11 and pip.
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+venv="${MUSCLESIM_VENV:-$root/.venv}"
+py="${PYTHON:-python3}"
+stamp="$venv/.musclesim-installed"
+if [ ! -x "$venv/bin/python" ]; then
+    echo "musclesim: creating $venv" >&2
+    "$py" -m venv "$venv"
+fi
+if [ ! -f "$stamp" ] || [ "$root/pyproject.toml" -nt "$stamp" ]; then
+    echo "musclesim: installing the package and its dependencies into $venv" >&2
+    "$venv/bin/python" -m pip install -q --upgrade pip >&2
+    "$venv/bin/python" -m pip install -q -e "$root[test]" >&2
+    touch "$stamp"
+fi
+export PATH="$venv/bin:$PATH"
+export MUJOCO_GL="${MUJOCO_GL:-egl}"
+cd "$root"

@@ -1,0 +1,28 @@
+"""Muscle-tendon models: Huxley (Vardy state space), Hill_expanded and Hill_simple.
+
+Quick start::
+
+    import numpy as np
+    from musclesim.muscles import create, simulate
+    m = create("huxley")                       # or "hill_expanded", "hill_simple"
+    t = np.arange(0.0, 1.0, 1e-4)              # s
+    r = simulate(m, t, np.full_like(t, 0.32), excitation=(t >= 0.5).astype(float))
+    r.force                                    # MTC force (N), one value per t
+
+Everything is SI (m, s, N); velocities are positive for lengthening. The equations, their
+sources and the readings of the garbled seed equations are in ``docs/models.md``.
+
+Low-level (for couplings that step many muscles): ``Muscle.initial_state``, ``Muscle.step``,
+``Muscle.evaluate`` and the numba kernels ``kernels.step_set`` / ``kernels.evaluate_set``; the
+output slots are ``OUT_FORCE, OUT_F_CE, OUT_F_PE, OUT_F_SE, OUT_L_CE, OUT_V_CE, OUT_ACT,
+OUT_STIFF`` (``N_OUT`` of them).
+"""
+
+from .kernels import (N_OUT, OUT_ACT, OUT_F_CE, OUT_F_PE, OUT_F_SE, OUT_FORCE, OUT_L_CE, OUT_STIFF,
+                      OUT_V_CE)
+from .model import KINDS, Muscle, SimResult, create, pack, simulate, thelen_toe
+from .params import HillParams, HuxleyParams, MuscleParams, describe
+
+__all__ = ["create", "simulate", "Muscle", "SimResult", "KINDS", "pack", "thelen_toe", "HuxleyParams",
+           "HillParams", "MuscleParams", "describe", "N_OUT", "OUT_FORCE", "OUT_F_CE", "OUT_F_PE",
+           "OUT_F_SE", "OUT_L_CE", "OUT_V_CE", "OUT_ACT", "OUT_STIFF"]

@@ -1,0 +1,853 @@
+"""numba kernels of the muscle models (the fast path).
+
+Every kernel works on two flat float64 arrays: ``p`` (packed parameters, see :mod:`.packing`) and
+``s`` (the state, advanced in place). Outputs go into ``out`` (length :data:`N_OUT`).
+
+State layout (all models)::
+
+    s[0] activation a (-)      s[1] l_ce (m)      s[2] v_ce (m/s, last step, + = lengthening)
+
+Huxley adds::
+
+    s[3] x0: position of bin 0's centre (m)       s[4] lo, s[5] hi: active bin index range
+    s[6] X = sum x n dx   s[7] N0 = sum n dx   s[8] I_f = sum x f dx   s[9] I_H = -sum x (f+g) n dx
+    s[10] dt of the cached power tables
+    s[11:11+N] n (bound fraction at each bin centre); s[11+N:11+3N] power tables (cache)
+
+The Huxley grid moves rigidly with the cross-bridge velocity; bins leaving one edge of the window
+re-enter at the other with n = 0 (the upstream value at both edges). Along each bin's
+characteristic the rate equation dn/dt = f - (f+g) n is integrated exactly for constant velocity
+over the step, splitting the step where the characteristic crosses x = 0 or x = h. See
+docs/models.md for the derivation.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+# ---- output slots ----------------------------------------------------------------------------
+OUT_FORCE, OUT_F_CE, OUT_F_PE, OUT_F_SE, OUT_L_CE, OUT_V_CE, OUT_ACT, OUT_STIFF = range(8)
+N_OUT = 8
+
+# ---- packed parameter slots (shared) ----------------------------------------------------------
+P_FMAX, P_LOPT, P_FLW, P_USE_FL, P_RIGID, P_LT, P_SE_EXP, P_SE_SLACK = range(8)
+P_SE_SH, P_SE_XM, P_SE_FTOE, P_SE_EPS_TOE, P_SE_KLIN, P_USE_PE, P_PE_SLACK, P_PE_SH = range(8, 16)
+P_PE_XM, P_TACT, P_TDEACT = range(16, 19)
+N_SHARED = 20
+# Huxley
+P_F1, P_G1, P_G2, P_G3, P_H, P_LAM, P_NB, P_DX, P_C2, P_C = range(20, 30)
+N_P_HUXLEY = 30
+# Hill
+P_USE_FV, P_VVM, P_VER, P_VML, P_VSH, P_VSHL, P_AMIN = range(20, 27)
+N_P_HILL = 27
+
+S_ACT, S_LCE, S_VCE = 0, 1, 2
+S_X0, S_LO, S_HI, S_X, S_N0, S_IF, S_IH = 3, 4, 5, 6, 7, 8, 9
+S_DT = 10
+S_N = 11
+
+KIND_HUXLEY = 0
+KIND_HILL = 1
+
+_NEWTON_MAX = 60
+
+
+# ================================================================================================
+# Shared elements
+# ================================================================================================
+@njit(cache=True)
+def force_length(p, l_ce):
+    """Gaussian force-length factor and its derivative (1/m)."""
+    if p[P_USE_FL] == 0.0:
+        return 1.0, 0.0
+    w = p[P_FLW]
+    d = (l_ce - p[P_LOPT]) / w
+    fl = math.exp(-d * d)
+    return fl, -2.0 * d / w * fl
+
+
+@njit(cache=True)
+def series_element(p, l_se):
+    """Tendon force (N) and stiffness (N/m) at tendon length l_se."""
+    slack = p[P_SE_SLACK]
+    eps = (l_se - slack) / slack
+    if eps <= 0.0:
+        return 0.0, 0.0
+    fmax = p[P_FMAX]
+    k = p[P_SE_SH]
+    if p[P_SE_EXP] != 0.0:
+        e0 = p[P_SE_XM]
+        den = math.exp(k) - 1.0
+        ex = math.exp(k * eps / e0)
+        return fmax * (ex - 1.0) / den, fmax * k / e0 * ex / (den * slack)
+    eps_toe = p[P_SE_EPS_TOE]
+    if eps <= eps_toe:
+        den = math.exp(k) - 1.0
+        ex = math.exp(k * eps / eps_toe)
+        ftoe = p[P_SE_FTOE]
+        return fmax * ftoe * (ex - 1.0) / den, fmax * ftoe * k / eps_toe * ex / (den * slack)
+    klin = p[P_SE_KLIN]
+    return fmax * (p[P_SE_FTOE] + klin * (eps - eps_toe)), fmax * klin / slack
+
+
+@njit(cache=True)
+def parallel_element(p, l_ce):
+    """Passive force (N) and stiffness (N/m) at CE length l_ce (l_PE = l_CE)."""
+    if p[P_USE_PE] == 0.0:
+        return 0.0, 0.0
+    slack = p[P_PE_SLACK]
+    eps = (l_ce - slack) / slack
+    if eps <= 0.0:
+        return 0.0, 0.0
+    k = p[P_PE_SH]
+    e0 = p[P_PE_XM]
+    den = math.exp(k) - 1.0
+    ex = math.exp(k * eps / e0)
+    return p[P_FMAX] * (ex - 1.0) / den, p[P_FMAX] * k / e0 * ex / (den * slack)
+
+
+@njit(cache=True)
+def activation_step(p, a, u, dt):
+    """Exact update of da/dt = (u - a)/tau over dt, tau = t_act if u > a else t_deact."""
+    if u < 0.0:
+        u = 0.0
+    elif u > 1.0:
+        u = 1.0
+    tau = p[P_TACT] if u > a else p[P_TDEACT]
+    return u + (a - u) * math.exp(-dt / tau)
+
+
+# ================================================================================================
+# Hill force-velocity (Winters & Stark 1985 / Stroeve 1998 hyperbolae)
+# ================================================================================================
+@njit(cache=True)
+def hill_vmax(p, afl):
+    return p[P_VVM] * (1.0 - p[P_VER] * (1.0 - afl))
+
+
+@njit(cache=True)
+def hill_fv(p, v, vmax):
+    """F_V(v) and dF_V/dv. v > 0 lengthening. Shortening: Vsh (vmax + v)/(Vsh vmax - v);
+    lengthening: (Vsh Vshl vmax + Vml v)/(Vsh Vshl vmax + v); 0 below -vmax."""
+    if p[P_USE_FV] == 0.0:
+        return 1.0, 0.0
+    vsh = p[P_VSH]
+    if v <= -vmax:
+        return 0.0, 0.0
+    if v <= 0.0:
+        den = vsh * vmax - v
+        return vsh * (vmax + v) / den, vsh * vmax * (1.0 + vsh) / (den * den)
+    k = vsh * p[P_VSHL] * vmax
+    den = k + v
+    return (k + p[P_VML] * v) / den, k * (p[P_VML] - 1.0) / (den * den)
+
+
+@njit(cache=True)
+def hill_fv_inverse(p, f, vmax):
+    """CE velocity (m/s) at which F_V = f; exact inverse of hill_fv for 0 <= f < V_ml."""
+    vsh = p[P_VSH]
+    if f <= 0.0:
+        return -vmax
+    if f <= 1.0:
+        return vsh * vmax * (f - 1.0) / (f + vsh)
+    vml = p[P_VML]
+    if f >= vml:
+        return math.inf
+    return vsh * p[P_VSHL] * vmax * (f - 1.0) / (vml - f)
+
+
+@njit(cache=True)
+def _hill_afl(p, a, l_ce):
+    fl, dfl = force_length(p, l_ce)
+    afl = a * fl
+    if afl < p[P_AMIN]:
+        return p[P_AMIN], 0.0
+    return afl, a * dfl
+
+
+@njit(cache=True)
+def _hill_ce(p, a, l_ce, v):
+    """CE force (N), dF/dl (N/m), dF/dv (N s/m) of the Hill CE."""
+    afl, dafl = _hill_afl(p, a, l_ce)
+    vmax = hill_vmax(p, afl)
+    fv, dfv = hill_fv(p, v, vmax)
+    fmax = p[P_FMAX]
+    # vmax depends on afl too; its effect on dF/dl is included through dvmax/dl
+    dvmax = p[P_VVM] * p[P_VER] * dafl
+    dfv_dvmax = 0.0
+    if p[P_USE_FV] != 0.0 and v > -vmax:
+        # numerical partial of F_V with respect to vmax (smooth away from v = -vmax)
+        hstep = 1e-7 * vmax + 1e-12
+        fv2, _ = hill_fv(p, v, vmax + hstep)
+        dfv_dvmax = (fv2 - fv) / hstep
+    return fmax * afl * fv, fmax * (dafl * fv + afl * dfv_dvmax * dvmax), fmax * afl * dfv
+
+
+# ================================================================================================
+# Scalar root finding: safeguarded Newton on a bracket
+# ================================================================================================
+@njit(cache=True)
+def _hill_residual(p, a, l, l_mtc, l_old, dt, quasi_static):
+    if quasi_static:
+        v = 0.0
+    else:
+        v = (l - l_old) / dt
+    fse, kse = series_element(p, l_mtc - l)
+    fpe, kpe = parallel_element(p, l)
+    fce, dfl, dfv = _hill_ce(p, a, l, v)
+    r = fse - fpe - fce
+    dr = -kse - kpe - dfl
+    if not quasi_static:
+        dr -= dfv / dt
+    return r, dr
+
+
+@njit(cache=True)
+def _hill_solve(p, a, l_mtc, l_old, l_guess, dt, quasi_static):
+    """CE length solving F_SE(l_mtc - l) = F_CE(l, (l - l_old)/dt) + F_PE(l) (backward Euler)."""
+    tol = 1e-13 * p[P_FMAX]
+    # plain Newton from the guess first; bracketing below if it does not converge monotonically
+    x = l_guess
+    r, dr = _hill_residual(p, a, x, l_mtc, l_old, dt, quasi_static)
+    for _ in range(8):
+        if abs(r) <= tol:
+            return x
+        if dr >= 0.0:
+            break
+        if abs(r / dr) <= 4e-16 * abs(x):  # converged to rounding of the length itself
+            return x
+        xn = x - r / dr
+        rn, drn = _hill_residual(p, a, xn, l_mtc, l_old, dt, quasi_static)
+        if not abs(rn) < abs(r):
+            break
+        x, r, dr = xn, rn, drn
+    r0, dr0 = _hill_residual(p, a, l_old, l_mtc, l_old, dt, quasi_static)
+    if r0 == 0.0:
+        return l_old
+    step = 1e-7 * p[P_LOPT]
+    lo = l_old
+    hi = l_old
+    rlo = r0
+    rhi = r0
+    if r0 > 0.0:  # root at longer CE
+        for _ in range(200):
+            hi = l_old + step
+            rhi, _d = _hill_residual(p, a, hi, l_mtc, l_old, dt, quasi_static)
+            if rhi <= 0.0:
+                break
+            lo = hi
+            rlo = rhi
+            step *= 2.0
+    else:
+        for _ in range(200):
+            lo = l_old - step
+            rlo, _d = _hill_residual(p, a, lo, l_mtc, l_old, dt, quasi_static)
+            if rlo >= 0.0:
+                break
+            hi = lo
+            rhi = rlo
+            step *= 2.0
+    if rlo == 0.0:
+        return lo
+    if rhi == 0.0:
+        return hi
+    x = 0.5 * (lo + hi)
+    for _ in range(_NEWTON_MAX):
+        r, dr = _hill_residual(p, a, x, l_mtc, l_old, dt, quasi_static)
+        if abs(r) <= tol or (dr != 0.0 and abs(r / dr) <= 4e-16 * abs(x)):
+            return x
+        if r > 0.0:
+            lo = x
+        else:
+            hi = x
+        if hi - lo <= 1e-15 * (abs(x) + 1e-30):
+            return x
+        xn = x - r / dr if dr != 0.0 else 0.5 * (lo + hi)
+        if not (lo < xn < hi):
+            xn = 0.5 * (lo + hi)
+        x = xn
+    return x
+
+
+# ================================================================================================
+# Hill model (Hill_expanded; Hill_simple is the rigid-tendon, no-PE configuration)
+# ================================================================================================
+@njit(cache=True)
+def hill_evaluate(p, s, l_mtc, out):
+    a = s[S_ACT]
+    l_ce = s[S_LCE]
+    v = s[S_VCE]
+    fce, dfl, _dfv = _hill_ce(p, a, l_ce, v)
+    fpe, _k = parallel_element(p, l_ce)
+    if p[P_RIGID] != 0.0:
+        fse = fce + fpe
+    else:
+        fse, _k = series_element(p, l_mtc - l_ce)
+    out[OUT_FORCE] = fse
+    out[OUT_F_CE] = fce
+    out[OUT_F_PE] = fpe
+    out[OUT_F_SE] = fse
+    out[OUT_L_CE] = l_ce
+    out[OUT_V_CE] = v
+    out[OUT_ACT] = a
+    out[OUT_STIFF] = dfl
+
+
+@njit(cache=True)
+def hill_init(p, s, l_mtc, a):
+    s[S_ACT] = a
+    s[S_VCE] = 0.0
+    if p[P_RIGID] != 0.0:
+        s[S_LCE] = l_mtc - p[P_LT]
+        return
+    s[S_LCE] = _hill_init_length(p, a, l_mtc)
+
+
+@njit(cache=True)
+def _hill_init_length(p, a, l_mtc):
+    l_start = l_mtc - p[P_SE_SLACK]
+    return _hill_solve(p, a, l_mtc, l_start, l_start, 1.0, True)
+
+
+@njit(cache=True)
+def hill_step(p, s, l_mtc_next, v_mtc, u, u_is_act, dt, out):
+    a0 = s[S_ACT]
+    a = u if u_is_act else activation_step(p, a0, u, dt)
+    s[S_ACT] = a
+    if p[P_RIGID] != 0.0:
+        s[S_LCE] = l_mtc_next - p[P_LT]
+        s[S_VCE] = v_mtc
+    else:
+        l_old = s[S_LCE]
+        quasi = p[P_USE_FV] == 0.0
+        l_new = _hill_solve(p, a, l_mtc_next, l_old, l_old + s[S_VCE] * dt, dt, quasi)
+        s[S_LCE] = l_new
+        s[S_VCE] = (l_new - l_old) / dt
+    hill_evaluate(p, s, l_mtc_next, out)
+
+
+# ================================================================================================
+# Huxley model
+# ================================================================================================
+@njit(cache=True)
+def _region_rate(p, x):
+    """(alpha, beta, n_ss) with total rate f+g = alpha + beta x in the region of x."""
+    h = p[P_H]
+    if x < 0.0:
+        return p[P_G2], 0.0, 0.0
+    if x <= h:
+        return 0.0, (p[P_F1] + p[P_G1]) / h, p[P_C]
+    return -p[P_G3], (p[P_G1] + p[P_G3]) / h, 0.0
+
+
+@njit(cache=True)
+def _f_rate(p, x):
+    if 0.0 <= x <= p[P_H]:
+        return p[P_F1] * x / p[P_H]
+    return 0.0
+
+
+@njit(cache=True)
+def _advance_bin(p, n, xa, delta, dt):
+    """Exact solution of dn/dt = f - (f+g) n along x(t) = xa + delta t/dt, splitting at 0 and h."""
+    h = p[P_H]
+    if delta == 0.0:
+        al, be, ss = _region_rate(p, xa)
+        return ss + (n - ss) * math.exp(-dt * (al + be * xa))
+    xb = xa + delta
+    x = xa
+    t_left = dt
+    for _ in range(4):
+        # next breakpoint in the direction of motion
+        if delta > 0.0:
+            if x < 0.0:
+                bp = 0.0
+            elif x < h:
+                bp = h
+            else:
+                bp = math.inf
+            x_end = xb if xb <= bp else bp
+        else:
+            if x > h:
+                bp = h
+            elif x > 0.0:
+                bp = 0.0
+            else:
+                bp = -math.inf
+            x_end = xb if xb >= bp else bp
+        xm = 0.5 * (x + x_end)
+        al, be, ss = _region_rate(p, xm)
+        tau = (x_end - x) / delta * dt
+        if tau > t_left:
+            tau = t_left
+        n = ss + (n - ss) * math.exp(-tau * (al + be * xm))
+        t_left -= tau
+        x = x_end
+        if x == xb or t_left <= 0.0:
+            break
+    return n
+
+
+@njit(cache=True)
+def _huxley_roll(p, s):
+    """Keep bin 0's centre within half a bin of the window edge by shifting whole bins."""
+    nb = int(p[P_NB])
+    dx = p[P_DX]
+    ref = -2.0 * p[P_H] + 0.5 * dx
+    k = int(math.floor((s[S_X0] - ref) / dx + 0.5))
+    if k == 0:
+        return
+    n = s[S_N:S_N + nb]
+    if k >= nb or k <= -nb:
+        n[:] = 0.0
+    elif k > 0:  # grid moved right: bins past the right edge leave, empty bins enter at the left
+        n[k:] = n[:nb - k].copy()
+        n[:k] = 0.0
+    else:
+        m = -k
+        n[:nb - m] = n[m:].copy()
+        n[nb - m:] = 0.0
+    s[S_X0] -= k * dx
+    lo = int(s[S_LO]) + k
+    hi = int(s[S_HI]) + k
+    s[S_LO] = min(max(lo, 0), nb)
+    s[S_HI] = min(max(hi, 0), nb)
+
+
+@njit(cache=True)
+def _huxley_sums(p, s):
+    """Recompute X, N0, I_f, I_H, and the active range from scratch (initialisation, tests)."""
+    nb = int(p[P_NB])
+    dx = p[P_DX]
+    x0 = s[S_X0]
+    X = 0.0
+    N0 = 0.0
+    i_f = 0.0
+    i_h = 0.0
+    lo = nb
+    hi = 0
+    for i in range(nb):
+        x = x0 + i * dx
+        n = s[S_N + i]
+        i_f += x * _f_rate(p, x)
+        if n != 0.0:
+            al, be, _ss = _region_rate(p, x)
+            X += x * n
+            N0 += n
+            i_h -= x * (al + be * x) * n
+            if i < lo:
+                lo = i
+            hi = i + 1
+    s[S_X] = X * dx
+    s[S_N0] = N0 * dx
+    s[S_IF] = i_f * dx
+    s[S_IH] = i_h * dx
+    s[S_LO] = lo if lo < hi else 0
+    s[S_HI] = hi
+
+
+@njit(cache=True)
+def huxley_evaluate(p, s, l_mtc, out):
+    a = s[S_ACT]
+    l_ce = s[S_LCE]
+    fl, _dfl = force_length(p, l_ce)
+    A = a * fl * p[P_C2]
+    fce = A * s[S_X]
+    fpe, _k = parallel_element(p, l_ce)
+    if p[P_RIGID] != 0.0:
+        fse = fce + fpe
+    else:
+        fse, _k = series_element(p, l_mtc - l_ce)
+    out[OUT_FORCE] = fse
+    out[OUT_F_CE] = fce
+    out[OUT_F_PE] = fpe
+    out[OUT_F_SE] = fse
+    out[OUT_L_CE] = l_ce
+    out[OUT_V_CE] = s[S_VCE]
+    out[OUT_ACT] = a
+    out[OUT_STIFF] = A * s[S_N0] / p[P_LAM]
+
+
+@njit(cache=True)
+def _huxley_residual(p, a, l, l_mtc, X, N0, xi_per_m):
+    """Equilibrium residual after shifting the CE by (l - l_ref); X, N0 at the reference."""
+    fl, dfl = force_length(p, l)
+    c2 = p[P_C2]
+    fce = a * fl * c2 * X
+    fse, kse = series_element(p, l_mtc - l)
+    fpe, kpe = parallel_element(p, l)
+    r = fse - fce - fpe
+    dr = -kse - kpe - a * dfl * c2 * X - a * fl * c2 * N0 * xi_per_m
+    return r, dr
+
+
+@njit(cache=True)
+def _huxley_correct(p, a, l_pred, l_mtc, X, N0):
+    """Length correction delta (m) so that F_SE = F_CE + F_PE exactly after the step.
+
+    Shifting every bin by delta/lambda changes X by N0*delta/lambda exactly (n unchanged)."""
+    lam = p[P_LAM]
+    tol = 1e-13 * p[P_FMAX]
+    inv_lam = 1.0 / lam
+    r, dr = _huxley_residual(p, a, l_pred, l_mtc, X, N0, inv_lam)
+    if abs(r) <= tol:
+        return 0.0
+    if dr == 0.0:
+        return 0.0  # nothing loaded: no stiffness, keep the predicted length
+    # plain Newton first (the residual after the predictor is small); bracketing if it fails
+    d = -r / dr
+    r_prev = abs(r)
+    for _ in range(8):
+        rr, drr = _huxley_residual(p, a, l_pred + d, l_mtc, X + N0 * d * inv_lam, N0, inv_lam)
+        if abs(rr) <= tol:
+            return d
+        if abs(rr / drr) <= 4e-16 * abs(l_pred):  # converged to rounding of the length itself
+            return d
+        if not (abs(rr) < r_prev) or drr >= 0.0:
+            break
+        r_prev = abs(rr)
+        d -= rr / drr
+    # bracket
+    step = abs(r / dr)
+    if step == 0.0 or not math.isfinite(step):
+        step = 1e-9
+    if r > 0.0:
+        lo, hi = 0.0, step
+        for _ in range(200):
+            rr, _d = _huxley_residual(p, a, l_pred + hi, l_mtc, X + N0 * hi * inv_lam, N0, inv_lam)
+            if rr <= 0.0:
+                break
+            lo = hi
+            hi *= 2.0
+    else:
+        lo, hi = -step, 0.0
+        for _ in range(200):
+            rr, _d = _huxley_residual(p, a, l_pred + lo, l_mtc, X + N0 * lo * inv_lam, N0, inv_lam)
+            if rr >= 0.0:
+                break
+            hi = lo
+            lo *= 2.0
+    d = min(max(-r / dr, lo), hi)
+    for _ in range(_NEWTON_MAX):
+        rr, drr = _huxley_residual(p, a, l_pred + d, l_mtc, X + N0 * d * inv_lam, N0, inv_lam)
+        if abs(rr) <= tol or (drr != 0.0 and abs(rr / drr) <= 4e-16 * abs(l_pred)):
+            return d
+        if rr > 0.0:
+            lo = d
+        else:
+            hi = d
+        if hi - lo <= 1e-16 * (abs(l_pred) + 1.0):
+            return d
+        dn = d - rr / drr if drr != 0.0 else 0.5 * (lo + hi)
+        if not (lo < dn < hi):
+            dn = 0.5 * (lo + hi)
+        d = dn
+    return d
+
+
+@njit(cache=True)
+def huxley_init(p, s, l_mtc, a):
+    nb = int(p[P_NB])
+    dx = p[P_DX]
+    h = p[P_H]
+    s[S_ACT] = a
+    s[S_VCE] = 0.0
+    s[S_X0] = -2.0 * h + 0.5 * dx
+    c = p[P_C]
+    for i in range(nb):
+        x = s[S_X0] + i * dx
+        s[S_N + i] = c if 0.0 <= x <= h else 0.0
+    _huxley_sums(p, s)
+    s[S_DT] = 0.0
+    if p[P_RIGID] != 0.0:
+        s[S_LCE] = l_mtc - p[P_LT]
+        return
+    # isometric equilibrium: F_SE(l_mtc - l) = a F_L(l) C2 X + F_PE(l); start at the slack tendon
+    l_hi = l_mtc - p[P_SE_SLACK]
+    d = _huxley_correct(p, a, l_hi, l_mtc, s[S_X], 0.0)
+    s[S_LCE] = l_hi + d
+
+
+_FM = {"reassoc", "contract", "nsz", "arcp"}
+
+
+@njit(cache=True, fastmath=_FM)
+def _sum_region(n, pw, i0, i1, x0, dx, delta, ss, fac0, cut):
+    """Bins i0..i1-1 that stay in one region all step: n <- ss + (n - ss) fac0 pw[i - i0].
+
+    pw[j] = q^j is the cached power table of the region (fac0 q^j = exp(-integral of the rate)).
+    Returns sum(n), sum(x n), sum(x^2 n) at the end-of-step positions x = x0 + i dx + delta."""
+    S0 = 0.0
+    S1 = 0.0
+    S2 = 0.0
+    nn = n[i0:i1]
+    # the position runs as a float induction variable (an int-to-float conversion per bin
+    # would keep LLVM from vectorising the loop on AVX2); its rounding drift is ~1e-13 relative
+    x = x0 + delta + i0 * dx
+    for j in range(i1 - i0):
+        v = ss + (nn[j] - ss) * (fac0 * pw[j])
+        v = v if v >= cut else 0.0
+        nn[j] = v
+        S0 += v
+        S1 += x * v
+        S2 += x * x * v
+        x += dx
+    return S0, S1, S2
+
+
+@njit(cache=True)
+def _huxley_tables(p, s, dt):
+    """(Re)build the power tables q^j of regions [0, h] and x > h for time step dt."""
+    nb = int(p[P_NB])
+    dx = p[P_DX]
+    h = p[P_H]
+    q1 = math.exp(-dt * (p[P_F1] + p[P_G1]) / h * dx)
+    q2 = math.exp(-dt * (p[P_G1] + p[P_G3]) / h * dx)
+    t1 = s[S_N + nb:S_N + 2 * nb]
+    t2 = s[S_N + 2 * nb:S_N + 3 * nb]
+    for j in range(nb):
+        t1[j] = q1 ** j
+        t2[j] = q2 ** j
+    s[S_DT] = dt
+
+
+@njit(cache=True)
+def _passes(e, thr, strict):
+    if strict:
+        return e > thr
+    return e >= thr
+
+
+@njit(cache=True)
+def _count_below(x0, dx, delta, lo, hi, thr, use_max, strict):
+    """First bin index i in [lo, hi] whose start or end position (the larger one if use_max,
+    else the smaller) is >= thr (> thr if strict); hi if none."""
+    shift = delta if (use_max and delta > 0.0) or ((not use_max) and delta < 0.0) else 0.0
+    i = int(math.floor((thr - x0 - shift) / dx))
+    if i < lo:
+        i = lo
+    if i > hi:
+        i = hi
+    # fix rounding with the exact comparison used by the bin updates
+    while i > lo and _passes(x0 + (i - 1) * dx + shift, thr, strict):
+        i -= 1
+    while i < hi and not _passes(x0 + i * dx + shift, thr, strict):
+        i += 1
+    return i
+
+
+@njit(cache=True)
+def _huxley_transport(p, s, delta, dt):
+    """Move the grid by delta and integrate the binding/unbinding exactly over dt.
+
+    Returns (X, N0) at the end of the step and stores I_f, I_H and the active range."""
+    nb = int(p[P_NB])
+    dx = p[P_DX]
+    h = p[P_H]
+    if abs(s[S_DT] - dt) > 1e-9 * dt:  # tables depend on dt only; tolerate rounding of t
+        _huxley_tables(p, s, dt)
+    n = s[S_N:S_N + nb]
+    pw1 = s[S_N + nb:S_N + 2 * nb]
+    pw2 = s[S_N + 2 * nb:S_N + 3 * nb]
+    x0 = s[S_X0]
+    # active range: bins with n != 0, plus every bin that is in [0, h] during the step
+    j1 = int(math.floor(((-delta if delta > 0.0 else 0.0) - x0) / dx)) - 1
+    j2 = int(math.ceil(((h - delta if delta < 0.0 else h) - x0) / dx)) + 1
+    lo = int(s[S_LO])
+    if j1 < lo:
+        lo = j1
+    if lo < 0:
+        lo = 0
+    hi = int(s[S_HI])
+    if j2 > hi:
+        hi = j2
+    if hi > nb:
+        hi = nb
+    c = p[P_C]
+    f1 = p[P_F1]
+    be1 = (f1 + p[P_G1]) / h
+    be2 = (p[P_G1] + p[P_G3]) / h
+    g2 = p[P_G2]
+    g3 = p[P_G3]
+    cut = 1e-16 * c
+    # [lo,ia) in x<0 throughout, [ia,ib) crossing 0, [ib,id) in [0,h], [id,ie) crossing h, [ie,hi) in x>h
+    ia = _count_below(x0, dx, delta, lo, hi, 0.0, True, False)
+    ib = _count_below(x0, dx, delta, ia, hi, 0.0, False, False)
+    idd = _count_below(x0, dx, delta, ib, hi, h, True, True)
+    ie = _count_below(x0, dx, delta, idd, hi, h, False, True)
+    # x < 0: f = 0, g = g2 (constant factor: pw1 table not needed, use a constant via fac0 and pw=1)
+    e0 = math.exp(-dt * g2)
+    N_0 = 0.0
+    X_0 = 0.0
+    xs = x0 + delta
+    x = xs + lo * dx
+    for i in range(lo, ia):
+        v = n[i] * e0
+        v = v if v >= cut else 0.0
+        n[i] = v
+        N_0 += v
+        X_0 += x * v
+        x += dx
+    xm = x0 + ib * dx + 0.5 * delta
+    N_1, X_1, XX_1 = _sum_region(n, pw1, ib, idd, x0, dx, delta, c, math.exp(-dt * be1 * xm), -1.0)
+    xm = x0 + ie * dx + 0.5 * delta
+    N_2, X_2, XX_2 = _sum_region(n, pw2, ie, hi, x0, dx, delta, 0.0, math.exp(-dt * (be2 * xm - g3)), cut)
+    X = X_0 + X_1 + X_2
+    N0 = N_0 + N_1 + N_2
+    # I_H = -sum x (alpha + beta x) n per region
+    IH = -(g2 * X_0) - be1 * XX_1 - (be2 * XX_2 - g3 * X_2)
+    for rng in range(2):
+        i_start = ia if rng == 0 else idd
+        i_stop = ib if rng == 0 else ie
+        for i in range(i_start, i_stop):
+            xa = x0 + i * dx
+            xb = xa + delta
+            v = _advance_bin(p, n[i], xa, delta, dt)
+            n[i] = v
+            al, be, _ss = _region_rate(p, xb)
+            X += xb * v
+            N0 += v
+            IH -= xb * (al + be * xb) * v
+    # I_f = sum f1 x^2 / h dx over the bins in [0, h] at the end of the step (closed-form sum)
+    k0 = _count_below(xs, dx, 0.0, 0, nb, 0.0, True, False)
+    k1 = _count_below(xs, dx, 0.0, k0, nb, h, True, True)
+    m = k1 - k0
+    i_f = 0.0
+    if m > 0:
+        xa0 = xs + k0 * dx
+        sj = m * (m - 1) / 2.0
+        sjj = (m - 1) * m * (2 * m - 1) / 6.0
+        i_f = f1 / h * (m * xa0 * xa0 + 2.0 * xa0 * dx * sj + dx * dx * sjj)
+    # new active range
+    new_lo = lo
+    while new_lo < hi and n[new_lo] == 0.0:
+        new_lo += 1
+    new_hi = hi
+    while new_hi > new_lo and n[new_hi - 1] == 0.0:
+        new_hi -= 1
+    s[S_X0] = xs
+    s[S_LO] = new_lo if new_lo < new_hi else 0
+    s[S_HI] = new_hi
+    s[S_IF] = i_f * dx
+    s[S_IH] = IH * dx
+    return X * dx, N0 * dx
+
+
+@njit(cache=True)
+def huxley_step(p, s, l_mtc_next, v_mtc, u, u_is_act, dt, out):
+    nb = int(p[P_NB])
+    dx = p[P_DX]
+    h = p[P_H]
+    lam = p[P_LAM]
+    c2 = p[P_C2]
+    a0 = s[S_ACT]
+    a1 = u if u_is_act else activation_step(p, a0, u, dt)
+    l0 = s[S_LCE]
+    rigid = p[P_RIGID] != 0.0
+
+    # ---- predictor: CE velocity from d/dt (F_SE - F_CE - F_PE) = 0 at the start of the step
+    if rigid:
+        v = v_mtc
+    else:
+        fl, dfl = force_length(p, l0)
+        X = s[S_X]
+        N0 = s[S_N0]
+        _fse, kse = series_element(p, l_mtc_next - v_mtc * dt - l0)
+        _fpe, kpe = parallel_element(p, l0)
+        adot = (a1 - a0) / dt
+        num = kse * v_mtc - adot * fl * c2 * X - a0 * fl * c2 * (s[S_IF] + s[S_IH])
+        den = kse + kpe + a0 * fl * c2 * N0 / lam + a0 * dfl * c2 * X
+        if den > 1e-12 * p[P_FMAX] / p[P_LOPT]:
+            v = num / den
+        else:
+            v = v_mtc
+    delta = v * dt / lam  # cross-bridge displacement over the step
+
+    # ---- transport and exact reaction over the step (active bins only)
+    X, N0 = _huxley_transport(p, s, delta, dt)
+    l_pred = l0 + v * dt
+    s[S_ACT] = a1
+
+    # ---- corrector: restore F_SE = F_CE + F_PE exactly by a rigid shift of the population
+    if rigid:
+        l_new = l_mtc_next - p[P_LT]
+        xi = (l_new - l_pred) / lam
+    else:
+        d = _huxley_correct(p, a1, l_pred, l_mtc_next, X, N0)
+        l_new = l_pred + d
+        xi = d / lam
+    X += N0 * xi
+    s[S_X0] += xi
+    s[S_X] = X
+    s[S_N0] = N0
+    s[S_LCE] = l_new
+    s[S_VCE] = (l_new - l0) / dt
+    _huxley_roll(p, s)
+    huxley_evaluate(p, s, l_mtc_next, out)
+
+
+# ================================================================================================
+# Dispatch over kinds and over sets of muscles (for the MuJoCo callback)
+# ================================================================================================
+@njit(cache=True)
+def init_any(kind, p, s, l_mtc, a):
+    if kind == KIND_HUXLEY:
+        huxley_init(p, s, l_mtc, a)
+    else:
+        hill_init(p, s, l_mtc, a)
+
+
+@njit(cache=True)
+def step_any(kind, p, s, l_mtc_next, v_mtc, u, u_is_act, dt, out):
+    if kind == KIND_HUXLEY:
+        huxley_step(p, s, l_mtc_next, v_mtc, u, u_is_act, dt, out)
+    else:
+        hill_step(p, s, l_mtc_next, v_mtc, u, u_is_act, dt, out)
+
+
+@njit(cache=True)
+def evaluate_any(kind, p, s, l_mtc, out):
+    if kind == KIND_HUXLEY:
+        huxley_evaluate(p, s, l_mtc, out)
+    else:
+        hill_evaluate(p, s, l_mtc, out)
+
+
+@njit(cache=True)
+def step_set(kind_ids, p_flat, p_off, s_flat, s_off, l_next, v_mtc, u, u_is_act, dt, out):
+    """Advance muscles m = 0..M-1 by dt. p_off/s_off have M+1 entries (slices of p_flat/s_flat)."""
+    for m in range(kind_ids.shape[0]):
+        step_any(kind_ids[m], p_flat[p_off[m]:p_off[m + 1]], s_flat[s_off[m]:s_off[m + 1]],
+                 l_next[m], v_mtc[m], u[m], u_is_act, dt, out[m])
+
+
+@njit(cache=True)
+def evaluate_set(kind_ids, p_flat, p_off, s_flat, s_off, l_mtc, out):
+    for m in range(kind_ids.shape[0]):
+        evaluate_any(kind_ids[m], p_flat[p_off[m]:p_off[m + 1]], s_flat[s_off[m]:s_off[m + 1]],
+                     l_mtc[m], out[m])
+
+
+@njit(cache=True)
+def run(kind, p, s, t, l_mtc, u, u_is_act, out):
+    """Prescribed-kinematics rollout: out[k] are the outputs at t[k]; s starts at t[0]."""
+    evaluate_any(kind, p, s, l_mtc[0], out[0])
+    for k in range(t.shape[0] - 1):
+        dt = t[k + 1] - t[k]
+        v = (l_mtc[k + 1] - l_mtc[k]) / dt
+        # excitation is held over [t_k, t_k+1) (zero-order hold); a prescribed activation is the
+        # value at the end of the step
+        uk = u[k + 1] if u_is_act else u[k]
+        step_any(kind, p, s, l_mtc[k + 1], v, uk, u_is_act, dt, out[k + 1])
+        if not math.isfinite(out[k + 1, OUT_FORCE]):
+            return k + 1
+    return -1
+
+
+def state_size(kind: int, n_bins: int) -> int:
+    return S_N + 3 * n_bins if kind == KIND_HUXLEY else 3
+
+

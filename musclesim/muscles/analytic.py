@@ -44,8 +44,9 @@ def huxley_steady_state(params: HuxleyParams, v_ce: float):
 
         def n(x):
             x = np.asarray(x, dtype=float)
-            mid = c * (1.0 - np.exp(-(f1 + g1) * x * x / (2.0 * h * u)))
-            far = nh * np.exp(-(g1 * (x * x - h * h) / (2.0 * h) + g3 * (x - h) ** 2 / (2.0 * h)) / u)
+            with np.errstate(over="ignore"):
+                mid = c * (1.0 - np.exp(-(f1 + g1) * x * x / (2.0 * h * u)))
+                far = nh * np.exp(-(g1 * (x * x - h * h) / (2.0 * h) + g3 * (x - h) ** 2 / (2.0 * h)) / u)
             return np.where(x < 0, 0.0, np.where(x <= h, mid, far))
         return n
 
@@ -54,7 +55,8 @@ def huxley_steady_state(params: HuxleyParams, v_ce: float):
 
     def n(x):
         x = np.asarray(x, dtype=float)
-        mid = c * (1.0 - np.exp(-(f1 + g1) * (h * h - x * x) / (2.0 * h * w)))
+        with np.errstate(over="ignore"):
+            mid = c * (1.0 - np.exp(-(f1 + g1) * (h * h - x * x) / (2.0 * h * w)))
         near = n0 * np.exp(g2 * np.minimum(x, 0.0) / w)
         return np.where(x > h, 0.0, np.where(x >= 0, mid, near))
     return n

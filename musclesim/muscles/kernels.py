@@ -500,7 +500,7 @@ def _huxley_correct(p, a, l_pred, l_mtc, X, N0):
     # plain Newton first (the residual after the predictor is small); bracketing if it fails
     d = -r / dr
     r_prev = abs(r)
-    for _ in range(8):
+    for _ in range(8 if dr < 0.0 else 0):
         rr, drr = _huxley_residual(p, a, l_pred + d, l_mtc, X + N0 * d * inv_lam, N0, inv_lam)
         if abs(rr) <= tol:
             return d
@@ -510,10 +510,10 @@ def _huxley_correct(p, a, l_pred, l_mtc, X, N0):
             break
         r_prev = abs(rr)
         d -= rr / drr
-    # bracket
-    step = abs(r / dr)
-    if step == 0.0 or not math.isfinite(step):
-        step = 1e-9
+    # bracket (the residual falls with the length wherever the tendon is taut)
+    step = abs(r / dr) if dr < 0.0 else 1e-9 * p[P_LOPT]
+    if step == 0.0 or not math.isfinite(step) or step > 0.1 * p[P_LOPT]:
+        step = 1e-9 * p[P_LOPT]
     if r > 0.0:
         lo, hi = 0.0, step
         for _ in range(200):

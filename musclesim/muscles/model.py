@@ -204,10 +204,10 @@ def _as_series(name: str, value: Any, n: int, lo: float | None = None, hi: float
     bad = ~np.isfinite(arr)
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
-        raise ValueError(f"{name}[{i}] = {arr[i]!r}: NaN or inf is not allowed")
+        raise ValueError(f"{name}[{i}] = {float(arr[i])!r}: NaN or inf is not allowed")
     if lo is not None and (arr < lo).any() or hi is not None and (arr > hi).any():
         i = int(np.flatnonzero((arr < (lo if lo is not None else -np.inf)) | (arr > (hi if hi is not None else np.inf)))[0])
-        raise ValueError(f"{name}[{i}] = {arr[i]!r}: allowed range is [{lo}, {hi}]")
+        raise ValueError(f"{name}[{i}] = {float(arr[i])!r}: allowed range is [{lo}, {hi}]")
     return np.ascontiguousarray(arr)
 
 
@@ -230,12 +230,12 @@ def simulate(muscle: Muscle, t: Any, l_mtc: Any, *, excitation: Any = None, acti
     dt = np.diff(t)
     if (dt <= 0).any():
         i = int(np.flatnonzero(dt <= 0)[0])
-        raise ValueError(f"t must be strictly increasing: t[{i}] = {t[i]!r}, t[{i + 1}] = {t[i + 1]!r}")
+        raise ValueError(f"t must be strictly increasing: t[{i}] = {float(t[i])!r}, t[{i + 1}] = {float(t[i + 1])!r}")
     n = t.shape[0]
     l = _as_series("l_mtc", l_mtc, n)
     if (l <= 0).any():
         i = int(np.flatnonzero(l <= 0)[0])
-        raise ValueError(f"l_mtc[{i}] = {l[i]!r} m: must be > 0")
+        raise ValueError(f"l_mtc[{i}] = {float(l[i])!r} m: must be > 0")
     is_act = activation is not None
     u = _as_series("activation" if is_act else "excitation", activation if is_act else excitation, n, 0.0, 1.0)
     s = muscle.initial_state(l[0], u[0])

@@ -1,0 +1,30 @@
+"""F_SE = F_CE + F_PE throughout an Exp-1a protocol (thesis eq. 2.13/2.44)."""
+
+import numpy as np
+import pytest
+
+from musclesim.muscles import create, simulate
+
+
+def exp1a_protocol(dt=1e-4):
+    # thesis 2.3.1: l_MTC 0.32 m, excitation 0 -> 1 at 0.5 s, 80 mm/s stretch and shortening for
+    # 24 ms, then the slow 8 mm/s, 14 ms stretch; the exact timings of the full scenario are in
+    # scenarios/exp1a.toml -- this test only needs the kinds of motion
+    t = np.arange(0.0, 2.2, dt)
+    v = np.zeros_like(t)
+    v[(t >= 1.1) & (t < 1.124)] = 0.08
+    v[(t >= 1.3) & (t < 1.324)] = -0.08
+    v[(t >= 2.01) & (t < 2.024)] = 0.008
+    l = 0.32 + np.concatenate([[0.0], np.cumsum(v[:-1] * dt)])
+    return t, l, (t >= 0.5).astype(float)
+
+
+@pytest.mark.parametrize("kind", ["huxley", "hill_expanded"])
+def test_series_equals_contractile_plus_parallel_every_step(kind):
+    t, l, u = exp1a_protocol()
+    r = simulate(create(kind), t, l, excitation=u)
+    gap = np.abs(r.f_se - (r.f_ce + r.f_pe))
+    assert gap.max() <= 1e-3 * 1.0, f"worst |F_SE - F_CE - F_PE| = {gap.max():.2e} N at t = {t[gap.argmax()]:.4f} s"
+    # and it is not trivially satisfied: the muscle is loaded and moving
+    assert r.force.max() > 0.9
+    assert np.abs(r.v_ce).max() > 0.01

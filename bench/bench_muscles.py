@@ -1,0 +1,207 @@
+"""Benchmark of the muscle kernels: cost per step and Huxley accuracy against the closed form.
+
+    python bench/bench_muscles.py            # full table (about 1-2 minutes on 2 cores)
+    python bench/bench_muscles.py --quick    # fewer grids
+
+Prints
+1. Huxley force error against the closed-form Huxley (1957) steady state, at CE velocities
+   +-0.008, +-0.08, +-0.8 m/s (CE alone: rigid tendon, no PE, F_L off, a = 1), for our scheme at
+   several grids and time steps, beside the thesis scheme (15 000 random bins, forward Euler,
+   dt = 0.1 ms) run in the same process; with the cost of each (us per muscle-step).
+2. Cost of the default Huxley muscle (compliant tendon, PE, F_L): us per muscle-step, ns per
+   active bin per step.
+3. Cost of Hill_expanded and Hill_simple: us per muscle-step.
+The error of our scheme is the worst instant over the last passage of one bin (the discrete steady
+state is periodic with that passage); the thesis scheme's is the worst over its last 10 % of time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import platform
+import time
+
+import numpy as np
+from numba import njit
+
+from musclesim.muscles import create, simulate
+from musclesim.muscles.analytic import huxley_force_velocity
+
+VELOCITIES = (-0.8, -0.08, -0.008, 0.008, 0.08, 0.8)
+
+
+# ---- the thesis scheme (thesis 2.1.2): random bins, forward Euler, trapezoid force ------------
+@njit(cache=True)
+def _thesis_run(x, n, u, dt, nsteps, f1, g1, g2, g3, h, lo, hi, out):
+    width = hi - lo
+    m = x.shape[0]
+    order = np.argsort(x)
+    for k in range(nsteps):
+        # forward Euler of dn/dt = f - (f+g) n at the current positions, then transport
+        for i in range(m):
+            xi = x[i]
+            if xi < 0.0:
+                f = 0.0
+                g = g2
+            elif xi <= h:
+                f = f1 * xi / h
+                g = g1 * xi / h
+            else:
+                f = 0.0
+                g = g1 * xi / h + g3 * (xi / h - 1.0)
+            n[i] += dt * (f - (f + g) * n[i])
+            xi += u * dt
+            # keep x within [-2h, 4h]: a bin leaving one edge re-enters at the other, unbound
+            if xi > hi:
+                xi -= width
+                n[i] = 0.0
+            elif xi < lo:
+                xi += width
+                n[i] = 0.0
+            x[i] = xi
+        if k % 50 == 0:
+            order = np.argsort(x)
+        # trapezoid rule of x n over the sorted positions
+        acc = 0.0
+        xp = x[order[0]]
+        yp = xp * n[order[0]]
+        for j in range(1, m):
+            i = order[j]
+            xc = x[i]
+            yc = xc * n[i]
+            acc += 0.5 * (yc + yp) * (xc - xp)
+            xp = xc
+            yp = yc
+        out[k] = acc
+
+
+def thesis_scheme(params, v, T, dt=1e-4, n_bins=15000, seed=0):
+    """Steady-state relative force of the thesis's discretisation at CE velocity v (m/s)."""
+    rng = np.random.default_rng(seed)
+    h = params.h
+    lo, hi = -2 * h, 4 * h
+    x = np.sort(rng.uniform(lo, hi, n_bins))
+    c = params.f1 / (params.f1 + params.g1)
+    n = np.where((x >= 0) & (x <= h), c, 0.0)
+    # C2 from the initial state with the same trapezoid rule (thesis eq. 2.33)
+    y = x * n
+    x_iso = float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(x)))
+    nsteps = int(round(T / dt))
+    out = np.empty(nsteps)
+    t0 = time.perf_counter()
+    _thesis_run(x, n, v / params.lam, dt, nsteps, params.f1, params.g1, params.g2, params.g3, h, lo, hi, out)
+    wall = time.perf_counter() - t0
+    return out / x_iso, wall / nsteps
+
+
+def our_scheme(params_kw, v, T, dt):
+    m = create("huxley", tendon="rigid", parallel_element=False, force_length=False, **params_kw)
+    t = np.arange(0.0, T, dt)
+    t0 = time.perf_counter()
+    r = simulate(m, t, 3.0 + v * t, activation=1.0)
+    wall = time.perf_counter() - t0
+    u = abs(v / m.params.lam)
+    dxb = 6 * m.params.h / m.params.n_bins
+    last = int(math.ceil(dxb / u / dt)) + 1
+    return m, r.force, last, wall / t.size
+
+
+def duration(params, v):
+    return min(4.0, max(0.1, 8 * params.h / abs(v / params.lam)))
+
+
+def accuracy_table(grids, dts, thesis=True):
+    base = create("huxley", tendon="rigid", parallel_element=False, force_length=False).params
+    refs = {v: huxley_force_velocity(base, v) for v in VELOCITIES}
+    print("\n## Huxley steady-state force error vs the closed form (worst relative error)\n")
+    head = "| scheme | bins | dt (ms) | " + " | ".join(f"v={v:+g}" for v in VELOCITIES) + " | worst | us/step |"
+    print(head)
+    print("|" + "---|" * (head.count("|") - 1))
+    rows = []
+    for nb in grids:
+        for dt in dts:
+            errs = []
+            cost = []
+            for v in VELOCITIES:
+                T = duration(base, v)
+                _m, F, last, per = our_scheme(dict(n_bins=nb), v, T, dt)
+                errs.append(np.max(np.abs(F[-last:] - refs[v])) / refs[v])
+                cost.append(per)
+            rows.append(("moving grid, exact", nb, dt, errs, float(np.median(cost))))
+            print(f"| moving grid, exact | {nb} | {dt * 1e3:g} | " + " | ".join(f"{e:.1e}" for e in errs)
+                  + f" | {max(errs):.1e} | {np.median(cost) * 1e6:.2f} |", flush=True)
+    if thesis:
+        errs = []
+        cost = []
+        for v in VELOCITIES:
+            T = duration(base, v)
+            F, per = thesis_scheme(base, v, T)
+            tail = F[int(0.9 * F.size):]
+            errs.append(np.max(np.abs(tail - refs[v])) / refs[v])
+            cost.append(per)
+        rows.append(("thesis: random bins, Euler", 15000, 1e-4, errs, float(np.median(cost))))
+        print("| thesis: random bins, forward Euler | 15000 | 0.1 | " + " | ".join(f"{e:.1e}" for e in errs)
+              + f" | {max(errs):.1e} | {np.median(cost) * 1e6:.2f} |", flush=True)
+    return rows
+
+
+def cost_of(kind, seconds=2.0, dt=1e-4, **kw):
+    m = create(kind, **kw)
+    t = np.arange(0.0, seconds, dt)
+    l = 0.32 + 0.004 * np.sin(2 * np.pi * 2.0 * t)  # +-4 mm at 2 Hz: CE velocities up to 0.05 m/s
+    u = np.clip(0.5 + 0.5 * np.sin(2 * np.pi * 1.0 * t), 0, 1)
+    simulate(m, t[:20], l[:20], excitation=u[:20])  # compile / load the cache
+    best = math.inf
+    for _ in range(3):
+        t0 = time.perf_counter()
+        simulate(m, t, l, excitation=u)
+        best = min(best, time.perf_counter() - t0)
+    return m, best / t.size
+
+
+def active_bins(seconds=2.0, dt=1e-4, **kw):
+    """Mean active-range size of a Huxley muscle on the cost protocol."""
+    from musclesim.muscles import kernels as K
+    m = create("huxley", **kw)
+    t = np.arange(0.0, seconds, dt)
+    l = 0.32 + 0.004 * np.sin(2 * np.pi * 2.0 * t)
+    u = np.clip(0.5 + 0.5 * np.sin(2 * np.pi * 1.0 * t), 0, 1)
+    s = m.initial_state(l[0], u[0])
+    sizes = []
+    for k in range(t.size - 1):
+        m.step(s, l[k + 1], (l[k + 1] - l[k]) / dt, u[k], dt)
+        sizes.append(s[K.S_HI] - s[K.S_LO])
+    return float(np.mean(sizes))
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="fewer grids and time steps")
+    args = ap.parse_args(argv)
+    print(f"# bench_muscles on {platform.processor() or platform.machine()}, {platform.python_version()}")
+    grids = [600, 1800] if args.quick else [300, 600, 1200, 1800, 3000]
+    dts = [1e-4] if args.quick else [1e-4, 5e-4, 1e-3]
+    accuracy_table(grids, dts, thesis=True)
+
+    print("\n## Cost per muscle-step (dt = 0.1 ms, sinusoidal length and excitation)\n")
+    print("| model | us per muscle-step | ns per active bin-step |")
+    print("|---|---|---|")
+    m, per = cost_of("huxley")
+    act = active_bins()
+    print(f"| huxley (default, {m.params.n_bins} bins, compliant tendon, PE, F_L) | {per * 1e6:.2f} | "
+          f"mean active range {act:.0f} bins |")
+    costs = {}
+    for nb in (600, 3600):
+        _m, costs[nb] = cost_of("huxley", n_bins=nb)
+        print(f"| huxley ({nb} bins) | {costs[nb] * 1e6:.2f} | mean active range {active_bins(n_bins=nb):.0f} bins |")
+    a600, a3600 = active_bins(n_bins=600), active_bins(n_bins=3600)
+    marginal = (costs[3600] - costs[600]) / (a3600 - a600)
+    print(f"| huxley, marginal cost of one active bin (600 -> 3600 bins) | - | {marginal * 1e9:.2f} |")
+    for kind in ("hill_expanded", "hill_simple"):
+        m, per = cost_of(kind)
+        print(f"| {kind} | {per * 1e6:.3f} | - |")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,317 @@
+"""The compiled half of the control callback: a registry of bound ``MjData`` and the dispatcher.
+
+MuJoCo calls the process-wide control callback with raw ``(mjModel*, mjData*)`` pointers. The
+registry ``REG`` is an ``int64[MAX_SLOTS, SLOT_WORDS]`` table; each row describes one bound
+``MjData``: its address and the addresses of every array the dispatcher reads or writes (MuJoCo's
+``ten_length``/``ten_velocity``/``ctrl``/``qpos``..., and the muscle set's parameter, state, output
+and bookkeeping arrays, which the owning :class:`~musclesim.sim.binding.Simulation` keeps alive).
+
+Once-per-step rule (the reason this works under every integrator): ``mjData.timer[mjTIMER_STEP]
+.number`` counts *completed* ``mj_step`` calls (``mj_step2`` too) and is unchanged by ``mj_forward``,
+by the RK4 stages and by rendering; ``mj_resetData`` sets it back to 0. The dispatcher keeps
+``n_done``, the step count its muscle state belongs to:
+
+* count == n_done + 1: a step has completed since the muscle state was last advanced; MuJoCo is now
+  evaluating the new time t (first call of the next ``mj_step``, or an ``mj_forward``). Advance the
+  muscles over dt with the MTC length and velocity at t, hold the new tensions.
+* count == n_done: same step (``mj_forward``, RK4 stages 2-4): write the held tensions again.
+* count < n_done: MuJoCo was reset; restore the muscle state captured at bind time.
+* count > n_done + 1: steps happened without the callback (an error; flagged).
+
+The muscle state for time t therefore exists once MuJoCo has evaluated time t; after a final
+``mj_step`` it is completed by the next ``mj_forward`` (``Simulation.sync()`` does that).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import math
+
+import mujoco
+import numpy as np
+from numba import carray, cfunc, njit, types
+from numba.extending import intrinsic
+
+from musclesim.muscles import kernels as K
+
+__all__ = ["REG", "MAX_SLOTS", "SLOT_WORDS", "dispatch", "build_cfunc", "model_timestep_offset",
+           "data_time_offset"]
+
+MAX_SLOTS = 256
+
+# ---- slot layout (int64 words) ---------------------------------------------------------------
+(W_DATA, W_NMUS, W_KIND, W_PFLAT, W_POFF, W_SFLAT, W_SOFF, W_SLEN, W_TID, W_AID, W_LOFF, W_L, W_V,
+ W_U, W_OUT, W_HELD, W_BOOK, W_TENLEN, W_TENVEL, W_NTEN, W_CTRL, W_NU, W_TIMER, W_UISACT, W_S0,
+ W_OUT0, W_HELD0, W_SCHED, W_SCHED_ROWS, W_SCHED_COLS, W_AUXAID, W_NAUX, W_REC, W_REC_ROWS, W_REC_W,
+ W_TIME, W_QPOS, W_NQ, W_QVEL, W_NV, W_SITEX, W_SITEID, W_NSITE, W_JP, W_NJP) = range(45)
+SLOT_WORDS = 48
+
+# ---- bookkeeping words (int64) ---------------------------------------------------------------
+(B_NDONE, B_ERR, B_ERRMUS, B_NADV, B_ERRSTEP, B_SCHED_START, B_REC_START, B_WANT_ROW0, B_REC_ON,
+ B_SCHED_ON, B_NCALLS, B_NRESETS) = range(12)
+BOOK_WORDS = 16
+ERR_NONFINITE, ERR_MISSED = 1, 3
+
+JP_WIDTH = 10  # joint passive row: act id, rest, t_max, shape, range, n joints, qpos adr x4
+
+REG = np.zeros((MAX_SLOTS, SLOT_WORDS), dtype=np.int64)
+
+
+# ---- raw pointers ----------------------------------------------------------------------------
+def _ptr_intrinsic(nbtype):
+    @intrinsic
+    def _ptr(typingctx, addr):
+        sig = types.CPointer(nbtype)(types.int64)
+
+        def codegen(context, builder, signature, args):
+            return builder.inttoptr(args[0], context.get_value_type(types.CPointer(nbtype)))
+        return sig, codegen
+    return _ptr
+
+
+_f64p = _ptr_intrinsic(types.float64)
+_i64p = _ptr_intrinsic(types.int64)
+_i32p = _ptr_intrinsic(types.int32)
+
+
+@intrinsic
+def _addr(typingctx, ptr):
+    sig = types.int64(types.voidptr)
+
+    def codegen(context, builder, signature, args):
+        return builder.ptrtoint(args[0], context.get_value_type(types.int64))
+    return sig, codegen
+
+
+@njit(cache=True)
+def _f(addr, n):
+    return carray(_f64p(addr), (n,))
+
+
+@njit(cache=True)
+def _i(addr, n):
+    return carray(_i64p(addr), (n,))
+
+
+@njit(cache=True)
+def _record(slot, row, l, v, out, nm):
+    rows = slot[W_REC_ROWS]
+    if row < 0 or row >= rows:
+        return
+    w = slot[W_REC_W]
+    rec = carray(_f64p(slot[W_REC]), (rows, w))
+    k = 0
+    rec[row, k] = carray(_f64p(slot[W_TIME]), (1,))[0]
+    k += 1
+    nq = slot[W_NQ]
+    qpos = _f(slot[W_QPOS], nq)
+    for j in range(nq):
+        rec[row, k] = qpos[j]
+        k += 1
+    nv = slot[W_NV]
+    qvel = _f(slot[W_QVEL], nv)
+    for j in range(nv):
+        rec[row, k] = qvel[j]
+        k += 1
+    ns = slot[W_NSITE]
+    if ns > 0:
+        sid = _i(slot[W_SITEID], ns)
+        for j in range(ns):
+            sx = _f(slot[W_SITEX] + 24 * sid[j], 3)
+            rec[row, k] = sx[0]
+            rec[row, k + 1] = sx[1]
+            rec[row, k + 2] = sx[2]
+            k += 3
+    for i in range(nm):
+        rec[row, k] = l[i]
+        k += 1
+    for i in range(nm):
+        rec[row, k] = v[i]
+        k += 1
+    for i in range(nm):
+        for c in range(K.N_OUT):
+            rec[row, k] = out[i, c]
+            k += 1
+
+
+@njit(cache=True)
+def _handle(slot, m_addr, ts_off):
+    dt = carray(_f64p(m_addr + ts_off), (1,))[0]
+    book = _i(slot[W_BOOK], BOOK_WORDS)
+    book[B_NCALLS] += 1
+    n = np.int64(carray(_i32p(slot[W_TIMER]), (1,))[0])
+    nm = slot[W_NMUS]
+    held = _f(slot[W_HELD], nm)
+    out = carray(_f64p(slot[W_OUT]), (nm, K.N_OUT))
+    l = _f(slot[W_L], nm)
+    v = _f(slot[W_V], nm)
+    tid = _i(slot[W_TID], nm)
+    aid = _i(slot[W_AID], nm)
+    loff = _f(slot[W_LOFF], nm)
+    ntn = slot[W_NTEN]
+    tl = _f(slot[W_TENLEN], ntn)
+    tv = _f(slot[W_TENVEL], ntn)
+    ctrl = _f(slot[W_CTRL], slot[W_NU])
+    kinds = _i(slot[W_KIND], nm)
+    poff = _i(slot[W_POFF], nm + 1)
+    soff = _i(slot[W_SOFF], nm + 1)
+    pflat = _f(slot[W_PFLAT], poff[nm])
+    slen = slot[W_SLEN]
+    sflat = _f(slot[W_SFLAT], slen)
+
+    if n < book[B_NDONE]:
+        # MuJoCo was reset (mj_resetData zeroes the step counter): back to the bound initial state
+        s0 = _f(slot[W_S0], slen)
+        out0 = _f(slot[W_OUT0], nm * K.N_OUT)
+        held0 = _f(slot[W_HELD0], nm)
+        for j in range(slen):
+            sflat[j] = s0[j]
+        for i in range(nm):
+            held[i] = held0[i]
+            for c in range(K.N_OUT):
+                out[i, c] = out0[i * K.N_OUT + c]
+        book[B_NDONE] = n
+        book[B_ERR] = 0
+        book[B_NRESETS] += 1
+    elif n > book[B_NDONE]:
+        if n == book[B_NDONE] + 1 and book[B_ERR] == 0:
+            for i in range(nm):
+                l[i] = loff[i] + tl[tid[i]]
+                v[i] = tv[tid[i]]
+            u = _f(slot[W_U], nm)
+            if book[B_SCHED_ON] != 0:
+                rows = slot[W_SCHED_ROWS]
+                sched = carray(_f64p(slot[W_SCHED]), (rows, slot[W_SCHED_COLS]))
+                r = n - 1 - book[B_SCHED_START]
+                if r < 0:
+                    r = 0
+                if r > rows - 1:
+                    r = rows - 1
+                for i in range(nm):
+                    u[i] = sched[r, i]
+            K.step_set(kinds, pflat, poff, sflat, soff, l, v, u, slot[W_UISACT] != 0, dt, out)
+            bad = -1
+            for i in range(nm):
+                for c in range(K.N_OUT):
+                    if not math.isfinite(out[i, c]):
+                        bad = i
+                        break
+                if bad >= 0:
+                    break
+            if bad >= 0:
+                book[B_ERR] = ERR_NONFINITE
+                book[B_ERRMUS] = bad
+                book[B_ERRSTEP] = n
+            else:
+                for i in range(nm):
+                    held[i] = out[i, K.OUT_FORCE]
+                if book[B_REC_ON] != 0:
+                    _record(slot, n - book[B_REC_START], l, v, out, nm)
+            book[B_NADV] += 1
+        elif book[B_ERR] == 0:
+            book[B_ERR] = ERR_MISSED
+            book[B_ERRSTEP] = n
+        book[B_NDONE] = n
+    elif book[B_WANT_ROW0] != 0:
+        # first sample of a recording: outputs of the current state at the current lengths
+        for i in range(nm):
+            l[i] = loff[i] + tl[tid[i]]
+            v[i] = tv[tid[i]]
+        K.evaluate_set(kinds, pflat, poff, sflat, soff, l, out)
+        book[B_WANT_ROW0] = 0
+        if book[B_REC_ON] != 0:
+            _record(slot, n - book[B_REC_START], l, v, out, nm)
+
+    for i in range(nm):
+        ctrl[aid[i]] = held[i]
+    # scheduled controls of other actuators (e.g. a servo reference), row = current step
+    naux = slot[W_NAUX]
+    if naux > 0 and book[B_SCHED_ON] != 0:
+        rows = slot[W_SCHED_ROWS]
+        sched = carray(_f64p(slot[W_SCHED]), (rows, slot[W_SCHED_COLS]))
+        auxaid = _i(slot[W_AUXAID], naux)
+        r = n - book[B_SCHED_START]
+        if r < 0:
+            r = 0
+        if r > rows - 1:
+            r = rows - 1
+        for j in range(naux):
+            ctrl[auxaid[j]] = sched[r, nm + j]
+    # passive joint torques (thesis eq. 2.45), a function of the current pose: every call
+    njp = slot[W_NJP]
+    if njp > 0:
+        jp = carray(_f64p(slot[W_JP]), (njp, JP_WIDTH))
+        qpos = _f(slot[W_QPOS], slot[W_NQ])
+        for j in range(njp):
+            ang = 0.0
+            for k in range(int(jp[j, 5])):
+                ang += qpos[int(jp[j, 6 + k])]
+            dev = ang - jp[j, 1]
+            mag = jp[j, 2] / (math.exp(jp[j, 3]) - 1.0) * (math.exp(jp[j, 3] / jp[j, 4] * abs(dev)) - 1.0)
+            ctrl[int(jp[j, 0])] = -mag if dev > 0 else mag
+
+
+@njit(cache=True)
+def dispatch(m_addr, d_addr, reg_addr, nrows, ts_off):
+    """Handle one callback call; returns the slot used, or -1 if ``d_addr`` is not bound."""
+    reg = carray(_i64p(reg_addr), (nrows, SLOT_WORDS))
+    for r in range(nrows):
+        if reg[r, W_DATA] == d_addr:
+            _handle(reg[r], m_addr, ts_off)
+            return r
+    return -1
+
+
+def build_cfunc(reg_addr: int, nrows: int, ts_off: int):
+    """Compile the native ``void(const mjModel*, mjData*)`` callback for this process's registry."""
+
+    @cfunc(types.void(types.voidptr, types.voidptr))
+    def _control(m, d):
+        dispatch(_addr(m), _addr(d), reg_addr, nrows, ts_off)
+
+    return _control
+
+
+# ---- struct offsets, found by probing (the Python bindings expose no address for scalars) -------
+def _find_double(base: int, span: int, field_setter, values=(1234.5678125, -8765.4321875)) -> int:
+    hits = None
+    for val in values:
+        field_setter(val)
+        buf = np.frombuffer(ctypes.string_at(base, span), dtype=np.float64)
+        found = set(np.flatnonzero(buf == val).tolist())
+        hits = found if hits is None else hits & found
+    if not hits or len(hits) != 1:
+        raise RuntimeError("could not locate a MuJoCo struct field; musclesim.sim does not support this "
+                           f"mujoco version ({mujoco.__version__})")
+    return hits.pop() * 8
+
+
+_OFFSETS: dict[str, int] = {}
+
+
+def model_timestep_offset() -> int:
+    """Byte offset of ``mjModel.opt.timestep`` from the ``mjModel*`` address."""
+    if "ts" not in _OFFSETS:
+        m = mujoco.MjModel.from_xml_string("<mujoco/>")
+        old = m.opt.timestep
+
+        def setter(v):
+            m.opt.timestep = v
+        off = _find_double(m._address, 4096, setter)
+        m.opt.timestep = old
+        _OFFSETS["ts"] = off
+    return _OFFSETS["ts"]
+
+
+def data_time_offset() -> int:
+    """Byte offset of ``mjData.time`` from the ``mjData*`` address."""
+    if "time" not in _OFFSETS:
+        m = mujoco.MjModel.from_xml_string("<mujoco/>")
+        d = mujoco.MjData(m)
+
+        def setter(v):
+            d.time = v
+        # mjData.time follows the (large) inline timer/solver statistics arrays
+        start = d.timer.number.ctypes.data
+        _OFFSETS["time"] = start - d._address + _find_double(start, 16384, setter)
+    return _OFFSETS["time"]

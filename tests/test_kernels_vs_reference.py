@@ -19,9 +19,9 @@ def random_protocol(seed, T=0.25, dt=1e-4):
 
 
 CASES = [
-    ("huxley", dict(n_bins=120)),
-    ("huxley", dict(n_bins=120, tendon="rigid")),
-    ("huxley", dict(n_bins=240, se_curve="exponential", l_pe_slack=0.25)),
+    ("huxley", dict(n_bins=60)),
+    ("huxley", dict(n_bins=60, tendon="rigid")),
+    ("huxley", dict(n_bins=120, se_curve="exponential", l_pe_slack=0.25)),
     ("hill_expanded", {}),
     ("hill_expanded", dict(force_velocity=False)),
     ("hill_simple", {}),

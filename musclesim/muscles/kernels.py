@@ -12,7 +12,9 @@ Huxley adds::
     s[3] x0: position of bin 0's centre (m)       s[4] lo, s[5] hi: active bin index range
     s[6] X = sum x n dx   s[7] N0 = sum n dx   s[8] I_f = sum x f dx   s[9] I_H = -sum x (f+g) n dx
     s[10] dt of the cached power tables
-    s[11:11+N] n (bound fraction at each bin centre); s[11+N:11+3N] power tables (cache)
+    s[11 + 4j : 15 + 4j] for breakpoint j (x = 0, x = h): index of the cell that the breakpoint
+          splits (-1: none), width of its left part (m), mean n of its left and right parts
+    s[19:19+N] n (mean bound fraction in each bin); s[19+N:19+3N] power tables (cache)
 
 The Huxley grid moves rigidly with the cross-bridge velocity; bins leaving one edge of the window
 re-enter at the other with n = 0 (the upstream value at both edges). Along each bin's
@@ -47,7 +49,10 @@ N_P_HILL = 27
 S_ACT, S_LCE, S_VCE = 0, 1, 2
 S_X0, S_LO, S_HI, S_X, S_N0, S_IF, S_IH = 3, 4, 5, 6, 7, 8, 9
 S_DT = 10
-S_N = 11
+# per breakpoint j (0: x = 0, 1: x = h): the cell holding a split, the split's material offset
+# from the cell's left edge (m), and the mean n left and right of the split
+S_SPLIT = 11
+S_N = 19
 
 KIND_HUXLEY = 0
 KIND_HILL = 1
@@ -208,7 +213,7 @@ def _hill_residual(p, a, l, l_mtc, l_old, dt, quasi_static):
 @njit(cache=True)
 def _hill_solve(p, a, l_mtc, l_old, l_guess, dt, quasi_static):
     """CE length solving F_SE(l_mtc - l) = F_CE(l, (l - l_old)/dt) + F_PE(l) (backward Euler)."""
-    tol = 1e-13 * p[P_FMAX]
+    tol = 1e-12 * p[P_FMAX]
     # plain Newton from the guess first; bracketing below if it does not converge monotonically
     x = l_guess
     r, dr = _hill_residual(p, a, x, l_mtc, l_old, dt, quasi_static)
@@ -217,11 +222,13 @@ def _hill_solve(p, a, l_mtc, l_old, l_guess, dt, quasi_static):
             return x
         if dr >= 0.0:
             break
-        if abs(r / dr) <= 4e-16 * abs(x):  # converged to rounding of the length itself
+        if abs(r / dr) <= 1e-15 * abs(x):  # converged to rounding of the length itself
             return x
         xn = x - r / dr
         rn, drn = _hill_residual(p, a, xn, l_mtc, l_old, dt, quasi_static)
         if not abs(rn) < abs(r):
+            if abs(r) <= 1e-9 * p[P_FMAX]:  # stalled at rounding level: accept
+                return x
             break
         x, r, dr = xn, rn, drn
     r0, dr0 = _hill_residual(p, a, l_old, l_mtc, l_old, dt, quasi_static)
@@ -257,7 +264,7 @@ def _hill_solve(p, a, l_mtc, l_old, l_guess, dt, quasi_static):
     x = 0.5 * (lo + hi)
     for _ in range(_NEWTON_MAX):
         r, dr = _hill_residual(p, a, x, l_mtc, l_old, dt, quasi_static)
-        if abs(r) <= tol or (dr != 0.0 and abs(r / dr) <= 4e-16 * abs(x)):
+        if abs(r) <= tol or (dr != 0.0 and abs(r / dr) <= 1e-15 * abs(x)):
             return x
         if r > 0.0:
             lo = x
@@ -411,6 +418,12 @@ def _huxley_roll(p, s):
         n[:nb - m] = n[m:].copy()
         n[nb - m:] = 0.0
     s[S_X0] -= k * dx
+    old = s[S_SPLIT:S_SPLIT + 8].copy()  # the splits at the start of the step
+    for j in range(2):
+        kb = int(old[4 * j])
+        if kb >= 0:
+            kb += k
+            s[S_SPLIT + 4 * j] = kb if 0 <= kb < nb else -1
     lo = int(s[S_LO]) + k
     hi = int(s[S_HI]) + k
     s[S_LO] = min(max(lo, 0), nb)
@@ -419,7 +432,7 @@ def _huxley_roll(p, s):
 
 @njit(cache=True)
 def _huxley_sums(p, s):
-    """Recompute X, N0, I_f, I_H, and the active range from scratch (initialisation, tests)."""
+    """X, N0, I_H and the active range of a state without split cells (initialisation)."""
     nb = int(p[P_NB])
     dx = p[P_DX]
     x0 = s[S_X0]
@@ -437,7 +450,7 @@ def _huxley_sums(p, s):
             al, be, _ss = _region_rate(p, x)
             X += x * n
             N0 += n
-            i_h -= x * (al + be * x) * n
+            i_h -= (al * x + be * (x * x + dx * dx / 12.0)) * n  # exact over the cell
             if i < lo:
                 lo = i
             hi = i + 1
@@ -490,7 +503,7 @@ def _huxley_correct(p, a, l_pred, l_mtc, X, N0):
 
     Shifting every bin by delta/lambda changes X by N0*delta/lambda exactly (n unchanged)."""
     lam = p[P_LAM]
-    tol = 1e-13 * p[P_FMAX]
+    tol = 1e-12 * p[P_FMAX]
     inv_lam = 1.0 / lam
     r, dr = _huxley_residual(p, a, l_pred, l_mtc, X, N0, inv_lam)
     if abs(r) <= tol:
@@ -504,9 +517,11 @@ def _huxley_correct(p, a, l_pred, l_mtc, X, N0):
         rr, drr = _huxley_residual(p, a, l_pred + d, l_mtc, X + N0 * d * inv_lam, N0, inv_lam)
         if abs(rr) <= tol:
             return d
-        if abs(rr / drr) <= 4e-16 * abs(l_pred):  # converged to rounding of the length itself
+        if abs(rr / drr) <= 1e-15 * abs(l_pred):  # converged to rounding of the length itself
             return d
         if not (abs(rr) < r_prev) or drr >= 0.0:
+            if abs(rr) <= 1e-9 * p[P_FMAX]:  # stalled at rounding level: accept
+                return d
             break
         r_prev = abs(rr)
         d -= rr / drr
@@ -533,7 +548,7 @@ def _huxley_correct(p, a, l_pred, l_mtc, X, N0):
     d = min(max(-r / dr, lo), hi)
     for _ in range(_NEWTON_MAX):
         rr, drr = _huxley_residual(p, a, l_pred + d, l_mtc, X + N0 * d * inv_lam, N0, inv_lam)
-        if abs(rr) <= tol or (drr != 0.0 and abs(rr / drr) <= 4e-16 * abs(l_pred)):
+        if abs(rr) <= tol or (drr != 0.0 and abs(rr / drr) <= 1e-15 * abs(l_pred)):
             return d
         if rr > 0.0:
             lo = d
@@ -561,7 +576,13 @@ def huxley_init(p, s, l_mtc, a):
         x = s[S_X0] + i * dx
         s[S_N + i] = c if 0.0 <= x <= h else 0.0
     _huxley_sums(p, s)
+    s[S_IF] = p[P_F1] * h * h / 3.0
     s[S_DT] = 0.0
+    for j in range(2):  # the aligned grid has cell edges at x = 0 and x = h: no split cells
+        s[S_SPLIT + 4 * j] = -1.0
+        s[S_SPLIT + 4 * j + 1] = 0.0
+        s[S_SPLIT + 4 * j + 2] = 0.0
+        s[S_SPLIT + 4 * j + 3] = 0.0
     if p[P_RIGID] != 0.0:
         s[S_LCE] = l_mtc - p[P_LT]
         return
@@ -640,10 +661,132 @@ def _count_below(x0, dx, delta, lo, hi, thr, use_max, strict):
 
 
 @njit(cache=True)
+def _special_range(x0, dx, delta, b, nb):
+    """Cells [s, e) whose material touches breakpoint b during the step: the union of the
+    cell's span at the start and at the end of the step contains b strictly inside."""
+    dmax = delta if delta > 0.0 else 0.0
+    dmin = delta if delta < 0.0 else 0.0
+    i = int(math.floor((b - x0 - dmax) / dx - 0.5))
+    if i < 0:
+        i = 0
+    while i > 0 and x0 + ((i - 1) + 0.5) * dx + dmax > b:
+        i -= 1
+    while i < nb and not (x0 + (i + 0.5) * dx + dmax > b):
+        i += 1
+    e = int(math.floor((b - x0 - dmin) / dx + 0.5))
+    if e < i:
+        e = i
+    while e > i and x0 + ((e - 1) - 0.5) * dx + dmin >= b:
+        e -= 1
+    while e < nb and not (x0 + (e - 0.5) * dx + dmin >= b):
+        e += 1
+    return i, e
+
+
+@njit(cache=True)
+def _piece_sums(p, v, a, b):
+    """(mass, int x n, -int x (f+g) n) of a piece [a, b) of constant n = v in one region."""
+    al, be, _ss = _region_rate(p, 0.5 * (a + b))
+    m = v * (b - a)
+    x1 = v * (b * b - a * a) * 0.5
+    ih = -v * (al * (b * b - a * a) * 0.5 + be * (b * b * b - a * a * a) / 3.0)
+    return m, x1, ih
+
+
+@njit(cache=True)
+def _special_cell(p, s, n, k, x0, dx, delta, dt, old):
+    """Advance one cell that a breakpoint splits or that crosses one during the step.
+
+    The cell's material is cut into pieces whose points share their region history (cuts at
+    x = b and x = b - delta for b in {0, h}); each piece is advanced exactly along the
+    characteristic of its midpoint; the cell is then re-assembled: if a breakpoint lies inside
+    it at the end of the step it keeps the mean n left and right of the breakpoint, else one
+    mean. Returns the cell's (N0, X, I_H) contributions (not yet times anything)."""
+    h = p[P_H]
+    L = x0 + (k - 0.5) * dx
+    R = L + dx
+    # which breakpoint (if any) splits the cell at the start (held split) and at the end
+    j0 = -1
+    for j in range(2):
+        if int(old[4 * j]) == k:
+            j0 = j
+    je = -1
+    tiny = 1e-9 * dx  # a split closer than this to a cell edge is no split (rounding of edges)
+    for j in range(2):
+        bj = 0.0 if j == 0 else h
+        if L + delta + tiny < bj < R + delta - tiny:
+            je = j
+    b_end = 0.0 if je == 0 else h
+    # sorted cut candidates
+    if delta >= 0.0:
+        c0, c1, c2, c3 = -delta, 0.0, h - delta, h
+    else:
+        c0, c1, c2, c3 = 0.0, -delta, h, h - delta
+    m_left = 0.0
+    m_right = 0.0
+    m_all = 0.0
+    for piece in range(2 if j0 >= 0 else 1):
+        if j0 >= 0:
+            w_l = old[4 * j0 + 1]
+            if piece == 0:
+                pa, pb, v = L, L + w_l, old[4 * j0 + 2]
+            else:
+                pa, pb, v = L + w_l, R, old[4 * j0 + 3]
+        else:
+            pa, pb, v = L, R, n[k]
+        if pb <= pa:
+            continue
+        a = pa
+        for ci in range(5):
+            if ci == 0:
+                cut = c0
+            elif ci == 1:
+                cut = c1
+            elif ci == 2:
+                cut = c2
+            elif ci == 3:
+                cut = c3
+            else:
+                cut = pb
+            if cut <= a:
+                continue
+            if cut > pb:
+                cut = pb
+            vm = _advance_bin(p, v, 0.5 * (a + cut), delta, dt)
+            mass = vm * (cut - a)
+            m_all += mass
+            if je >= 0:
+                if 0.5 * (a + cut) + delta < b_end:
+                    m_left += mass
+                else:
+                    m_right += mass
+            a = cut
+            if a >= pb:
+                break
+    Le = L + delta
+    Re = R + delta
+    if je >= 0:
+        w_l = b_end - Le
+        nl = m_left / w_l
+        nr = m_right / (Re - b_end)
+        s[S_SPLIT + 4 * je] = k
+        s[S_SPLIT + 4 * je + 1] = w_l
+        s[S_SPLIT + 4 * je + 2] = nl
+        s[S_SPLIT + 4 * je + 3] = nr
+        n[k] = m_all / dx
+        m1, x1, ih1 = _piece_sums(p, nl, Le, b_end)
+        m2, x2, ih2 = _piece_sums(p, nr, b_end, Re)
+        return m1 + m2, x1 + x2, ih1 + ih2
+    v = m_all / dx
+    n[k] = v
+    return _piece_sums(p, v, Le, Re)
+
+
+@njit(cache=True)
 def _huxley_transport(p, s, delta, dt):
     """Move the grid by delta and integrate the binding/unbinding exactly over dt.
 
-    Returns (X, N0) at the end of the step and stores I_f, I_H and the active range."""
+    Returns (X, N0) at the end of the step and stores I_H and the active range."""
     nb = int(p[P_NB])
     dx = p[P_DX]
     h = p[P_H]
@@ -653,74 +796,68 @@ def _huxley_transport(p, s, delta, dt):
     pw1 = s[S_N + nb:S_N + 2 * nb]
     pw2 = s[S_N + 2 * nb:S_N + 3 * nb]
     x0 = s[S_X0]
-    # active range: bins with n != 0, plus every bin that is in [0, h] during the step
-    j1 = int(math.floor(((-delta if delta > 0.0 else 0.0) - x0) / dx)) - 1
-    j2 = int(math.ceil(((h - delta if delta < 0.0 else h) - x0) / dx)) + 1
+    # cells touching a breakpoint during the step (and cells holding a split from before)
+    s0, e0 = _special_range(x0, dx, delta, 0.0, nb)
+    sh, eh = _special_range(x0, dx, delta, h, nb)
+    old = s[S_SPLIT:S_SPLIT + 8].copy()  # the splits at the start of the step
+    for j in range(2):
+        kb = int(old[4 * j])
+        if kb >= 0:
+            if j == 0:
+                if kb < s0:
+                    s0 = kb
+                if kb >= e0:
+                    e0 = kb + 1
+            else:
+                if kb < sh:
+                    sh = kb
+                if kb >= eh:
+                    eh = kb + 1
+        s[S_SPLIT + 4 * j] = -1.0  # re-established by _special_cell where a split remains
+    # active range: bins with n != 0 plus everything from the 0-breakpoint cells to the h ones
     lo = int(s[S_LO])
-    if j1 < lo:
-        lo = j1
-    if lo < 0:
-        lo = 0
+    if s0 < lo:
+        lo = s0
     hi = int(s[S_HI])
-    if j2 > hi:
-        hi = j2
-    if hi > nb:
-        hi = nb
+    if eh > hi:
+        hi = eh
     c = p[P_C]
-    f1 = p[P_F1]
-    be1 = (f1 + p[P_G1]) / h
+    be1 = (p[P_F1] + p[P_G1]) / h
     be2 = (p[P_G1] + p[P_G3]) / h
     g2 = p[P_G2]
     g3 = p[P_G3]
     cut = 1e-16 * c
-    # [lo,ia) in x<0 throughout, [ia,ib) crossing 0, [ib,id) in [0,h], [id,ie) crossing h, [ie,hi) in x>h
-    ia = _count_below(x0, dx, delta, lo, hi, 0.0, True, False)
-    ib = _count_below(x0, dx, delta, ia, hi, 0.0, False, False)
-    idd = _count_below(x0, dx, delta, ib, hi, h, True, True)
-    ie = _count_below(x0, dx, delta, idd, hi, h, False, True)
-    # x < 0: f = 0, g = g2 (constant factor: pw1 table not needed, use a constant via fac0 and pw=1)
-    e0 = math.exp(-dt * g2)
+    xs = x0 + delta
+    # region x < 0 for the whole step: cells [lo, s0)
+    e0f = math.exp(-dt * g2)
     N_0 = 0.0
     X_0 = 0.0
-    xs = x0 + delta
     x = xs + lo * dx
-    for i in range(lo, ia):
-        v = n[i] * e0
+    for i in range(lo, s0):
+        v = n[i] * e0f
         v = v if v >= cut else 0.0
         n[i] = v
         N_0 += v
         X_0 += x * v
         x += dx
-    xm = x0 + ib * dx + 0.5 * delta
-    N_1, X_1, XX_1 = _sum_region(n, pw1, ib, idd, x0, dx, delta, c, math.exp(-dt * be1 * xm), -1.0)
-    xm = x0 + ie * dx + 0.5 * delta
-    N_2, X_2, XX_2 = _sum_region(n, pw2, ie, hi, x0, dx, delta, 0.0, math.exp(-dt * (be2 * xm - g3)), cut)
-    X = X_0 + X_1 + X_2
-    N0 = N_0 + N_1 + N_2
-    # I_H = -sum x (alpha + beta x) n per region
-    IH = -(g2 * X_0) - be1 * XX_1 - (be2 * XX_2 - g3 * X_2)
+    # region [0, h]: cells [e0, sh); region x > h: cells [eh, hi)
+    xm = x0 + e0 * dx + 0.5 * delta
+    N_1, X_1, XX_1 = _sum_region(n, pw1, e0, sh, x0, dx, delta, c, math.exp(-dt * be1 * xm), -1.0)
+    xm = x0 + eh * dx + 0.5 * delta
+    N_2, X_2, XX_2 = _sum_region(n, pw2, eh, hi, x0, dx, delta, 0.0, math.exp(-dt * (be2 * xm - g3)), cut)
+    d12 = dx * dx / 12.0  # int x^2 over a cell = (x_c^2 + dx^2/12) dx
+    X = (X_0 + X_1 + X_2) * dx
+    N0 = (N_0 + N_1 + N_2) * dx
+    IH = -(g2 * X_0 + be1 * (XX_1 + d12 * N_1) + be2 * (XX_2 + d12 * N_2) - g3 * X_2) * dx
+    # the cells at the breakpoints
     for rng in range(2):
-        i_start = ia if rng == 0 else idd
-        i_stop = ib if rng == 0 else ie
+        i_start = s0 if rng == 0 else sh
+        i_stop = e0 if rng == 0 else eh
         for i in range(i_start, i_stop):
-            xa = x0 + i * dx
-            xb = xa + delta
-            v = _advance_bin(p, n[i], xa, delta, dt)
-            n[i] = v
-            al, be, _ss = _region_rate(p, xb)
-            X += xb * v
-            N0 += v
-            IH -= xb * (al + be * xb) * v
-    # I_f = sum f1 x^2 / h dx over the bins in [0, h] at the end of the step (closed-form sum)
-    k0 = _count_below(xs, dx, 0.0, 0, nb, 0.0, True, False)
-    k1 = _count_below(xs, dx, 0.0, k0, nb, h, True, True)
-    m = k1 - k0
-    i_f = 0.0
-    if m > 0:
-        xa0 = xs + k0 * dx
-        sj = m * (m - 1) / 2.0
-        sjj = (m - 1) * m * (2 * m - 1) / 6.0
-        i_f = f1 / h * (m * xa0 * xa0 + 2.0 * xa0 * dx * sj + dx * dx * sjj)
+            m, x1, ih = _special_cell(p, s, n, i, x0, dx, delta, dt, old)
+            X += x1
+            N0 += m
+            IH += ih
     # new active range
     new_lo = lo
     while new_lo < hi and n[new_lo] == 0.0:
@@ -731,9 +868,8 @@ def _huxley_transport(p, s, delta, dt):
     s[S_X0] = xs
     s[S_LO] = new_lo if new_lo < new_hi else 0
     s[S_HI] = new_hi
-    s[S_IF] = i_f * dx
-    s[S_IH] = IH * dx
-    return X * dx, N0 * dx
+    s[S_IH] = IH
+    return X, N0
 
 
 @njit(cache=True)

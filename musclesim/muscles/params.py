@@ -133,7 +133,7 @@ class HuxleyParams(MuscleParams):
     g3: float = _f(305.0962, "1/s", "[V], [T] table A.1", lo=0.0, lo_open=False)
     h: float = _f(2.8418e-8, "m", "[V], [T] table A.1 (maximum bond length)", lo=0.0)
     s: float = _f(2.6e-6, "m", "[V], [T] table A.1 (sarcomere length; lambda = 2 l_ce_opt / s)", lo=0.0)
-    n_bins: int = _f(1800, "-", "this project: accuracy-driven default (docs/models.md, bench/bench_muscles.py); "
+    n_bins: int = _f(600, "-", "this project: accuracy-driven default (docs/models.md, bench/bench_muscles.py); "
                      "must be a multiple of 6 and >= 60", lo=59)
 
     kind = "huxley"

@@ -104,104 +104,163 @@ def _root(fun, x0, scale):
 
 # ---- Huxley -----------------------------------------------------------------------------------
 class _Hux:
+    """Finite-volume cells moving with the material; a cell that a breakpoint (x = 0 or h) splits
+    keeps the mean n on each side of it. Every cell is treated the same general way here."""
+
     def __init__(self, prm: HuxleyParams, l_mtc: float, a: float):
         self.prm = prm
         self.N = int(prm.n_bins)
         self.dx = 6 * prm.h / self.N
         self.c = prm.f1 / (prm.f1 + prm.g1)
         self.lam = prm.lam
-        self.x = -2 * prm.h + (np.arange(self.N) + 0.5) * self.dx
-        self.n = np.where((self.x >= 0) & (self.x <= prm.h), self.c, 0.0)
-        self.C2 = prm.f_max / (np.sum(self.x * self.n) * self.dx)
+        self.x0 = -2 * prm.h + 0.5 * self.dx  # centre of cell 0
+        xc = self.x0 + np.arange(self.N) * self.dx
+        self.n = np.where((xc >= 0) & (xc <= prm.h), self.c, 0.0)
+        self.splits: dict[int, tuple[int, float, float, float]] = {}  # breakpoint j -> (cell, w_left, n_l, n_r)
+        X, N0, IH = self.sums()
+        self.C2 = prm.f_max / X
+        self.i_h = IH
         self.a = a
         if prm.tendon == "rigid":
             self.l = l_mtc - prm.resolved_l_t
         else:
-            X = np.sum(self.x * self.n) * self.dx
             fun = lambda l: _se(prm, l_mtc - l) - a * _fl(prm, l)[0] * self.C2 * X - _pe(prm, l)
             l_hi = l_mtc - prm.resolved_l_se_slack
             self.l = l_hi if fun(l_hi) == 0.0 else _root(fun, l_hi, 1e-9)
         self.v = 0.0
-        self.i_fh = None
 
-    def rates(self, x):
+    # rates: f + g = alpha + beta x, target n_ss, in the region of x
+    def region(self, x):
         p = self.prm
-        h = p.h
-        f = np.where((x >= 0) & (x <= h), p.f1 * x / h, 0.0)
-        g = np.where(x < 0, p.g2, np.where(x <= h, p.g1 * x / h, p.g1 * x / h + p.g3 * (x / h - 1)))
-        return f, g
+        if x < 0:
+            return p.g2, 0.0, 0.0
+        if x <= p.h:
+            return 0.0, (p.f1 + p.g1) / p.h, self.c
+        return -p.g3, (p.g1 + p.g3) / p.h, 0.0
+
+    def along(self, n, x, delta, dt):
+        """Exact n after dt along x(t) = x + delta t/dt: crossing times by direct division."""
+        h = self.prm.h
+        times = [0.0]
+        if delta != 0.0:
+            for b in (0.0, h):
+                tb = (b - x) / delta
+                if 0.0 < tb < 1.0:
+                    times.append(tb)
+        times = sorted(times) + [1.0]
+        for t0, t1 in zip(times[:-1], times[1:]):
+            xm = x + delta * 0.5 * (t0 + t1)
+            al, be, ss = self.region(xm)
+            n = ss + (n - ss) * math.exp(-(t1 - t0) * dt * (al + be * xm))
+        return n
+
+    def piece_sums(self, v, a, b):
+        al, be, _ = self.region(0.5 * (a + b))
+        return v * (b - a), v * (b * b - a * a) / 2, -v * (al * (b * b - a * a) / 2 + be * (b ** 3 - a ** 3) / 3)
+
+    def cell_pieces(self, k):
+        L = self.x0 + (k - 0.5) * self.dx
+        R = L + self.dx
+        for j, (kb, wl, nl, nr) in self.splits.items():
+            if kb == k:
+                return [(L, L + wl, nl), (L + wl, R, nr)]
+        return [(L, R, self.n[k])]
 
     def sums(self):
-        f, g = self.rates(self.x)
-        X = np.sum(self.x * self.n) * self.dx
-        N0 = np.sum(self.n) * self.dx
-        I_f = np.sum(self.x * f) * self.dx
-        I_H = -np.sum(self.x * (f + g) * self.n) * self.dx
-        return X, N0, I_f, I_H
+        X = N0 = IH = 0.0
+        for k in range(self.N):
+            for a, b, v in self.cell_pieces(k):
+                m, x1, ih = self.piece_sums(v, a, b)
+                N0 += m
+                X += x1
+                IH += ih
+        return X, N0, IH
 
     def advance(self, delta, dt):
-        """Exact reaction along x(t) = x + delta t / dt, piece by piece between 0 and h."""
-        h = self.prm.h
-        xa = self.x
-        xb = xa + delta
-        n = self.n.copy()
-        bps = np.array([0.0, h])
-        # times (fractions of dt) where each bin crosses 0 and h during the step
-        if delta != 0.0:
-            fr = (bps[None, :] - xa[:, None]) / delta
-            fr = np.where((fr > 0) & (fr < 1), fr, np.nan)
-        else:
-            fr = np.full((self.N, 2), np.nan)
-        cuts = np.sort(np.concatenate([np.zeros((self.N, 1)), fr, np.ones((self.N, 1))], axis=1), axis=1)
-        for j in range(cuts.shape[1] - 1):
-            t0 = cuts[:, j]
-            t1 = cuts[:, j + 1]
-            ok = np.isfinite(t0) & np.isfinite(t1) & (t1 > t0)
-            xm = xa + delta * 0.5 * (np.nan_to_num(t0) + np.nan_to_num(t1))
-            f, g = self.rates(xm)
-            r = f + g
-            ss = np.divide(f, r, out=np.zeros_like(r), where=r > 0)
-            tau = (np.nan_to_num(t1) - np.nan_to_num(t0)) * dt
-            new = ss + (n - ss) * np.exp(-r * tau)
-            n = np.where(ok, new, n)
-        # bins of exactly zero value in decay regions stay zero; tiny values are cut like the kernel
-        decay = (xb < 0) | (xb > h)
-        n = np.where(decay & (n < 1e-16 * self.c), 0.0, n)
-        self.n = n
-        self.x = xb
+        h, dx = self.prm.h, self.dx
+        bps = (0.0, h)
+        old = dict(self.splits)
+        self.splits = {}
+        held = {kb: j for j, (kb, *_r) in old.items()}
+        new_n = self.n.copy()
+        for k in range(self.N):
+            L = self.x0 + (k - 0.5) * dx
+            R = L + dx
+            lo_u = L + min(delta, 0.0)
+            hi_u = R + max(delta, 0.0)
+            touching = any(lo_u < b < hi_u for b in bps)
+            if not touching and k not in held:
+                xc = self.x0 + k * dx
+                al, be, ss = self.region(xc + 0.5 * delta)
+                v = ss + (self.n[k] - ss) * math.exp(-dt * (al + be * (xc + 0.5 * delta)))
+                if ss == 0.0 and v < 1e-16 * self.c:
+                    v = 0.0
+                new_n[k] = v
+                continue
+            if k in held:
+                j = held[k]
+                _kb, wl, nl, nr = old[j]
+                pieces = [(L, L + wl, nl), (L + wl, R, nr)]
+            else:
+                pieces = [(L, R, self.n[k])]
+            cuts = sorted(set([b for b in bps] + [b - delta for b in bps]))
+            tiny = 1e-9 * dx  # a split this close to a cell edge is no split (rounding of edges)
+            je = [j for j, b in enumerate(bps) if L + delta + tiny < b < R + delta - tiny]
+            b_end = bps[je[0]] if je else None
+            m_left = m_right = m_all = 0.0
+            for pa, pb, v in pieces:
+                if pb <= pa:
+                    continue
+                edges = [pa] + [cc for cc in cuts if pa < cc < pb] + [pb]
+                for a, b in zip(edges[:-1], edges[1:]):
+                    mass = self.along(v, 0.5 * (a + b), delta, dt) * (b - a)
+                    m_all += mass
+                    if b_end is not None:
+                        if 0.5 * (a + b) + delta < b_end:
+                            m_left += mass
+                        else:
+                            m_right += mass
+            new_n[k] = m_all / dx
+            if b_end is not None:
+                wl = b_end - (L + delta)
+                self.splits[je[0]] = (k, wl, m_left / wl, m_right / ((R + delta) - b_end))
+        self.n = new_n
+        self.x0 += delta
+
+    def shift(self, xi):
+        self.x0 += xi
 
     def roll(self):
         ref = -2 * self.prm.h + 0.5 * self.dx
-        k = int(math.floor((self.x[0] - ref) / self.dx + 0.5))
+        k = int(math.floor((self.x0 - ref) / self.dx + 0.5))
         if k > 0:
             self.n = np.concatenate([np.zeros(k), self.n[:-k]])
         elif k < 0:
             self.n = np.concatenate([self.n[-k:], np.zeros(-k)])
-        self.x = self.x - k * self.dx
+        self.x0 -= k * self.dx
+        self.splits = {j: (kb + k, wl, nl, nr) for j, (kb, wl, nl, nr) in self.splits.items()}
 
     def step(self, l_next, v_mtc, u, is_act, dt):
         p = self.prm
         a0 = self.a
         a1 = u if is_act else _act(p, a0, u, dt)
         l0 = self.l
-        X, N0, _, _ = self.sums()
-        # like the kernel, the predictor's I_f and I_H are those evaluated after the previous
-        # step's transport, before its O(dt^2) correction shift
-        I_f, I_H = self.i_fh if self.i_fh is not None else self.sums()[2:]
+        X, N0, _ = self.sums()
         if p.tendon == "rigid":
             v = v_mtc
         else:
             fl, dfl = _fl(p, l0)
             kse = _kse(p, l_next - v_mtc * dt - l0)
             kpe = _kpe(p, l0)
-            num = kse * v_mtc - (a1 - a0) / dt * fl * self.C2 * X - a0 * fl * self.C2 * (I_f + I_H)
+            I_f = p.f1 * p.h ** 2 / 3  # int x f dx over [0, h]
+            # like the kernel, I_H is the one after the previous step's transport, before its
+            # O(dt^2) correction shift
+            num = kse * v_mtc - (a1 - a0) / dt * fl * self.C2 * X - a0 * fl * self.C2 * (I_f + self.i_h)
             den = kse + kpe + a0 * fl * self.C2 * N0 / self.lam + a0 * dfl * self.C2 * X
             v = num / den if den > 1e-12 * p.f_max / p.l_ce_opt else v_mtc
         delta = v * dt / self.lam
         self.advance(delta, dt)
-        self.i_fh = self.sums()[2:]
-        X = np.sum(self.x * self.n) * self.dx
-        N0 = np.sum(self.n) * self.dx
+        X, N0, self.i_h = self.sums()
         l_pred = l0 + v * dt
         if p.tendon == "rigid":
             l_new = l_next - p.resolved_l_t
@@ -210,8 +269,8 @@ class _Hux:
                 xi = (l - l_pred) / self.lam
                 return _se(p, l_next - l) - a1 * _fl(p, l)[0] * self.C2 * (X + N0 * xi) - _pe(p, l)
             r0 = fun(l_pred)
-            l_new = l_pred if abs(r0) <= 1e-13 * p.f_max else _root(fun, l_pred, 1e-12)
-        self.x = self.x + (l_new - l_pred) / self.lam
+            l_new = l_pred if abs(r0) <= 1e-12 * p.f_max else _root(fun, l_pred, 1e-12)
+        self.shift((l_new - l_pred) / self.lam)
         self.a = a1
         self.v = (l_new - l0) / dt
         self.l = l_new
@@ -220,8 +279,7 @@ class _Hux:
     def outputs(self, l_mtc):
         p = self.prm
         fl, _ = _fl(p, self.l)
-        X = np.sum(self.x * self.n) * self.dx
-        N0 = np.sum(self.n) * self.dx
+        X, N0, _ = self.sums()
         fce = self.a * fl * self.C2 * X
         fpe = _pe(p, self.l)
         fse = fce + fpe if p.tendon == "rigid" else _se(p, l_mtc - self.l)

@@ -1,0 +1,153 @@
+"""The ``musclesim`` command: list, run and report scenarios.
+
+::
+
+    musclesim list
+    musclesim run SCENARIO [--muscle huxley|hill_expanded|hill_simple|all] [--out DIR] [--quick]
+                           [--seed N] [--workers N] [--force] [--resume DIR] [--max-sims N]
+    musclesim report DIR... [--out FILE]
+    musclesim render TARGET [--muscle M] [--camera NAME] [--out FILE.mp4|.gif] [--fps N] [--width W --height H]
+                            [--force] ...      (musclesim.render.command; `run ... --video` too)
+
+``main(argv)`` returns the exit status: 0 success, 2 bad input (one line on stderr, no traceback),
+130 interrupted (Ctrl-C; nothing is left that looks like a finished result).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from .render import command as render_command
+
+__all__ = ["main", "build_parser"]
+
+EXIT_OK, EXIT_USAGE, EXIT_INTERRUPTED = 0, 2, 130
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that raises instead of printing usage and exiting, so main() reports one line."""
+
+    def error(self, message: str):  # type: ignore[override]
+        from .io import UserError
+        raise UserError(f"{message} (see '{self.prog} --help')")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from .experiments.variants import MUSCLE_CHOICES
+
+    p = _Parser(prog="musclesim", description="Huxley and Hill muscle-tendon models: thesis experiments.")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.required = True
+    sub.add_parser("list", help="every scenario with a one-line description")
+    r = sub.add_parser("run", help="run a scenario (or 'thesis': all of them) into a results folder")
+    r.add_argument("scenario", metavar="SCENARIO", help="a name from 'musclesim list'")
+    r.add_argument("--muscle", default="all", metavar="|".join(MUSCLE_CHOICES),
+                   help="run only this muscle kind (default: all)")
+    r.add_argument("--out", type=Path, default=None, metavar="DIR",
+                   help="results folder (default: results/SCENARIO-<timestamp>)")
+    r.add_argument("--quick", action="store_true", help="reduced fidelity (coarser step, fewer runs) for tests")
+    r.add_argument("--seed", type=int, default=0, metavar="N", help="seed recorded with the results (default 0)")
+    r.add_argument("--workers", type=int, default=1, metavar="N", help="parallel processes (default 1)")
+    r.add_argument("--force", action="store_true", help="replace an existing results folder")
+    r.add_argument("--resume", type=Path, default=None, metavar="DIR",
+                   help="continue a stopped run into DIR from its task record, redoing nothing finished "
+                        "(searching scenarios: exp2a, exp2b)")
+    r.add_argument("--max-sims", type=int, default=None, metavar="N",
+                   help="stop after N new simulations of a searching scenario; continue with --resume")
+    r.add_argument("--no-progress", action="store_true", help="no progress bars")
+    render_command.add_video_option(r)
+    rep = sub.add_parser("report", help="rebuild figures and report.md from saved results, without simulating")
+    rep.add_argument("dirs", nargs="+", type=Path, metavar="DIR")
+    rep.add_argument("--out", type=Path, default=None, metavar="FILE",
+                     help="report file (default: DIR/report.md for one DIR, ./report.md for several)")
+    render_command.add_parser(sub)
+    return p
+
+
+def _cmd_list() -> int:
+    from .experiments import registry
+
+    names = registry.names()
+    width = max(len(n) for n in names)
+    for n in names:
+        print(f"{n:<{width}}  {registry.describe(n)}")
+    return EXIT_OK
+
+
+def _cmd_run(a: argparse.Namespace) -> int:
+    from . import runner
+    from .experiments import registry
+    from .io import UserError, read_summary
+
+    scenario_names = registry.resolve(a.scenario)  # unknown name: fail before anything else
+    render_command.check_video(a, scenario_names)
+    if a.resume is not None and a.out is not None and Path(a.out) != Path(a.resume):
+        raise UserError(f"--out {a.out} and --resume {a.resume} name different folders; give one")
+    if a.max_sims is not None and a.max_sims < 1:
+        raise UserError(f"--max-sims {a.max_sims}: must be at least 1")
+    out = runner.run(a.scenario, muscle=a.muscle, out=a.resume if a.resume is not None else a.out,
+                     quick=a.quick, seed=a.seed, workers=a.workers, force=a.force,
+                     progress=not a.no_progress, resume=a.resume is not None, max_sims=a.max_sims)
+    s = read_summary(out)
+    checks = s["checks"]
+    held = sum(bool(c["holds"]) for c in checks)
+    print(f"{out}: {s['scenario']} done in {s['wall_seconds']:.1f} s; {held} of {len(checks)} published "
+          f"conclusions hold; report: {out / 'report.md'}")
+    for video in render_command.video_after_run(a, out, scenario_names):
+        print(f"video: {video}")
+    return EXIT_OK
+
+
+def _cmd_report(a: argparse.Namespace) -> int:
+    from . import report
+    from .io import UserError, read_summary
+
+    for d in a.dirs:
+        read_summary(d)  # a folder that is not a result: say so before anything else
+    md = a.out if a.out is not None else (a.dirs[0] / "report.md" if len(a.dirs) == 1 else Path("report.md"))
+    what = f"--out {md}" if a.out is not None else f"report file {md}"
+    if md.is_dir():
+        raise UserError(f"{what}: is a folder; give a file name")
+    if not md.parent.is_dir():
+        raise UserError(f"{what}: folder {md.parent} does not exist")
+    try:
+        path = report.build(list(a.dirs), md)
+    except PermissionError as exc:
+        raise UserError(f"cannot write the report or its figures ({exc.filename}: permission denied)") from None
+    print(path)
+    return EXIT_OK
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``musclesim`` command; returns the exit status."""
+    from .render import gl
+
+    gl.configure()  # MUJOCO_GL=egl on a headless machine: must precede the first `import mujoco`
+    from .io import UserError
+
+    out_hint = None
+    try:
+        args = build_parser().parse_args(argv)
+        out_hint = getattr(args, "out", None)
+        if args.command == "list":
+            return _cmd_list()
+        if args.command == "run":
+            return _cmd_run(args)
+        if args.command == "render":
+            return render_command.run(args)
+        return _cmd_report(args)
+    except UserError as exc:
+        print(f"musclesim: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        where = f" to {out_hint}" if out_hint is not None else ""
+        print(f"\nmusclesim: interrupted; nothing was written{where}", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except SystemExit as exc:  # --help
+        return int(exc.code or 0) if not isinstance(exc.code, str) else EXIT_USAGE
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,271 @@
+"""Reading and validating scenario TOML files.
+
+A scenario file holds every number of a protocol (timings, velocities, lengths, which models,
+the published thesis values and the tolerances used to compare with them); the protocol module
+only declares the *schema* -- names, types, units, allowed ranges -- and reads the numbers from the
+validated config. Unknown keys are errors. Every error names the file, the dotted key and the value.
+
+Keys common to every scenario (:data:`COMMON`)::
+
+    description = "one line for 'musclesim list'"
+    source      = "where the protocol comes from"
+    models      = ["huxley", "hill_expanded", ...]     # model variants, see experiments.variants
+    [quick]     # optional: the same keys as the rest of the file, applied on top with --quick
+    [thesis.<key>]   # published values, compared with results[<key>] in the report
+    [claims.<key>]   # published conclusions, tested by the protocol -> summary["checks"]
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Mapping
+
+from ..io import UserError
+from .variants import VARIANTS
+
+__all__ = ["ScenarioError", "Key", "Table", "TableMap", "ArrayOfTables", "COMMON", "load_config",
+           "validate"]
+
+
+class ScenarioError(UserError):
+    """A scenario file that cannot be used (unreadable, malformed, unknown or bad key)."""
+
+
+@dataclass(frozen=True)
+class Key:
+    """One scalar or list key.
+
+    ``kind``: ``"float"``, ``"int"``, ``"str"``, ``"bool"``, ``"floats"`` (list of numbers),
+    ``"strs"`` (list of strings), ``"range"`` (number or [lo, hi]). ``lo``/``hi`` bound numbers
+    (inclusive unless ``lo_open``/``hi_open``); ``choices`` restrict strings; ``min_len`` lists."""
+
+    kind: str
+    unit: str = ""
+    lo: float | None = None
+    hi: float | None = None
+    lo_open: bool = False
+    hi_open: bool = False
+    choices: tuple[str, ...] | None = None
+    required: bool = True
+    min_len: int = 0
+    doc: str = ""
+
+
+@dataclass(frozen=True)
+class Table:
+    """A sub-table with a fixed set of keys."""
+
+    keys: Mapping[str, Any]
+    required: bool = True
+    doc: str = ""
+
+
+@dataclass(frozen=True)
+class TableMap:
+    """A sub-table whose keys are chosen from ``allowed`` (``None``: any name); each value a ``Table``."""
+
+    value: Table
+    allowed: tuple[str, ...] | None = None
+    required: bool = False
+
+
+@dataclass(frozen=True)
+class ArrayOfTables:
+    """``[[name]]`` entries, each a ``Table``."""
+
+    item: Table
+    required: bool = True
+    min_len: int = 1
+
+
+# Published values: compared with results[<key>] by the report ----------------------------------
+THESIS_ENTRY = Table({
+    "quantity": Key("str", doc="what the number is, for the report table"),
+    "value": Key("range", doc="published value, or [low, high]"),
+    "unit": Key("str"),
+    "source": Key("str", doc="where in the seed it is published"),
+    "compare": Key("str", choices=("rel", "overlap", "none"),
+                   doc="rel: |ours - thesis| <= rel_tol |thesis|; overlap: the [low, high] ranges intersect; "
+                       "none: shown, not judged"),
+    "rel_tol": Key("float", lo=0.0, required=False),
+    "note": Key("str", required=False),
+})
+
+CLAIM_ENTRY = Table({
+    "claim": Key("str", doc="the published conclusion, in the seed's words"),
+    "source": Key("str"),
+})
+
+COMMON: dict[str, Any] = {
+    "description": Key("str", doc="one line for 'musclesim list'"),
+    "source": Key("str"),
+    "models": Key("strs", choices=tuple(VARIANTS), min_len=1),
+}
+
+
+def _fmt_key(prefix: str, name: str) -> str:
+    return f"{prefix}.{name}" if prefix else name
+
+
+def _bad(file: str, key: str, value: Any, why: str) -> ScenarioError:
+    return ScenarioError(f"{file}: key '{key}' = {value!r}: {why}")
+
+
+def _check_number(file: str, key: str, value: Any, spec: Key, integer: bool = False) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise _bad(file, key, value, f"expected {'an integer' if integer else 'a number'}"
+                   f"{' in ' + spec.unit if spec.unit else ''}")
+    if integer and not isinstance(value, int):
+        raise _bad(file, key, value, "expected an integer")
+    v = float(value)
+    if not math.isfinite(v):
+        raise _bad(file, key, value, "must be finite")
+    lo_bad = spec.lo is not None and (v <= spec.lo if spec.lo_open else v < spec.lo)
+    hi_bad = spec.hi is not None and (v >= spec.hi if spec.hi_open else v > spec.hi)
+    if lo_bad or hi_bad:
+        lb = "(" if spec.lo_open else "["
+        rb = ")" if spec.hi_open else "]"
+        lo = "-inf" if spec.lo is None else f"{spec.lo:g}"
+        hi = "inf" if spec.hi is None else f"{spec.hi:g}"
+        raise _bad(file, key, value, f"allowed range is {lb}{lo}, {hi}{rb}{' ' + spec.unit if spec.unit else ''}")
+    return value
+
+
+def _check_key(file: str, key: str, value: Any, spec: Key) -> Any:
+    k = spec.kind
+    if k == "float":
+        return float(_check_number(file, key, value, spec))
+    if k == "int":
+        return int(_check_number(file, key, value, spec, integer=True))
+    if k == "bool":
+        if not isinstance(value, bool):
+            raise _bad(file, key, value, "expected true or false")
+        return value
+    if k == "str":
+        if not isinstance(value, str):
+            raise _bad(file, key, value, "expected a string")
+        if spec.choices is not None and value not in spec.choices:
+            raise _bad(file, key, value, f"allowed values are {', '.join(spec.choices)}")
+        return value
+    if k in ("floats", "strs"):
+        if not isinstance(value, list):
+            raise _bad(file, key, value, f"expected a list of {'numbers' if k == 'floats' else 'strings'}")
+        if len(value) < spec.min_len:
+            raise _bad(file, key, value, f"needs at least {spec.min_len} entr{'y' if spec.min_len == 1 else 'ies'}")
+        sub = Key("float" if k == "floats" else "str", unit=spec.unit, lo=spec.lo, hi=spec.hi,
+                  lo_open=spec.lo_open, hi_open=spec.hi_open, choices=spec.choices)
+        out = [_check_key(file, f"{key}[{i}]", v, sub) for i, v in enumerate(value)]
+        if len(set(out)) != len(out):
+            raise _bad(file, key, value, "entries must be distinct")
+        return out
+    if k == "range":
+        if isinstance(value, list):
+            if len(value) != 2:
+                raise _bad(file, key, value, "expected a number or a [low, high] pair")
+            lo, hi = (float(_check_number(file, f"{key}[{i}]", v, spec)) for i, v in enumerate(value))
+            if hi < lo:
+                raise _bad(file, key, value, "low must not exceed high")
+            return [lo, hi]
+        return float(_check_number(file, key, value, spec))
+    raise AssertionError(f"unknown key kind {k!r}")
+
+
+def validate(data: Any, schema: Mapping[str, Any], file: str, prefix: str = "", *, partial: bool = False) -> dict:
+    """Check ``data`` (a parsed TOML table) against ``schema``; return a plain validated copy.
+
+    ``partial``: every key optional (used for the ``[quick]`` overrides)."""
+    if not isinstance(data, dict):
+        raise _bad(file, prefix or "(top level)", data, "expected a table")
+    unknown = sorted(set(data) - set(schema))
+    if unknown:
+        name = _fmt_key(prefix, unknown[0])
+        raise _bad(file, name, data[unknown[0]], f"unknown key; allowed keys{' in [' + prefix + ']' if prefix else ''}: "
+                   f"{', '.join(sorted(schema))}")
+    out: dict[str, Any] = {}
+    for name, spec in schema.items():
+        key = _fmt_key(prefix, name)
+        if name not in data:
+            required = getattr(spec, "required", True) and not partial
+            if required:
+                raise ScenarioError(f"{file}: key '{key}' is missing"
+                                    f"{' (' + spec.doc + ')' if getattr(spec, 'doc', '') else ''}")
+            continue
+        value = data[name]
+        if isinstance(spec, Key):
+            out[name] = _check_key(file, key, value, spec)
+        elif isinstance(spec, Table):
+            out[name] = validate(value, spec.keys, file, key, partial=partial)
+        elif isinstance(spec, TableMap):
+            if not isinstance(value, dict):
+                raise _bad(file, key, value, "expected a table")
+            if spec.allowed is not None:
+                bad = sorted(set(value) - set(spec.allowed))
+                if bad:
+                    raise _bad(file, _fmt_key(key, bad[0]), value[bad[0]],
+                               f"unknown key; allowed keys in [{key}]: {', '.join(spec.allowed)}")
+            out[name] = {k: validate(v, spec.value.keys, file, _fmt_key(key, k), partial=partial)
+                         for k, v in value.items()}
+        elif isinstance(spec, ArrayOfTables):
+            if not isinstance(value, list) or not all(isinstance(v, dict) for v in value):
+                raise _bad(file, key, value, f"expected [[{key}]] tables")
+            if len(value) < spec.min_len and not partial:
+                raise _bad(file, key, value, f"needs at least {spec.min_len} [[{key}]] entries")
+            out[name] = [validate(v, spec.item.keys, file, f"{key}[{i}]", partial=partial)
+                         for i, v in enumerate(value)]
+        else:
+            raise AssertionError(f"bad schema entry {name!r}")
+    return out
+
+
+def _merge(base: dict, over: dict) -> dict:
+    merged = copy.deepcopy(base)
+    for k, v in over.items():
+        if isinstance(v, dict) and isinstance(merged.get(k), dict):
+            merged[k] = _merge(merged[k], v)
+        else:
+            merged[k] = copy.deepcopy(v)
+    return merged
+
+
+def full_schema(protocol_schema: Mapping[str, Any], thesis_keys: tuple[str, ...],
+                claim_keys: tuple[str, ...]) -> dict[str, Any]:
+    """The whole-file schema: :data:`COMMON` + the protocol's tables + [thesis] + [claims] + [quick]."""
+    body = dict(COMMON)
+    body.update(protocol_schema)
+    schema = dict(body)
+    schema["thesis"] = TableMap(THESIS_ENTRY, allowed=thesis_keys, required=bool(thesis_keys))
+    schema["claims"] = TableMap(CLAIM_ENTRY, allowed=claim_keys, required=bool(claim_keys))
+    schema["quick"] = Table(body, required=False, doc="overrides applied with --quick")
+    return schema
+
+
+def load_config(path: Path, protocol_schema: Mapping[str, Any], *, thesis_keys: tuple[str, ...] = (),
+                claim_keys: tuple[str, ...] = (), quick: bool = False) -> dict[str, Any]:
+    """Read and validate one scenario file; with ``quick`` apply its ``[quick]`` table on top."""
+    path = Path(path)
+    file = str(path)
+    try:
+        with open(path, "rb") as fh:
+            raw = tomllib.load(fh)
+    except OSError as exc:
+        raise ScenarioError(f"{file}: cannot be read ({exc.strerror or exc})") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{file}: malformed TOML ({exc})") from None
+    schema = full_schema(protocol_schema, thesis_keys, claim_keys)
+    quick_raw = raw.pop("quick", None)
+    cfg = validate(raw, {k: v for k, v in schema.items() if k != "quick"}, file)
+    if quick_raw is not None:
+        qschema = schema["quick"].keys
+        validate(quick_raw, qschema, file, "quick", partial=True)
+        if quick:
+            # validate the merged file in full so that overrides obey the same ranges and lengths
+            cfg = validate(_merge(raw, quick_raw), {k: v for k, v in schema.items() if k != "quick"}, file)
+    cfg.setdefault("thesis", {})
+    cfg.setdefault("claims", {})
+    cfg["quick"] = bool(quick)
+    cfg["file"] = file
+    return cfg

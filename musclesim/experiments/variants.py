@@ -1,0 +1,42 @@
+"""The model variants a scenario can name in its ``models`` list.
+
+A variant is a muscle kind of :func:`musclesim.muscles.create` plus fixed options; the thesis
+plots Hill_expanded once more without its force-velocity relation (Fig. 3.1.C).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+__all__ = ["Variant", "VARIANTS", "MUSCLE_CHOICES", "select_variants"]
+
+
+@dataclass(frozen=True)
+class Variant:
+    name: str
+    kind: str                      # argument of musclesim.muscles.create
+    options: dict[str, Any] = field(default_factory=dict)
+    label: str = ""                # for figures and reports
+    color: str = "k"
+
+
+VARIANTS: dict[str, Variant] = {
+    "huxley": Variant("huxley", "huxley", {}, "Huxley", "tab:red"),
+    "hill_expanded": Variant("hill_expanded", "hill_expanded", {}, "Hill_expanded", "tab:blue"),
+    "hill_simple": Variant("hill_simple", "hill_simple", {}, "Hill_simple", "tab:green"),
+    "hill_expanded_nofv": Variant("hill_expanded_nofv", "hill_expanded", {"force_velocity": False},
+                                  "Hill_expanded without F_V", "tab:purple"),
+}
+
+#: values of ``musclesim run --muscle``
+MUSCLE_CHOICES = ("huxley", "hill_expanded", "hill_simple", "all")
+
+
+def select_variants(models: list[str], muscle: str) -> list[str]:
+    """The scenario's ``models`` restricted by ``--muscle`` (a kind; ``all`` keeps every one).
+
+    ``--muscle hill_expanded`` keeps Hill_expanded and its variant without F_V."""
+    if muscle == "all":
+        return list(models)
+    return [m for m in models if VARIANTS[m].kind == muscle]

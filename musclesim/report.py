@@ -1,0 +1,174 @@
+"""Figures and the Markdown report, made only from saved results (summary.json + series CSVs).
+
+``build([folder, ...], md_path)`` regenerates every figure of every scenario folder (a suite folder
+stands for its parts) and writes one report with, per scenario, the table
+``quantity | thesis | ours | agrees?``: one row per published value in ``summary['thesis']`` and one
+per published conclusion in ``summary['checks']``. A protocol module adds its figures through its
+``figures()`` function and, optionally, prose through ``notes(summary) -> str``.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+from typing import Any, Mapping
+
+from .experiments import registry
+from .io import UserError, atomic_write_text, read_series, read_summary
+
+__all__ = ["build", "expand", "comparison_rows", "agrees", "fmt"]
+
+
+def fmt(v: Any, unit: str = "") -> str:
+    """Compact text of a number, a [low, high] pair or a {model: value} mapping."""
+    u = f" {unit}" if unit else ""
+    if v is None:
+        return "n/a"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, (int, float)):
+        if isinstance(v, float) and not math.isfinite(v):
+            return "n/a"
+        return f"{v:.4g}{u}"
+    if isinstance(v, (list, tuple)) and len(v) == 2 and all(isinstance(x, (int, float)) for x in v):
+        return f"{v[0]:.4g} to {v[1]:.4g}{u}"
+    if isinstance(v, (list, tuple)) and all(isinstance(x, (int, float)) or x is None for x in v):
+        return "[" + ", ".join(fmt(x) for x in v) + "]" + u
+    if isinstance(v, Mapping):
+        return "; ".join(f"{k}: {fmt(x, unit)}" for k, x in v.items())
+    return str(v)
+
+
+def _interval(v: Any) -> tuple[float, float]:
+    if isinstance(v, (list, tuple)):
+        return float(v[0]), float(v[1])
+    return float(v), float(v)
+
+
+def agrees(entry: Mapping[str, Any], ours: Any) -> bool | None:
+    """Whether ``ours`` agrees with a published value ``entry`` (see :mod:`.experiments.config`).
+
+    A ``{model: value}`` result agrees when every model's value does. ``None``: not judged."""
+    if ours is None or entry["compare"] == "none":
+        return None
+    if isinstance(ours, Mapping):
+        verdicts = [agrees(entry, v) for v in ours.values()]
+        return None if any(x is None for x in verdicts) else all(verdicts)
+    ref_lo, ref_hi = _interval(entry["value"])
+    lo, hi = _interval(ours)
+    if entry["compare"] == "overlap":
+        return lo <= ref_hi and ref_lo <= hi
+    tol = float(entry.get("rel_tol", 0.0))
+    ok_lo = abs(lo - ref_lo) <= tol * abs(ref_lo)
+    ok_hi = abs(hi - ref_hi) <= tol * abs(ref_hi)
+    return ok_lo and ok_hi
+
+
+def _yes_no(v: bool | None) -> str:
+    return "n/a" if v is None else ("yes" if v else "**no**")
+
+
+def _numbers(nums: Mapping[str, Any]) -> str:
+    parts = []
+    for k, v in nums.items():
+        parts.append(f"{k} = {fmt(v)}")
+    return "; ".join(parts)
+
+
+def comparison_rows(summary: Mapping[str, Any]) -> list[tuple[str, str, str, str]]:
+    """Rows ``(quantity, thesis, ours, agrees?)`` of one scenario's summary."""
+    rows = []
+    results = summary["results"]
+    for key, entry in summary["thesis"].items():
+        ours = results.get(key)
+        note = f" ({entry['note']})" if entry.get("note") else ""
+        tol = f", tolerance {100 * entry['rel_tol']:g} %" if entry["compare"] == "rel" and "rel_tol" in entry else ""
+        rows.append((f"{entry['quantity']} [{entry['source']}]{note}",
+                     fmt(entry["value"], entry["unit"]),
+                     fmt(ours, entry["unit"]),
+                     _yes_no(agrees(entry, ours)) + (f" ({entry['compare']}{tol})" if entry["compare"] != "none" else "")))
+    for c in summary["checks"]:
+        rows.append((f"{c['claim']} [{c['source']}]",
+                     "holds",
+                     ("holds" if c["holds"] else "does not hold") + f": {c['criterion']}; {_numbers(c['numbers'])}",
+                     _yes_no(bool(c["holds"]))))
+    return rows
+
+
+def _cell(s: str) -> str:
+    return s.replace("|", "\\|").replace("\n", " ")
+
+
+def expand(folders: list[Path]) -> list[tuple[Path, dict[str, Any]]]:
+    """``(scenario folder, summary)`` for every scenario in ``folders`` (a suite folder gives its parts)."""
+    out = []
+    for f in folders:
+        f = Path(f)
+        s = read_summary(f)
+        if s["scenario"] in registry.SUITES or "parts" in s:
+            for part, info in s["parts"].items():
+                out.append((f / info["folder"], read_summary(f / info["folder"])))
+        else:
+            out.append((f, s))
+    return out
+
+
+def _figures(folder: Path, summary: Mapping[str, Any]) -> list[Path]:
+    name = summary["scenario"]
+    if name not in registry.PROTOCOLS:
+        raise UserError(f"{folder}: scenario {name!r} is not known to this musclesim; "
+                        f"known: {', '.join(registry.PROTOCOLS)}")
+    mod = registry.PROTOCOLS[name]
+    try:
+        series = {r["id"]: read_series(folder / r["file"]) for r in summary["runs"]}
+    except OSError as exc:
+        raise UserError(f"{folder}: a series file cannot be read ({exc}); rerun the scenario") from None
+    (folder / "figures").mkdir(exist_ok=True)
+    return [folder / p for p in mod.figures(folder, summary, series)]
+
+
+def build(folders: list[Path], md_path: Path, *, display_root: Path | None = None) -> Path:
+    """Rebuild figures in every scenario folder of ``folders`` and write the report to ``md_path``."""
+    entries = expand(folders)
+    md_path = Path(md_path)
+    base = md_path.parent
+    sections = []
+    n_checks = n_hold = 0
+    total_wall = 0.0
+    for folder, s in entries:
+        figs = _figures(folder, s)
+        mod = registry.PROTOCOLS[s["scenario"]]
+        rows = comparison_rows(s)
+        n_checks += len(s["checks"])
+        n_hold += sum(bool(c["holds"]) for c in s["checks"])
+        total_wall += float(s["wall_seconds"])
+        quick = s["parameters"].get("quick", False)
+        lines = [f"## {s['scenario']}: {s.get('description', '')}", "",
+                 f"Source: {s['parameters']['config'].get('source', '')}. Models: {', '.join(s['models'])}. "
+                 f"Wall time {s['wall_seconds']:.1f} s, seed {s['seed']}, musclesim {s['version']}"
+                 f"{', **--quick (reduced fidelity)**' if quick else ''}.", "",
+                 "| quantity | thesis | ours | agrees? |", "|---|---|---|---|"]
+        lines += [f"| {' | '.join(_cell(x) for x in r)} |" for r in rows]
+        lines.append("")
+        skipped = s.get("checks_skipped", [])
+        for sk in skipped:
+            lines.append(f"- not tested: {sk['claim']} [{sk['source']}] -- {sk['reason']}")
+        if skipped:
+            lines.append("")
+        notes = getattr(mod, "notes", None)
+        if notes is not None:
+            lines += [notes(s), ""]
+        for fig in figs:
+            rel = os.path.relpath(fig, base)
+            lines += [f"![{fig.stem}]({rel})", ""]
+        sections.append("\n".join(lines))
+    head = ["# musclesim report", "",
+            f"Results: {', '.join(str(display_root or f) for f in folders)}. Figures and this file are made "
+            f"from summary.json and the series CSVs; `musclesim report` rebuilds them without re-simulating.",
+            "",
+            f"**{n_hold} of {n_checks} published conclusions tested hold in our data.** "
+            f"Total simulation wall time {total_wall:.1f} s. Where our numbers differ from the thesis, "
+            f"`docs/models.md` says why.", ""]
+    atomic_write_text(md_path, "\n".join(head + sections) + "\n")
+    return md_path

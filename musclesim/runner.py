@@ -1,0 +1,201 @@
+"""Run a scenario (or a suite of them) into a results folder: series, summary.json, figures, report.md.
+
+The folder is written under a temporary name and renamed when complete (:class:`musclesim.io.ResultsDir`),
+so an interrupted run leaves nothing that looks finished.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import shutil
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from datetime import datetime
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+import musclesim
+
+from . import report
+from .experiments import registry
+from .experiments.base import RunSpec, execute, muscle_params
+from .experiments.variants import MUSCLE_CHOICES, select_variants
+from .io import ResultsDir, UserError, write_json, write_series
+from .progress import bar
+
+__all__ = ["run", "default_out"]
+
+
+def default_out(name: str, *, now: datetime | None = None) -> Path:
+    """``results/<name>-<YYYYmmdd-HHMMSS>`` under the current folder."""
+    stamp = (now or datetime.now()).strftime("%Y%m%d-%H%M%S")
+    return Path("results") / f"{name}-{stamp}"
+
+
+def _execute_all(specs: list[RunSpec], *, workers: int, desc: str, progress: bool) -> dict[str, dict[str, np.ndarray]]:
+    out: dict[str, dict[str, np.ndarray]] = {}
+    with bar(total=len(specs), desc=desc, unit="run", enabled=progress) as pbar:
+        if workers <= 1 or len(specs) == 1:
+            for spec in specs:
+                pbar.set_postfix_str(spec.id, refresh=False)
+                out[spec.id] = execute(spec)
+                pbar.update(1)
+            return out
+        pool = ProcessPoolExecutor(max_workers=min(workers, len(specs)),
+                                   mp_context=multiprocessing.get_context("fork"))
+        try:
+            futures = {pool.submit(execute, spec): spec.id for spec in specs}
+            for fut in as_completed(futures):
+                out[futures[fut]] = fut.result()
+                pbar.set_postfix_str(futures[fut], refresh=False)
+                pbar.update(1)
+        except BaseException:
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
+        pool.shutdown()
+    return {spec.id: out[spec.id] for spec in specs}
+
+
+def run_scenario_into(folder: Path, name: str, *, muscle: str = "all", quick: bool = False, seed: int = 0,
+                      workers: int = 1, progress: bool = True, work: Path | None = None,
+                      max_sims: int | None = None) -> dict[str, Any]:
+    """Simulate scenario ``name`` and write its series and summary.json into ``folder`` (which exists).
+
+    ``work``: folder for the resumable task record of protocols that drive their own simulations
+    (``run_protocol``, e.g. exp2a/exp2b); ``max_sims``: stop such a protocol after that many new
+    simulations (it resumes from ``work``)."""
+    t0 = time.perf_counter()
+    mod = registry.protocol(name)
+    cfg = registry.load(name, quick=quick)
+    cfg["seed"] = seed
+    variants = select_variants(cfg["models"], muscle)
+    if not variants:
+        raise UserError(f"scenario {name!r} has no model of kind {muscle!r}; its models: {', '.join(cfg['models'])}")
+    if hasattr(mod, "run_protocol"):
+        # a protocol that drives its own (searching, resumable) simulations: exp2a/exp2b
+        work = Path(work) if work is not None else folder / ".work"
+        done = mod.run_protocol(cfg, variants, folder=folder, work=work / name, workers=workers,
+                                max_sims=max_sims, progress=progress)
+        runs, series = done["runs"], done["series"]
+        (folder / "series").mkdir(parents=True, exist_ok=True)
+        for r in runs:
+            write_series(folder / r["file"], series[r["id"]])
+        (folder / "tasks").mkdir(exist_ok=True)
+        shutil.copyfile(work / name / "tasks.jsonl", folder / "tasks" / f"{name}.jsonl")
+        muscles = done["muscles"]
+        results, checks = mod.analyse(cfg, runs, series, done["context"])
+    else:
+        try:
+            specs = mod.plan(cfg, variants)
+        except ValueError as exc:
+            raise UserError(f"{cfg['file']}: {exc}") from None
+        series = _execute_all(specs, workers=workers, desc=name, progress=progress)
+        (folder / "series").mkdir(parents=True, exist_ok=True)
+        for spec in specs:
+            write_series(folder / "series" / f"{spec.id}.csv", series[spec.id])
+        runs = [spec.describe() for spec in specs]
+        first = {}
+        for spec in specs:
+            first.setdefault(spec.variant, spec)
+        muscles = {v: muscle_params(s) for v, s in first.items()}
+        results, checks = mod.analyse(cfg, runs, series)
+    tested = {c["id"] for c in checks}
+    skipped = [{"id": k, "claim": c["claim"], "source": c["source"],
+                "reason": f"needs models that did not run (ran: {', '.join(variants)})"}
+               for k, c in cfg["claims"].items() if k not in tested]
+    summary = {
+        "scenario": name,
+        "description": cfg["description"],
+        "models": variants,
+        "parameters": {"config": {k: v for k, v in cfg.items() if k not in ("thesis", "claims")},
+                       "muscles": muscles,
+                       "quick": quick, "workers": workers},
+        "results": results,
+        "thesis": cfg["thesis"],
+        "checks": checks,
+        "checks_skipped": skipped,
+        "version": musclesim.__version__,
+        "seed": seed,
+        "wall_seconds": time.perf_counter() - t0,
+        "runs": runs,
+    }
+    write_json(folder / "summary.json", summary)
+    return summary
+
+
+def work_dir(target: Path) -> Path:
+    """Where an unfinished run into ``target`` keeps its task records: ``.<name>.tasks`` beside it."""
+    target = Path(target)
+    return target.parent / f".{target.name}.tasks"
+
+
+def run(name: str, *, muscle: str = "all", out: Path | None = None, quick: bool = False, seed: int = 0,
+        workers: int = 1, force: bool = False, progress: bool = True,
+        log: Callable[[str], None] | None = None, resume: bool = False, max_sims: int | None = None) -> Path:
+    """Run scenario or suite ``name``; returns the finished results folder.
+
+    A suite writes one sub-folder per scenario, a summary.json of its own (``scenario`` = the suite,
+    ``results``/``checks`` gathered per scenario) and one report.md.
+
+    Protocols with a task record (exp2a/exp2b) record every finished simulation in
+    ``.<out>.tasks/`` beside ``out`` while they run. ``resume``: continue from that record (or from
+    the ``tasks/`` copy inside a finished ``out``), redoing nothing recorded; without it a stale
+    record is discarded. ``max_sims``: stop after that many new simulations (resume later)."""
+    log = log or (lambda msg: print(msg, file=sys.stderr))
+    if muscle not in MUSCLE_CHOICES:
+        raise UserError(f"unknown muscle {muscle!r}; valid: {', '.join(MUSCLE_CHOICES)}")
+    parts = registry.resolve(name)
+    if workers < 1:
+        raise UserError(f"--workers {workers}: must be at least 1")
+    if resume and out is None:
+        raise UserError("--resume needs the results folder of the run to continue")
+    target = Path(out) if out is not None else default_out(name)
+    work = work_dir(target)
+    if resume:
+        done_tasks = target / "tasks"
+        if not work.is_dir() and not done_tasks.is_dir():
+            raise UserError(f"--resume {target}: nothing to resume (no record in {work} or {done_tasks}); "
+                            f"run without --resume")
+        if not work.is_dir():  # a finished run: start from its copy of the record
+            work.mkdir(parents=True)
+            for f in done_tasks.glob("*.jsonl"):
+                (work / f.stem).mkdir()
+                shutil.copyfile(f, work / f.stem / "tasks.jsonl")
+    elif work.exists():
+        shutil.rmtree(work)
+    with ResultsDir(target, force=force or resume) as tmp:
+        if name in registry.SUITES:
+            t0 = time.perf_counter()
+            summaries = {}
+            for part in parts:
+                sub = tmp / part
+                sub.mkdir()
+                summaries[part] = run_scenario_into(sub, part, muscle=muscle, quick=quick, seed=seed,
+                                                    workers=workers, progress=progress, work=work,
+                                                    max_sims=max_sims)
+            models: list[str] = []
+            for s in summaries.values():
+                models += [m for m in s["models"] if m not in models]
+            suite = {
+                "scenario": name,
+                "description": registry.SUITE_DESCRIPTIONS[name],
+                "models": models,
+                "parameters": {"parts": parts, "quick": quick, "muscle": muscle, "workers": workers},
+                "results": {p: s["results"] for p, s in summaries.items()},
+                "thesis": {p: s["thesis"] for p, s in summaries.items()},
+                "checks": [{**c, "scenario": p} for p, s in summaries.items() for c in s["checks"]],
+                "version": musclesim.__version__,
+                "seed": seed,
+                "wall_seconds": time.perf_counter() - t0,
+                "parts": {p: {"folder": p, "wall_seconds": s["wall_seconds"]} for p, s in summaries.items()},
+            }
+            write_json(tmp / "summary.json", suite)
+        else:
+            run_scenario_into(tmp, name, muscle=muscle, quick=quick, seed=seed, workers=workers,
+                              progress=progress, work=work, max_sims=max_sims)
+        report.build([tmp], tmp / "report.md", display_root=target)
+    shutil.rmtree(work, ignore_errors=True)  # the result holds its own copy of every record
+    return target

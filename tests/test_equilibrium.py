@@ -28,3 +28,23 @@ def test_series_equals_contractile_plus_parallel_every_step(kind):
     # and it is not trivially satisfied: the muscle is loaded and moving
     assert r.force.max() > 0.9
     assert np.abs(r.v_ce).max() > 0.01
+
+
+@pytest.mark.parametrize("kind,kw", [
+    ("huxley", {}),
+    ("huxley", dict(force_length=False, parallel_element=False)),  # the wrist flexor's options
+    ("huxley", dict(se_curve="exponential", l_pe_slack=0.25)),
+    ("hill_expanded", {}),
+    ("hill_expanded", dict(force_length=False, force_velocity=False)),
+])
+@pytest.mark.parametrize("a", [0.0, 0.3, 1.0])
+def test_initial_state_is_the_isometric_equilibrium(kind, kw, a):
+    m = create(kind, **kw)
+    s = m.initial_state(0.32, a)
+    out = m.evaluate(s, 0.32)
+    fse, fce, fpe = out[3], out[1], out[2]
+    assert abs(fse - fce - fpe) <= 1e-9
+    if a > 0:
+        assert fse > 0.25 * a  # loaded: the CE carries its isometric force through a stretched tendon
+        if kind == "huxley" and not kw.get("force_length", True):
+            assert fce == pytest.approx(a * 1.0, rel=1e-12)  # a F_max exactly on the aligned grid

@@ -507,11 +507,9 @@ def _huxley_correct(p, a, l_pred, l_mtc, X, N0):
     inv_lam = 1.0 / lam
     r, dr = _huxley_residual(p, a, l_pred, l_mtc, X, N0, inv_lam)
     if abs(r) <= tol:
-        return 0.0
-    if dr == 0.0:
-        return 0.0  # nothing loaded: no stiffness, keep the predicted length
+        return 0.0  # in equilibrium (this includes the degenerate case of nothing loaded)
     # plain Newton first (the residual after the predictor is small); bracketing if it fails
-    d = -r / dr
+    d = -r / dr if dr < 0.0 else 0.0
     r_prev = abs(r)
     for _ in range(8 if dr < 0.0 else 0):
         rr, drr = _huxley_residual(p, a, l_pred + d, l_mtc, X + N0 * d * inv_lam, N0, inv_lam)
@@ -545,7 +543,7 @@ def _huxley_correct(p, a, l_pred, l_mtc, X, N0):
                 break
             hi = lo
             lo *= 2.0
-    d = min(max(-r / dr, lo), hi)
+    d = min(max(-r / dr, lo), hi) if dr < 0.0 else 0.5 * (lo + hi)
     for _ in range(_NEWTON_MAX):
         rr, drr = _huxley_residual(p, a, l_pred + d, l_mtc, X + N0 * d * inv_lam, N0, inv_lam)
         if abs(rr) <= tol or (drr != 0.0 and abs(rr / drr) <= 1e-15 * abs(l_pred)):

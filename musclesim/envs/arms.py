@@ -1,0 +1,112 @@
+"""Pieces shared by the arm domains: a planar-arm ``Physics`` and the ball stabilisation task.
+
+Not a domain itself: :mod:`musclesim.envs.arm1dof` and :mod:`musclesim.envs.arm2dof` use these.
+"""
+
+from __future__ import annotations
+
+import collections
+from typing import ClassVar
+
+import mujoco
+import numpy as np
+from dm_control.utils import rewards
+
+from .base import MusclePhysics, MuscleTask, effort_term
+
+__all__ = ["ArmPhysics", "BallStabilise"]
+
+
+class ArmPhysics(MusclePhysics):
+    """A planar arm. ``JOINTS``: the actuated hinges, proximal first; ``PLANE``: the two world axes
+    (indices into x, y, z) of the plane the arm moves in."""
+
+    JOINTS: ClassVar[tuple[str, ...]] = ()
+    PLANE: ClassVar[tuple[int, int]] = (0, 2)
+
+    def joint_angles(self) -> np.ndarray:
+        """``qpos`` of :attr:`JOINTS` (rad), shape ``(n_joints,)``."""
+        return self.named.data.qpos[list(self.JOINTS)].copy()
+
+    def joint_velocities(self) -> np.ndarray:
+        """``qvel`` of :attr:`JOINTS` (rad/s), shape ``(n_joints,)``."""
+        return self.named.data.qvel[list(self.JOINTS)].copy()
+
+    def site_position(self, site: str) -> np.ndarray:
+        """Position (m) of ``site`` in the arm's plane, shape ``(2,)``."""
+        return self.named.data.site_xpos[site][list(self.PLANE)].copy()
+
+    def site_reference_position(self, site: str) -> np.ndarray:
+        """Where ``site`` is at the model's reference pose ``qpos0`` (the drawn pose), shape ``(2,)``."""
+        if getattr(self, "_ref_cache", None) is None:
+            d = mujoco.MjData(self.model.ptr)  # qpos = qpos0; kinematics only, never stepped
+            mujoco.mj_kinematics(self.model.ptr, d)
+            self._ref_cache = {self.model.id2name(i, "site"): d.site_xpos[i][list(self.PLANE)].copy()
+                               for i in range(self.model.nsite)}
+        return self._ref_cache[site].copy()
+
+
+class BallStabilise(MuscleTask):
+    """Keep a ball-carrying arm upright (its reference pose) through random angular-velocity kicks.
+
+    Episode start: every joint at its upright angle plus ``U(-start_angle, start_angle)`` rad, every
+    joint velocity ``U(-kick, kick)`` rad/s, muscles at the isometric equilibrium there with
+    ``initial_activation``. During the episode, at each control step with probability
+    ``kick_rate * control_timestep``, the velocity of ``kick_joint`` (the joint carrying the ball)
+    changes by ``U(-kick, kick)`` rad/s.
+
+    Reward (each term in [0, 1], weights sum to 1): ``upright`` (0.8) = ``tolerance(d, bounds=(0,
+    0.001 m), margin=0.05 m, gaussian)`` of the ball's distance d from its upright position (1 mm:
+    the thesis's stability criterion, §2.4); ``effort`` (0.2) = ``1 - mean(excitation)**2``.
+    Termination (discount 0): the ball is more than ``fall_distance`` (m) from upright.
+    """
+
+    REWARD_WEIGHTS = {"upright": 0.8, "effort": 0.2}
+
+    def __init__(self, *, kick_joint: str, start_angle: float = 0.01, kick: float = 0.1, kick_rate: float = 0.5,
+                 fall_distance: float = 0.15, initial_activation: float = 0.1, random=None):
+        super().__init__(random=random, initial_activation=initial_activation)
+        for name, val in (("start_angle", start_angle), ("kick", kick), ("kick_rate", kick_rate)):
+            if not val >= 0:
+                raise ValueError(f"{name} = {val!r}: must be >= 0")
+        if not fall_distance > 0:
+            raise ValueError(f"fall_distance = {fall_distance!r} m: must be > 0")
+        self._kick_joint = kick_joint
+        self._start_angle = float(start_angle)
+        self._kick = float(kick)
+        self._kick_rate = float(kick_rate)
+        self._fall = float(fall_distance)
+        self.control_timestep = 0.01  # set by the task factory from the environment
+
+    def initialize_pose(self, physics: ArmPhysics) -> None:
+        joints = list(physics.JOINTS)
+        q0 = physics.named.model.qpos0[joints]
+        physics.named.data.qpos[joints] = q0 + self.random.uniform(-self._start_angle, self._start_angle, len(joints))
+        physics.named.data.qvel[joints] = self.random.uniform(-self._kick, self._kick, len(joints))
+
+    def before_physics(self, physics: ArmPhysics) -> None:
+        # one draw per control step whatever happens, so the RNG stream does not depend on the policy
+        hit, dv = self.random.uniform(), self.random.uniform(-self._kick, self._kick)
+        if hit < self._kick_rate * self.control_timestep:
+            physics.named.data.qvel[self._kick_joint] += dv
+
+    def ball_offset(self, physics: ArmPhysics) -> np.ndarray:
+        return physics.site_position("ball") - physics.site_reference_position("ball")
+
+    def task_observations(self, physics: ArmPhysics) -> collections.OrderedDict:
+        obs = collections.OrderedDict()
+        obs["joint_angle"] = physics.joint_angles()
+        obs["joint_velocity"] = physics.joint_velocities()
+        obs["ball_position"] = physics.site_position("ball")
+        obs["target"] = physics.site_reference_position("ball")
+        return obs
+
+    def reward_terms(self, physics: ArmPhysics) -> dict[str, float]:
+        d = float(np.linalg.norm(self.ball_offset(physics)))
+        upright = float(rewards.tolerance(d, bounds=(0.0, 0.001), margin=0.05, sigmoid="gaussian"))
+        return {"upright": upright, "effort": effort_term(physics)}
+
+    def get_termination(self, physics: ArmPhysics):
+        if float(np.linalg.norm(self.ball_offset(physics))) > self._fall:
+            return 0.0
+        return None

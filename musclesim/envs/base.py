@@ -1,0 +1,376 @@
+"""Shared pieces of the musclesim dm_control domains: a muscle-driven ``Physics`` and a ``Task`` base.
+
+:class:`MusclePhysics` is a ``dm_control.mujoco.Physics`` whose ``physics.data`` is bound to a
+:class:`musclesim.sim.Simulation`: the process-wide musclesim control callback advances every
+muscle once per MuJoCo step (every physics sub-step of a control step) and writes its tension into
+the muscle's actuator ``ctrl``. Three rules follow from that, and this class enforces them:
+
+* **The action is excitation, never ``ctrl``.** :meth:`MusclePhysics.set_control` (which
+  ``dm_control.suite.base.Task.before_step`` calls with the action) sets the muscles' excitations
+  and never writes ``ctrl``. The excitation is held for every physics sub-step of the control step.
+  :meth:`step` runs ``mj_step`` x n + ``mj_forward`` for both values of ``legacy_step`` (see
+  there), so a raw action can never act as a tension on the first sub-step (the trap of
+  dm_control's legacy Euler path, which starts with ``mj_step2`` on ``ctrl`` as it is); ``ctrl``
+  of a muscle actuator always holds the tension of the last muscle advance.
+* **The muscle state is part of the state.** :meth:`get_state` / :meth:`set_state` append the
+  muscle state (Huxley bond distributions or Hill CE lengths, activations, held tensions,
+  excitations) to dm_control's physics state; :meth:`copy` binds a new, independent muscle set to
+  the copy and gives it the same muscle state.
+* **Episode starts are isometric equilibria.** :meth:`equilibrate_muscles` puts every muscle at the
+  isometric equilibrium of the current pose; tasks call it at the end of ``initialize_episode``.
+  A bare ``physics.reset()`` (``mj_resetData``) returns the muscles to the equilibrium of the
+  model's reference pose (the musclesim callback does that when it sees the step counter go back).
+
+Muscle failures (a non-finite muscle value, see :class:`musclesim.sim.MuscleError`) are raised from
+:meth:`step` as ``dm_control.rl.control.PhysicsError``, as dm_control does for a diverged physics.
+"""
+
+from __future__ import annotations
+
+import collections
+from typing import Any, Callable, ClassVar, Mapping, Sequence
+
+import mujoco
+import numpy as np
+from dm_control import mujoco as dm_mujoco
+from dm_control.mujoco import wrapper
+from dm_control.rl import control
+from dm_control.suite import base
+from dm_control.utils import rewards
+from dm_env import specs
+
+from musclesim.muscles import N_OUT, OUT_FORCE
+from musclesim.sim import MuscleError, MuscleSet, Simulation, SimState, load_model, read_spec, spec_path
+from musclesim.sim.spec import ModelSpec
+
+__all__ = ["MusclePhysics", "MuscleTask", "MuscleKind", "make_environment"]
+
+#: ``"huxley" | "hill_expanded" | "hill_simple"``, or ``{muscle name: kind}`` (unnamed muscles get
+#: the model spec's ``default_kind``).
+MuscleKind = str | Mapping[str, str]
+
+
+class MusclePhysics(dm_mujoco.Physics):
+    """``dm_control.mujoco.Physics`` with musclesim muscles on its fixed tendons.
+
+    Build one with :meth:`load`. Named accessors of the muscles (arrays of shape ``(n_muscles,)``,
+    in the order of :attr:`muscle_names`): :meth:`muscle_lengths` (l_MTC, m),
+    :meth:`muscle_velocities` (v_MTC, m/s, + = lengthening), :meth:`muscle_activations` (0-1),
+    :meth:`muscle_forces` (MTC tension, N), :meth:`muscle_stiffness` (CE stiffness dF_CE/dl_CE,
+    N/m), :meth:`excitation` (0-1).
+    """
+
+    _sim: Simulation | None = None
+    _config: tuple[ModelSpec, Any, Any] | None = None
+
+    # ---- construction --------------------------------------------------------------------------
+    @classmethod
+    def load(cls, model_name: str, *, muscle: MuscleKind = "huxley",
+             muscle_overrides: Mapping[str, Mapping[str, Any]] | None = None,
+             edit: Callable[[mujoco.MjSpec], None] | None = None) -> "MusclePhysics":
+        """Compile shipped model ``model_name`` (``musclesim.resources``) and bind its muscles.
+
+        Args:
+            model_name: e.g. ``"arm_1dof_ball"``; its ``.muscles.toml`` gives the muscles.
+            muscle: kind for all muscles, or ``{muscle name: kind}``.
+            muscle_overrides: ``{muscle name or "*": {parameter: value}}`` (see ``MuscleSet``).
+            edit: optional function that adds *visual-only* elements (e.g. a target marker) to the
+                model's ``MjSpec`` before it is compiled; it must not change any physical value.
+        """
+        model, path = load_model(model_name)
+        if edit is not None:
+            mspec = mujoco.MjSpec.from_file(str(path))
+            edit(mspec)
+            model = mspec.compile()
+        spec = read_spec(spec_path(path))
+        physics = cls.from_model(wrapper.MjModel(model))
+        physics._bind(spec, muscle, muscle_overrides)
+        return physics
+
+    def _bind(self, spec: ModelSpec, kind: Any, overrides: Any) -> None:
+        muscles = MuscleSet(self.model.ptr, spec, kind=kind, overrides=overrides)
+        self._sim = Simulation(muscles, data=self.data.ptr)
+        self._config = (spec, kind, overrides)
+        names = muscles.names
+        self._muscle_names = names
+        self._actuator_ids = muscles.actuator_ids.copy()
+        self._tendon_ids = muscles.tendon_ids.copy()
+        # muscle part of the state vector: state, held tensions, outputs, excitations, error flag
+        nm = len(names)
+        self._n_muscle_state = int(muscles.s_off[-1]) + nm + nm * N_OUT + nm + 1
+
+    @property
+    def simulation(self) -> Simulation:
+        """The bound :class:`musclesim.sim.Simulation` (muscle set, outputs, callback bookkeeping)."""
+        if self._sim is None:
+            raise RuntimeError("this Physics has no muscles bound; build it with MusclePhysics.load(...)")
+        return self._sim
+
+    @property
+    def muscle_names(self) -> tuple[str, ...]:
+        return self._muscle_names
+
+    @property
+    def muscle_kinds(self) -> tuple[str, ...]:
+        return tuple(b.kind for b in self.simulation.muscles.muscles)
+
+    @property
+    def n_muscles(self) -> int:
+        return len(self._muscle_names)
+
+    @property
+    def muscle_actuator_ids(self) -> np.ndarray:
+        """``ctrl`` indices of the muscle actuators (written only by the musclesim callback)."""
+        return self._actuator_ids.copy()
+
+    # ---- control -------------------------------------------------------------------------------
+    def set_excitation(self, excitation: Sequence[float] | np.ndarray) -> None:
+        """Excitation in [0, 1] per muscle (shape ``(n_muscles,)``), held for every sub-step.
+
+        Values outside [0, 1] are clipped (like MuJoCo's ``ctrlrange``); NaN raises ``ValueError``.
+        """
+        u = np.asarray(excitation, dtype=np.float64)
+        if u.shape != (self.n_muscles,):
+            raise ValueError(f"excitation has shape {u.shape}; expected ({self.n_muscles},), one value per "
+                             f"muscle {', '.join(self._muscle_names)}")
+        if not np.all(np.isfinite(u)):
+            raise ValueError(f"excitation {u.tolist()} is not finite; each value must be in [0, 1]")
+        self.simulation.set_excitation(np.clip(u, 0.0, 1.0))
+
+    def set_control(self, control: Sequence[float] | np.ndarray) -> None:
+        """The action of a musclesim task is excitation: same as :meth:`set_excitation`.
+
+        Overrides dm_control's ``np.copyto(data.ctrl, control)`` so that nothing (not
+        ``base.Task.before_step``, not a wrapper) can write an action into a muscle actuator's
+        ``ctrl``, which holds the muscle tension in N. Other actuators (the wrist's perturbator) are
+        set by their task through ``physics.named.data.ctrl``.
+        """
+        self.set_excitation(control)
+
+    def step(self, nstep: int = 1) -> None:
+        """``nstep`` MuJoCo steps, the muscles advanced once per step; then ``mj_forward``.
+
+        Both values of dm_control's ``legacy_step`` step this way. dm_control's legacy step ends
+        with ``mj_step1`` (and, for Euler, starts with ``mj_step2``), but in MuJoCo 4.0.1
+        ``mj_step1`` increments ``timer[mjTIMER_STEP]``, the counter by which the musclesim
+        callback recognises a completed step, so the muscles would advance ``nstep + 1`` times.
+        ``mj_step`` x nstep + ``mj_forward`` gives the same trajectory as the legacy step and the
+        same up-to-date position- and velocity-dependent fields it exists for, and the
+        ``mj_forward`` completes the last step's muscle advance with this control step's
+        excitation (the callback advances a step's muscles the first time MuJoCo evaluates the new
+        time). It never runs ``mj_step2`` on a ``ctrl`` that the callback has not just written.
+        """
+        with self.check_invalid_state():
+            mujoco.mj_step(self.model.ptr, self.data.ptr, nstep)
+            mujoco.mj_forward(self.model.ptr, self.data.ptr)
+        self.check_muscles()
+
+    def check_muscles(self) -> None:
+        """Raise ``PhysicsError`` (from the ``MuscleError``) if a muscle produced a non-finite value."""
+        try:
+            self.simulation.check()
+        except MuscleError as exc:
+            raise control.PhysicsError(str(exc)) from exc
+
+    # ---- muscle state --------------------------------------------------------------------------
+    def equilibrate_muscles(self, activation: float | Sequence[float]) -> None:
+        """Put every muscle at the isometric equilibrium of the current pose (``qpos``).
+
+        ``activation`` (0-1, scalar or per muscle) is also the excitation held until the first
+        action, so the start is a steady state of the activation dynamics too.
+        """
+        sim = self.simulation
+        a = np.broadcast_to(np.asarray(activation, dtype=np.float64), (self.n_muscles,)).copy()
+        if not np.all((a >= 0.0) & (a <= 1.0)):
+            raise ValueError(f"activation = {activation!r}: each value must be in [0, 1]")
+        m, d = self.model.ptr, self.data.ptr
+        mujoco.mj_fwdPosition(m, d)
+        lengths = sim.l_mtc()
+        states, outs = [], []
+        for i, b in enumerate(sim.muscles.muscles):
+            s = b.muscle.initial_state(float(lengths[i]), float(a[i]))
+            out = b.muscle.evaluate(s, float(lengths[i]))
+            if not np.all(np.isfinite(out)):
+                raise control.PhysicsError(
+                    f"muscle {b.name!r} ({b.kind}) has no finite isometric equilibrium at l_MTC = "
+                    f"{lengths[i]:.6g} m; the initial pose is outside the muscle's range")
+            states.append(s)
+            outs.append(out)
+        out = np.array(outs).reshape(self.n_muscles, N_OUT)
+        sim.set_state(SimState(physics=self._full_physics_state(), muscle=np.concatenate(states),
+                               held=out[:, OUT_FORCE].copy(), out=out, excitation=a, error=0))
+
+    def _full_physics_state(self) -> np.ndarray:
+        sig = mujoco.mjtState.mjSTATE_FULLPHYSICS
+        st = np.empty(mujoco.mj_stateSize(self.model.ptr, sig))
+        mujoco.mj_getState(self.model.ptr, self.data.ptr, st, sig)
+        return st
+
+    def muscle_state(self) -> np.ndarray:
+        """The muscle part of :meth:`get_state`, shape ``(n_muscle_state,)``."""
+        st = self.simulation.get_state()
+        return np.concatenate([st.muscle, st.held, st.out.ravel(), st.excitation, [float(st.error)]])
+
+    def set_muscle_state(self, vec: np.ndarray) -> None:
+        """Restore a :meth:`muscle_state` vector (physics state as it is now)."""
+        vec = np.asarray(vec, dtype=np.float64)
+        if vec.shape != (self._n_muscle_state,):
+            raise ValueError(f"muscle state has shape {vec.shape}; expected ({self._n_muscle_state},)")
+        nm = self.n_muscles
+        ns = self._n_muscle_state - 2 * nm - nm * N_OUT - 1
+        k = np.cumsum([ns, nm, nm * N_OUT, nm])
+        self.simulation.set_state(SimState(
+            physics=self._full_physics_state(), muscle=vec[:k[0]].copy(), held=vec[k[0]:k[1]].copy(),
+            out=vec[k[1]:k[2]].reshape(nm, N_OUT).copy(), excitation=vec[k[2]:k[3]].copy(), error=int(vec[-1])))
+
+    def get_state(self, sig: int | None = None) -> np.ndarray:
+        """dm_control's physics state (``sig`` as there) followed by :meth:`muscle_state`."""
+        return np.concatenate([super().get_state(sig), self.muscle_state()])
+
+    def set_state(self, physics_state: np.ndarray, sig: int | None = None) -> None:
+        """Restore a :meth:`get_state` vector (MuJoCo part, then the muscles)."""
+        physics_state = np.asarray(physics_state, dtype=np.float64)
+        n = self._n_muscle_state
+        if physics_state.ndim != 1 or physics_state.size <= n:
+            raise ValueError(f"state has shape {physics_state.shape}; expected a vector from get_state() "
+                             f"(MuJoCo state + {n} muscle values)")
+        super().set_state(physics_state[:-n], sig)
+        self.set_muscle_state(physics_state[-n:])
+
+    def copy(self, share_model: bool = False) -> "MusclePhysics":
+        """An independent copy: own ``MjData``, own muscle set and callback slot, same state."""
+        new = super().copy(share_model=share_model)
+        new.legacy_step = self.legacy_step
+        new._bind(*self._config)
+        new.set_muscle_state(self.muscle_state())
+        return new
+
+    def free(self) -> None:
+        if self._sim is not None:
+            self._sim.close()
+            self._sim = None
+        super().free()
+
+    def __getstate__(self):
+        raise TypeError("a musclesim Physics cannot be pickled (its muscles live outside MjData); save "
+                        "physics.get_state() and restore it with physics.set_state() on a new environment")
+
+    # ---- muscle accessors (n_muscles,) -----------------------------------------------------------
+    def muscle_lengths(self) -> np.ndarray:
+        """MTC length l_MTC (m) of each muscle (thesis eq. 2.4)."""
+        return self.simulation.l_mtc()
+
+    def muscle_velocities(self) -> np.ndarray:
+        """MTC velocity v_MTC (m/s, positive = lengthening) of each muscle."""
+        return self.data.ten_velocity[self._tendon_ids].copy()
+
+    def muscle_activations(self) -> np.ndarray:
+        """Activation (0-1) of each muscle."""
+        return self.simulation.output("act")
+
+    def muscle_forces(self) -> np.ndarray:
+        """MTC tension (N, pulling) of each muscle, the value in its actuator's ``ctrl``."""
+        return self.simulation.output("force")
+
+    def muscle_stiffness(self) -> np.ndarray:
+        """CE stiffness dF_CE/dl_CE (N/m); for Huxley the short-range stiffness of the bonds."""
+        return self.simulation.output("stiffness")
+
+    def excitation(self) -> np.ndarray:
+        """Excitation (0-1) currently held for each muscle."""
+        return self.simulation.excitation
+
+
+class MuscleTask(base.Task):
+    """A dm_control suite task whose action is one excitation per muscle.
+
+    Subclasses implement :meth:`initialize_pose` (set ``qpos``/``qvel`` with ``self.random``),
+    :meth:`task_observations` and :meth:`reward_terms`; optionally :meth:`before_physics` (e.g.
+    perturbations) and :meth:`get_termination`.
+
+    Args:
+        random: seed or ``numpy.random.RandomState`` (all randomness of the task goes through it).
+        initial_activation: activation (0-1) of every muscle at the isometric equilibrium an episode
+            starts from; also the excitation held until the first action.
+    """
+
+    #: reward term -> weight (weights sum to 1, each term is in [0, 1], so the reward is in [0, 1])
+    REWARD_WEIGHTS: ClassVar[Mapping[str, float]] = {}
+
+    def __init__(self, *, random: int | np.random.RandomState | None = None, initial_activation: float = 0.0):
+        super().__init__(random=random)
+        if not 0.0 <= float(initial_activation) <= 1.0:
+            raise ValueError(f"initial_activation = {initial_activation!r}: must be in [0, 1]")
+        self._initial_activation = float(initial_activation)
+        self.last_reward_terms: dict[str, float] = {}
+
+    # ---- dm_control Task API -------------------------------------------------------------------
+    def action_spec(self, physics: MusclePhysics) -> specs.BoundedArray:
+        """Excitation per muscle, float64, in [0, 1] (values outside are clipped)."""
+        return specs.BoundedArray(shape=(physics.n_muscles,), dtype=np.float64, minimum=0.0, maximum=1.0,
+                                  name="\t".join(physics.muscle_names))
+
+    def initialize_episode(self, physics: MusclePhysics) -> None:
+        self.initialize_pose(physics)
+        physics.equilibrate_muscles(self.initial_activation(physics))
+        self.last_reward_terms = {}
+        super().initialize_episode(physics)
+
+    def initial_activation(self, physics: MusclePhysics) -> float | np.ndarray:
+        return self._initial_activation
+
+    def before_step(self, action, physics: MusclePhysics) -> None:
+        action = getattr(action, "continuous_actions", action)
+        physics.set_excitation(action)
+        self.before_physics(physics)
+
+    def get_observation(self, physics: MusclePhysics) -> collections.OrderedDict:
+        obs = self.task_observations(physics)
+        obs["muscle_length"] = physics.muscle_lengths()
+        obs["muscle_velocity"] = physics.muscle_velocities()
+        obs["muscle_activation"] = physics.muscle_activations()
+        obs["muscle_force"] = physics.muscle_forces()
+        obs["muscle_stiffness"] = physics.muscle_stiffness()
+        return collections.OrderedDict((k, np.array(v, dtype=np.float64, copy=True)) for k, v in obs.items())
+
+    def get_reward(self, physics: MusclePhysics) -> float:
+        """Sum of the weighted :meth:`reward_terms` (also kept in :attr:`last_reward_terms`)."""
+        terms = self.weighted_reward_terms(physics)
+        self.last_reward_terms = dict(terms)
+        return float(sum(terms.values()))
+
+    def weighted_reward_terms(self, physics: MusclePhysics) -> dict[str, float]:
+        """``{term: weight * value}``; their plain ``sum`` is :meth:`get_reward` exactly."""
+        raw = self.reward_terms(physics)
+        if set(raw) != set(self.REWARD_WEIGHTS):
+            raise RuntimeError(f"{type(self).__name__}: reward terms {sorted(raw)} do not match the weights "
+                               f"{sorted(self.REWARD_WEIGHTS)}")
+        return {k: float(self.REWARD_WEIGHTS[k] * raw[k]) for k in self.REWARD_WEIGHTS}
+
+    # ---- to implement --------------------------------------------------------------------------
+    def initialize_pose(self, physics: MusclePhysics) -> None:
+        raise NotImplementedError
+
+    def before_physics(self, physics: MusclePhysics) -> None:
+        """Hook run after the excitation is set, before the physics sub-steps of a control step."""
+
+    def task_observations(self, physics: MusclePhysics) -> collections.OrderedDict:
+        raise NotImplementedError
+
+    def reward_terms(self, physics: MusclePhysics) -> dict[str, float]:
+        raise NotImplementedError
+
+
+def effort_term(physics: MusclePhysics) -> float:
+    """1 at zero mean excitation, falling quadratically to 0 at mean excitation 1."""
+    return float(rewards.tolerance(float(np.mean(physics.excitation())), bounds=(0.0, 0.0), margin=1.0,
+                                   value_at_margin=0.0, sigmoid="quadratic"))
+
+
+def make_environment(physics: MusclePhysics, task: MuscleTask, *, time_limit: float, control_timestep: float,
+                     environment_kwargs: Mapping[str, Any] | None) -> control.Environment:
+    """``control.Environment`` with the domain's default control step unless overridden."""
+    kwargs = dict(environment_kwargs or {})
+    if "n_sub_steps" not in kwargs:
+        kwargs.setdefault("control_timestep", control_timestep)
+    return control.Environment(physics, task, time_limit=time_limit, **kwargs)

@@ -1,0 +1,170 @@
+"""``musclesim render`` and ``musclesim run --video``: the command-line side of :mod:`musclesim.render`.
+
+::
+
+    musclesim render TARGET [--muscle M] [--camera NAME] [--out FILE.mp4|.gif] [--fps N]
+                            [--width W --height H] [--speed S] [--layout side|sequence]
+                            [--colour activation|force] [--quality auto|fast|full]
+                            [--policy random|zero|U] [--seed N] [--duration S] [--quick] [--force]
+
+TARGET is a scene (:data:`musclesim.render.scenes.SCENES`: exp2a, exp2b, exp3, wrist), an
+environment ``DOMAIN-TASK`` (``musclesim.envs``, e.g. ``arm2dof-reach``) or a recording saved with
+:func:`musclesim.render.save_recording` (``.npz``; nothing is simulated). Every input is checked
+before anything is simulated; mistakes are :class:`~musclesim.io.UserError` s (one line, exit 2).
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from musclesim.io import UserError
+
+__all__ = ["add_parser", "run", "add_video_option", "check_video", "video_after_run"]
+
+KINDS = ("huxley", "hill_expanded", "hill_simple")
+
+
+def add_parser(sub) -> argparse.ArgumentParser:
+    """Add the ``render`` sub-command to an argparse ``sub`` (from ``add_subparsers``)."""
+    r = sub.add_parser("render", help="render a video of a scene, an environment or a saved recording (MP4/GIF)")
+    r.add_argument("target", metavar="TARGET",
+                   help="a scene (exp2a, exp2b, exp3, wrist), an environment DOMAIN-TASK (e.g. arm2dof-reach) "
+                        "or a saved recording FILE.npz")
+    r.add_argument("--muscle", default="huxley", metavar="|".join(KINDS), help="muscle model (default huxley)")
+    r.add_argument("--camera", default=None, metavar="NAME", help="camera of the model (default: the scene's)")
+    r.add_argument("--out", type=Path, default=None, metavar="FILE",
+                   help="output .mp4 (H.264) or .gif (default: TARGET-MUSCLE.mp4 in the current folder)")
+    r.add_argument("--fps", type=float, default=30.0, metavar="N", help="video frame rate (default 30)")
+    r.add_argument("--width", type=int, default=640, metavar="W", help="frame width in pixels per clip (default 640)")
+    r.add_argument("--height", type=int, default=480, metavar="H", help="frame height in pixels (default 480)")
+    r.add_argument("--speed", type=float, default=None, metavar="S",
+                   help="playback speed (0.1 = 1/10 slow motion; default the scene's, 1 otherwise)")
+    r.add_argument("--layout", choices=("side", "sequence"), default=None,
+                   help="several clips side by side or one after the other (default: the scene's)")
+    r.add_argument("--colour", choices=("activation", "force"), default=None,
+                   help="colour muscles by activation or by force (saved recordings; default activation)")
+    r.add_argument("--quality", choices=("auto", "fast", "full"), default="auto",
+                   help="shadows/reflections: auto = off on software OpenGL (default), full = on")
+    r.add_argument("--policy", default="random", metavar="random|zero|U",
+                   help="environments: random excitations, zero, or a constant U in [0, 1] (default random)")
+    r.add_argument("--seed", type=int, default=0, metavar="N", help="environments: task and policy seed (default 0)")
+    r.add_argument("--duration", type=float, default=None, metavar="S", help="environments: seconds (default 3)")
+    r.add_argument("--quick", action="store_true", help="short runs (tests)")
+    r.add_argument("--force", action="store_true", help="replace an existing output file")
+    r.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return r
+
+
+def _check_numbers(a) -> None:
+    if a.fps <= 0 or a.fps > 240:
+        raise UserError(f"--fps {a.fps:g}: must be in (0, 240]")
+    for name in ("width", "height"):
+        v = getattr(a, name)
+        if not 16 <= v <= 4096:
+            raise UserError(f"--{name} {v}: must be between 16 and 4096 pixels")
+    if a.speed is not None and a.speed <= 0:
+        raise UserError(f"--speed {a.speed:g}: must be positive")
+    if a.duration is not None and a.duration <= 0:
+        raise UserError(f"--duration {a.duration:g}: must be positive")
+    if a.muscle not in KINDS:
+        raise UserError(f"--muscle {a.muscle!r}: use one of {', '.join(KINDS)}")
+
+
+def _check_camera(model, camera) -> None:
+    if camera is not None:
+        from .renderer import camera_id
+        camera_id(model, camera)
+
+
+def _require_gl() -> None:
+    """Fail before simulating when no OpenGL backend works (GLBackendError lists what was tried)."""
+    from . import gl
+
+    ctx, _ = gl.open_context(8, 8)
+    ctx.free()
+
+
+def run(a: argparse.Namespace) -> int:
+    """Execute ``musclesim render``; returns the exit status (0)."""
+    from . import scenes
+    from .video import check_output, load_recording, write_clips, write_video
+
+    _check_numbers(a)
+    target = a.target
+    out = a.out if a.out is not None else Path(f"{Path(target).stem if target.endswith('.npz') else target}-"
+                                               f"{a.muscle}.mp4")
+    check_output(out, force=a.force)
+    _require_gl()
+    progress = not a.no_progress
+    common = dict(fps=a.fps, width=a.width, height=a.height, quality=a.quality, force=a.force, progress=progress)
+    if target.endswith(".npz"):
+        rec = load_recording(target)
+        from musclesim.sim.binding import load_model
+        try:
+            model = load_model(rec.model)[0]
+        except Exception as exc:
+            raise UserError(f"{target}: its model {rec.model!r}: {exc}") from None
+        _check_camera(model, a.camera)
+        res = write_video(rec, out, model=model, tendons=rec.tendons, camera=a.camera, speed=a.speed or 1.0,
+                          colour_by=a.colour or "activation", label=Path(target).name, **common)
+    else:
+        if a.colour == "force":
+            raise UserError("--colour force applies to saved recordings; scenes choose their own colouring")
+        if target in scenes.SCENES:
+            from musclesim.sim.binding import load_model
+            _check_camera(load_model(scenes.SCENE_MODELS[target])[0], a.camera)
+            scene = scenes.build(target, kind=a.muscle, quick=a.quick)
+        elif target in scenes.env_names():
+            scene = scenes.build_env(target, kind=a.muscle, policy=a.policy, seed=a.seed, duration=a.duration,
+                                     quick=a.quick)
+        else:
+            envs = scenes.env_names()
+            raise UserError(f"nothing to render called {target!r}; scenes: {', '.join(scenes.names())}; "
+                            f"environments: {', '.join(envs) if envs else '(musclesim.envs not installed)'}; "
+                            f"or a saved recording FILE.npz")
+        from .video import _model_of
+        _check_camera(_model_of(scene.clips[0]), a.camera)
+        res = write_clips(scene.clips, out, layout=a.layout or scene.layout, speed=a.speed or scene.speed,
+                          camera=a.camera or scene.camera, **common)
+    print(f"{res.path}: {res.frames} frames {res.width}x{res.height} at {res.fps:g} fps "
+          f"({res.backend}, {res.total_seconds:.1f} s)")
+    return 0
+
+
+# ---- musclesim run --video ----------------------------------------------------------------------
+def add_video_option(run_parser: argparse.ArgumentParser) -> None:
+    run_parser.add_argument("--video", action="store_true",
+                            help="also render a representative run of the scenario to DIR/video.mp4 "
+                                 "(scenarios with a MuJoCo model: see 'musclesim render')")
+
+
+def check_video(a: argparse.Namespace, scenario_names: list[str]) -> None:
+    """Before a run: refuse ``--video`` for scenarios that have nothing to render."""
+    if not getattr(a, "video", False):
+        return
+    from . import scenes
+
+    missing = [n for n in scenario_names if n not in scenes.SCENES]
+    if missing:
+        raise UserError(f"--video: {', '.join(missing)} has no MuJoCo model to render (an isolated muscle); "
+                        f"scenarios with videos: {', '.join(scenes.names())}")
+    _require_gl()
+
+
+def video_after_run(a: argparse.Namespace, out: Path, scenario_names: list[str]) -> list[Path]:
+    """After a run: render each scenario's representative run into the results folder."""
+    if not getattr(a, "video", False):
+        return []
+    from . import scenes
+    from .video import write_clips
+
+    kind = a.muscle if a.muscle in KINDS else "huxley"
+    paths = []
+    for name in scenario_names:
+        scene = scenes.build(name, kind=kind, quick=a.quick)
+        target = out / ("video.mp4" if len(scenario_names) == 1 else f"video-{name}.mp4")
+        res = write_clips(scene.clips, target, layout=scene.layout, speed=scene.speed, camera=scene.camera,
+                          force=True, progress=not a.no_progress)
+        paths.append(res.path)
+    return paths

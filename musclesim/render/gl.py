@@ -1,0 +1,131 @@
+"""Choosing the OpenGL backend for offscreen rendering: EGL on headless machines.
+
+MuJoCo's Python package reads ``MUJOCO_GL`` once, when ``mujoco`` is first imported, to pick the
+class behind ``mujoco.Renderer``. On a machine without a display the default (GLFW) cannot open a
+window, so headless rendering needs ``MUJOCO_GL=egl`` (a GPU's EGL, or Mesa's software EGL) or
+``osmesa``. Two pieces handle that:
+
+* :func:`configure` sets ``MUJOCO_GL=egl`` when there is no ``DISPLAY``/``WAYLAND_DISPLAY`` and the
+  user has not chosen a backend. It only helps if it runs before ``mujoco`` is imported, so the
+  command line calls it first thing (``musclesim.cli.main``); it never overrides the user's choice.
+* :func:`open_context` does not depend on that having worked: it imports the backend's
+  ``GLContext`` class itself (``mujoco.egl``, ``mujoco.osmesa``, ``mujoco.glfw``) and tries the
+  candidates of :func:`candidates` in order. When none works it raises :class:`GLBackendError`,
+  which lists every backend tried, why it failed and what to install.
+
+Backend order: ``MUJOCO_GL`` if the user set it (only that one); otherwise with a display
+``glfw, egl, osmesa``, without one ``egl, osmesa``.
+"""
+
+from __future__ import annotations
+
+import importlib
+import os
+import sys
+from dataclasses import dataclass
+from typing import Any, Sequence
+
+from musclesim.io import UserError
+
+__all__ = ["BACKENDS", "GLBackendError", "configure", "candidates", "open_context", "available", "has_display"]
+
+#: backend name -> (module whose ``GLContext`` it is, what to install when it fails)
+BACKENDS: dict[str, tuple[str, str]] = {
+    "egl": ("mujoco.egl", "an EGL driver: on Debian/Ubuntu 'apt-get install libegl1 libgl1-mesa-dri' "
+                          "(Mesa software EGL, CPU) or the NVIDIA driver (GPU); and 'pip install PyOpenGL'"),
+    "osmesa": ("mujoco.osmesa", "OSMesa: 'apt-get install libosmesa6'; and 'pip install PyOpenGL'"),
+    "glfw": ("mujoco.glfw", "a display (DISPLAY set, an X or Wayland server) and 'pip install glfw PyOpenGL'"),
+}
+_ALIASES = {"glx": "glfw", "enable": "glfw", "enabled": "glfw", "on": "glfw", "true": "glfw", "1": "glfw"}
+_OFF = ("disable", "disabled", "off", "false", "0")
+
+
+class GLBackendError(UserError):
+    """No OpenGL backend could create an offscreen context. The message lists each one tried."""
+
+
+def has_display() -> bool:
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
+def configure() -> str | None:
+    """Set ``MUJOCO_GL=egl`` if no display is set and the user chose no backend; returns the value
+    set, or None when nothing was changed (the user's choice, a display, or ``mujoco`` already
+    imported, where setting it would no longer matter)."""
+    if "MUJOCO_GL" in os.environ or has_display() or "mujoco" in sys.modules:
+        return None
+    os.environ["MUJOCO_GL"] = "egl"
+    return "egl"
+
+
+def candidates(env: dict[str, str] | None = None) -> list[str]:
+    """Backends to try, in order (see the module docstring)."""
+    env = os.environ if env is None else env
+    chosen = env.get("MUJOCO_GL", "").strip().lower()
+    if chosen in _OFF:
+        return []
+    if chosen:
+        return [_ALIASES.get(chosen, chosen)]
+    display = bool(env.get("DISPLAY") or env.get("WAYLAND_DISPLAY"))
+    return ["glfw", "egl", "osmesa"] if display else ["egl", "osmesa"]
+
+
+@dataclass
+class _Tried:
+    backend: str
+    error: str
+
+
+def _create(backend: str, width: int, height: int) -> Any:
+    if backend not in BACKENDS:
+        raise ValueError(f"unknown backend {backend!r} (MuJoCo on Linux knows: {', '.join(BACKENDS)})")
+    module = importlib.import_module(BACKENDS[backend][0])
+    ctx = module.GLContext(width, height)
+    ctx.make_current()
+    return ctx
+
+
+def open_context(width: int, height: int, *, backends: Sequence[str] | None = None) -> tuple[Any, str]:
+    """An OpenGL context current on this thread, from the first backend that works.
+
+    Returns ``(context, backend name)``; the caller frees the context (``context.free()``).
+    Raises :class:`GLBackendError` naming every backend tried, its error and what to install.
+    """
+    order = list(backends) if backends is not None else candidates()
+    tried: list[_Tried] = []
+    for name in order:
+        try:
+            return _create(name, width, height), name
+        except Exception as exc:  # ImportError, OSError (library missing), RuntimeError (no device)...
+            first = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
+            tried.append(_Tried(name, f"{type(exc).__name__}: {first}"))
+    raise GLBackendError(_message(tried, os.environ.get("MUJOCO_GL")))
+
+
+def _message(tried: list[_Tried], chosen: str | None) -> str:
+    if not tried:
+        return (f"rendering is disabled (MUJOCO_GL={chosen!r}); unset it or set MUJOCO_GL=egl (headless) "
+                f"or osmesa")
+    parts = [f"{t.backend} ({t.error})" for t in tried]
+    fixes = [f"for {t.backend}: {BACKENDS[t.backend][1]}" if t.backend in BACKENDS else
+             f"MUJOCO_GL={t.backend!r} is not a backend MuJoCo knows; use egl, osmesa or glfw" for t in tried]
+    how = (f" (MUJOCO_GL={chosen!r} was set, so only it was tried; unset it to try "
+           f"egl then osmesa)" if chosen else "")
+    return ("no usable OpenGL backend for offscreen rendering; tried " + "; ".join(parts) + how
+            + ". To fix, install " + "; or ".join(fixes))
+
+
+_AVAILABLE: dict[tuple[str, ...], str | None] = {}
+
+
+def available() -> str | None:
+    """The backend that works on this machine (probed once per candidate list), or None."""
+    key = tuple(candidates())
+    if key not in _AVAILABLE:
+        try:
+            ctx, name = open_context(8, 8)
+            ctx.free()
+            _AVAILABLE[key] = name
+        except GLBackendError:
+            _AVAILABLE[key] = None
+    return _AVAILABLE[key]

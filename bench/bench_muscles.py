@@ -180,7 +180,7 @@ def main(argv=None):
     ap.add_argument("--quick", action="store_true", help="fewer grids and time steps")
     args = ap.parse_args(argv)
     print(f"# bench_muscles on {platform.processor() or platform.machine()}, {platform.python_version()}")
-    grids = [600, 1800] if args.quick else [300, 600, 1200, 1800, 3000]
+    grids = [120, 600] if args.quick else [120, 300, 600, 1200, 3000]
     dts = [1e-4] if args.quick else [1e-4, 5e-4, 1e-3]
     accuracy_table(grids, dts, thesis=True)
 

@@ -5,7 +5,10 @@
     musclesim list
     musclesim run SCENARIO [--muscle huxley|hill_expanded|hill_simple|all] [--out DIR] [--quick]
                            [--seed N] [--workers N] [--force] [--resume DIR] [--max-sims N]
+                           [--executor local|dask] [--address tcp://HOST:PORT]
     musclesim report DIR... [--out FILE]
+    musclesim fit RECORDINGS --out DIR [--workers N] [--starts N] [--seed N] [--force]
+                                   [--executor local|dask] [--address tcp://HOST:PORT]
     musclesim render TARGET [--muscle M] [--camera NAME] [--out FILE.mp4|.gif] [--fps N] [--width W --height H]
                             [--force] ...      (musclesim.render.command; `run ... --video` too)
 
@@ -49,7 +52,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="results folder (default: results/SCENARIO-<timestamp>)")
     r.add_argument("--quick", action="store_true", help="reduced fidelity (coarser step, fewer runs) for tests")
     r.add_argument("--seed", type=int, default=0, metavar="N", help="seed recorded with the results (default 0)")
-    r.add_argument("--workers", type=int, default=1, metavar="N", help="parallel processes (default 1)")
+    r.add_argument("--workers", type=int, default=1, metavar="N",
+                   help="parallel processes (default 1); with --executor dask: Dask workers that must have "
+                        "joined before the run starts")
+    add_executor_options(r)
     r.add_argument("--force", action="store_true", help="replace an existing results folder")
     r.add_argument("--resume", type=Path, default=None, metavar="DIR",
                    help="continue a stopped run into DIR from its task record, redoing nothing finished "
@@ -57,13 +63,68 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--max-sims", type=int, default=None, metavar="N",
                    help="stop after N new simulations of a searching scenario; continue with --resume")
     r.add_argument("--no-progress", action="store_true", help="no progress bars")
+    # wrist only (musclesim.experiments.wrist): also write a synthetic recording set and its truth
+    r.add_argument("--subjects", type=int, default=None, metavar="N",
+                   help="wrist: also write a synthetic recording set of N subjects (recordings.csv, truth.json)")
+    r.add_argument("--repetitions", type=int, default=3, metavar="R", help="wrist: repetitions per condition (3)")
+    r.add_argument("--noise", type=float, default=None, metavar="SIGMA",
+                   help="wrist: torque noise sd in N m (default: scenarios/wrist.toml)")
     render_command.add_video_option(r)
     rep = sub.add_parser("report", help="rebuild figures and report.md from saved results, without simulating")
     rep.add_argument("dirs", nargs="+", type=Path, metavar="DIR")
     rep.add_argument("--out", type=Path, default=None, metavar="FILE",
                      help="report file (default: DIR/report.md for one DIR, ./report.md for several)")
     render_command.add_parser(sub)
+    f = sub.add_parser("fit", help="estimate Huxley and hand parameters from wrist recordings (Vardy et al.)")
+    f.add_argument("recordings", type=Path, metavar="RECORDINGS", help="CSV or Parquet (README: 'Wrist recordings')")
+    f.add_argument("--out", type=Path, required=True, metavar="DIR", help="results folder")
+    f.add_argument("--workers", type=int, default=1, metavar="N", help="parallel processes across subjects (1)")
+    f.add_argument("--starts", type=int, default=None, metavar="N", help="starts per subject (scenarios/wrist.toml)")
+    f.add_argument("--seed", type=int, default=0, metavar="N", help="seed of the random starts (0)")
+    f.add_argument("--force", action="store_true", help="replace an existing results folder")
+    f.add_argument("--no-progress", action="store_true", help="no progress bars")
+    add_executor_options(f)
     return p
+
+
+def _cmd_fit(a: argparse.Namespace) -> int:
+    from .io import read_summary
+    from .wrist.fitcmd import fit_recordings
+
+    check_executor_options(a)
+    out = fit_recordings(a.recordings, a.out, workers=a.workers, seed=a.seed, n_starts=a.starts, force=a.force,
+                         progress=not a.no_progress, executor=a.executor, address=a.address)
+    r = read_summary(out)["results"]
+    print(f"{out}: {r['n_subjects']} subject(s), {r['n_trials']} trial(s) fitted, {r['n_skipped']} skipped; VAF "
+          f"{r['vaf_mean_pct']:.2f} % (min condition {r['vaf_min_condition_pct']:.2f} %); fit.json, report: "
+          f"{out / 'report.md'}")
+    return EXIT_OK
+
+
+def add_executor_options(p: argparse.ArgumentParser) -> None:
+    """``--executor local|dask`` and ``--address``: where the simulations of ``run`` (and fits) go."""
+    from .executor import EXECUTORS
+
+    p.add_argument("--executor", choices=EXECUTORS, default="local",
+                   help="local: processes on this machine (default); dask: an existing Dask cluster "
+                        "(pip install 'musclesim[dask]'; README, 'Running sweeps on a cluster')")
+    p.add_argument("--address", default=None, metavar="tcp://HOST:PORT",
+                   help="with --executor dask: the scheduler's address, or its --scheduler-file")
+
+
+def check_executor_options(a: argparse.Namespace) -> None:
+    """Refuse ``--address`` without ``--executor dask`` and the reverse, and an engine that is not
+    installed (saying how to install it), before anything runs."""
+    from .executor import check_available
+    from .io import UserError
+
+    if a.executor == "dask" and not a.address:
+        raise UserError("--executor dask needs --address tcp://HOST:PORT of a running Dask scheduler "
+                        "(start one with 'dask scheduler'; README, 'Running sweeps on a cluster')")
+    if a.address is not None and a.executor != "dask":
+        raise UserError(f"--address {a.address}: only --executor dask connects to a cluster; "
+                        f"add --executor dask or drop --address")
+    check_available(a.executor)
 
 
 def _cmd_list() -> int:
@@ -87,9 +148,24 @@ def _cmd_run(a: argparse.Namespace) -> int:
         raise UserError(f"--out {a.out} and --resume {a.resume} name different folders; give one")
     if a.max_sims is not None and a.max_sims < 1:
         raise UserError(f"--max-sims {a.max_sims}: must be at least 1")
+    check_executor_options(a)
+    if a.subjects is not None or a.noise is not None:
+        if a.scenario != "wrist":
+            raise UserError("--subjects / --repetitions / --noise belong to scenario wrist only")
+        if a.subjects is None:
+            raise UserError("--noise needs --subjects N (the synthetic recording set)")
+        from .experiments import wrist
+        out = wrist.run_with_synthetic(out=a.out, subjects=a.subjects, repetitions=a.repetitions, noise=a.noise,
+                                       seed=a.seed, workers=a.workers, force=a.force, quick=a.quick,
+                                       progress=not a.no_progress)
+        s = read_summary(out)
+        print(f"{out}: {s['scenario']} done; synthetic recordings: {out / 'recordings.csv'}, truth: "
+              f"{out / 'truth.json'}; report: {out / 'report.md'}")
+        return EXIT_OK
     out = runner.run(a.scenario, muscle=a.muscle, out=a.resume if a.resume is not None else a.out,
                      quick=a.quick, seed=a.seed, workers=a.workers, force=a.force,
-                     progress=not a.no_progress, resume=a.resume is not None, max_sims=a.max_sims)
+                     progress=not a.no_progress, resume=a.resume is not None, max_sims=a.max_sims,
+                     executor=a.executor, address=a.address)
     s = read_summary(out)
     checks = s["checks"]
     held = sum(bool(c["holds"]) for c in checks)
@@ -137,6 +213,8 @@ def main(argv: list[str] | None = None) -> int:
             return _cmd_run(args)
         if args.command == "render":
             return render_command.run(args)
+        if args.command == "fit":
+            return _cmd_fit(args)
         return _cmd_report(args)
     except UserError as exc:
         print(f"musclesim: error: {exc}", file=sys.stderr)

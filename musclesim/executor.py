@@ -11,7 +11,9 @@ task, never one per worker), so that 1 worker, N workers or a cluster give ident
             record.add(key, result)      # JSON-able results, appended as they finish
 
 ``get_executor("local", workers=N)`` uses worker processes (``N = 1`` runs in this process);
-other engines (Dask, Ray) plug in behind the same ``map`` (issue: sweeps beyond one machine).
+``get_executor("dask", address="tcp://HOST:8786")`` runs the same tasks on a Dask distributed
+cluster (:mod:`musclesim.executor_dask`; the optional extra ``pip install 'musclesim[dask]'``, imported
+only when asked for). The engine decides nothing about results: it only decides where tasks run.
 """
 
 from __future__ import annotations
@@ -23,10 +25,26 @@ import os
 from pathlib import Path
 from typing import Any, Callable, Iterable, Iterator, Mapping
 
-__all__ = ["Executor", "SerialExecutor", "LocalExecutor", "get_executor", "TaskRecord", "default_workers",
-           "EXECUTORS"]
+from .io import UserError
 
-EXECUTORS = ("local",)
+__all__ = ["Executor", "SerialExecutor", "LocalExecutor", "get_executor", "TaskRecord", "default_workers",
+           "EXECUTORS", "ExecutorError", "ClusterLost", "DASK_INSTALL", "check_available"]
+
+#: the engines ``--executor`` accepts; "local" needs nothing beyond musclesim itself
+EXECUTORS = ("local", "dask")
+
+#: the one command that installs the Dask engine (printed when it is missing)
+DASK_INSTALL = "pip install 'musclesim[dask]'"
+
+
+class ExecutorError(UserError):
+    """The engine cannot run the tasks: missing extra, unreachable scheduler, no workers, a version
+    mismatch on a worker. The command line prints it as one line (it is a :class:`UserError`)."""
+
+
+class ClusterLost(ExecutorError):
+    """The client lost its scheduler while tasks were running. Every task that had finished is
+    already in the caller's :class:`TaskRecord`; rerunning with ``--resume`` redoes only the rest."""
 
 
 def default_workers() -> int:
@@ -88,13 +106,47 @@ class LocalExecutor(Executor):
         self._pool.shutdown(wait=True, cancel_futures=True)
 
 
-def get_executor(kind: str = "local", *, workers: int | None = None, address: str | None = None) -> Executor:
-    """The executor for ``--executor KIND --workers N [--address ...]``."""
+def _dask_executor_class() -> type[Executor]:
+    try:
+        from .executor_dask import DaskExecutor
+    except ImportError as exc:
+        if (exc.name or "").startswith("musclesim"):
+            raise  # a bug of ours, not a missing extra
+        raise ExecutorError(f"--executor dask needs Dask distributed, which is not installed here "
+                            f"(cannot import {exc.name or 'distributed'}); install it with: {DASK_INSTALL}") from None
+    return DaskExecutor
+
+
+def check_available(kind: str) -> None:
+    """Raise :class:`ExecutorError` (saying how to install it) if engine ``kind`` cannot be imported;
+    the command line calls it before anything runs."""
+    if kind == "dask":
+        _dask_executor_class()
+
+
+def get_executor(kind: str = "local", *, workers: int | None = None, address: str | None = None,
+                 timeout_s: float = 60.0) -> Executor:
+    """The executor for ``--executor KIND --workers N [--address ...]``.
+
+    ``local``: ``workers`` processes on this machine (default: all cores; 1 runs in this process);
+    ``address`` must be ``None``. ``dask``: the Dask scheduler at ``address`` (``tcp://HOST:PORT``
+    or the path of a ``--scheduler-file``); ``workers`` is how many Dask workers must have joined
+    before tasks are sent (default 1), waited for at most ``timeout_s`` seconds. Raises
+    :class:`ValueError` for a bad ``kind``/``workers`` and :class:`ExecutorError` when the engine
+    cannot start (missing extra, unreachable scheduler)."""
     if kind not in EXECUTORS:
         raise ValueError(f"unknown executor {kind!r}; available: {', '.join(EXECUTORS)}")
+    if workers is not None and int(workers) < 1:
+        raise ValueError(f"--workers {workers}: must be >= 1")
+    if kind == "dask":
+        if not address:
+            raise ExecutorError("--executor dask needs --address tcp://HOST:PORT of a running Dask scheduler "
+                                "(start one with 'dask scheduler'; see README, 'Running sweeps on a cluster')")
+        return _dask_executor_class()(address, min_workers=1 if workers is None else int(workers), timeout_s=timeout_s)
+    if address is not None:
+        raise ExecutorError(f"--address {address}: only --executor dask connects to a cluster; "
+                            f"add --executor dask or drop --address")
     n = default_workers() if workers is None else int(workers)
-    if n < 1:
-        raise ValueError(f"--workers {n}: must be >= 1")
     if n == 1:
         return SerialExecutor()
     return LocalExecutor(n)

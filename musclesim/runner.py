@@ -6,14 +6,13 @@ so an interrupted run leaves nothing that looks finished.
 
 from __future__ import annotations
 
-import multiprocessing
+import contextlib
 import shutil
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from datetime import datetime
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Iterator
 
 import numpy as np
 
@@ -23,6 +22,7 @@ from . import report
 from .experiments import registry
 from .experiments.base import RunSpec, execute, muscle_params
 from .experiments.variants import MUSCLE_CHOICES, select_variants
+from .executor import EXECUTORS, ClusterLost, get_executor
 from .io import ResultsDir, UserError, write_json, write_series
 from .progress import bar
 
@@ -35,38 +35,35 @@ def default_out(name: str, *, now: datetime | None = None) -> Path:
     return Path("results") / f"{name}-{stamp}"
 
 
-def _execute_all(specs: list[RunSpec], *, workers: int, desc: str, progress: bool) -> dict[str, dict[str, np.ndarray]]:
+def _execute_all(specs: list[RunSpec], *, workers: int, desc: str, progress: bool, executor: str = "local",
+                 address: str | None = None) -> dict[str, dict[str, np.ndarray]]:
     out: dict[str, dict[str, np.ndarray]] = {}
     with bar(total=len(specs), desc=desc, unit="run", enabled=progress) as pbar:
-        if workers <= 1 or len(specs) == 1:
+        if executor == "local" and (workers <= 1 or len(specs) == 1):
             for spec in specs:
                 pbar.set_postfix_str(spec.id, refresh=False)
                 out[spec.id] = execute(spec)
                 pbar.update(1)
             return out
-        pool = ProcessPoolExecutor(max_workers=min(workers, len(specs)),
-                                   mp_context=multiprocessing.get_context("fork"))
-        try:
-            futures = {pool.submit(execute, spec): spec.id for spec in specs}
-            for fut in as_completed(futures):
-                out[futures[fut]] = fut.result()
-                pbar.set_postfix_str(futures[fut], refresh=False)
+        n = min(workers, len(specs)) if executor == "local" else workers
+        with get_executor(executor, workers=n, address=address) as ex:
+            for sid, res in ex.map(execute, {spec.id: spec for spec in specs}):
+                out[sid] = res
+                pbar.set_postfix_str(sid, refresh=False)
                 pbar.update(1)
-        except BaseException:
-            pool.shutdown(wait=False, cancel_futures=True)
-            raise
-        pool.shutdown()
     return {spec.id: out[spec.id] for spec in specs}
 
 
 def run_scenario_into(folder: Path, name: str, *, muscle: str = "all", quick: bool = False, seed: int = 0,
                       workers: int = 1, progress: bool = True, work: Path | None = None,
-                      max_sims: int | None = None) -> dict[str, Any]:
+                      max_sims: int | None = None, executor: str = "local",
+                      address: str | None = None) -> dict[str, Any]:
     """Simulate scenario ``name`` and write its series and summary.json into ``folder`` (which exists).
 
     ``work``: folder for the resumable task record of protocols that drive their own simulations
     (``run_protocol``, e.g. exp2a/exp2b); ``max_sims``: stop such a protocol after that many new
-    simulations (it resumes from ``work``)."""
+    simulations (it resumes from ``work``). ``executor``/``address``: where the simulations run
+    (:func:`musclesim.executor.get_executor`)."""
     t0 = time.perf_counter()
     mod = registry.protocol(name)
     cfg = registry.load(name, quick=quick)
@@ -78,7 +75,7 @@ def run_scenario_into(folder: Path, name: str, *, muscle: str = "all", quick: bo
         # a protocol that drives its own (searching, resumable) simulations: exp2a/exp2b
         work = Path(work) if work is not None else folder / ".work"
         done = mod.run_protocol(cfg, variants, folder=folder, work=work / name, workers=workers,
-                                max_sims=max_sims, progress=progress)
+                                max_sims=max_sims, progress=progress, executor=executor, address=address)
         runs, series = done["runs"], done["series"]
         (folder / "series").mkdir(parents=True, exist_ok=True)
         for r in runs:
@@ -92,7 +89,8 @@ def run_scenario_into(folder: Path, name: str, *, muscle: str = "all", quick: bo
             specs = mod.plan(cfg, variants)
         except ValueError as exc:
             raise UserError(f"{cfg['file']}: {exc}") from None
-        series = _execute_all(specs, workers=workers, desc=name, progress=progress)
+        series = _execute_all(specs, workers=workers, desc=name, progress=progress, executor=executor,
+                              address=address)
         (folder / "series").mkdir(parents=True, exist_ok=True)
         for spec in specs:
             write_series(folder / "series" / f"{spec.id}.csv", series[spec.id])
@@ -112,7 +110,7 @@ def run_scenario_into(folder: Path, name: str, *, muscle: str = "all", quick: bo
         "models": variants,
         "parameters": {"config": {k: v for k, v in cfg.items() if k not in ("thesis", "claims")},
                        "muscles": muscles,
-                       "quick": quick, "workers": workers},
+                       "quick": quick, "workers": workers, "executor": executor},
         "results": results,
         "thesis": cfg["thesis"],
         "checks": checks,
@@ -126,6 +124,18 @@ def run_scenario_into(folder: Path, name: str, *, muscle: str = "all", quick: bo
     return summary
 
 
+@contextlib.contextmanager
+def _resumable_on_cluster_loss(target: Path, work: Path) -> Iterator[None]:
+    """Turn a lost cluster into one line that says what was kept and how to continue."""
+    try:
+        yield
+    except ClusterLost as exc:
+        if any(work.glob("*/tasks.jsonl")):
+            raise ClusterLost(f"{exc}; the finished simulations are recorded in {work}: restart the cluster "
+                              f"and continue with --resume {target}") from None
+        raise ClusterLost(f"{exc}; this scenario keeps no task record: run it again when the cluster is back") from None
+
+
 def work_dir(target: Path) -> Path:
     """Where an unfinished run into ``target`` keeps its task records: ``.<name>.tasks`` beside it."""
     target = Path(target)
@@ -134,7 +144,8 @@ def work_dir(target: Path) -> Path:
 
 def run(name: str, *, muscle: str = "all", out: Path | None = None, quick: bool = False, seed: int = 0,
         workers: int = 1, force: bool = False, progress: bool = True,
-        log: Callable[[str], None] | None = None, resume: bool = False, max_sims: int | None = None) -> Path:
+        log: Callable[[str], None] | None = None, resume: bool = False, max_sims: int | None = None,
+        executor: str = "local", address: str | None = None) -> Path:
     """Run scenario or suite ``name``; returns the finished results folder.
 
     A suite writes one sub-folder per scenario, a summary.json of its own (``scenario`` = the suite,
@@ -143,13 +154,17 @@ def run(name: str, *, muscle: str = "all", out: Path | None = None, quick: bool 
     Protocols with a task record (exp2a/exp2b) record every finished simulation in
     ``.<out>.tasks/`` beside ``out`` while they run. ``resume``: continue from that record (or from
     the ``tasks/`` copy inside a finished ``out``), redoing nothing recorded; without it a stale
-    record is discarded. ``max_sims``: stop after that many new simulations (resume later)."""
+    record is discarded. ``max_sims``: stop after that many new simulations (resume later).
+    ``executor``: ``local`` (``workers`` processes) or ``dask`` (the cluster at ``address``); losing
+    the cluster leaves the task records for ``resume``."""
     log = log or (lambda msg: print(msg, file=sys.stderr))
     if muscle not in MUSCLE_CHOICES:
         raise UserError(f"unknown muscle {muscle!r}; valid: {', '.join(MUSCLE_CHOICES)}")
     parts = registry.resolve(name)
     if workers < 1:
         raise UserError(f"--workers {workers}: must be at least 1")
+    if executor not in EXECUTORS:
+        raise UserError(f"unknown executor {executor!r}; valid: {', '.join(EXECUTORS)}")
     if resume and out is None:
         raise UserError("--resume needs the results folder of the run to continue")
     target = Path(out) if out is not None else default_out(name)
@@ -164,9 +179,12 @@ def run(name: str, *, muscle: str = "all", out: Path | None = None, quick: bool 
             for f in done_tasks.glob("*.jsonl"):
                 (work / f.stem).mkdir()
                 shutil.copyfile(f, work / f.stem / "tasks.jsonl")
+                saved = target / f.stem / "series" if (target / f.stem).is_dir() else target / "series"
+                if saved.is_dir():  # the example series the record refers to
+                    shutil.copytree(saved, work / f.stem / "series")
     elif work.exists():
         shutil.rmtree(work)
-    with ResultsDir(target, force=force or resume) as tmp:
+    with _resumable_on_cluster_loss(target, work), ResultsDir(target, force=force or resume) as tmp:
         if name in registry.SUITES:
             t0 = time.perf_counter()
             summaries = {}
@@ -175,7 +193,7 @@ def run(name: str, *, muscle: str = "all", out: Path | None = None, quick: bool 
                 sub.mkdir()
                 summaries[part] = run_scenario_into(sub, part, muscle=muscle, quick=quick, seed=seed,
                                                     workers=workers, progress=progress, work=work,
-                                                    max_sims=max_sims)
+                                                    max_sims=max_sims, executor=executor, address=address)
             models: list[str] = []
             for s in summaries.values():
                 models += [m for m in s["models"] if m not in models]
@@ -183,7 +201,8 @@ def run(name: str, *, muscle: str = "all", out: Path | None = None, quick: bool 
                 "scenario": name,
                 "description": registry.SUITE_DESCRIPTIONS[name],
                 "models": models,
-                "parameters": {"parts": parts, "quick": quick, "muscle": muscle, "workers": workers},
+                "parameters": {"parts": parts, "quick": quick, "muscle": muscle, "workers": workers,
+                               "executor": executor},
                 "results": {p: s["results"] for p, s in summaries.items()},
                 "thesis": {p: s["thesis"] for p, s in summaries.items()},
                 "checks": [{**c, "scenario": p} for p, s in summaries.items() for c in s["checks"]],
@@ -195,7 +214,8 @@ def run(name: str, *, muscle: str = "all", out: Path | None = None, quick: bool 
             write_json(tmp / "summary.json", suite)
         else:
             run_scenario_into(tmp, name, muscle=muscle, quick=quick, seed=seed, workers=workers,
-                              progress=progress, work=work, max_sims=max_sims)
+                              progress=progress, work=work, max_sims=max_sims, executor=executor,
+                              address=address)
         report.build([tmp], tmp / "report.md", display_root=target)
     shutil.rmtree(work, ignore_errors=True)  # the result holds its own copy of every record
     return target

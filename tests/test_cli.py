@@ -46,8 +46,9 @@ def test_list_names_every_scenario_with_its_description(capsys):
     rc, out, err = run_cli(capsys, "list")
     assert rc == 0 and err == ""
     lines = out.strip().splitlines()
-    assert [ln.split()[0] for ln in lines] == ["exp1a", "exp1b", "exp1c", "thesis"]
-    assert "Fig. 3.2" in lines[1] and "report.md" in lines[3]
+    assert [ln.split()[0] for ln in lines] == registry.names()
+    assert registry.names()[:3] == ["exp1a", "exp1b", "exp1c"] and registry.names()[-1] == "thesis"
+    assert "Fig. 3.2" in lines[1] and "report.md" in lines[-1]
 
 
 # ---- run -----------------------------------------------------------------------------------------
@@ -105,11 +106,12 @@ def test_run_thesis_quick_writes_one_report(tmp_path, capsys):
     assert rc == 0, err
     s = json.loads((out / "summary.json").read_text())
     assert set(SUMMARY_KEYS) <= set(s)
-    assert s["scenario"] == "thesis" and list(s["parts"]) == ["exp1a", "exp1b", "exp1c"]
-    assert {c["scenario"] for c in s["checks"]} == {"exp1a", "exp1b", "exp1c"}
+    parts = list(registry.SUITES["thesis"])
+    assert s["scenario"] == "thesis" and list(s["parts"]) == parts
+    assert {c["scenario"] for c in s["checks"]} == set(parts)
     assert s["thesis"]["exp1b"]["peak_stiffness_huxley"]["value"] == 0.414
     md = (out / "report.md").read_text()
-    for part in ("exp1a", "exp1b", "exp1c"):
+    for part in parts:
         assert f"## {part}:" in md
         assert (out / part / "summary.json").is_file()
     assert "exp1b/figures/exp1b_fig3_2.png" in md
@@ -150,7 +152,7 @@ def test_unknown_scenario_lists_the_valid_ones(capsys, tmp_path):
     rc, _, err = run_cli(capsys, "run", "exp9", "--out", tmp_path / "x")
     assert rc == 2
     line = one_line_error(err)
-    assert "'exp9'" in line and "exp1a, exp1b, exp1c, thesis" in line
+    assert "'exp9'" in line and ", ".join(registry.names()) in line
     assert not (tmp_path / "x").exists()
 
 

@@ -1,10 +1,11 @@
 """The executor interface and the resumable task record."""
 
 import json
+import sys
 
 import pytest
 
-from musclesim.executor import TaskRecord, get_executor
+from musclesim.executor import ExecutorError, TaskRecord, get_executor
 
 
 def square(x):
@@ -20,10 +21,49 @@ def test_map_returns_every_result_once(workers):
 
 
 def test_bad_executor_and_workers():
-    with pytest.raises(ValueError, match="unknown executor 'slurm'; available: local"):
+    with pytest.raises(ValueError, match="unknown executor 'slurm'; available: local, dask$"):
         get_executor("slurm")
     with pytest.raises(ValueError, match="--workers 0"):
         get_executor(workers=0)
+    with pytest.raises(ExecutorError, match="--address tcp://127.0.0.1:8786: only --executor dask connects"):
+        get_executor("local", address="tcp://127.0.0.1:8786")
+    with pytest.raises(ExecutorError, match="--executor dask needs --address tcp://HOST:PORT"):
+        get_executor("dask")
+
+
+@pytest.fixture
+def without_dask(monkeypatch):
+    """As if the dask extra were not installed: importing distributed fails."""
+    monkeypatch.setitem(sys.modules, "distributed", None)
+    monkeypatch.delitem(sys.modules, "musclesim.executor_dask", raising=False)
+
+
+def test_dask_without_the_extra_says_how_to_install_it(without_dask, capsys, tmp_path):
+    with pytest.raises(ExecutorError) as exc:
+        get_executor("dask", address="tcp://127.0.0.1:8786")
+    assert str(exc.value).endswith("install it with: pip install 'musclesim[dask]'")
+    # the command line, for run and fit: one line, exit 2, before anything runs or is written
+    from musclesim.cli import main
+
+    for argv in (["run", "exp2a", "--quick", "--out", str(tmp_path / "r")],
+                 ["fit", str(tmp_path / "recordings.csv"), "--out", str(tmp_path / "f")]):
+        assert main(argv + ["--executor", "dask", "--address", "tcp://127.0.0.1:8786"]) == 2
+        err = capsys.readouterr().err
+        assert err == ("musclesim: error: --executor dask needs Dask distributed, which is not installed here "
+                       "(cannot import distributed); install it with: pip install 'musclesim[dask]'\n")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_executor_options_are_checked_before_anything_runs(capsys, tmp_path):
+    from musclesim.cli import main
+
+    assert main(["run", "exp2a", "--quick", "--executor", "dask", "--out", str(tmp_path / "r")]) == 2
+    assert "--executor dask needs --address tcp://HOST:PORT" in capsys.readouterr().err
+    assert main(["run", "exp2a", "--quick", "--address", "tcp://127.0.0.1:8786", "--out", str(tmp_path / "r")]) == 2
+    assert "only --executor dask connects to a cluster" in capsys.readouterr().err
+    assert main(["run", "exp2a", "--executor", "ray", "--out", str(tmp_path / "r")]) == 2
+    assert "invalid choice: 'ray' (choose from 'local', 'dask')" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_record_resumes_and_ignores_a_torn_line(tmp_path):

@@ -13,8 +13,10 @@ from musclesim.resources import list_scenarios, scenario_path
 
 
 def test_registry_and_shipped_files_match():
-    assert sorted(registry.PROTOCOLS) == list_scenarios() == ["exp1a", "exp1b", "exp1c"]
-    assert registry.SUITES["thesis"] == ("exp1a", "exp1b", "exp1c")
+    assert sorted(registry.PROTOCOLS) == list_scenarios()
+    assert {"exp1a", "exp1b", "exp1c"} <= set(registry.PROTOCOLS)
+    assert set(registry.SUITES["thesis"]) <= set(registry.PROTOCOLS)
+    assert registry.SUITES["thesis"][:3] == ("exp1a", "exp1b", "exp1c")
     assert registry.names()[-1] == "thesis"
 
 

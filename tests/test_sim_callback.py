@@ -150,6 +150,7 @@ def test_simulations_do_not_interfere():
 
 
 def test_detach_restores_previous_callback_and_chains():
+    _release_earlier_simulations()
     assert mujoco.get_mjcb_control() is None
     seen = []
 
@@ -221,7 +222,19 @@ def test_checkpoint_and_copy_reproduce_bit_identically():
     twin.close()
 
 
+def _release_earlier_simulations():
+    """Simulations that earlier tests (other files) left for the garbage collector keep the
+    process-wide callback installed; collect them so these tests start from a clean process."""
+    import gc
+    gc.collect()
+    for obj in gc.get_objects():  # still referenced (e.g. by pytest's saved tracebacks): close them
+        if isinstance(obj, Simulation):
+            obj.close()
+    gc.collect()
+
+
 def test_registry_slots_are_released():
+    _release_earlier_simulations()
     before = int(np.count_nonzero(native.REG[:, native.W_DATA]))
     sims = [_sim("arm_1dof_ball", kind="hill_simple") for _ in range(3)]
     assert int(np.count_nonzero(native.REG[:, native.W_DATA])) == before + 3

@@ -13,7 +13,7 @@ from typing import Any
 
 from ..io import UserError
 from ..resources import list_scenarios, scenario_path
-from . import exp1a, exp1b, exp1c
+from . import exp1a, exp1b, exp1c, exp2, exp3, wrist
 from .config import load_config
 
 __all__ = ["PROTOCOLS", "SUITES", "SUITE_DESCRIPTIONS", "names", "protocol", "load", "describe", "resolve"]
@@ -22,10 +22,14 @@ PROTOCOLS: dict[str, ModuleType] = {
     "exp1a": exp1a,
     "exp1b": exp1b,
     "exp1c": exp1c,
+    "exp2a": exp2,   # one protocol module, two scenario files (1-DoF / 2-DoF arm)
+    "exp2b": exp2,
+    "exp3": exp3,
+    "wrist": wrist,  # Vardy et al. (seed 000): wrist perturbations and the Huxley fit
 }
 
 SUITES: dict[str, tuple[str, ...]] = {
-    "thesis": ("exp1a", "exp1b", "exp1c"),
+    "thesis": ("exp1a", "exp1b", "exp1c", "exp2a", "exp2b", "exp3", "wrist"),
 }
 SUITE_DESCRIPTIONS: dict[str, str] = {
     "thesis": "every implemented thesis experiment at default fidelity, then one report.md "

@@ -34,6 +34,35 @@ from numba.extending import intrinsic
 
 from musclesim.muscles import kernels as K
 
+
+def _drop_stale_cache() -> None:
+    """numba's on-disk cache of this module is keyed on this file only, not on the kernels it
+    compiles in: after an edit of ``musclesim/muscles/kernels.py`` the cached dispatcher would keep
+    running the old kernels. Keep a digest of kernels.py beside the cache and drop this module's
+    cache entries when it changes. (Best effort: a read-only install simply keeps its cache.)"""
+    import hashlib
+    from pathlib import Path
+
+    here = Path(__file__).resolve().parent
+    digest = hashlib.sha256(Path(K.__file__).read_bytes()).hexdigest()[:20]
+    cache = here / "__pycache__"
+    stamp = cache / "native.kernels-digest"
+    try:
+        if stamp.read_text() == digest:
+            return
+    except OSError:
+        pass
+    try:
+        cache.mkdir(exist_ok=True)
+        for f in cache.glob("native.*.nb[ic]"):
+            f.unlink()
+        stamp.write_text(digest)
+    except OSError:
+        pass
+
+
+_drop_stale_cache()
+
 __all__ = ["REG", "MAX_SLOTS", "SLOT_WORDS", "dispatch", "build_cfunc", "model_timestep_offset",
            "data_time_offset"]
 

@@ -1,0 +1,558 @@
+"""Experiments 2a and 2b (thesis 2.4, 3.2, Figs. 3.5/3.6, table A.3): the least symmetric
+co-contraction that keeps an upright arm holding a ball stable, with no feedback.
+
+One module serves both scenarios (``scenarios/exp2a.toml``: 1-DoF arm, two muscles;
+``scenarios/exp2b.toml``: 2-DoF arm, six muscles); everything that differs is in the TOML.
+
+Per (model, stiffness region) a :class:`~.stability.ThresholdSearch` looks for the least excitation
+in [0, 1] that passes the criterion of :mod:`.stability`. Each simulation (:func:`simulate_task`):
+the arm starts upright at rest with every muscle at its passive isometric equilibrium, all muscles
+get the same excitation from ``excitation.t_on``, the joint named in ``[perturbation]`` gets an
+angular-velocity kick at ``perturbation.time``, and the run goes to ``stability.t_end`` unless the
+ball falls first. Searches run in parallel through :mod:`musclesim.executor`, every verdict is
+recorded as it finishes (resumable). After the searches, the run at each threshold is simulated
+once more with its series saved (the example time series of the figures).
+
+Protocol hook used by the runner: :func:`run_protocol` (instead of ``plan``), then :func:`analyse`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import time
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+from .config import ArrayOfTables, Key, ScenarioError, Table, TableMap
+from .stability import Criterion, SearchSpec, SimulationLimit, ThresholdSearch, drive, exc_key
+from .variants import VARIANTS
+
+__all__ = ["SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "REGION_IDS", "run_protocol", "analyse", "figures", "notes",
+           "simulate_task", "simulate_series", "task_args", "criterion", "search_spec"]
+
+REGION_IDS = ("high_positive", "medium_positive", "low_positive", "low_negative", "high_negative")
+GROUPS = ("long", "short")
+HILL = ("hill_expanded", "hill_simple", "hill_expanded_nofv")
+
+_LENGTHS = Table({"l_ce_opt": Key("float", "m", lo=0.0, lo_open=True, doc="optimal CE length"),
+                  "l_ce0": Key("float", "m", lo=0.0, lo_open=True, doc="passive CE length at the start")},
+                 required=False)
+
+SCHEMA: dict[str, Any] = {
+    "arm": Table({
+        "model": Key("str", doc="shipped MJCF model (musclesim.sim.Simulation.load)"),
+        "ball_site": Key("str", doc="site whose distance from its start position is the ball's deviation"),
+        "limb_joints": Key("strs", min_len=1,
+                           doc="hinges whose qpos sum to the absolute angle of the ball-carrying limb"),
+    }),
+    "muscles": Table({
+        "long": Key("strs", required=False, doc="muscles that take the long-muscle lengths of table A.3"),
+        "short": Key("strs", required=False, doc="muscles that take the short-muscle lengths of table A.3"),
+        "se_slack_ratio": Key("float", "-", lo=0.0, lo_open=True, doc="l_se_slack / l_ce_opt (table A.1)"),
+    }),
+    "simulation": Table({
+        "n_bins": Key("int", "-", lo=60, doc="Huxley bins (multiple of 6)"),
+    }),
+    "excitation": Table({"t_on": Key("float", "s", lo=0.0, doc="symmetric excitation starts")}),
+    "perturbation": Table({
+        "time": Key("float", "s", lo=0.0),
+        "joint": Key("str", doc="hinge that gets the kick"),
+        "dqvel": Key("float", "rad/s", doc="added to the hinge's angular velocity"),
+    }),
+    "stability": Table({
+        "t_end": Key("float", "s", lo=0.0, lo_open=True),
+        "band": Key("float", "m", lo=0.0, lo_open=True),
+        "window": Key("float", "s", lo=0.0, lo_open=True),
+        "outward_velocity_tol": Key("float", "rad/s", lo=0.0),
+        "fall_distance": Key("float", "m", lo=0.0, lo_open=True),
+        "check_every": Key("float", "s", lo=0.0, lo_open=True),
+    }),
+    "search": Table({
+        "coarse": Key("floats", "-", lo=0.0, hi=1.0, min_len=1),
+        "tolerance": Key("float", "-", lo=0.0, lo_open=True, hi=1.0),
+        "probes_above": Key("floats", "-", lo=0.0, lo_open=True, required=False),
+        "probes_below": Key("floats", "-", lo=0.0, lo_open=True, required=False),
+    }),
+    "regions": ArrayOfTables(Table({
+        "id": Key("str", choices=REGION_IDS),
+        "label": Key("str"),
+        "long": _LENGTHS,
+        "short": _LENGTHS,
+    }), min_len=1),
+    "analysis": Table({
+        "expected_stable": Table({m: Key("strs", choices=REGION_IDS, required=False) for m in VARIANTS},
+                                 doc="regions where the thesis reports stabilisation, per model"),
+        "more_positive_strict": Key("bool", doc="true: 'lower' excitation in more positive regions; false: "
+                                                "'equal or lower'"),
+        "example_region": Key("str", choices=REGION_IDS, doc="region of the example time-series figure"),
+    }),
+    "output": Table({"stride": Key("int", "-", lo=1, doc="example series: every stride-th step")}),
+}
+
+
+def _pct_keys() -> tuple[str, ...]:
+    keys = []
+    for r in REGION_IDS:
+        for m in HILL:
+            keys.append(f"huxley_less_than_{m}_{r}_pct")
+    for m in VARIANTS:
+        for r in REGION_IDS[1:]:
+            keys.append(f"{m}_more_{r}_vs_high_positive_pct")
+    return tuple(keys)
+
+
+THESIS_KEYS = _pct_keys()
+CLAIM_KEYS = ("huxley_lower_than_hill", "huxley_stabilises_all", "hill_expanded_stable_regions",
+              "hill_simple_stable_regions", "more_positive_needs_less", "published_percentages")
+
+
+# ---- configuration pieces -------------------------------------------------------------------------
+def criterion(cfg: Mapping[str, Any]) -> Criterion:
+    return Criterion(**cfg["stability"])
+
+
+def search_spec(cfg: Mapping[str, Any]) -> SearchSpec:
+    s = cfg["search"]
+    try:
+        return SearchSpec(coarse=tuple(s["coarse"]), tolerance=s["tolerance"],
+                          probes_above=tuple(s.get("probes_above", (1.0, 2.0))),
+                          probes_below=tuple(s.get("probes_below", (1.0,))))
+    except ValueError as exc:
+        raise ScenarioError(f"{cfg['file']}: {exc}") from None
+
+
+def _groups(cfg: Mapping[str, Any]) -> dict[str, list[str]]:
+    return {g: cfg["muscles"][g] for g in GROUPS if g in cfg["muscles"]}
+
+
+def region_overrides(cfg: Mapping[str, Any], region: Mapping[str, Any], variant: str) -> dict[str, dict[str, Any]]:
+    """Per-muscle overrides for ``Simulation.load``: the region's l_ce_opt; a tendon slack of
+    ``se_slack_ratio * l_ce_opt`` (table A.1); ``l_rest`` (the MTC length in the start pose) =
+    l_ce0 + l_se_slack, so that the passive CE starts at the region's l_ce0 (table A.3); Hill_simple's
+    rigid tendon l_t = l_se_slack; Huxley's bin count; the variant's fixed options."""
+    var = VARIANTS[variant]
+    over: dict[str, dict[str, Any]] = {}
+    for g, names in _groups(cfg).items():
+        if g not in region:
+            raise ScenarioError(f"{cfg['file']}: region {region['id']!r} has no '{g}' lengths, but muscles.{g} "
+                                f"names {', '.join(names)}")
+        l_opt, l0 = region[g]["l_ce_opt"], region[g]["l_ce0"]
+        slack = cfg["muscles"]["se_slack_ratio"] * l_opt
+        p = {"l_ce_opt": l_opt, "l_se_slack": slack, "l_t": slack, "l_rest": l0 + slack, **var.options}
+        if var.kind == "huxley":
+            p["n_bins"] = cfg["simulation"]["n_bins"]
+        for n in names:
+            over[n] = dict(p)
+    return over
+
+
+def task_args(cfg: Mapping[str, Any], variant: str, region_id: str, e: float) -> dict[str, Any]:
+    """Arguments of :func:`simulate_task` for one excitation (plain, picklable, JSON-able)."""
+    region = next(r for r in cfg["regions"] if r["id"] == region_id)
+    return {"model": cfg["arm"]["model"], "kind": VARIANTS[variant].kind,
+            "overrides": region_overrides(cfg, region, variant), "excitation": float(e),
+            "t_on": cfg["excitation"]["t_on"], "perturbation": dict(cfg["perturbation"]),
+            "ball_site": cfg["arm"]["ball_site"], "limb_joints": list(cfg["arm"]["limb_joints"]),
+            "criterion": dict(cfg["stability"])}
+
+
+# ---- one simulation ---------------------------------------------------------------------------------
+def _simulate(args: Mapping[str, Any], keep: bool) -> tuple[dict[str, Any], dict[str, np.ndarray] | None]:
+    from musclesim.sim import Event, Simulation, rollout
+    from .stability import classify, fell
+
+    wall0 = time.perf_counter()
+    crit = Criterion(**args["criterion"])
+    sim = Simulation.load(args["model"], kind=args["kind"], overrides=args["overrides"], activation=0.0)
+    try:
+        dt = float(sim.model.opt.timestep)
+        e, t_on = float(args["excitation"]), float(args["t_on"])
+        pert = args["perturbation"]
+        sched = lambda t: e * (t >= t_on - 0.5 * dt)  # noqa: E731 -- vectorised schedule of time
+        bounds = [0.0, float(pert["time"])]
+        while bounds[-1] < crit.t_end - 0.5 * dt:
+            bounds.append(min(bounds[-1] + crit.check_every, crit.t_end))
+        chunks: list[Any] = []
+        neutral = None
+        for i in range(1, len(bounds)):
+            ev = [Event(pert["time"], dqvel={pert["joint"]: float(pert["dqvel"])})] if i == 1 else []
+            rec = rollout(sim, bounds[i] - bounds[i - 1], excitation=sched, events=ev)
+            ball = rec.sites[args["ball_site"]]
+            limb = sum(rec.joint(j)[0] for j in args["limb_joints"])
+            if neutral is None:
+                neutral = (ball[0].copy(), float(limb[0]))
+            sl = slice(0, None) if i == 1 else slice(1, None)  # sample 0 repeats the previous chunk's last
+            dev = np.linalg.norm(ball[sl] - neutral[0], axis=1)
+            chunks.append((rec, sl, dev, limb[sl] - neutral[1]))
+            if fell(dev, crit):
+                break
+        t = np.concatenate([c[0].t[c[1]] for c in chunks])
+        dev = np.concatenate([c[2] for c in chunks])
+        ldev = np.concatenate([c[3] for c in chunks])
+        verdict = classify(t, dev, ldev, crit)
+        verdict["excitation"] = e
+        verdict["simulated_s"] = float(t[-1])
+        verdict["wall_s"] = time.perf_counter() - wall0
+        cols = None
+        if keep:
+            stride = int(args.get("stride", 1))
+            cat = lambda f: np.concatenate([f(c[0])[c[1]] for c in chunks])  # noqa: E731
+            ball = cat(lambda r: r.sites[args["ball_site"]])
+            idx = np.arange(0, t.size, stride)
+            if idx[-1] != t.size - 1:
+                idx = np.append(idx, t.size - 1)
+            cols = {"t_s": t[idx], "limb_angle_dev_rad": ldev[idx], "ball_dev_m": dev[idx],
+                    "ball_x_m": ball[idx, 0], "ball_z_m": ball[idx, 2]}
+            for k, name in enumerate(chunks[0][0].muscle_names):
+                cols[f"force_{name}_N"] = cat(lambda r: r.force[:, k])[idx]
+                cols[f"act_{name}"] = cat(lambda r: r.act[:, k])[idx]
+                cols[f"l_ce_{name}_m"] = cat(lambda r: r.l_ce[:, k])[idx]
+        return verdict, cols
+    finally:
+        sim.close()
+
+
+def warm_up(cfg: Mapping[str, Any], variants: list[str]) -> None:
+    """Run a few steps of every muscle kind in this process, so that worker processes forked from
+    it inherit the loaded numba kernels instead of each loading them (~6 s) on its first task."""
+    from musclesim.sim import Simulation, rollout
+
+    for kind in dict.fromkeys(VARIANTS[m].kind for m in variants):
+        sim = Simulation.load(cfg["arm"]["model"], kind=kind)
+        try:
+            rollout(sim, 4 * float(sim.model.opt.timestep), excitation=0.1, record=False)
+        finally:
+            sim.close()
+
+
+def simulate_task(args: Mapping[str, Any]) -> dict[str, Any]:
+    """One stability run (module-level task for the executor): JSON-able verdict of
+    :func:`.stability.classify` plus ``excitation``, ``simulated_s`` and ``wall_s``."""
+    return _simulate(args, keep=False)[0]
+
+
+def simulate_series(args: Mapping[str, Any]) -> dict[str, Any]:
+    """The same run with its series written to ``args['series_path']`` (CSV, every
+    ``args['stride']``-th step); returns the verdict. Used for the example runs at the thresholds."""
+    from musclesim.io import write_series
+
+    verdict, cols = _simulate(args, keep=True)
+    path = Path(args["series_path"])
+    path.parent.mkdir(parents=True, exist_ok=True)
+    write_series(path, cols)
+    return verdict
+
+
+# ---- the protocol hook ------------------------------------------------------------------------------
+def fingerprint(cfg: Mapping[str, Any]) -> str:
+    """Hash of everything that decides a simulation's verdict (not models, thesis values, claims)."""
+    keys = ("arm", "muscles", "simulation", "excitation", "perturbation", "stability", "search", "regions")
+    blob = json.dumps({k: cfg[k] for k in keys}, sort_keys=True)
+    return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
+def _region_ids(cfg: Mapping[str, Any]) -> list[str]:
+    return [r["id"] for r in cfg["regions"]]
+
+
+def run_protocol(cfg: Mapping[str, Any], variants: list[str], *, folder: Path, work: Path, workers: int,
+                 max_sims: int | None = None, progress: bool = True, executor: str = "local",
+                 address: str | None = None) -> dict[str, Any]:
+    """Run every (model, region) search, then the example runs; returns what the runner needs:
+    ``runs`` (descriptors of the saved series), ``series``, ``muscles`` (parameters per variant) and
+    ``context`` (the search outcomes, for :func:`analyse`).
+
+    ``work`` holds the task record (``tasks.jsonl``) and the example series while the run is in
+    progress; a run stopped for any reason resumes from it."""
+    from musclesim.executor import TaskRecord, get_executor
+    from musclesim.io import UserError, read_series
+    from musclesim.muscles import create
+    from musclesim.progress import bar
+
+    try:
+        criterion(cfg)  # validate before anything runs
+    except ValueError as exc:
+        raise ScenarioError(f"{cfg['file']}: {exc}") from None
+    spec = search_spec(cfg)
+    ids = _region_ids(cfg)
+    if len(set(ids)) != len(ids):
+        raise ScenarioError(f"{cfg['file']}: regions: each id may appear once (got {', '.join(ids)})")
+    work = Path(work)
+    work.mkdir(parents=True, exist_ok=True)
+    fp = fingerprint(cfg)
+    t0 = time.perf_counter()
+    record = TaskRecord(work / "tasks.jsonl")
+    try:
+        if "__config__" in record and record.done["__config__"] != fp:
+            raise UserError(f"--resume: the record {work / 'tasks.jsonl'} was made with another configuration "
+                            f"of {Path(cfg['file']).name} (fingerprint {record.done['__config__']}, now {fp}); "
+                            f"rerun without --resume")
+        record.add("__config__", fp)
+        n_before = len(record)
+        searches = {f"{m}/{r}": ThresholdSearch(spec) for m in variants for r in ids}
+        stats = {"sims": 0, "reused": 0, "simulated_s": 0.0, "wall_s": 0.0}
+
+        with bar(total=0, desc=Path(cfg["file"]).stem, unit="sim", enabled=progress) as pbar:
+            def on_result(key: str, res: Mapping[str, Any], reused: bool) -> None:
+                stats["reused" if reused else "sims"] += 1
+                if not reused:
+                    stats["simulated_s"] += res["simulated_s"]
+                    stats["wall_s"] += res["wall_s"]
+                    pbar.update(1)
+                    pbar.set_postfix_str(key, refresh=False)
+
+            def make(sk: str, e: float) -> dict[str, Any]:
+                m, r = sk.split("/")
+                return task_args(cfg, m, r, e)
+
+            warm_up(cfg, variants)  # compile/load the kernels once, before worker processes fork
+            with get_executor(executor, workers=workers, address=address) as ex:
+                drive(searches, make, simulate_task, ex, record, max_new=max_sims, on_result=on_result)
+                outcomes = {sk: s.result() for sk, s in searches.items()}
+                # example runs at each threshold, series kept (recorded too: resumable)
+                ex_tasks, ex_ids = {}, {}
+                for sk, res in outcomes.items():
+                    if res["min_excitation"] is None:
+                        continue
+                    rid = sk.replace("/", "_")
+                    key = f"example/{sk}/{exc_key(res['min_excitation'])}"
+                    path = work / "series" / f"{rid}.csv"
+                    ex_ids[key] = (sk, rid)
+                    if key in record and path.is_file():
+                        continue
+                    a = task_args(cfg, *sk.split("/"), res["min_excitation"])
+                    a["series_path"] = str(path)
+                    a["stride"] = cfg["output"]["stride"]
+                    ex_tasks[key] = a
+                limit = SimulationLimit(f"stopped after {max_sims} new simulations (limit {max_sims}); "
+                                        f"every finished one is recorded, resume with --resume")
+                if ex_tasks and max_sims is not None and stats["sims"] >= max_sims:
+                    raise limit
+                for key, verdict in ex.map(simulate_series, ex_tasks):
+                    record.add(key, verdict)
+                    stats["sims"] += 1
+                    stats["simulated_s"] += verdict["simulated_s"]
+                    stats["wall_s"] += verdict["wall_s"]
+                    pbar.update(1)
+                    if max_sims is not None and stats["sims"] >= max_sims and \
+                            not all(k in record for k in ex_tasks):
+                        raise limit
+        runs, series = [], {}
+        for key, (sk, rid) in ex_ids.items():
+            m, r = sk.split("/")
+            v = record.done[key]
+            series[rid] = read_series(work / "series" / f"{rid}.csv")
+            runs.append({"id": rid, "model": m, "region": r, "file": f"series/{rid}.csv",
+                         "excitation": outcomes[sk]["min_excitation"], "stable": v["stable"],
+                         "n_samples": int(series[rid]["t_s"].shape[0])})
+        muscles = {}
+        for m in variants:
+            ov = region_overrides(cfg, cfg["regions"][0], m)
+            first = next(iter(ov.values()))
+            p = {k: v for k, v in first.items() if k != "l_rest"}
+            mus = create(VARIANTS[m].kind, **p)
+            muscles[m] = {"kind": mus.kind, "region": cfg["regions"][0]["id"], **dataclasses.asdict(mus.params),
+                          "note": "parameters of the first muscle in the first region; per-muscle values "
+                                  "(f_max, fl_width, lengths) come from the model's .muscles.toml and the region"}
+        context = {"searches": outcomes, "variants": list(variants), "regions": ids,
+                   "simulations_run": stats["sims"], "simulations_reused": stats["reused"],
+                   "simulated_seconds": stats["simulated_s"], "worker_wall_seconds": stats["wall_s"],
+                   "wall_seconds": time.perf_counter() - t0, "workers": workers, "fingerprint": fp,
+                   "record_lines_before": n_before}
+        return {"runs": runs, "series": series, "muscles": muscles, "context": context}
+    finally:
+        record.close()
+
+
+# ---- analysis ---------------------------------------------------------------------------------------
+def _pct_less(h: float | None, m: float | None) -> float | None:
+    if h is None or m is None or m == 0:
+        return None
+    return 100.0 * (m - h) / m
+
+
+def _pct_more(x: float | None, ref: float | None) -> float | None:
+    if x is None or ref is None or ref == 0:
+        return None
+    return 100.0 * (x - ref) / ref
+
+
+def analyse(cfg: Mapping[str, Any], runs: list[dict[str, Any]], series: Mapping[str, Any],
+            context: Mapping[str, Any]) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    from .base import check
+
+    out = context["searches"]
+    models, regions = context["variants"], context["regions"]
+    mx = {m: {r: out[f"{m}/{r}"]["min_excitation"] for r in regions} for m in models}
+    res: dict[str, Any] = {
+        "min_excitation": mx,
+        "bracket": {m: {r: out[f"{m}/{r}"]["bracket"] for r in regions} for m in models},
+        "monotone": {m: {r: out[f"{m}/{r}"]["monotone"] for r in regions} for m in models},
+        "monotone_violations": {f"{m}/{r}": out[f"{m}/{r}"]["violations"] for m in models for r in regions
+                                if not out[f"{m}/{r}"]["monotone"]},
+        "evaluated": {m: {r: out[f"{m}/{r}"]["evaluated"] for r in regions} for m in models},
+        "thesis_stabilises": {m: {r: r in cfg["analysis"]["expected_stable"].get(m, []) for r in regions}
+                              for m in models if m in cfg["analysis"]["expected_stable"]},
+        "tolerance": cfg["search"]["tolerance"],
+        "simulations_run": context["simulations_run"],
+        "simulations_reused": context["simulations_reused"],
+        "simulated_seconds": context["simulated_seconds"],
+        "worker_wall_seconds": context["worker_wall_seconds"],
+        "search_wall_seconds": context["wall_seconds"],
+        "workers": context["workers"],
+    }
+    ws = context["worker_wall_seconds"]
+    res["sim_seconds_per_wall_second_per_worker"] = context["simulated_seconds"] / ws if ws > 0 else None
+    # percentages the thesis quotes (every pair we can compute; the TOML picks the published ones)
+    for r in regions:
+        for m in HILL:
+            if "huxley" in models and m in models:
+                res[f"huxley_less_than_{m}_{r}_pct"] = _pct_less(mx["huxley"][r], mx[m][r])
+    if "high_positive" in regions:
+        for m in models:
+            for r in regions:
+                if r != "high_positive":
+                    res[f"{m}_more_{r}_vs_high_positive_pct"] = _pct_more(mx[m][r], mx[m]["high_positive"])
+
+    checks = []
+    claims = cfg["claims"]
+    hills = [m for m in models if m in HILL]
+    if "huxley_lower_than_hill" in claims and "huxley" in models and hills:
+        pairs = {f"{m}/{r}": [mx["huxley"][r], mx[m][r]] for m in hills for r in regions if mx[m][r] is not None}
+        holds = bool(pairs) and all(h is not None and h < x for h, x in pairs.values())
+        checks.append(check(cfg, "huxley_lower_than_hill", holds,
+                            "in every region where a Hill model stabilises, Huxley's min excitation is lower "
+                            "(both found to the search tolerance)", huxley_vs_hill=pairs))
+    if "huxley_stabilises_all" in claims and "huxley" in models:
+        checks.append(check(cfg, "huxley_stabilises_all", all(mx["huxley"][r] is not None for r in regions),
+                            "Huxley has a min excitation <= 1 in every region", huxley=mx["huxley"]))
+    for m in ("hill_expanded", "hill_simple"):
+        key = f"{m}_stable_regions"
+        if key in claims and m in models:
+            want = sorted(cfg["analysis"]["expected_stable"].get(m, []))
+            got = sorted(r for r in regions if mx[m][r] is not None)
+            checks.append(check(cfg, key, got == want, f"{m} stabilises exactly in the thesis's regions",
+                                ours=got, thesis=want))
+    if "more_positive_needs_less" in claims:
+        strict = cfg["analysis"]["more_positive_strict"]
+        per = {}
+        ok = True
+        for m in models:
+            vals = [mx[m][r] for r in regions if mx[m][r] is not None]
+            per[m] = vals
+            if len(vals) >= 2:
+                good = all((b > a) if strict else (b >= a) for a, b in zip(vals, vals[1:]))
+                ok = ok and good
+        checks.append(check(cfg, "more_positive_needs_less", ok,
+                            f"for every model with two or more stable regions, min excitation "
+                            f"{'increases' if strict else 'does not decrease'} from more to less positive "
+                            f"regions (regions in table A.3 order)", **per))
+    if "published_percentages" in claims:
+        from musclesim.report import agrees
+        rows = {k: {"thesis": e["value"], "ours": res.get(k), "agrees": agrees(e, res.get(k))}
+                for k, e in cfg["thesis"].items()}
+        checks.append(check(cfg, "published_percentages", all(v["agrees"] for v in rows.values()),
+                            "every published percentage agrees within its rel_tol", **rows))
+    return res, checks
+
+
+# ---- figures ----------------------------------------------------------------------------------------
+def figures(folder: Path, summary: Mapping[str, Any], series: Mapping[str, Mapping[str, np.ndarray]]) -> list[str]:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    res, cfg = summary["results"], summary["parameters"]["config"]
+    name = summary["scenario"]
+    models = summary["models"]
+    regions = [r["id"] for r in cfg["regions"]]
+    labels = {r["id"]: r["label"] for r in cfg["regions"]}
+    fig_no = "3.5" if name.endswith("a") else "3.6"
+    out = []
+    fig, axes = plt.subplots(1, len(models), figsize=(4.2 * len(models), 4), sharey=True, squeeze=False)
+    for ax, m in zip(axes[0], models):
+        x = np.arange(len(regions))
+        for i, r in enumerate(regions):
+            v = res["min_excitation"][m][r]
+            if v is None:
+                ax.plot(i, 0.05, "x", color="red", ms=12, mew=3)
+            else:
+                ax.bar(i, v, color=VARIANTS[m].color, alpha=0.8)
+                ax.text(i, v + 0.02, f"{v:.3f}", ha="center", fontsize=8)
+                if not res["monotone"][m][r]:
+                    ax.text(i, v + 0.08, "non-monotone", ha="center", fontsize=7, color="red")
+        ax.set_xticks(x, [labels[r].replace(" ", "\n") for r in regions], fontsize=8)
+        ax.set(title=VARIANTS[m].label, ylim=(0, 1.1))
+        ax.grid(alpha=0.3, axis="y")
+    axes[0][0].set_ylabel("least stabilising excitation")
+    fig.suptitle(f"{name}: least symmetric co-contraction that stabilises the arm (red x: none <= 1; "
+                 f"tolerance {res['tolerance']:g}; cf. thesis Fig. {fig_no})")
+    fig.tight_layout()
+    p = Path(folder) / "figures" / f"{name}_fig{fig_no.replace('.', '_')}.png"
+    fig.savefig(p, dpi=110)
+    plt.close(fig)
+    out.append(str(p.relative_to(folder)))
+
+    # example time series at the threshold
+    ex = cfg["analysis"]["example_region"]
+    runs = [r for r in summary["runs"] if r["region"] == ex]
+    if runs:
+        fig, ax = plt.subplots(2, 2, figsize=(12, 7.5))
+        for r in runs:
+            s = series[r["id"]]
+            c, lab = VARIANTS[r["model"]].color, f"{VARIANTS[r['model']].label} (u = {r['excitation']:.3f})"
+            ax[0, 0].plot(s["t_s"], 1e3 * s["limb_angle_dev_rad"], color=c, lw=0.8, label=lab)
+            ax[0, 1].plot(s["t_s"], 1e3 * s["ball_dev_m"], color=c, lw=0.8, label=lab)
+            fcols = [k for k in s if k.startswith("force_")]
+            for k, ls in zip(fcols[:2], ("-", "--")):
+                ax[1, 0].plot(s["t_s"], s[k], color=c, lw=0.8, ls=ls,
+                              label=f"{VARIANTS[r['model']].label} {k[6:-2]}")
+            late = s["t_s"] >= s["t_s"][-1] - 1.0
+            ax[1, 1].plot(s["t_s"][late], 1e3 * s["limb_angle_dev_rad"][late], color=c, lw=0.8, label=lab)
+        band = cfg["stability"]["band"]
+        ax[0, 1].axhline(1e3 * band, color="0.3", ls=":", lw=1)
+        ax[0, 0].set(ylabel="limb angle - neutral (mrad)", title="(A) ball-carrying limb angle")
+        ax[0, 1].set(ylabel="ball distance from neutral (mm)", title=f"(B) ball deviation (dotted: {1e3 * band:g} mm)")
+        ax[1, 0].set(ylabel="MTC force (N)", xlabel="t (s)", title="(C) forces of the first antagonist pair")
+        ax[1, 1].set(ylabel="limb angle - neutral (mrad)", xlabel="t (s)", title="(D) last second: the criterion window")
+        for a in ax.flat:
+            a.grid(alpha=0.3)
+            a.legend(fontsize=7)
+        ax[0, 1].set_ylim(0, 3e3 * band)
+        fig.suptitle(f"{name}: runs at the threshold excitation, region '{labels[ex]}'")
+        fig.tight_layout()
+        p = Path(folder) / "figures" / f"{name}_examples_{ex}.png"
+        fig.savefig(p, dpi=110)
+        plt.close(fig)
+        out.append(str(p.relative_to(folder)))
+    return out
+
+
+def notes(summary: Mapping[str, Any]) -> str:
+    res, cfg = summary["results"], summary["parameters"]["config"]
+    regions = [r["id"] for r in cfg["regions"]]
+    head = "| model | " + " | ".join(r.replace("_", " ") for r in regions) + " |"
+    lines = ["Least stabilising excitation (ours; thesis: x = no stabilisation reported, s = stabilised, "
+             "exact values only as the percentages above):", "", head, "|---" * (len(regions) + 1) + "|"]
+    th = res.get("thesis_stabilises", {})
+    for m, row in res["min_excitation"].items():
+        cells = []
+        for r in regions:
+            v = row[r]
+            t = th.get(m, {}).get(r)
+            mark = "" if t is None else (" (thesis s)" if t else " (thesis x)")
+            mono = "" if res["monotone"][m][r] else " non-monotone"
+            cells.append(("none" if v is None else f"{v:.4f}") + mark + mono)
+        lines.append(f"| {m} | " + " | ".join(cells) + " |")
+    lines += ["", f"{res['simulations_run']} simulations run ({res['simulations_reused']} reused from the record), "
+              f"{res['simulated_seconds']:.0f} simulated s, {res['sim_seconds_per_wall_second_per_worker'] or 0:.1f} "
+              f"simulated s per wall s per worker, {res['workers']} worker(s). Criterion and perturbation: "
+              "docs/models.md, 'Experiment 2: stability criterion and perturbation'."]
+    if res["monotone_violations"]:
+        lines.append("Non-monotone searches (an unstable excitation above a stable one): "
+                     + "; ".join(f"{k}: {v}" for k, v in res["monotone_violations"].items()) + ".")
+    return "\n".join(lines)

@@ -1,0 +1,843 @@
+"""Experiment 3 (thesis §2.5, §3.3, Figs. 3.7/3.8): reaching with per-muscle feedback, optimisation of
+the four shared feedback parameters, and their robustness.
+
+The 2-DoF arm of ``models/arm_2dof_reach.xml`` (horizontal plane, six muscles) follows a
+minimum-jerk hand path (:mod:`.reach`) under the feedback law of thesis eq. 2.48, applied to every
+muscle at every control instant::
+
+    u_{i+1} = clip(a·(l − l_opt) + b·(v − v_opt) + c·u_i + d, 0.05, 1)
+
+with ``l_opt(t)``, ``v_opt(t)`` the muscle lengths and velocities of the reference movement. The
+vector (a, b, c, d) is optimised per muscle model with scipy's ``differential_evolution`` (seeded,
+``updating='deferred'``, evaluations spread over the musclesim executor with :class:`ExecutorMap`),
+minimising eq. 2.49 (radial distance of the hand from the shoulder); the plain Euclidean end-point
+error is reported beside it. Each parameter is then scaled by −50 … +50 % around each model's
+optimum (the others fixed) and the normalised cost change recorded.
+
+Unlike Exp 1, this protocol is not a list of prescribed-length runs: it implements ``run()``
+(the runner calls it instead of ``plan()`` + ``execute``), then the usual ``analyse``/``figures``.
+Every number comes from ``scenarios/exp3.toml``; the model geometry from the MJCF.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Iterable, Mapping
+
+import numpy as np
+
+from . import reach
+from .base import check
+from .config import ArrayOfTables, Key, Table
+from .variants import VARIANTS
+
+__all__ = ["SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "PARAM_NAMES", "ReachProblem", "problem_for", "simulate_reach",
+           "objective", "ExecutorMap", "SimulationBudget", "optimise", "sweep", "run_protocol", "analyse", "figures",
+           "notes", "fingerprint"]
+
+PARAM_NAMES = ("a", "b", "c", "d")
+PARAM_UNITS = ("1/m", "s/m", "-", "-")
+
+# ---- scenario schema -------------------------------------------------------------------------------
+SCHEMA: dict[str, Any] = {
+    "arm": Table({
+        "model": Key("str", doc="shipped MJCF model (musclesim.sim.Simulation.load name)"),
+        "hand_site": Key("str", doc="site whose position is the end point x4, y4"),
+        "shoulder_joint": Key("str"),
+        "elbow_joint": Key("str"),
+        "elbow_branch": Key("int", lo=-1, hi=1, doc="+1: flexed elbow (q_elbow > 0) inverse-kinematics branch"),
+    }),
+    "reach": Table({
+        "start": Key("floats", "m", min_len=2, doc="hand start [x, y] in the model frame (shoulder at origin)"),
+        "end": Key("floats", "m", min_len=2, doc="hand end [x, y]"),
+        "duration": Key("float", "s", lo=0.0, lo_open=True, doc="movement time of the minimum-jerk reach"),
+        "t_end": Key("float", "s", lo=0.0, lo_open=True, doc="end of the cost integral (t_f of eq. 2.49)"),
+    }),
+    "muscle_group": ArrayOfTables(Table({
+        "muscles": Key("strs", min_len=1, doc="muscle names of the model's .muscles.toml"),
+        "l_ce_opt": Key("float", "m", lo=0.0, lo_open=True, doc="optimal CE length (table A.3)"),
+        "l_ce0": Key("float", "m", lo=0.0, lo_open=True,
+                     doc="passive CE length at the start pose (table A.3); sets the tendon slack length"),
+    }), min_len=1),
+    "simulation": Table({
+        "n_bins": Key("int", "-", lo=60, doc="Huxley bins (multiple of 6)"),
+    }),
+    "controller": Table({
+        "control_dt": Key("float", "s", lo=0.0, lo_open=True, hi=0.05,
+                          doc="control interval; a whole number of MuJoCo steps"),
+        "u_min": Key("float", "-", lo=0.0, hi=1.0, doc="lower clip of eq. 2.48"),
+        "u_max": Key("float", "-", lo=0.0, hi=1.0, doc="upper clip of eq. 2.48"),
+        "u_initial": Key("float", "-", lo=0.0, hi=1.0, doc="excitation and activation at t = 0"),
+    }),
+    "optimiser": Table({
+        "objective": Key("str", choices=("radial", "euclidean"),
+                         doc="radial: thesis eq. 2.49; euclidean: |p - p_opt|^2"),
+        "bounds": Table({
+            "a": Key("range", "1/m", doc="[lower, upper] of a"),
+            "b": Key("range", "s/m", doc="[lower, upper] of b"),
+            "c": Key("range", "-", doc="[lower, upper] of c"),
+            "d": Key("range", "-", doc="[lower, upper] of d"),
+        }),
+        "popsize": Key("int", "-", lo=1, doc="scipy popsize: population = popsize * 4"),
+        "maxiter": Key("int", "-", lo=0, doc="generations after the initial population"),
+        "tol": Key("float", "-", lo=0.0),
+        "mutation": Key("floats", "-", lo=0.0, hi=2.0, min_len=2, doc="dithering range [lo, hi]"),
+        "recombination": Key("float", "-", lo=0.0, hi=1.0),
+        "strategy": Key("str", choices=("best1bin", "rand1bin", "currenttobest1bin", "best2bin")),
+        "polish": Key("bool", doc="L-BFGS-B polish of the best member (serial, extra evaluations)"),
+        "failure_cost": Key("float", "m^2 s", lo=0.0, lo_open=True,
+                            doc="cost given to a run whose muscles fail (non-finite state)"),
+    }),
+    "robustness": Table({
+        "scales_percent": Key("floats", "%", lo=-100.0, hi=1000.0, min_len=3,
+                              doc="parameter changes around the optimum"),
+    }),
+    "analysis": Table({
+        "optimum_fraction": Key("float", "-", lo=0.0, lo_open=True, hi=1.0,
+                                doc="an 'optimum is found' when the optimised reach runs and its cost is below "
+                                    "this fraction of the cost of an arm that does not move"),
+    }),
+}
+THESIS_MODELS = ("huxley", "hill_expanded")
+THESIS_KEYS = ("cost_huxley", "cost_hill_expanded", "cost_ratio") + tuple(
+    f"{m}_{n}" for m in THESIS_MODELS for n in ("a", "b", "c", "d"))
+CLAIM_KEYS = ("huxley_lower_cost", "huxley_more_robust_a", "huxley_more_robust_b",
+              "hill_expanded_more_robust_c", "hill_expanded_more_robust_d", "hill_simple_no_optimum")
+
+
+# ---- one reach problem: everything a worker needs, as plain hashable values -------------------------
+@dataclass(frozen=True)
+class ReachProblem:
+    """One model variant on the reach. Frozen and hashable: it is the key of the per-process cache of
+    built simulations and travels to worker processes (small: no arrays)."""
+
+    variant: str
+    model: str
+    hand_site: str
+    shoulder_joint: str
+    elbow_joint: str
+    elbow_branch: int
+    start: tuple[float, float]
+    end: tuple[float, float]
+    duration: float
+    t_end: float
+    control_dt: float
+    u_min: float
+    u_max: float
+    u_initial: float
+    objective: str
+    failure_cost: float
+    groups: tuple[tuple[tuple[str, ...], float, float], ...]   # (muscles, l_ce_opt, l_ce0)
+    n_bins: int
+
+
+def problem_for(cfg: Mapping[str, Any], variant: str) -> ReachProblem:
+    """The :class:`ReachProblem` of ``variant`` under a validated exp3 config."""
+    arm, rc, ctl, opt = cfg["arm"], cfg["reach"], cfg["controller"], cfg["optimiser"]
+    for key in ("start", "end"):
+        if len(rc[key]) != 2:
+            raise ValueError(f"reach.{key} = {rc[key]!r}: expected [x, y] in m")
+    if ctl["u_min"] > ctl["u_max"]:
+        raise ValueError(f"controller.u_min = {ctl['u_min']} exceeds controller.u_max = {ctl['u_max']}")
+    if not ctl["u_min"] <= ctl["u_initial"] <= ctl["u_max"]:
+        raise ValueError(f"controller.u_initial = {ctl['u_initial']} is outside [u_min, u_max]")
+    groups = tuple((tuple(g["muscles"]), float(g["l_ce_opt"]), float(g["l_ce0"])) for g in cfg["muscle_group"])
+    return ReachProblem(variant=variant, model=arm["model"], hand_site=arm["hand_site"],
+                        shoulder_joint=arm["shoulder_joint"], elbow_joint=arm["elbow_joint"],
+                        elbow_branch=int(arm["elbow_branch"]) or 1,
+                        start=(float(rc["start"][0]), float(rc["start"][1])),
+                        end=(float(rc["end"][0]), float(rc["end"][1])), duration=float(rc["duration"]),
+                        t_end=float(rc["t_end"]), control_dt=float(ctl["control_dt"]), u_min=float(ctl["u_min"]),
+                        u_max=float(ctl["u_max"]), u_initial=float(ctl["u_initial"]), objective=opt["objective"],
+                        failure_cost=float(opt["failure_cost"]), groups=groups,
+                        n_bins=int(cfg["simulation"]["n_bins"]))
+
+
+class _Bound:
+    """A built simulation of one :class:`ReachProblem` in this process, with its start checkpoint and
+    the reference movement sampled at the control instants."""
+
+    def __init__(self, p: ReachProblem):
+        import mujoco
+
+        from musclesim.sim import MuscleSet, Simulation, load_model, read_spec, spec_path
+
+        model, path = load_model(p.model)
+        spec = read_spec(spec_path(path))
+        var = VARIANTS[p.variant]
+        names = spec.muscle_names
+        over: dict[str, dict[str, Any]] = {}
+        for muscles, l_opt, l_ce0 in p.groups:
+            for mname in muscles:
+                if mname not in names:
+                    raise ValueError(f"muscle_group names muscle {mname!r}; muscles of {path.name}: "
+                                     f"{', '.join(names)}")
+                over[mname] = {"l_ce_opt": l_opt}
+        missing = [n for n in names if n not in over]
+        if missing:
+            raise ValueError(f"muscle_group does not cover muscle(s) {', '.join(missing)} of {path.name}")
+        for ms in spec.muscles:
+            l_ce0 = next(g[2] for g in p.groups if ms.name in g[0])
+            tendon = ms.l_rest - l_ce0
+            if tendon <= 0:
+                raise ValueError(f"muscle {ms.name}: l_rest {ms.l_rest} m - l_ce0 {l_ce0} m leaves no tendon")
+            # the tendon (compliant: slack length; Hill_simple: rigid length) that puts the passive CE
+            # at l_ce0 in the start pose, for every model alike
+            over[ms.name]["l_se_slack" if var.kind != "hill_simple" else "l_t"] = tendon
+            over[ms.name].update(var.options)
+            if var.kind == "huxley":
+                over[ms.name]["n_bins"] = p.n_bins
+        self.muscle_overrides = over
+        jid = {}
+        for role, jn in (("shoulder", p.shoulder_joint), ("elbow", p.elbow_joint)):
+            j = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, jn)
+            if j < 0:
+                raise ValueError(f"arm.{role}_joint = {jn!r}: no such joint in {path.name}")
+            jid[role] = j
+        self.arm = reach.PlanarArm.from_model(model, hand_site=p.hand_site)
+        ms_set = MuscleSet(model, spec, kind=var.kind, overrides=over)
+        self.names = ms_set.names
+        qadr = [int(model.jnt_qposadr[jid["shoulder"]]), int(model.jnt_qposadr[jid["elbow"]])]
+        R = np.zeros((len(ms_set), 2))
+        for i, b in enumerate(ms_set.muscles):
+            for jn, c in b.moment_arms.items():
+                if jn not in (p.shoulder_joint, p.elbow_joint):
+                    raise ValueError(f"muscle {b.name} crosses joint {jn!r}, which is not part of the arm")
+                R[i, 0 if jn == p.shoulder_joint else 1] = c
+        self.moment_arms = R
+        # l_mtc = offset + ten_length and ten_length = R q for fixed tendons: l_mtc = offset + R q
+        self.l_offset = ms_set.offsets.copy()
+        dt = float(model.opt.timestep)
+        self.substeps = int(round(p.control_dt / dt))
+        if self.substeps < 1 or abs(self.substeps * dt - p.control_dt) > 1e-9 * p.control_dt + 1e-12:
+            raise ValueError(f"controller.control_dt = {p.control_dt} s is not a whole number of MuJoCo steps "
+                             f"({dt} s in {path.name})")
+        self.n_ctrl = int(round(p.t_end / p.control_dt))
+        if abs(self.n_ctrl * p.control_dt - p.t_end) > 1e-9:
+            raise ValueError(f"reach.t_end = {p.t_end} s is not a whole number of control intervals "
+                             f"({p.control_dt} s)")
+        self.t = np.arange(self.n_ctrl + 1) * p.control_dt
+        self.ref = reach.reference(self.t, self.arm, np.array(p.start), np.array(p.end), p.duration,
+                                   moment_arms=R, l_offset=self.l_offset, elbow=p.elbow_branch)
+        data = mujoco.MjData(model)
+        data.qpos[qadr[0]] = self.ref.q[0, 0]
+        data.qpos[qadr[1]] = self.ref.q[0, 1]
+        self.sim = Simulation(ms_set, data=data, activation=p.u_initial)
+        self.start_state = self.sim.get_state()
+        self.site = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, p.hand_site)
+        if self.site < 0:
+            raise ValueError(f"arm.hand_site = {p.hand_site!r}: no such site in {path.name}")
+        self.tid = ms_set.tendon_ids.copy()
+        self.qadr = qadr
+        self.dt = dt
+
+
+_CACHE: dict[ReachProblem, _Bound] = {}
+
+
+def _bound(p: ReachProblem) -> _Bound:
+    b = _CACHE.get(p)
+    if b is None:
+        b = _CACHE[p] = _Bound(p)
+    return b
+
+
+def simulate_reach(p: ReachProblem, x: Iterable[float], *, record: bool = False) -> dict[str, Any]:
+    """Run the reach of ``p`` with feedback parameters ``x`` = (a, b, c, d) from the start checkpoint.
+
+    The controller acts at ``t_i = i·control_dt``: it reads l_MTC, v_MTC of every muscle and computes
+    ``u_{i+1}`` (eq. 2.48 from ``u_i``), which is held over ``[t_i, t_i+1)`` (no neural delay; u_0 is
+    ``u_initial``). Returns ``cost_radial`` (eq. 2.49), ``cost_euclidean`` (m² s), ``endpoint_error``
+    (|p − p_end| at t_end, m), ``failed`` (a muscle became non-finite: costs are ``failure_cost``) and,
+    with ``record``, the columns of the run sampled at the control instants."""
+    import mujoco
+
+    from musclesim.sim import MuscleError
+
+    b = _bound(p)
+    sim, m, d = b.sim, b.sim.model, b.sim.data
+    params = np.asarray(list(x), dtype=float)
+    if params.shape != (4,) or not np.all(np.isfinite(params)):
+        raise ValueError(f"feedback parameters must be 4 finite numbers (a, b, c, d), got {x!r}")
+    sim.set_state(b.start_state)
+    n = b.n_ctrl
+    nm = len(b.names)
+    hand = np.empty((n + 1, 2))
+    hand[0] = d.site_xpos[b.site, :2]
+    u = np.full(nm, p.u_initial)
+    if record:
+        cols_u = np.empty((n + 1, nm))
+        cols_a = np.empty((n + 1, nm))
+        cols_l = np.empty((n + 1, nm))
+        cols_f = np.empty((n + 1, nm))
+        q = np.empty((n + 1, 2))
+    l_ref, v_ref = b.ref.l_mtc, b.ref.v_mtc
+    failed = ""
+    try:
+        for i in range(n):
+            l = b.l_offset + d.ten_length[b.tid]
+            v = d.ten_velocity[b.tid]
+            if record:
+                cols_l[i] = l
+                cols_a[i] = sim.output("act")
+                cols_f[i] = sim.output("force")
+                q[i] = d.qpos[b.qadr]
+            u = reach.feedback(params, l, v, l_ref[i], v_ref[i], u, lo=p.u_min, hi=p.u_max)
+            if record:
+                cols_u[i] = u
+            sim.set_excitation(u)
+            mujoco.mj_step(m, d, nstep=b.substeps)
+            mujoco.mj_forward(m, d)   # completes the muscle advance over the last step with u (see docs/coupling.md)
+            hand[i + 1] = d.site_xpos[b.site, :2]
+        sim.check()
+    except MuscleError as exc:
+        failed = str(exc)
+    if record:
+        l = b.l_offset + d.ten_length[b.tid]
+        cols_l[n] = l
+        cols_a[n] = sim.output("act")
+        cols_f[n] = sim.output("force")
+        cols_u[n] = u
+        q[n] = d.qpos[b.qadr]
+    out: dict[str, Any] = {"failed": bool(failed), "error": failed}
+    if failed:
+        out.update(cost_radial=p.failure_cost, cost_euclidean=p.failure_cost, endpoint_error=float("nan"))
+    else:
+        origin = b.arm.origin
+        out.update(cost_radial=reach.radial_cost(b.t, hand, b.ref.hand, origin),
+                   cost_euclidean=reach.euclidean_cost(b.t, hand, b.ref.hand),
+                   endpoint_error=float(np.linalg.norm(hand[-1] - np.asarray(p.end))))
+    if record:
+        o = np.asarray(b.arm.origin)
+        series = {"t_s": b.t, "hand_x_m": hand[:, 0], "hand_y_m": hand[:, 1],
+                  "ref_x_m": b.ref.hand[:, 0], "ref_y_m": b.ref.hand[:, 1],
+                  "hand_r_m": np.linalg.norm(hand - o, axis=1), "ref_r_m": np.linalg.norm(b.ref.hand - o, axis=1),
+                  "q_shoulder_rad": q[:, 0], "q_elbow_rad": q[:, 1],
+                  "ref_q_shoulder_rad": b.ref.q[:, 0], "ref_q_elbow_rad": b.ref.q[:, 1]}
+        for j, name in enumerate(b.names):
+            series[f"u_{name}"] = cols_u[:, j]
+            series[f"act_{name}"] = cols_a[:, j]
+            series[f"l_mtc_{name}_m"] = cols_l[:, j]
+            series[f"l_opt_{name}_m"] = l_ref[:, j]
+            series[f"force_{name}_N"] = cols_f[:, j]
+        out["series"] = series
+    return out
+
+
+def objective(x: np.ndarray, p: ReachProblem) -> float:
+    """What the optimiser minimises: ``log10`` of the cost of ``x`` (module level: it is pickled to the
+    worker processes). Differential evolution only compares costs, so the logarithm leaves the search
+    unchanged; it makes scipy's convergence test ``std(E) <= tol·|mean(E)|`` a test of the *relative*
+    spread of the population's costs, which span decades."""
+    r = simulate_reach(p, x)
+    c = float(r["cost_radial"] if p.objective == "radial" else r["cost_euclidean"])
+    return math.log10(max(c, 1e-300))
+
+
+def _still_cost(p: ReachProblem) -> dict[str, float]:
+    """Costs of an arm that stays at the start: the scale against which an optimum is judged."""
+    b = _bound(p)
+    still = np.repeat(np.asarray(p.start, float)[None, :], b.t.size, axis=0)
+    return {"cost_radial": reach.radial_cost(b.t, still, b.ref.hand, b.arm.origin),
+            "cost_euclidean": reach.euclidean_cost(b.t, still, b.ref.hand)}
+
+
+# ---- scipy's workers= on the musclesim executor -------------------------------------------------------
+class SimulationBudget:
+    """Counts new simulations against ``max_new`` (``--max-sims``); raises a :class:`UserError` that
+    says how to resume once the limit is reached (everything finished is already recorded)."""
+
+    def __init__(self, max_new: int | None = None):
+        self.max_new = max_new
+        self.new = 0
+        self.reused = 0
+
+    def room(self) -> int | None:
+        return None if self.max_new is None else max(self.max_new - self.new, 0)
+
+    def stop(self) -> None:
+        from musclesim.io import UserError
+
+        raise UserError(f"stopped after {self.new} new simulations (limit {self.max_new}); every finished one is "
+                        f"recorded, resume with --resume")
+
+
+def _xkey(x: Iterable[float]) -> str:
+    """Exact text key of a parameter vector (float.hex: no rounding)."""
+    return ",".join(float(v).hex() for v in x)
+
+
+class ExecutorMap:
+    """A map-like callable for ``differential_evolution(workers=...)`` that runs through a
+    :class:`musclesim.executor.Executor`: ``self(func, iterable) -> list`` in input order.
+
+    The executor yields results as they finish; they are put back in order, so the optimiser sees
+    exactly what a serial map would give (identical results for any worker count). With a
+    :class:`~musclesim.executor.TaskRecord`, every evaluation is recorded under ``prefix + x`` and a
+    rerun of the same seeded optimisation takes recorded values instead of simulating (resume).
+    Counts ``calls``, ``evaluations`` (all) and, in ``budget``, new and reused ones."""
+
+    def __init__(self, executor, *, record=None, prefix: str = "", budget: SimulationBudget | None = None):
+        self.executor = executor
+        self.record = record
+        self.prefix = prefix
+        self.budget = budget or SimulationBudget()
+        self.calls = 0
+        self.evaluations = 0
+
+    def __call__(self, func, iterable):
+        xs = list(iterable)
+        out: list[Any] = [None] * len(xs)
+        tasks = {}
+        for i, x in enumerate(xs):
+            key = self.prefix + _xkey(x)
+            if self.record is not None and key in self.record:
+                out[i] = self.record.done[key]
+                self.budget.reused += 1
+            else:
+                tasks[str(i)] = x
+        room = self.budget.room()
+        if room is not None and len(tasks) > room:
+            tasks = dict(list(tasks.items())[:room])
+            stop = True
+        else:
+            stop = False
+        for key, res in self.executor.map(func, tasks):
+            i = int(key)
+            out[i] = res
+            self.budget.new += 1
+            if self.record is not None:
+                self.record.add(self.prefix + _xkey(xs[i]), res)
+        if stop:
+            self.budget.stop()
+        self.calls += 1
+        self.evaluations += len(xs)
+        return out
+
+
+def _rng_kw(seed: int) -> dict[str, Any]:
+    """scipy >= 1.15 seeds differential_evolution with ``rng`` (a numpy Generator); older ones with ``seed``."""
+    import inspect
+
+    from scipy.optimize import differential_evolution
+
+    name = "rng" if "rng" in inspect.signature(differential_evolution).parameters else "seed"
+    return {name: int(seed)}
+
+
+def optimise(func, bounds: list[tuple[float, float]], opt: Mapping[str, Any], *, executor, seed: int,
+             args: tuple = (), callback=None, record=None, prefix: str = "",
+             budget: SimulationBudget | None = None) -> dict[str, Any]:
+    """``scipy.optimize.differential_evolution`` of ``func(x, *args)`` with the ``[optimiser]`` settings
+    (``strategy``, ``popsize``, ``maxiter``, ``tol``, ``mutation``, ``recombination``, ``polish``), seeded,
+    ``updating='deferred'``, evaluations through ``executor`` (:class:`ExecutorMap`; ``record``/``prefix``
+    make it resumable). Identical results for any worker count. Returns the optimum ``x``, ``fun`` (the
+    value of ``func`` there) and the run's bookkeeping (JSON-able)."""
+    from scipy.optimize import differential_evolution
+
+    mapper = ExecutorMap(executor, record=record, prefix=prefix, budget=budget)
+    t0 = time.perf_counter()
+    res = differential_evolution(func, bounds, args=args, strategy=opt["strategy"], maxiter=int(opt["maxiter"]),
+                                 popsize=int(opt["popsize"]), tol=float(opt["tol"]),
+                                 mutation=tuple(opt["mutation"][:2]), recombination=float(opt["recombination"]),
+                                 polish=bool(opt["polish"]), init="latinhypercube", updating="deferred",
+                                 workers=mapper, callback=callback, **_rng_kw(seed))
+    wall = time.perf_counter() - t0
+    return {"x": [float(v) for v in res.x], "fun": float(res.fun), "nfev": int(res.nfev), "nit": int(res.nit),
+            "success": bool(res.success), "message": str(res.message), "wall_seconds": wall,
+            "map_calls": mapper.calls, "population": int(opt["popsize"]) * len(bounds)}
+
+
+def _sweep_task(args: tuple[ReachProblem, tuple[float, ...]]) -> dict[str, Any]:
+    p, x = args
+    r = simulate_reach(p, x)
+    return {k: r[k] for k in ("cost_radial", "cost_euclidean", "endpoint_error", "failed")}
+
+
+def sweep(problems: Mapping[str, ReachProblem], optima: Mapping[str, list[float]], scales_percent: list[float],
+          *, executor, record=None, budget: SimulationBudget | None = None
+          ) -> dict[str, dict[str, list[dict[str, Any]]]]:
+    """Cost of each model's optimum with one parameter scaled by ``1 + s/100`` for each ``s``, the
+    others fixed: ``{model: {param: [row per scale]}}`` (one executor map for all models; recorded
+    and resumable with ``record``)."""
+    budget = budget or SimulationBudget()
+    tasks = {}
+    for model, p in problems.items():
+        x0 = np.asarray(optima[model], dtype=float)
+        for j, name in enumerate(PARAM_NAMES):
+            for s in scales_percent:
+                x = x0.copy()
+                x[j] = x0[j] * (1.0 + s / 100.0)
+                tasks[f"sweep/{model}/{name}/{s:g}/{_xkey(x)}"] = (p, tuple(float(v) for v in x))
+    done = {k: record.done[k] for k in tasks if record is not None and k in record}
+    budget.reused += len(done)
+    todo = {k: v for k, v in tasks.items() if k not in done}
+    room = budget.room()
+    stop = room is not None and len(todo) > room
+    if stop:
+        todo = dict(list(todo.items())[:room])
+    for key, res in executor.map(_sweep_task, todo):
+        done[key] = res
+        budget.new += 1
+        if record is not None:
+            record.add(key, res)
+    if stop:
+        budget.stop()
+    out: dict[str, dict[str, list[dict[str, Any]]]] = {}
+    for model in problems:
+        out[model] = {}
+        for j, name in enumerate(PARAM_NAMES):
+            rows = []
+            for key, (p, x) in tasks.items():
+                _, m, n, s, _ = key.split("/")
+                if m == model and n == name:
+                    rows.append({"scale_percent": float(s), "value": x[j], **done[key]})
+            out[model][name] = rows
+    return out
+
+
+# ---- the protocol interface (see .base and runner.run_scenario_into): run_protocol -> analyse -> figures
+def _bounds(cfg: Mapping[str, Any]) -> list[tuple[float, float]]:
+    b = cfg["optimiser"]["bounds"]
+    out = []
+    for name in PARAM_NAMES:
+        v = b[name]
+        if not isinstance(v, list) or not v[0] < v[1]:
+            raise ValueError(f"optimiser.bounds.{name} = {v!r}: expected [lower, upper] with lower < upper")
+        out.append((float(v[0]), float(v[1])))
+    return out
+
+
+def _thesis_vectors(cfg: Mapping[str, Any]) -> dict[str, list[float]]:
+    """The published optima ``{model: [a, b, c, d]}`` from the ``[thesis.<model>_<param>]`` entries."""
+    out = {}
+    for m in THESIS_MODELS:
+        keys = [f"{m}_{n}" for n in PARAM_NAMES]
+        if all(k in cfg["thesis"] and not isinstance(cfg["thesis"][k]["value"], list) for k in keys):
+            out[m] = [float(cfg["thesis"][k]["value"]) for k in keys]
+    return out
+
+
+def _muscle_params(p: ReachProblem) -> dict[str, Any]:
+    import dataclasses
+
+    b = _bound(p)
+    return {bm.name: {"kind": bm.kind, "tendon": bm.tendon, "l_rest": bm.l_rest, **dataclasses.asdict(bm.muscle.params)}
+            for bm in b.sim.muscles.muscles}
+
+
+def fingerprint(cfg: Mapping[str, Any]) -> str:
+    """Hash of everything that decides a recorded result (the seed too; not models, thesis values, claims)."""
+    import hashlib
+    import json
+
+    keys = ("arm", "reach", "muscle_group", "simulation", "controller", "optimiser")
+    blob = json.dumps({"seed": cfg.get("seed", 0), **{k: cfg[k] for k in keys}}, sort_keys=True)
+    return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
+def run_protocol(cfg: Mapping[str, Any], variants: list[str], *, folder: Path, work: Path, workers: int = 1,
+                 max_sims: int | None = None, progress: bool = True, executor: str = "local",
+                 address: str | None = None) -> dict[str, Any]:
+    """Optimise (a, b, c, d) per model, sweep each parameter around each optimum, record the optimal
+    reaches. Returns what the runner needs: ``runs`` (descriptions of the saved series, with the
+    optimiser's bookkeeping), ``series``, ``muscles`` (parameters per model and muscle), ``context``.
+
+    Every simulation's result goes into ``work/tasks.jsonl`` as it finishes; a rerun with the same
+    configuration and seed replays the (deterministic) optimisation from the record (``--resume``).
+    ``max_sims`` stops after that many new simulations. ``executor``/``address``/``workers`` choose where
+    the simulations run (:func:`musclesim.executor.get_executor`); each worker process builds its
+    simulations once (forked local workers inherit the ones built here)."""
+    from musclesim.executor import TaskRecord, get_executor
+    from musclesim.io import UserError
+    from musclesim.progress import bar
+
+    from .config import ScenarioError
+
+    seed = int(cfg.get("seed", 0))
+    try:
+        problems = {v: problem_for(cfg, v) for v in variants}
+        bounds = _bounds(cfg)
+        for p in problems.values():
+            _bound(p)  # build (and validate) here: forked workers inherit the built simulations
+    except ValueError as exc:
+        raise ScenarioError(f"{cfg['file']}: {exc}") from None
+    opt = cfg["optimiser"]
+    thesis_vectors = _thesis_vectors(cfg)
+    work = Path(work)
+    work.mkdir(parents=True, exist_ok=True)
+    fp = fingerprint(cfg)
+    budget = SimulationBudget(max_sims)
+    t_all = time.perf_counter()
+    runs: list[dict[str, Any]] = []
+    series: dict[str, dict[str, np.ndarray]] = {}
+    optima: dict[str, list[float]] = {}
+    record = TaskRecord(work / "tasks.jsonl")
+    try:
+        if "__config__" in record and record.done["__config__"] != fp:
+            raise UserError(f"--resume: the record {work / 'tasks.jsonl'} was made with another configuration or "
+                            f"seed of {Path(cfg['file']).name} (fingerprint {record.done['__config__']}, now {fp}); "
+                            f"rerun without --resume")
+        record.add("__config__", fp)
+        with get_executor(executor, workers=workers, address=address) as ex:
+            for v, p in problems.items():
+                with bar(total=int(opt["maxiter"]), desc=f"exp3 DE {v}", unit="gen", enabled=progress) as pbar:
+                    def _cb(*args, **kwargs):
+                        pbar.update(1)
+                    res = optimise(objective, bounds, opt, executor=ex, seed=seed, args=(p,), callback=_cb,
+                                   record=record, prefix=f"de/{v}/", budget=budget)
+                optima[v] = res["x"]
+                best = simulate_reach(p, res["x"], record=True)
+                rid = f"{v}_optimum"
+                series[rid] = best.pop("series")
+                tv = {}
+                for owner, x in thesis_vectors.items():
+                    r = simulate_reach(p, x)
+                    tv[owner] = {k: r[k] for k in ("cost_radial", "cost_euclidean", "endpoint_error", "failed")}
+                runs.append({"id": rid, "model": v, "file": f"series/{rid}.csv", "what": "optimal reach",
+                             "optimiser": res, "cost_radial": best["cost_radial"],
+                             "cost_euclidean": best["cost_euclidean"], "endpoint_error_m": best["endpoint_error"],
+                             "failed": best["failed"], "error": best["error"], "still": _still_cost(p),
+                             "thesis_vectors": tv, "n_samples": int(series[rid]["t_s"].shape[0])})
+            t0 = time.perf_counter()
+            scales = [float(s) for s in cfg["robustness"]["scales_percent"]]
+            with bar(total=1, desc="exp3 sweep", unit="map", enabled=progress) as pbar:
+                sw = sweep(problems, optima, scales, executor=ex, record=record, budget=budget)
+                pbar.update(1)
+            sweep_wall = time.perf_counter() - t0
+    finally:
+        record.close()
+    for v in variants:
+        rid = f"{v}_robustness"
+        cols: dict[str, np.ndarray] = {"scale_percent": np.array([r["scale_percent"] for r in sw[v]["a"]])}
+        for name in PARAM_NAMES:
+            rows = sw[v][name]
+            cols[f"{name}_value"] = np.array([r["value"] for r in rows])
+            cols[f"{name}_cost_radial_m2s"] = np.array([r["cost_radial"] for r in rows])
+            cols[f"{name}_cost_euclidean_m2s"] = np.array([r["cost_euclidean"] for r in rows])
+            cols[f"{name}_failed"] = np.array([float(r["failed"]) for r in rows])
+        series[rid] = cols
+        runs.append({"id": rid, "model": v, "file": f"series/{rid}.csv", "what": "robustness sweep",
+                     "evaluations": len(scales) * len(PARAM_NAMES), "n_samples": len(scales)})
+    context = {"simulations_run": budget.new, "simulations_reused": budget.reused, "sweep_wall_seconds": sweep_wall,
+               "wall_seconds": time.perf_counter() - t_all, "workers": workers, "fingerprint": fp}
+    return {"runs": runs, "series": series, "muscles": {v: _muscle_params(p) for v, p in problems.items()},
+            "context": context}
+
+
+def _robustness(cfg: Mapping[str, Any], s: Mapping[str, np.ndarray], c_opt: float) -> dict[str, Any]:
+    """Per parameter: the sweep's costs and ``(C − C_opt)/C_opt`` with its mean, max and min over the
+    scales other than 0."""
+    key = "cost_radial_m2s" if cfg["optimiser"]["objective"] == "radial" else "cost_euclidean_m2s"
+    scale = np.asarray(s["scale_percent"])
+    off = np.abs(scale) > 1e-12
+    out = {}
+    for name in PARAM_NAMES:
+        c = np.asarray(s[f"{name}_{key}"], dtype=float)
+        norm = (c - c_opt) / c_opt
+        out[name] = {"scale_percent": scale, "value": np.asarray(s[f"{name}_value"]), "cost_m2s": c,
+                     "cost_euclidean_m2s": np.asarray(s[f"{name}_cost_euclidean_m2s"]),
+                     "normalised_change": norm, "failed": np.asarray(s[f"{name}_failed"]) > 0.5,
+                     "mean_normalised_change": float(np.mean(norm[off])),
+                     "max_normalised_change": float(np.max(norm[off])),
+                     "min_normalised_change": float(np.min(norm[off]))}
+    return out
+
+
+def analyse(cfg: Mapping[str, Any], runs: list[dict[str, Any]], series: Mapping[str, Mapping[str, np.ndarray]],
+            context: Mapping[str, Any] | None = None) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    objective_key = "cost_radial" if cfg["optimiser"]["objective"] == "radial" else "cost_euclidean"
+    frac = cfg["analysis"]["optimum_fraction"]
+    rc = cfg["reach"]
+    dist = float(np.hypot(rc["end"][0] - rc["start"][0], rc["end"][1] - rc["start"][1]))
+    res: dict[str, Any] = {
+        "reach": {"start_m": rc["start"], "end_m": rc["end"], "duration_s": rc["duration"], "distance_m": dist,
+                  "peak_speed_m_per_s": 1.875 * dist / rc["duration"],
+                  "control_rate_Hz": 1.0 / cfg["controller"]["control_dt"]},
+        "objective": "eq. 2.49 (radial)" if objective_key == "cost_radial" else "Euclidean",
+        "optimum": {}, "robustness": {}, "robustness_summary": {}, "thesis_vector_costs": {},
+    }
+    evaluations, wall = 0, 0.0
+    for r in runs:
+        m = r["model"]
+        if r["what"] == "optimal reach":
+            o = r["optimiser"]
+            still = r["still"][objective_key]
+            c = r[objective_key]
+            found = not r["failed"] and c < frac * still
+            res["optimum"][m] = {"vector": o["x"], "cost": c, "cost_radial_m2s": r["cost_radial"],
+                                 "cost_euclidean_m2s": r["cost_euclidean"], "endpoint_error_m": r["endpoint_error_m"],
+                                 "still_arm_cost_m2s": still, "cost_over_still": c / still if still > 0 else None,
+                                 "found": found, "converged": bool(o["success"]), "message": o["message"],
+                                 "evaluations": o["nfev"], "generations": o["nit"], "population": o["population"],
+                                 "wall_seconds": o["wall_seconds"]}
+            res["thesis_vector_costs"][m] = r["thesis_vectors"]
+            evaluations += o["nfev"]
+            wall += o["wall_seconds"]
+    for r in runs:
+        if r["what"] == "robustness sweep":
+            m = r["model"]
+            rob = _robustness(cfg, series[r["id"]], res["optimum"][m]["cost"])
+            res["robustness"][m] = rob
+            res["robustness_summary"][m] = {k: v["mean_normalised_change"] for k, v in rob.items()}
+            evaluations += r["evaluations"]
+    ctx = dict(context or {})
+    if "sweep_wall_seconds" in ctx:
+        wall += ctx["sweep_wall_seconds"]
+    res["budget"] = {"evaluations": evaluations, "optimiser_and_sweep_wall_seconds": wall,
+                     "simulations_run": ctx.get("simulations_run"), "simulations_reused": ctx.get("simulations_reused"),
+                     "protocol_wall_seconds": ctx.get("wall_seconds"), "workers": ctx.get("workers")}
+    checks: list[dict[str, Any]] = []
+    H, E = "huxley", "hill_expanded"
+    tv = _thesis_vectors(cfg)
+    for m in (H, E):
+        if m in res["optimum"]:
+            res[f"cost_{m}"] = res["optimum"][m]["cost"]
+            for j, n in enumerate(PARAM_NAMES):
+                res[f"{m}_{n}"] = res["optimum"][m]["vector"][j]
+            if m in tv:
+                res["optimum"][m]["thesis_vector"] = tv[m]
+            if f"cost_{m}" in cfg["thesis"]:
+                res["optimum"][m]["thesis_cost"] = cfg["thesis"][f"cost_{m}"]["value"]
+    if H in res["optimum"] and E in res["optimum"]:
+        ch, ce = res["cost_huxley"], res["cost_hill_expanded"]
+        res["cost_ratio"] = ce / ch if ch > 0 else None
+        checks.append(check(cfg, "huxley_lower_cost", ch < ce,
+                            f"optimised cost ({res['objective']}): Huxley < Hill_expanded",
+                            huxley_m2s=ch, hill_expanded_m2s=ce,
+                            euclidean_huxley_m2s=res["optimum"][H]["cost_euclidean_m2s"],
+                            euclidean_hill_expanded_m2s=res["optimum"][E]["cost_euclidean_m2s"]))
+        if H in res["robustness"] and E in res["robustness"]:
+            more = {}
+            for name in PARAM_NAMES:
+                rh, re_ = res["robustness"][H][name], res["robustness"][E][name]
+                more[name] = H if rh["mean_normalised_change"] < re_["mean_normalised_change"] else E
+            res["more_robust"] = more
+            for name, winner in (("a", H), ("b", H), ("c", E), ("d", E)):
+                rh, re_ = res["robustness"][H][name], res["robustness"][E][name]
+                loser = E if winner == H else H
+                nums = {f"{H}_mean": rh["mean_normalised_change"], f"{E}_mean": re_["mean_normalised_change"],
+                        f"{H}_max": rh["max_normalised_change"], f"{E}_max": re_["max_normalised_change"]}
+                below = [m for m in (H, E) if res["robustness"][m][name]["min_normalised_change"] < -1e-9]
+                if below:
+                    nums["sweep_below_optimum"] = below
+                key = f"{winner}_more_robust_{name}"
+                checks.append(check(cfg, key, more[name] == winner,
+                                    f"mean over the sweep ({len(rh['scale_percent']) - 1} scales != 0) of "
+                                    f"(C - C_opt)/C_opt for {name}: {winner} < {loser}", **nums))
+    if "hill_simple" in res["optimum"]:
+        o = res["optimum"]["hill_simple"]
+        checks.append(check(cfg, "hill_simple_no_optimum", not o["found"],
+                            f"'an optimum is found' = the optimised reach runs and C_opt < {frac:g} x the cost of "
+                            f"an arm that does not move; the claim holds if not", converged=o["converged"], cost_m2s=o["cost"],
+                            still_arm_cost_m2s=o["still_arm_cost_m2s"]))
+    return res, checks
+
+
+def figures(folder: Path, summary: Mapping[str, Any], series: Mapping[str, Mapping[str, np.ndarray]]) -> list[str]:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    res = summary["results"]
+    runs = summary["runs"]
+    out = []
+    # Fig. 3.7: hand paths against the reference
+    fig, (a, b, c) = plt.subplots(1, 3, figsize=(15, 4.6))
+    ref_drawn = False
+    for r in runs:
+        if r["what"] != "optimal reach":
+            continue
+        s = series[r["id"]]
+        var = VARIANTS[r["model"]]
+        if not ref_drawn:
+            a.plot(s["ref_x_m"], s["ref_y_m"], "k--", lw=2, label="minimum jerk (reference)")
+            b.plot(s["t_s"], s["ref_r_m"], "k--", lw=2, label="reference")
+            a.plot([0.0], [0.0], "ko", ms=5)
+            ref_drawn = True
+        a.plot(s["hand_x_m"], s["hand_y_m"], color=var.color, label=f"{var.label} (C = {r['cost_radial']:.3g} m² s)")
+        b.plot(s["t_s"], s["hand_r_m"], color=var.color, label=var.label)
+        err = np.hypot(s["hand_x_m"] - s["ref_x_m"], s["hand_y_m"] - s["ref_y_m"])
+        c.plot(s["t_s"], 1e3 * err, color=var.color, label=var.label)
+    a.set(xlabel="x (m)", ylabel="y (m)", title="(A) hand paths, shoulder at the dot")
+    a.set_aspect("equal", adjustable="datalim")
+    b.set(xlabel="t (s)", ylabel="|hand - shoulder| (m)", title="(B) radial distance (what eq. 2.49 compares)")
+    c.set(xlabel="t (s)", ylabel="|p - p_opt| (mm)", title="(C) Euclidean end-point error")
+    for x in (a, b, c):
+        x.grid(alpha=0.3)
+        x.legend(fontsize=8)
+    fig.suptitle("Exp 3: optimised feedback reaches against the minimum-jerk reference (cf. thesis Fig. 3.7)")
+    fig.tight_layout()
+    path = Path(folder) / "figures" / "exp3_fig3_7.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    out.append(str(path.relative_to(folder)))
+    # Fig. 3.8: parameter sweeps
+    if res.get("robustness"):
+        fig, axes = plt.subplots(1, 4, figsize=(16, 4.2), sharey=False)
+        labels = {"a": "(A) a, length error", "b": "(B) b, velocity error", "c": "(C) c, current excitation",
+                  "d": "(D) d, offset"}
+        for ax, name in zip(axes, PARAM_NAMES):
+            for m, rob in res["robustness"].items():
+                var = VARIANTS[m]
+                cur = rob[name]
+                y = np.array([np.nan if v is None else v for v in cur["normalised_change"]], dtype=float)
+                ax.plot(cur["scale_percent"], y, "o-", ms=3, color=var.color, label=var.label)
+            ax.axhline(0, color="0.5", lw=0.8)
+            ax.set(xlabel=f"change of {name} (%)", title=labels[name])
+            ax.set_yscale("symlog", linthresh=0.1)
+            ax.grid(alpha=0.3)
+        axes[0].set_ylabel("(C - C_opt) / C_opt")
+        axes[0].legend(fontsize=8)
+        fig.suptitle("Exp 3: normalised cost change when one feedback parameter is scaled around each model's "
+                     "optimum (cf. thesis Fig. 3.8)")
+        fig.tight_layout()
+        path = Path(folder) / "figures" / "exp3_fig3_8.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        out.append(str(path.relative_to(folder)))
+    return out
+
+
+def notes(summary: Mapping[str, Any]) -> str:
+    r = summary["results"]
+    cfg = summary["parameters"]["config"]
+    rc = r["reach"]
+    lines = [f"Reach: minimum jerk from {rc['start_m']} m to {rc['end_m']} m ({rc['distance_m']:.3f} m, peak speed "
+             f"{rc['peak_speed_m_per_s']:.3f} m/s) in {rc['duration_s']} s; the Flash & Hogan 'trajectory 3' points "
+             f"are not in the seed (gap, docs/models.md). Feedback at {rc['control_rate_Hz']:g} Hz; optimised "
+             f"objective: {r['objective']}. Absolute costs depend on the reach, which differs from the thesis's; "
+             f"compare the ordering and the ratio."]
+    rows = ["| model | a | b | c | d | C eq. 2.49 (m² s) | C Euclidean (m² s) | end error (mm) | C / C(still arm) | "
+            "converged | evaluations | wall (s) |", "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for m, o in r["optimum"].items():
+        v = o["vector"]
+        ratio = o["cost_over_still"]
+        rows.append(f"| {m} | {v[0]:.4g} | {v[1]:.4g} | {v[2]:.4g} | {v[3]:.4g} | {o['cost_radial_m2s']:.4g} | "
+                    f"{o['cost_euclidean_m2s']:.4g} | {1e3 * o['endpoint_error_m']:.3g} | "
+                    f"{'n/a' if ratio is None else f'{ratio:.3g}'} | {'yes' if o['converged'] else 'no'} | "
+                    f"{o['evaluations']} | {o['wall_seconds']:.1f} |")
+    lines.append("\n".join(rows))
+    if r.get("robustness_summary"):
+        rows = ["| model | " + " | ".join(f"mean ΔC/C_opt, {n}" for n in PARAM_NAMES) + " |",
+                "|---|" + "---|" * len(PARAM_NAMES)]
+        for m, sm in r["robustness_summary"].items():
+            rows.append(f"| {m} | " + " | ".join(f"{sm[n]:.3g}" for n in PARAM_NAMES) + " |")
+        lines.append("Robustness (scales " + ", ".join(f"{s:g}" for s in cfg["robustness"]["scales_percent"])
+                     + " %; smaller = more robust):\n\n" + "\n".join(rows))
+    tv = r.get("thesis_vector_costs", {})
+    if tv:
+        parts = []
+        for m, d in tv.items():
+            for owner, c in d.items():
+                parts.append(f"{m} with the thesis's {owner} vector: C = {c['cost_radial']:.3g} m² s")
+        lines.append("The thesis's optimum vectors on our arm and reach: " + "; ".join(parts) + ".")
+    b = r.get("budget", {})
+    if b:
+        lines.append(f"Budget: {b['evaluations']} reach simulations, {b['optimiser_and_sweep_wall_seconds']:.1f} s "
+                     f"wall for the optimisations and the sweep with {summary['parameters'].get('workers', 1)} "
+                     f"worker(s).")
+    return "\n\n".join(lines)

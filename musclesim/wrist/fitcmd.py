@@ -1,0 +1,138 @@
+"""``musclesim fit RECORDINGS --out DIR``: fit every subject of a recording file and write the results.
+
+The folder (built atomically, :class:`musclesim.io.ResultsDir`) holds::
+
+    fit.json              per subject x condition {h, f1, g1, g3, vaf, stderr, ...}, the shared hand
+                          parameters, per-trial fits with correlation matrices, the skipped trials, the
+                          group summary (mean +- sd per torque level and velocity, VAF beside [V]'s)
+    summary.json          the same numbers in the scenario-results layout, so 'musclesim report DIR'
+                          rebuilds figures and report.md from the saved files
+    series/fit_*.csv      per trial: t_from_onset_s, torque_smoothed_Nm, torque_raw_Nm, torque_fit_Nm
+    figures/*.png, report.md
+"""
+
+from __future__ import annotations
+
+import re
+import sys
+import time
+from pathlib import Path
+from typing import Any, Callable, Mapping
+
+import numpy as np
+
+import musclesim
+from musclesim.io import ResultsDir, UserError, write_json, write_series
+
+from .fitting import FitOptions, fit_subject_task, group_summary, identifiability
+from .recordings import RecordingSet, read_recordings
+
+__all__ = ["fit_set", "fit_recordings", "fit_options_from_config", "series_id"]
+
+
+def fit_options_from_config(cfg: Mapping[str, Any], *, seed: int = 0, n_starts: int | None = None) -> FitOptions:
+    """:class:`FitOptions` from the ``[fit]``, ``[simulation]`` and ``[subject.nominal]`` tables of
+    ``scenarios/wrist.toml``."""
+    f = cfg["fit"]
+    return FitOptions(window=f["window"], savgol_window=f["savgol_window"], savgol_order=f["savgol_order"],
+                      n_starts=f["n_starts"] if n_starts is None else int(n_starts), probe_nfev=f["probe_nfev"],
+                      max_nfev=f["max_nfev"], start_spread=f["start_spread"], bound_factor=f["bound_factor"],
+                      n_bins=cfg["simulation"]["n_bins"], nominal=dict(cfg["subject"]["nominal"]), seed=seed)
+
+
+def series_id(subject: str, condition: str, repetition: int) -> str:
+    raw = f"fit_{subject}_{condition}_rep{repetition}"
+    return re.sub(r"[^A-Za-z0-9_.-]+", "-", raw)
+
+
+def fit_set(recs: RecordingSet, opts: FitOptions, *, workers: int = 1, progress: bool = True,
+            log: Callable[[str], None] | None = None, executor: str = "local",
+            address: str | None = None) -> dict[str, Any]:
+    """Fit every subject of ``recs`` (one executor task per subject); returns the fit.json content
+    (with ``series``: per trial arrays, removed before writing)."""
+    from musclesim.executor import get_executor
+    from musclesim.progress import bar
+
+    from .model import load_setup, simulate_reduced
+
+    t0 = time.perf_counter()
+    subjects = recs.subjects
+    # compile the model once before forking workers
+    load_setup(n_bins=opts.n_bins)
+    tasks = {s: (recs.of_subject(s), opts) for s in subjects}
+    results: dict[str, Any] = {}
+    with bar(total=len(tasks), desc="fit", unit="subject", enabled=progress) as pbar:
+        with get_executor(executor, workers=min(max(1, workers), len(tasks)), address=address) as ex:
+            for key, res in ex.map(fit_subject_task, tasks):
+                results[key] = res
+                pbar.set_postfix_str(f"{key}: VAF {np.mean([t['vaf'] for t in res['trials']]):.1f} %", refresh=False)
+                pbar.update(1)
+    per_subject = [results[s] for s in subjects]
+    series = {}
+    for r in per_subject:
+        for tr in r["trials"]:
+            series[series_id(r["subject"], tr["condition"], tr["repetition"])] = (r["series"][tr["trial"]], tr)
+        del r["series"]
+    all_corr = [np.array(t["correlation"]) for r in per_subject for t in r["trials"]]
+    return {
+        "source": recs.source,
+        "options": opts.to_json(),
+        "subjects": {r["subject"]: r for r in per_subject},
+        "skipped_trials": recs.skipped,
+        "ignored_columns": recs.ignored_columns,
+        "group": group_summary(per_subject),
+        "identifiability": identifiability(all_corr),
+        "wall_seconds": time.perf_counter() - t0,
+        "series": series,
+    }
+
+
+def write_fit(folder: Path, fit: dict[str, Any], *, cfg: Mapping[str, Any], seed: int, workers: int) -> dict[str, Any]:
+    """Write fit.json, the series and summary.json into ``folder``; returns the summary."""
+    from musclesim.experiments import wrist as protocol
+
+    series = fit.pop("series")
+    (folder / "series").mkdir(parents=True, exist_ok=True)
+    runs = []
+    for sid, (cols, tr) in series.items():
+        write_series(folder / "series" / f"{sid}.csv", cols)
+        runs.append({"id": sid, "file": f"series/{sid}.csv", "kind": "fit", "subject": tr["trial"].split("/")[0],
+                     "condition": tr["condition"], "velocity": tr["velocity"], "initial_torque": tr["initial_torque"],
+                     "repetition": tr["repetition"]})
+    write_json(folder / "fit.json", fit)
+    results, checks = protocol.fit_results(cfg, fit)
+    summary = {
+        "scenario": "wrist", "kind": "fit",
+        "description": f"Huxley parameter fit of {fit['source']} ([V] III)",
+        "models": ["huxley"],
+        "parameters": {"config": {"source": cfg["source"], "recordings": fit["source"], "fit": fit["options"]},
+                       "workers": workers, "quick": False},
+        "results": results, "thesis": cfg["thesis"], "checks": checks, "checks_skipped": [],
+        "version": musclesim.__version__, "seed": seed, "wall_seconds": fit["wall_seconds"], "runs": runs,
+    }
+    write_json(folder / "summary.json", summary)
+    return summary
+
+
+def fit_recordings(recordings: Path, out: Path, *, workers: int = 1, seed: int = 0, n_starts: int | None = None,
+                   force: bool = False, progress: bool = True, log: Callable[[str], None] | None = None,
+                   executor: str = "local", address: str | None = None) -> Path:
+    """The ``musclesim fit`` command: read, validate, fit, write ``out``; returns ``out``."""
+    from musclesim import report
+    from musclesim.experiments import registry
+
+    log = log or (lambda msg: print(msg, file=sys.stderr))
+    if workers < 1:
+        raise UserError(f"--workers {workers}: must be at least 1")
+    cfg = registry.load("wrist")
+    opts = fit_options_from_config(cfg, seed=seed, n_starts=n_starts)
+    recs = read_recordings(recordings, window=opts.window, baseline=opts.baseline, strict=False)
+    for s in recs.skipped:
+        log(f"musclesim fit: skipped trial {s['trial']}: {s['reason']}")
+    if recs.ignored_columns:
+        log(f"musclesim fit: columns not used: {', '.join(recs.ignored_columns)}")
+    with ResultsDir(out, force=force) as tmp:
+        fit = fit_set(recs, opts, workers=workers, progress=progress, executor=executor, address=address)
+        write_fit(tmp, fit, cfg=cfg, seed=seed, workers=workers)
+        report.build([tmp], tmp / "report.md", display_root=out)
+    return Path(out)

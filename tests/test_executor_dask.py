@@ -1,0 +1,237 @@
+"""The Dask engine behind the executor interface, on real clusters on 127.0.0.1 (issue 10).
+
+* a sweep on a ``distributed.LocalCluster`` (worker processes) equals the local executor's;
+* a worker SIGKILLed mid-task: its task is rerun elsewhere, the record has every key exactly once;
+* the scheduler SIGKILLed mid-sweep (``dask scheduler``/``dask worker`` subprocesses): one-line
+  :class:`ClusterLost`, the record keeps what finished, a resume runs only the rest;
+* ``musclesim run exp2a --quick`` through the command line on a cluster: the summary equals the
+  local run's.
+
+Every cluster is torn down at the end of its test; every wait is bounded.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+distributed = pytest.importorskip("distributed", reason="the dask extra: pip install 'musclesim[dask]'")
+
+from musclesim.executor import ClusterLost, ExecutorError, SerialExecutor, TaskRecord, get_executor  # noqa: E402
+
+# Dask sends a module-level function by reference (module and name), as it sends musclesim's tasks:
+# the processes of a cluster must be able to import this test module, as they import musclesim.
+# LocalCluster's worker processes inherit this sys.path; the subprocesses get it as PYTHONPATH.
+HERE = Path(__file__).resolve().parent
+
+TIMEOUT_S = 30  # any single wait in these tests
+
+
+# ---- tasks ------------------------------------------------------------------------------------------
+def seeded_task(args: dict) -> dict:
+    """Depends on its arguments only: the seed travels with the task, not with the worker."""
+    rng = np.random.default_rng(args["seed"])
+    return {"x": args["x"], "draw": float(rng.normal()), "sum": float(rng.random(1000).sum())}
+
+
+def marked_task(args: dict) -> dict:
+    """:func:`seeded_task` that leaves ``KEY.PID`` in ``args['dir']`` when it starts and takes
+    ``args['sleep']`` seconds: shows which process ran (or started) which task."""
+    (Path(args["dir"]) / f"{args['key']}.{os.getpid()}").touch()
+    time.sleep(args["sleep"])
+    return {**seeded_task(args), "pid": os.getpid()}
+
+
+def _tasks(n: int, **extra) -> dict[str, dict]:
+    return {f"t{i}": {"key": f"t{i}", "seed": 1000 + i, "x": i, **extra} for i in range(n)}
+
+
+def _without_pid(results: dict) -> dict:
+    return {k: {kk: vv for kk, vv in v.items() if kk != "pid"} for k, v in results.items()}
+
+
+def _record_keys(path: Path) -> list[str]:
+    return [json.loads(line)["key"] for line in path.read_text().splitlines() if line.strip()]
+
+
+# ---- clusters ---------------------------------------------------------------------------------------
+@contextlib.contextmanager
+def local_cluster(n_workers: int = 2):
+    """A LocalCluster of ``n_workers`` single-threaded worker processes (with nannies) on 127.0.0.1."""
+    with distributed.LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                  dashboard_address=":0", worker_dashboard_address=":0") as cluster:
+        yield cluster
+
+
+@contextlib.contextmanager
+def subprocess_cluster(tmp_path: Path, n_workers: int = 1):
+    """``dask scheduler`` and ``dask worker`` as the README starts them, on 127.0.0.1; yields the
+    scheduler's process and its --scheduler-file. Every process is killed at the end."""
+    sched_file = tmp_path / "scheduler.json"
+    log = (tmp_path / "cluster.log").open("w")
+    dask_cmd = [sys.executable, "-m", "dask"]
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(HERE), os.environ.get("PYTHONPATH", "")])}
+    procs = []
+    try:
+        procs.append(subprocess.Popen(dask_cmd + ["scheduler", "--host", "127.0.0.1", "--port", "0",
+                                                  "--no-dashboard", "--scheduler-file", str(sched_file)],
+                                      stdout=log, stderr=log, start_new_session=True, env=env))
+        deadline = time.monotonic() + TIMEOUT_S
+        while not sched_file.is_file():
+            assert time.monotonic() < deadline, (tmp_path / "cluster.log").read_text()
+            time.sleep(0.1)
+        procs.append(subprocess.Popen(dask_cmd + ["worker", "--scheduler-file", str(sched_file), "--host",
+                                                  "127.0.0.1", "--nworkers", str(n_workers), "--nthreads", "1",
+                                                  "--no-dashboard", "--death-timeout", str(TIMEOUT_S)],
+                                      stdout=log, stderr=log, start_new_session=True, env=env))
+        yield procs[0], sched_file
+    finally:
+        for p in procs:
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(p.pid, signal.SIGKILL)
+        for p in procs:
+            p.wait(timeout=TIMEOUT_S)
+        log.close()
+
+
+# ---- tests ------------------------------------------------------------------------------------------
+def test_a_sweep_on_a_local_cluster_equals_the_local_executor(tmp_path):
+    tasks = _tasks(16, dir=str(tmp_path), sleep=0.0)
+    with get_executor("local", workers=2) as ex:
+        local = dict(ex.map(marked_task, tasks))
+    with local_cluster(2) as cluster:
+        with get_executor("dask", address=cluster.scheduler_address, workers=2, timeout_s=TIMEOUT_S) as ex:
+            assert ex.workers == 2
+            on_cluster = dict(ex.map(marked_task, tasks))
+            worker_pids = {info["pid"] for info in
+                           ex._client.run(lambda: {"pid": os.getpid()}).values()}
+    assert _without_pid(on_cluster) == _without_pid(local)
+    assert on_cluster["t3"]["draw"] == float(np.random.default_rng(1003).normal())
+    # really ran in the cluster's worker processes, not in this one
+    assert {r["pid"] for r in on_cluster.values()} <= worker_pids
+    assert os.getpid() not in worker_pids
+
+
+def test_a_worker_killed_mid_task_loses_and_duplicates_nothing(tmp_path):
+    marks = tmp_path / "marks"
+    marks.mkdir()
+    tasks = _tasks(8, dir=str(marks), sleep=0.4)
+    victim = "t3"
+    killed: list[int] = []
+
+    def kill_the_worker_running_victim():
+        deadline = time.monotonic() + TIMEOUT_S
+        while time.monotonic() < deadline:
+            started = list(marks.glob(f"{victim}.*"))
+            if started:
+                pid = int(started[0].suffix[1:])
+                os.kill(pid, signal.SIGKILL)  # mid-task: it sleeps 0.4 s after the mark
+                killed.append(pid)
+                return
+            time.sleep(0.02)
+
+    record_path = tmp_path / "tasks.jsonl"
+    with local_cluster(2) as cluster:
+        killer = threading.Thread(target=kill_the_worker_running_victim, daemon=True)
+        killer.start()
+        with get_executor("dask", address=cluster.scheduler_address, workers=2, timeout_s=TIMEOUT_S) as ex, \
+                TaskRecord(record_path) as record:
+            for key, res in ex.map(marked_task, tasks):
+                record.add(key, res)
+        killer.join(timeout=TIMEOUT_S)
+    assert len(killed) == 1
+    # the victim was started twice, by two processes; the second one's result is the one recorded
+    starters = sorted(int(p.suffix[1:]) for p in marks.glob(f"{victim}.*"))
+    assert len(starters) == 2 and killed[0] in starters
+    keys = _record_keys(record_path)
+    assert sorted(keys) == sorted(tasks) and len(keys) == len(tasks)  # nothing lost, nothing twice
+    done = TaskRecord(record_path).done
+    assert done[victim]["pid"] != killed[0]
+    assert _without_pid(done) == {k: seeded_task(a) for k, a in tasks.items()}
+
+
+def test_losing_the_scheduler_raises_one_line_and_the_record_resumes(tmp_path):
+    marks = tmp_path / "marks"
+    marks.mkdir()
+    tasks = _tasks(10, dir=str(marks), sleep=0.3)
+    record_path = tmp_path / "tasks.jsonl"
+    with subprocess_cluster(tmp_path) as (scheduler, sched_file):
+        t0 = time.monotonic()
+        with pytest.raises(ClusterLost) as lost:
+            with get_executor("dask", address=str(sched_file), timeout_s=TIMEOUT_S) as ex, \
+                    TaskRecord(record_path) as record:
+                for key, res in ex.map(marked_task, tasks):
+                    record.add(key, res)
+                    if len(record) == 3:
+                        os.killpg(scheduler.pid, signal.SIGKILL)
+        assert time.monotonic() - t0 < TIMEOUT_S
+    msg = str(lost.value)
+    assert "\n" not in msg and msg.startswith(f"lost the Dask scheduler at {sched_file} with ")
+    assert "of 10 tasks" in msg
+    # what finished before the loss is kept (3, or a few more that finished before the kill landed)
+    kept = TaskRecord(record_path).done
+    assert 3 <= len(kept) < len(tasks) and sorted(_record_keys(record_path)) == sorted(kept)
+    # resume anywhere (here: in this process), running only the rest
+    for p in marks.iterdir():
+        p.unlink()
+    with TaskRecord(record_path) as record, SerialExecutor() as ex:
+        todo = {k: a for k, a in tasks.items() if k not in record}
+        for key, res in ex.map(marked_task, todo):
+            record.add(key, res)
+    assert sorted(p.name.split(".")[0] for p in marks.iterdir()) == sorted(todo)
+    assert _without_pid(TaskRecord(record_path).done) == {k: seeded_task(a) for k, a in tasks.items()}
+
+
+def test_an_unreachable_scheduler_or_too_few_workers_is_one_clear_line(tmp_path):
+    with pytest.raises(ExecutorError, match=r"^--address tcp://127\.0\.0\.1:9: cannot reach a Dask scheduler "
+                                            r"at this address within 2 s .*start one with 'dask scheduler'"):
+        get_executor("dask", address="tcp://127.0.0.1:9", timeout_s=2)
+    with local_cluster(1) as cluster:
+        with pytest.raises(ExecutorError, match=r"1 of the 3 Dask worker\(s\) asked for \(--workers\) joined "
+                                                r"within 2 s; start workers with 'dask worker"):
+            get_executor("dask", address=cluster.scheduler_address, workers=3, timeout_s=2)
+
+
+# ---- the command line: exp2a --quick on a cluster equals the local run -----------------------------
+def _comparable(summary: dict) -> dict:
+    """A summary without what depends on where and how fast it ran: wall times, speeds, worker
+    counts, the executor's name. Everything else (thresholds, verdicts, checks, counts) must match."""
+    timing = ("wall", "workers", "executor", "per_wall")
+
+    def strip(x):
+        if isinstance(x, dict):
+            return {k: strip(v) for k, v in x.items() if not any(t in k for t in timing)}
+        if isinstance(x, list):
+            return [strip(v) for v in x]
+        return x
+    return strip(summary)
+
+
+def test_exp2a_quick_on_a_cluster_equals_the_local_run(tmp_path, capsys):
+    from musclesim.cli import main
+
+    common = ["run", "exp2a", "--quick", "--muscle", "hill_simple", "--no-progress"]
+    assert main(common + ["--out", str(tmp_path / "local")]) == 0
+    with local_cluster(2) as cluster:
+        assert main(common + ["--out", str(tmp_path / "dask"), "--executor", "dask", "--address",
+                              cluster.scheduler_address, "--workers", "2"]) == 0
+    local = json.loads((tmp_path / "local" / "summary.json").read_text())
+    dask = json.loads((tmp_path / "dask" / "summary.json").read_text())
+    assert dask["parameters"]["executor"] == "dask" and local["parameters"]["executor"] == "local"
+    # simulated_seconds is summed in the order results arrive (exp2): equal to rounding only
+    sim_l, sim_d = local["results"].pop("simulated_seconds"), dask["results"].pop("simulated_seconds")
+    assert sim_d == pytest.approx(sim_l, rel=1e-12)
+    assert _comparable(dask) == _comparable(local)
+    assert local["results"]["min_excitation"] == dask["results"]["min_excitation"]  # the thresholds
+    for f in sorted((tmp_path / "local" / "series").iterdir()):  # the example runs, byte for byte
+        assert (tmp_path / "dask" / "series" / f.name).read_bytes() == f.read_bytes()

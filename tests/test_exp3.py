@@ -1,0 +1,343 @@
+"""Experiment 3: minimum-jerk reference, arm kinematics against MuJoCo, the feedback law, the costs,
+the optimiser plumbing (stand-in cost, worker-count invariance, resumable record) and the protocol."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from musclesim.executor import SerialExecutor, TaskRecord, get_executor
+from musclesim.experiments import exp3, reach, registry
+from musclesim.io import UserError
+
+T = 0.35
+P0 = np.array([0.0, 0.45254833995939])
+P1 = np.array([0.15, 0.30])
+
+
+# ---- minimum jerk ---------------------------------------------------------------------------------
+def test_min_jerk_endpoints_rest_and_closed_form():
+    t = np.linspace(0.0, T, 3501)
+    p, v, a = reach.min_jerk(t, P0, P1, T)
+    np.testing.assert_allclose(p[0], P0, atol=1e-15)
+    np.testing.assert_allclose(p[-1], P1, atol=1e-15)
+    np.testing.assert_allclose(v[[0, -1]], 0.0, atol=1e-15)
+    np.testing.assert_allclose(a[[0, -1]], 0.0, atol=1e-12)
+    # half way: s(1/2) = 1/2 and the bell-shaped speed peaks at 1.875 D / T
+    D = np.linalg.norm(P1 - P0)
+    mid = t.size // 2
+    np.testing.assert_allclose(p[mid], 0.5 * (P0 + P1), atol=1e-15)
+    speed = np.linalg.norm(v, axis=1)
+    assert int(np.argmax(speed)) == mid
+    assert speed[mid] == pytest.approx(1.875 * D / T, rel=1e-12)
+    # tau = 1/4 (sample 875 of 3500 intervals): s = 10/64 - 15/256 + 6/1024 = 0.103515625
+    np.testing.assert_allclose(p[875], P0 + (P1 - P0) * 0.103515625, atol=1e-13)
+    # velocity and acceleration are the derivatives of the position (central differences)
+    dt = t[1] - t[0]
+    np.testing.assert_allclose((p[2:] - p[:-2]) / (2 * dt), v[1:-1], atol=2e-6)
+    np.testing.assert_allclose((v[2:] - v[:-2]) / (2 * dt), a[1:-1], atol=2e-4)
+    # at rest outside the movement
+    pe, ve, ae = reach.min_jerk(np.array([-0.1, T + 0.2]), P0, P1, T)
+    np.testing.assert_allclose(pe, [P0, P1], atol=1e-15)
+    assert np.all(ve == 0) and np.all(ae == 0)
+
+
+# ---- kinematics against MuJoCo's own site ---------------------------------------------------------
+@pytest.fixture(scope="module")
+def reach_model():
+    from musclesim.sim import load_model
+
+    model, _ = load_model("arm_2dof_reach")
+    return model
+
+
+def _site(model, data, q, qd=(0.0, 0.0)):
+    data.qpos[:] = q
+    data.qvel[:] = qd
+    mujoco.mj_forward(model, data)
+    sid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, "hand")
+    return data.site_xpos[sid].copy(), sid
+
+
+def test_arm_geometry_read_from_the_mjcf(reach_model):
+    arm = reach.PlanarArm.from_model(reach_model)
+    assert (arm.l1, arm.l2, arm.origin) == (pytest.approx(0.32, abs=1e-15), pytest.approx(0.32, abs=1e-15), (0.0, 0.0))
+
+
+def test_inverse_kinematics_round_trip_through_mujoco_site(reach_model):
+    arm = reach.PlanarArm.from_model(reach_model)
+    d = mujoco.MjData(reach_model)
+    t = np.linspace(0.0, T, 36)
+    pts = np.vstack([reach.min_jerk(t, P0, P1, T)[0], [[-0.2, 0.3], [0.3, 0.1], [0.05, 0.6]]])
+    worst = 0.0
+    for p in pts:
+        q = arm.ik(p)
+        assert q[1] > 0  # the flexed branch, as the model's start pose
+        x, _ = _site(reach_model, d, q)
+        worst = max(worst, float(np.max(np.abs(x[:2] - p))))
+        assert abs(x[2]) < 1e-15  # the arm stays in the plane
+    assert worst < 1e-9
+    # the model's start pose is the reach's start point
+    np.testing.assert_allclose(arm.ik(P0), [math.pi / 4, math.pi / 2], atol=1e-12)
+    with pytest.raises(ValueError, match="out of reach"):
+        arm.ik(np.array([0.7, 0.0]))
+
+
+def test_joint_velocity_against_mujoco_site_jacobian(reach_model):
+    arm = reach.PlanarArm.from_model(reach_model)
+    d = mujoco.MjData(reach_model)
+    t = np.linspace(0.02, T - 0.02, 7)
+    p, v, _ = reach.min_jerk(t, P0, P1, T)
+    q = arm.ik(p)
+    qd = arm.joint_velocity(q, v)
+    for k in range(t.size):
+        _, sid = _site(reach_model, d, q[k], qd[k])
+        jacp = np.zeros((3, reach_model.nv))
+        mujoco.mj_jacSite(reach_model, d, jacp, None, sid)
+        np.testing.assert_allclose(jacp[:2] @ qd[k], v[k], atol=1e-12)
+        np.testing.assert_allclose(jacp[:2], arm.jacobian(q[k]), atol=1e-12)
+
+
+def test_muscle_reference_is_mujocos_tendon_length_and_velocity(reach_model):
+    """l_mtc,opt = offset + R q and v_mtc,opt = R q_dot agree with MuJoCo's fixed tendons."""
+    from musclesim.sim import MuscleSet, read_spec, spec_path
+    from musclesim.sim.binding import load_model
+
+    model, path = load_model("arm_2dof_reach")
+    ms = MuscleSet(model, read_spec(spec_path(path)), kind="hill_expanded")
+    R = np.array([[b.moment_arms.get("shoulder", 0.0), b.moment_arms.get("elbow", 0.0)] for b in ms.muscles])
+    arm = reach.PlanarArm.from_model(model)
+    t = np.linspace(0.0, T, 11)
+    ref = reach.reference(t, arm, P0, P1, T, moment_arms=R, l_offset=ms.offsets)
+    d = mujoco.MjData(model)
+    for k in range(t.size):
+        d.qpos[:] = ref.q[k]
+        d.qvel[:] = ref.qd[k]
+        mujoco.mj_forward(model, d)
+        np.testing.assert_allclose(ms.l_mtc(d), ref.l_mtc[k], atol=1e-14)
+        np.testing.assert_allclose(d.ten_velocity[ms.tendon_ids], ref.v_mtc[k], atol=1e-14)
+    # at the start pose every muscle is at its rest length l_r (table A.2)
+    np.testing.assert_allclose(ref.l_mtc[0], [0.15, 0.15, 0.15, 0.15, 0.35, 0.35], atol=1e-14)
+
+
+# ---- the feedback law ------------------------------------------------------------------------------
+def test_feedback_law_and_clipping():
+    x = np.array([64.6333, 9.2010, -1.2370, 0.1285])
+    l_opt = np.array([0.15, 0.15, 0.35])
+    v_opt = np.array([0.0, 0.1, -0.2])
+    l = l_opt + np.array([0.001, -0.002, 0.010])
+    v = v_opt + np.array([0.01, 0.0, 0.05])
+    u = np.array([0.2, 0.1, 0.5])
+    raw = 64.6333 * (l - l_opt) + 9.2010 * (v - v_opt) - 1.2370 * u + 0.1285
+    # 0.0646333 + 0.09201 - 0.2474 + 0.1285 = 0.0377433 -> clipped up to 0.05;
+    # -0.1292666 - 0.1237 + 0.1285 = -0.1244666 -> 0.05; 0.646333 + 0.46005 - 0.6185 + 0.1285 = 0.616383
+    np.testing.assert_allclose(raw, [0.0377433, -0.1244666, 0.616383], atol=1e-12)
+    np.testing.assert_allclose(reach.feedback(x, l, v, l_opt, v_opt, u), [0.05, 0.05, 0.616383], atol=1e-12)
+    big = reach.feedback(np.array([1000.0, 0, 0, 0]), l, v, l_opt, v_opt, u)
+    np.testing.assert_allclose(big, [1.0, 0.05, 1.0])
+    np.testing.assert_allclose(reach.feedback(np.array([0, 0, 0.5, 0.1]), l, v, l_opt, v_opt, u, lo=0.0, hi=0.2),
+                               [0.2, 0.15, 0.2])
+
+
+# ---- costs ------------------------------------------------------------------------------------------
+def test_costs_of_hand_made_trajectories():
+    t = np.linspace(0.0, T, 351)
+    p_opt = reach.min_jerk(t, P0, P1, T)[0]
+    assert reach.radial_cost(t, p_opt, p_opt) == 0.0
+    assert reach.euclidean_cost(t, p_opt, p_opt) == 0.0
+    # a constant radial offset of 1 cm everywhere: C = 1e-4 * T for eq. 2.49; Euclidean the same
+    r = np.linalg.norm(p_opt, axis=1)
+    out = p_opt * ((r + 0.01) / r)[:, None]
+    assert reach.radial_cost(t, out, p_opt) == pytest.approx(1e-4 * T, rel=1e-12)
+    assert reach.euclidean_cost(t, out, p_opt) == pytest.approx(1e-4 * T, rel=1e-12)
+    # a rotation about the shoulder by 0.1 rad keeps every radius: eq. 2.49 is blind to it,
+    # the Euclidean error is (2 r sin 0.05)^2 integrated (trapezoid of the exact integrand)
+    c, s = math.cos(0.1), math.sin(0.1)
+    rot = p_opt @ np.array([[c, s], [-s, c]])
+    assert reach.radial_cost(t, rot, p_opt) == pytest.approx(0.0, abs=1e-20)
+    expect = reach.integrate(t, (2 * r * math.sin(0.05)) ** 2)
+    assert reach.euclidean_cost(t, rot, p_opt) == pytest.approx(expect, rel=1e-12)
+    # a shift by (3 mm, -4 mm): Euclidean 25e-6 * T exactly
+    assert reach.euclidean_cost(t, p_opt + [0.003, -0.004], p_opt) == pytest.approx(25e-6 * T, rel=1e-12)
+    # trapezoid of a linear ramp is exact: int_0^T (t/T)^2 ... checked on f = t: T^2 / 2
+    assert reach.integrate(t, t) == pytest.approx(T ** 2 / 2, rel=1e-12)
+
+
+# ---- optimiser plumbing on a stand-in cost with a known minimum ------------------------------------
+X_STAR = np.array([1.5, -0.25, 0.75, 0.01])
+
+
+def stand_in(x, scale):
+    """Shifted, scaled quadratic bowl with its minimum 0 at X_STAR (module level: picklable)."""
+    return float(scale * np.sum(((np.asarray(x) - X_STAR) / [1.0, 0.5, 1.0, 0.1]) ** 2))
+
+
+OPT = {"strategy": "best1bin", "popsize": 8, "maxiter": 150, "tol": 1e-10, "mutation": [0.5, 1.0],
+       "recombination": 0.7, "polish": False}
+BOUNDS = [(0.0, 3.0), (-1.0, 1.0), (-2.0, 2.0), (-0.2, 0.2)]
+
+
+def test_optimiser_finds_a_known_minimum_and_is_worker_count_invariant():
+    with get_executor(workers=1) as ex:
+        r1 = exp3.optimise(stand_in, BOUNDS, OPT, executor=ex, seed=7, args=(2.0,))
+    np.testing.assert_allclose(r1["x"], X_STAR, atol=1e-4)
+    assert r1["fun"] < 1e-8
+    assert r1["nfev"] == r1["population"] * (r1["nit"] + 1)   # deferred updating: whole generations
+    with get_executor(workers=2) as ex:
+        r2 = exp3.optimise(stand_in, BOUNDS, dict(OPT, maxiter=20), executor=ex, seed=7, args=(2.0,))
+    with get_executor(workers=1) as ex:
+        r3 = exp3.optimise(stand_in, BOUNDS, dict(OPT, maxiter=20), executor=ex, seed=7, args=(2.0,))
+    assert r2["x"] == r3["x"] and r2["fun"] == r3["fun"] and r2["nfev"] == r3["nfev"]
+    with get_executor(workers=1) as ex:
+        r4 = exp3.optimise(stand_in, BOUNDS, dict(OPT, maxiter=20), executor=ex, seed=8, args=(2.0,))
+    assert r4["x"] != r3["x"]
+
+
+def test_executor_map_record_resumes_and_budget_stops(tmp_path):
+    rec = TaskRecord(tmp_path / "tasks.jsonl")
+    budget = exp3.SimulationBudget(max_new=10)
+    m = exp3.ExecutorMap(SerialExecutor(), record=rec, prefix="de/x/", budget=budget)
+    xs = [np.array([i, 0.5, -1.0, 0.0]) for i in range(8)]
+    first = m(lambda x: stand_in(x, 1.0), xs)
+    assert first == [stand_in(x, 1.0) for x in xs] and budget.new == 8
+    with pytest.raises(UserError, match="stopped after 10 new simulations"):
+        m(lambda x: stand_in(x, 1.0), [x + 100 for x in xs])
+    assert budget.new == 10   # the two that fitted the budget are recorded
+    rec.close()
+    rec2 = TaskRecord(tmp_path / "tasks.jsonl")
+    assert len(rec2) == 10
+    again = exp3.ExecutorMap(SerialExecutor(), record=rec2, prefix="de/x/")
+
+    def must_not_run(x):
+        raise AssertionError("a recorded evaluation was simulated again")
+    assert again(must_not_run, xs) == first
+    assert again.budget.reused == 8 and again.budget.new == 0
+    rec2.close()
+
+
+# ---- the reach simulation --------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def quick_cfg():
+    cfg = registry.load("exp3", quick=True)
+    cfg["seed"] = 0
+    return cfg
+
+
+def test_controller_in_the_loop_follows_eq_2_48(quick_cfg):
+    """With a = b = 0 the excitation is the recursion u_{i+1} = clip(c u_i + d) from u_0 = 0.05."""
+    p = exp3.problem_for(quick_cfg, "hill_simple")
+    for c, d in ((0.5, 0.1), (-1.237, 0.1285)):
+        r = exp3.simulate_reach(p, [0.0, 0.0, c, d], record=True)
+        u = [p.u_initial]
+        for _ in range(r["series"]["t_s"].size - 1):
+            u.append(min(max(c * u[-1] + d, p.u_min), p.u_max))
+        np.testing.assert_allclose(r["series"]["u_m1"][:-1], u[1:], rtol=0, atol=1e-15)
+        np.testing.assert_allclose(r["series"]["u_m6"][:-1], u[1:], rtol=0, atol=1e-15)
+        # the muscles are symmetric and equally excited: the arm stays where it is, the cost is that
+        # of an arm that does not move
+        assert r["cost_radial"] == pytest.approx(exp3._still_cost(p)["cost_radial"], rel=1e-3)
+
+
+def test_reach_is_deterministic_and_history_free(quick_cfg):
+    p = exp3.problem_for(quick_cfg, "hill_expanded")
+    x1, x2 = [64.6333, 9.2010, -1.2370, 0.1285], [300.0, 30.0, 0.9, 0.4]
+    a = exp3.simulate_reach(p, x1)
+    exp3.simulate_reach(p, x2)
+    b = exp3.simulate_reach(p, x1)
+    assert a == b
+    assert not a["failed"] and a["cost_radial"] < 0.05 * exp3._still_cost(p)["cost_radial"]
+    assert exp3.objective(np.array(x1), p) == math.log10(a["cost_radial"])
+
+
+def test_bad_configuration_is_named(quick_cfg):
+    bad = dict(quick_cfg, controller=dict(quick_cfg["controller"], control_dt=0.0003))
+    with pytest.raises(ValueError, match="control_dt = 0.0003 s is not a whole number of MuJoCo steps"):
+        exp3._Bound(exp3.problem_for(bad, "hill_simple"))
+    bad = dict(quick_cfg, optimiser=dict(quick_cfg["optimiser"], bounds=dict(quick_cfg["optimiser"]["bounds"],
+                                                                                  c=[1.0, -1.0])))
+    with pytest.raises(ValueError, match=r"optimiser.bounds.c = \[1.0, -1.0\]"):
+        exp3._bounds(bad)
+    groups = [dict(g) for g in quick_cfg["muscle_group"]]
+    groups[1]["muscles"] = ["m5"]
+    with pytest.raises(ValueError, match="does not cover muscle.* m6"):
+        exp3._Bound(exp3.problem_for(dict(quick_cfg, muscle_group=groups), "hill_simple"))
+
+
+def test_same_seed_same_optimum_with_one_or_two_workers(quick_cfg):
+    p = exp3.problem_for(quick_cfg, "hill_expanded")
+    exp3._bound(p)   # built before the workers fork
+    opt = dict(quick_cfg["optimiser"], popsize=2, maxiter=1)
+    bounds = exp3._bounds(quick_cfg)
+    out = []
+    for w in (1, 2):
+        with get_executor(workers=w) as ex:
+            out.append(exp3.optimise(exp3.objective, bounds, opt, executor=ex, seed=3, args=(p,)))
+    assert out[0]["x"] == out[1]["x"] and out[0]["fun"] == out[1]["fun"]
+    assert out[0]["nfev"] == out[1]["nfev"] == 16
+
+
+# ---- the protocol end to end (--quick) --------------------------------------------------------------
+def test_quick_run_writes_optimum_robustness_checks_and_figures(tmp_path, capsys):
+    from musclesim.cli import main
+
+    out = tmp_path / "exp3"
+    assert main(["run", "exp3", "--quick", "--out", str(out), "--no-progress"]) == 0
+    s = json.loads((out / "summary.json").read_text())
+    cfg = registry.load("exp3", quick=True)
+    res = s["results"]
+    n_scales = len(cfg["robustness"]["scales_percent"])
+    for m in ("huxley", "hill_expanded", "hill_simple"):
+        o = res["optimum"][m]
+        assert len(o["vector"]) == 4
+        lo_hi = [cfg["optimiser"]["bounds"][n] for n in exp3.PARAM_NAMES]
+        assert all(lo <= v <= hi for v, (lo, hi) in zip(o["vector"], lo_hi))
+        assert o["evaluations"] == 4 * cfg["optimiser"]["popsize"] * (cfg["optimiser"]["maxiter"] + 1)
+        assert o["cost"] == o["cost_radial_m2s"] > 0 and o["cost_euclidean_m2s"] > 0
+        for name in exp3.PARAM_NAMES:
+            cur = res["robustness"][m][name]
+            assert len(cur["normalised_change"]) == n_scales
+            i0 = cur["scale_percent"].index(0.0)
+            assert cur["normalised_change"][i0] == pytest.approx(0.0, abs=1e-12)   # the optimum itself
+    assert res["optimum"]["huxley"]["thesis_vector"] == [64.6333, 9.2010, -1.2370, 0.1285]
+    assert res["optimum"]["hill_expanded"]["thesis_cost"] == 0.01114
+    assert {c["id"] for c in s["checks"]} == set(exp3.CLAIM_KEYS)
+    assert (out / "figures" / "exp3_fig3_7.png").stat().st_size > 10_000
+    assert (out / "figures" / "exp3_fig3_8.png").stat().st_size > 10_000
+    assert (out / "tasks" / "exp3.jsonl").is_file()
+    md = (out / "report.md").read_text()
+    assert "No optimum was found for the Hill_simple model" in md
+    # the series hold what the figures need, and the cost can be recomputed from them
+    from musclesim.io import read_series
+
+    hs = read_series(out / "series" / "huxley_optimum.csv")
+    c = reach.radial_cost(hs["t_s"], np.c_[hs["hand_x_m"], hs["hand_y_m"]], np.c_[hs["ref_x_m"], hs["ref_y_m"]])
+    assert c == pytest.approx(res["optimum"]["huxley"]["cost_radial_m2s"], rel=1e-6)
+
+
+def test_protocol_stops_at_max_sims_and_resumes_from_its_record(quick_cfg, tmp_path):
+    """A run stopped by --max-sims keeps what it finished; the rerun simulates only the rest and ends
+    where an uninterrupted run ends."""
+    work = tmp_path / "work"
+    with pytest.raises(UserError, match="stopped after 10 new simulations"):
+        exp3.run_protocol(quick_cfg, ["hill_simple"], folder=tmp_path, work=work, workers=1, max_sims=10,
+                          progress=False)
+    with TaskRecord(work / "tasks.jsonl") as rec:
+        assert len(rec) == 11   # the config fingerprint + 10 results
+    done = exp3.run_protocol(quick_cfg, ["hill_simple"], folder=tmp_path, work=work, workers=1, progress=False)
+    ctx = done["context"]
+    assert ctx["simulations_reused"] >= 10
+    fresh = exp3.run_protocol(quick_cfg, ["hill_simple"], folder=tmp_path, work=tmp_path / "fresh", workers=1,
+                              progress=False)
+    assert ctx["simulations_run"] + ctx["simulations_reused"] == \
+        fresh["context"]["simulations_run"] + fresh["context"]["simulations_reused"]
+    assert done["runs"][0]["optimiser"]["x"] == fresh["runs"][0]["optimiser"]["x"]
+    np.testing.assert_array_equal(done["series"]["hill_simple_robustness"]["a_cost_radial_m2s"],
+                                  fresh["series"]["hill_simple_robustness"]["a_cost_radial_m2s"])
+    # another configuration must not reuse the record
+    other = dict(quick_cfg, seed=1)
+    with pytest.raises(UserError, match="another configuration or seed"):
+        exp3.run_protocol(other, ["hill_simple"], folder=tmp_path, work=work, workers=1, progress=False)

@@ -14,7 +14,8 @@ Huxley adds::
     s[10] dt of the cached power tables
     s[11 + 4j : 15 + 4j] for breakpoint j (x = 0, x = h): index of the cell that the breakpoint
           splits (-1: none), width of its left part (m), mean n of its left and right parts
-    s[19:19+N] n (mean bound fraction in each bin); s[19+N:19+3N] power tables (cache)
+    s[19:27] scratch
+    s[27:27+N] n (mean bound fraction in each bin); s[27+N:27+3N] power tables (cache)
 
 The Huxley grid moves rigidly with the cross-bridge velocity; bins leaving one edge of the window
 re-enter at the other with n = 0 (the upstream value at both edges). Along each bin's
@@ -52,7 +53,8 @@ S_DT = 10
 # per breakpoint j (0: x = 0, 1: x = h): the cell holding a split, the split's material offset
 # from the cell's left edge (m), and the mean n left and right of the split
 S_SPLIT = 11
-S_N = 19
+S_OLD = 19   # scratch: copy of the 8 split slots at the start of a step
+S_N = 27
 
 KIND_HUXLEY = 0
 KIND_HILL = 1
@@ -400,7 +402,9 @@ def _advance_bin(p, n, xa, delta, dt):
 
 @njit(cache=True)
 def _huxley_roll(p, s):
-    """Keep bin 0's centre within half a bin of the window edge by shifting whole bins."""
+    """Keep bin 0's centre within half a bin of the window edge by shifting whole bins.
+
+    Only the active range moves (every bin outside it is zero), so a shift costs O(active bins)."""
     nb = int(p[P_NB])
     dx = p[P_DX]
     ref = -2.0 * p[P_H] + 0.5 * dx
@@ -408,26 +412,34 @@ def _huxley_roll(p, s):
     if k == 0:
         return
     n = s[S_N:S_N + nb]
-    if k >= nb or k <= -nb:
-        n[:] = 0.0
-    elif k > 0:  # grid moved right: bins past the right edge leave, empty bins enter at the left
-        n[k:] = n[:nb - k].copy()
-        n[:k] = 0.0
+    lo = int(s[S_LO])
+    hi = int(s[S_HI])
+    if hi <= lo:
+        lo = 0
+        hi = 0
+    if k > 0:  # grid moved right: bins past the right edge leave, empty bins enter at the left
+        new_lo = lo + k if lo + k < nb else nb
+        new_hi = hi + k if hi + k < nb else nb
+        for i in range(new_hi - 1, new_lo - 1, -1):  # descending: source i - k is not yet overwritten
+            n[i] = n[i - k]
+        for i in range(lo, new_lo if new_lo < hi else hi):
+            n[i] = 0.0
     else:
         m = -k
-        n[:nb - m] = n[m:].copy()
-        n[nb - m:] = 0.0
+        new_lo = lo - m if lo - m > 0 else 0
+        new_hi = hi - m if hi - m > 0 else 0
+        for i in range(new_lo, new_hi):
+            n[i] = n[i + m]
+        for i in range(new_hi if new_hi > lo else lo, hi):
+            n[i] = 0.0
     s[S_X0] -= k * dx
-    old = s[S_SPLIT:S_SPLIT + 8].copy()  # the splits at the start of the step
     for j in range(2):
-        kb = int(old[4 * j])
+        kb = int(s[S_SPLIT + 4 * j])
         if kb >= 0:
             kb += k
             s[S_SPLIT + 4 * j] = kb if 0 <= kb < nb else -1
-    lo = int(s[S_LO]) + k
-    hi = int(s[S_HI]) + k
-    s[S_LO] = min(max(lo, 0), nb)
-    s[S_HI] = min(max(hi, 0), nb)
+    s[S_LO] = new_lo
+    s[S_HI] = new_hi
 
 
 @njit(cache=True)
@@ -797,7 +809,8 @@ def _huxley_transport(p, s, delta, dt):
     # cells touching a breakpoint during the step (and cells holding a split from before)
     s0, e0 = _special_range(x0, dx, delta, 0.0, nb)
     sh, eh = _special_range(x0, dx, delta, h, nb)
-    old = s[S_SPLIT:S_SPLIT + 8].copy()  # the splits at the start of the step
+    old = s[S_OLD:S_OLD + 8]  # the splits at the start of the step (scratch slots, no allocation)
+    old[:] = s[S_SPLIT:S_SPLIT + 8]
     for j in range(2):
         kb = int(old[4 * j])
         if kb >= 0:

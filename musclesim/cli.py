@@ -52,9 +52,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="results folder (default: results/SCENARIO-<timestamp>)")
     r.add_argument("--quick", action="store_true", help="reduced fidelity (coarser step, fewer runs) for tests")
     r.add_argument("--seed", type=int, default=0, metavar="N", help="seed recorded with the results (default 0)")
-    r.add_argument("--workers", type=int, default=1, metavar="N",
-                   help="parallel processes (default 1); with --executor dask: Dask workers that must have "
-                        "joined before the run starts")
+    r.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="parallel processes (default: all cores); with --executor dask: Dask workers that "
+                        "must have joined before the run starts (default 1)")
     add_executor_options(r)
     r.add_argument("--force", action="store_true", help="replace an existing results folder")
     r.add_argument("--resume", type=Path, default=None, metavar="DIR",
@@ -78,7 +78,8 @@ def build_parser() -> argparse.ArgumentParser:
     f = sub.add_parser("fit", help="estimate Huxley and hand parameters from wrist recordings (Vardy et al.)")
     f.add_argument("recordings", type=Path, metavar="RECORDINGS", help="CSV or Parquet (README: 'Wrist recordings')")
     f.add_argument("--out", type=Path, required=True, metavar="DIR", help="results folder")
-    f.add_argument("--workers", type=int, default=1, metavar="N", help="parallel processes across subjects (1)")
+    f.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="parallel processes across subjects (default: all cores)")
     f.add_argument("--starts", type=int, default=None, metavar="N", help="starts per subject (scenarios/wrist.toml)")
     f.add_argument("--seed", type=int, default=0, metavar="N", help="seed of the random starts (0)")
     f.add_argument("--force", action="store_true", help="replace an existing results folder")
@@ -87,11 +88,19 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _default_workers(a: argparse.Namespace) -> None:
+    """--workers left out: all cores locally, one worker to wait for on a cluster."""
+    if a.workers is None:
+        from .executor import default_workers
+        a.workers = 1 if getattr(a, "executor", "local") != "local" else default_workers()
+
+
 def _cmd_fit(a: argparse.Namespace) -> int:
     from .io import read_summary
     from .wrist.fitcmd import fit_recordings
 
     check_executor_options(a)
+    _default_workers(a)
     out = fit_recordings(a.recordings, a.out, workers=a.workers, seed=a.seed, n_starts=a.starts, force=a.force,
                          progress=not a.no_progress, executor=a.executor, address=a.address)
     r = read_summary(out)["results"]
@@ -149,6 +158,7 @@ def _cmd_run(a: argparse.Namespace) -> int:
     if a.max_sims is not None and a.max_sims < 1:
         raise UserError(f"--max-sims {a.max_sims}: must be at least 1")
     check_executor_options(a)
+    _default_workers(a)
     if a.subjects is not None or a.noise is not None:
         if a.scenario != "wrist":
             raise UserError("--subjects / --repetitions / --noise belong to scenario wrist only")

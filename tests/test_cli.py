@@ -249,7 +249,7 @@ def test_ctrl_c_leaves_nothing_that_looks_finished(capsys, tmp_path, monkeypatch
         return real(spec)
     monkeypatch.setattr(runner, "execute", interrupted)
     out = tmp_path / "r"
-    rc, _, err = run_cli(capsys, "run", "exp1a", "--quick", "--out", out, "--no-progress")
+    rc, _, err = run_cli(capsys, "run", "exp1a", "--quick", "--out", out, "--no-progress", "--workers", "1")
     assert rc == 130
     assert "interrupted" in err and "Traceback" not in err
     assert list(tmp_path.iterdir()) == []          # neither the target nor a temporary folder

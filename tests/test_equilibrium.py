@@ -48,3 +48,22 @@ def test_initial_state_is_the_isometric_equilibrium(kind, kw, a):
         assert fse > 0.25 * a  # loaded: the CE carries its isometric force through a stretched tendon
         if kind == "huxley" and not kw.get("force_length", True):
             assert fce == pytest.approx(a * 1.0, rel=1e-12)  # a F_max exactly on the aligned grid
+
+
+def test_fast_length_step_is_split_into_substeps_and_stays_in_equilibrium():
+    # a 2 mm step within one 0.1 ms sample: the cross-bridges move ~0.3-2 h in one step
+    m = create("huxley", tendon="rigid", parallel_element=False, force_length=False)
+    t = np.arange(0.0, 0.02, 1e-4)
+    l = 0.32 + 0.004 * (t >= 0.01)
+    r = simulate(m, t, l, activation=1.0)
+    assert np.all(np.isfinite(r.force))
+    # the population is shifted by 0.69 h within one step: the force jumps by the short-range
+    # stiffness times the stretch (less the little detachment during the 0.1 ms step)
+    k = np.searchsorted(t, 0.01)
+    assert r.force[k - 1] == pytest.approx(1.0, rel=1e-9)
+    srs = 2 * 1.0 / (m.params.lam * m.params.h)
+    assert r.force[k] == pytest.approx(1.0 + srs * 0.004, rel=0.05)
+    assert r.force[k + 1] < r.force[k]  # then the stretched bridges detach
+    mc = create("huxley")
+    rc = simulate(mc, t, l, activation=1.0)
+    assert np.max(np.abs(rc.f_se - rc.f_ce - rc.f_pe)) <= 1e-9

@@ -914,7 +914,13 @@ def huxley_step(p, s, l_mtc_next, v_mtc, u, u_is_act, dt, out):
     delta = v * dt / lam  # cross-bridge displacement over the step
 
     # ---- transport and exact reaction over the step (active bins only)
-    X, N0 = _huxley_transport(p, s, delta, dt)
+    # the piece bookkeeping at the breakpoints assumes |delta| < h/2; a faster step is split into
+    # equal sub-steps (exact as well: the velocity is constant over the step)
+    m_sub = int(math.ceil(abs(delta) / (0.45 * h))) if abs(delta) > 0.45 * h else 1
+    for _ in range(m_sub):
+        X, N0 = _huxley_transport(p, s, delta / m_sub, dt / m_sub)
+        if m_sub > 1:
+            _huxley_roll(p, s)
     l_pred = l0 + v * dt
     s[S_ACT] = a1
 

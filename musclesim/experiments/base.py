@@ -15,6 +15,7 @@ Nothing here knows a protocol's numbers; they come from the validated TOML confi
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 from dataclasses import dataclass, field
 from typing import Any, Mapping
 
@@ -25,7 +26,7 @@ from .variants import VARIANTS
 
 __all__ = ["RunSpec", "execute", "Check", "grid", "ramp_profile", "step_excitation", "keep_mask",
            "muscle_overrides", "SIM_SCHEMA", "MUSCLE_SCHEMA", "INITIAL_SCHEMA", "EXCITATION_SCHEMA",
-           "OUTPUT_SCHEMA", "RAMP_ENTRY", "index_of", "check"]
+           "OUTPUT_SCHEMA", "RAMP_ENTRY", "index_of", "check", "save_figure"]
 
 
 @dataclass
@@ -191,3 +192,15 @@ def check(cfg: Mapping[str, Any], key: str, holds: bool, criterion: str, **numbe
     c = cfg["claims"][key]
     return {"id": key, "claim": c["claim"], "source": c["source"], "holds": bool(holds),
             "criterion": criterion, "numbers": numbers}
+
+
+def save_figure(fig: Any, folder: Path | str, name: str) -> str:
+    """Lay out, write ``folder/figures/NAME`` (PNG, 110 dpi) and close ``fig``; returns the path
+    relative to ``folder`` (what ``figures()`` lists and report.md links)."""
+    import matplotlib.pyplot as plt
+
+    fig.tight_layout()
+    out = Path(folder) / "figures" / name
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return str(out.relative_to(folder))

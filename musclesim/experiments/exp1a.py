@@ -15,7 +15,7 @@ import numpy as np
 
 from .base import (EXCITATION_SCHEMA, INITIAL_SCHEMA, MUSCLE_SCHEMA, OUTPUT_SCHEMA, RAMP_ENTRY, SIM_SCHEMA,
                    RunSpec, check, detail_windows, grid, keep_mask, muscle_overrides, ramp_profile,
-                   step_excitation)
+                   save_figure, step_excitation)
 from .config import ArrayOfTables, Key, ScenarioError, Table
 from .variants import VARIANTS
 
@@ -203,11 +203,7 @@ def figures(folder: Path, summary: Mapping[str, Any], series: Mapping[str, Mappi
     c.legend(fontsize=8)
     d.legend(fontsize=7, loc="lower center")
     fig.suptitle("Exp 1a: forced stretch and shortening (cf. thesis Fig. 3.1)")
-    fig.tight_layout()
-    out = Path(folder) / "figures" / "exp1a_fig3_1.png"
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return [str(out.relative_to(folder))]
+    return [save_figure(fig, folder, "exp1a_fig3_1.png")]
 
 
 def notes(summary: Mapping[str, Any]) -> str:

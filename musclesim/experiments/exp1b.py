@@ -14,7 +14,7 @@ import numpy as np
 
 from .base import (EXCITATION_SCHEMA, INITIAL_SCHEMA, MUSCLE_SCHEMA, OUTPUT_SCHEMA, RAMP_ENTRY, SIM_SCHEMA,
                    RunSpec, check, detail_windows, grid, keep_mask, muscle_overrides, ramp_profile, steps,
-                   step_excitation)
+                   save_figure, step_excitation)
 from .config import ArrayOfTables, Key, Table
 from .fit import fit_kb, segment_bounds, segment_increments
 from .variants import VARIANTS
@@ -234,11 +234,7 @@ def figures(folder: Path, summary: Mapping[str, Any], series: Mapping[str, Mappi
     b.legend(fontsize=8)
     fig.suptitle(f"Exp 1b: dF = k dl + b dv per segment across {len(res['velocities_mm_per_s'])} velocities "
                  "(cf. thesis Fig. 3.2)")
-    fig.tight_layout()
-    out = Path(folder) / "figures" / "exp1b_fig3_2.png"
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return [str(out.relative_to(folder))]
+    return [save_figure(fig, folder, "exp1b_fig3_2.png")]
 
 
 def notes(summary: Mapping[str, Any]) -> str:

@@ -13,7 +13,8 @@ from typing import Any, Mapping
 import numpy as np
 
 from .base import (EXCITATION_SCHEMA, INITIAL_SCHEMA, MUSCLE_SCHEMA, OUTPUT_SCHEMA, SIM_SCHEMA, RunSpec, check,
-                   detail_windows, grid, keep_mask, muscle_overrides, ramp_profile, steps, step_excitation)
+                   detail_windows, grid, keep_mask, muscle_overrides, ramp_profile, save_figure, steps,
+                   step_excitation)
 from .config import Key, Table
 from .variants import VARIANTS
 
@@ -175,11 +176,7 @@ def figures(folder: Path, summary: Mapping[str, Any], series: Mapping[str, Mappi
     axes[0][0].set_ylabel("F_MTC (N)")
     axes[0][0].legend(fontsize=7, title="speed")
     fig.suptitle("Exp 1c: force-length-velocity (stretch, shortening, faded stretch back; cf. thesis Fig. 3.3)")
-    fig.tight_layout()
-    out = Path(folder) / "figures" / "exp1c_fig3_3.png"
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return [str(out.relative_to(folder))]
+    return [save_figure(fig, folder, "exp1c_fig3_3.png")]
 
 
 def notes(summary: Mapping[str, Any]) -> str:

@@ -27,7 +27,8 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from .config import ArrayOfTables, Key, ScenarioError, Table, TableMap
+from .base import save_figure
+from .config import ArrayOfTables, Key, ScenarioError, Table
 from .stability import Criterion, SearchSpec, SimulationLimit, ThresholdSearch, drive, exc_key
 from .variants import VARIANTS
 
@@ -491,11 +492,7 @@ def figures(folder: Path, summary: Mapping[str, Any], series: Mapping[str, Mappi
     axes[0][0].set_ylabel("least stabilising excitation")
     fig.suptitle(f"{name}: least symmetric co-contraction that stabilises the arm (red x: none <= 1; "
                  f"tolerance {res['tolerance']:g}; cf. thesis Fig. {fig_no})")
-    fig.tight_layout()
-    p = Path(folder) / "figures" / f"{name}_fig{fig_no.replace('.', '_')}.png"
-    fig.savefig(p, dpi=110)
-    plt.close(fig)
-    out.append(str(p.relative_to(folder)))
+    out.append(save_figure(fig, folder, f"{name}_fig{fig_no.replace('.', '_')}.png"))
 
     # example time series at the threshold
     ex = cfg["analysis"]["example_region"]
@@ -524,11 +521,7 @@ def figures(folder: Path, summary: Mapping[str, Any], series: Mapping[str, Mappi
             a.legend(fontsize=7)
         ax[0, 1].set_ylim(0, 3e3 * band)
         fig.suptitle(f"{name}: runs at the threshold excitation, region '{labels[ex]}'")
-        fig.tight_layout()
-        p = Path(folder) / "figures" / f"{name}_examples_{ex}.png"
-        fig.savefig(p, dpi=110)
-        plt.close(fig)
-        out.append(str(p.relative_to(folder)))
+        out.append(save_figure(fig, folder, f"{name}_examples_{ex}.png"))
     return out
 
 

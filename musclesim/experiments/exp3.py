@@ -30,7 +30,7 @@ from typing import Any, Iterable, Mapping
 import numpy as np
 
 from . import reach
-from .base import check
+from .base import check, save_figure
 from .config import ArrayOfTables, Key, Table
 from .variants import VARIANTS
 
@@ -770,11 +770,7 @@ def figures(folder: Path, summary: Mapping[str, Any], series: Mapping[str, Mappi
         x.grid(alpha=0.3)
         x.legend(fontsize=8)
     fig.suptitle("Exp 3: optimised feedback reaches against the minimum-jerk reference (cf. thesis Fig. 3.7)")
-    fig.tight_layout()
-    path = Path(folder) / "figures" / "exp3_fig3_7.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    out.append(str(path.relative_to(folder)))
+    out.append(save_figure(fig, folder, "exp3_fig3_7.png"))
     # Fig. 3.8: parameter sweeps
     if res.get("robustness"):
         fig, axes = plt.subplots(1, 4, figsize=(16, 4.2), sharey=False)
@@ -794,11 +790,7 @@ def figures(folder: Path, summary: Mapping[str, Any], series: Mapping[str, Mappi
         axes[0].legend(fontsize=8)
         fig.suptitle("Exp 3: normalised cost change when one feedback parameter is scaled around each model's "
                      "optimum (cf. thesis Fig. 3.8)")
-        fig.tight_layout()
-        path = Path(folder) / "figures" / "exp3_fig3_8.png"
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        out.append(str(path.relative_to(folder)))
+        out.append(save_figure(fig, folder, "exp3_fig3_8.png"))
     return out
 
 

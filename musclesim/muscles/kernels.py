@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 from numba import njit
 
 # ---- output slots ----------------------------------------------------------------------------
@@ -353,13 +352,6 @@ def _region_rate(p, x):
 
 
 @njit(cache=True)
-def _f_rate(p, x):
-    if 0.0 <= x <= p[P_H]:
-        return p[P_F1] * x / p[P_H]
-    return 0.0
-
-
-@njit(cache=True)
 def _advance_bin(p, n, xa, delta, dt):
     """Exact solution of dn/dt = f - (f+g) n along x(t) = xa + delta t/dt, splitting at 0 and h."""
     h = p[P_H]
@@ -450,14 +442,12 @@ def _huxley_sums(p, s):
     x0 = s[S_X0]
     X = 0.0
     N0 = 0.0
-    i_f = 0.0
     i_h = 0.0
     lo = nb
     hi = 0
     for i in range(nb):
         x = x0 + i * dx
         n = s[S_N + i]
-        i_f += x * _f_rate(p, x)
         if n != 0.0:
             al, be, _ss = _region_rate(p, x)
             X += x * n
@@ -468,7 +458,6 @@ def _huxley_sums(p, s):
             hi = i + 1
     s[S_X] = X * dx
     s[S_N0] = N0 * dx
-    s[S_IF] = i_f * dx
     s[S_IH] = i_h * dx
     s[S_LO] = lo if lo < hi else 0
     s[S_HI] = hi
@@ -643,31 +632,6 @@ def _huxley_tables(p, s, dt):
         t1[j] = q1 ** j
         t2[j] = q2 ** j
     s[S_DT] = dt
-
-
-@njit(cache=True)
-def _passes(e, thr, strict):
-    if strict:
-        return e > thr
-    return e >= thr
-
-
-@njit(cache=True)
-def _count_below(x0, dx, delta, lo, hi, thr, use_max, strict):
-    """First bin index i in [lo, hi] whose start or end position (the larger one if use_max,
-    else the smaller) is >= thr (> thr if strict); hi if none."""
-    shift = delta if (use_max and delta > 0.0) or ((not use_max) and delta < 0.0) else 0.0
-    i = int(math.floor((thr - x0 - shift) / dx))
-    if i < lo:
-        i = lo
-    if i > hi:
-        i = hi
-    # fix rounding with the exact comparison used by the bin updates
-    while i > lo and _passes(x0 + (i - 1) * dx + shift, thr, strict):
-        i -= 1
-    while i < hi and not _passes(x0 + i * dx + shift, thr, strict):
-        i += 1
-    return i
 
 
 @njit(cache=True)
@@ -885,8 +849,6 @@ def _huxley_transport(p, s, delta, dt):
 
 @njit(cache=True)
 def huxley_step(p, s, l_mtc_next, v_mtc, u, u_is_act, dt, out):
-    nb = int(p[P_NB])
-    dx = p[P_DX]
     h = p[P_H]
     lam = p[P_LAM]
     c2 = p[P_C2]

@@ -334,7 +334,6 @@ class _Hill:
         fce = self.fce(self.a, self.l, self.v)
         fpe = _pe(p, self.l)
         fse = fce + fpe if p.tendon == "rigid" else _se(p, l_mtc - self.l)
-        afl = max(self.a * _fl(p, self.l)[0], p.a_min)
         return fse, fce, fpe, fse, self.l, self.v, self.a, float("nan")
 
 

@@ -32,6 +32,7 @@ __all__ = ["Executor", "SerialExecutor", "LocalExecutor", "get_executor", "TaskR
 
 #: the engines ``--executor`` accepts; "local" needs nothing beyond musclesim itself
 EXECUTORS = ("local", "dask")
+CONFIG_KEY = "__config__"  # the record entry that holds the configuration fingerprint
 
 #: the one command that installs the Dask engine (printed when it is missing)
 DASK_INSTALL = "pip install 'musclesim[dask]'"
@@ -195,6 +196,17 @@ class TaskRecord:
         self._fh.flush()
         os.fsync(self._fh.fileno())
         self._done[key] = result
+
+    def bind_config(self, fingerprint: str, what: str) -> None:
+        """Tie the record to a configuration: a record made with another fingerprint is refused
+        (a user error naming ``what`` -- e.g. "configuration of exp2a.toml" -- and both
+        fingerprints), so ``--resume`` never mixes results of two set-ups."""
+        old = self._done.get(CONFIG_KEY)
+        if old is not None and old != fingerprint:
+            from .io import UserError
+            raise UserError(f"--resume: the record {self.path} was made with another {what} "
+                            f"(fingerprint {old}, now {fingerprint}); rerun without --resume")
+        self.add(CONFIG_KEY, fingerprint)
 
     def close(self) -> None:
         if not self._fh.closed:

@@ -82,3 +82,17 @@ def test_record_resumes_and_ignores_a_torn_line(tmp_path):
     lines = [json.loads(l) for l in path.read_text().splitlines() if l.startswith('{"key":"')]
     assert [l["key"] for l in lines] == ["a", "b", "c"]
     assert TaskRecord(path).done["c"] == [1, 2]
+
+
+def test_record_refuses_another_configuration(tmp_path):
+    from musclesim.io import UserError
+    path = tmp_path / "tasks.jsonl"
+    with TaskRecord(path) as rec:
+        rec.bind_config("abc", "configuration of exp2a.toml")
+        rec.add("t1", 1.0)
+    with TaskRecord(path) as rec:
+        rec.bind_config("abc", "configuration of exp2a.toml")  # same set-up: resumes
+        assert rec.done["t1"] == 1.0
+    with TaskRecord(path) as rec, pytest.raises(UserError, match="another configuration of exp2a.toml "
+                                                                 r"\(fingerprint abc, now xyz\)"):
+        rec.bind_config("xyz", "configuration of exp2a.toml")

@@ -66,7 +66,5 @@ def stabilise(time_limit: float = _DEFAULT_TIME_LIMIT, random=None, muscle: Musc
     """Keep the ball upright; ``task_kwargs`` go to :class:`BallStabilise` (kick, kick_rate, ...)."""
     physics = Physics.load(_MODEL, muscle=muscle, muscle_overrides=muscle_overrides)
     task = BallStabilise(kick_joint="shoulder", random=random, **task_kwargs)
-    env = make_environment(physics, task, time_limit=time_limit, control_timestep=_CONTROL_TIMESTEP,
-                           environment_kwargs=environment_kwargs)
-    task.control_timestep = env.control_timestep()
-    return env
+    return make_environment(physics, task, time_limit=time_limit, control_timestep=_CONTROL_TIMESTEP,
+                            environment_kwargs=environment_kwargs)

@@ -168,10 +168,8 @@ def stabilise(time_limit: float = _STABILISE_TIME_LIMIT, random=None, muscle: Mu
     """Keep the ball upright (Exp 2b arm); ``task_kwargs`` go to :class:`BallStabilise`."""
     physics = Physics.load(_STABILISE_MODEL, muscle=muscle, muscle_overrides=muscle_overrides)
     task = BallStabilise(kick_joint="elbow", random=random, **task_kwargs)
-    env = make_environment(physics, task, time_limit=time_limit, control_timestep=_CONTROL_TIMESTEP,
-                           environment_kwargs=environment_kwargs)
-    task.control_timestep = env.control_timestep()
-    return env
+    return make_environment(physics, task, time_limit=time_limit, control_timestep=_CONTROL_TIMESTEP,
+                            environment_kwargs=environment_kwargs)
 
 
 def _reach_env(target, time_limit, random, muscle, muscle_overrides, environment_kwargs, task_kwargs):

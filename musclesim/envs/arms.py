@@ -76,7 +76,7 @@ class BallStabilise(MuscleTask):
         self._kick = float(kick)
         self._kick_rate = float(kick_rate)
         self._fall = float(fall_distance)
-        self.control_timestep = 0.01  # set by the task factory from the environment
+        self.control_timestep = 0.01  # set by make_environment from the environment
 
     def initialize_pose(self, physics: ArmPhysics) -> None:
         joints = list(physics.JOINTS)

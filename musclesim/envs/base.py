@@ -369,8 +369,11 @@ def effort_term(physics: MusclePhysics) -> float:
 
 def make_environment(physics: MusclePhysics, task: MuscleTask, *, time_limit: float, control_timestep: float,
                      environment_kwargs: Mapping[str, Any] | None) -> control.Environment:
-    """``control.Environment`` with the domain's default control step unless overridden."""
+    """``control.Environment`` with the domain's default control step unless overridden; the task
+    is told the environment's actual control step (``task.control_timestep``, s)."""
     kwargs = dict(environment_kwargs or {})
     if "n_sub_steps" not in kwargs:
         kwargs.setdefault("control_timestep", control_timestep)
-    return control.Environment(physics, task, time_limit=time_limit, **kwargs)
+    env = control.Environment(physics, task, time_limit=time_limit, **kwargs)
+    task.control_timestep = env.control_timestep()
+    return env

@@ -141,7 +141,7 @@ class Hold(MuscleTask):
         self.target_torque = self._torque_range[0]
         self.ramp_speed = self._speeds[0]
         self.onset = self._onset_range[0]
-        self.control_timestep = _CONTROL_TIMESTEP  # set by the task factory from the environment
+        self.control_timestep = _CONTROL_TIMESTEP  # set by make_environment from the environment
 
     def initialize_pose(self, physics: Physics) -> None:
         self.target_torque = float(self.random.uniform(*self._torque_range))
@@ -193,7 +193,5 @@ def hold(time_limit: float = _DEFAULT_TIME_LIMIT, random=None, muscle: MuscleKin
     """Hold a target torque through a ramp-and-hold perturbation; ``task_kwargs`` go to :class:`Hold`."""
     physics = Physics.load(_MODEL, muscle=muscle, muscle_overrides=muscle_overrides)
     task = Hold(random=random, **task_kwargs)
-    env = make_environment(physics, task, time_limit=time_limit, control_timestep=_CONTROL_TIMESTEP,
-                           environment_kwargs=environment_kwargs)
-    task.control_timestep = env.control_timestep()
-    return env
+    return make_environment(physics, task, time_limit=time_limit, control_timestep=_CONTROL_TIMESTEP,
+                            environment_kwargs=environment_kwargs)

@@ -270,7 +270,7 @@ def run_protocol(cfg: Mapping[str, Any], variants: list[str], *, folder: Path, w
     ``work`` holds the task record (``tasks.jsonl``) and the example series while the run is in
     progress; a run stopped for any reason resumes from it."""
     from musclesim.executor import TaskRecord, get_executor
-    from musclesim.io import UserError, read_series
+    from musclesim.io import read_series
     from musclesim.muscles import create
     from musclesim.progress import bar
 
@@ -288,11 +288,7 @@ def run_protocol(cfg: Mapping[str, Any], variants: list[str], *, folder: Path, w
     t0 = time.perf_counter()
     record = TaskRecord(work / "tasks.jsonl")
     try:
-        if "__config__" in record and record.done["__config__"] != fp:
-            raise UserError(f"--resume: the record {work / 'tasks.jsonl'} was made with another configuration "
-                            f"of {Path(cfg['file']).name} (fingerprint {record.done['__config__']}, now {fp}); "
-                            f"rerun without --resume")
-        record.add("__config__", fp)
+        record.bind_config(fp, f"configuration of {Path(cfg['file']).name}")
         n_before = len(record)
         searches = {f"{m}/{r}": ThresholdSearch(spec) for m in variants for r in ids}
         stats = {"sims": 0, "reused": 0, "simulated_s": 0.0, "wall_s": 0.0}

@@ -552,7 +552,6 @@ def run_protocol(cfg: Mapping[str, Any], variants: list[str], *, folder: Path, w
     the simulations run (:func:`musclesim.executor.get_executor`); each worker process builds its
     simulations once (forked local workers inherit the ones built here)."""
     from musclesim.executor import TaskRecord, get_executor
-    from musclesim.io import UserError
     from musclesim.progress import bar
 
     from .config import ScenarioError
@@ -577,11 +576,7 @@ def run_protocol(cfg: Mapping[str, Any], variants: list[str], *, folder: Path, w
     optima: dict[str, list[float]] = {}
     record = TaskRecord(work / "tasks.jsonl")
     try:
-        if "__config__" in record and record.done["__config__"] != fp:
-            raise UserError(f"--resume: the record {work / 'tasks.jsonl'} was made with another configuration or "
-                            f"seed of {Path(cfg['file']).name} (fingerprint {record.done['__config__']}, now {fp}); "
-                            f"rerun without --resume")
-        record.add("__config__", fp)
+        record.bind_config(fp, f"configuration or seed of {Path(cfg['file']).name}")
         with get_executor(executor, workers=workers, address=address) as ex:
             for v, p in problems.items():
                 with bar(total=int(opt["maxiter"]), desc=f"exp3 DE {v}", unit="gen", enabled=progress) as pbar:

@@ -23,7 +23,7 @@ import json
 import multiprocessing
 import os
 from pathlib import Path
-from typing import Any, Callable, Iterable, Iterator, Mapping
+from typing import Any, Callable, Iterator, Mapping
 
 from .io import UserError
 
@@ -84,6 +84,16 @@ class SerialExecutor(Executor):
             yield key, fn(args)
 
 
+def _one_blas_thread() -> None:
+    """Worker initialiser: one BLAS/OpenMP thread per worker process. The processes already use
+    every core; each one's BLAS spinning up a thread per core as well oversubscribes the machine
+    (measured: the wrist fit, whose least-squares steps are dense linear algebra, ran 4-5x slower
+    per subject with two workers on two cores)."""
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(limits=1)
+
+
 class LocalExecutor(Executor):
     """Worker processes on this machine. Results are yielded as they complete."""
 
@@ -91,8 +101,8 @@ class LocalExecutor(Executor):
         self.workers = int(workers)
         # fork is fast and shares the already-loaded numba cache; it is the Linux default
         method = "fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn"
-        self._pool = cf.ProcessPoolExecutor(max_workers=self.workers,
-                                            mp_context=multiprocessing.get_context(method))
+        self._pool = cf.ProcessPoolExecutor(max_workers=self.workers, mp_context=multiprocessing.get_context(method),
+                                            initializer=_one_blas_thread)
 
     def map(self, fn, tasks):
         futures = {self._pool.submit(fn, args): key for key, args in tasks.items()}

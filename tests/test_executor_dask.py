@@ -235,3 +235,33 @@ def test_exp2a_quick_on_a_cluster_equals_the_local_run(tmp_path, capsys):
     assert local["results"]["min_excitation"] == dask["results"]["min_excitation"]  # the thresholds
     for f in sorted((tmp_path / "local" / "series").iterdir()):  # the example runs, byte for byte
         assert (tmp_path / "dask" / "series" / f.name).read_bytes() == f.read_bytes()
+
+
+def test_wrist_fit_on_a_cluster_equals_the_local_fit(tmp_path):
+    """``musclesim fit --executor dask``: one task per subject on the cluster's workers; the fitted
+    parameters equal the local fit's (same data, same seeded starts)."""
+    from musclesim.cli import main
+    from musclesim.wrist.fitting import nominal_huxley
+    from musclesim.wrist.model import mjcf_hand
+    from musclesim.wrist.recordings import write_recordings
+    from musclesim.wrist.synth import SyntheticSpec, draw_subjects, simulate_trial_task, trial_tasks
+
+    nom = {**nominal_huxley(), **mjcf_hand().as_dict()}
+    spec = SyntheticSpec(velocities=(3.25,), initial_torques=(1.5,), amplitude=0.15, onset=0.02, duration=0.085,
+                         sample_every=2, nominal=nom, spread={p: 0.15 for p in nom}, noise=0.02,
+                         angle_per_torque=0.0005, seed=3)
+    truth = draw_subjects(spec, 2)
+    rows = [r for a in trial_tasks(spec, truth, 2).values() for r in simulate_trial_task(a)]
+    rec = write_recordings(tmp_path / "rec.csv", rows)
+    common = ["fit", str(rec), "--starts", "1", "--no-progress"]
+    assert main(common + ["--out", str(tmp_path / "local"), "--workers", "1"]) == 0
+    with local_cluster(2) as cluster:
+        assert main(common + ["--out", str(tmp_path / "dask"), "--executor", "dask", "--address",
+                              cluster.scheduler_address, "--workers", "2"]) == 0
+    local = json.loads((tmp_path / "local" / "fit.json").read_text())
+    dask = json.loads((tmp_path / "dask" / "fit.json").read_text())
+    assert set(dask["subjects"]) == {"S01", "S02"}
+    for s in ("S01", "S02"):
+        for a, b in zip(dask["subjects"][s]["trials"], local["subjects"][s]["trials"]):
+            for p in ("h", "f1", "g1", "g3", "vaf"):
+                assert a[p] == pytest.approx(b[p], rel=1e-6), (s, p)

@@ -192,16 +192,46 @@ def test_row_without_trial_key_and_empty_file(tmp_path):
         read_recordings(tmp_path / "missing.csv")
 
 
-def test_parquet_without_pyarrow_says_how(tmp_path):
-    try:
-        import pyarrow  # noqa: F401
-    except ImportError:
-        (tmp_path / "r.parquet").write_bytes(b"PAR1")
-        with pytest.raises(RecordingError, match="needs the pyarrow package"):
-            read_recordings(tmp_path / "r.parquet")
-    else:
-        p = write_recordings(tmp_path / "r.parquet", [_trial()])
-        assert read_recordings(p).trials[0].onset == pytest.approx(ONSET, abs=1e-9)
+def test_parquet_without_pyarrow_says_how(tmp_path, monkeypatch):
+    for mod in ("pyarrow", "pyarrow.parquet"):
+        monkeypatch.setitem(__import__("sys").modules, mod, None)   # import raises ImportError
+    (tmp_path / "r.parquet").write_bytes(b"PAR1")
+    with pytest.raises(RecordingError, match="needs the pyarrow package"):
+        read_recordings(tmp_path / "r.parquet")
+    with pytest.raises(RecordingError, match="needs the pyarrow package"):
+        write_recordings(tmp_path / "w.parquet", [_trial()])
+    assert not (tmp_path / "w.parquet").exists()
+
+
+def test_parquet_round_trip_and_bad_rows(tmp_path):
+    """Same format and checks as CSV (rows counted from 1); needs the 'parquet' extra (pyarrow)."""
+    pa = pytest.importorskip("pyarrow")
+    pq = pytest.importorskip("pyarrow.parquet")
+    trs = [_trial(rep=1), _trial(rep=2, T=2.1, onset=0.025)]
+    p = write_recordings(tmp_path / "r.parquet", trs)
+    rs = read_recordings(p)
+    assert [t.key for t in rs.trials] == ["S01/v3.25_T1.50/rep1", "S01/v3.25_T2.10/rep2"]
+    for tr, back in zip(trs, rs.trials):
+        np.testing.assert_array_equal(back.torque, tr["torque"])        # binary doubles: exact
+        np.testing.assert_array_equal(back.t, tr["t"])
+    assert rs.trials[1].onset == pytest.approx(0.025, abs=1e-9) and rs.trials[1].onset_source == "detected"
+    # a NaN torque in the second trial: named by row and trial, and skipped when not strict
+    table = pq.read_table(p)
+    torque = table.column("torque[N*m]").to_pylist()
+    torque[900 + 100] = float("nan")
+    pq.write_table(table.set_column(table.column_names.index("torque[N*m]"), "torque[N*m]", pa.array(torque)),
+                   tmp_path / "bad.parquet")
+    with pytest.raises(RecordingError, match=r"row 1001 \(trial S01/v3.25_T2.10/rep2\): torque = nan is NaN"):
+        read_recordings(tmp_path / "bad.parquet")
+    rs = read_recordings(tmp_path / "bad.parquet", strict=False)
+    assert [t.key for t in rs.trials] == ["S01/v3.25_T1.50/rep1"] and len(rs.skipped) == 1
+    # a missing column and a file that is not Parquet
+    pq.write_table(table.drop(["angle[rad]"]), tmp_path / "noangle.parquet")
+    with pytest.raises(RecordingError, match="angle"):
+        read_recordings(tmp_path / "noangle.parquet")
+    (tmp_path / "junk.parquet").write_bytes(b"not parquet at all")
+    with pytest.raises(RecordingError, match="cannot be read as Parquet"):
+        read_recordings(tmp_path / "junk.parquet")
 
 
 def test_onset_detection_known_onset_with_noise():

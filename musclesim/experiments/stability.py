@@ -17,8 +17,8 @@ The precise criterion (what is evaluated when, and why) is in docs/models.md, se
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from typing import Any, Callable, Iterable, Mapping
+from dataclasses import dataclass
+from typing import Any, Callable, Mapping
 
 import numpy as np
 

@@ -22,7 +22,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from .config import Key, Table, TableMap
+from .config import Key, Table
 
 __all__ = ["SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "run_protocol", "analyse", "fit_results", "figures", "notes",
            "run_with_synthetic", "synthetic_spec"]
@@ -108,16 +108,12 @@ def nominal_task(args: tuple) -> dict[str, Any]:
 def run_protocol(cfg: Mapping[str, Any], variants: list[str], *, folder: Path, work: Path, workers: int,
                  max_sims: int | None = None, progress: bool = True, executor: str = "local",
                  address: str | None = None) -> dict[str, Any]:
-    """The runner's hook: nominal responses (resumable task record in ``work``) and the demo fit.
-
-    Only the local executor is used here (``executor``/``address`` other than local are refused)."""
-    if executor != "local":
-        from musclesim.io import UserError
-        raise UserError(f"scenario wrist runs on the local executor only (got --executor {executor})")
+    """The runner's hook: nominal responses (resumable task record in ``work``) and the demo fit,
+    on ``executor`` (local processes, or a Dask cluster at ``address``)."""
     from musclesim.executor import TaskRecord, get_executor
     from musclesim.progress import bar
     from musclesim.wrist.fitcmd import fit_options_from_config, fit_set
-    from musclesim.wrist.recordings import RecordingSet, Trial, trial_key
+    from musclesim.wrist.recordings import RecordingSet, Trial
     from musclesim.wrist.model import load_setup
     from musclesim.wrist.synth import draw_subjects, simulate_trial_task, trial_tasks
 
@@ -136,7 +132,7 @@ def run_protocol(cfg: Mapping[str, Any], variants: list[str], *, folder: Path, w
             todo = dict(list(todo.items())[:max_sims])
         with bar(total=len(tasks), desc="wrist", unit="run", enabled=progress) as pbar:
             pbar.update(len(tasks) - len(todo))
-            with get_executor("local", workers=min(max(1, workers), max(1, len(todo)))) as ex:
+            with get_executor(executor, workers=min(max(1, workers), max(1, len(todo))), address=address) as ex:
                 for key, res in ex.map(nominal_task, todo):
                     record.add(key, res)
                     pbar.update(1)
@@ -153,7 +149,7 @@ def run_protocol(cfg: Mapping[str, Any], variants: list[str], *, folder: Path, w
         spec = synthetic_spec(cfg, noise=demo["noise"], seed=seed)
         truth = draw_subjects(spec, demo["subjects"])
         rows: list[dict[str, Any]] = []
-        with get_executor("local", workers=max(1, workers)) as ex:
+        with get_executor(executor, workers=max(1, workers), address=address) as ex:
             for _, rr in sorted(ex.map(simulate_trial_task, trial_tasks(spec, truth, demo["repetitions"])),
                                 key=lambda kv: kv[0]):
                 rows += rr
@@ -163,7 +159,7 @@ def run_protocol(cfg: Mapping[str, Any], variants: list[str], *, folder: Path, w
                         torque=r["torque"], onset=_detect(r, opts), onset_source="detected", rows=(0, 0))
                   for r in rows]
         fit = fit_set(RecordingSet(source="demo (synthetic, in memory)", trials=trials), opts, workers=workers,
-                      progress=progress)
+                      progress=progress, executor=executor, address=address)
         for sid, (cols, tr) in fit.pop("series").items():
             series[sid] = cols
             runs.append({"id": sid, "file": f"series/{sid}.csv", "kind": "fit", "subject": tr["trial"].split("/")[0],
@@ -225,6 +221,8 @@ def fit_results(cfg: Mapping[str, Any], fit: Mapping[str, Any], truth: list | No
         "group_by_torque_velocity": g["by_initial_torque_and_velocity"],
         "fit_wall_seconds": fit["wall_seconds"],
         "fit_wall_seconds_per_subject": {s: r["wall_seconds"] for s, r in fit["subjects"].items()},
+        "median_rel_stderr": {p: float(np.median([t["rel_stderr"][p] for r in fit["subjects"].values()
+                                                  for t in r["trials"]])) for p in _HUX},
     }
     if truth is not None:
         res["recovery"] = recovery(fit, truth)
@@ -378,6 +376,12 @@ def notes(summary: Mapping[str, Any]) -> str:
         if r.get("trade_offs"):
             pairs = ", ".join(f"{p['pair'][0]}-{p['pair'][1]} ({p['mean_correlation']:+.2f})" for p in r["trade_offs"])
             lines.append(f"Parameters that trade off (mean |correlation| > 0.9 over fits): {pairs}.")
+        if "median_rel_stderr" in r:
+            se = r["median_rel_stderr"]
+            loose = [p for p, v in se.items() if v > 0.5]
+            lines.append("Median relative standard error per trial fit (Newey-West): "
+                         + ", ".join(f"{p} {100 * v:.3g} %" for p, v in se.items())
+                         + (f"; {', '.join(loose)} not determined by these data (> 50 %)." if loose else "."))
         if "recovery" in r:
             rec = r["recovery"]
             errs = ", ".join(f"{p} {100 * v:.2g} %" for p, v in rec["max_abs_rel_error"].items())

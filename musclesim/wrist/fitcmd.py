@@ -9,11 +9,19 @@ The folder (built atomically, :class:`musclesim.io.ResultsDir`) holds::
                           rebuilds figures and report.md from the saved files
     series/fit_*.csv      per trial: t_from_onset_s, torque_smoothed_Nm, torque_raw_Nm, torque_fit_Nm
     figures/*.png, report.md
+
+While it runs, every finished subject is appended to a task record ``.<DIR>.tasks/fit.jsonl``
+beside the folder (:class:`musclesim.executor.TaskRecord`); a stopped fit (Ctrl-C, lost cluster,
+killed machine) continues with ``--resume`` and fits only the subjects not recorded. The record is
+tied to the recording file's content and the fit options, and removed once the folder is written.
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
 import re
+import shutil
 import sys
 import time
 from pathlib import Path
@@ -45,28 +53,48 @@ def series_id(subject: str, condition: str, repetition: int) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]+", "-", raw)
 
 
+def _to_record(res: Mapping[str, Any]) -> dict[str, Any]:
+    """A subject's result with its series arrays as lists (JSON)."""
+    out = dict(res)
+    out["series"] = {k: {n: np.asarray(v).tolist() for n, v in cols.items()} for k, cols in res["series"].items()}
+    return out
+
+
+def _from_record(res: Mapping[str, Any]) -> dict[str, Any]:
+    out = dict(res)
+    out["series"] = {k: {n: np.asarray(v, dtype=float) for n, v in cols.items()} for k, cols in res["series"].items()}
+    return out
+
+
 def fit_set(recs: RecordingSet, opts: FitOptions, *, workers: int = 1, progress: bool = True,
             log: Callable[[str], None] | None = None, executor: str = "local",
-            address: str | None = None) -> dict[str, Any]:
+            address: str | None = None, record: Any = None) -> dict[str, Any]:
     """Fit every subject of ``recs`` (one executor task per subject); returns the fit.json content
-    (with ``series``: per trial arrays, removed before writing)."""
+    (with ``series``: per trial arrays, removed before writing). ``record``: a
+    :class:`~musclesim.executor.TaskRecord`; subjects in it are not fitted again, new ones are added."""
     from musclesim.executor import get_executor
     from musclesim.progress import bar
 
-    from .model import load_setup, simulate_reduced
+    from .model import load_setup
 
     t0 = time.perf_counter()
     subjects = recs.subjects
     # compile the model once before forking workers
     load_setup(n_bins=opts.n_bins)
-    tasks = {s: (recs.of_subject(s), opts) for s in subjects}
     results: dict[str, Any] = {}
-    with bar(total=len(tasks), desc="fit", unit="subject", enabled=progress) as pbar:
-        with get_executor(executor, workers=min(max(1, workers), len(tasks)), address=address) as ex:
-            for key, res in ex.map(fit_subject_task, tasks):
-                results[key] = res
-                pbar.set_postfix_str(f"{key}: VAF {np.mean([t['vaf'] for t in res['trials']]):.1f} %", refresh=False)
-                pbar.update(1)
+    if record is not None:
+        results = {s: _from_record(record.done[s]) for s in subjects if s in record}
+    tasks = {s: (recs.of_subject(s), opts) for s in subjects if s not in results}
+    with bar(total=len(subjects), initial=len(results), desc="fit", unit="subject", enabled=progress) as pbar:
+        if tasks:
+            with get_executor(executor, workers=min(max(1, workers), len(tasks)), address=address) as ex:
+                for key, res in ex.map(fit_subject_task, tasks):
+                    results[key] = res
+                    if record is not None:
+                        record.add(key, _to_record(res))
+                    pbar.set_postfix_str(f"{key}: VAF {np.mean([t['vaf'] for t in res['trials']]):.1f} %",
+                                         refresh=False)
+                    pbar.update(1)
     per_subject = [results[s] for s in subjects]
     series = {}
     for r in per_subject:
@@ -114,12 +142,27 @@ def write_fit(folder: Path, fit: dict[str, Any], *, cfg: Mapping[str, Any], seed
     return summary
 
 
+def fit_fingerprint(recordings: Path, opts: FitOptions) -> str:
+    """Digest of the recording file's bytes and the fit options (what a resumed record must match)."""
+    h = hashlib.sha256()
+    with open(recordings, "rb") as fh:
+        for chunk in iter(lambda: fh.read(1 << 20), b""):
+            h.update(chunk)
+    h.update(json.dumps(opts.to_json(), sort_keys=True, default=str).encode())
+    return h.hexdigest()[:16]
+
+
 def fit_recordings(recordings: Path, out: Path, *, workers: int = 1, seed: int = 0, n_starts: int | None = None,
                    force: bool = False, progress: bool = True, log: Callable[[str], None] | None = None,
-                   executor: str = "local", address: str | None = None) -> Path:
-    """The ``musclesim fit`` command: read, validate, fit, write ``out``; returns ``out``."""
+                   executor: str = "local", address: str | None = None, resume: bool = False) -> Path:
+    """The ``musclesim fit`` command: read, validate, fit, write ``out``; returns ``out``.
+
+    ``resume``: continue from the task record of a stopped fit into ``out`` (module docstring);
+    without it an old record is discarded."""
     from musclesim import report
+    from musclesim.executor import TaskRecord
     from musclesim.experiments import registry
+    from musclesim.runner import work_dir
 
     log = log or (lambda msg: print(msg, file=sys.stderr))
     if workers < 1:
@@ -131,8 +174,28 @@ def fit_recordings(recordings: Path, out: Path, *, workers: int = 1, seed: int =
         log(f"musclesim fit: skipped trial {s['trial']}: {s['reason']}")
     if recs.ignored_columns:
         log(f"musclesim fit: columns not used: {', '.join(recs.ignored_columns)}")
+    work = work_dir(Path(out))
+    if resume and not (work / "fit.jsonl").is_file():
+        raise UserError(f"--resume: nothing to resume for --out {out} (no record {work / 'fit.jsonl'}); "
+                        f"run without --resume")
+    if not resume and work.exists():
+        shutil.rmtree(work)
     with ResultsDir(out, force=force) as tmp:
-        fit = fit_set(recs, opts, workers=workers, progress=progress, executor=executor, address=address)
+        with TaskRecord(work / "fit.jsonl") as record:
+            record.bind_config(fit_fingerprint(recordings, opts), f"recording file or fit options ({recordings})")
+            n_before = len([k for k in record.done if k in recs.subjects])
+            if resume:
+                log(f"musclesim fit: resuming, {n_before} of {len(recs.subjects)} subject(s) already fitted")
+            try:
+                fit = fit_set(recs, opts, workers=workers, progress=progress, executor=executor, address=address,
+                              record=record)
+            except BaseException:
+                kept = len([k for k in record.done if k in recs.subjects])
+                if kept:
+                    log(f"musclesim fit: {kept} fitted subject(s) are kept in {work}; continue with "
+                        f"'musclesim fit {recordings} --out {out} --resume'")
+                raise
         write_fit(tmp, fit, cfg=cfg, seed=seed, workers=workers)
         report.build([tmp], tmp / "report.md", display_root=out)
+    shutil.rmtree(work, ignore_errors=True)
     return Path(out)

@@ -13,7 +13,14 @@ Parameters are scaled: the optimiser works on ``z = ln(theta / nominal)``, bound
 ``|z| <= ln(bound_factor)``. Several starts (the nominal one and ``n_starts - 1`` log-normal
 perturbations, seeded per subject) are run and the lowest cost kept.
 
-Uncertainty: ``cov(z) = s^2 (J^T J)^+`` at the optimum, ``s^2 = SSR / (N - P)``; standard errors
+Uncertainty: the residuals of a smoothed recording are correlated over the filter's length, so the
+textbook ``cov(z) = s^2 (J^T J)^+`` (white residuals) is wrong in both directions: it is too small
+for the torque noise (smoothed, its low frequencies stay) and too large for the angle noise (it
+enters through the handle velocity, mostly at high frequencies). We use the heteroscedasticity-
+and autocorrelation-consistent (Newey-West) sandwich ``cov(z) = (J^T J)^+ M (J^T J)^+`` with
+``M = N/(N-P) sum_trials sum_{|l|<=L} (1 - |l|/(L+1)) sum_i r_i r_{i+l} J_i^T J_{i+l}`` (lags within a
+trial; ``L`` = the smoothing window in samples; 0 without smoothing: White's heteroscedasticity-
+consistent estimator, ``s^2 (J^T J)^+`` when the residuals have one variance); standard errors
 ``se(theta) = theta * se(z)`` (delta method); the correlation matrix of each trial's
 ``(h, f1, g1, g3, m_hand, k_hand, b_hand)`` says which parameters trade off.
 
@@ -36,10 +43,10 @@ from musclesim.muscles import HuxleyParams
 
 from .model import HAND_NAMES, HUXLEY_NAMES, HandParams, WristSetup, load_setup, mjcf_hand, simulate_reduced
 from .recordings import Trial
-from .signal import savgol_samples, smooth
+from .signal import derivative, savgol_samples, smooth
 
-__all__ = ["FitOptions", "Prepared", "prepare", "vaf", "fit_subject", "fit_subject_task", "condition_means",
-           "group_summary", "nominal_huxley", "identifiability"]
+__all__ = ["FitOptions", "Prepared", "prepare", "vaf", "sandwich_covariance", "fit_subject", "fit_subject_task",
+           "condition_means", "group_summary", "nominal_huxley", "identifiability"]
 
 PARAM_NAMES = HUXLEY_NAMES + HAND_NAMES
 _BAD_RESIDUAL = 10.0  # N m, returned where the model cannot be evaluated (keeps the optimiser away)
@@ -58,9 +65,13 @@ class FitOptions:
     window: fit window after the onset ([V] III: 60 ms, before reflexes).
     pre: rest simulated before the onset (the model starts at rest there).
     baseline: resting data needed before the onset; the initial torque is its mean.
+    baseline_guard: left out of that mean before the onset (plus half the smoothing window): the
+        detected onset lies up to ~1 ms after the handle's first motion (the servo's tracking lag,
+        signal.py), and the torque already moves then (2 ms: the error in tau0 drops from 7e-4 to
+        < 1e-6 N m on the synthetic trials).
     savgol_window, savgol_order: Savitzky-Golay smoothing ([V] III; window/order not printed: gap,
         2 ms / cubic keeps the onset transient of the hand (~35 Hz) and removes sensor noise; the
-        handle velocity is the filter's derivative). 0 switches smoothing off.
+        handle velocity is the fourth-order derivative of the smoothed angle). 0 switches smoothing off.
     n_starts, start_spread: starts (nominal + log-normal perturbations with this sd of ln theta);
         every start runs ``probe_nfev`` iterations, the best continues to ``max_nfev``.
     bound_factor: bounds nominal / f ... nominal * f for every parameter.
@@ -69,12 +80,15 @@ class FitOptions:
         at the 1 % level can distinguish).
     n_bins: Huxley grid of the model (must match the model that made synthetic data).
     model_dt: largest model step; recordings are integrated at dt_rec / ceil(dt_rec / model_dt).
+    stderr_lags: lags of the Newey-West standard errors (module docstring); None = the smoothing
+        window in samples (0 without smoothing: white residuals).
     nominal: starting values {h, f1, g1, g3, m_hand, k_hand, b_hand} (default: thesis A.1, MJCF).
     seed: seeds the random starts (one stream per subject)."""
 
     window: float = 0.06
     pre: float = 0.005
     baseline: float = 0.01
+    baseline_guard: float = 0.002
     savgol_window: float = 0.002
     savgol_order: int = 3
     n_starts: int = 3
@@ -85,6 +99,7 @@ class FitOptions:
     tol: float = 1e-8
     n_bins: int = 600
     model_dt: float = 1e-4
+    stderr_lags: int | None = None
     nominal: Mapping[str, float] = field(default_factory=dict)
     seed: int = 0
 
@@ -103,10 +118,12 @@ class FitOptions:
 class Prepared:
     """A trial ready for the model: smoothed, cut, on the model grid.
 
-    ``qh`` (rad), ``vh`` (rad/s): handle angle and velocity (Savitzky-Golay derivative, or central
-    differences without smoothing) on the model grid from ``pre`` s before the onset; ``idx``: model-grid
-    indices of the window samples; ``y`` / ``y_raw`` (N m): smoothed / raw torque there; ``t_rel``
-    (s): their times from the onset; ``tau0`` (N m): initial torque (mean of the resting baseline)."""
+    ``qh`` (rad), ``vh`` (rad/s): handle angle (smoothed) and velocity (fourth-order central
+    differences of that angle, :func:`~musclesim.wrist.signal.derivative`) on the model grid from
+    ``pre`` s before the onset; ``idx``: model-grid indices of the window samples; ``y`` / ``y_raw``
+    (N m): smoothed / raw torque there; ``t_rel`` (s): their times from the onset; ``tau0`` (N m):
+    initial torque (mean of the resting baseline); ``smooth_samples``: the Savitzky-Golay window in
+    recording samples (0: not smoothed)."""
 
     key: str
     subject: str
@@ -124,6 +141,7 @@ class Prepared:
     y_raw: np.ndarray
     t_rel: np.ndarray
     tau0: float
+    smooth_samples: int = 0
 
 
 def prepare(trial: Trial, opts: FitOptions) -> Prepared:
@@ -133,14 +151,16 @@ def prepare(trial: Trial, opts: FitOptions) -> Prepared:
     order = opts.savgol_order
     win = savgol_samples(opts.savgol_window, dt_rec, order)
     q_s = smooth(trial.angle, window=win, order=order)
-    v_s = smooth(trial.angle, window=win, order=order, deriv=1, dt=dt_rec) if win else np.gradient(trial.angle, dt_rec)
+    v_s = derivative(q_s, dt_rec)  # of the smoothed angle, not the filter's own derivative (signal.py)
     y_s = smooth(trial.torque, window=win, order=order)
     i_on = int(np.searchsorted(t, trial.onset))
     i_start = int(np.searchsorted(t, trial.onset - opts.pre, side="right")) - 1
     i_start = max(i_start, 0)
-    # resting baseline: from the start of the trial to half a smoothing window before the onset
-    i_base_end = max(int(np.searchsorted(t, trial.onset - max(0.001, 0.5 * win * dt_rec))), 1)
-    tau0 = float(np.mean(y_s[:i_base_end]))
+    # resting baseline: from the start of the trial to baseline_guard + half a smoothing window
+    # before the onset; the raw torque (its mean is what smoothing would give, minus the onset's
+    # spread into the last half window)
+    i_base_end = max(int(np.searchsorted(t, trial.onset - opts.baseline_guard - 0.5 * win * dt_rec)), 1)
+    tau0 = float(np.mean(trial.torque[:i_base_end]))
     i_end = int(np.searchsorted(t, trial.onset + opts.window + 1e-12 * max(1.0, abs(trial.onset)), side="right"))
     i_end = min(i_end, t.shape[0])
     m = max(1, int(math.ceil(dt_rec / opts.model_dt - 1e-9)))
@@ -154,7 +174,8 @@ def prepare(trial: Trial, opts: FitOptions) -> Prepared:
     return Prepared(key=trial.key, subject=trial.subject, condition=trial.condition, repetition=trial.repetition,
                     velocity=trial.velocity, initial_torque=trial.initial_torque, onset=trial.onset,
                     onset_source=trial.onset_source, qh=qh, vh=vh, dt=dtm, idx=(sel - i_start) * m, y=y_s[sel],
-                    y_raw=trial.torque[sel], t_rel=t[sel] - trial.onset, tau0=tau0)
+                    y_raw=trial.torque[sel], t_rel=t[sel] - trial.onset, tau0=tau0,
+                    smooth_samples=win)
 
 
 def vaf(y: np.ndarray, y_model: np.ndarray) -> float:
@@ -181,6 +202,7 @@ class _Problem:
         self.offsets = np.concatenate([[0], np.cumsum(self.sizes)]).astype(int)
         self.n_params = len(HAND_NAMES) + len(HUXLEY_NAMES) * len(trials)
         self.step = 1e-6  # forward-difference step in z = ln(theta / nominal)
+        self.trial_columns = [list(range(3)) + list(range(3 + 4 * j, 7 + 4 * j)) for j in range(len(trials))]
         self._last: tuple[np.ndarray, np.ndarray] | None = None
 
     def hand(self, x: np.ndarray) -> HandParams:
@@ -230,6 +252,28 @@ class _Problem:
                     J[sl, c] = d[sl] / step[j]
         self._last = (x.copy(), r0)
         return J
+
+
+def sandwich_covariance(J: np.ndarray, r: np.ndarray, offsets: np.ndarray, columns: Sequence[Sequence[int]],
+                        lags: int) -> np.ndarray:
+    """Newey-West covariance of least-squares estimates (see the module docstring).
+
+    ``J`` ``(N, P)`` and ``r`` ``(N,)`` at the optimum; trial ``j`` owns rows
+    ``offsets[j]:offsets[j+1]`` and its residuals depend only on ``columns[j]``; residuals of
+    different trials are uncorrelated. ``lags = 0`` is White's (HC1) estimator."""
+    N, P = J.shape
+    Jinv = np.linalg.pinv(J.T @ J, rcond=1e-15, hermitian=True)
+    M = np.zeros((P, P))
+    for j, cols in enumerate(columns):
+        sl = slice(int(offsets[j]), int(offsets[j + 1]))
+        G = J[sl][:, cols] * r[sl, None]          # score contributions of this trial
+        Mj = G.T @ G
+        for lag in range(1, min(int(lags), G.shape[0] - 1) + 1):
+            A = G[:-lag].T @ G[lag:]
+            Mj += (1.0 - lag / (lags + 1.0)) * (A + A.T)
+        M[np.ix_(cols, cols)] += Mj
+    M *= N / max(N - P, 1)
+    return Jinv @ M @ Jinv
 
 
 def _start_seed(seed: int, subject: str) -> np.random.Generator:
@@ -296,8 +340,8 @@ def fit_subject(trials: Sequence[Trial], opts: FitOptions, *, setup: WristSetup 
     N, P = r.shape[0], prob.n_params
     s2 = float(r @ r) / max(N - P, 1)
     J = np.asarray(best.jac)
-    JtJ = J.T @ J
-    cov = s2 * np.linalg.pinv(JtJ, rcond=1e-15, hermitian=True)
+    lags = opts.stderr_lags if opts.stderr_lags is not None else max(p.smooth_samples for p in prepared)
+    cov = sandwich_covariance(J, r, prob.offsets, prob.trial_columns, lags)
     se_z = np.sqrt(np.clip(np.diag(cov), 0.0, None))
     hand = prob.hand(x)
     hand_se = {n: float(hand.as_dict()[n] * se_z[i]) for i, n in enumerate(HAND_NAMES)}
@@ -332,7 +376,8 @@ def fit_subject(trials: Sequence[Trial], opts: FitOptions, *, setup: WristSetup 
         "conditions": condition_means(out_trials),
         "identifiability": identifiability(corrs),
         "starts": start_log, "cost": float(best.cost), "n_residuals": N, "n_params": P,
-        "residual_sd": math.sqrt(s2), "wall_seconds": time.perf_counter() - t_start,
+        "residual_sd": math.sqrt(s2), "stderr_method": f"Newey-West sandwich, Bartlett, {lags} lags",
+        "wall_seconds": time.perf_counter() - t_start,
         "series": series,
     }
 

@@ -38,8 +38,10 @@ import numpy as np
 from numba import njit
 from scipy.optimize import brentq
 
-from musclesim.muscles import OUT_F_CE, OUT_F_PE, OUT_F_SE, OUT_FORCE, Muscle, create
+from musclesim.muscles import OUT_F_CE, OUT_F_PE, OUT_F_SE, Muscle, create
 from musclesim.muscles import kernels as K
+
+from .signal import derivative
 
 __all__ = ["HUXLEY_NAMES", "HAND_NAMES", "HandParams", "WristSetup", "load_setup", "mjcf_hand", "activation_for",
            "equilibrium_state", "simulate_reduced", "simulate_mujoco", "ramp_reference"]
@@ -244,15 +246,16 @@ def simulate_reduced(setup: WristSetup, theta: Mapping[str, float], hand: HandPa
         qh: handle angle (rad), shape ``(n,)``, on a uniform grid of step ``dt`` (s); the system is at
             rest (isometric equilibrium holding ``tau0``) at ``qh[0]``.
         tau0: initial flexion torque (N m); sets the activation (:func:`activation_for`).
-        vh: handle velocity (rad/s) at the same samples; default ``numpy.gradient(qh, dt)`` (central
-            differences). Between samples the handle follows the cubic Hermite interpolant of both.
+        vh: handle velocity (rad/s) at the same samples; default
+            :func:`musclesim.wrist.signal.derivative` (fourth-order central differences). Between
+            samples the handle follows the cubic Hermite interpolant of both.
         muscle: a prebuilt muscle (skips :meth:`WristSetup.huxley`).
 
     Returns ``(tau, F)``: interaction torque (N m) and MTC force (N), each ``(n,)`` (and the wrist
     angle, rad, with ``return_wrist``). Raises
     ``FloatingPointError`` if the muscle produced a non-finite force."""
     qh = np.ascontiguousarray(qh, dtype=float)
-    vh = np.gradient(qh, float(dt)) if vh is None else np.ascontiguousarray(vh, dtype=float)
+    vh = derivative(qh, float(dt)) if vh is None else np.ascontiguousarray(vh, dtype=float)
     if vh.shape != qh.shape:
         raise ValueError(f"vh has shape {vh.shape}, qh {qh.shape}: give one velocity per angle sample")
     m = setup.huxley(theta) if muscle is None else muscle
@@ -294,7 +297,6 @@ def simulate_mujoco(setup: WristSetup, theta: Mapping[str, float], hand: HandPar
     import mujoco
 
     from musclesim.sim import MuscleSet, Simulation, load_model, read_spec, rollout, spec_path
-    from musclesim.sim.binding import BoundMuscle
 
     model, path = load_model(MODEL_NAME)
     spec = read_spec(spec_path(path))

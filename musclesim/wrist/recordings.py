@@ -330,7 +330,6 @@ def read_recordings(path: str | Path, *, window: float = 0.06, baseline: float =
 
 
 def _make_trial(raw, names, factors, subject, condition, rep, i0, i1, where, window, baseline, rows) -> Trial:
-    key = trial_key(subject, condition, rep)
     series = {}
     for c in SERIES_COLUMNS:
         series[c] = _numbers(raw[names[c]][i0:i1], c, where) * factors[c]
@@ -409,7 +408,9 @@ def write_recordings(path: str | Path, rows: Sequence[Mapping[str, Any]]) -> Pat
             cols["torque[N*m]"] += list(map(float, r["torque"]))
             if with_onset:
                 cols["onset[s]"] += [float(r["onset"])] * n
-        pq.write_table(pa.table(cols), path)
+        tmp = path.with_name(f".{path.name}.tmp")
+        pq.write_table(pa.table(cols), tmp)
+        tmp.replace(path)
         return path
     tmp = path.with_name(f".{path.name}.tmp")
     with open(tmp, "w", newline="", encoding="utf-8") as fh:

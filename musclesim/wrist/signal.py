@@ -3,6 +3,11 @@
 * :func:`smooth` -- Savitzky-Golay filter ([V] III: "data were smoothed using a Savitzky-Golay filter
   prior to parameter estimation"; window and order are not printed -- gap, defaults in
   :class:`musclesim.wrist.fitting.FitOptions`).
+* :func:`derivative` -- fourth-order central differences, used for the handle velocity. Applied to
+  the *smoothed* angle it keeps the model input consistent: the Savitzky-Golay filter is linear and
+  time-invariant, so a (nearly linear) system driven by the smoothed angle and its exact derivative
+  answers with the smoothed torque. The filter's own derivative (``deriv=1``) is not the derivative
+  of its smoothed output and breaks that (docs/models.md, "Wrist", smoothing).
 * :func:`detect_onset` -- the time the handle leaves its resting angle: the ramp part of the angle
   (between ``lo`` and ``hi`` times the detection threshold) is fitted by a straight line and
   intersected with the baseline, so an ideal ramp gives its onset exactly, independent of the
@@ -14,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.signal import savgol_filter
 
-__all__ = ["smooth", "savgol_samples", "detect_onset", "OnsetError"]
+__all__ = ["smooth", "savgol_samples", "derivative", "detect_onset", "OnsetError"]
 
 
 class OnsetError(ValueError):
@@ -39,6 +44,19 @@ def smooth(x: np.ndarray, *, window: int, order: int, deriv: int = 0, dt: float 
     if window > x.shape[0]:
         raise ValueError(f"Savitzky-Golay window of {window} samples is longer than the trial ({x.shape[0]})")
     return savgol_filter(x, window, order, deriv=deriv, delta=dt, mode="interp")
+
+
+def derivative(x: np.ndarray, dt: float) -> np.ndarray:
+    """``dx/dt`` of uniformly sampled ``x`` (shape ``(n,)``, step ``dt``): fourth-order central
+    differences ``(x[i-2] - 8 x[i-1] + 8 x[i+1] - x[i+2]) / (12 dt)`` inside, second-order one-sided
+    differences (``numpy.gradient``, ``edge_order=2``) at the two samples at each end."""
+    x = np.asarray(x, dtype=float)
+    if x.ndim != 1 or x.shape[0] < 3:
+        raise ValueError(f"derivative needs a 1-D series of at least 3 samples, got shape {x.shape}")
+    v = np.gradient(x, dt, edge_order=2)
+    if x.shape[0] >= 5:
+        v[2:-2] = (x[:-4] - 8.0 * x[1:-3] + 8.0 * x[3:-1] - x[4:]) / (12.0 * dt)
+    return v
 
 
 def detect_onset(t: np.ndarray, angle: np.ndarray, *, baseline_s: float = 0.01, k_sigma: float = 6.0,

@@ -2,6 +2,7 @@
 with its VAF, parameter recovery and the coverage of the +-2 stderr intervals.
 
     python bench/bench_wrist.py [--noise 0.02] [--repetitions 3] [--starts 3] [--subjects 1] [--workers 1]
+                                [--solver trf|lm] [--no-smoothing]
 
 The synthetic subjects come from the MuJoCo wrist model (scenarios/wrist.toml: nominal, spread,
 trend, angle noise); the fit uses the scenario's [fit] settings (``--starts`` overrides n_starts,
@@ -29,6 +30,7 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=1)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--no-smoothing", action="store_true")
+    ap.add_argument("--solver", choices=("trf", "lm"), default="trf")
     ap.add_argument("--json", default=None, help="also write the numbers to this file")
     a = ap.parse_args()
 
@@ -50,7 +52,7 @@ def main() -> None:
             rows += rr
     t_gen = time.perf_counter() - t0
     path = write_recordings("/tmp/bench_wrist_recordings.csv", rows)
-    opts = fit_options_from_config(cfg, seed=a.seed, n_starts=a.starts)
+    opts = fit_options_from_config(cfg, seed=a.seed, n_starts=a.starts, solver=a.solver)
     if a.no_smoothing:
         opts = dataclasses.replace(opts, savgol_window=0.0)
     recs = read_recordings(path, window=opts.window, strict=True)
@@ -71,7 +73,7 @@ def main() -> None:
         "machine": f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, load {os.getloadavg()[0]:.1f}",
         "noise_Nm": a.noise, "noise_rad": a.noise * spec.angle_per_torque, "subjects": a.subjects,
         "repetitions": a.repetitions, "n_trials": len(recs.trials), "n_starts": opts.n_starts,
-        "smoothing_s": opts.savgol_window, "generate_s": t_gen, "fit_s": t_fit, "fit_s_per_subject": per_subject,
+        "smoothing_s": opts.savgol_window, "solver": opts.solver, "generate_s": t_gen, "fit_s": t_fit, "fit_s_per_subject": per_subject,
         "vaf_mean_pct": float(vafs.mean()), "vaf_sd_pct": float(vafs.std(ddof=1)) if vafs.size > 1 else 0.0,
         "vaf_min_pct": float(vafs.min()), **rec, "trade_offs": fit["identifiability"]["trade_offs"],
         "starts": {s: r["starts"] for s, r in fit["subjects"].items()},

@@ -7,7 +7,8 @@
                            [--seed N] [--workers N] [--force] [--resume DIR] [--max-sims N]
                            [--executor local|dask] [--address tcp://HOST:PORT]
     musclesim report DIR... [--out FILE]
-    musclesim fit RECORDINGS --out DIR [--workers N] [--starts N] [--seed N] [--force] [--resume]
+    musclesim fit RECORDINGS --out DIR [--workers N] [--starts N] [--seed N] [--solver trf|lm] [--force]
+                                   [--resume]
                                    [--executor local|dask] [--address tcp://HOST:PORT]
     musclesim render TARGET [--muscle M] [--camera NAME] [--out FILE.mp4|.gif] [--fps N] [--width W --height H]
                             [--force] ...      (musclesim.render.command; `run ... --video` too)
@@ -82,6 +83,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="parallel processes across subjects (default: all cores)")
     f.add_argument("--starts", type=int, default=None, metavar="N", help="starts per subject (scenarios/wrist.toml)")
     f.add_argument("--seed", type=int, default=0, metavar="N", help="seed of the random starts (0)")
+    f.add_argument("--solver", choices=("trf", "lm"), default=None,
+                   help="trf: scipy's trust-region reflective (default); lm: block Levenberg-Marquardt, "
+                        "~3x faster on 45 trials (docs/models.md, 'Wrist')")
     f.add_argument("--force", action="store_true", help="replace an existing results folder")
     f.add_argument("--resume", action="store_true",
                    help="continue a stopped fit into DIR, fitting only the subjects not yet recorded")
@@ -104,7 +108,8 @@ def _cmd_fit(a: argparse.Namespace) -> int:
     check_executor_options(a)
     _default_workers(a)
     out = fit_recordings(a.recordings, a.out, workers=a.workers, seed=a.seed, n_starts=a.starts, force=a.force,
-                         progress=not a.no_progress, executor=a.executor, address=a.address, resume=a.resume)
+                         progress=not a.no_progress, executor=a.executor, address=a.address, resume=a.resume,
+                         solver=a.solver)
     r = read_summary(out)["results"]
     print(f"{out}: {r['n_subjects']} subject(s), {r['n_trials']} trial(s) fitted, {r['n_skipped']} skipped; VAF "
           f"{r['vaf_mean_pct']:.2f} % (min condition {r['vaf_min_condition_pct']:.2f} %); fit.json, report: "

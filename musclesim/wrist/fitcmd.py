@@ -38,14 +38,16 @@ from .recordings import RecordingSet, read_recordings
 __all__ = ["fit_set", "fit_recordings", "fit_options_from_config", "series_id"]
 
 
-def fit_options_from_config(cfg: Mapping[str, Any], *, seed: int = 0, n_starts: int | None = None) -> FitOptions:
+def fit_options_from_config(cfg: Mapping[str, Any], *, seed: int = 0, n_starts: int | None = None,
+                            solver: str | None = None) -> FitOptions:
     """:class:`FitOptions` from the ``[fit]``, ``[simulation]`` and ``[subject.nominal]`` tables of
     ``scenarios/wrist.toml``."""
     f = cfg["fit"]
     return FitOptions(window=f["window"], savgol_window=f["savgol_window"], savgol_order=f["savgol_order"],
                       n_starts=f["n_starts"] if n_starts is None else int(n_starts), probe_nfev=f["probe_nfev"],
                       max_nfev=f["max_nfev"], start_spread=f["start_spread"], bound_factor=f["bound_factor"],
-                      n_bins=cfg["simulation"]["n_bins"], nominal=dict(cfg["subject"]["nominal"]), seed=seed)
+                      n_bins=cfg["simulation"]["n_bins"], nominal=dict(cfg["subject"]["nominal"]), seed=seed,
+                      solver=solver or "trf")
 
 
 def series_id(subject: str, condition: str, repetition: int) -> str:
@@ -154,7 +156,8 @@ def fit_fingerprint(recordings: Path, opts: FitOptions) -> str:
 
 def fit_recordings(recordings: Path, out: Path, *, workers: int = 1, seed: int = 0, n_starts: int | None = None,
                    force: bool = False, progress: bool = True, log: Callable[[str], None] | None = None,
-                   executor: str = "local", address: str | None = None, resume: bool = False) -> Path:
+                   executor: str = "local", address: str | None = None, resume: bool = False,
+                   solver: str | None = None) -> Path:
     """The ``musclesim fit`` command: read, validate, fit, write ``out``; returns ``out``.
 
     ``resume``: continue from the task record of a stopped fit into ``out`` (module docstring);
@@ -168,7 +171,9 @@ def fit_recordings(recordings: Path, out: Path, *, workers: int = 1, seed: int =
     if workers < 1:
         raise UserError(f"--workers {workers}: must be at least 1")
     cfg = registry.load("wrist")
-    opts = fit_options_from_config(cfg, seed=seed, n_starts=n_starts)
+    if solver not in (None, "trf", "lm"):
+        raise UserError(f"--solver {solver}: must be trf or lm")
+    opts = fit_options_from_config(cfg, seed=seed, n_starts=n_starts, solver=solver)
     recs = read_recordings(recordings, window=opts.window, baseline=opts.baseline, strict=False)
     for s in recs.skipped:
         log(f"musclesim fit: skipped trial {s['trial']}: {s['reason']}")

@@ -34,7 +34,7 @@ import math
 import time
 import zlib
 from dataclasses import asdict, dataclass, field
-from typing import Any, Mapping, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 from scipy.optimize import least_squares
@@ -78,6 +78,12 @@ class FitOptions:
     max_nfev: function evaluations per start (least_squares).
     tol: least_squares ``ftol = xtol = gtol`` (a relative cost change of 1e-8 is far below what noise
         at the 1 % level can distinguish).
+    solver: ``"trf"`` (default) -- ``scipy.optimize.least_squares``, trust-region reflective, with a
+        dense SVD of the whole Jacobian per iteration (45 trials: 27 000 x 183, ~0.3 s each, about
+        half the fit's time) -- or ``"lm"`` -- :func:`block_lm`, Levenberg-Marquardt on the
+        block-structured normal equations (no SVD). On one 45-trial noisy subject: trf 53 s, lm
+        17 s; lm stopped at a 9e-5 (relative) higher cost, in other local minima along the g1-g3
+        valley of some slow trials (same recovery statistics and coverage; docs/models.md, "Wrist").
     n_bins: Huxley grid of the model (must match the model that made synthetic data).
     model_dt: largest model step; recordings are integrated at dt_rec / ceil(dt_rec / model_dt).
     stderr_lags: lags of the Newey-West standard errors (module docstring); None = the smoothing
@@ -100,8 +106,13 @@ class FitOptions:
     n_bins: int = 600
     model_dt: float = 1e-4
     stderr_lags: int | None = None
+    solver: str = "trf"
     nominal: Mapping[str, float] = field(default_factory=dict)
     seed: int = 0
+
+    def __post_init__(self) -> None:
+        if self.solver not in ("lm", "trf"):
+            raise ValueError(f"FitOptions.solver = {self.solver!r}: must be 'lm' or 'trf'")
 
     def resolved_nominal(self) -> dict[str, float]:
         nom = {**nominal_huxley(), **mjcf_hand().as_dict()}
@@ -276,6 +287,114 @@ def sandwich_covariance(J: np.ndarray, r: np.ndarray, offsets: np.ndarray, colum
     return Jinv @ M @ Jinv
 
 
+def _step(A: np.ndarray, g: np.ndarray, lam: float, x: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> np.ndarray:
+    """The bounded, damped Gauss-Newton step ``(A + lam diag(A)) dx = -g`` (see :func:`block_lm`);
+    raises ``LinAlgError`` when the damped matrix is not positive definite."""
+    P = x.shape[0]
+    free = ~(((x <= lb) & (g > 0)) | ((x >= ub) & (g < 0)))  # at a bound and pushed outward: fixed
+    dA = np.diag(A)
+    M = A[np.ix_(free, free)] + lam * np.diag(dA[free] + 1e-12 * np.max(dA))
+    L = np.linalg.cholesky(M)
+    dx = np.zeros(P)
+    dx[free] = -np.linalg.solve(L.T, np.linalg.solve(L, g[free]))
+    return np.clip(x + dx, lb, ub) - x
+
+
+def _predicted(A: np.ndarray, g: np.ndarray, lam: float, x: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> float:
+    """Cost decrease the quadratic model predicts for the next step (inf if it cannot be solved)."""
+    try:
+        dx = _step(A, g, lam, x, lb, ub)
+    except np.linalg.LinAlgError:
+        return math.inf
+    return float(-(g @ dx + 0.5 * dx @ (A @ dx)))
+
+
+@dataclass
+class LMResult:
+    """What :func:`block_lm` returns (the fields of ``scipy.optimize.OptimizeResult`` used here):
+    ``x``, ``fun`` (residuals), ``jac`` (dense, at ``x``), ``cost = 0.5 |fun|^2``, ``nfev`` (residual
+    evaluations, the Jacobian's not counted, as in scipy), ``status`` (0 max_nfev, 1 gtol, 2 ftol,
+    3 xtol)."""
+
+    x: np.ndarray
+    fun: np.ndarray
+    jac: np.ndarray
+    cost: float
+    nfev: int
+    status: int
+
+
+def block_lm(fun: Callable[[np.ndarray], np.ndarray], jac: Callable[[np.ndarray], np.ndarray], x0: np.ndarray,
+             lb: np.ndarray, ub: np.ndarray, offsets: np.ndarray, columns: Sequence[Sequence[int]], *,
+             max_nfev: int, ftol: float, xtol: float, gtol: float) -> LMResult:
+    """Levenberg-Marquardt for residuals made of independent blocks that share a few parameters.
+
+    Block ``j`` (rows ``offsets[j]:offsets[j+1]``) depends only on ``columns[j]``, so the normal
+    matrix ``A = J^T J`` is assembled block by block (7 columns per trial here: ``O(N 7^2)`` instead of
+    the ``O(N P^2)`` of a dense SVD or QR) and each step solves the ``P x P`` system
+    ``(A + lam diag(A)) dx = -J^T r`` (Marquardt's scaling, the analogue of scipy's ``x_scale='jac'``)
+    by Cholesky. Bounds: a step is clipped into ``[lb, ub]``; ``lam`` follows Nielsen's gain-ratio
+    rule. Stops like ``scipy.optimize.least_squares``: ``ftol`` on the relative cost decrease of an
+    accepted step, ``xtol`` on the step relative to ``|x|``, ``gtol`` on the scaled gradient."""
+    x = np.clip(np.asarray(x0, dtype=float), lb, ub)
+    P = x.shape[0]
+    r = fun(x)
+    nfev = 1
+    cost = 0.5 * float(r @ r)
+
+    def normal(J: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        A = np.zeros((P, P))
+        g = np.zeros(P)
+        for j, cols in enumerate(columns):
+            sl = slice(int(offsets[j]), int(offsets[j + 1]))
+            G = J[sl][:, cols]
+            A[np.ix_(cols, cols)] += G.T @ G
+            g[cols] += G.T @ r[sl]
+        return A, g
+
+    J = jac(x)
+    A, g = normal(J, r)
+    d = np.sqrt(np.maximum(np.diag(A), 1e-300))
+    lam, nu = 1e-3, 2.0
+    status = 0
+    if np.max(np.abs(g) / d) <= gtol * max(np.sqrt(2.0 * cost), 1e-300):
+        return LMResult(x=x, fun=r, jac=J, cost=cost, nfev=nfev, status=1)
+    while nfev < max_nfev:
+        try:
+            dx = _step(A, g, lam, x, lb, ub)
+        except np.linalg.LinAlgError:
+            lam *= nu
+            nu *= 2.0
+            continue
+        x_new = x + dx
+        if np.linalg.norm(dx) <= xtol * (xtol + np.linalg.norm(x)):
+            status = 3
+            break
+        r_new = fun(x_new)
+        nfev += 1
+        cost_new = 0.5 * float(r_new @ r_new)
+        predicted = -(g @ dx + 0.5 * dx @ (A @ dx))
+        actual = cost - cost_new
+        if actual > 0 and predicted > 0:
+            rho = actual / predicted
+            x, r, cost_old, cost = x_new, r_new, cost, cost_new
+            J = jac(x)
+            A, g = normal(J, r)
+            lam *= max(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3)
+            nu = 2.0
+            if actual <= ftol * cost_old and rho > 0.25 and _predicted(A, g, 1e-3 * lam, x, lb, ub) <= ftol * cost:
+                status = 2  # the step gained little, and the model says the next one would too
+                break
+            d = np.sqrt(np.maximum(np.diag(A), 1e-300))
+            if np.max(np.abs(g) / d) <= gtol * max(np.sqrt(2.0 * cost), 1e-300):
+                status = 1
+                break
+        else:
+            lam *= nu
+            nu *= 2.0
+    return LMResult(x=x, fun=r, jac=J, cost=cost, nfev=nfev, status=status)
+
+
 def _start_seed(seed: int, subject: str) -> np.random.Generator:
     return np.random.default_rng([int(seed), zlib.crc32(subject.encode("utf-8"))])
 
@@ -315,10 +434,14 @@ def fit_subject(trials: Sequence[Trial], opts: FitOptions, *, setup: WristSetup 
     starts = [np.zeros(prob.n_params)]
     for _ in range(max(0, opts.n_starts - 1)):
         starts.append(np.clip(rng.normal(0.0, opts.start_spread, prob.n_params), 0.9 * lb, 0.9 * ub))
-    def solve(x0: np.ndarray, nfev: int):
+
+    def solve(x0: np.ndarray, nfev: int) -> Any:
+        if opts.solver == "lm":
+            return block_lm(prob.residuals, lambda x: prob.jacobian(x, lb, ub), x0, lb, ub, prob.offsets,
+                            prob.trial_columns, max_nfev=nfev, ftol=opts.tol, xtol=opts.tol, gtol=opts.tol)
         return least_squares(prob.residuals, x0, jac=lambda x: prob.jacobian(x, lb, ub), bounds=(lb, ub),
-                             method="trf", tr_solver="exact", x_scale="jac", max_nfev=nfev,
-                             xtol=opts.tol, ftol=opts.tol, gtol=opts.tol)
+                             method="trf", tr_solver="exact", x_scale="jac", max_nfev=nfev, xtol=opts.tol,
+                             ftol=opts.tol, gtol=opts.tol)
 
     # every start for a few iterations, then the best one to convergence
     best, best_k = None, 0

@@ -19,6 +19,7 @@ only when asked for). The engine decides nothing about results: it only decides 
 from __future__ import annotations
 
 import concurrent.futures as cf
+import hashlib
 import json
 import multiprocessing
 import os
@@ -27,8 +28,8 @@ from typing import Any, Callable, Iterator, Mapping
 
 from .io import UserError
 
-__all__ = ["Executor", "SerialExecutor", "LocalExecutor", "get_executor", "TaskRecord", "default_workers",
-           "EXECUTORS", "ExecutorError", "ClusterLost", "DASK_INSTALL", "check_available"]
+__all__ = ["Executor", "SerialExecutor", "LocalExecutor", "get_executor", "TaskRecord", "config_fingerprint",
+           "default_workers", "EXECUTORS", "ExecutorError", "ClusterLost", "DASK_INSTALL", "check_available"]
 
 #: the engines ``--executor`` accepts; "local" needs nothing beyond musclesim itself
 EXECUTORS = ("local", "dask")
@@ -161,6 +162,17 @@ def get_executor(kind: str = "local", *, workers: int | None = None, address: st
     if n == 1:
         return SerialExecutor()
     return LocalExecutor(n)
+
+
+def config_fingerprint(config: Any, files: tuple[str | os.PathLike, ...] = ()) -> str:
+    """What :meth:`TaskRecord.bind_config` compares: the first 16 hex digits of the SHA-256 of
+    ``config`` as key-sorted JSON, followed by the bytes of each of ``files`` (e.g. the input data)."""
+    h = hashlib.sha256(json.dumps(config, sort_keys=True, default=str).encode())
+    for f in files:
+        with open(f, "rb") as fh:
+            for chunk in iter(lambda: fh.read(1 << 20), b""):
+                h.update(chunk)
+    return h.hexdigest()[:16]
 
 
 class TaskRecord:

@@ -2,6 +2,7 @@
 synthetic data with known truth (noise-free and noisy), and ``musclesim fit`` in-process."""
 
 import dataclasses
+import functools
 import json
 
 import numpy as np
@@ -46,6 +47,13 @@ def _trials(rows):
                   onset=detect_onset(r["t"], r["angle"]), onset_source="detected", rows=(0, 0)) for r in rows]
 
 
+@functools.lru_cache(maxsize=None)
+def _mujoco_trial(velocity, tau0):
+    """The nominal subject's ramp-and-hold on the MuJoCo model (shared by the tests below)."""
+    return simulate_mujoco(load_setup(n_bins=600), nominal_huxley(), mjcf_hand(), tau0=tau0, velocity=velocity,
+                           amplitude=0.15, onset=ONSET, duration=DURATION)
+
+
 def test_activation_holds_initial_torque(setup):
     a = activation_for(setup, 1.5)
     assert a == pytest.approx(1.5 / (0.015 * 987.0))
@@ -83,7 +91,7 @@ def test_reduced_model_agrees_with_mujoco(setup, velocity, tau0):
     sampled angle (fourth-order differences, as for recordings) to 1.5e-3 N m (max, at the ramp's
     kinks) and 1e-4 N m (RMS); second-order differences would give 8.5e-3 / 1e-3."""
     th, hand = nominal_huxley(), mjcf_hand()
-    r = simulate_mujoco(setup, th, hand, tau0=tau0, velocity=velocity, amplitude=0.15, onset=ONSET, duration=DURATION)
+    r = _mujoco_trial(velocity, tau0)
     i0 = int(round(ONSET / 1e-4))
     assert np.max(np.abs(r["torque"][:i0] - tau0)) < 1e-9                 # held before the onset
     tau, F = simulate_reduced(setup, th, hand, r["angle"], 1e-4, tau0, vh=r["angle_velocity"])
@@ -103,7 +111,7 @@ def test_smoothing_commutes_with_the_model(setup, velocity, tau0):
     window before the trial's end, where the filter's edge fit takes over). Driving it with the
     filter's own derivative instead breaks that by ~100x (the bias the fit used to have)."""
     th, hand = nominal_huxley(), mjcf_hand()
-    r = simulate_mujoco(setup, th, hand, tau0=tau0, velocity=velocity, amplitude=0.15, onset=ONSET, duration=DURATION)
+    r = _mujoco_trial(velocity, tau0)
     qs = smooth(r["angle"], window=21, order=3)
     ys = smooth(r["torque"], window=21, order=3)
     sl = slice(int(round(ONSET / 1e-4)) - 50, -21)

@@ -19,8 +19,6 @@ Protocol hook used by the runner: :func:`run_protocol` (instead of ``plan``), th
 from __future__ import annotations
 
 import dataclasses
-import hashlib
-import json
 import time
 from pathlib import Path
 from typing import Any, Mapping
@@ -251,9 +249,10 @@ def simulate_series(args: Mapping[str, Any]) -> dict[str, Any]:
 # ---- the protocol hook ------------------------------------------------------------------------------
 def fingerprint(cfg: Mapping[str, Any]) -> str:
     """Hash of everything that decides a simulation's verdict (not models, thesis values, claims)."""
+    from musclesim.executor import config_fingerprint
+
     keys = ("arm", "muscles", "simulation", "excitation", "perturbation", "stability", "search", "regions")
-    blob = json.dumps({k: cfg[k] for k in keys}, sort_keys=True)
-    return hashlib.sha256(blob.encode()).hexdigest()[:16]
+    return config_fingerprint({k: cfg[k] for k in keys})
 
 
 def _region_ids(cfg: Mapping[str, Any]) -> list[str]:

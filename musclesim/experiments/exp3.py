@@ -531,12 +531,10 @@ def _muscle_params(p: ReachProblem) -> dict[str, Any]:
 
 def fingerprint(cfg: Mapping[str, Any]) -> str:
     """Hash of everything that decides a recorded result (the seed too; not models, thesis values, claims)."""
-    import hashlib
-    import json
+    from musclesim.executor import config_fingerprint
 
     keys = ("arm", "reach", "muscle_group", "simulation", "controller", "optimiser")
-    blob = json.dumps({"seed": cfg.get("seed", 0), **{k: cfg[k] for k in keys}}, sort_keys=True)
-    return hashlib.sha256(blob.encode()).hexdigest()[:16]
+    return config_fingerprint({"seed": cfg.get("seed", 0), **{k: cfg[k] for k in keys}})
 
 
 def run_protocol(cfg: Mapping[str, Any], variants: list[str], *, folder: Path, work: Path, workers: int = 1,

@@ -130,8 +130,7 @@ def run_protocol(cfg: Mapping[str, Any], variants: list[str], *, folder: Path, w
         todo = {k: a for k, a in tasks.items() if k not in record}
         if max_sims is not None:
             todo = dict(list(todo.items())[:max_sims])
-        with bar(total=len(tasks), desc="wrist", unit="run", enabled=progress) as pbar:
-            pbar.update(len(tasks) - len(todo))
+        with bar(total=len(tasks), initial=len(tasks) - len(todo), desc="wrist", unit="run", enabled=progress) as pbar:
             with get_executor(executor, workers=min(max(1, workers), max(1, len(todo))), address=address) as ex:
                 for key, res in ex.map(nominal_task, todo):
                     record.add(key, res)

@@ -18,8 +18,6 @@ tied to the recording file's content and the fit options, and removed once the f
 
 from __future__ import annotations
 
-import hashlib
-import json
 import re
 import shutil
 import sys
@@ -144,16 +142,6 @@ def write_fit(folder: Path, fit: dict[str, Any], *, cfg: Mapping[str, Any], seed
     return summary
 
 
-def fit_fingerprint(recordings: Path, opts: FitOptions) -> str:
-    """Digest of the recording file's bytes and the fit options (what a resumed record must match)."""
-    h = hashlib.sha256()
-    with open(recordings, "rb") as fh:
-        for chunk in iter(lambda: fh.read(1 << 20), b""):
-            h.update(chunk)
-    h.update(json.dumps(opts.to_json(), sort_keys=True, default=str).encode())
-    return h.hexdigest()[:16]
-
-
 def fit_recordings(recordings: Path, out: Path, *, workers: int = 1, seed: int = 0, n_starts: int | None = None,
                    force: bool = False, progress: bool = True, log: Callable[[str], None] | None = None,
                    executor: str = "local", address: str | None = None, resume: bool = False,
@@ -163,7 +151,7 @@ def fit_recordings(recordings: Path, out: Path, *, workers: int = 1, seed: int =
     ``resume``: continue from the task record of a stopped fit into ``out`` (module docstring);
     without it an old record is discarded."""
     from musclesim import report
-    from musclesim.executor import TaskRecord
+    from musclesim.executor import TaskRecord, config_fingerprint
     from musclesim.experiments import registry
     from musclesim.runner import work_dir
 
@@ -187,15 +175,20 @@ def fit_recordings(recordings: Path, out: Path, *, workers: int = 1, seed: int =
         shutil.rmtree(work)
     with ResultsDir(out, force=force) as tmp:
         with TaskRecord(work / "fit.jsonl") as record:
-            record.bind_config(fit_fingerprint(recordings, opts), f"recording file or fit options ({recordings})")
-            n_before = len([k for k in record.done if k in recs.subjects])
+            # the options, then the recording file's bytes: a record of other data or options is refused
+            record.bind_config(config_fingerprint(opts.to_json(), files=(recordings,)),
+                               f"recording file or fit options ({recordings})")
+
+            def n_fitted() -> int:
+                return sum(s in record for s in recs.subjects)
+
             if resume:
-                log(f"musclesim fit: resuming, {n_before} of {len(recs.subjects)} subject(s) already fitted")
+                log(f"musclesim fit: resuming, {n_fitted()} of {len(recs.subjects)} subject(s) already fitted")
             try:
                 fit = fit_set(recs, opts, workers=workers, progress=progress, executor=executor, address=address,
                               record=record)
             except BaseException:
-                kept = len([k for k in record.done if k in recs.subjects])
+                kept = n_fitted()
                 if kept:
                     log(f"musclesim fit: {kept} fitted subject(s) are kept in {work}; continue with "
                         f"'musclesim fit {recordings} --out {out} --resume'")

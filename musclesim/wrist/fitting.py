@@ -300,13 +300,17 @@ def _step(A: np.ndarray, g: np.ndarray, lam: float, x: np.ndarray, lb: np.ndarra
     return np.clip(x + dx, lb, ub) - x
 
 
+def _model_decrease(A: np.ndarray, g: np.ndarray, dx: np.ndarray) -> float:
+    """Cost decrease the quadratic model ``g.dx + dx.A.dx / 2`` predicts for the step ``dx``."""
+    return float(-(g @ dx + 0.5 * dx @ (A @ dx)))
+
+
 def _predicted(A: np.ndarray, g: np.ndarray, lam: float, x: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> float:
     """Cost decrease the quadratic model predicts for the next step (inf if it cannot be solved)."""
     try:
-        dx = _step(A, g, lam, x, lb, ub)
+        return _model_decrease(A, g, _step(A, g, lam, x, lb, ub))
     except np.linalg.LinAlgError:
         return math.inf
-    return float(-(g @ dx + 0.5 * dx @ (A @ dx)))
 
 
 @dataclass
@@ -352,12 +356,15 @@ def block_lm(fun: Callable[[np.ndarray], np.ndarray], jac: Callable[[np.ndarray]
             g[cols] += G.T @ r[sl]
         return A, g
 
+    def gradient_small() -> bool:  # the gradient scaled by sqrt(diag A), relative to |r|
+        d = np.sqrt(np.maximum(np.diag(A), 1e-300))
+        return bool(np.max(np.abs(g) / d) <= gtol * max(np.sqrt(2.0 * cost), 1e-300))
+
     J = jac(x)
     A, g = normal(J, r)
-    d = np.sqrt(np.maximum(np.diag(A), 1e-300))
     lam, nu = 1e-3, 2.0
     status = 0
-    if np.max(np.abs(g) / d) <= gtol * max(np.sqrt(2.0 * cost), 1e-300):
+    if gradient_small():
         return LMResult(x=x, fun=r, jac=J, cost=cost, nfev=nfev, status=1)
     while nfev < max_nfev:
         try:
@@ -373,7 +380,7 @@ def block_lm(fun: Callable[[np.ndarray], np.ndarray], jac: Callable[[np.ndarray]
         r_new = fun(x_new)
         nfev += 1
         cost_new = 0.5 * float(r_new @ r_new)
-        predicted = -(g @ dx + 0.5 * dx @ (A @ dx))
+        predicted = _model_decrease(A, g, dx)
         actual = cost - cost_new
         if actual > 0 and predicted > 0:
             rho = actual / predicted
@@ -385,8 +392,7 @@ def block_lm(fun: Callable[[np.ndarray], np.ndarray], jac: Callable[[np.ndarray]
             if actual <= ftol * cost_old and rho > 0.25 and _predicted(A, g, 1e-3 * lam, x, lb, ub) <= ftol * cost:
                 status = 2  # the step gained little, and the model says the next one would too
                 break
-            d = np.sqrt(np.maximum(np.diag(A), 1e-300))
-            if np.max(np.abs(g) / d) <= gtol * max(np.sqrt(2.0 * cost), 1e-300):
+            if gradient_small():
                 status = 1
                 break
         else:
@@ -435,13 +441,15 @@ def fit_subject(trials: Sequence[Trial], opts: FitOptions, *, setup: WristSetup 
     for _ in range(max(0, opts.n_starts - 1)):
         starts.append(np.clip(rng.normal(0.0, opts.start_spread, prob.n_params), 0.9 * lb, 0.9 * ub))
 
+    def jac(x: np.ndarray) -> np.ndarray:
+        return prob.jacobian(x, lb, ub)
+
     def solve(x0: np.ndarray, nfev: int) -> Any:
         if opts.solver == "lm":
-            return block_lm(prob.residuals, lambda x: prob.jacobian(x, lb, ub), x0, lb, ub, prob.offsets,
-                            prob.trial_columns, max_nfev=nfev, ftol=opts.tol, xtol=opts.tol, gtol=opts.tol)
-        return least_squares(prob.residuals, x0, jac=lambda x: prob.jacobian(x, lb, ub), bounds=(lb, ub),
-                             method="trf", tr_solver="exact", x_scale="jac", max_nfev=nfev, xtol=opts.tol,
-                             ftol=opts.tol, gtol=opts.tol)
+            return block_lm(prob.residuals, jac, x0, lb, ub, prob.offsets, prob.trial_columns, max_nfev=nfev,
+                            ftol=opts.tol, xtol=opts.tol, gtol=opts.tol)
+        return least_squares(prob.residuals, x0, jac=jac, bounds=(lb, ub), method="trf", tr_solver="exact",
+                             x_scale="jac", max_nfev=nfev, xtol=opts.tol, ftol=opts.tol, gtol=opts.tol)
 
     # every start for a few iterations, then the best one to convergence
     best, best_k = None, 0
@@ -473,7 +481,8 @@ def fit_subject(trials: Sequence[Trial], opts: FitOptions, *, setup: WristSetup 
     series = {}
     for j, p in enumerate(prepared):
         th = prob.huxley(x, j)
-        cols = list(range(3 + 4 * j, 7 + 4 * j)) + [0, 1, 2]
+        own = prob.trial_columns[j][3:]                      # this trial's h, f1, g1, g3
+        cols = own + prob.trial_columns[j][:3]                # then the hand's
         C = cov[np.ix_(cols, cols)]
         d = np.sqrt(np.clip(np.diag(C), 0.0, None))
         with np.errstate(invalid="ignore", divide="ignore"):
@@ -484,8 +493,8 @@ def fit_subject(trials: Sequence[Trial], opts: FitOptions, *, setup: WristSetup 
             "trial": p.key, "condition": p.condition, "repetition": p.repetition, "velocity": p.velocity,
             "initial_torque": p.initial_torque, "onset": p.onset, "onset_source": p.onset_source, "tau0": p.tau0,
             **th,
-            "stderr": {n: float(th[n] * se_z[3 + 4 * j + i]) for i, n in enumerate(HUXLEY_NAMES)},
-            "rel_stderr": {n: float(se_z[3 + 4 * j + i]) for i, n in enumerate(HUXLEY_NAMES)},
+            "stderr": {n: float(th[n] * se_z[c]) for n, c in zip(HUXLEY_NAMES, own)},
+            "rel_stderr": {n: float(se_z[c]) for n, c in zip(HUXLEY_NAMES, own)},
             "correlation": R.tolist(),
             "vaf": vaf(p.y, tau), "vaf_raw": vaf(p.y_raw, tau),
             "rms_residual": float(np.sqrt(np.mean((tau - p.y) ** 2))),

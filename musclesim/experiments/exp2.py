@@ -354,7 +354,9 @@ def run_protocol(cfg: Mapping[str, Any], variants: list[str], *, folder: Path, w
             muscles[m] = {"kind": mus.kind, "region": cfg["regions"][0]["id"], **dataclasses.asdict(mus.params),
                           "note": "parameters of the first muscle in the first region; per-muscle values "
                                   "(f_max, fl_width, lengths) come from the model's .muscles.toml and the region"}
-        context = {"searches": outcomes, "variants": list(variants), "regions": ids,
+        verdicts = {sk: {exc_key(e): record.done[f"{sk}/{exc_key(e)}"] for e, _ in res["evaluated"]
+                         if f"{sk}/{exc_key(e)}" in record.done} for sk, res in outcomes.items()}
+        context = {"searches": outcomes, "verdicts": verdicts, "variants": list(variants), "regions": ids,
                    "simulations_run": stats["sims"], "simulations_reused": stats["reused"],
                    "simulated_seconds": stats["simulated_s"], "worker_wall_seconds": stats["wall_s"],
                    "wall_seconds": time.perf_counter() - t0, "workers": workers, "fingerprint": fp,
@@ -401,6 +403,9 @@ def analyse(cfg: Mapping[str, Any], runs: list[dict[str, Any]], series: Mapping[
         "search_wall_seconds": context["wall_seconds"],
         "workers": context["workers"],
     }
+    # the static-stiffness bound beside each threshold (stability_bound.py)
+    from .stability_bound import compare
+    res.update(compare(cfg, models, regions, out, context.get("verdicts", {})))
     ws = context["worker_wall_seconds"]
     res["sim_seconds_per_wall_second_per_worker"] = context["simulated_seconds"] / ws if ws > 0 else None
     # percentages the thesis quotes (every pair we can compute; the TOML picks the published ones)
@@ -489,6 +494,11 @@ def figures(folder: Path, summary: Mapping[str, Any], series: Mapping[str, Mappi
                  f"tolerance {res['tolerance']:g}; cf. thesis Fig. {fig_no})")
     out.append(save_figure(fig, folder, f"{name}_fig{fig_no.replace('.', '_')}.png"))
 
+    from .stability_bound import figure as bound_figure
+    bf = bound_figure(folder, summary)
+    if bf is not None:
+        out.append(bf)
+
     # example time series at the threshold
     ex = cfg["analysis"]["example_region"]
     runs = [r for r in summary["runs"] if r["region"] == ex]
@@ -540,6 +550,10 @@ def notes(summary: Mapping[str, Any]) -> str:
               f"{res['simulated_seconds']:.0f} simulated s, {res['sim_seconds_per_wall_second_per_worker'] or 0:.1f} "
               f"simulated s per wall s per worker, {res['workers']} worker(s). Criterion and perturbation: "
               "docs/models.md, 'Experiment 2: stability criterion and perturbation'."]
+    from .stability_bound import notes as bound_notes
+    bn = bound_notes(summary)
+    if bn:
+        lines += ["", bn]
     if res["monotone_violations"]:
         lines.append("Non-monotone searches (an unstable excitation above a stable one): "
                      + "; ".join(f"{k}: {v}" for k, v in res["monotone_violations"].items()) + ".")

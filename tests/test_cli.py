@@ -108,7 +108,7 @@ def test_run_thesis_quick_writes_one_report(tmp_path, capsys):
     assert set(SUMMARY_KEYS) <= set(s)
     parts = list(registry.SUITES["thesis"])
     assert s["scenario"] == "thesis" and list(s["parts"]) == parts
-    assert {c["scenario"] for c in s["checks"]} == set(parts)
+    assert {c["scenario"] for c in s["checks"]} == {p for p in parts if registry.load(p)["claims"]}
     assert s["thesis"]["exp1b"]["peak_stiffness_huxley"]["value"] == 0.414
     md = (out / "report.md").read_text()
     for part in parts:

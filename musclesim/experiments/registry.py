@@ -13,7 +13,7 @@ from typing import Any
 
 from ..io import UserError
 from ..resources import list_scenarios, scenario_path
-from . import exp1a, exp1b, exp1c, exp2, exp3, wrist
+from . import exp1a, exp1b, exp1b_dynamic, exp1c, exp2, exp3, wrist
 from .config import load_config
 
 __all__ = ["PROTOCOLS", "SUITES", "SUITE_DESCRIPTIONS", "names", "protocol", "load", "describe", "resolve"]
@@ -22,6 +22,7 @@ PROTOCOLS: dict[str, ModuleType] = {
     "exp1a": exp1a,
     "exp1b": exp1b,
     "exp1c": exp1c,
+    "exp1b_dynamic": exp1b_dynamic,  # K(jw) at Exp 1b's operating point (no thesis values)
     "exp2a": exp2,   # one protocol module, two scenario files (1-DoF / 2-DoF arm)
     "exp2b": exp2,
     "exp3": exp3,
@@ -29,7 +30,7 @@ PROTOCOLS: dict[str, ModuleType] = {
 }
 
 SUITES: dict[str, tuple[str, ...]] = {
-    "thesis": ("exp1a", "exp1b", "exp1c", "exp2a", "exp2b", "exp3", "wrist"),
+    "thesis": ("exp1a", "exp1b", "exp1c", "exp1b_dynamic", "exp2a", "exp2b", "exp3", "wrist"),
 }
 SUITE_DESCRIPTIONS: dict[str, str] = {
     "thesis": "every implemented thesis experiment at default fidelity, then one report.md "

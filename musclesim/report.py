@@ -89,9 +89,15 @@ def comparison_rows(summary: Mapping[str, Any]) -> list[tuple[str, str, str, str
                      fmt(ours, entry["unit"]),
                      _yes_no(agrees(entry, ours)) + (f" ({entry['compare']}{tol})" if entry["compare"] != "none" else "")))
     for c in summary["checks"]:
+        why = ""
+        if not c["holds"] and "cause" in c:  # experiments/causes.py
+            also = f" (also {', '.join(c['also'])})" if c.get("also") else ""
+            why = (f". **Cause: {c['cause'] or 'not analysed'}**{also}: {c.get('why', '')}; "
+                   f"evidence: {_numbers(c.get('evidence', {}))}")
         rows.append((f"{c['claim']} [{c['source']}]",
                      "holds",
-                     ("holds" if c["holds"] else "does not hold") + f": {c['criterion']}; {_numbers(c['numbers'])}",
+                     ("holds" if c["holds"] else "does not hold") + f": {c['criterion']}; {_numbers(c['numbers'])}"
+                     + why,
                      _yes_no(bool(c["holds"]))))
     return rows
 
@@ -163,12 +169,19 @@ def build(folders: list[Path], md_path: Path, *, display_root: Path | None = Non
             rel = os.path.relpath(fig, base)
             lines += [f"![{fig.stem}]({rel})", ""]
         sections.append("\n".join(lines))
+    causes: dict[str, int] = {}
+    for _, s in entries:
+        for c in s["checks"]:
+            if not c["holds"]:
+                causes[str(c.get("cause"))] = causes.get(str(c.get("cause")), 0) + 1
+    cause_line = ("Causes of the conclusions that do not hold (docs/models.md; musclesim/experiments/causes.py): "
+                  + ", ".join(f"{k} {v}" for k, v in sorted(causes.items())) + ".") if causes else ""
     head = ["# musclesim report", "",
             f"Results: {', '.join(str(display_root or f) for f in folders)}. Figures and this file are made "
             f"from summary.json and the series CSVs; `musclesim report` rebuilds them without re-simulating.",
             "",
             f"**{n_hold} of {n_checks} published conclusions tested hold in our data.** "
             f"Total simulation wall time {total_wall:.1f} s. Where our numbers differ from the thesis, "
-            f"`docs/models.md` says why.", ""]
+            f"`docs/models.md` says why.", ""] + ([cause_line, ""] if cause_line else [])
     atomic_write_text(md_path, "\n".join(head + sections) + "\n")
     return md_path

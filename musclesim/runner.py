@@ -21,6 +21,7 @@ import musclesim
 from . import report
 from .experiments import registry
 from .experiments.base import RunSpec, execute, muscle_params
+from .experiments.causes import annotate as annotate_causes
 from .experiments.variants import MUSCLE_CHOICES, select_variants
 from .executor import EXECUTORS, ClusterLost, get_executor
 from .io import ResultsDir, UserError, write_json, write_series
@@ -120,6 +121,7 @@ def run_scenario_into(folder: Path, name: str, *, muscle: str = "all", quick: bo
         "wall_seconds": time.perf_counter() - t0,
         "runs": runs,
     }
+    annotate_causes({name: summary})
     write_json(folder / "summary.json", summary)
     return summary
 
@@ -194,6 +196,10 @@ def run(name: str, *, muscle: str = "all", out: Path | None = None, quick: bool 
                 summaries[part] = run_scenario_into(sub, part, muscle=muscle, quick=quick, seed=seed,
                                                     workers=workers, progress=progress, work=work,
                                                     max_sims=max_sims, executor=executor, address=address)
+            # causes with evidence from the other parts (e.g. exp1b from exp1b_dynamic), rewritten
+            annotate_causes(summaries)
+            for part, s in summaries.items():
+                write_json(tmp / part / "summary.json", s)
             models: list[str] = []
             for s in summaries.values():
                 models += [m for m in s["models"] if m not in models]

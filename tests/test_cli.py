@@ -109,6 +109,9 @@ def test_run_thesis_quick_writes_one_report(tmp_path, capsys):
     parts = list(registry.SUITES["thesis"])
     assert s["scenario"] == "thesis" and list(s["parts"]) == parts
     assert {c["scenario"] for c in s["checks"]} == {p for p in parts if registry.load(p)["claims"]}
+    from musclesim.experiments.causes import CAUSES
+    failing = [c for c in s["checks"] if not c["holds"]]
+    assert failing and all(c["cause"] in CAUSES and c["evidence"] and c["why"] for c in failing)
     assert s["thesis"]["exp1b"]["peak_stiffness_huxley"]["value"] == 0.414
     md = (out / "report.md").read_text()
     for part in parts:

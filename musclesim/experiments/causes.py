@@ -1,0 +1,363 @@
+"""Why a published conclusion does not hold: a ``cause`` and the ``evidence`` behind it, per check.
+
+:func:`annotate` gives every check that does not hold in a set of scenario summaries
+
+* ``cause`` -- one of :data:`CAUSES`:
+  ``physics`` (the models, implemented as the thesis states them, cannot do what is claimed),
+  ``seed_gap`` (the claim hinges on a value the sources do not give; our choice decides it),
+  ``seed_inconsistent`` (the thesis's own numbers contradict each other or the claim),
+  ``protocol_reading`` (the verdict depends on how an ambiguous protocol or criterion is read),
+  ``numerics`` (discretisation or solver behaviour), ``tolerance`` (within reach of the agreement
+  band we chose);
+* ``also`` -- further causes that contribute (may be empty);
+* ``evidence`` -- the numbers behind it, taken from the analyses (the Exp 2 stability bound, the
+  dynamic stiffness of ``exp1b_dynamic``, the published values themselves);
+* ``why`` -- one sentence built from those numbers.
+
+Rules are per (protocol, check id); each reads only summaries (``results``, ``thesis``,
+``parameters``), so a report can be re-annotated without simulating. A failing check without a rule
+gets ``cause`` None and is listed by :func:`unexplained`. Evidence from another scenario
+(``exp1b_dynamic`` for Exp 1b) is used when that scenario is among the summaries (``run thesis``).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Callable, Mapping
+
+__all__ = ["CAUSES", "annotate", "unexplained", "implied_percentages", "RULES"]
+
+CAUSES = ("physics", "seed_gap", "seed_inconsistent", "protocol_reading", "numerics", "tolerance")
+
+Rule = Callable[[str, Mapping[str, Any], Mapping[str, Any], Mapping[str, Mapping[str, Any]]], dict[str, Any]]
+
+
+def _r(x: Any, n: int = 4) -> Any:
+    if isinstance(x, float):
+        return float(f"{x:.{n}g}") if math.isfinite(x) else None
+    if isinstance(x, Mapping):
+        return {k: _r(v, n) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_r(v, n) for v in x]
+    return x
+
+
+def _out(cause: str, why: str, also: list[str] | None = None, **evidence: Any) -> dict[str, Any]:
+    assert cause in CAUSES and all(a in CAUSES for a in (also or []))
+    return {"cause": cause, "also": list(also or []), "why": why, "evidence": _r(evidence)}
+
+
+# ---- the thesis's own arithmetic (Exp 2) --------------------------------------------------------------
+def implied_percentages(thesis: Mapping[str, Mapping[str, Any]], base: str = "high_positive") -> dict[str, Any]:
+    """Published "Huxley x % less than M in region r" implied by the other published values:
+    ``1 - (1 - L_base)(1 + H_r)/(1 + M_r)`` from Huxley's ``L_base`` % less in ``base`` and the
+    published increases ``H_r`` (Huxley) and ``M_r`` (model M) from ``base`` to ``r``. Returns
+    ``{key: {"printed": v, "implied": w}}`` for every printed key the others determine."""
+    out = {}
+    for key, e in thesis.items():
+        if not key.startswith("huxley_less_than_") or key.endswith(f"_{base}_pct"):
+            continue
+        rest = key[len("huxley_less_than_"):-len("_pct")]
+        for m in ("hill_expanded", "hill_simple"):
+            if not rest.startswith(m + "_"):
+                continue
+            r = rest[len(m) + 1:]
+            lb = thesis.get(f"huxley_less_than_{m}_{base}_pct")
+            hr = thesis.get(f"huxley_more_{r}_vs_{base}_pct")
+            mr = thesis.get(f"{m}_more_{r}_vs_{base}_pct")
+            if lb and hr and mr:
+                implied = 100.0 * (1.0 - (1.0 - lb["value"] / 100.0) * (1.0 + hr["value"] / 100.0)
+                                   / (1.0 + mr["value"] / 100.0))
+                out[key] = {"printed": e["value"], "implied": implied}
+    return out
+
+
+# ---- Exp 2 ----------------------------------------------------------------------------------------------
+def _bound_evidence(res: Mapping[str, Any]) -> dict[str, Any]:
+    return {"threshold": res["min_excitation"], "static_bound": res.get("stability_bound"),
+            "on_bound_within_tolerance": res.get("stability_bound_agrees")}
+
+
+def _exp2(cid: str, s: Mapping[str, Any], check: Mapping[str, Any], _all: Mapping[str, Any]) -> dict[str, Any]:
+    res = s["results"]
+    det = res.get("stability_bound_detail", {})
+    mx = res["min_excitation"]
+    models = list(mx)
+    tol = res.get("tolerance")
+    agree = res.get("stability_bound_agrees", {})
+    n_on = sum(bool(v) for row in agree.values() for v in row.values())
+    n_all = sum(len(row) for row in agree.values())
+    on_txt = f"{n_on} of {n_all} thresholds sit on their static bound within the search tolerance {tol}"
+    if cid == "huxley_lower_than_hill":
+        pairs = {m: {r: [res["stability_bound"]["huxley"][r], res["stability_bound"][m][r]]
+                     for r in mx[m] if res["stability_bound"][m][r] is not None}
+                 for m in models if m != "huxley"} if "stability_bound" in res else {}
+        diff = {m: max((abs(h - x) for h, x in per.values()), default=None) for m, per in pairs.items()}
+        return _out("physics",
+                    "the static force of every model is a F_L F_max, so Huxley and the Hill models share one static "
+                    "stiffness bound per region (largest bound difference from Huxley's: "
+                    + ", ".join(f"{m} {v:.4f}" for m, v in diff.items() if v is not None)
+                    + f"; Hill_simple's rigid tendon makes its own), and {on_txt}: no model needs less "
+                    "co-contraction than the bound",
+                    **_bound_evidence(res), huxley_vs_hill_bound=pairs, tolerance=tol)
+    dyn = _all.get("exp1b_dynamic", {}).get("results", {})
+    turnover, dyn_ev = "", {}
+    if dyn.get("dynamic_stiffness", {}).get("huxley"):
+        d = dyn["dynamic_stiffness"]["huxley"]["ce"]
+        dyn_ev = {"exp1b_dynamic_huxley_ce_re_K_lowest_frequency_N_per_m": d["stiffness_N_per_m"][0],
+                  "exp1b_dynamic_huxley_ce_fl_slope_N_per_m": dyn["fl_slope_stiffness_N_per_m"]["huxley"],
+                  "exp1b_dynamic_huxley_ce_re_K_top_frequency_N_per_m": d["stiffness_N_per_m"][-1]}
+        turnover = (f" (exp1b_dynamic: Huxley's CE Re K is {d['stiffness_N_per_m'][0]:.3g} N/m at "
+                    f"{d['frequency_Hz'][0]:g} Hz, near its F_L slope {dyn['fl_slope_stiffness_N_per_m']['huxley']:.3g} "
+                    f"N/m, and reaches {d['stiffness_N_per_m'][-1]:.3g} N/m only at {d['frequency_Hz'][-1]:g} Hz)")
+    if cid == "huxley_stabilises_all":
+        neg = {r: d["lambda_min_at_1"] for r, d in det.get("huxley", {}).items() if d["bound"] is None}
+        return _out("physics",
+                    "in the regions Huxley does not stabilise the net joint stiffness is negative even at full "
+                    "activation (lambda_min at a = 1: " + ", ".join(f"{r} {v:.3g} N m/rad" for r, v in neg.items())
+                    + "), so the upright arm diverges whatever the damping; "
+                    "stabilising there would need a static stiffness above the F_L slope, which a Huxley CE "
+                    "does not have once its bridges turn over" + turnover,
+                    lambda_min_at_full_activation_N_m_per_rad=neg, **_bound_evidence(res), **dyn_ev)
+    if cid in ("hill_expanded_stable_regions", "hill_simple_stable_regions"):
+        m = cid[:-len("_stable_regions")]
+        b = {r: d["bound"] for r, d in det.get(m, {}).items()}
+        return _out("physics",
+                    f"{m} stabilises where the static bound is reached with a <= 1 ("
+                    + ", ".join(f"{r} {'none' if v is None else f'{v:.3f}'}" for r, v in b.items())
+                    + f"; {on_txt}); the thesis's region list differs where the bound lies below 1 (table A.3's "
+                    f"lengths with our F_L width rule and tendon)",
+                    also=["seed_gap"], static_bound=b, ours=check["numbers"].get("ours"),
+                    thesis=check["numbers"].get("thesis"))
+    if cid == "more_positive_needs_less":
+        b = res.get("stability_bound", {})
+        viol = {}
+        for m, row in b.items():
+            vals = [(r, v) for r, v in row.items() if v is not None]
+            bad = [f"{r0} {v0:.4f} -> {r1} {v1:.4f}" for (r0, v0), (r1, v1) in zip(vals, vals[1:]) if not v1 > v0]
+            if bad:
+                viol[m] = bad
+        thr_bad = {}
+        for m, row in mx.items():
+            vals = [(r, v) for r, v in row.items() if v is not None]
+            bad = [f"{r0} {v0:.4f} -> {r1} {v1:.4f}" for (r0, v0), (r1, v1) in zip(vals, vals[1:]) if not v1 > v0]
+            if bad:
+                thr_bad[m] = bad
+        return _out("physics" if viol else "tolerance",
+                    "the thresholds follow the static bound region by region (" + on_txt + "); "
+                    + ("where they do not increase, the bound does not either: " + "; ".join(
+                        f"{m}: {', '.join(v)}" for m, v in viol.items()) if viol else
+                       "the bound increases, but the thresholds do not within the search tolerance: " + "; ".join(
+                        f"{m}: {', '.join(v)}" for m, v in thr_bad.items())),
+                    also=[] if viol else ["numerics"], static_bound=b, threshold=mx, tolerance=tol,
+                    threshold_not_increasing=thr_bad)
+    if cid == "published_percentages":
+        imp = implied_percentages(s["thesis"])
+        # printed to 0.01 %: a difference above 1 percentage point is not rounding
+        bad = {k: v for k, v in imp.items() if abs(v["implied"] - v["printed"]) > 1.0}
+        rows = check["numbers"]
+        less = [k for k in rows if k.startswith("huxley_less_than_")]
+        ours_less = [rows[k]["ours"] for k in less if rows[k].get("ours") is not None] or [math.nan]
+        th_less = [rows[k]["thesis"] for k in less] or [math.nan]
+        return _out("physics",
+                    "our Huxley and Hill thresholds coincide (both on the static bound), so 'x % less' is "
+                    f"{min(ours_less):.3g} to {max(ours_less):.3g} % where the thesis prints {min(th_less):.4g} to "
+                    f"{max(th_less):.4g} %; besides, the printed percentages contradict each other: "
+                    + "; ".join(f"{k} printed {v['printed']:g} % but the other printed values imply "
+                                f"{v['implied']:.1f} %" for k, v in bad.items()),
+                    also=["seed_inconsistent"] if bad else [], thesis_implied=imp,
+                    ours={k: v.get("ours") for k, v in rows.items()})
+    return {}
+
+
+# ---- Exp 1b ---------------------------------------------------------------------------------------------
+def _dyn_at(dyn: Mapping[str, Any], model: str, level: str, f_hz: float) -> float | None:
+    """Re K (N/m) of ``model`` at ``level``, log-interpolated in frequency."""
+    d = dyn.get("dynamic_stiffness", {}).get(model, {}).get(level)
+    if not d:
+        return None
+    f, k = d["frequency_Hz"], d["stiffness_N_per_m"]
+    x = math.log(f_hz)
+    for i in range(len(f) - 1):
+        a, b = math.log(f[i]), math.log(f[i + 1])
+        if a <= x <= b:
+            return k[i] + (k[i + 1] - k[i]) * (x - a) / (b - a)
+    return None
+
+
+def _exp1b(cid: str, s: Mapping[str, Any], check: Mapping[str, Any], allsum: Mapping[str, Any]) -> dict[str, Any]:
+    res, cfg = s["results"], s["parameters"]["config"]
+    ss = cfg["small_stretch"]
+    nseg = cfg["analysis"]["n_segments"]
+    seg_mm = 1e3 * ss["length"] / nseg
+    vel = ss["velocities"]
+    seg_ms = [1e3 * ss["length"] / nseg / v for v in (max(vel), min(vel))]
+    dyn = allsum.get("exp1b_dynamic", {}).get("results", {})
+    ev: dict[str, Any] = {"segment_duration_ms": seg_ms,
+                          "peak_stiffness_N_per_m": res.get("peak_stiffness_N_per_m"),
+                          "stiffness_segment0_N_per_m": {m: k[0] for m, k in res.get("stiffness_N_per_m", {}).items()}}
+    if dyn:
+        # a segment of duration T sees roughly the frequency 1 / (2 T) (half a period of loading)
+        f_seg = [1e3 / (2.0 * t) for t in seg_ms]
+        ev["dynamic_frequency_of_a_segment_Hz"] = f_seg
+        ev["re_K_at_segment_frequency_N_per_m"] = {
+            f"{m}_{lev}": [_dyn_at(dyn, m, lev, f) for f in f_seg]
+            for m in ("huxley", "hill_expanded") for lev in ("ce", "mtc")}
+        ev["huxley_srs_limit_N_per_m"] = dyn.get("srs_limit_at_operating_point_N_per_m", {}).get("huxley")
+        ev["hill_expanded_mtc_at_2kHz_N_per_m"] = (dyn["dynamic_stiffness"].get("hill_expanded", {})
+                                                   .get("mtc", {}).get("stiffness_N_per_m", [None])[-1])
+    dyn_txt = ""
+    if dyn and ev.get("huxley_srs_limit_N_per_m"):
+        k = ev["re_K_at_segment_frequency_N_per_m"]
+        dyn_txt = (f"; at roughly the segments' time scale ({ev['dynamic_frequency_of_a_segment_Hz'][1]:.0f}-"
+                   f"{ev['dynamic_frequency_of_a_segment_Hz'][0]:.0f} Hz) Huxley's CE stiffness is "
+                   f"{k['huxley_ce'][1]:.0f}-{k['huxley_ce'][0]:.0f} N/m against its SRS "
+                   f"{ev['huxley_srs_limit_N_per_m']:.0f} N/m (the bridges turn over within a segment; its MTC "
+                   f"{k['huxley_mtc'][1]:.0f}-{k['huxley_mtc'][0]:.0f} N/m with the tendon), while "
+                   f"Hill_expanded's MTC is {k['hill_expanded_mtc'][1]:.0f}-{k['hill_expanded_mtc'][0]:.0f} N/m: "
+                   f"its F-V damper is locked and the tendon ({ev['hill_expanded_mtc_at_2kHz_N_per_m']:.0f} N/m) "
+                   f"carries the stretch; the per-segment fit reads that as stiffness")
+    elif not dyn:
+        dyn_txt = "; run exp1b_dynamic (or thesis) for the dynamic-stiffness evidence"
+    pk = res.get("peak_stiffness_N_per_m", {})
+    head = (f"Huxley's peak segment stiffness is {pk['huxley']:.3g} N/m (segment "
+            f"{res['peak_stiffness_segment']['huxley']}), Hill_expanded's {pk['hill_expanded']:.3g} N/m (segment "
+            f"{res['peak_stiffness_segment']['hill_expanded']})") if {"huxley", "hill_expanded"} <= set(pk) else ""
+    if dyn and "hill_expanded" in dyn.get("fl_slope_stiffness_N_per_m", {}):
+        ev["hill_expanded_ce_fl_slope_N_per_m"] = dyn["fl_slope_stiffness_N_per_m"]["hill_expanded"]
+        dyn_txt += (f"; Hill_expanded's CE alone has only its F_L slope "
+                    f"{ev['hill_expanded_ce_fl_slope_N_per_m']:.3g} N/m at every frequency")
+    if cid in ("huxley_peak_stiffness_higher", "hill_expanded_peak_delayed", "srs_is_stiffness"):
+        return _out("physics", head + dyn_txt, also=["protocol_reading"], **ev, **check["numbers"])
+    if cid == "huxley_first_segment_damping_higher":
+        return _out("physics", "in segment 0 Hill_expanded's F-V damper, seen through the tendon, gives the larger "
+                    "b; Huxley's cross-bridge viscosity is smaller" + dyn_txt, also=["protocol_reading"],
+                    **ev, **check["numbers"])
+    if cid == "huxley_damping_drops":
+        b_min = None
+        if dyn:
+            b_min = min(min(d["damping_Ns_per_m"]) for d in dyn["dynamic_stiffness"].get("huxley", {}).values())
+        return _out("physics",
+                    "a linear Huxley CE is passive: its damping Im K / w is positive at every frequency"
+                    + (f" (smallest {b_min:.3g} N s/m over 1 Hz - 2 kHz, CE and MTC)" if b_min is not None else "")
+                    + ", and the fitted b in segments 1-4 stays positive; a negative b needs a nonlinear or "
+                    "non-stationary reading of the regression", also=["protocol_reading"],
+                    huxley_min_dynamic_damping_Ns_per_m=b_min, **ev, **check["numbers"])
+    if cid == "srs_duration_consistent":
+        lo, hi = (5 * seg_mm / (1e3 * max(vel)) * 1e3, 5 * seg_mm / (1e3 * min(vel)) * 1e3)
+        n = check["numbers"].get("n_segments")
+        return _out("physics" if not n else "seed_inconsistent",
+                    (f"Huxley's segment stiffness exceeds Hill_expanded's in {n} segments, so there is no SRS "
+                     f"duration to compare ({head}; see huxley_peak_stiffness_higher); " if not n else "")
+                    + f"besides, the thesis's 23-50 ms is 5 segments x {seg_mm:g} mm / v over v = {1e3 * min(vel):g}-"
+                    f"{1e3 * max(vel):g} mm/s = {lo:.1f}-{hi:.1f} ms: the segment count converted by the stretch "
+                    f"velocities, not a measured duration",
+                    also=["seed_inconsistent"] if not n else ["physics"], five_segments_ms=[lo, hi], **ev,
+                    **check["numbers"])
+    if cid.startswith("hill_simple_negative"):
+        return _out("protocol_reading", "Hill_simple's sign depends on which samples a segment includes (its rigid "
+                    "tendon puts the F-V step into the first segment)", **ev, **check["numbers"])
+    return {}
+
+
+# ---- Exp 1a, 1c, 3 ----------------------------------------------------------------------------------
+def _exp1a(cid: str, s: Mapping[str, Any], check: Mapping[str, Any], _all: Mapping[str, Any]) -> dict[str, Any]:
+    n = check["numbers"]
+    if cid == "stretch_forces_similar":
+        thr = n["threshold_N"]
+        worst = max(n["max_abs_difference_N"].values())
+        return _out("tolerance" if worst <= 3 * thr else "physics",
+                    f"'similar' has no number in the thesis; ours is {thr:g} N (of F_max = 1 N) and the largest "
+                    f"difference is {worst:.3g} N ({worst / thr:.2g} x it): "
+                    + ", ".join(f"{m} {v:.3g} N" for m, v in n["max_abs_difference_N"].items())
+                    + " -- Hill_simple has no PE and a rigid tendon, so its stretch force differs most",
+                    also=["protocol_reading", "physics"] if worst <= 3 * thr else ["tolerance"], **n)
+    if cid == "hill_expanded_lce_higher":
+        return _out("physics",
+                    f"at the longest length both CEs carry the same static force a F_L F_max against the same tendon, "
+                    f"so their lengths coincide ({n['diff_at_longest_mm']:.3g} mm apart); Hill_expanded is higher only "
+                    f"where its F-V relation or its a_min floor acts ({n['diff_at_shortest_mm']:.3g} mm at the shortest)",
+                    also=["tolerance"], **n)
+    return {}
+
+
+def _exp1c(cid: str, s: Mapping[str, Any], check: Mapping[str, Any], _all: Mapping[str, Any]) -> dict[str, Any]:
+    if cid != "huxley_top_peak_higher":
+        return {}
+    from musclesim.muscles import create, kernels as K
+    from musclesim.muscles.analytic import huxley_force_velocity
+
+    n = check["numbers"]
+    mus = s["parameters"]["muscles"]
+    if "huxley" not in mus or "hill_expanded" not in mus:
+        return {}
+    hx = create("huxley", **{k: v for k, v in mus["huxley"].items() if k != "kind"})
+    hl = create("hill_expanded", **{k: v for k, v in mus["hill_expanded"].items() if k != "kind"})
+    vmax = K.hill_vmax(hl.p, 1.0)
+    fv = {"huxley": [huxley_force_velocity(hx.params, v) for v in n["speeds_m_per_s"]],
+          "hill_expanded": [K.hill_fv(hl.p, v, vmax)[0] for v in n["speeds_m_per_s"]]}
+    lower = [v for v, a, b in zip(n["speeds_m_per_s"], n["huxley_N"], n["hill_expanded_N"]) if not a > b]
+    return _out("physics",
+                "the steady-state eccentric force-velocity curves cross: F/F_iso at v_CE = "
+                + ", ".join(f"{v:g} m/s Huxley {a:.3f} / Hill {b:.3f}" for v, a, b in
+                            zip(n["speeds_m_per_s"], fv["huxley"], fv["hill_expanded"]))
+                + f" (Huxley's closed form, Hill's F_V; the tendon's share of the speed neglected), and Huxley's "
+                f"peak is lower exactly at the speeds where its curve is below Hill's ({', '.join(f'{v:g}' for v in lower)} m/s)",
+                steady_force_velocity=fv, huxley_not_higher_at_m_per_s=lower, **n)
+
+
+def _exp3(cid: str, s: Mapping[str, Any], check: Mapping[str, Any], _all: Mapping[str, Any]) -> dict[str, Any]:
+    n = check["numbers"]
+    if cid == "hill_simple_no_optimum":
+        return _out("physics",
+                    f"Hill_simple's optimised reach costs {n.get('cost_m2s', float('nan')):.3g} m^2 s, "
+                    f"{n.get('still_arm_cost_m2s', float('nan')) / max(n.get('cost_m2s', 1.0), 1e-300):.3g} x less "
+                    "than an arm that does not move: its rigid tendon passes the length/velocity feedback straight to "
+                    "the joint; the thesis gives no criterion for 'no optimum' (ours: in the docs)",
+                    also=["protocol_reading", "seed_gap"], **n)
+    if "_more_robust_" in cid:
+        res, cfg = s["results"], s["parameters"]["config"]
+        opt = {m: o for m, o in res.get("optimum", {}).items() if m in ("huxley", "hill_expanded")}
+        a_hi = cfg["optimiser"]["bounds"]["a"][1]
+        ev = {"optimum_vector": {m: o["vector"] for m, o in opt.items()},
+              "converged": {m: o["converged"] for m, o in opt.items()},
+              "evaluations": {m: o["evaluations"] for m, o in opt.items()}, "a_upper_bound": a_hi, **n}
+        if not all(o["converged"] for o in opt.values()):
+            return _out("numerics",
+                        "an optimiser stopped at its generation budget before converging ("
+                        + ", ".join(f"{m}: {o['evaluations']} evaluations, {o['message']}" for m, o in opt.items()
+                                    if not o["converged"])
+                        + "), so the sweep is taken around a point that is not an optimum", also=["protocol_reading"],
+                        **ev)
+        edge = {m: o["vector"][0] / a_hi for m, o in opt.items()}
+        if any(v > 0.8 for v in edge.values()):
+            return _out("protocol_reading",
+                        "the optimum is not interior: a_opt / a_max = " + ", ".join(f"{m} {v:.2f}" for m, v in edge.items())
+                        + " (no neural delay, exact state feedback: higher gains keep improving the reach), so the "
+                        "robustness verdicts depend on the optimisation box (docs/models.md, Experiment 3)",
+                        also=["seed_gap"], a_over_upper_bound=edge, **ev)
+    return {}
+
+
+RULES: dict[str, Callable[..., dict[str, Any]]] = {"exp2a": _exp2, "exp2b": _exp2, "exp1b": _exp1b,
+                                                   "exp1a": _exp1a, "exp1c": _exp1c, "exp3": _exp3}
+
+
+def annotate(summaries: Mapping[str, Mapping[str, Any]]) -> None:
+    """Add ``cause``, ``also``, ``evidence``, ``why`` to every check that does not hold, in place
+    (``summaries``: scenario name -> summary)."""
+    for name, s in summaries.items():
+        rule = RULES.get(name)
+        for c in s.get("checks", []):
+            for k in ("cause", "also", "evidence", "why"):
+                c.pop(k, None)
+            if c["holds"]:
+                continue
+            got = rule(c["id"], s, c, summaries) if rule else {}
+            c.update(got or {"cause": None, "also": [], "evidence": {}, "why": "no analysis of this check yet"})
+
+
+def unexplained(summaries: Mapping[str, Mapping[str, Any]]) -> list[str]:
+    """``scenario/check`` of every failing check without a cause."""
+    return [f"{n}/{c['id']}" for n, s in summaries.items() for c in s.get("checks", [])
+            if not c["holds"] and c.get("cause") is None]

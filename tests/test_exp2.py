@@ -58,6 +58,15 @@ def test_quick_exp2a_writes_thresholds_checks_figures_and_record(runs):
     assert (d / "figures" / "exp2a_fig3_5.png").stat().st_size > 10_000
     assert "exp2a_fig3_5.png" in (d / "report.md").read_text()
     assert not runner.work_dir(d).exists()             # the record of the finished run lives inside it
+    # the static-stiffness bound beside every threshold: on it within the tolerance, or a reason
+    for m, row in r["stability_bound_detail"].items():
+        for reg, det in row.items():
+            assert r["stability_bound"][m][reg] == det["bound"] and det["threshold"] == r["min_excitation"][m][reg]
+            assert det["agrees"] or det["why"]
+    assert r["stability_bound"]["huxley"]["high_negative"] is None        # negative flank: none <= 1
+    assert r["stability_bound"]["huxley"]["high_positive"] == pytest.approx(0.372, abs=1e-3)
+    assert (d / "figures" / "exp2a_stability_bound.png").stat().st_size > 10_000
+    assert "Static-stiffness bound" in (d / "report.md").read_text()
 
 
 def _huxley(results: dict) -> dict:

@@ -373,7 +373,9 @@ def _why(row: Mapping[str, Any], crit: Mapping[str, Any]) -> str:
             f"{x['outward_velocity_rad_per_s'] or 0:.2g} rad/s (tolerance {vtol:.3g})")
     if above:
         x = max(above, key=lambda r: r["excitation"])
-        if x["reason"] == "fell":
+        if x["reason"] is None:
+            what = "was unstable (its verdict's details are not in the record)"
+        elif x["reason"] == "fell":
             what = f"fell at t = {x['t_stop_s']:.3g} s"
         elif x["reason"] == "outside_band":
             what = f"was still {1e3 * x['max_dev_window_m']:.3g} mm from neutral in the last window (band {1e3 * band:g} mm)"

@@ -23,6 +23,8 @@ import argparse
 import sys
 from pathlib import Path
 
+import musclesim
+
 from .render import command as render_command
 
 __all__ = ["main", "build_parser"]
@@ -42,6 +44,7 @@ def build_parser() -> argparse.ArgumentParser:
     from .experiments.variants import MUSCLE_CHOICES
 
     p = _Parser(prog="musclesim", description="Huxley and Hill muscle-tendon models: thesis experiments.")
+    p.add_argument("--version", action="version", version=f"musclesim {musclesim.__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
     sub.add_parser("list", help="every scenario with a one-line description")

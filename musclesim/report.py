@@ -14,6 +14,7 @@ import os
 from pathlib import Path
 from typing import Any, Mapping
 
+from . import resources
 from .experiments import registry
 from .io import UserError, atomic_write_text, read_series, read_summary
 
@@ -128,6 +129,27 @@ def _figures(folder: Path, summary: Mapping[str, Any]) -> list[Path]:
     return [folder / p for p in mod.figures(folder, summary, series)]
 
 
+#: the documents a report refers to, shipped with the package (musclesim.resources.doc_path)
+_DOCS = ("models", "coupling")
+
+
+def _model_card_link(md_path: Path) -> str:
+    """A Markdown link to the model card that works wherever the report is read.
+
+    A report inside a results folder gets its own copy of the shipped documents in ``docs/`` (so
+    the folder stays self-contained when it is moved or shared, and the protocols' notes that cite
+    ``docs/models.md`` resolve relative to it); a report written elsewhere links to the copy the
+    installed package carries."""
+    folder = md_path.parent
+    if not (folder / "summary.json").is_file():
+        card = resources.doc_path("models").resolve()
+        return f"[{card.name}]({card.as_uri()})"
+    (folder / "docs").mkdir(exist_ok=True)
+    for name in _DOCS:
+        atomic_write_text(folder / "docs" / f"{name}.md", resources.doc_path(name).read_text(encoding="utf-8"))
+    return "[docs/models.md](docs/models.md)"
+
+
 def build(folders: list[Path], md_path: Path, *, display_root: Path | None = None) -> Path:
     """Rebuild figures in every scenario folder of ``folders`` and write the report to ``md_path``."""
     entries = expand(folders)
@@ -169,6 +191,6 @@ def build(folders: list[Path], md_path: Path, *, display_root: Path | None = Non
             "",
             f"**{n_hold} of {n_checks} published conclusions tested hold in our data.** "
             f"Total simulation wall time {total_wall:.1f} s. Where our numbers differ from the thesis, "
-            f"`docs/models.md` says why.", ""]
+            f"the model card ({_model_card_link(md_path)}) says why.", ""]
     atomic_write_text(md_path, "\n".join(head + sections) + "\n")
     return md_path

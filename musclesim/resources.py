@@ -1,44 +1,66 @@
-"""Locate the MJCF models and scenario files shipped with musclesim.
+"""Locate the data files shipped with musclesim: MJCF models, scenario files and the model card.
 
-They live at the top of the source tree (``models/``, ``scenarios/``) and are installed as the
-package data ``musclesim.models`` / ``musclesim.scenarios``. Everything that needs one of these
-files goes through :func:`model_path` or :func:`scenario_path`; nothing builds ``../`` paths.
+In a source checkout they live at the top of the tree (``models/``, ``scenarios/``, ``docs/``); an
+installed musclesim (wheel, ``pip install .`` or editable) carries them as the package data
+``musclesim.models``, ``musclesim.scenarios`` and ``musclesim.docs``. Everything that needs one of
+these files goes through this module; nothing builds ``../`` paths.
+
+The data packages have no ``__init__.py`` (they are data, not code), so Python treats them as
+namespace packages: :func:`importlib.resources.files` then returns a ``MultiplexedPath``, not a
+``pathlib.Path``. Their folders are therefore taken from the import system's
+``submodule_search_locations``, which is a list of real folders for namespace and regular packages
+alike (and for setuptools' editable finder).
 """
 
 from __future__ import annotations
 
-import importlib.resources
+import importlib.util
 from pathlib import Path
 
-__all__ = ["model_path", "scenario_path", "models_dir", "scenarios_dir", "list_models", "list_scenarios"]
+__all__ = ["model_path", "scenario_path", "doc_path", "models_dir", "scenarios_dir", "docs_dir",
+           "list_models", "list_scenarios"]
 
 _SOURCE_ROOT = Path(__file__).resolve().parent.parent
 
 
-def _data_dir(kind: str) -> Path:
+def _package_dirs(package: str) -> list[Path]:
+    """The folders of (namespace or regular) package ``package``; [] when it is not installed."""
     try:
-        found = Path(str(importlib.resources.files(f"musclesim.{kind}")))
-        if found.is_dir():
-            return found
-    except (ModuleNotFoundError, TypeError):
-        pass
-    fallback = _SOURCE_ROOT / kind
-    if fallback.is_dir():
-        return fallback
+        spec = importlib.util.find_spec(package)
+    except (ImportError, ValueError):
+        return []
+    if spec is None or spec.submodule_search_locations is None:
+        return []
+    return [Path(p) for p in spec.submodule_search_locations]
+
+
+def _data_dir(kind: str, marker: str) -> Path:
+    """The folder of data kind ``kind`` that holds at least one ``marker`` file (e.g. ``*.xml``)."""
+    candidates = _package_dirs(f"musclesim.{kind}") + [_SOURCE_ROOT / kind]
+    for folder in candidates:
+        if folder.is_dir() and any(folder.glob(marker)):
+            return folder
+    looked = ", ".join(str(c) for c in candidates)
     raise FileNotFoundError(
-        f"musclesim's {kind}/ folder was not found (looked in the installed package data "
-        f"'musclesim.{kind}' and in {fallback}); reinstall musclesim with 'pip install .'"
+        f"musclesim's {kind}/ data ({marker}) was not found; looked in: {looked}. The installation is "
+        f"incomplete: reinstall musclesim (pip install --force-reinstall musclesim, or from a source "
+        f"checkout: pip install -e .)"
     )
 
 
 def models_dir() -> Path:
-    """Folder that holds the shipped ``*.xml`` MJCF models."""
-    return _data_dir("models")
+    """Folder that holds the shipped ``*.xml`` MJCF models and their ``*.muscles.toml`` specs."""
+    return _data_dir("models", "*.xml")
 
 
 def scenarios_dir() -> Path:
     """Folder that holds the shipped ``*.toml`` scenario definitions."""
-    return _data_dir("scenarios")
+    return _data_dir("scenarios", "*.toml")
+
+
+def docs_dir() -> Path:
+    """Folder that holds the shipped documentation (``models.md``: the model card, ``coupling.md``)."""
+    return _data_dir("docs", "*.md")
 
 
 def _find(folder: Path, name: str, suffix: str, what: str) -> Path:
@@ -58,6 +80,11 @@ def model_path(name: str) -> Path:
 def scenario_path(name: str) -> Path:
     """Path of a shipped scenario definition, e.g. ``scenario_path("exp1a")``."""
     return _find(scenarios_dir(), name, ".toml", "scenario")
+
+
+def doc_path(name: str) -> Path:
+    """Path of a shipped document, e.g. ``doc_path("models")`` (the model card)."""
+    return _find(docs_dir(), name, ".md", "document")
 
 
 def list_models() -> list[str]:

@@ -18,6 +18,10 @@ output slots are ``OUT_FORCE, OUT_F_CE, OUT_F_PE, OUT_F_SE, OUT_L_CE, OUT_V_CE, 
 OUT_STIFF`` (``N_OUT`` of them).
 """
 
+from . import compile_notice
+
+compile_notice.install()  # a one-line notice before the first (uncached) kernel compile
+
 from .kernels import (N_OUT, OUT_ACT, OUT_F_CE, OUT_F_PE, OUT_F_SE, OUT_FORCE, OUT_L_CE, OUT_STIFF,
                       OUT_V_CE)
 from .model import KINDS, Muscle, SimResult, create, pack, simulate, thelen_toe

@@ -25,6 +25,8 @@ CASES = [
     ("hill_expanded", {}),
     ("hill_expanded", dict(force_velocity=False)),
     ("hill_simple", {}),
+    ("huxley_thesis", dict(n_bins=600)),
+    ("huxley_thesis", dict(n_bins=600, tendon="rigid", seed=3)),
 ]
 
 

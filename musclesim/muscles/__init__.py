@@ -25,8 +25,8 @@ compile_notice.install()  # a one-line notice before the first (uncached) kernel
 from .kernels import (N_OUT, OUT_ACT, OUT_F_CE, OUT_F_PE, OUT_F_SE, OUT_FORCE, OUT_L_CE, OUT_STIFF,
                       OUT_V_CE)
 from .model import KINDS, Muscle, SimResult, create, pack, simulate, thelen_toe
-from .params import HillParams, HuxleyParams, MuscleParams, describe
+from .params import HillParams, HuxleyParams, HuxleyThesisParams, MuscleParams, describe
 
-__all__ = ["create", "simulate", "Muscle", "SimResult", "KINDS", "pack", "thelen_toe", "HuxleyParams",
+__all__ = ["create", "simulate", "Muscle", "SimResult", "KINDS", "pack", "thelen_toe", "HuxleyParams", "HuxleyThesisParams",
            "HillParams", "MuscleParams", "describe", "N_OUT", "OUT_FORCE", "OUT_F_CE", "OUT_F_PE",
            "OUT_F_SE", "OUT_L_CE", "OUT_V_CE", "OUT_ACT", "OUT_STIFF"]

@@ -10,11 +10,15 @@ from typing import Any
 import numpy as np
 
 from . import kernels as K
-from .params import HillParams, HuxleyParams, MuscleParams
+from .params import HillParams, HuxleyParams, HuxleyThesisParams, MuscleParams
 
 __all__ = ["Muscle", "SimResult", "create", "simulate", "KINDS", "pack", "thelen_toe"]
 
-KINDS = ("huxley", "hill_expanded", "hill_simple")
+KINDS = ("huxley", "hill_expanded", "hill_simple", "huxley_thesis")
+
+#: parameter class of each kind (Hill_simple is Hill_expanded with options; see create)
+_PARAMS = {"huxley": HuxleyParams, "hill_expanded": HillParams, "hill_simple": HillParams,
+           "huxley_thesis": HuxleyThesisParams}
 
 
 def thelen_toe(f_toe: float, shape: float, strain: float) -> tuple[float, float]:
@@ -53,8 +57,22 @@ def _pack_shared(prm: MuscleParams, n: int) -> np.ndarray:
     return p
 
 
+def _pack_thesis(prm: HuxleyThesisParams) -> np.ndarray:
+    """The Huxley slots, then the seeded uniform positions on [-2h, 4h] (ascending); C2 from the
+    trapezoid rule over them ([T] eq. 2.33)."""
+    p = pack(HuxleyParams(**{f.name: getattr(prm, f.name) for f in dataclasses.fields(HuxleyParams)}))
+    rng = np.random.default_rng(int(prm.seed))
+    x0 = np.sort(rng.uniform(-2.0 * prm.h, 4.0 * prm.h, int(prm.n_bins)))
+    n0 = np.where((x0 > 0.0) & (x0 <= prm.h), prm.f1 / (prm.f1 + prm.g1), 0.0)
+    y = x0 * n0
+    p[K.P_C2] = prm.f_max / float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(x0)))
+    return np.concatenate([p, x0])
+
+
 def pack(prm: MuscleParams) -> np.ndarray:
     """Flat float64 parameter vector read by the kernels (slots named in :mod:`.kernels`)."""
+    if isinstance(prm, HuxleyThesisParams):
+        return _pack_thesis(prm)
     if isinstance(prm, HuxleyParams):
         p = _pack_shared(prm, K.N_P_HUXLEY)
         nb = int(prm.n_bins)
@@ -94,7 +112,10 @@ class Muscle:
     def __init__(self, kind: str, params: MuscleParams):
         self.kind = kind
         self.params = params
-        self.kind_id = K.KIND_HUXLEY if isinstance(params, HuxleyParams) else K.KIND_HILL
+        if isinstance(params, HuxleyThesisParams):
+            self.kind_id = K.KIND_HUXLEY_THESIS
+        else:
+            self.kind_id = K.KIND_HUXLEY if isinstance(params, HuxleyParams) else K.KIND_HILL
         self.p = pack(params)
         n_bins = int(params.n_bins) if isinstance(params, HuxleyParams) else 0
         self.state_size = K.state_size(self.kind_id, n_bins)
@@ -161,7 +182,9 @@ class SimResult:
 
 
 def create(kind: str, **overrides: Any) -> Muscle:
-    """Make a muscle: ``kind`` in ``"huxley"``, ``"hill_expanded"``, ``"hill_simple"``.
+    """Make a muscle: ``kind`` in ``"huxley"``, ``"hill_expanded"``, ``"hill_simple"``,
+    ``"huxley_thesis"`` (Huxley with the thesis's numerics: random bins, forward Euler, no drift
+    correction; :class:`HuxleyThesisParams`).
 
     ``overrides`` are parameter/option names of :class:`HuxleyParams` or :class:`HillParams`,
     e.g. ``f_max=900.0, l_ce_opt=0.28, n_bins=1200, tendon="rigid", parallel_element=False,
@@ -170,7 +193,7 @@ def create(kind: str, **overrides: Any) -> Muscle:
     """
     if kind not in KINDS:
         raise ValueError(f"unknown muscle kind {kind!r}; valid kinds: {', '.join(KINDS)}")
-    cls = HuxleyParams if kind == "huxley" else HillParams
+    cls = _PARAMS[kind]
     names = {f.name for f in dataclasses.fields(cls)}
     unknown = sorted(set(overrides) - names)
     if unknown:

@@ -24,7 +24,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
-__all__ = ["MuscleParams", "HuxleyParams", "HillParams", "describe"]
+__all__ = ["MuscleParams", "HuxleyParams", "HuxleyThesisParams", "HillParams", "describe"]
 
 _INF = math.inf
 
@@ -148,6 +148,23 @@ class HuxleyParams(MuscleParams):
     def lam(self) -> float:
         """lambda = 2 l_ce_opt / s: CE velocity per unit cross-bridge velocity ([T] eq. 2.25)."""
         return 2.0 * self.l_ce_opt / self.s
+
+
+@dataclass(frozen=True)
+class HuxleyThesisParams(HuxleyParams):
+    """The Huxley model of :class:`HuxleyParams` with the thesis's numerics ([T] 2.1.2): random bin
+    positions, forward Euler, no drift correction (:mod:`musclesim.muscles.huxley_thesis`)."""
+
+    n_bins: int = _f(15000, "-", "[T] 2.1.2 / Exp 1: 15 000 cross-bridge positions", lo=59)
+    seed: int = _f(0, "-", "this project: seed of the uniform draw of the positions on [-2h, 4h] "
+                   "([T] 2.1.2 draws them at random without a seed)", lo=0, lo_open=False)
+
+    kind = "huxley_thesis"
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if isinstance(self.seed, bool) or int(self.seed) != self.seed:
+            raise ValueError(f"HuxleyThesisParams.seed = {self.seed!r}: must be an integer >= 0")
 
 
 @dataclass(frozen=True)

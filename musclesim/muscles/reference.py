@@ -13,7 +13,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from .model import Muscle, SimResult
-from .params import HillParams, HuxleyParams
+from .params import HillParams, HuxleyParams, HuxleyThesisParams
 
 __all__ = ["simulate_reference"]
 
@@ -100,6 +100,83 @@ def _root(fun, x0, scale):
         a = b
         step *= 2
     raise RuntimeError("no bracket")
+
+
+# ---- Huxley with the thesis's numerics ([T] 2.1.2) -------------------------------------------------
+class _HuxThesis:
+    """Random positions kept in draw order, sorted by ``argsort`` whenever an integral is needed,
+    integrals by ``np.trapezoid``, forward Euler of every state at the start of the step."""
+
+    def __init__(self, prm: HuxleyThesisParams, l_mtc: float, a: float):
+        self.prm = prm
+        h = prm.h
+        rng = np.random.default_rng(int(prm.seed))
+        self.x = np.sort(rng.uniform(-2 * h, 4 * h, int(prm.n_bins)))
+        self.n = np.where((self.x > 0) & (self.x <= h), prm.f1 / (prm.f1 + prm.g1), 0.0)
+        self.lam = prm.lam
+        self.C2 = prm.f_max / np.trapezoid(self.x * self.n, self.x)
+        self.a = a
+        self.v = 0.0
+        if prm.tendon == "rigid":
+            self.l = l_mtc - prm.resolved_l_t
+        else:
+            X = self.integrals()[0]
+            fun = lambda l: _se(prm, l_mtc - l) - a * _fl(prm, l)[0] * self.C2 * X - _pe(prm, l)
+            l_hi = l_mtc - prm.resolved_l_se_slack
+            self.l = l_hi if fun(l_hi) == 0.0 else _root(fun, l_hi, 1e-9)
+
+    def rates(self, x):
+        p = self.prm
+        r = x / p.h
+        f = np.where((x >= 0) & (r <= 1), p.f1 * r, 0.0)
+        g = np.where(x < 0, p.g2, np.where(r <= 1, p.g1 * r, p.g1 * r + p.g3 * (r - 1)))
+        return f, g
+
+    def integrals(self):
+        o = np.argsort(self.x, kind="stable")
+        x, n = self.x[o], self.n[o]
+        f, g = self.rates(x)
+        return (np.trapezoid(x * n, x), np.trapezoid(n, x), np.trapezoid(x * f, x),
+                -np.trapezoid(x * (f + g) * n, x))
+
+    def step(self, l_next, v_mtc, u, is_act, dt):
+        p = self.prm
+        if is_act:
+            adot = (u - self.a) / dt
+        else:
+            uu = min(max(u, 0.0), 1.0)
+            adot = (uu - self.a) / (p.t_act if uu > self.a else p.t_deact)
+        if p.tendon == "rigid":
+            v = v_mtc
+        else:
+            X, N, i_f, i_h = self.integrals()
+            fl, dfl = _fl(p, self.l)
+            kse = _kse(p, l_next - v_mtc * dt - self.l)
+            kpe = _kpe(p, self.l)
+            A = self.a * fl * self.C2
+            num = kse * v_mtc - adot * fl * self.C2 * X - A * (i_f + i_h)
+            den = kse + kpe + A * N / self.lam + self.a * dfl * self.C2 * X
+            v = num / den if den > 1e-12 * p.f_max / p.l_ce_opt else v_mtc
+        f, g = self.rates(self.x)
+        self.n = self.n + dt * (f - (f + g) * self.n)
+        self.x = self.x + v / self.lam * dt
+        h = p.h
+        over, under = self.x > 4 * h, self.x < -2 * h
+        self.x = np.where(over, self.x - 6 * h, np.where(under, self.x + 6 * h, self.x))
+        self.n = np.where(over | under, 0.0, self.n)
+        self.a = u if is_act else self.a + dt * adot
+        self.l = self.l + v * dt
+        self.v = v
+
+    def outputs(self, l_mtc):
+        p = self.prm
+        X, N, _, _ = self.integrals()
+        fl = _fl(p, self.l)[0]
+        A = self.a * fl * self.C2
+        fce = A * X
+        fpe = _pe(p, self.l)
+        fse = fce + fpe if p.tendon == "rigid" else _se(p, l_mtc - self.l)
+        return fse, fce, fpe, fse, self.l, self.v, self.a, A * N / self.lam
 
 
 # ---- Huxley -----------------------------------------------------------------------------------
@@ -344,7 +421,10 @@ def simulate_reference(muscle: Muscle, t, l_mtc, *, excitation=None, activation=
     is_act = activation is not None
     u = np.broadcast_to(np.asarray(activation if is_act else excitation, float), t.shape).astype(float)
     prm = muscle.params
-    m = _Hux(prm, l[0], u[0]) if isinstance(prm, HuxleyParams) else _Hill(prm, l[0], u[0])
+    if isinstance(prm, HuxleyThesisParams):
+        m = _HuxThesis(prm, l[0], u[0])
+    else:
+        m = _Hux(prm, l[0], u[0]) if isinstance(prm, HuxleyParams) else _Hill(prm, l[0], u[0])
     rows = [m.outputs(l[0])]
     for k in range(len(t) - 1):
         dt = t[k + 1] - t[k]

@@ -137,6 +137,10 @@ def analyse(cfg: Mapping[str, Any], runs: list[dict[str, Any]], series: Mapping[
         i0 = int(np.argmin(np.abs(s0["t_s"] - cfg["small_stretch"]["t_start"])))
         res["ce_stiffness_at_onset_N_per_m"][m] = float(s0["stiffness_N_per_m"][i0])
         res["force_at_onset_N"][m] = float(s0["force_N"][i0])
+        # F_SE - F_CE - F_PE at the onset: ~1e-15 N where the equilibrium is enforced every step;
+        # the drift of a scheme that integrates the velocity equation without correction
+        res.setdefault("equilibrium_residual_at_onset_N", {})[m] = float(
+            s0["f_se_N"][i0] - s0["f_ce_N"][i0] - s0["f_pe_N"][i0])
 
     checks = []
     seg_len = cfg["small_stretch"]["length"] / nseg
@@ -146,6 +150,10 @@ def analyse(cfg: Mapping[str, Any], runs: list[dict[str, Any]], series: Mapping[
     if "hill_expanded" in models:
         res["peak_stiffness_hill_expanded"] = res["peak_stiffness_N_per_m"]["hill_expanded"]
         res["peak_damping_hill_expanded"] = res["peak_damping_Ns_per_m"]["hill_expanded"]
+    if "huxley_thesis" in models and "hill_expanded" in models:  # the thesis's numerics as a control
+        ke = res["stiffness_N_per_m"]["hill_expanded"]
+        kt = res["stiffness_N_per_m"]["huxley_thesis"]
+        res["stiffness_ratio_huxley_thesis"] = float(kt.max() / ke.max()) if ke.max() > 0 else None
     if "huxley" in models and "hill_expanded" in models:
         kh, ke = res["stiffness_N_per_m"]["huxley"], res["stiffness_N_per_m"]["hill_expanded"]
         bh, be = res["damping_Ns_per_m"]["huxley"], res["damping_Ns_per_m"]["hill_expanded"]
@@ -249,4 +257,29 @@ def notes(summary: Mapping[str, Any]) -> str:
                      f"Huxley / Hill_expanded is {oc['stiffness_ratio']:.3g}.")
     lines.append("Fit RMS residual per model (N): "
                  + ", ".join(f"{m} {v:.2g}" for m, v in r["fit_rms_residual_N"].items()) + ".")
+    lines += _thesis_numerics_note(summary)
     return "\n\n".join(lines)
+
+
+def _thesis_numerics_note(summary: Mapping[str, Any]) -> list[str]:
+    """Do the thesis's Exp 1b numbers come from its numerics? (the huxley_thesis control)"""
+    r = summary["results"]
+    ours = r.get("stiffness_ratio_huxley_thesis")
+    entry = summary["thesis"].get("stiffness_ratio")
+    if ours is None or entry is None:
+        return []
+    ref, tol = float(entry["value"]), float(entry.get("rel_tol", 0.0))
+    verdict = "agrees" if abs(ours - ref) <= tol * abs(ref) else "does not agree"
+    res = r.get("equilibrium_residual_at_onset_N", {})
+    f0 = r["force_at_onset_N"]
+    return [f"**Control with the thesis's own numerics** (`huxley_thesis`: the same Huxley model with "
+            f"random bins, forward Euler and no drift correction, [T] 2.1.2): peak-stiffness ratio "
+            f"Huxley / Hill_expanded {ours:.3g}, beside `huxley`'s {r.get('stiffness_ratio', float('nan')):.3g} "
+            f"and the thesis's {ref:g}: it {verdict} with the thesis (tolerance {100 * tol:g} %), so the "
+            f"thesis's ratio {'may' if verdict == 'agrees' else 'does not'} come from its numerics. The scheme "
+            f"drifts: at the onset of the small stretch F_SE - F_CE - F_PE = "
+            f"{res.get('huxley_thesis', float('nan')):.3g} N (`huxley`: {res.get('huxley', float('nan')):.2g} N) "
+            f"and the MTC force is {f0.get('huxley_thesis', float('nan')):.3g} N instead of "
+            f"{f0.get('huxley', float('nan')):.3g} N: from the slack-tendon start, the first active Euler step "
+            f"shortens the CE by lambda X/N before the tendon can take up the load (docs/models.md, "
+            f"'Thesis numerics')."]

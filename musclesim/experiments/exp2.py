@@ -28,7 +28,7 @@ import numpy as np
 from .base import save_figure
 from .config import ArrayOfTables, Key, ScenarioError, Table
 from .stability import Criterion, SearchSpec, SimulationLimit, ThresholdSearch, drive, exc_key
-from .variants import VARIANTS
+from .variants import VARIANTS, published
 
 __all__ = ["SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "REGION_IDS", "run_protocol", "analyse", "figures", "notes",
            "simulate_task", "simulate_series", "task_args", "criterion", "search_spec"]
@@ -406,8 +406,10 @@ def analyse(cfg: Mapping[str, Any], runs: list[dict[str, Any]], series: Mapping[
     # percentages the thesis quotes (every pair we can compute; the TOML picks the published ones)
     for r in regions:
         for m in HILL:
-            if "huxley" in models and m in models:
-                res[f"huxley_less_than_{m}_{r}_pct"] = _pct_less(mx["huxley"][r], mx[m][r])
+            for hx in ("huxley", "huxley_thesis"):
+                if hx in models and m in models:
+                    res[f"{hx}_less_than_{m}_{r}_pct"] = _pct_less(mx[hx][r], mx[m][r])
+    models = published(models)  # the checks: the thesis's models only (a control runs beside them)
     if "high_positive" in regions:
         for m in models:
             for r in regions:
@@ -540,6 +542,11 @@ def notes(summary: Mapping[str, Any]) -> str:
               f"{res['simulated_seconds']:.0f} simulated s, {res['sim_seconds_per_wall_second_per_worker'] or 0:.1f} "
               f"simulated s per wall s per worker, {res['workers']} worker(s). Criterion and perturbation: "
               "docs/models.md, 'Experiment 2: stability criterion and perturbation'."]
+    if "huxley_thesis" in res["min_excitation"]:
+        lines.append("`huxley_thesis` is a control, not one of the thesis's models: the same Huxley model with the "
+                     "thesis's numerics (random bins, forward Euler, no drift correction, [T] 2.1.2). Where its row "
+                     "equals `huxley`'s, the thesis's Exp 2 numbers do not come from its numerics. The published "
+                     "checks count only huxley and the Hill models.")
     if res["monotone_violations"]:
         lines.append("Non-monotone searches (an unstable excitation above a stable one): "
                      + "; ".join(f"{k}: {v}" for k, v in res["monotone_violations"].items()) + ".")

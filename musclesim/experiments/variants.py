@@ -1,7 +1,10 @@
 """The model variants a scenario can name in its ``models`` list.
 
 A variant is a muscle kind of :func:`musclesim.muscles.create` plus fixed options; the thesis
-plots Hill_expanded once more without its force-velocity relation (Fig. 3.1.C).
+plots Hill_expanded once more without its force-velocity relation (Fig. 3.1.C). ``huxley_thesis``
+is the Huxley model with the thesis's own numerics (random bins, forward Euler, no drift
+correction): a control experiment, not one of the thesis's models, so the published checks compare
+``huxley`` with the Hill models and ``huxley_thesis`` sits beside ``huxley`` in the results.
 """
 
 from __future__ import annotations
@@ -9,7 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
-__all__ = ["Variant", "VARIANTS", "MUSCLE_CHOICES", "select_variants"]
+__all__ = ["Variant", "VARIANTS", "MUSCLE_CHOICES", "CONTROLS", "select_variants", "published"]
 
 
 @dataclass(frozen=True)
@@ -25,12 +28,16 @@ VARIANTS: dict[str, Variant] = {
     "huxley": Variant("huxley", "huxley", {}, "Huxley", "tab:red"),
     "hill_expanded": Variant("hill_expanded", "hill_expanded", {}, "Hill_expanded", "tab:blue"),
     "hill_simple": Variant("hill_simple", "hill_simple", {}, "Hill_simple", "tab:green"),
+    "huxley_thesis": Variant("huxley_thesis", "huxley_thesis", {}, "Huxley, thesis numerics", "tab:orange"),
     "hill_expanded_nofv": Variant("hill_expanded_nofv", "hill_expanded", {"force_velocity": False},
                                   "Hill_expanded without F_V", "tab:purple"),
 }
 
+#: control variants: they run beside the thesis's models but no published check counts them
+CONTROLS = ("huxley_thesis",)
+
 #: values of ``musclesim run --muscle``
-MUSCLE_CHOICES = ("huxley", "hill_expanded", "hill_simple", "all")
+MUSCLE_CHOICES = ("huxley", "hill_expanded", "hill_simple", "huxley_thesis", "all")
 
 
 def select_variants(models: list[str], muscle: str) -> list[str]:
@@ -40,3 +47,8 @@ def select_variants(models: list[str], muscle: str) -> list[str]:
     if muscle == "all":
         return list(models)
     return [m for m in models if VARIANTS[m].kind == muscle]
+
+
+def published(models: list[str]) -> list[str]:
+    """``models`` without the control variants: the models the thesis's conclusions are about."""
+    return [m for m in models if m not in CONTROLS]

@@ -105,8 +105,9 @@ class ReachPhysics(ArmPhysics):
 
 def _add_target_site(spec: mujoco.MjSpec) -> None:
     # visual only: a site has no mass and never collides; group 2 like dm_control's markers
+    # green: distinct from every colour of the muscles' grey-to-red activation map
     spec.worldbody.add_site(name="target", pos=[FH_TARGET[0], FH_TARGET[1], 0.0], size=[0.02, 0.0, 0.0],
-                            rgba=[0.9, 0.2, 0.2, 0.5], group=2)
+                            rgba=[0.1, 0.7, 0.2, 0.6], group=2)
 
 
 class Reach(MuscleTask):

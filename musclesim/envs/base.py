@@ -21,6 +21,13 @@ the muscle's actuator ``ctrl``. Three rules follow from that, and this class enf
   A bare ``physics.reset()`` (``mj_resetData``) returns the muscles to the equilibrium of the
   model's reference pose (the musclesim callback does that when it sees the step counter go back).
 
+**The muscles are drawn in every frame.** MuJoCo does not draw ``<fixed>`` tendons, so
+:meth:`MusclePhysics.render` (what ``env.physics.render()``, shimmy's and musclesim's Gymnasium
+``render_mode="rgb_array"`` call) adds each muscle to the scene through dm_control's
+``scene_callback``, coloured by activation (:class:`musclesim.render.paths.MuscleDrawer`, the same
+drawing as ``musclesim render``); ``muscles=False`` leaves them out, a ``scene_callback`` of the
+caller still runs after.
+
 Muscle failures (a non-finite muscle value, see :class:`musclesim.sim.MuscleError`) are raised from
 :meth:`step` as ``dm_control.rl.control.PhysicsError``, as dm_control does for a diverged physics.
 """
@@ -40,6 +47,7 @@ from dm_control.utils import rewards
 from dm_env import specs
 
 from musclesim.muscles import N_OUT, OUT_FORCE
+from musclesim.render.paths import MuscleDrawer
 from musclesim.sim import MuscleError, MuscleSet, Simulation, SimState, load_model, read_spec, spec_path
 from musclesim.sim.spec import ModelSpec
 
@@ -62,6 +70,7 @@ class MusclePhysics(dm_mujoco.Physics):
 
     _sim: Simulation | None = None
     _config: tuple[ModelSpec, Any, Any] | None = None
+    _drawer: MuscleDrawer | None = None
 
     # ---- construction --------------------------------------------------------------------------
     @classmethod
@@ -171,6 +180,29 @@ class MusclePhysics(dm_mujoco.Physics):
             self.simulation.check()
         except MuscleError as exc:
             raise control.PhysicsError(str(exc)) from exc
+
+    # ---- rendering -----------------------------------------------------------------------------
+    def render(self, height: int = 240, width: int = 320, camera_id: int | str = -1, *args,
+               muscles: bool = True, scene_callback: Callable[[Any, mujoco.MjvScene], None] | None = None,
+               **kwargs) -> np.ndarray:
+        """dm_control's ``Physics.render`` with the muscles drawn (coloured by activation, grey 0
+        to red 1); ``muscles=False``: MuJoCo's scene only. Other arguments as dm_control's."""
+        if not muscles:
+            return super().render(height, width, camera_id, *args, scene_callback=scene_callback, **kwargs)
+
+        def draw(physics, scene):
+            physics.draw_muscles(scene)
+            if scene_callback is not None:
+                scene_callback(physics, scene)
+
+        return super().render(height, width, camera_id, *args, scene_callback=draw, **kwargs)
+
+    def draw_muscles(self, scene: mujoco.MjvScene) -> None:
+        """Append every muscle, coloured by its activation, to an ``mjvScene`` updated from this
+        physics' data (a ``scene_callback``, or your own ``mjv_updateScene``)."""
+        if self._drawer is None:
+            self._drawer = MuscleDrawer(self.model.ptr, [b.tendon for b in self.simulation.muscles.muscles])
+        self._drawer.draw(self.model.ptr, self.data.ptr, scene, self.muscle_activations())
 
     # ---- muscle state --------------------------------------------------------------------------
     def equilibrate_muscles(self, activation: float | Sequence[float]) -> None:

@@ -27,12 +27,14 @@ from typing import Sequence
 import mujoco
 import numpy as np
 
-__all__ = ["MusclePath", "muscle_paths", "path_points", "colour", "add_muscles", "add_markers",
-           "LOW", "HIGH", "LINE_RADIUS"]
+__all__ = ["MusclePath", "MuscleDrawer", "muscle_paths", "path_points", "colour", "add_muscles", "add_markers",
+           "LOW", "HIGH", "LINE_RADIUS", "MARKER_RGBA"]
 
 LOW = np.array([0.75, 0.75, 0.78])
 HIGH = np.array([0.85, 0.05, 0.05])
 LINE_RADIUS = 0.006  # m, drawn muscle radius
+#: markers and reach targets: green, far from every colour of the grey-to-red muscle map
+MARKER_RGBA = np.array([0.1, 0.7, 0.2, 0.9], dtype=np.float32)
 _MIN_OFFSET = 0.04  # m
 _OFFSET_SCALE = 2.0
 
@@ -141,10 +143,16 @@ def reference_dirs(model: mujoco.MjModel, paths: Sequence[MusclePath]) -> dict[i
     return out
 
 
+def _free_geom(scene: mujoco.MjvScene):
+    """The scene's first unused geom. Through MuJoCo's own ``geoms`` property: dm_control's
+    ``MjvScene`` (the scene of its ``scene_callback``) overrides ``geoms`` to end at ``ngeom``."""
+    return mujoco.MjvScene.geoms.fget(scene)[scene.ngeom]
+
+
 def _add_capsule(scene: mujoco.MjvScene, a: np.ndarray, b: np.ndarray, radius: float, rgba: np.ndarray) -> None:
     if scene.ngeom >= scene.maxgeom:
         raise RuntimeError(f"scene is full ({scene.maxgeom} geoms); raise max_geom")
-    g = scene.geoms[scene.ngeom]
+    g = _free_geom(scene)
     mujoco.mjv_initGeom(g, mujoco.mjtGeom.mjGEOM_CAPSULE, np.zeros(3), np.zeros(3), np.eye(3).ravel(), rgba)
     mujoco.mjv_connector(g, mujoco.mjtGeom.mjGEOM_CAPSULE, radius, a, b)
     scene.ngeom += 1
@@ -162,11 +170,40 @@ def add_muscles(model, data, scene: mujoco.MjvScene, paths: Sequence[MusclePath]
 
 def add_markers(scene: mujoco.MjvScene, markers: dict[str, np.ndarray], *, radius: float = 0.02) -> None:
     """Append a green sphere at each marker position (e.g. a reach target, ``(3,)`` m)."""
-    rgba = np.array([0.1, 0.7, 0.2, 0.9], dtype=np.float32)
+    rgba = MARKER_RGBA
     for pos in markers.values():
         if scene.ngeom >= scene.maxgeom:
             raise RuntimeError(f"scene is full ({scene.maxgeom} geoms)")
-        g = scene.geoms[scene.ngeom]
+        g = _free_geom(scene)
         mujoco.mjv_initGeom(g, mujoco.mjtGeom.mjGEOM_SPHERE, np.array([radius, 0, 0]),
                             np.asarray(pos, dtype=float), np.eye(3).ravel(), rgba)
         scene.ngeom += 1
+
+
+class MuscleDrawer:
+    """The one way musclesim muscles get into an ``mjvScene``: the CLI :class:`~.renderer.Renderer`
+    and ``MusclePhysics.render`` (dm_control, Gymnasium) both call :meth:`draw` after
+    ``mjv_updateScene``. Built once per model and muscle list (paths and reference directions cached).
+
+    Example (inside a dm_control ``scene_callback``)::
+
+        drawer = MuscleDrawer(model, ["m1_flexor", "m2_extensor"])
+        drawer.draw(model, data, scene, activations)
+    """
+
+    def __init__(self, model: mujoco.MjModel, tendons: Sequence[str]):
+        self.paths = muscle_paths(model, tendons)
+        self.ref_dirs = reference_dirs(model, self.paths)
+
+    @property
+    def n_geoms(self) -> int:
+        """Scene geoms one :meth:`draw` adds (capsules: one per path segment)."""
+        return sum(len(p.joint_ids) + 1 for p in self.paths)
+
+    def draw(self, model: mujoco.MjModel, data: mujoco.MjData, scene: mujoco.MjvScene,
+             values: Sequence[float]) -> None:
+        """Append every muscle to ``scene`` in the pose of ``data`` (kinematics done), coloured by
+        ``values`` (one per muscle, in [0, 1]: activation or a normalised force)."""
+        if len(values) != len(self.paths):
+            raise ValueError(f"{len(values)} colour values for {len(self.paths)} muscles")
+        add_muscles(model, data, scene, self.paths, values, self.ref_dirs)

@@ -12,20 +12,24 @@ is its documentation: a table of every action and observation with its MJCF name
 
 ``muscle`` picks the model of every muscle (``"huxley"``, ``"hill_expanded"``, ``"hill_simple"``)
 or, as ``{muscle name: kind}``, per muscle. The returned object is a plain
-``dm_control.rl.control.Environment``; Gymnasium users wrap it with
-``shimmy.DmControlCompatibilityV0(env)``.
+``dm_control.rl.control.Environment``; ``env.physics.render()`` draws the muscles too.
+Gymnasium users wrap it with ``shimmy.DmControlCompatibilityV0(env)``.
 """
 
 from __future__ import annotations
 
 from typing import Any, Mapping
 
-from dm_control.rl import control
+from musclesim.render import gl as _gl
 
-from musclesim.muscles import KINDS
+_gl.configure_dm_control()  # headless: EGL for dm_control, no GLFW "DISPLAY missing" warning
 
-from . import arm1dof, arm2dof, wrist
-from .base import MuscleKind, MusclePhysics, MuscleTask
+from dm_control.rl import control  # noqa: E402
+
+from musclesim.muscles import KINDS  # noqa: E402
+
+from . import arm1dof, arm2dof, wrist  # noqa: E402
+from .base import MuscleKind, MusclePhysics, MuscleTask  # noqa: E402
 
 __all__ = ["load", "ALL_TASKS", "BENCHMARKING", "TASKS_BY_DOMAIN", "DOMAINS", "MusclePhysics", "MuscleTask",
            "KINDS"]

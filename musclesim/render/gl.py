@@ -8,6 +8,11 @@ window, so headless rendering needs ``MUJOCO_GL=egl`` (a GPU's EGL, or Mesa's so
 * :func:`configure` sets ``MUJOCO_GL=egl`` when there is no ``DISPLAY``/``WAYLAND_DISPLAY`` and the
   user has not chosen a backend. It only helps if it runs before ``mujoco`` is imported, so the
   command line calls it first thing (``musclesim.cli.main``); it never overrides the user's choice.
+* :func:`configure_dm_control` does the same for dm_control, which picks *its* backend when
+  ``dm_control._render`` is first imported (``from musclesim import envs`` imports it): with
+  ``MUJOCO_GL`` unset it tries GLFW first, which prints GLFW's "DISPLAY environment variable is
+  missing" warning on a headless machine. It sets ``egl`` (or ``osmesa``) only when that library is
+  installed, so that dm_control's import cannot fail because of it.
 * :func:`open_context` does not depend on that having worked: it imports the backend's
   ``GLContext`` class itself (``mujoco.egl``, ``mujoco.osmesa``, ``mujoco.glfw``) and tries the
   candidates of :func:`candidates` in order. When none works it raises :class:`GLBackendError`,
@@ -19,6 +24,7 @@ Backend order: ``MUJOCO_GL`` if the user set it (only that one); otherwise with 
 
 from __future__ import annotations
 
+import ctypes.util
 import importlib
 import os
 import sys
@@ -27,7 +33,7 @@ from typing import Any, Sequence
 
 from musclesim.io import UserError
 
-__all__ = ["BACKENDS", "GLBackendError", "configure", "candidates", "open_context", "available", "has_display"]
+__all__ = ["BACKENDS", "GLBackendError", "configure", "configure_dm_control", "candidates", "open_context", "available", "has_display"]
 
 #: backend name -> (module whose ``GLContext`` it is, what to install when it fails)
 BACKENDS: dict[str, tuple[str, str]] = {
@@ -56,6 +62,20 @@ def configure() -> str | None:
         return None
     os.environ["MUJOCO_GL"] = "egl"
     return "egl"
+
+
+def configure_dm_control() -> str | None:
+    """Before ``dm_control`` is imported: on a headless machine with no ``MUJOCO_GL`` choice, set
+    ``MUJOCO_GL`` to the first of ``egl``, ``osmesa`` whose library is installed. Returns the value
+    set, or None when nothing was changed (the user's choice, a display, dm_control's backend
+    already chosen, or neither library found)."""
+    if "MUJOCO_GL" in os.environ or has_display() or "dm_control._render" in sys.modules:
+        return None
+    for backend, library in (("egl", "EGL"), ("osmesa", "OSMesa")):
+        if ctypes.util.find_library(library):
+            os.environ["MUJOCO_GL"] = backend
+            return backend
+    return None
 
 
 def candidates(env: dict[str, str] | None = None) -> list[str]:

@@ -141,6 +141,7 @@ class Clip:
     legend: str = "activation"
     markers: Mapping[str, np.ndarray] = field(default_factory=dict)
     camera: str | int | None = None
+    legend_ends: tuple[str, str] = ("0", "1")  # what colour value 0 and 1 stand for, printed at the bar's ends
 
     @property
     def duration(self) -> float:
@@ -212,10 +213,13 @@ def load_recording(path: str | Path) -> SavedRecording:
 
 
 def clip_from_recording(rec: Any, *, model: Any = None, tendons: Sequence[str] | None = None,
-                        colour_by: str = "activation", force_scale: float | None = None, label: str = "",
+                        colour_by: str = "activation", force_scale: float | None = None,
+                        force_range: tuple[float, float] | None = None, label: str = "",
                         markers: Mapping[str, np.ndarray] | None = None, camera: str | int | None = None) -> Clip:
     """A :class:`Clip` of a rollout. ``colour_by="force"`` divides the MTC force by ``force_scale``
-    (N; default the clip's peak force), stated on the legend."""
+    (N; default the clip's peak force), stated on the legend; or, with ``force_range=(lo, hi)`` N,
+    maps ``lo`` → 0 and ``hi`` → 1 (``force_range="run"``: the run's own minimum and maximum, for a
+    force that changes little about a large mean), the legend's ends printed in N."""
     if colour_by not in COLOUR_BY:
         raise UserError(f"colour_by {colour_by!r}: use one of {', '.join(COLOUR_BY)}")
     model = model if model is not None else getattr(rec, "model", None)
@@ -229,13 +233,20 @@ def clip_from_recording(rec: Any, *, model: Any = None, tendons: Sequence[str] |
         tendons = muscle_tendons(model, rec.muscle_names)
     if colour_by == "activation":
         values, legend = np.asarray(rec.act, dtype=float), "activation"
-    else:
+    ends = ("0", "1")
+    if colour_by == "force":
         f = np.asarray(rec.force, dtype=float)
-        scale = float(force_scale) if force_scale else float(np.nanmax(np.abs(f))) or 1.0
-        values, legend = f / scale, f"force / {scale:.0f} N"
+        if force_range is not None:
+            lo, hi = (float(np.nanmin(f)), float(np.nanmax(f))) if force_range == "run" else map(float, force_range)
+            if not hi > lo:
+                hi = lo + 1.0
+            values, legend, ends = (f - lo) / (hi - lo), "force (N)", (f"{lo:.0f}", f"{hi:.0f}")
+        else:
+            scale = float(force_scale) if force_scale else float(np.nanmax(np.abs(f))) or 1.0
+            values, legend = f / scale, f"force / {scale:.0f} N"
     return Clip(model=model, t=np.asarray(rec.t, dtype=float), qpos=np.asarray(rec.qpos, dtype=float),
                 values=values, tendons=tuple(tendons), label=label, legend=legend,
-                markers=dict(markers or {}), camera=camera)
+                markers=dict(markers or {}), camera=camera, legend_ends=ends)
 
 
 # ---- sampling ---------------------------------------------------------------------------------
@@ -296,7 +307,8 @@ def _frames(clips: Sequence[Clip], *, layout: str, fps: float, speed: float, wid
                     j = ii[k]
                     img = r.frame(c.qpos[j], paths=p, values=c.values[j], markers=c.markers)
                     if overlay:
-                        annotate(img, lines=(c.label, f"t = {c.t[j]:.3f} s{tag}"), legend=c.legend)
+                        annotate(img, lines=(c.label, f"t = {c.t[j]:.3f} s{tag}"), legend=c.legend,
+                                 ends=c.legend_ends)
                     parts.append(img)
                 yield n, np.concatenate(parts, axis=1)
         elif layout == "sequence":
@@ -306,7 +318,8 @@ def _frames(clips: Sequence[Clip], *, layout: str, fps: float, speed: float, wid
                 for j in ii:
                     img = r.frame(c.qpos[j], paths=p, values=c.values[j], markers=c.markers)
                     if overlay:
-                        annotate(img, lines=(c.label, f"t = {c.t[j]:.3f} s{tag}"), legend=c.legend)
+                        annotate(img, lines=(c.label, f"t = {c.t[j]:.3f} s{tag}"), legend=c.legend,
+                                 ends=c.legend_ends)
                     yield n, img
         else:
             raise UserError(f"layout {layout!r}: use 'side' or 'sequence'")

@@ -158,6 +158,8 @@ def _cmd_run(a: argparse.Namespace) -> int:
     from .experiments import registry
     from .io import UserError, read_summary
 
+    from .experiments import scenes  # noqa: F401 -- registers the exp2a/exp2b scenes for --video
+
     scenario_names = registry.resolve(a.scenario)  # unknown name: fail before anything else
     render_command.check_video(a, scenario_names)
     if a.resume is not None and a.out is not None and Path(a.out) != Path(a.resume):
@@ -229,6 +231,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "run":
             return _cmd_run(args)
         if args.command == "render":
+            from .experiments import scenes  # noqa: F401 -- registers the exp2a/exp2b scenes
             return render_command.run(args)
         if args.command == "fit":
             return _cmd_fit(args)

@@ -224,8 +224,8 @@ def test_render_scene_from_the_command_line(tmp_path, capsys):
     argv = ["render", "exp2a", "--quick", "--muscle", "hill_expanded", "--fps", "10", "--width", "32",
             "--height", "24", "--out", str(out), "--no-progress"]
     assert cli.main(argv) == 0
-    assert read_video(out).shape == (6, 24, 64, 3)  # 0.5 s at 10 fps, two clips side by side
-    assert "6 frames 64x24 at 10 fps" in capsys.readouterr().out
+    assert read_video(out).shape == (31, 24, 64, 3)  # 3 s at 10 fps, two clips side by side
+    assert "31 frames 64x24 at 10 fps" in capsys.readouterr().out
     rc = cli.main(argv)  # exists, no --force
     err = capsys.readouterr().err
     assert rc == 2 and f"video file {out} exists; pass --force" in err

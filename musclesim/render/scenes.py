@@ -1,36 +1,32 @@
-"""Representative runs to render, simulated directly with :mod:`musclesim.sim`.
+"""Representative runs to render, and the registry of scenes.
 
-One explicit registry, :data:`SCENES` (name -> builder). Each builder simulates a short run of a
-shipped model and returns :class:`~musclesim.render.video.Clip` s plus how to lay them out. They do
-not use the experiment protocols (Exp 2/3 and the wrist protocols are separate work), so their
-numbers are *illustrations*, stated on each clip, not the experiments' results:
+One explicit registry, :data:`SCENES` (name -> builder ``(kind, quick) -> Scene``), with each scene's
+model in :data:`SCENE_MODELS` (its cameras are checked before anything is simulated). The scenes of
+this module simulate a short run of a shipped model with :mod:`musclesim.sim`; their numbers are
+*illustrations*, stated on each clip, not the experiments' results:
 
 ========  ====================  ==================================================================
 name      model                 what is shown
 ========  ====================  ==================================================================
-exp2a     arm_1dof_ball         both muscles at one constant co-contraction u, started in
-                                isometric equilibrium, velocity kick 0.005·π rad/s at 0.25 s
-                                (seed-notes reading). Left: the least u that holds, found here by a
-                                7-step bisection on [0, 1] with the criterion "|α − π/2| < 0.05 rad
-                                for both segments for the whole run"; right: 0.8·u, which falls.
-exp2b     arm_2dof_ball         the same for all six muscles, kick on the elbow (the joint that
-                                carries the ball).
 exp3      arm_2dof_reach        an open-loop burst (flexors 0.5 / extensors 0.05 for 0.15 s, then
                                 all 0.2): a movement of the reach arm, not the thesis's feedback
                                 reach (Exp 3). Markers: the hand's start and end positions.
 wrist     wrist_perturbator     ramp-and-hold extension of 0.15 rad at 1.30 rad/s from 0.1 s, wrist
-                                flexor at activation 0.1 (≈ 100 N, ≈ 1.5 N·m at r = 0.015 m);
-                                shown at 1/10 speed.
+                                flexor at activation 0.1 (≈ 100 N, ≈ 1.5 N·m at r = 0.015 m),
+                                coloured by force over the run's range; shown at 1/10 speed.
 ========  ====================  ==================================================================
 
-``quick=True`` shortens every run (and skips the bisection) for tests.
+``exp2a`` and ``exp2b`` are the experiments' own set-up and verdict, so they are built in the
+experiments layer (:mod:`musclesim.experiments.scenes`), which adds them here with :func:`register`
+when it is imported (``musclesim.cli`` imports it before rendering).
+
+``quick=True`` shortens every run for tests.
 """
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
-from typing import Callable
+from dataclasses import dataclass, field
+from typing import Any, Callable
 
 import numpy as np
 
@@ -38,10 +34,7 @@ from musclesim.io import UserError
 
 from .video import Clip, clip_from_recording
 
-__all__ = ["SCENES", "Scene", "build", "names", "threshold"]
-
-HOLD_TOL = 0.05  # rad: |alpha - pi/2| bound of the "holds" criterion used to pick exp2 levels
-KICK = 0.005 * math.pi  # rad/s
+__all__ = ["SCENES", "SCENE_MODELS", "Scene", "build", "names", "register", "env_names", "build_env"]
 
 
 @dataclass(frozen=True)
@@ -51,50 +44,7 @@ class Scene:
     speed: float = 1.0
     camera: str | None = None
     description: str = ""
-
-
-def _holds(sim, joint: str, u: float, duration: float) -> tuple[bool, object]:
-    from musclesim.sim import Event, rollout
-
-    sim.reset(activation=u)
-    rec = rollout(sim, duration, excitation=u, events=[Event(0.25, dqvel={joint: KICK})])
-    # absolute segment angles (docs/coupling.md: qpos(elbow) is relative); the ball joint is free
-    alpha = rec.qpos[:, :1]
-    if "elbow" in rec.joint_names:
-        alpha = np.column_stack([rec.joint("shoulder")[0], rec.joint("shoulder")[0] + rec.joint("elbow")[0]])
-    ok = bool(np.all(np.isfinite(alpha)) and np.max(np.abs(alpha - math.pi / 2)) < HOLD_TOL)
-    return ok, rec
-
-
-def threshold(sim, joint: str, *, duration: float, iters: int = 7) -> float:
-    """Least constant co-contraction in [0, 1] that holds the ball (criterion above), by bisection."""
-    lo, hi = 0.0, 1.0
-    if not _holds(sim, joint, hi, duration)[0]:
-        raise UserError("the arm does not hold the ball even at excitation 1")
-    for _ in range(iters):
-        mid = 0.5 * (lo + hi)
-        lo, hi = (lo, mid) if _holds(sim, joint, mid, duration)[0] else (mid, hi)
-    return hi
-
-
-def _exp2(model: str, joint: str, kind: str, quick: bool) -> Scene:
-    from musclesim.sim import Simulation
-
-    duration = 0.5 if quick else 2.0
-    clips = []
-    with Simulation.load(model, kind=kind) as sim:
-        if quick:
-            levels = [(0.6, ""), (0.05, "")]
-        else:
-            u = threshold(sim, joint, duration=duration)
-            levels = [(u, "least u that holds (bisection)"), (0.8 * u, "0.8 x that u")]
-        tendons = tuple(b.tendon for b in sim.muscles.muscles)
-        for u, why in levels:
-            ok, rec = _holds(sim, joint, u, duration)
-            label = f"{kind}  u = {u:.3f}  {'holds' if ok else 'falls'}" + (f"  ({why})" if why else "")
-            clips.append(clip_from_recording(rec, model=model, tendons=tendons, label=label))
-    return Scene(clips=clips, layout="side", camera="side",
-                 description=f"{model}: co-contraction that holds vs one that falls, kick {KICK:.4f} rad/s at 0.25 s")
+    info: dict[str, Any] = field(default_factory=dict)  # numbers behind the scene (levels found, ...)
 
 
 def _exp3(kind: str, quick: bool) -> Scene:
@@ -129,27 +79,28 @@ def _wrist(kind: str, quick: bool) -> Scene:
 
     with Simulation.load("wrist_perturbator", kind=kind, activation=0.1) as sim:
         rec = rollout(sim, duration, excitation=0.1, controls={"perturbator": ref_velocity})
-    clip = clip_from_recording(rec, model="wrist_perturbator", colour_by="force",
+    # the flexor holds ~100 N and the stretch adds tens of N: colour over the run's own range
+    clip = clip_from_recording(rec, model="wrist_perturbator", colour_by="force", force_range="run",
                                label=f"{kind}  ramp 0.15 rad at 1.30 rad/s from 0.1 s")
     return Scene(clips=[clip], layout="sequence", speed=0.1, camera="oblique",
                  description="wrist_perturbator: ramp-and-hold extension, flexor coloured by force")
 
 
-SCENES: dict[str, Callable[[str, bool], Scene]] = {
-    "exp2a": lambda kind, quick: _exp2("arm_1dof_ball", "shoulder", kind, quick),
-    "exp2b": lambda kind, quick: _exp2("arm_2dof_ball", "elbow", kind, quick),
-    "exp3": _exp3,
-    "wrist": _wrist,
-}
-
+SCENES: dict[str, Callable[[str, bool], Scene]] = {"exp3": _exp3, "wrist": _wrist}
 
 #: scene -> its shipped model (cameras are checked against it before anything is simulated)
-SCENE_MODELS: dict[str, str] = {"exp2a": "arm_1dof_ball", "exp2b": "arm_2dof_ball", "exp3": "arm_2dof_reach",
-                                "wrist": "wrist_perturbator"}
+SCENE_MODELS: dict[str, str] = {"exp3": "arm_2dof_reach", "wrist": "wrist_perturbator"}
+
+
+def register(name: str, builder: Callable[[str, bool], Scene], model: str) -> None:
+    """Add (or replace) scene ``name``: ``builder(kind, quick)`` returns its :class:`Scene`;
+    ``model`` is the shipped model it renders."""
+    SCENES[name] = builder
+    SCENE_MODELS[name] = model
 
 
 def names() -> list[str]:
-    return list(SCENES)
+    return sorted(SCENES)
 
 
 def build(name: str, *, kind: str = "huxley", quick: bool = False) -> Scene:

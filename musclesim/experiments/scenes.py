@@ -1,0 +1,121 @@
+"""Videos of Experiments 2a and 2b: the scenes ``exp2a`` / ``exp2b`` of ``musclesim render``.
+
+They are built here, in the experiments layer, because they are the experiment's own set-up and
+verdict: :mod:`musclesim.render.scenes` (a lower layer) holds the registry and the scenes that need
+no experiment; importing this module registers these two (``musclesim.cli`` does, before it renders).
+
+What a scene shows, for one muscle kind:
+
+* **Set-up** — exactly the scenario's (:func:`.exp2.task_args`): the example region
+  (``analysis.example_region``, high positive: table A.3's ``l_ce_opt`` / ``l_CE0``), every muscle at
+  its passive isometric equilibrium, the same excitation for all from ``excitation.t_on``, the
+  scenario's kick at ``perturbation.time``.
+* **Left, "holds"** — the least stable excitation ``u`` of the scenario's own threshold search
+  (:func:`.stability.find_threshold` with the scenario's coarse grid and tolerance, each verdict by
+  :func:`.exp2.simulate_task`, i.e. the Exp 2 criterion over ``stability.t_end``), so the level is
+  the one ``musclesim run exp2a`` reports for that region (without its monotonicity probes).
+* **Right, "falls"** — ``FALL_FRACTION · u``, below the threshold by enough that the ball visibly
+  falls within the clip (checked in ``tests/test_render_scenes.py``); just below the threshold a
+  Hill arm leans only a few degrees in several seconds, which reads as "holds" on screen.
+
+The model defaults of the ``.muscles.toml`` are *not* used: they put the CE at
+``l_rest - l_se_slack ≈ l_ce_opt`` (the top of F_L, no long-term stiffness) or, for Hill_simple
+with its ``l_t``, beyond it, where no excitation holds the ball — the reason the first version of
+this scene found no level at all for Huxley and Hill_simple.
+
+``quick=True`` uses the scenario's ``[quick]`` overlay for the search (shorter runs, coarser search
+and grid); the clips are as long either way.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Mapping
+
+import numpy as np
+
+from musclesim.render import scenes as render_scenes
+
+from . import exp2, registry
+from .stability import SearchSpec, find_threshold
+from .variants import VARIANTS
+
+__all__ = ["FALL_FRACTION", "CLIP_SECONDS", "exp2_levels", "exp2_recording", "build_exp2"]
+
+#: the "falls" clip runs at this fraction of the least stable excitation
+FALL_FRACTION = 0.5
+#: clip length (s), with or without ``quick``: the "falls" arm passes 0.3 rad at about 1.6 s (Huxley)
+#: to 2.1 s (Hill), and lies flat by 3 s
+CLIP_SECONDS = 3.0
+
+
+def _config(scenario: str, quick: bool) -> dict[str, Any]:
+    return registry.load(scenario, quick=quick)
+
+
+def exp2_levels(cfg: Mapping[str, Any], variant: str) -> dict[str, Any]:
+    """The scenario's threshold search in its example region (no probes): ``find_threshold``'s result."""
+    region = cfg["analysis"]["example_region"]
+    if region not in [r["id"] for r in cfg["regions"]]:
+        region = cfg["regions"][0]["id"]
+    spec = exp2.search_spec(cfg)
+    spec = SearchSpec(coarse=spec.coarse, tolerance=spec.tolerance, probes_above=(), probes_below=())
+
+    def stable(e: float) -> bool:
+        return exp2.simulate_task(exp2.task_args(cfg, variant, region, e))["stable"]
+
+    res = find_threshold(stable, spec)
+    res["region"] = region
+    return res
+
+
+def exp2_recording(cfg: Mapping[str, Any], variant: str, region: str, e: float, duration: float):
+    """A :class:`musclesim.sim.Recording` of one Exp 2 run (the set-up of :func:`.exp2.simulate_task`)."""
+    from musclesim.sim import Event, Simulation, rollout
+
+    args = exp2.task_args(cfg, variant, region, e)
+    pert = args["perturbation"]
+    with Simulation.load(args["model"], kind=args["kind"], overrides=args["overrides"], activation=0.0) as sim:
+        dt = float(sim.model.opt.timestep)
+        t_on = float(args["t_on"])
+        rec = rollout(sim, duration, excitation=lambda t: e * (np.asarray(t) >= t_on - 0.5 * dt),
+                      events=[Event(pert["time"], dqvel={pert["joint"]: float(pert["dqvel"])})])
+        tendons = tuple(b.tendon for b in sim.muscles.muscles)
+    return rec, tendons
+
+
+def build_exp2(scenario: str, kind: str, quick: bool) -> render_scenes.Scene:
+    from musclesim.io import UserError
+    from musclesim.render.video import clip_from_recording
+
+    cfg = _config(scenario, quick)
+    if cfg["arm"]["model"] != MODELS[scenario]:
+        raise UserError(f"{scenario}: its scenario file renders {cfg['arm']['model']!r}; "
+                        f"musclesim.experiments.scenes.MODELS says {MODELS[scenario]!r}")
+    variant = kind if kind in VARIANTS else "huxley"
+    res = exp2_levels(cfg, variant)
+    u = res["min_excitation"]
+    region = res["region"]
+    label_region = next(r["label"] for r in cfg["regions"] if r["id"] == region)
+    if u is None:
+        raise UserError(f"{scenario}: {kind} holds the ball at no excitation in [0, 1] in the {label_region} "
+                        f"region (the scenario's criterion); nothing to contrast")
+    duration = CLIP_SECONDS
+    clips = []
+    for e, what in ((u, f"holds: least stable u of the {label_region} region"),
+                    (FALL_FRACTION * u, f"falls: {FALL_FRACTION:g} x that u")):
+        rec, tendons = exp2_recording(cfg, variant, region, e, duration)
+        clips.append(clip_from_recording(rec, model=cfg["arm"]["model"], tendons=tendons,
+                                         label=f"{kind}  u = {e:.3f}  {what}"))
+    kick = cfg["perturbation"]
+    return render_scenes.Scene(
+        clips=clips, layout="side", camera="side",
+        description=f"{scenario} ({cfg['arm']['model']}, {label_region}): least stable co-contraction vs "
+                    f"{FALL_FRACTION:g} x it; kick {kick['dqvel']:.4f} rad/s on {kick['joint']} at {kick['time']:g} s",
+        info={"min_excitation": u, "bracket": res["bracket"], "region": region, "fall_excitation": FALL_FRACTION * u})
+
+
+#: scene -> the arm of its scenario (``[arm] model``; cameras are checked before anything runs)
+MODELS = {"exp2a": "arm_1dof_ball", "exp2b": "arm_2dof_ball"}
+
+for _name, _model in MODELS.items():
+    render_scenes.register(_name, lambda kind, quick, _s=_name: build_exp2(_s, kind, quick), _model)

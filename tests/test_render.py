@@ -275,7 +275,7 @@ def test_bad_render_options(capsys, tmp_path):
         rc = cli.main(["render", *argv, "--out", str(tmp_path / "v.mp4"), "--quick", "--no-progress"])
         err = capsys.readouterr().err
         if why is None:
-            why = "--policy '2': use random, zero or a constant excitation in [0, 1]" if BACKEND else "error"
+            why = "--policy '2': use random, zero, a constant excitation in [0, 1] or MODULE:FUNCTION" if BACKEND else "error"
         assert rc == 2 and why in err, err
     assert not (tmp_path / "v.mp4").exists()
 

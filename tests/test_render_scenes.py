@@ -1,5 +1,6 @@
 """The rendered scenes carry what they claim: exp2a's levels come from the scenario's own search and
-its "falls" clip falls; the wrist's colours span its force range; titles read on any background.
+its "falls" clip falls; the wrist's colours span its force range; titles read on any background;
+a trained policy (MODULE:FUNCTION) drives an environment video.
 
 Quick scenes (the scenario's [quick] search) and tiny frames keep this file to about a minute.
 """
@@ -9,13 +10,17 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from musclesim import cli
 from musclesim.experiments import exp2, registry
 from musclesim.experiments import scenes as exp_scenes
 from musclesim.experiments.stability import SearchSpec, find_threshold
 from musclesim.muscles import KINDS
-from musclesim.render import scenes
+from musclesim.render import gl, scenes
 from musclesim.render.overlay import annotate
 from musclesim.render.paths import HIGH, LOW, MARKER_RGBA
+
+needs_gl = pytest.mark.skipif(gl.available() is None, reason="no OpenGL backend on this machine")
+
 
 @pytest.fixture(scope="module")
 def exp2a_quick():
@@ -73,3 +78,53 @@ def test_reach_target_colour_is_not_a_muscle_colour():
     ramp = LOW + np.linspace(0, 1, 101)[:, None] * (HIGH - LOW)
     assert np.min(np.linalg.norm(ramp - rgb, axis=1)) > 0.4
     assert np.allclose(rgb, MARKER_RGBA[:3])
+
+
+POLICY = '''
+import numpy as np
+calls = []
+def act(time_step):
+    calls.append(time_step.step_type)
+    return np.array([1.0, 0.0])
+'''
+
+
+@needs_gl
+def test_render_env_with_a_policy_module(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "mypolicy.py").write_text(POLICY)
+    sc = scenes.build_env("arm1dof-stabilise", kind="hill_simple", policy="mypolicy:act", quick=True)
+    c = sc.clips[0]
+    import mypolicy
+
+    # one call per control step of 10 ms until 0.2 s, or until the pulled-over ball ends the episode
+    assert len(mypolicy.calls) == len(c.t) - 1 >= 5 and c.t[-1] <= 0.2 + 1e-9
+    assert np.allclose(np.diff(c.t), 0.01)
+    assert c.values[-1, 0] > c.values[0, 0] + 0.3 and c.values[-1, 1] < c.values[0, 1]
+    out = tmp_path / "p.mp4"
+    assert cli.main(["render", "arm1dof-stabilise", "--muscle", "hill_simple", "--policy", "mypolicy:act",
+                     "--quick", "--width", "64", "--height", "48", "--out", str(out), "--no-progress"]) == 0
+    assert out.stat().st_size > 0
+
+
+@pytest.mark.parametrize("policy", ["nosuchmodule_xyz:act", "mypolicy:nothere", "mypolicy"])
+def test_bad_policy_is_one_line(tmp_path, monkeypatch, capsys, policy):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "mypolicy.py").write_text(POLICY)
+    rc = cli.main(["render", "arm1dof-stabilise", "--policy", policy, "--quick", "--out", str(tmp_path / "x.mp4")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and "--policy" in err[0]
+    assert not (tmp_path / "x.mp4").exists()
+
+
+@needs_gl
+def test_record_episode_helper(tmp_path):
+    import imageio.v3 as iio
+    from musclesim import envs
+    from musclesim.render import record_episode
+
+    env = envs.load("wrist", "hold", muscle="hill_simple", task_kwargs={"random": 0, "time_limit": 0.05})
+    res = record_episode(env, tmp_path / "w.mp4", policy=lambda ts: np.array([0.3]), width=64, height=48)
+    frames = iio.imread(res.path, plugin="FFMPEG")
+    # fps = min(60, 1 / 2 ms): 0.05 s -> 4 frames (frame k at k/60 s) after the first
+    assert res.fps == 60 and len(frames) == res.frames == 4

@@ -7,7 +7,9 @@ activation (or force), written as MP4 (H.264, imageio-ffmpeg) or GIF, headless t
 * :mod:`.paths` — where a fixed-tendon muscle is drawn, and the colour map.
 * :mod:`.video` — :func:`write_video` (a recorded rollout → file, no simulation), :func:`write_clips`,
   :func:`save_recording` / :func:`load_recording`.
-* :mod:`.scenes` — representative runs (exp2a, exp2b, exp3, wrist) and environments ``DOMAIN-TASK``.
+* :mod:`.scenes` — representative runs (exp3, wrist; exp2a and exp2b come from
+  :mod:`musclesim.experiments.scenes`), environments ``DOMAIN-TASK``, and
+  :func:`record_episode` (a video of a trained policy in a ``musclesim.envs`` environment).
 * :mod:`.command` — ``musclesim render`` and ``musclesim run --video``.
 
 Example::
@@ -28,11 +30,11 @@ import importlib
 from typing import Any
 
 __all__ = ["Renderer", "write_video", "write_clips", "save_recording", "load_recording", "Clip", "VideoResult",
-           "GLBackendError", "frame_indices"]
+           "GLBackendError", "frame_indices", "record_episode"]
 
 _WHERE = {"Renderer": "renderer", "write_video": "video", "write_clips": "video", "save_recording": "video",
           "load_recording": "video", "Clip": "video", "VideoResult": "video", "frame_indices": "video",
-          "GLBackendError": "gl"}
+          "GLBackendError": "gl", "record_episode": "scenes"}
 
 
 def __getattr__(name: str) -> Any:

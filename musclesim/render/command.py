@@ -5,7 +5,7 @@
     musclesim render TARGET [--muscle M] [--camera NAME] [--out FILE.mp4|.gif] [--fps N]
                             [--width W --height H] [--speed S] [--layout side|sequence]
                             [--colour activation|force] [--quality auto|fast|full]
-                            [--policy random|zero|U] [--seed N] [--duration S] [--quick] [--force]
+                            [--policy random|zero|U|MODULE:FUNCTION] [--seed N] [--duration S] [--quick] [--force]
 
 TARGET is a scene (:data:`musclesim.render.scenes.SCENES`: exp2a, exp2b, exp3, wrist), an
 environment ``DOMAIN-TASK`` (``musclesim.envs``, e.g. ``arm2dof-reach``) or a recording saved with
@@ -46,8 +46,10 @@ def add_parser(sub) -> argparse.ArgumentParser:
                    help="colour muscles by activation or by force (saved recordings; default activation)")
     r.add_argument("--quality", choices=("auto", "fast", "full"), default="auto",
                    help="shadows/reflections: auto = off on software OpenGL (default), full = on")
-    r.add_argument("--policy", default="random", metavar="random|zero|U",
-                   help="environments: random excitations, zero, or a constant U in [0, 1] (default random)")
+    r.add_argument("--policy", default="random", metavar="random|zero|U|MODULE:FUNCTION",
+                   help="environments: random excitations, zero, a constant U in [0, 1], or a trained policy "
+                        "MODULE:FUNCTION, a function of the dm_control time step returning the action "
+                        "(imported from the current folder or the installed packages; default random)")
     r.add_argument("--seed", type=int, default=0, metavar="N", help="environments: task and policy seed (default 0)")
     r.add_argument("--duration", type=float, default=None, metavar="S", help="environments: seconds (default 3)")
     r.add_argument("--quick", action="store_true", help="short runs (tests)")

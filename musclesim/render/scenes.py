@@ -34,7 +34,8 @@ from musclesim.io import UserError
 
 from .video import Clip, clip_from_recording
 
-__all__ = ["SCENES", "SCENE_MODELS", "Scene", "build", "names", "register", "env_names", "build_env"]
+__all__ = ["SCENES", "SCENE_MODELS", "Scene", "build", "names", "register", "record_episode", "env_names",
+           "build_env"]
 
 
 @dataclass(frozen=True)
@@ -116,22 +117,58 @@ def build(name: str, *, kind: str = "huxley", quick: bool = False) -> Scene:
 
 
 # ---- environments (musclesim.envs, dm_control) ------------------------------------------------
-POLICIES = ("random", "zero", "CONSTANT (a number in [0, 1])")
+POLICIES = ("random", "zero", "CONSTANT (a number in [0, 1])", "MODULE:FUNCTION")
 
 
-def _policy(policy: str, seed: int):
+def _load_policy(ref: str):
+    """``module:function`` -> the function, imported with the current folder on ``sys.path`` (as
+    ``python -m`` does), so a policy file beside the user needs no installing."""
+    import importlib
+    import os
+    import sys
+
+    mod_name, _, fn_name = ref.partition(":")
+    if not mod_name or not fn_name:
+        raise UserError(f"--policy {ref!r}: give MODULE:FUNCTION (e.g. mypolicy:act)")
+    cwd = os.getcwd()
+    added = cwd not in sys.path
+    if added:
+        sys.path.insert(0, cwd)
+    try:
+        module = importlib.import_module(mod_name)
+    except Exception as exc:  # ModuleNotFoundError, or an error inside the user's module
+        raise UserError(f"--policy {ref!r}: cannot import module {mod_name!r} "
+                        f"({type(exc).__name__}: {exc})") from None
+    finally:
+        if added:
+            sys.path.remove(cwd)
+    fn = getattr(module, fn_name, None)
+    if not callable(fn):
+        raise UserError(f"--policy {ref!r}: module {mod_name!r} has no function {fn_name!r}")
+    return fn
+
+
+def make_policy(policy: Any, spec, seed: int = 0) -> Callable[[Any], np.ndarray]:
+    """A policy ``f(time_step) -> action`` (dm_control's viewer convention) from ``policy``: a
+    callable (used as it is), ``"random"`` (uniform in the action bounds, seeded), ``"zero"``, a
+    constant excitation in [0, 1] (a number or its string) or ``"module:function"``."""
+    if callable(policy):
+        return policy
+    if isinstance(policy, str) and ":" in policy:
+        return _load_policy(policy)
     if policy == "random":
         rng = np.random.default_rng(seed)
-        return lambda spec: rng.uniform(spec.minimum, spec.maximum, size=spec.shape)
+        return lambda ts: rng.uniform(spec.minimum, spec.maximum, size=spec.shape)
     if policy == "zero":
-        return lambda spec: np.zeros(spec.shape)
+        return lambda ts: np.zeros(spec.shape)
     try:
         c = float(policy)
-    except ValueError:
+    except (TypeError, ValueError):
         c = float("nan")
     if not 0.0 <= c <= 1.0:
-        raise UserError(f"--policy {policy!r}: use random, zero or a constant excitation in [0, 1]")
-    return lambda spec: np.full(spec.shape, c)
+        raise UserError(f"--policy {policy!r}: use random, zero, a constant excitation in [0, 1] or "
+                        f"MODULE:FUNCTION (a function of the time step returning the action)")
+    return lambda ts: np.full(spec.shape, c)
 
 
 def env_names() -> list[str]:
@@ -143,35 +180,73 @@ def env_names() -> list[str]:
     return [f"{d}-{t}" for d, t in envs.ALL_TASKS]
 
 
-def build_env(name: str, *, kind: str = "huxley", policy: str = "random", seed: int = 0,
+def episode_clip(env, policy: Any = "random", *, seed: int = 0, duration: float | None = None,
+                 label: str = "") -> Clip:
+    """Reset ``env`` (a ``musclesim.envs`` environment) and run ``policy`` (see :func:`make_policy`)
+    until the episode ends or ``duration`` s have passed; one frame per control step (pose,
+    activations, and the reach target when the task has one)."""
+    spec = env.action_spec()
+    act = make_policy(policy, spec, seed)
+    ts = env.reset()
+    physics = env.physics
+    t, qpos, acts = [physics.data.time], [physics.data.qpos.copy()], [physics.muscle_activations().copy()]
+    t_end = physics.data.time + (duration if duration is not None else float("inf"))
+    name = policy if isinstance(policy, str) else getattr(policy, "__name__", "policy")
+    while not ts.last() and physics.data.time < t_end - 1e-9:
+        action = act(ts)
+        try:
+            ts = env.step(action)
+        except ValueError as exc:  # the action's shape or values (MusclePhysics.set_excitation says which)
+            raise UserError(f"policy {name!r}: {exc}") from None
+        t.append(physics.data.time)
+        qpos.append(physics.data.qpos.copy())
+        acts.append(physics.muscle_activations().copy())
+    tendons = tuple(b.tendon for b in physics.simulation.muscles.muscles)
+    model = getattr(physics.model, "ptr", physics.model)  # dm_control's wrapper -> mujoco.MjModel
+    return Clip(model=model, t=np.array(t), qpos=np.array(qpos), values=np.array(acts), tendons=tendons,
+                label=label or f"policy {name}", legend="activation")
+
+
+def build_env(name: str, *, kind: str = "huxley", policy: Any = "random", seed: int = 0,
               duration: float | None = None, quick: bool = False) -> Scene:
-    """One episode of environment ``DOMAIN-TASK`` under ``policy``, one frame per control step
-    recorded (pose, activations); the task's seed is ``seed``. Default duration: the episode, at
-    most 3 s (0.2 s with ``quick``); the episode's end stops it earlier."""
+    """One episode of environment ``DOMAIN-TASK`` under ``policy`` (:func:`make_policy`); the task's
+    seed is ``seed``. Default duration: the episode, at most 3 s (0.2 s with ``quick``)."""
     from musclesim import envs
 
     domain, _, task = name.partition("-")
-    act = _policy(policy, seed)
     try:
         env = envs.load(domain, task, muscle=kind, task_kwargs={"random": seed})
     except ValueError as exc:
         raise UserError(str(exc)) from None
-    spec = env.action_spec()
-    ts = env.reset()
-    physics = env.physics
-    sim = physics.simulation
-    limit = 0.2 if quick else 3.0
-    span = duration if duration is not None else limit
-    t, qpos, acts = [physics.data.time], [physics.data.qpos.copy()], [physics.muscle_activations().copy()]
-    t_end = physics.data.time + span
-    while not ts.last() and physics.data.time < t_end - 1e-9:
-        ts = env.step(act(spec))
-        t.append(physics.data.time)
-        qpos.append(physics.data.qpos.copy())
-        acts.append(physics.muscle_activations().copy())
-    tendons = tuple(b.tendon for b in sim.muscles.muscles)
-    model = getattr(physics.model, "ptr", physics.model)  # dm_control's wrapper -> mujoco.MjModel
-    clip = Clip(model=model, t=np.array(t), qpos=np.array(qpos), values=np.array(acts), tendons=tendons,
-                label=f"{domain}/{task}  {kind}  policy {policy}  seed {seed}", legend="activation")
+    make_policy(policy, env.action_spec(), seed)  # a bad policy fails before anything runs
+    span = duration if duration is not None else (0.2 if quick else 3.0)
+    shown = policy if isinstance(policy, str) else getattr(policy, "__name__", "policy")
+    clip = episode_clip(env, policy, seed=seed, duration=span,
+                        label=f"{domain}/{task}  {kind}  policy {shown}  seed {seed}")
     return Scene(clips=[clip], layout="sequence", camera=None,
-                 description=f"environment {domain}/{task}, policy {policy}")
+                 description=f"environment {domain}/{task}, policy {shown}")
+
+
+def record_episode(env, path, policy: Any = "random", *, seed: int = 0, duration: float | None = None,
+                   fps: float | None = None, width: int = 640, height: int = 480, camera: str | int | None = None,
+                   label: str = "", force: bool = False, progress: bool = False):
+    """Record one episode of a trained policy as a video with the muscles drawn.
+
+    ``env``: a ``musclesim.envs.load(...)`` environment; ``policy``: ``f(time_step) -> action`` (or
+    one of :func:`make_policy`'s names); ``path``: ``.mp4`` or ``.gif`` (existing: ``force=True``).
+    ``fps`` defaults to one frame per control step. Returns the :class:`~.video.VideoResult`.
+
+    Example::
+
+        from musclesim import envs
+        from musclesim.render.scenes import record_episode
+        env = envs.load("arm2dof", "reach", muscle="hill_expanded", task_kwargs={"random": 0})
+        record_episode(env, "reach.mp4", policy=lambda ts: agent.act(ts.observation))
+    """
+    from .video import check_output, write_clips
+
+    check_output(path, force=force)
+    clip = episode_clip(env, policy, seed=seed, duration=duration, label=label)
+    rate = fps if fps is not None else min(60.0, 1.0 / env.control_timestep())
+    return write_clips([clip], path, layout="sequence", fps=rate, width=width, height=height, camera=camera,
+                       force=force, progress=progress)

@@ -13,7 +13,11 @@ is its documentation: a table of every action and observation with its MJCF name
 ``muscle`` picks the model of every muscle (``"huxley"``, ``"hill_expanded"``, ``"hill_simple"``)
 or, as ``{muscle name: kind}``, per muscle. The returned object is a plain
 ``dm_control.rl.control.Environment``; ``env.physics.render()`` draws the muscles too.
-Gymnasium users wrap it with ``shimmy.DmControlCompatibilityV0(env)``.
+
+Gymnasium (``pip install "musclesim[gym]"``): importing this package registers the ids
+``musclesim/<Domain><Task>-v0`` (:mod:`.gym`), e.g.
+``gymnasium.make("musclesim/Arm2dofReach-v0", muscle="hill_expanded", render_mode="rgb_array")``;
+``shimmy.DmControlCompatibilityV0(env)`` works as well.
 """
 
 from __future__ import annotations
@@ -82,3 +86,17 @@ def load(domain_name: str, task_name: str, *, muscle: MuscleKind = "huxley",
             raise ValueError(f"task_kwargs may not contain {key!r}; pass it to load() directly")
     return suite[task_name](muscle=muscle, muscle_overrides=muscle_overrides,
                             environment_kwargs=environment_kwargs, **kwargs)
+
+
+def _register_gymnasium() -> None:
+    """Gymnasium ids ``musclesim/<Domain><Task>-v0`` (:mod:`.gym`) when Gymnasium is installed;
+    silently nothing otherwise."""
+    try:
+        from . import gym  # imports gymnasium
+    except ImportError:
+        return
+
+    gym.register_all()
+
+
+_register_gymnasium()

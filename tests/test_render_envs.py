@@ -106,6 +106,15 @@ def test_gymnasium_rgb_array_draws_the_muscles():
     env.close()
 
 
+@needs_gl
+def test_shimmy_rgb_array_draws_the_muscles():
+    shimmy = pytest.importorskip("shimmy")
+    env = pulled_arm()
+    g = shimmy.DmControlCompatibilityV0(env, render_mode="rgb_array",
+                                        render_kwargs={"height": H, "width": W, "camera_id": "side"})
+    assert red(g.render()).sum() > 15
+
+
 def test_termination_and_truncation():
     env = gymnasium.make("musclesim/Arm1dofStabilise-v0", muscle="hill_simple", task_kwargs={"time_limit": 0.05})
     env.reset(seed=0)
@@ -139,3 +148,16 @@ def test_import_without_gymnasium_is_quiet():
                 "from musclesim import envs\n"
                 "print(len(envs.ALL_TASKS), 'musclesim.envs.gym' in sys.modules)")
     assert r.returncode == 0 and r.stderr == "" and r.stdout.split() == ["5", "False"]
+
+
+@needs_gl
+def test_physics_render_then_a_video_exits_cleanly(tmp_path):
+    """dm_control's EGL context and musclesim's renderer in one process: no EGL_BAD_DISPLAY
+    tracebacks at interpreter exit (render.gl shares dm_control's display)."""
+    r = _python("from musclesim import envs\n"
+                "from musclesim.render import record_episode\n"
+                "e = envs.load('wrist', 'hold', muscle='hill_simple', task_kwargs={'time_limit': 0.01})\n"
+                "e.reset(); e.physics.render(24, 32)\n"
+                f"record_episode(e, {str(tmp_path / 'w.mp4')!r}, policy='zero', width=32, height=24)\n"
+                "e.physics.render(24, 32); print('done')")
+    assert r.returncode == 0 and r.stdout.split() == ["done"] and r.stderr == "", r.stderr[-2000:]

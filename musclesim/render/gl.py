@@ -100,9 +100,24 @@ def _create(backend: str, width: int, height: int) -> Any:
     if backend not in BACKENDS:
         raise ValueError(f"unknown backend {backend!r} (MuJoCo on Linux knows: {', '.join(BACKENDS)})")
     module = importlib.import_module(BACKENDS[backend][0])
+    if backend == "egl":
+        _share_dm_control_display(module)
     ctx = module.GLContext(width, height)
     ctx.make_current()
     return ctx
+
+
+def _share_dm_control_display(mujoco_egl: Any) -> None:
+    """Use dm_control's EGL display when dm_control has one (``physics.render`` in the same process).
+
+    Both open the same device's display; ``mujoco.egl`` terminates its copy at exit, and when it was
+    initialised after dm_control's, that runs first and dm_control's own clean-up then fails with
+    ``EGL_BAD_DISPLAY`` tracebacks at interpreter exit. Handing ``mujoco.egl`` dm_control's display
+    (before ``mujoco.egl`` made one) leaves a single owner that terminates it last."""
+    dm_egl = sys.modules.get("dm_control._render.pyopengl.egl_renderer")
+    display = getattr(dm_egl, "EGL_DISPLAY", None)
+    if display is not None and getattr(mujoco_egl, "EGL_DISPLAY", "missing") is None:
+        mujoco_egl.EGL_DISPLAY = display
 
 
 def open_context(width: int, height: int, *, backends: Sequence[str] | None = None) -> tuple[Any, str]:

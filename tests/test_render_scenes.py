@@ -33,11 +33,20 @@ def test_exp2a_scene_holds_and_falls_for_every_kind(exp2a_quick, kind):
     hold, fall = sc.clips
     u = sc.info["min_excitation"]
     assert u is not None and 0 < u <= 1 and sc.info["region"] == "high_positive"
-    assert sc.info["fall_excitation"] == pytest.approx(exp_scenes.FALL_FRACTION * u)
+    assert sc.info["fall_fraction"] == 0.5 and sc.info["fall_excitation"] == pytest.approx(0.5 * u)
     assert hold.duration == pytest.approx(exp_scenes.CLIP_SECONDS) and fall.duration == pytest.approx(hold.duration)
     angle = [c.qpos[:, 0] - c.qpos[0, 0] for c in (hold, fall)]
     assert np.max(np.abs(angle[0])) < 0.01                 # holds: within 10 mrad (3 mm at the ball)
     assert abs(angle[1][-1]) > 0.5                          # falls: more than 29 degrees by the clip's end
+
+
+def test_exp2b_scene_falls_visibly_for_a_hill_arm():
+    """At 0.5 u the 2-DoF Hill arm leans 0.08 rad in 3 s; the scene goes on to 0.25 u, which falls."""
+    sc = scenes.build("exp2b", kind="hill_simple", quick=True)
+    hold, fall = sc.clips
+    limb = [c.qpos[:, 0] + c.qpos[:, 1] - c.qpos[0, 0] - c.qpos[0, 1] for c in (hold, fall)]
+    assert np.max(np.abs(limb[0])) < 0.01
+    assert np.max(np.abs(limb[1])) > exp_scenes.FALLEN and sc.info["fall_fraction"] in exp_scenes.FALL_FRACTIONS
 
 
 def test_exp2a_scene_level_is_the_scenarios_threshold(exp2a_quick):

@@ -14,9 +14,11 @@ What a scene shows, for one muscle kind:
   (:func:`.stability.find_threshold` with the scenario's coarse grid and tolerance, each verdict by
   :func:`.exp2.simulate_task`, i.e. the Exp 2 criterion over ``stability.t_end``), so the level is
   the one ``musclesim run exp2a`` reports for that region (without its monotonicity probes).
-* **Right, "falls"** — ``FALL_FRACTION · u``, below the threshold by enough that the ball visibly
-  falls within the clip (checked in ``tests/test_render_scenes.py``); just below the threshold a
-  Hill arm leans only a few degrees in several seconds, which reads as "holds" on screen.
+* **Right, "falls"** — the first of ``FALL_FRACTIONS · u`` (0.5 u, 0.25 u, 0) at which the
+  ball-carrying limb turns more than ``FALLEN`` (0.3 rad, 17°) from upright within the clip, so it
+  visibly falls (checked in ``tests/test_render_scenes.py``); just below the threshold a Hill arm
+  leans only a few degrees in several seconds, which reads as "holds" on screen. exp2a falls at
+  0.5 u for every kind; exp2b's Hill arms lean only 0.08 rad in 3 s at 0.5 u and fall at 0.25 u.
 
 The model defaults of the ``.muscles.toml`` are *not* used: they put the CE at
 ``l_rest - l_se_slack ≈ l_ce_opt`` (the top of F_L, no long-term stiffness) or, for Hill_simple
@@ -39,10 +41,12 @@ from . import exp2, registry
 from .stability import SearchSpec, find_threshold
 from .variants import VARIANTS
 
-__all__ = ["FALL_FRACTION", "CLIP_SECONDS", "exp2_levels", "exp2_recording", "build_exp2"]
+__all__ = ["FALL_FRACTIONS", "FALLEN", "CLIP_SECONDS", "exp2_levels", "exp2_recording", "build_exp2"]
 
-#: the "falls" clip runs at this fraction of the least stable excitation
-FALL_FRACTION = 0.5
+#: the "falls" clip runs at the first of these fractions of the least stable excitation ...
+FALL_FRACTIONS = (0.5, 0.25, 0.0)
+#: ... at which the limb turns more than this (rad) from upright within the clip
+FALLEN = 0.3
 #: clip length (s), with or without ``quick``: the "falls" arm passes 0.3 rad at about 1.6 s (Huxley)
 #: to 2.1 s (Hill), and lies flat by 3 s
 CLIP_SECONDS = 3.0
@@ -100,18 +104,24 @@ def build_exp2(scenario: str, kind: str, quick: bool) -> render_scenes.Scene:
         raise UserError(f"{scenario}: {kind} holds the ball at no excitation in [0, 1] in the {label_region} "
                         f"region (the scenario's criterion); nothing to contrast")
     duration = CLIP_SECONDS
-    clips = []
-    for e, what in ((u, f"holds: least stable u of the {label_region} region"),
-                    (FALL_FRACTION * u, f"falls: {FALL_FRACTION:g} x that u")):
-        rec, tendons = exp2_recording(cfg, variant, region, e, duration)
-        clips.append(clip_from_recording(rec, model=cfg["arm"]["model"], tendons=tendons,
-                                         label=f"{kind}  u = {e:.3f}  {what}"))
+    model = cfg["arm"]["model"]
+    rec, tendons = exp2_recording(cfg, variant, region, u, duration)
+    clips = [clip_from_recording(rec, model=model, tendons=tendons,
+                                 label=f"{kind}  u = {u:.3f}  holds: least stable u of the {label_region} region")]
+    for frac in FALL_FRACTIONS:
+        rec, tendons = exp2_recording(cfg, variant, region, frac * u, duration)
+        limb = sum(rec.joint(j)[0] for j in cfg["arm"]["limb_joints"])
+        if np.max(np.abs(limb - limb[0])) > FALLEN:
+            break
+    clips.append(clip_from_recording(rec, model=model, tendons=tendons,
+                                     label=f"{kind}  u = {frac * u:.3f}  falls: {frac:g} x that u"))
     kick = cfg["perturbation"]
     return render_scenes.Scene(
         clips=clips, layout="side", camera="side",
-        description=f"{scenario} ({cfg['arm']['model']}, {label_region}): least stable co-contraction vs "
-                    f"{FALL_FRACTION:g} x it; kick {kick['dqvel']:.4f} rad/s on {kick['joint']} at {kick['time']:g} s",
-        info={"min_excitation": u, "bracket": res["bracket"], "region": region, "fall_excitation": FALL_FRACTION * u})
+        description=f"{scenario} ({model}, {label_region}): least stable co-contraction vs {frac:g} x it; "
+                    f"kick {kick['dqvel']:.4f} rad/s on {kick['joint']} at {kick['time']:g} s",
+        info={"min_excitation": u, "bracket": res["bracket"], "region": region, "fall_excitation": frac * u,
+              "fall_fraction": frac})
 
 
 #: scene -> the arm of its scenario (``[arm] model``; cameras are checked before anything runs)

@@ -95,7 +95,9 @@ def build_exp2(scenario: str, kind: str, quick: bool) -> render_scenes.Scene:
     if cfg["arm"]["model"] != MODELS[scenario]:
         raise UserError(f"{scenario}: its scenario file renders {cfg['arm']['model']!r}; "
                         f"musclesim.experiments.scenes.MODELS says {MODELS[scenario]!r}")
-    variant = kind if kind in VARIANTS else "huxley"
+    variant = kind  # musclesim.render.scenes.build checked it: every muscle kind is a variant of its own name
+    if variant not in VARIANTS:
+        raise UserError(f"--muscle {kind!r}: use one of {', '.join(VARIANTS)}")
     res = exp2_levels(cfg, variant)
     u = res["min_excitation"]
     region = res["region"]

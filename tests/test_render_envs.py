@@ -137,9 +137,14 @@ def _python(code: str, **env) -> subprocess.CompletedProcess:
                           timeout=300)
 
 
+def _unexpected(stderr: str) -> list[str]:
+    """stderr lines other than musclesim's one-time "compiling the numba kernels" notice."""
+    return [line for line in stderr.splitlines() if not line.startswith("musclesim: compiling")]
+
+
 def test_headless_import_prints_nothing():
     r = _python("from musclesim import envs; import os; print(os.environ.get('MUJOCO_GL'))")
-    assert r.returncode == 0 and r.stderr == ""
+    assert r.returncode == 0 and _unexpected(r.stderr) == []
     assert r.stdout.strip() in ("egl", "osmesa", "None")
 
 
@@ -147,7 +152,7 @@ def test_import_without_gymnasium_is_quiet():
     r = _python("import sys; sys.modules['gymnasium'] = None\n"
                 "from musclesim import envs\n"
                 "print(len(envs.ALL_TASKS), 'musclesim.envs.gym' in sys.modules)")
-    assert r.returncode == 0 and r.stderr == "" and r.stdout.split() == ["5", "False"]
+    assert r.returncode == 0 and _unexpected(r.stderr) == [] and r.stdout.split() == ["5", "False"]
 
 
 @needs_gl
@@ -160,4 +165,4 @@ def test_physics_render_then_a_video_exits_cleanly(tmp_path):
                 "e.reset(); e.physics.render(24, 32)\n"
                 f"record_episode(e, {str(tmp_path / 'w.mp4')!r}, policy='zero', width=32, height=24)\n"
                 "e.physics.render(24, 32); print('done')")
-    assert r.returncode == 0 and r.stdout.split() == ["done"] and r.stderr == "", r.stderr[-2000:]
+    assert r.returncode == 0 and r.stdout.split() == ["done"] and _unexpected(r.stderr) == [], r.stderr[-2000:]

@@ -19,10 +19,9 @@ import argparse
 from pathlib import Path
 
 from musclesim.io import UserError
+from musclesim.muscles import KINDS
 
 __all__ = ["add_parser", "run", "add_video_option", "check_video", "video_after_run"]
-
-KINDS = ("huxley", "hill_expanded", "hill_simple")
 
 
 def add_parser(sub) -> argparse.ArgumentParser:

@@ -23,7 +23,6 @@ import platform
 import time
 
 import numpy as np
-from numba import njit
 
 from musclesim.muscles import create, simulate
 from musclesim.muscles.analytic import huxley_force_velocity
@@ -31,68 +30,18 @@ from musclesim.muscles.analytic import huxley_force_velocity
 VELOCITIES = (-0.8, -0.08, -0.008, 0.008, 0.08, 0.8)
 
 
-# ---- the thesis scheme (thesis 2.1.2): random bins, forward Euler, trapezoid force ------------
-@njit(cache=True)
-def _thesis_run(x, n, u, dt, nsteps, f1, g1, g2, g3, h, lo, hi, out):
-    width = hi - lo
-    m = x.shape[0]
-    order = np.argsort(x)
-    for k in range(nsteps):
-        # forward Euler of dn/dt = f - (f+g) n at the current positions, then transport
-        for i in range(m):
-            xi = x[i]
-            if xi < 0.0:
-                f = 0.0
-                g = g2
-            elif xi <= h:
-                f = f1 * xi / h
-                g = g1 * xi / h
-            else:
-                f = 0.0
-                g = g1 * xi / h + g3 * (xi / h - 1.0)
-            n[i] += dt * (f - (f + g) * n[i])
-            xi += u * dt
-            # keep x within [-2h, 4h]: a bin leaving one edge re-enters at the other, unbound
-            if xi > hi:
-                xi -= width
-                n[i] = 0.0
-            elif xi < lo:
-                xi += width
-                n[i] = 0.0
-            x[i] = xi
-        if k % 50 == 0:
-            order = np.argsort(x)
-        # trapezoid rule of x n over the sorted positions
-        acc = 0.0
-        xp = x[order[0]]
-        yp = xp * n[order[0]]
-        for j in range(1, m):
-            i = order[j]
-            xc = x[i]
-            yc = xc * n[i]
-            acc += 0.5 * (yc + yp) * (xc - xp)
-            xp = xc
-            yp = yc
-        out[k] = acc
-
-
+# ---- the thesis scheme (thesis 2.1.2): the huxley_thesis kind ------------------------------------
 def thesis_scheme(params, v, T, dt=1e-4, n_bins=15000, seed=0):
-    """Steady-state relative force of the thesis's discretisation at CE velocity v (m/s)."""
-    rng = np.random.default_rng(seed)
-    h = params.h
-    lo, hi = -2 * h, 4 * h
-    x = np.sort(rng.uniform(lo, hi, n_bins))
-    c = params.f1 / (params.f1 + params.g1)
-    n = np.where((x >= 0) & (x <= h), c, 0.0)
-    # C2 from the initial state with the same trapezoid rule (thesis eq. 2.33)
-    y = x * n
-    x_iso = float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(x)))
-    nsteps = int(round(T / dt))
-    out = np.empty(nsteps)
+    """Steady-state relative force of the thesis's discretisation (muscle kind huxley_thesis: random
+    bins, forward Euler, trapezoid force) at CE velocity v (m/s); cost per step (s)."""
+    m = create("huxley_thesis", tendon="rigid", parallel_element=False, force_length=False, n_bins=n_bins,
+               seed=seed, f_max=params.f_max)
+    t = np.arange(0.0, T, dt)
+    simulate(m, t[:10], 3.0 + v * t[:10], activation=1.0)  # compile / load the cache
     t0 = time.perf_counter()
-    _thesis_run(x, n, v / params.lam, dt, nsteps, params.f1, params.g1, params.g2, params.g3, h, lo, hi, out)
+    r = simulate(m, t, 3.0 + v * t, activation=1.0)
     wall = time.perf_counter() - t0
-    return out / x_iso, wall / nsteps
+    return r.force / params.f_max, wall / t.size
 
 
 def our_scheme(params_kw, v, T, dt):

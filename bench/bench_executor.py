@@ -22,7 +22,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from musclesim import runner
+from musclesim.app import runner
 from musclesim.executor import get_executor
 from musclesim.io import read_json
 

@@ -17,7 +17,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from musclesim import runner
+from musclesim.app import runner
 from musclesim.executor import default_workers
 from musclesim.experiments import exp2, registry
 from musclesim.io import read_json

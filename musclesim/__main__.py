@@ -2,6 +2,6 @@
 
 import sys
 
-from musclesim.cli import main
+from musclesim.app.cli import main
 
 sys.exit(main())

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from musclesim import cli, runner
+from musclesim.app import cli, runner
 from musclesim.experiments import base, registry
 from musclesim.io import SUMMARY_KEYS, ResultsDir, UserError, read_series
 

@@ -35,7 +35,7 @@ def test_bad_executor_and_workers():
 def without_dask(monkeypatch):
     """As if the dask extra were not installed: importing distributed fails."""
     monkeypatch.setitem(sys.modules, "distributed", None)
-    monkeypatch.delitem(sys.modules, "musclesim.executor_dask", raising=False)
+    monkeypatch.delitem(sys.modules, "musclesim.executor.dask", raising=False)
 
 
 def test_dask_without_the_extra_says_how_to_install_it(without_dask, capsys, tmp_path):
@@ -43,7 +43,7 @@ def test_dask_without_the_extra_says_how_to_install_it(without_dask, capsys, tmp
         get_executor("dask", address="tcp://127.0.0.1:8786")
     assert str(exc.value).endswith("install it with: pip install 'musclesim[dask]'")
     # the command line, for run and fit: one line, exit 2, before anything runs or is written
-    from musclesim.cli import main
+    from musclesim.app.cli import main
 
     for argv in (["run", "exp2a", "--quick", "--out", str(tmp_path / "r")],
                  ["fit", str(tmp_path / "recordings.csv"), "--out", str(tmp_path / "f")]):
@@ -55,7 +55,7 @@ def test_dask_without_the_extra_says_how_to_install_it(without_dask, capsys, tmp
 
 
 def test_executor_options_are_checked_before_anything_runs(capsys, tmp_path):
-    from musclesim.cli import main
+    from musclesim.app.cli import main
 
     assert main(["run", "exp2a", "--quick", "--executor", "dask", "--out", str(tmp_path / "r")]) == 2
     assert "--executor dask needs --address tcp://HOST:PORT" in capsys.readouterr().err

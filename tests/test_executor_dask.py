@@ -218,7 +218,7 @@ def _comparable(summary: dict) -> dict:
 
 
 def test_exp2a_quick_on_a_cluster_equals_the_local_run(tmp_path, capsys):
-    from musclesim.cli import main
+    from musclesim.app.cli import main
 
     common = ["run", "exp2a", "--quick", "--muscle", "hill_simple", "--no-progress"]
     assert main(common + ["--out", str(tmp_path / "local")]) == 0
@@ -240,7 +240,7 @@ def test_exp2a_quick_on_a_cluster_equals_the_local_run(tmp_path, capsys):
 def test_wrist_fit_on_a_cluster_equals_the_local_fit(tmp_path):
     """``musclesim fit --executor dask``: one task per subject on the cluster's workers; the fitted
     parameters equal the local fit's (same data, same seeded starts)."""
-    from musclesim.cli import main
+    from musclesim.app.cli import main
     from musclesim.wrist.fitting import nominal_huxley
     from musclesim.wrist.model import mjcf_hand
     from musclesim.wrist.recordings import write_recordings

@@ -111,7 +111,7 @@ def test_exp1a_plan_follows_the_toml(tmp_path):
 # ---- the physics, at --quick fidelity ------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def exp1b_quick(tmp_path_factory):
-    from musclesim.runner import run_scenario_into
+    from musclesim.app.runner import run_scenario_into
     folder = tmp_path_factory.mktemp("exp1b")
     return run_scenario_into(folder, "exp1b", quick=True, progress=False)
 

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from musclesim import cli, runner
+from musclesim.app import cli, runner
 from musclesim.experiments import exp2, registry
 from musclesim.io import read_series
 

@@ -282,7 +282,7 @@ def test_same_seed_same_optimum_with_one_or_two_workers(quick_cfg):
 
 # ---- the protocol end to end (--quick) --------------------------------------------------------------
 def test_quick_run_writes_optimum_robustness_checks_and_figures(tmp_path, capsys):
-    from musclesim.cli import main
+    from musclesim.app.cli import main
 
     out = tmp_path / "exp3"
     assert main(["run", "exp3", "--quick", "--out", str(out), "--no-progress"]) == 0

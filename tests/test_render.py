@@ -17,7 +17,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from musclesim import cli
+from musclesim.app import cli
 from musclesim.io import UserError
 from musclesim.render import gl
 from musclesim.render.paths import HIGH, LOW, colour, muscle_paths

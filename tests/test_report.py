@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 
-from musclesim import report
+from musclesim.app import report
 from musclesim.io import read_series, write_series
 
 
@@ -62,7 +62,7 @@ def test_series_round_trip(tmp_path):
 
 def test_report_is_made_from_the_files(tmp_path):
     """Editing a saved series changes the rebuilt figure; editing summary.json changes the table."""
-    from musclesim.runner import run_scenario_into
+    from musclesim.app.runner import run_scenario_into
     folder = tmp_path / "c"
     folder.mkdir()
     run_scenario_into(folder, "exp1c", muscle="hill_simple", quick=True, progress=False)

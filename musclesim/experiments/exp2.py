@@ -448,7 +448,7 @@ def analyse(cfg: Mapping[str, Any], runs: list[dict[str, Any]], series: Mapping[
                             f"{'increases' if strict else 'does not decrease'} from more to less positive "
                             f"regions (regions in table A.3 order)", **per))
     if "published_percentages" in claims:
-        from musclesim.report import agrees
+        from musclesim.app.report import agrees
         rows = {k: {"thesis": e["value"], "ours": res.get(k), "agrees": agrees(e, res.get(k))}
                 for k, e in cfg["thesis"].items()}
         checks.append(check(cfg, "published_percentages", all(v["agrees"] for v in rows.values()),

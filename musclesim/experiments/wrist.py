@@ -112,7 +112,7 @@ def run_protocol(cfg: Mapping[str, Any], variants: list[str], *, folder: Path, w
     on ``executor`` (local processes, or a Dask cluster at ``address``)."""
     from musclesim.executor import TaskRecord, get_executor
     from musclesim.progress import bar
-    from musclesim.wrist.fitcmd import fit_options_from_config, fit_set
+    from musclesim.app.fitcmd import fit_options_from_config, fit_set
     from musclesim.wrist.recordings import RecordingSet, Trial
     from musclesim.wrist.model import load_setup
     from musclesim.wrist.synth import draw_subjects, simulate_trial_task, trial_tasks
@@ -394,7 +394,7 @@ def run_with_synthetic(*, out: Path | None, subjects: int, repetitions: int, noi
                        workers: int = 1, force: bool = False, quick: bool = False, progress: bool = True) -> Path:
     """``musclesim run wrist --subjects N ...``: the scenario run plus ``recordings.csv`` and
     ``truth.json`` (the parameters every synthetic subject was simulated with)."""
-    from musclesim import report, runner
+    from musclesim.app import report, runner
     from musclesim.executor import get_executor
     from musclesim.io import ResultsDir, UserError, write_json
     from musclesim.progress import bar

@@ -7,7 +7,7 @@ seed 000).
   MuJoCo perturbator model (``models/wrist_perturbator.xml``) for synthetic data.
 * :mod:`.synth` -- synthetic subjects and recordings with known ground truth.
 * :mod:`.fitting` -- per-subject nonlinear least squares, standard errors, correlations, VAF.
-* :mod:`.fitcmd` -- ``musclesim fit RECORDINGS --out DIR``.
+* :mod:`musclesim.app.fitcmd` -- ``musclesim fit RECORDINGS --out DIR`` (the command layer).
 
 Nothing here imports MuJoCo or compiles numba code at import time.
 """

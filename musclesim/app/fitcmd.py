@@ -30,8 +30,8 @@ import numpy as np
 import musclesim
 from musclesim.io import ResultsDir, UserError, write_json, write_series
 
-from .fitting import FitOptions, fit_subject_task, group_summary, identifiability
-from .recordings import RecordingSet, read_recordings
+from ..wrist.fitting import FitOptions, fit_subject_task, group_summary, identifiability
+from ..wrist.recordings import RecordingSet, read_recordings
 
 __all__ = ["fit_set", "fit_recordings", "fit_options_from_config", "series_id"]
 
@@ -75,7 +75,7 @@ def fit_set(recs: RecordingSet, opts: FitOptions, *, workers: int = 1, progress:
     from musclesim.executor import get_executor
     from musclesim.progress import bar
 
-    from .model import load_setup
+    from ..wrist.model import load_setup
 
     t0 = time.perf_counter()
     subjects = recs.subjects
@@ -150,10 +150,10 @@ def fit_recordings(recordings: Path, out: Path, *, workers: int = 1, seed: int =
 
     ``resume``: continue from the task record of a stopped fit into ``out`` (module docstring);
     without it an old record is discarded."""
-    from musclesim import report
+    from musclesim.app import report
     from musclesim.executor import TaskRecord, config_fingerprint
     from musclesim.experiments import registry
-    from musclesim.runner import work_dir
+    from musclesim.app.runner import work_dir
 
     log = log or (lambda msg: print(msg, file=sys.stderr))
     if workers < 1:

@@ -12,7 +12,7 @@ task, never one per worker), so that 1 worker, N workers or a cluster give ident
 
 ``get_executor("local", workers=N)`` uses worker processes (``N = 1`` runs in this process);
 ``get_executor("dask", address="tcp://HOST:8786")`` runs the same tasks on a Dask distributed
-cluster (:mod:`musclesim.executor_dask`; the optional extra ``pip install 'musclesim[dask]'``, imported
+cluster (:mod:`musclesim.executor.dask`; the optional extra ``pip install 'musclesim[dask]'``, imported
 only when asked for). The engine decides nothing about results: it only decides where tasks run.
 """
 
@@ -26,7 +26,7 @@ import os
 from pathlib import Path
 from typing import Any, Callable, Iterator, Mapping
 
-from .io import UserError
+from ..io import UserError
 
 __all__ = ["Executor", "SerialExecutor", "LocalExecutor", "get_executor", "TaskRecord", "config_fingerprint",
            "default_workers", "EXECUTORS", "ExecutorError", "ClusterLost", "DASK_INSTALL", "check_available"]
@@ -120,7 +120,7 @@ class LocalExecutor(Executor):
 
 def _dask_executor_class() -> type[Executor]:
     try:
-        from .executor_dask import DaskExecutor
+        from .dask import DaskExecutor
     except ImportError as exc:
         if (exc.name or "").startswith("musclesim"):
             raise  # a bug of ours, not a missing extra
@@ -225,7 +225,7 @@ class TaskRecord:
         fingerprints), so ``--resume`` never mixes results of two set-ups."""
         old = self._done.get(CONFIG_KEY)
         if old is not None and old != fingerprint:
-            from .io import UserError
+            from ..io import UserError
             raise UserError(f"--resume: the record {self.path} was made with another {what} "
                             f"(fingerprint {old}, now {fingerprint}); rerun without --resume")
         self.add(CONFIG_KEY, fingerprint)

@@ -14,8 +14,8 @@ import os
 from pathlib import Path
 from typing import Any, Mapping
 
-from .experiments import registry
-from .io import UserError, atomic_write_text, read_series, read_summary
+from ..experiments import registry
+from ..io import UserError, atomic_write_text, read_series, read_summary
 
 __all__ = ["build", "expand", "comparison_rows", "agrees", "fmt"]
 

@@ -23,7 +23,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from .render import command as render_command
+from ..render import command as render_command
 
 __all__ = ["main", "build_parser"]
 
@@ -34,12 +34,12 @@ class _Parser(argparse.ArgumentParser):
     """argparse that raises instead of printing usage and exiting, so main() reports one line."""
 
     def error(self, message: str):  # type: ignore[override]
-        from .io import UserError
+        from ..io import UserError
         raise UserError(f"{message} (see '{self.prog} --help')")
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from .experiments.variants import MUSCLE_CHOICES
+    from ..experiments.variants import MUSCLE_CHOICES
 
     p = _Parser(prog="musclesim", description="Huxley and Hill muscle-tendon models: thesis experiments.")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
@@ -97,13 +97,13 @@ def build_parser() -> argparse.ArgumentParser:
 def _default_workers(a: argparse.Namespace) -> None:
     """--workers left out: all cores locally, one worker to wait for on a cluster."""
     if a.workers is None:
-        from .executor import default_workers
+        from ..executor import default_workers
         a.workers = 1 if getattr(a, "executor", "local") != "local" else default_workers()
 
 
 def _cmd_fit(a: argparse.Namespace) -> int:
-    from .io import read_summary
-    from .wrist.fitcmd import fit_recordings
+    from ..io import read_summary
+    from .fitcmd import fit_recordings
 
     check_executor_options(a)
     _default_workers(a)
@@ -119,7 +119,7 @@ def _cmd_fit(a: argparse.Namespace) -> int:
 
 def add_executor_options(p: argparse.ArgumentParser) -> None:
     """``--executor local|dask`` and ``--address``: where the simulations of ``run`` (and fits) go."""
-    from .executor import EXECUTORS
+    from ..executor import EXECUTORS
 
     p.add_argument("--executor", choices=EXECUTORS, default="local",
                    help="local: processes on this machine (default); dask: an existing Dask cluster "
@@ -131,8 +131,8 @@ def add_executor_options(p: argparse.ArgumentParser) -> None:
 def check_executor_options(a: argparse.Namespace) -> None:
     """Refuse ``--address`` without ``--executor dask`` and the reverse, and an engine that is not
     installed (saying how to install it), before anything runs."""
-    from .executor import check_available
-    from .io import UserError
+    from ..executor import check_available
+    from ..io import UserError
 
     if a.executor == "dask" and not a.address:
         raise UserError("--executor dask needs --address tcp://HOST:PORT of a running Dask scheduler "
@@ -144,7 +144,7 @@ def check_executor_options(a: argparse.Namespace) -> None:
 
 
 def _cmd_list() -> int:
-    from .experiments import registry
+    from ..experiments import registry
 
     names = registry.names()
     width = max(len(n) for n in names)
@@ -155,8 +155,8 @@ def _cmd_list() -> int:
 
 def _cmd_run(a: argparse.Namespace) -> int:
     from . import runner
-    from .experiments import registry
-    from .io import UserError, read_summary
+    from ..experiments import registry
+    from ..io import UserError, read_summary
 
     scenario_names = registry.resolve(a.scenario)  # unknown name: fail before anything else
     render_command.check_video(a, scenario_names)
@@ -171,7 +171,7 @@ def _cmd_run(a: argparse.Namespace) -> int:
             raise UserError("--subjects / --repetitions / --noise belong to scenario wrist only")
         if a.subjects is None:
             raise UserError("--noise needs --subjects N (the synthetic recording set)")
-        from .experiments import wrist
+        from ..experiments import wrist
         out = wrist.run_with_synthetic(out=a.out, subjects=a.subjects, repetitions=a.repetitions, noise=a.noise,
                                        seed=a.seed, workers=a.workers, force=a.force, quick=a.quick,
                                        progress=not a.no_progress)
@@ -195,7 +195,7 @@ def _cmd_run(a: argparse.Namespace) -> int:
 
 def _cmd_report(a: argparse.Namespace) -> int:
     from . import report
-    from .io import UserError, read_summary
+    from ..io import UserError, read_summary
 
     for d in a.dirs:
         read_summary(d)  # a folder that is not a result: say so before anything else
@@ -215,10 +215,10 @@ def _cmd_report(a: argparse.Namespace) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``musclesim`` command; returns the exit status."""
-    from .render import gl
+    from ..render import gl
 
     gl.configure()  # MUJOCO_GL=egl on a headless machine: must precede the first `import mujoco`
-    from .io import UserError
+    from ..io import UserError
 
     out_hint = None
     try:

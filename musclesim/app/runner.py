@@ -19,12 +19,12 @@ import numpy as np
 import musclesim
 
 from . import report
-from .experiments import registry
-from .experiments.base import RunSpec, execute, muscle_params
-from .experiments.variants import MUSCLE_CHOICES, select_variants
-from .executor import EXECUTORS, ClusterLost, get_executor
-from .io import ResultsDir, UserError, write_json, write_series
-from .progress import bar
+from ..experiments import registry
+from ..experiments.base import RunSpec, execute, muscle_params
+from ..experiments.variants import MUSCLE_CHOICES, select_variants
+from ..executor import EXECUTORS, ClusterLost, get_executor
+from ..io import ResultsDir, UserError, write_json, write_series
+from ..progress import bar
 
 __all__ = ["run", "default_out"]
 

@@ -26,7 +26,7 @@ from typing import Any, Callable, Iterator, Mapping
 
 import distributed  # the optional extra: musclesim.executor turns its absence into an install hint
 
-from .executor import ClusterLost, Executor, ExecutorError
+from .base import ClusterLost, Executor, ExecutorError
 
 __all__ = ["DaskExecutor", "worker_versions", "package_fingerprint"]
 
@@ -79,7 +79,7 @@ def package_fingerprint() -> str:
     (what a worker reads when it builds a simulation), without caches."""
     import hashlib
 
-    from . import resources
+    from .. import resources
 
     h = hashlib.sha256()
     code = Path(__file__).resolve().parent

@@ -37,7 +37,7 @@ def main() -> None:
     from musclesim.executor import get_executor
     from musclesim.experiments import registry
     from musclesim.experiments.wrist import recovery, synthetic_spec
-    from musclesim.app.fitcmd import fit_options_from_config, fit_set
+    from musclesim.wrist.fitset import fit_options_from_config, fit_set
     from musclesim.wrist.model import load_setup, simulate_reduced
     from musclesim.wrist.recordings import read_recordings, write_recordings
     from musclesim.wrist.synth import draw_subjects, simulate_trial_task, trial_tasks

@@ -279,7 +279,7 @@ def test_fit_cli_fits_good_trials_and_reports_the_bad_one(tmp_path, synthetic):
 def test_fit_resume_fits_only_the_subjects_not_recorded(tmp_path, synthetic, monkeypatch, capsys):
     """A fit stopped after its first subject keeps that subject in the task record beside --out;
     --resume fits only the second, and the result equals an uninterrupted fit."""
-    import musclesim.app.fitcmd as fitcmd
+    import musclesim.wrist.fitset as fitcmd  # fit_set looks the task up here
 
     truth, rows, _ = synthetic
     two = [dict(r) for r in rows if r["velocity"] == 3.25]

@@ -15,6 +15,11 @@
 
 ``main(argv)`` returns the exit status: 0 success, 2 bad input (one line on stderr, no traceback),
 130 interrupted (Ctrl-C; nothing is left that looks like a finished result).
+
+Imports: the modules that import ``mujoco`` (the registry, runner, report, fit and synthetic
+commands) are imported inside the command functions, after ``main`` has called
+:func:`musclesim.render.gl.configure`: ``MUJOCO_GL`` must be set before the first ``import mujoco``.
+Everything imported at the top is free of mujoco.
 """
 
 from __future__ import annotations
@@ -23,7 +28,11 @@ import argparse
 import sys
 from pathlib import Path
 
+from ..executor import EXECUTORS, check_available, default_workers
+from ..experiments.variants import MUSCLE_CHOICES
+from ..io import UserError, read_summary
 from ..render import command as render_command
+from ..render import gl
 
 __all__ = ["main", "build_parser"]
 
@@ -34,13 +43,10 @@ class _Parser(argparse.ArgumentParser):
     """argparse that raises instead of printing usage and exiting, so main() reports one line."""
 
     def error(self, message: str):  # type: ignore[override]
-        from ..io import UserError
         raise UserError(f"{message} (see '{self.prog} --help')")
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from ..experiments.variants import MUSCLE_CHOICES
-
     p = _Parser(prog="musclesim", description="Huxley and Hill muscle-tendon models: thesis experiments.")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
@@ -97,13 +103,11 @@ def build_parser() -> argparse.ArgumentParser:
 def _default_workers(a: argparse.Namespace) -> None:
     """--workers left out: all cores locally, one worker to wait for on a cluster."""
     if a.workers is None:
-        from ..executor import default_workers
         a.workers = 1 if getattr(a, "executor", "local") != "local" else default_workers()
 
 
 def _cmd_fit(a: argparse.Namespace) -> int:
-    from ..io import read_summary
-    from .fitcmd import fit_recordings
+    from .fitcmd import fit_recordings  # imports mujoco: after gl.configure() (module docstring)
 
     check_executor_options(a)
     _default_workers(a)
@@ -119,8 +123,6 @@ def _cmd_fit(a: argparse.Namespace) -> int:
 
 def add_executor_options(p: argparse.ArgumentParser) -> None:
     """``--executor local|dask`` and ``--address``: where the simulations of ``run`` (and fits) go."""
-    from ..executor import EXECUTORS
-
     p.add_argument("--executor", choices=EXECUTORS, default="local",
                    help="local: processes on this machine (default); dask: an existing Dask cluster "
                         "(pip install 'musclesim[dask]'; README, 'Running sweeps on a cluster')")
@@ -131,9 +133,6 @@ def add_executor_options(p: argparse.ArgumentParser) -> None:
 def check_executor_options(a: argparse.Namespace) -> None:
     """Refuse ``--address`` without ``--executor dask`` and the reverse, and an engine that is not
     installed (saying how to install it), before anything runs."""
-    from ..executor import check_available
-    from ..io import UserError
-
     if a.executor == "dask" and not a.address:
         raise UserError("--executor dask needs --address tcp://HOST:PORT of a running Dask scheduler "
                         "(start one with 'dask scheduler'; README, 'Running sweeps on a cluster')")
@@ -144,7 +143,7 @@ def check_executor_options(a: argparse.Namespace) -> None:
 
 
 def _cmd_list() -> int:
-    from ..experiments import registry
+    from ..experiments import registry  # imports mujoco: after gl.configure() (module docstring)
 
     names = registry.names()
     width = max(len(n) for n in names)
@@ -154,9 +153,8 @@ def _cmd_list() -> int:
 
 
 def _cmd_run(a: argparse.Namespace) -> int:
-    from . import runner
-    from ..experiments import registry
-    from ..io import UserError, read_summary
+    from ..experiments import registry  # these import mujoco: after gl.configure() (module docstring)
+    from . import runner, synthetic
 
     scenario_names = registry.resolve(a.scenario)  # unknown name: fail before anything else
     render_command.check_video(a, scenario_names)
@@ -171,10 +169,9 @@ def _cmd_run(a: argparse.Namespace) -> int:
             raise UserError("--subjects / --repetitions / --noise belong to scenario wrist only")
         if a.subjects is None:
             raise UserError("--noise needs --subjects N (the synthetic recording set)")
-        from ..experiments import wrist
-        out = wrist.run_with_synthetic(out=a.out, subjects=a.subjects, repetitions=a.repetitions, noise=a.noise,
-                                       seed=a.seed, workers=a.workers, force=a.force, quick=a.quick,
-                                       progress=not a.no_progress)
+        out = synthetic.run_with_synthetic(out=a.out, subjects=a.subjects, repetitions=a.repetitions,
+                                           noise=a.noise, seed=a.seed, workers=a.workers, force=a.force,
+                                           quick=a.quick, progress=not a.no_progress)
         s = read_summary(out)
         print(f"{out}: {s['scenario']} done; synthetic recordings: {out / 'recordings.csv'}, truth: "
               f"{out / 'truth.json'}; report: {out / 'report.md'}")
@@ -194,8 +191,7 @@ def _cmd_run(a: argparse.Namespace) -> int:
 
 
 def _cmd_report(a: argparse.Namespace) -> int:
-    from . import report
-    from ..io import UserError, read_summary
+    from . import report  # imports mujoco: after gl.configure() (module docstring)
 
     for d in a.dirs:
         read_summary(d)  # a folder that is not a result: say so before anything else
@@ -215,11 +211,7 @@ def _cmd_report(a: argparse.Namespace) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``musclesim`` command; returns the exit status."""
-    from ..render import gl
-
     gl.configure()  # MUJOCO_GL=egl on a headless machine: must precede the first `import mujoco`
-    from ..io import UserError
-
     out_hint = None
     try:
         args = build_parser().parse_args(argv)

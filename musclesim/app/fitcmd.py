@@ -18,107 +18,27 @@ tied to the recording file's content and the fit options, and removed once the f
 
 from __future__ import annotations
 
-import re
 import shutil
 import sys
-import time
 from pathlib import Path
 from typing import Any, Callable, Mapping
 
-import numpy as np
-
 import musclesim
-from musclesim.io import ResultsDir, UserError, write_json, write_series
 
-from ..wrist.fitting import FitOptions, fit_subject_task, group_summary, identifiability
-from ..wrist.recordings import RecordingSet, read_recordings
+from ..executor import TaskRecord, config_fingerprint
+from ..experiments import registry
+from ..experiments import wrist as protocol
+from ..io import ResultsDir, UserError, write_json, write_series
+from ..wrist.fitset import fit_options_from_config, fit_set
+from ..wrist.recordings import read_recordings
+from . import report
+from .runner import work_dir
 
-__all__ = ["fit_set", "fit_recordings", "fit_options_from_config", "series_id"]
-
-
-def fit_options_from_config(cfg: Mapping[str, Any], *, seed: int = 0, n_starts: int | None = None,
-                            solver: str | None = None) -> FitOptions:
-    """:class:`FitOptions` from the ``[fit]``, ``[simulation]`` and ``[subject.nominal]`` tables of
-    ``scenarios/wrist.toml``."""
-    f = cfg["fit"]
-    return FitOptions(window=f["window"], savgol_window=f["savgol_window"], savgol_order=f["savgol_order"],
-                      n_starts=f["n_starts"] if n_starts is None else int(n_starts), probe_nfev=f["probe_nfev"],
-                      max_nfev=f["max_nfev"], start_spread=f["start_spread"], bound_factor=f["bound_factor"],
-                      n_bins=cfg["simulation"]["n_bins"], nominal=dict(cfg["subject"]["nominal"]), seed=seed,
-                      solver=solver or "trf")
-
-
-def series_id(subject: str, condition: str, repetition: int) -> str:
-    raw = f"fit_{subject}_{condition}_rep{repetition}"
-    return re.sub(r"[^A-Za-z0-9_.-]+", "-", raw)
-
-
-def _to_record(res: Mapping[str, Any]) -> dict[str, Any]:
-    """A subject's result with its series arrays as lists (JSON)."""
-    out = dict(res)
-    out["series"] = {k: {n: np.asarray(v).tolist() for n, v in cols.items()} for k, cols in res["series"].items()}
-    return out
-
-
-def _from_record(res: Mapping[str, Any]) -> dict[str, Any]:
-    out = dict(res)
-    out["series"] = {k: {n: np.asarray(v, dtype=float) for n, v in cols.items()} for k, cols in res["series"].items()}
-    return out
-
-
-def fit_set(recs: RecordingSet, opts: FitOptions, *, workers: int = 1, progress: bool = True,
-            log: Callable[[str], None] | None = None, executor: str = "local",
-            address: str | None = None, record: Any = None) -> dict[str, Any]:
-    """Fit every subject of ``recs`` (one executor task per subject); returns the fit.json content
-    (with ``series``: per trial arrays, removed before writing). ``record``: a
-    :class:`~musclesim.executor.TaskRecord`; subjects in it are not fitted again, new ones are added."""
-    from musclesim.executor import get_executor
-    from musclesim.progress import bar
-
-    from ..wrist.model import load_setup
-
-    t0 = time.perf_counter()
-    subjects = recs.subjects
-    # compile the model once before forking workers
-    load_setup(n_bins=opts.n_bins)
-    results: dict[str, Any] = {}
-    if record is not None:
-        results = {s: _from_record(record.done[s]) for s in subjects if s in record}
-    tasks = {s: (recs.of_subject(s), opts) for s in subjects if s not in results}
-    with bar(total=len(subjects), initial=len(results), desc="fit", unit="subject", enabled=progress) as pbar:
-        if tasks:
-            with get_executor(executor, workers=min(max(1, workers), len(tasks)), address=address) as ex:
-                for key, res in ex.map(fit_subject_task, tasks):
-                    results[key] = res
-                    if record is not None:
-                        record.add(key, _to_record(res))
-                    pbar.set_postfix_str(f"{key}: VAF {np.mean([t['vaf'] for t in res['trials']]):.1f} %",
-                                         refresh=False)
-                    pbar.update(1)
-    per_subject = [results[s] for s in subjects]
-    series = {}
-    for r in per_subject:
-        for tr in r["trials"]:
-            series[series_id(r["subject"], tr["condition"], tr["repetition"])] = (r["series"][tr["trial"]], tr)
-        del r["series"]
-    all_corr = [np.array(t["correlation"]) for r in per_subject for t in r["trials"]]
-    return {
-        "source": recs.source,
-        "options": opts.to_json(),
-        "subjects": {r["subject"]: r for r in per_subject},
-        "skipped_trials": recs.skipped,
-        "ignored_columns": recs.ignored_columns,
-        "group": group_summary(per_subject),
-        "identifiability": identifiability(all_corr),
-        "wall_seconds": time.perf_counter() - t0,
-        "series": series,
-    }
+__all__ = ["fit_recordings", "write_fit"]
 
 
 def write_fit(folder: Path, fit: dict[str, Any], *, cfg: Mapping[str, Any], seed: int, workers: int) -> dict[str, Any]:
     """Write fit.json, the series and summary.json into ``folder``; returns the summary."""
-    from musclesim.experiments import wrist as protocol
-
     series = fit.pop("series")
     (folder / "series").mkdir(parents=True, exist_ok=True)
     runs = []
@@ -150,11 +70,6 @@ def fit_recordings(recordings: Path, out: Path, *, workers: int = 1, seed: int =
 
     ``resume``: continue from the task record of a stopped fit into ``out`` (module docstring);
     without it an old record is discarded."""
-    from musclesim.app import report
-    from musclesim.executor import TaskRecord, config_fingerprint
-    from musclesim.experiments import registry
-    from musclesim.app.runner import work_dir
-
     log = log or (lambda msg: print(msg, file=sys.stderr))
     if workers < 1:
         raise UserError(f"--workers {workers}: must be at least 1")

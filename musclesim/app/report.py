@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from ..experiments import registry
+from ..experiments.base import agrees
 from ..io import UserError, atomic_write_text, read_series, read_summary
 
 __all__ = ["build", "expand", "comparison_rows", "agrees", "fmt"]
@@ -38,31 +39,6 @@ def fmt(v: Any, unit: str = "") -> str:
     if isinstance(v, Mapping):
         return "; ".join(f"{k}: {fmt(x, unit)}" for k, x in v.items())
     return str(v)
-
-
-def _interval(v: Any) -> tuple[float, float]:
-    if isinstance(v, (list, tuple)):
-        return float(v[0]), float(v[1])
-    return float(v), float(v)
-
-
-def agrees(entry: Mapping[str, Any], ours: Any) -> bool | None:
-    """Whether ``ours`` agrees with a published value ``entry`` (see :mod:`.experiments.config`).
-
-    A ``{model: value}`` result agrees when every model's value does. ``None``: not judged."""
-    if ours is None or entry["compare"] == "none":
-        return None
-    if isinstance(ours, Mapping):
-        verdicts = [agrees(entry, v) for v in ours.values()]
-        return None if any(x is None for x in verdicts) else all(verdicts)
-    ref_lo, ref_hi = _interval(entry["value"])
-    lo, hi = _interval(ours)
-    if entry["compare"] == "overlap":
-        return lo <= ref_hi and ref_lo <= hi
-    tol = float(entry.get("rel_tol", 0.0))
-    ok_lo = abs(lo - ref_lo) <= tol * abs(ref_lo)
-    ok_hi = abs(hi - ref_hi) <= tol * abs(ref_hi)
-    return ok_lo and ok_hi
 
 
 def _yes_no(v: bool | None) -> str:

@@ -1,13 +1,16 @@
 """Where tasks run: :mod:`.base` (the :class:`Executor` interface, the serial and local-process
-engines, the errors, :class:`TaskRecord` and :func:`config_fingerprint`) and :mod:`.dask` (the Dask
-distributed engine, the optional extra, imported only when asked for).
+engines, the errors), :mod:`.factory` (:func:`get_executor`), :mod:`.record` (:class:`TaskRecord`,
+:func:`config_fingerprint`) and :mod:`.dask` (the Dask distributed engine, the optional extra,
+imported only when asked for).
 
-``from musclesim.executor import get_executor, TaskRecord`` keeps working: the names of
-:mod:`.base` are re-exported here.
+``from musclesim.executor import get_executor, TaskRecord`` is the public path: the names of the
+modules above are re-exported here.
 """
 
 from .base import (DASK_INSTALL, EXECUTORS, ClusterLost, Executor, ExecutorError, LocalExecutor, SerialExecutor,
-                   TaskRecord, check_available, config_fingerprint, default_workers, get_executor)
+                   default_workers)
+from .factory import check_available, get_executor
+from .record import TaskRecord, config_fingerprint
 
 __all__ = ["Executor", "SerialExecutor", "LocalExecutor", "get_executor", "TaskRecord", "config_fingerprint",
            "default_workers", "EXECUTORS", "ExecutorError", "ClusterLost", "DASK_INSTALL", "check_available"]

@@ -1,5 +1,6 @@
 """One executor interface for every parallel piece (Exp 2 searches, Exp 3 optimisation and
-sweeps, wrist fits), and the resumable record of finished tasks.
+sweeps, wrist fits): the interface, the serial and local-process engines and their errors (the
+resumable record of finished tasks is in :mod:`.record`, the factory in :mod:`.factory`).
 
 An executor runs *tasks*: a picklable, module-level function applied to picklable arguments. The
 result of a task must depend only on its arguments (seeds travel inside the arguments, one per
@@ -19,21 +20,17 @@ only when asked for). The engine decides nothing about results: it only decides 
 from __future__ import annotations
 
 import concurrent.futures as cf
-import hashlib
-import json
 import multiprocessing
 import os
-from pathlib import Path
 from typing import Any, Callable, Iterator, Mapping
 
 from ..io import UserError
 
-__all__ = ["Executor", "SerialExecutor", "LocalExecutor", "get_executor", "TaskRecord", "config_fingerprint",
-           "default_workers", "EXECUTORS", "ExecutorError", "ClusterLost", "DASK_INSTALL", "check_available"]
+__all__ = ["Executor", "SerialExecutor", "LocalExecutor", "default_workers", "EXECUTORS", "ExecutorError",
+           "ClusterLost", "DASK_INSTALL"]
 
 #: the engines ``--executor`` accepts; "local" needs nothing beyond musclesim itself
 EXECUTORS = ("local", "dask")
-CONFIG_KEY = "__config__"  # the record entry that holds the configuration fingerprint
 
 #: the one command that installs the Dask engine (printed when it is missing)
 DASK_INSTALL = "pip install 'musclesim[dask]'"
@@ -116,126 +113,3 @@ class LocalExecutor(Executor):
 
     def close(self) -> None:
         self._pool.shutdown(wait=True, cancel_futures=True)
-
-
-def _dask_executor_class() -> type[Executor]:
-    try:
-        from .dask import DaskExecutor
-    except ImportError as exc:
-        if (exc.name or "").startswith("musclesim"):
-            raise  # a bug of ours, not a missing extra
-        raise ExecutorError(f"--executor dask needs Dask distributed, which is not installed here "
-                            f"(cannot import {exc.name or 'distributed'}); install it with: {DASK_INSTALL}") from None
-    return DaskExecutor
-
-
-def check_available(kind: str) -> None:
-    """Raise :class:`ExecutorError` (saying how to install it) if engine ``kind`` cannot be imported;
-    the command line calls it before anything runs."""
-    if kind == "dask":
-        _dask_executor_class()
-
-
-def get_executor(kind: str = "local", *, workers: int | None = None, address: str | None = None,
-                 timeout_s: float = 60.0) -> Executor:
-    """The executor for ``--executor KIND --workers N [--address ...]``.
-
-    ``local``: ``workers`` processes on this machine (default: all cores; 1 runs in this process);
-    ``address`` must be ``None``. ``dask``: the Dask scheduler at ``address`` (``tcp://HOST:PORT``
-    or the path of a ``--scheduler-file``); ``workers`` is how many Dask workers must have joined
-    before tasks are sent (default 1), waited for at most ``timeout_s`` seconds. Raises
-    :class:`ValueError` for a bad ``kind``/``workers`` and :class:`ExecutorError` when the engine
-    cannot start (missing extra, unreachable scheduler)."""
-    if kind not in EXECUTORS:
-        raise ValueError(f"unknown executor {kind!r}; available: {', '.join(EXECUTORS)}")
-    if workers is not None and int(workers) < 1:
-        raise ValueError(f"--workers {workers}: must be >= 1")
-    if kind == "dask":
-        if not address:
-            raise ExecutorError("--executor dask needs --address tcp://HOST:PORT of a running Dask scheduler "
-                                "(start one with 'dask scheduler'; see README, 'Running sweeps on a cluster')")
-        return _dask_executor_class()(address, min_workers=1 if workers is None else int(workers), timeout_s=timeout_s)
-    if address is not None:
-        raise ExecutorError(f"--address {address}: only --executor dask connects to a cluster; "
-                            f"add --executor dask or drop --address")
-    n = default_workers() if workers is None else int(workers)
-    if n == 1:
-        return SerialExecutor()
-    return LocalExecutor(n)
-
-
-def config_fingerprint(config: Any, files: tuple[str | os.PathLike, ...] = ()) -> str:
-    """What :meth:`TaskRecord.bind_config` compares: the first 16 hex digits of the SHA-256 of
-    ``config`` as key-sorted JSON, followed by the bytes of each of ``files`` (e.g. the input data)."""
-    h = hashlib.sha256(json.dumps(config, sort_keys=True, default=str).encode())
-    for f in files:
-        with open(f, "rb") as fh:
-            for chunk in iter(lambda: fh.read(1 << 20), b""):
-                h.update(chunk)
-    return h.hexdigest()[:16]
-
-
-class TaskRecord:
-    """Append-only record of finished tasks: one JSON line ``{"key": ..., "result": ...}`` each.
-
-    Every line is flushed and fsync'ed as it is written, so a run killed at any moment keeps every
-    task that finished; a torn last line (killed mid-write) is ignored on reading. Reopening the
-    same file resumes: :meth:`done` holds everything recorded so far and nothing is redone.
-    """
-
-    def __init__(self, path: str | os.PathLike):
-        self.path = Path(path)
-        self._done: dict[str, Any] = {}
-        if self.path.exists():
-            with self.path.open("r", encoding="utf-8") as fh:
-                for line in fh:
-                    try:
-                        row = json.loads(line)
-                    except json.JSONDecodeError:
-                        continue  # torn last line of a killed run
-                    if isinstance(row, dict) and "key" in row:
-                        self._done[str(row["key"])] = row.get("result")
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        torn = self.path.exists() and self.path.stat().st_size > 0 and not self.path.read_bytes().endswith(b"\n")
-        self._fh = self.path.open("a", encoding="utf-8")
-        if torn:  # end the torn line so the next record starts on a line of its own
-            self._fh.write("\n")
-
-    @property
-    def done(self) -> dict[str, Any]:
-        return dict(self._done)
-
-    def __contains__(self, key: str) -> bool:
-        return key in self._done
-
-    def __len__(self) -> int:
-        return len(self._done)
-
-    def add(self, key: str, result: Any) -> None:
-        if key in self._done:
-            return
-        self._fh.write(json.dumps({"key": key, "result": result}, separators=(",", ":")) + "\n")
-        self._fh.flush()
-        os.fsync(self._fh.fileno())
-        self._done[key] = result
-
-    def bind_config(self, fingerprint: str, what: str) -> None:
-        """Tie the record to a configuration: a record made with another fingerprint is refused
-        (a user error naming ``what`` -- e.g. "configuration of exp2a.toml" -- and both
-        fingerprints), so ``--resume`` never mixes results of two set-ups."""
-        old = self._done.get(CONFIG_KEY)
-        if old is not None and old != fingerprint:
-            from ..io import UserError
-            raise UserError(f"--resume: the record {self.path} was made with another {what} "
-                            f"(fingerprint {old}, now {fingerprint}); rerun without --resume")
-        self.add(CONFIG_KEY, fingerprint)
-
-    def close(self) -> None:
-        if not self._fh.closed:
-            self._fh.close()
-
-    def __enter__(self) -> "TaskRecord":
-        return self
-
-    def __exit__(self, *exc: Any) -> None:
-        self.close()

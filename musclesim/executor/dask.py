@@ -18,6 +18,7 @@ the caller's :class:`~musclesim.executor.TaskRecord`.
 
 from __future__ import annotations
 
+import hashlib
 import logging
 import threading
 import uuid
@@ -26,6 +27,7 @@ from typing import Any, Callable, Iterator, Mapping
 
 import distributed  # the optional extra: musclesim.executor turns its absence into an install hint
 
+from .. import resources
 from .base import ClusterLost, Executor, ExecutorError
 
 __all__ = ["DaskExecutor", "worker_versions", "package_fingerprint"]
@@ -77,9 +79,7 @@ class _Task:
 def package_fingerprint() -> str:
     """SHA-256 (16 hex digits) of musclesim's installed files: its code, models/ and scenarios/
     (what a worker reads when it builds a simulation), without caches."""
-    import hashlib
 
-    from .. import resources
 
     h = hashlib.sha256()
     code = Path(__file__).resolve().parent

@@ -21,12 +21,14 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from musclesim.muscles import create, simulate
+
 from .config import Key, Table
 from .variants import VARIANTS
 
 __all__ = ["RunSpec", "execute", "Check", "grid", "ramp_profile", "step_excitation", "keep_mask",
            "muscle_overrides", "SIM_SCHEMA", "MUSCLE_SCHEMA", "INITIAL_SCHEMA", "EXCITATION_SCHEMA",
-           "OUTPUT_SCHEMA", "RAMP_ENTRY", "index_of", "check", "save_figure"]
+           "OUTPUT_SCHEMA", "RAMP_ENTRY", "check", "agrees", "save_figure"]
 
 
 @dataclass
@@ -54,7 +56,6 @@ class RunSpec:
 
 def execute(spec: RunSpec) -> dict[str, np.ndarray]:
     """Run one :class:`RunSpec`; returns the kept samples as ``{column_with_unit: array}``."""
-    from musclesim.muscles import create, simulate  # imported here: numba loads only when needed
 
     var = VARIANTS[spec.variant]
     muscle = create(var.kind, **{**spec.overrides, **var.options})
@@ -67,7 +68,6 @@ def execute(spec: RunSpec) -> dict[str, np.ndarray]:
 
 def muscle_params(spec: RunSpec) -> dict[str, Any]:
     """The full parameter set a run used (every field of the muscle's dataclass)."""
-    from musclesim.muscles import create
 
     var = VARIANTS[spec.variant]
     m = create(var.kind, **{**spec.overrides, **var.options})
@@ -184,6 +184,31 @@ def detail_windows(cfg: Mapping[str, Any]) -> list[list[float]]:
 
 # ---- checks -----------------------------------------------------------------------------------
 Check = dict[str, Any]
+
+
+def _interval(v: Any) -> tuple[float, float]:
+    if isinstance(v, (list, tuple)):
+        return float(v[0]), float(v[1])
+    return float(v), float(v)
+
+
+def agrees(entry: Mapping[str, Any], ours: Any) -> bool | None:
+    """Whether ``ours`` agrees with a published value ``entry`` (see :mod:`.config`).
+
+    A ``{model: value}`` result agrees when every model's value does. ``None``: not judged."""
+    if ours is None or entry["compare"] == "none":
+        return None
+    if isinstance(ours, Mapping):
+        verdicts = [agrees(entry, v) for v in ours.values()]
+        return None if any(x is None for x in verdicts) else all(verdicts)
+    ref_lo, ref_hi = _interval(entry["value"])
+    lo, hi = _interval(ours)
+    if entry["compare"] == "overlap":
+        return lo <= ref_hi and ref_lo <= hi
+    tol = float(entry.get("rel_tol", 0.0))
+    ok_lo = abs(lo - ref_lo) <= tol * abs(ref_lo)
+    ok_hi = abs(hi - ref_hi) <= tol * abs(ref_hi)
+    return ok_lo and ok_hi
 
 
 def check(cfg: Mapping[str, Any], key: str, holds: bool, criterion: str, **numbers: Any) -> Check:

@@ -25,9 +25,15 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from .base import save_figure
+from musclesim.executor import TaskRecord, config_fingerprint, get_executor
+from musclesim.io import read_series, write_series
+from musclesim.muscles import create
+from musclesim.progress import bar
+from musclesim.sim import Event, Simulation, rollout
+
+from .base import agrees, check, save_figure
 from .config import ArrayOfTables, Key, ScenarioError, Table
-from .stability import Criterion, SearchSpec, SimulationLimit, ThresholdSearch, drive, exc_key
+from .stability import Criterion, SearchSpec, SimulationLimit, ThresholdSearch, classify, drive, exc_key, fell
 from .variants import VARIANTS
 
 __all__ = ["SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "REGION_IDS", "run_protocol", "analyse", "figures", "notes",
@@ -161,9 +167,6 @@ def task_args(cfg: Mapping[str, Any], variant: str, region_id: str, e: float) ->
 
 # ---- one simulation ---------------------------------------------------------------------------------
 def _simulate(args: Mapping[str, Any], keep: bool) -> tuple[dict[str, Any], dict[str, np.ndarray] | None]:
-    from musclesim.sim import Event, Simulation, rollout
-    from .stability import classify, fell
-
     wall0 = time.perf_counter()
     crit = Criterion(**args["criterion"])
     sim = Simulation.load(args["model"], kind=args["kind"], overrides=args["overrides"], activation=0.0)
@@ -218,7 +221,6 @@ def _simulate(args: Mapping[str, Any], keep: bool) -> tuple[dict[str, Any], dict
 def warm_up(cfg: Mapping[str, Any], variants: list[str]) -> None:
     """Run a few steps of every muscle kind in this process, so that worker processes forked from
     it inherit the loaded numba kernels instead of each loading them (~6 s) on its first task."""
-    from musclesim.sim import Simulation, rollout
 
     for kind in dict.fromkeys(VARIANTS[m].kind for m in variants):
         sim = Simulation.load(cfg["arm"]["model"], kind=kind)
@@ -237,7 +239,6 @@ def simulate_task(args: Mapping[str, Any]) -> dict[str, Any]:
 def simulate_series(args: Mapping[str, Any]) -> dict[str, Any]:
     """The same run with its series written to ``args['series_path']`` (CSV, every
     ``args['stride']``-th step); returns the verdict. Used for the example runs at the thresholds."""
-    from musclesim.io import write_series
 
     verdict, cols = _simulate(args, keep=True)
     path = Path(args["series_path"])
@@ -249,7 +250,6 @@ def simulate_series(args: Mapping[str, Any]) -> dict[str, Any]:
 # ---- the protocol hook ------------------------------------------------------------------------------
 def fingerprint(cfg: Mapping[str, Any]) -> str:
     """Hash of everything that decides a simulation's verdict (not models, thesis values, claims)."""
-    from musclesim.executor import config_fingerprint
 
     keys = ("arm", "muscles", "simulation", "excitation", "perturbation", "stability", "search", "regions")
     return config_fingerprint({k: cfg[k] for k in keys})
@@ -268,10 +268,6 @@ def run_protocol(cfg: Mapping[str, Any], variants: list[str], *, folder: Path, w
 
     ``work`` holds the task record (``tasks.jsonl``) and the example series while the run is in
     progress; a run stopped for any reason resumes from it."""
-    from musclesim.executor import TaskRecord, get_executor
-    from musclesim.io import read_series
-    from musclesim.muscles import create
-    from musclesim.progress import bar
 
     try:
         criterion(cfg)  # validate before anything runs
@@ -379,8 +375,6 @@ def _pct_more(x: float | None, ref: float | None) -> float | None:
 
 def analyse(cfg: Mapping[str, Any], runs: list[dict[str, Any]], series: Mapping[str, Any],
             context: Mapping[str, Any]) -> tuple[dict[str, Any], list[dict[str, Any]]]:
-    from .base import check
-
     out = context["searches"]
     models, regions = context["variants"], context["regions"]
     mx = {m: {r: out[f"{m}/{r}"]["min_excitation"] for r in regions} for m in models}
@@ -448,7 +442,6 @@ def analyse(cfg: Mapping[str, Any], runs: list[dict[str, Any]], series: Mapping[
                             f"{'increases' if strict else 'does not decrease'} from more to less positive "
                             f"regions (regions in table A.3 order)", **per))
     if "published_percentages" in claims:
-        from musclesim.app.report import agrees
         rows = {k: {"thesis": e["value"], "ours": res.get(k), "agrees": agrees(e, res.get(k))}
                 for k, e in cfg["thesis"].items()}
         checks.append(check(cfg, "published_percentages", all(v["agrees"] for v in rows.values()),

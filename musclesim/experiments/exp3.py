@@ -21,17 +21,26 @@ Every number comes from ``scenarios/exp3.toml``; the model geometry from the MJC
 
 from __future__ import annotations
 
+import dataclasses
+import inspect
 import math
 import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
+import mujoco
 import numpy as np
+from scipy.optimize import differential_evolution
+
+from musclesim.executor import TaskRecord, config_fingerprint, get_executor
+from musclesim.io import UserError
+from musclesim.progress import bar
+from musclesim.sim import MuscleError, MuscleSet, Simulation, load_model, read_spec, spec_path
 
 from . import reach
 from .base import check, save_figure
-from .config import ArrayOfTables, Key, Table
+from .config import ArrayOfTables, Key, ScenarioError, Table
 from .variants import VARIANTS
 
 __all__ = ["SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "PARAM_NAMES", "ReachProblem", "problem_for", "simulate_reach",
@@ -161,9 +170,7 @@ class _Bound:
     the reference movement sampled at the control instants."""
 
     def __init__(self, p: ReachProblem):
-        import mujoco
 
-        from musclesim.sim import MuscleSet, Simulation, load_model, read_spec, spec_path
 
         model, path = load_model(p.model)
         spec = read_spec(spec_path(path))
@@ -253,9 +260,7 @@ def simulate_reach(p: ReachProblem, x: Iterable[float], *, record: bool = False)
     ``u_initial``). Returns ``cost_radial`` (eq. 2.49), ``cost_euclidean`` (m² s), ``endpoint_error``
     (|p − p_end| at t_end, m), ``failed`` (a muscle became non-finite: costs are ``failure_cost``) and,
     with ``record``, the columns of the run sampled at the control instants."""
-    import mujoco
 
-    from musclesim.sim import MuscleError
 
     b = _bound(p)
     sim, m, d = b.sim, b.sim.model, b.sim.data
@@ -359,8 +364,6 @@ class SimulationBudget:
         return None if self.max_new is None else max(self.max_new - self.new, 0)
 
     def stop(self) -> None:
-        from musclesim.io import UserError
-
         raise UserError(f"stopped after {self.new} new simulations (limit {self.max_new}); every finished one is "
                         f"recorded, resume with --resume")
 
@@ -420,9 +423,7 @@ class ExecutorMap:
 
 def _rng_kw(seed: int) -> dict[str, Any]:
     """scipy >= 1.15 seeds differential_evolution with ``rng`` (a numpy Generator); older ones with ``seed``."""
-    import inspect
 
-    from scipy.optimize import differential_evolution
 
     name = "rng" if "rng" in inspect.signature(differential_evolution).parameters else "seed"
     return {name: int(seed)}
@@ -436,7 +437,6 @@ def optimise(func, bounds: list[tuple[float, float]], opt: Mapping[str, Any], *,
     ``updating='deferred'``, evaluations through ``executor`` (:class:`ExecutorMap`; ``record``/``prefix``
     make it resumable). Identical results for any worker count. Returns the optimum ``x``, ``fun`` (the
     value of ``func`` there) and the run's bookkeeping (JSON-able)."""
-    from scipy.optimize import differential_evolution
 
     mapper = ExecutorMap(executor, record=record, prefix=prefix, budget=budget)
     t0 = time.perf_counter()
@@ -522,8 +522,6 @@ def _thesis_vectors(cfg: Mapping[str, Any]) -> dict[str, list[float]]:
 
 
 def _muscle_params(p: ReachProblem) -> dict[str, Any]:
-    import dataclasses
-
     b = _bound(p)
     return {bm.name: {"kind": bm.kind, "tendon": bm.tendon, "l_rest": bm.l_rest, **dataclasses.asdict(bm.muscle.params)}
             for bm in b.sim.muscles.muscles}
@@ -531,7 +529,6 @@ def _muscle_params(p: ReachProblem) -> dict[str, Any]:
 
 def fingerprint(cfg: Mapping[str, Any]) -> str:
     """Hash of everything that decides a recorded result (the seed too; not models, thesis values, claims)."""
-    from musclesim.executor import config_fingerprint
 
     keys = ("arm", "reach", "muscle_group", "simulation", "controller", "optimiser")
     return config_fingerprint({"seed": cfg.get("seed", 0), **{k: cfg[k] for k in keys}})
@@ -549,10 +546,7 @@ def run_protocol(cfg: Mapping[str, Any], variants: list[str], *, folder: Path, w
     ``max_sims`` stops after that many new simulations. ``executor``/``address``/``workers`` choose where
     the simulations run (:func:`musclesim.executor.get_executor`); each worker process builds its
     simulations once (forked local workers inherit the ones built here)."""
-    from musclesim.executor import TaskRecord, get_executor
-    from musclesim.progress import bar
 
-    from .config import ScenarioError
 
     seed = int(cfg.get("seed", 0))
     try:

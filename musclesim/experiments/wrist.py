@@ -11,28 +11,32 @@ a demonstration of the Huxley parameter fit on synthetic recordings with known t
 
 ``musclesim run wrist --subjects N --repetitions R --noise SIGMA --seed S`` additionally writes a
 synthetic recording set (``recordings.csv``) and its ground truth (``truth.json``) into the results
-folder (:func:`run_with_synthetic`); fit it with ``musclesim fit DIR/recordings.csv --out FIT``.
+folder (:mod:`musclesim.app.synthetic`); fit it with ``musclesim fit DIR/recordings.csv --out FIT``.
 """
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
 
+from musclesim.executor import TaskRecord, get_executor
+from musclesim.progress import bar
+from musclesim.wrist.fitset import fit_options_from_config, fit_set
+from musclesim.wrist.model import HAND_NAMES, HUXLEY_NAMES, HandParams, load_setup, simulate_mujoco
+from musclesim.wrist.recordings import RecordingSet, Trial
+from musclesim.wrist.signal import detect_onset
+from musclesim.wrist.synth import SyntheticSpec, draw_subjects, simulate_trial_task, trial_tasks
+
+from .base import check
 from .config import Key, Table
 
 __all__ = ["SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "run_protocol", "analyse", "fit_results", "figures", "notes",
-           "run_with_synthetic", "synthetic_spec"]
+           "synthetic_spec"]
 
 _PARAMS = ("h", "f1", "g1", "g3", "m_hand", "k_hand", "b_hand")
 _HUX = ("h", "f1", "g1", "g3")
-
-
-def _param_table(unit_doc: str, lo: float, lo_open: bool = True) -> Table:
-    return Table({p: Key("float", unit_doc, lo=lo, lo_open=lo_open) for p in _PARAMS})
 
 
 SCHEMA: dict[str, Any] = {
@@ -77,8 +81,6 @@ CLAIM_KEYS = ("vaf_above_95", "initial_torque_held")
 # ---- building blocks ------------------------------------------------------------------------------
 def synthetic_spec(cfg: Mapping[str, Any], *, noise: float, seed: int):
     """The :class:`~musclesim.wrist.synth.SyntheticSpec` of the scenario."""
-    from musclesim.wrist.synth import SyntheticSpec
-
     p = cfg["protocol"]
     every = max(1, int(round(1.0 / (p["sample_rate"] * 1e-4))))
     return SyntheticSpec(velocities=tuple(p["velocities"]), initial_torques=tuple(p["initial_torques"]),
@@ -96,8 +98,6 @@ def _run_id(v: float, T: float) -> str:
 def nominal_task(args: tuple) -> dict[str, Any]:
     """Executor task: one condition of the nominal subject on the MuJoCo model (lists for JSON)."""
     cfg_p, n_bins, nominal, v, T = args
-    from musclesim.wrist.model import HAND_NAMES, HUXLEY_NAMES, HandParams, load_setup, simulate_mujoco
-
     setup = load_setup(n_bins=n_bins)
     r = simulate_mujoco(setup, {k: nominal[k] for k in HUXLEY_NAMES}, HandParams(**{k: nominal[k] for k in HAND_NAMES}),
                         tau0=T, velocity=v, amplitude=cfg_p["amplitude"], onset=cfg_p["onset"],
@@ -110,13 +110,6 @@ def run_protocol(cfg: Mapping[str, Any], variants: list[str], *, folder: Path, w
                  address: str | None = None) -> dict[str, Any]:
     """The runner's hook: nominal responses (resumable task record in ``work``) and the demo fit,
     on ``executor`` (local processes, or a Dask cluster at ``address``)."""
-    from musclesim.executor import TaskRecord, get_executor
-    from musclesim.progress import bar
-    from musclesim.app.fitcmd import fit_options_from_config, fit_set
-    from musclesim.wrist.recordings import RecordingSet, Trial
-    from musclesim.wrist.model import load_setup
-    from musclesim.wrist.synth import draw_subjects, simulate_trial_task, trial_tasks
-
     p = cfg["protocol"]
     seed = int(cfg.get("seed", 0))
     work = Path(work)
@@ -165,15 +158,11 @@ def run_protocol(cfg: Mapping[str, Any], variants: list[str], *, folder: Path, w
                          "condition": tr["condition"], "velocity": tr["velocity"],
                          "initial_torque": tr["initial_torque"], "repetition": tr["repetition"]})
         context = {"fit": fit, "truth": truth}
-    from musclesim.wrist.model import load_setup as _ls
-
-    muscles = {"huxley": {"kind": "huxley", **_ls(n_bins=cfg["simulation"]["n_bins"]).muscle, **nominal}}
+    muscles = {"huxley": {"kind": "huxley", **load_setup(n_bins=cfg["simulation"]["n_bins"]).muscle, **nominal}}
     return {"runs": runs, "series": series, "muscles": muscles, "context": context}
 
 
 def _detect(row: Mapping[str, Any], opts) -> float:
-    from musclesim.wrist.signal import detect_onset
-
     return detect_onset(np.asarray(row["t"]), np.asarray(row["angle"]), baseline_s=opts.baseline)
 
 
@@ -205,8 +194,6 @@ def recovery(fit: Mapping[str, Any], truth: list[Mapping[str, Any]]) -> dict[str
 def fit_results(cfg: Mapping[str, Any], fit: Mapping[str, Any], truth: list | None = None
                 ) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     """Results and checks of a fit (``musclesim fit`` and the demo)."""
-    from .base import check
-
     g = fit["group"]
     conds = [c for r in fit["subjects"].values() for c in r["conditions"]]
     vafs = [c["vaf"] for c in conds]
@@ -232,8 +219,6 @@ def fit_results(cfg: Mapping[str, Any], fit: Mapping[str, Any], truth: list | No
 
 def analyse(cfg: Mapping[str, Any], runs: list[dict[str, Any]], series: Mapping[str, Any],
             context: Mapping[str, Any]) -> tuple[dict[str, Any], list[dict[str, Any]]]:
-    from .base import check
-
     p = cfg["protocol"]
     res: dict[str, Any] = {"conditions": []}
     drift = []
@@ -387,56 +372,3 @@ def notes(summary: Mapping[str, Any]) -> str:
             lines.append(f"Recovery against the synthetic truth (max |relative error| of condition means): {errs}; "
                          f"coverage of +-2 stderr: {100 * rec['coverage_2se_all']:.0f} %.")
     return " ".join(lines)
-
-
-# ---- --subjects: a synthetic recording set beside the results -------------------------------------
-def run_with_synthetic(*, out: Path | None, subjects: int, repetitions: int, noise: float | None, seed: int = 0,
-                       workers: int = 1, force: bool = False, quick: bool = False, progress: bool = True) -> Path:
-    """``musclesim run wrist --subjects N ...``: the scenario run plus ``recordings.csv`` and
-    ``truth.json`` (the parameters every synthetic subject was simulated with)."""
-    from musclesim.app import report, runner
-    from musclesim.executor import get_executor
-    from musclesim.io import ResultsDir, UserError, write_json
-    from musclesim.progress import bar
-    from musclesim.wrist.recordings import write_recordings
-    from musclesim.wrist.synth import draw_subjects, simulate_trial_task, trial_tasks
-
-    from . import registry
-
-    if subjects < 1:
-        raise UserError(f"--subjects {subjects}: must be at least 1")
-    if repetitions < 1:
-        raise UserError(f"--repetitions {repetitions}: must be at least 1")
-    cfg = registry.load("wrist", quick=quick)
-    sigma = cfg["noise"]["torque"] if noise is None else float(noise)
-    if sigma < 0:
-        raise UserError(f"--noise {noise}: must be >= 0 (N m)")
-    target = Path(out) if out is not None else runner.default_out("wrist")
-    with ResultsDir(target, force=force) as tmp:
-        runner.run_scenario_into(tmp, "wrist", quick=quick, seed=seed, workers=workers, progress=progress,
-                                 work=tmp / ".work")
-        spec = synthetic_spec(cfg, noise=sigma, seed=seed)
-        truth = draw_subjects(spec, subjects)
-        tasks = trial_tasks(spec, truth, repetitions)
-        rows: dict[str, list] = {}
-        with bar(total=len(tasks), desc="recordings", unit="run", enabled=progress) as pbar:
-            with get_executor("local", workers=workers) as ex:
-                for key, rr in ex.map(simulate_trial_task, tasks):
-                    rows[key] = rr
-                    pbar.update(1)
-        ordered = [row for key in tasks for row in rows[key]]
-        write_recordings(tmp / "recordings.csv", ordered)
-        write_json(tmp / "truth.json", {
-            "description": "ground truth of recordings.csv: per subject the hand parameters and per condition the "
-                           "Huxley parameters it was simulated with (MuJoCo wrist model)",
-            "units": {"h": "m", "f1": "1/s", "g1": "1/s", "g3": "1/s", "m_hand": "kg m^2", "k_hand": "N m/rad",
-                      "b_hand": "N m s/rad", "velocity": "rad/s", "initial_torque": "N m", "noise": "N m"},
-            "noise_torque": sigma, "noise_angle": sigma * spec.angle_per_torque, "seed": seed,
-            "repetitions": repetitions, "onset": spec.onset, "sample_rate_hz": cfg["protocol"]["sample_rate"],
-            "subjects": truth})
-        import shutil
-        shutil.rmtree(tmp / ".work", ignore_errors=True)
-        report.build([tmp], tmp / "report.md", display_root=target)
-    print(f"musclesim: wrote {sum(len(v) for v in rows.values())} synthetic trials to {target / 'recordings.csv'} "
-          f"(truth: {target / 'truth.json'})", file=sys.stderr)
-    return target

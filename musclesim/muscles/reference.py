@@ -12,7 +12,7 @@ import math
 import numpy as np
 from scipy.optimize import brentq
 
-from .model import Muscle, SimResult
+from .model import Muscle, SimResult, thelen_toe
 from .params import HillParams, HuxleyParams
 
 __all__ = ["simulate_reference"]
@@ -27,7 +27,6 @@ def _fl(prm, l):
 
 
 def _se(prm, l_se):
-    from .model import thelen_toe
     slack = prm.resolved_l_se_slack
     eps = (l_se - slack) / slack
     if eps <= 0:
@@ -43,7 +42,6 @@ def _se(prm, l_se):
 
 def _kse(prm, l_se):
     """d F_SE / d l_SE, differentiated by hand from _se."""
-    from .model import thelen_toe
     slack = prm.resolved_l_se_slack
     eps = (l_se - slack) / slack
     if eps <= 0:

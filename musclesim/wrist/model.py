@@ -34,12 +34,14 @@ from dataclasses import dataclass
 from functools import lru_cache
 from typing import Any, Mapping
 
+import mujoco
 import numpy as np
 from numba import njit
 from scipy.optimize import brentq
 
 from musclesim.muscles import OUT_F_CE, OUT_F_PE, OUT_F_SE, Muscle, create
 from musclesim.muscles import kernels as K
+from musclesim.sim import MuscleSet, Simulation, load_model, read_spec, rollout, spec_path
 
 from .signal import derivative
 
@@ -104,9 +106,7 @@ class WristSetup:
 
 @lru_cache(maxsize=4)
 def _setup_cached(n_bins: int | None) -> WristSetup:
-    import mujoco
 
-    from musclesim.sim import load_model, read_spec, spec_path
 
     model, path = load_model(MODEL_NAME)
     spec = read_spec(spec_path(path))
@@ -127,9 +127,7 @@ def mjcf_hand() -> HandParams:
 
     ``m_hand`` is the hand body's inertia about the wrist axis, ``I_yy + m d^2`` (the MJCF's
     0.003 kg m^2 is about the hand's centre of mass, 0.07 m from the axis: 0.00496 kg m^2 in all)."""
-    import mujoco
 
-    from musclesim.sim import load_model
 
     model, _ = load_model(MODEL_NAME)
     hid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "hand")
@@ -294,9 +292,7 @@ def simulate_mujoco(setup: WristSetup, theta: Mapping[str, float], hand: HandPar
     Returns the samples ``t`` (s, one per step), ``angle`` (handle, rad), ``angle_velocity`` (rad/s),
     ``wrist`` (rad), ``torque``
     (interaction torque, N m), ``force`` (MTC force, N), ``reference`` (rad)."""
-    import mujoco
 
-    from musclesim.sim import MuscleSet, Simulation, load_model, read_spec, rollout, spec_path
 
     model, path = load_model(MODEL_NAME)
     spec = read_spec(spec_path(path))

@@ -17,7 +17,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from .model import HAND_NAMES, HUXLEY_NAMES, HandParams, WristSetup, simulate_mujoco
+from .model import HAND_NAMES, HUXLEY_NAMES, HandParams, WristSetup, load_setup, simulate_mujoco
 from .recordings import condition_label
 
 __all__ = ["SyntheticSpec", "draw_subjects", "simulate_trial_task", "trial_tasks", "add_noise"]
@@ -79,7 +79,6 @@ def add_noise(x: np.ndarray, sd: float, rng: np.random.Generator) -> np.ndarray:
 def simulate_trial_task(args: tuple[Any, ...]) -> list[dict[str, Any]]:
     """One subject x condition on the MuJoCo model; returns one recording row per repetition."""
     spec, subject, label, cond, hand, repetitions = args
-    from .model import load_setup
 
     setup: WristSetup = load_setup(n_bins=spec.n_bins)
     theta = {p: cond[p] for p in HUXLEY_NAMES}

@@ -2,7 +2,7 @@
 
 Part 1 times ``simulate_reach`` at the thesis's Huxley vector (best of ``--repeat``; wall and CPU
 time, so that a busy shared machine can be told apart from a slow code path). Part 2 (skipped with
-``--sims-only``) runs the protocol's ``run_protocol`` with the scenario's default budget (or
+``--sims-only``) runs the protocol's ``run`` with the scenario's default budget (or
 ``--quick``) on ``--workers`` processes and prints, per model, the evaluations and wall time of the
 differential evolution and of the robustness sweep. ``--json FILE`` writes the numbers.
 
@@ -33,6 +33,7 @@ def main(argv: list[str] | None = None) -> int:
     a = ap.parse_args(argv)
 
     from musclesim.experiments import exp3, registry
+    from musclesim.experiments.protocol import RunOptions
 
     cfg = registry.load("exp3", quick=a.quick)
     cfg["seed"] = 0
@@ -59,19 +60,19 @@ def main(argv: list[str] | None = None) -> int:
         print(f"load average before part 2: {os.getloadavg()}")
         with tempfile.TemporaryDirectory(prefix="bench_exp3-") as tmp:
             t0 = time.perf_counter()
-            done = exp3.run_protocol(cfg, list(cfg["models"]), folder=Path(tmp), work=Path(tmp) / "work",
-                                     workers=a.workers, progress=False)
+            done = exp3.run(cfg, list(cfg["models"]), RunOptions("exp3", work=Path(tmp) / "work", workers=a.workers,
+                                                                 progress=False))
             total = time.perf_counter() - t0
         rows = {}
-        for r in done["runs"]:
+        for r in done.runs:
             if r["what"] == "optimal reach":
                 o = r["optimiser"]
                 rows[r["model"]] = {"evaluations": o["nfev"], "generations": o["nit"], "de_wall_s": o["wall_seconds"],
                                     "cost_radial": r["cost_radial"], "x": o["x"], "converged": o["success"]}
                 print(f"{r['model']:14s} DE: {o['nfev']} evaluations, {o['nit']} generations, "
                       f"{o['wall_seconds']:.1f} s wall; C = {r['cost_radial']:.4g} m^2 s at {o['x']}")
-        sweep_n = sum(r["evaluations"] for r in done["runs"] if r["what"] == "robustness sweep")
-        ctx = done["context"]
+        sweep_n = sum(r["evaluations"] for r in done.runs if r["what"] == "robustness sweep")
+        ctx = done.context
         print(f"sweep: {sweep_n} evaluations, {ctx['sweep_wall_seconds']:.1f} s wall; whole protocol "
               f"{total:.1f} s wall with {a.workers} worker(s); load average after: {os.getloadavg()}")
         out.update(optimisation=rows, sweep={"evaluations": sweep_n, "wall_s": ctx["sweep_wall_seconds"]},

@@ -101,3 +101,20 @@ def test_import_contract_rejects_an_upward_import(tmp_path):
     r = subprocess.run([exe, "--no-cache"], cwd=tmp_path, capture_output=True, text=True, timeout=300, env=env)
     assert r.returncode != 0
     assert "musclesim.sim.upward -> musclesim.app.runner" in r.stdout
+
+
+def test_every_registered_protocol_has_the_one_shape():
+    """The runner calls run(cfg, variants, opts) and analyse(cfg, outcome) for every scenario, with
+    no other hook: every registered module has exactly these (and figures, notes, the schema)."""
+    import inspect
+
+    from musclesim.experiments import registry
+    from musclesim.experiments.protocol import Protocol
+
+    shapes = {"run": ["cfg", "variants", "opts"], "analyse": ["cfg", "outcome"],
+              "figures": ["folder", "summary", "series"], "notes": ["summary"]}
+    for name, mod in registry.PROTOCOLS.items():
+        assert isinstance(mod, Protocol), name
+        assert not hasattr(mod, "run_protocol"), name
+        for fn, params in shapes.items():
+            assert list(inspect.signature(getattr(mod, fn)).parameters) == params, (name, fn)

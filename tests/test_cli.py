@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from musclesim.app import cli, runner
-from musclesim.experiments import base, registry
+from musclesim.app import cli
+from musclesim.experiments import base, protocol, registry
 from musclesim.io import SUMMARY_KEYS, ResultsDir, UserError, read_series
 
 
@@ -125,7 +125,7 @@ def test_report_rebuilds_without_simulating(exp1a_dir, capsys, monkeypatch, tmp_
     def boom(spec):
         raise AssertionError("report must not simulate")
     monkeypatch.setattr(base, "execute", boom)
-    monkeypatch.setattr(runner, "execute", boom)
+    monkeypatch.setattr(protocol, "execute", boom)
     (exp1a_dir / "report.md").unlink()
     (exp1a_dir / "figures" / "exp1a_fig3_1.png").unlink()
     rc, out, err = run_cli(capsys, "report", exp1a_dir)
@@ -247,7 +247,7 @@ def test_ctrl_c_leaves_nothing_that_looks_finished(capsys, tmp_path, monkeypatch
         if len(calls) == 2:
             raise KeyboardInterrupt
         return real(spec)
-    monkeypatch.setattr(runner, "execute", interrupted)
+    monkeypatch.setattr(protocol, "execute", interrupted)
     out = tmp_path / "r"
     rc, _, err = run_cli(capsys, "run", "exp1a", "--quick", "--out", out, "--no-progress", "--workers", "1")
     assert rc == 130

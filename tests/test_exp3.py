@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from musclesim.executor import SerialExecutor, TaskRecord, get_executor
+from musclesim.experiments.protocol import RunOptions
 from musclesim.experiments import exp3, reach, registry
 from musclesim.io import UserError
 
@@ -323,21 +324,19 @@ def test_protocol_stops_at_max_sims_and_resumes_from_its_record(quick_cfg, tmp_p
     where an uninterrupted run ends."""
     work = tmp_path / "work"
     with pytest.raises(UserError, match="stopped after 10 new simulations"):
-        exp3.run_protocol(quick_cfg, ["hill_simple"], folder=tmp_path, work=work, workers=1, max_sims=10,
-                          progress=False)
+        exp3.run(quick_cfg, ["hill_simple"], RunOptions("exp3", work=work, max_sims=10, progress=False))
     with TaskRecord(work / "tasks.jsonl") as rec:
         assert len(rec) == 11   # the config fingerprint + 10 results
-    done = exp3.run_protocol(quick_cfg, ["hill_simple"], folder=tmp_path, work=work, workers=1, progress=False)
-    ctx = done["context"]
+    done = exp3.run(quick_cfg, ["hill_simple"], RunOptions("exp3", work=work, progress=False))
+    ctx = done.context
     assert ctx["simulations_reused"] >= 10
-    fresh = exp3.run_protocol(quick_cfg, ["hill_simple"], folder=tmp_path, work=tmp_path / "fresh", workers=1,
-                              progress=False)
+    fresh = exp3.run(quick_cfg, ["hill_simple"], RunOptions("exp3", work=tmp_path / "fresh", progress=False))
     assert ctx["simulations_run"] + ctx["simulations_reused"] == \
-        fresh["context"]["simulations_run"] + fresh["context"]["simulations_reused"]
-    assert done["runs"][0]["optimiser"]["x"] == fresh["runs"][0]["optimiser"]["x"]
-    np.testing.assert_array_equal(done["series"]["hill_simple_robustness"]["a_cost_radial_m2s"],
-                                  fresh["series"]["hill_simple_robustness"]["a_cost_radial_m2s"])
+        fresh.context["simulations_run"] + fresh.context["simulations_reused"]
+    assert done.runs[0]["optimiser"]["x"] == fresh.runs[0]["optimiser"]["x"]
+    np.testing.assert_array_equal(done.series["hill_simple_robustness"]["a_cost_radial_m2s"],
+                                  fresh.series["hill_simple_robustness"]["a_cost_radial_m2s"])
     # another configuration must not reuse the record
     other = dict(quick_cfg, seed=1)
     with pytest.raises(UserError, match="another configuration or seed"):
-        exp3.run_protocol(other, ["hill_simple"], folder=tmp_path, work=work, workers=1, progress=False)
+        exp3.run(other, ["hill_simple"], RunOptions("exp3", work=work, progress=False))

@@ -4,7 +4,7 @@
 stands for its parts) and writes one report with, per scenario, the table
 ``quantity | thesis | ours | agrees?``: one row per published value in ``summary['thesis']`` and one
 per published conclusion in ``summary['checks']``. A protocol module adds its figures through its
-``figures()`` function and, optionally, prose through ``notes(summary) -> str``.
+``figures()`` function and prose through ``notes(summary) -> str`` (:mod:`musclesim.experiments.protocol`).
 """
 
 from __future__ import annotations
@@ -132,9 +132,7 @@ def build(folders: list[Path], md_path: Path, *, display_root: Path | None = Non
             lines.append(f"- not tested: {sk['claim']} [{sk['source']}] -- {sk['reason']}")
         if skipped:
             lines.append("")
-        notes = getattr(mod, "notes", None)
-        if notes is not None:
-            lines += [notes(s), ""]
+        lines += [mod.notes(s), ""]
         for fig in figs:
             rel = os.path.relpath(fig, base)
             lines += [f"![{fig.stem}]({rel})", ""]

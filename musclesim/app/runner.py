@@ -8,23 +8,19 @@ from __future__ import annotations
 
 import contextlib
 import shutil
-import sys
 import time
 from datetime import datetime
 from pathlib import Path
-from typing import Any, Callable, Iterator
-
-import numpy as np
+from typing import Any, Iterator
 
 import musclesim
 
 from . import report
 from ..experiments import registry
-from ..experiments.base import RunSpec, execute, muscle_params
+from ..experiments.protocol import RunOptions
 from ..experiments.variants import MUSCLE_CHOICES, select_variants
-from ..executor import EXECUTORS, ClusterLost, get_executor
+from ..executor import EXECUTORS, ClusterLost
 from ..io import ResultsDir, UserError, write_json, write_series
-from ..progress import bar
 
 __all__ = ["run", "default_out"]
 
@@ -35,35 +31,17 @@ def default_out(name: str, *, now: datetime | None = None) -> Path:
     return Path("results") / f"{name}-{stamp}"
 
 
-def _execute_all(specs: list[RunSpec], *, workers: int, desc: str, progress: bool, executor: str = "local",
-                 address: str | None = None) -> dict[str, dict[str, np.ndarray]]:
-    out: dict[str, dict[str, np.ndarray]] = {}
-    with bar(total=len(specs), desc=desc, unit="run", enabled=progress) as pbar:
-        if executor == "local" and (workers <= 1 or len(specs) == 1):
-            for spec in specs:
-                pbar.set_postfix_str(spec.id, refresh=False)
-                out[spec.id] = execute(spec)
-                pbar.update(1)
-            return out
-        n = min(workers, len(specs)) if executor == "local" else workers
-        with get_executor(executor, workers=n, address=address) as ex:
-            for sid, res in ex.map(execute, {spec.id: spec for spec in specs}):
-                out[sid] = res
-                pbar.set_postfix_str(sid, refresh=False)
-                pbar.update(1)
-    return {spec.id: out[spec.id] for spec in specs}
-
-
 def run_scenario_into(folder: Path, name: str, *, muscle: str = "all", quick: bool = False, seed: int = 0,
                       workers: int = 1, progress: bool = True, work: Path | None = None,
                       max_sims: int | None = None, executor: str = "local",
                       address: str | None = None) -> dict[str, Any]:
     """Simulate scenario ``name`` and write its series and summary.json into ``folder`` (which exists).
 
-    ``work``: folder for the resumable task record of protocols that drive their own simulations
-    (``run_protocol``, e.g. exp2a/exp2b); ``max_sims``: stop such a protocol after that many new
-    simulations (it resumes from ``work``). ``executor``/``address``: where the simulations run
-    (:func:`musclesim.executor.get_executor`)."""
+    Every protocol runs through the one contract of :mod:`musclesim.experiments.protocol`:
+    ``run(cfg, variants, opts) -> Outcome``, then ``analyse(cfg, outcome)``. ``work``: folder for the
+    resumable task records (``work/<name>/``) of protocols that keep one (exp2a/exp2b, exp3, wrist);
+    ``max_sims``: stop such a protocol after that many new simulations (it resumes from ``work``).
+    ``executor``/``address``: where the simulations run (:func:`musclesim.executor.get_executor`)."""
     t0 = time.perf_counter()
     mod = registry.protocol(name)
     cfg = registry.load(name, quick=quick)
@@ -71,35 +49,18 @@ def run_scenario_into(folder: Path, name: str, *, muscle: str = "all", quick: bo
     variants = select_variants(cfg["models"], muscle)
     if not variants:
         raise UserError(f"scenario {name!r} has no model of kind {muscle!r}; its models: {', '.join(cfg['models'])}")
-    if hasattr(mod, "run_protocol"):
-        # a protocol that drives its own (searching, resumable) simulations: exp2a/exp2b
-        work = Path(work) if work is not None else folder / ".work"
-        done = mod.run_protocol(cfg, variants, folder=folder, work=work / name, workers=workers,
-                                max_sims=max_sims, progress=progress, executor=executor, address=address)
-        runs, series = done["runs"], done["series"]
-        (folder / "series").mkdir(parents=True, exist_ok=True)
-        for r in runs:
-            write_series(folder / r["file"], series[r["id"]])
+    work = Path(work) if work is not None else folder / ".work"
+    opts = RunOptions(scenario=name, work=work / name, workers=workers, max_sims=max_sims, progress=progress,
+                      executor=executor, address=address)
+    outcome = mod.run(cfg, variants, opts)
+    (folder / "series").mkdir(parents=True, exist_ok=True)
+    for r in outcome.runs:
+        write_series(folder / r["file"], outcome.series[r["id"]])
+    if outcome.record is not None:
         (folder / "tasks").mkdir(exist_ok=True)
-        shutil.copyfile(work / name / "tasks.jsonl", folder / "tasks" / f"{name}.jsonl")
-        muscles = done["muscles"]
-        results, checks = mod.analyse(cfg, runs, series, done["context"])
-    else:
-        try:
-            specs = mod.plan(cfg, variants)
-        except ValueError as exc:
-            raise UserError(f"{cfg['file']}: {exc}") from None
-        series = _execute_all(specs, workers=workers, desc=name, progress=progress, executor=executor,
-                              address=address)
-        (folder / "series").mkdir(parents=True, exist_ok=True)
-        for spec in specs:
-            write_series(folder / "series" / f"{spec.id}.csv", series[spec.id])
-        runs = [spec.describe() for spec in specs]
-        first = {}
-        for spec in specs:
-            first.setdefault(spec.variant, spec)
-        muscles = {v: muscle_params(s) for v, s in first.items()}
-        results, checks = mod.analyse(cfg, runs, series)
+        shutil.copyfile(outcome.record, folder / "tasks" / f"{name}.jsonl")
+    runs, muscles = outcome.runs, outcome.muscles
+    results, checks = mod.analyse(cfg, outcome)
     tested = {c["id"] for c in checks}
     skipped = [{"id": k, "claim": c["claim"], "source": c["source"],
                 "reason": f"needs models that did not run (ran: {', '.join(variants)})"}
@@ -143,8 +104,8 @@ def work_dir(target: Path) -> Path:
 
 
 def run(name: str, *, muscle: str = "all", out: Path | None = None, quick: bool = False, seed: int = 0,
-        workers: int = 1, force: bool = False, progress: bool = True,
-        log: Callable[[str], None] | None = None, resume: bool = False, max_sims: int | None = None,
+        workers: int = 1, force: bool = False, progress: bool = True, resume: bool = False,
+        max_sims: int | None = None,
         executor: str = "local", address: str | None = None) -> Path:
     """Run scenario or suite ``name``; returns the finished results folder.
 
@@ -157,7 +118,6 @@ def run(name: str, *, muscle: str = "all", out: Path | None = None, quick: bool 
     record is discarded. ``max_sims``: stop after that many new simulations (resume later).
     ``executor``: ``local`` (``workers`` processes) or ``dask`` (the cluster at ``address``); losing
     the cluster leaves the task records for ``resume``."""
-    log = log or (lambda msg: print(msg, file=sys.stderr))
     if muscle not in MUSCLE_CHOICES:
         raise UserError(f"unknown muscle {muscle!r}; valid: {', '.join(MUSCLE_CHOICES)}")
     parts = registry.resolve(name)

@@ -1,13 +1,7 @@
-"""What a protocol module provides, and the pieces the single-muscle protocols share.
-
-A protocol module (``exp1a.py`` ...) is registered in :mod:`.registry` and has:
-
-* ``SCHEMA`` -- its TOML tables (see :mod:`.config`); ``THESIS_KEYS``, ``CLAIM_KEYS`` -- the names of
-  the published values and conclusions its TOML must give.
-* ``plan(cfg, variants) -> list[RunSpec]`` -- the simulations to run.
-* ``analyse(cfg, runs, series) -> (results, checks)`` -- numbers and conclusions from the saved
-  series (``series[run.id]`` = the columns written to ``series/<id>.csv``).
-* ``figures(folder, summary, series) -> list[str]`` -- PNGs (paths relative to ``folder``).
+"""The pieces the protocols share: :class:`RunSpec` (one prescribed-input run of one muscle) and
+:func:`execute`, time grids and inputs, the schema tables of the Exp 1 protocols, the checks
+(:func:`check`, :func:`agrees`) and :func:`save_figure`. The interface a protocol module implements
+is :mod:`.protocol`.
 
 Nothing here knows a protocol's numbers; they come from the validated TOML config.
 """
@@ -116,14 +110,6 @@ def keep_mask(n: int, dt: float, stride: int, windows: list[list[float]]) -> np.
     for t0, t1 in windows:
         keep[max(steps(t0, dt), 0):min(steps(t1, dt) + 1, n)] = True
     return keep
-
-
-def index_of(t: np.ndarray, time: float, dt: float) -> int:
-    """Index of the saved sample at ``time`` (s); it must exist (to half a step)."""
-    i = int(np.argmin(np.abs(t - time)))
-    if abs(t[i] - time) > 0.5 * dt:
-        raise ValueError(f"no saved sample at t = {time} s (nearest {t[i]} s); widen output.detail")
-    return i
 
 
 def muscle_overrides(cfg: Mapping[str, Any], variant: str, *, l_ce_opt: float, l_mtc0: float,

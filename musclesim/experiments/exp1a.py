@@ -17,9 +17,10 @@ from .base import (EXCITATION_SCHEMA, INITIAL_SCHEMA, MUSCLE_SCHEMA, OUTPUT_SCHE
                    RunSpec, check, detail_windows, grid, keep_mask, muscle_overrides, ramp_profile,
                    save_figure, step_excitation)
 from .config import ArrayOfTables, Key, ScenarioError, Table
+from .protocol import Outcome, RunOptions, run_planned
 from .variants import VARIANTS
 
-__all__ = ["SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "plan", "analyse", "figures"]
+__all__ = ["SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "plan", "run", "analyse", "figures", "notes"]
 
 REQUIRED_RAMPS = ("stretch", "small_stretch", "shorten")
 
@@ -81,8 +82,13 @@ def _phase(cfg: Mapping[str, Any], t: np.ndarray, label: str) -> tuple[int, int]
     return i0, i1
 
 
-def analyse(cfg: Mapping[str, Any], runs: list[dict[str, Any]], series: Mapping[str, Mapping[str, np.ndarray]]
-            ) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+def run(cfg: Mapping[str, Any], variants: list[str], opts: RunOptions) -> Outcome:
+    """Every run of :func:`plan`, executed (:func:`.protocol.run_planned`)."""
+    return run_planned(plan, cfg, variants, opts)
+
+
+def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    runs, series = outcome.runs, outcome.series
     an = cfg["analysis"]
     l_opt = cfg["initial"]["l_ce_opt"]
     models = [r["model"] for r in runs]

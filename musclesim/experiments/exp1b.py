@@ -17,9 +17,10 @@ from .base import (EXCITATION_SCHEMA, INITIAL_SCHEMA, MUSCLE_SCHEMA, OUTPUT_SCHE
                    save_figure, step_excitation)
 from .config import ArrayOfTables, Key, Table
 from .fit import fit_kb, segment_bounds, segment_increments
+from .protocol import Outcome, RunOptions, run_planned
 from .variants import VARIANTS
 
-__all__ = ["SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "plan", "analyse", "figures"]
+__all__ = ["SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "plan", "run", "analyse", "figures", "notes"]
 
 SCHEMA: dict[str, Any] = {
     "simulation": SIM_SCHEMA,
@@ -98,8 +99,13 @@ def _stretch(cfg: Mapping[str, Any], run: Mapping[str, Any], s: Mapping[str, np.
     return t[sl] - t[i0], s["l_mtc_m"][sl], s["force_N"][sl], dv
 
 
-def analyse(cfg: Mapping[str, Any], runs: list[dict[str, Any]], series: Mapping[str, Mapping[str, np.ndarray]]
-            ) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+def run(cfg: Mapping[str, Any], variants: list[str], opts: RunOptions) -> Outcome:
+    """Every run of :func:`plan`, executed (:func:`.protocol.run_planned`)."""
+    return run_planned(plan, cfg, variants, opts)
+
+
+def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    runs, series = outcome.runs, outcome.series
     nseg = cfg["analysis"]["n_segments"]
     models = list(dict.fromkeys(r["model"] for r in runs))
     vel = sorted({r["velocity_m_per_s"] for r in runs})

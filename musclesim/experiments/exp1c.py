@@ -16,9 +16,10 @@ from .base import (EXCITATION_SCHEMA, INITIAL_SCHEMA, MUSCLE_SCHEMA, OUTPUT_SCHE
                    detail_windows, grid, keep_mask, muscle_overrides, ramp_profile, save_figure, steps,
                    step_excitation)
 from .config import Key, Table
+from .protocol import Outcome, RunOptions, run_planned
 from .variants import VARIANTS
 
-__all__ = ["SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "plan", "analyse", "figures"]
+__all__ = ["SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "plan", "run", "analyse", "figures", "notes"]
 
 SCHEMA: dict[str, Any] = {
     "simulation": SIM_SCHEMA,
@@ -84,8 +85,13 @@ def _span(t: np.ndarray, ph: Mapping[str, Any], dt: float) -> np.ndarray:
     return np.flatnonzero((t >= ph["t_start"] - 0.5 * dt) & (t <= ph["t_start"] + ph["duration"] + 0.5 * dt))
 
 
-def analyse(cfg: Mapping[str, Any], runs: list[dict[str, Any]], series: Mapping[str, Mapping[str, np.ndarray]]
-            ) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+def run(cfg: Mapping[str, Any], variants: list[str], opts: RunOptions) -> Outcome:
+    """Every run of :func:`plan`, executed (:func:`.protocol.run_planned`)."""
+    return run_planned(plan, cfg, variants, opts)
+
+
+def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    runs, series = outcome.runs, outcome.series
     dt = cfg["simulation"]["dt"]
     l_opt = cfg["initial"]["l_ce_opt"]
     frac = cfg["analysis"]["early_fraction"]

@@ -13,7 +13,7 @@ ball falls first. Searches run in parallel through :mod:`musclesim.executor`, ev
 recorded as it finishes (resumable). After the searches, the run at each threshold is simulated
 once more with its series saved (the example time series of the figures).
 
-Protocol hook used by the runner: :func:`run_protocol` (instead of ``plan``), then :func:`analyse`.
+The protocol contract (:mod:`.protocol`): :func:`run` drives the searches, then :func:`analyse`.
 """
 
 from __future__ import annotations
@@ -34,9 +34,10 @@ from musclesim.sim import Event, Simulation, rollout
 from .base import agrees, check, save_figure
 from .config import ArrayOfTables, Key, ScenarioError, Table
 from .stability import Criterion, SearchSpec, SimulationLimit, ThresholdSearch, classify, drive, exc_key, fell
+from .protocol import Outcome, RunOptions
 from .variants import VARIANTS
 
-__all__ = ["SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "REGION_IDS", "run_protocol", "analyse", "figures", "notes",
+__all__ = ["SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "REGION_IDS", "run", "analyse", "figures", "notes",
            "simulate_task", "simulate_series", "task_args", "criterion", "search_spec"]
 
 REGION_IDS = ("high_positive", "medium_positive", "low_positive", "low_negative", "high_negative")
@@ -259,16 +260,15 @@ def _region_ids(cfg: Mapping[str, Any]) -> list[str]:
     return [r["id"] for r in cfg["regions"]]
 
 
-def run_protocol(cfg: Mapping[str, Any], variants: list[str], *, folder: Path, work: Path, workers: int,
-                 max_sims: int | None = None, progress: bool = True, executor: str = "local",
-                 address: str | None = None) -> dict[str, Any]:
-    """Run every (model, region) search, then the example runs; returns what the runner needs:
-    ``runs`` (descriptors of the saved series), ``series``, ``muscles`` (parameters per variant) and
-    ``context`` (the search outcomes, for :func:`analyse`).
+def run(cfg: Mapping[str, Any], variants: list[str], opts: RunOptions) -> Outcome:
+    """Run every (model, region) search, then the example runs; the outcome's ``runs`` describe the
+    saved example series, ``muscles`` the parameters per variant and ``context`` the search outcomes
+    (for :func:`analyse`).
 
-    ``work`` holds the task record (``tasks.jsonl``) and the example series while the run is in
+    ``opts.work`` holds the task record (``tasks.jsonl``) and the example series while the run is in
     progress; a run stopped for any reason resumes from it."""
-
+    work, workers, max_sims, progress = opts.work, opts.workers, opts.max_sims, opts.progress
+    executor, address = opts.executor, opts.address
     try:
         criterion(cfg)  # validate before anything runs
     except ValueError as exc:
@@ -355,7 +355,7 @@ def run_protocol(cfg: Mapping[str, Any], variants: list[str], *, folder: Path, w
                    "simulated_seconds": stats["simulated_s"], "worker_wall_seconds": stats["wall_s"],
                    "wall_seconds": time.perf_counter() - t0, "workers": workers, "fingerprint": fp,
                    "record_lines_before": n_before}
-        return {"runs": runs, "series": series, "muscles": muscles, "context": context}
+        return Outcome(runs=runs, series=series, muscles=muscles, context=context, record=record.path)
     finally:
         record.close()
 
@@ -373,8 +373,8 @@ def _pct_more(x: float | None, ref: float | None) -> float | None:
     return 100.0 * (x - ref) / ref
 
 
-def analyse(cfg: Mapping[str, Any], runs: list[dict[str, Any]], series: Mapping[str, Any],
-            context: Mapping[str, Any]) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    context = outcome.context
     out = context["searches"]
     models, regions = context["variants"], context["regions"]
     mx = {m: {r: out[f"{m}/{r}"]["min_excitation"] for r in regions} for m in models}

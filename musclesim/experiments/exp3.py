@@ -14,8 +14,8 @@ minimising eq. 2.49 (radial distance of the hand from the shoulder); the plain E
 error is reported beside it. Each parameter is then scaled by −50 … +50 % around each model's
 optimum (the others fixed) and the normalised cost change recorded.
 
-Unlike Exp 1, this protocol is not a list of prescribed-length runs: it implements ``run()``
-(the runner calls it instead of ``plan()`` + ``execute``), then the usual ``analyse``/``figures``.
+Unlike Exp 1, this protocol is not a list of prescribed-length runs: its ``run()`` drives
+its own tasks (not :func:`.protocol.run_planned`), then the usual ``analyse``/``figures``.
 Every number comes from ``scenarios/exp3.toml``; the model geometry from the MJCF.
 """
 
@@ -41,10 +41,11 @@ from musclesim.sim import MuscleError, MuscleSet, Simulation, load_model, read_s
 from . import reach
 from .base import check, save_figure
 from .config import ArrayOfTables, Key, ScenarioError, Table
+from .protocol import Outcome, RunOptions
 from .variants import VARIANTS
 
 __all__ = ["SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "PARAM_NAMES", "ReachProblem", "problem_for", "simulate_reach",
-           "objective", "ExecutorMap", "SimulationBudget", "optimise", "sweep", "run_protocol", "analyse", "figures",
+           "objective", "ExecutorMap", "SimulationBudget", "optimise", "sweep", "run", "analyse", "figures",
            "notes", "fingerprint"]
 
 PARAM_NAMES = ("a", "b", "c", "d")
@@ -499,7 +500,7 @@ def sweep(problems: Mapping[str, ReachProblem], optima: Mapping[str, list[float]
     return out
 
 
-# ---- the protocol interface (see .base and runner.run_scenario_into): run_protocol -> analyse -> figures
+# ---- the protocol contract (.protocol): run -> analyse -> figures
 def _bounds(cfg: Mapping[str, Any]) -> list[tuple[float, float]]:
     b = cfg["optimiser"]["bounds"]
     out = []
@@ -534,20 +535,18 @@ def fingerprint(cfg: Mapping[str, Any]) -> str:
     return config_fingerprint({"seed": cfg.get("seed", 0), **{k: cfg[k] for k in keys}})
 
 
-def run_protocol(cfg: Mapping[str, Any], variants: list[str], *, folder: Path, work: Path, workers: int = 1,
-                 max_sims: int | None = None, progress: bool = True, executor: str = "local",
-                 address: str | None = None) -> dict[str, Any]:
+def run(cfg: Mapping[str, Any], variants: list[str], opts: RunOptions) -> Outcome:
     """Optimise (a, b, c, d) per model, sweep each parameter around each optimum, record the optimal
-    reaches. Returns what the runner needs: ``runs`` (descriptions of the saved series, with the
-    optimiser's bookkeeping), ``series``, ``muscles`` (parameters per model and muscle), ``context``.
+    reaches. The outcome's ``runs`` describe the saved series (with the optimiser's bookkeeping),
+    ``muscles`` the parameters per model and muscle.
 
-    Every simulation's result goes into ``work/tasks.jsonl`` as it finishes; a rerun with the same
+    Every simulation's result goes into ``opts.work/tasks.jsonl`` as it finishes; a rerun with the same
     configuration and seed replays the (deterministic) optimisation from the record (``--resume``).
-    ``max_sims`` stops after that many new simulations. ``executor``/``address``/``workers`` choose where
-    the simulations run (:func:`musclesim.executor.get_executor`); each worker process builds its
-    simulations once (forked local workers inherit the ones built here)."""
-
-
+    ``opts.max_sims`` stops after that many new simulations. ``opts.executor``/``address``/``workers``
+    choose where the simulations run (:func:`musclesim.executor.get_executor`); each worker process
+    builds its simulations once (forked local workers inherit the ones built here)."""
+    work, workers, max_sims, progress = opts.work, opts.workers, opts.max_sims, opts.progress
+    executor, address = opts.executor, opts.address
     seed = int(cfg.get("seed", 0))
     try:
         problems = {v: problem_for(cfg, v) for v in variants}
@@ -611,8 +610,8 @@ def run_protocol(cfg: Mapping[str, Any], variants: list[str], *, folder: Path, w
                      "evaluations": len(scales) * len(PARAM_NAMES), "n_samples": len(scales)})
     context = {"simulations_run": budget.new, "simulations_reused": budget.reused, "sweep_wall_seconds": sweep_wall,
                "wall_seconds": time.perf_counter() - t_all, "workers": workers, "fingerprint": fp}
-    return {"runs": runs, "series": series, "muscles": {v: _muscle_params(p) for v, p in problems.items()},
-            "context": context}
+    return Outcome(runs=runs, series=series, muscles={v: _muscle_params(p) for v, p in problems.items()},
+                   context=context, record=Path(work) / "tasks.jsonl")
 
 
 def _robustness(cfg: Mapping[str, Any], s: Mapping[str, np.ndarray], c_opt: float) -> dict[str, Any]:
@@ -634,8 +633,8 @@ def _robustness(cfg: Mapping[str, Any], s: Mapping[str, np.ndarray], c_opt: floa
     return out
 
 
-def analyse(cfg: Mapping[str, Any], runs: list[dict[str, Any]], series: Mapping[str, Mapping[str, np.ndarray]],
-            context: Mapping[str, Any] | None = None) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    runs, series = outcome.runs, outcome.series
     objective_key = "cost_radial" if cfg["optimiser"]["objective"] == "radial" else "cost_euclidean"
     frac = cfg["analysis"]["optimum_fraction"]
     rc = cfg["reach"]
@@ -671,7 +670,7 @@ def analyse(cfg: Mapping[str, Any], runs: list[dict[str, Any]], series: Mapping[
             res["robustness"][m] = rob
             res["robustness_summary"][m] = {k: v["mean_normalised_change"] for k, v in rob.items()}
             evaluations += r["evaluations"]
-    ctx = dict(context or {})
+    ctx = dict(outcome.context)
     if "sweep_wall_seconds" in ctx:
         wall += ctx["sweep_wall_seconds"]
     res["budget"] = {"evaluations": evaluations, "optimiser_and_sweep_wall_seconds": wall,

@@ -1,24 +1,24 @@
 """The one registry of scenarios: name -> protocol module, plus suites of scenarios.
 
 Adding a scenario is one TOML file in ``scenarios/`` plus one protocol module (the interface is in
-:mod:`.base`), entered in :data:`PROTOCOLS` below; ``musclesim run thesis`` runs :data:`SUITES`
+:mod:`.protocol`), entered in :data:`PROTOCOLS` below; ``musclesim run thesis`` runs :data:`SUITES`
 ["thesis"] in order. Nothing registers itself on import.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
-from types import ModuleType
 from typing import Any
 
 from ..io import UserError
 from ..resources import list_scenarios, scenario_path
 from . import exp1a, exp1b, exp1c, exp2, exp3, wrist
 from .config import load_config
+from .protocol import Protocol
 
 __all__ = ["PROTOCOLS", "SUITES", "SUITE_DESCRIPTIONS", "names", "protocol", "load", "describe", "resolve"]
 
-PROTOCOLS: dict[str, ModuleType] = {
+PROTOCOLS: dict[str, Protocol] = {
     "exp1a": exp1a,
     "exp1b": exp1b,
     "exp1c": exp1c,
@@ -46,7 +46,7 @@ def _unknown(name: str) -> UserError:
     return UserError(f"unknown scenario {name!r}; valid scenarios: {', '.join(names())}")
 
 
-def protocol(name: str) -> ModuleType:
+def protocol(name: str) -> Protocol:
     if name not in PROTOCOLS:
         raise _unknown(name)
     return PROTOCOLS[name]

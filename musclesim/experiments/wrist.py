@@ -1,7 +1,7 @@
 """The Vardy wrist scenario (seed 000): ramp-and-hold extensions on the MuJoCo perturbator model, and
 a demonstration of the Huxley parameter fit on synthetic recordings with known truth.
 
-``musclesim run wrist`` (through the runner's ``run_protocol`` hook):
+``musclesim run wrist`` (:func:`run`, the contract of :mod:`.protocol`):
 
 1. the nominal subject (``[subject.nominal]``) in every condition: velocity x initial torque, the
    activation holding the initial torque (:func:`musclesim.wrist.model.activation_for`); series
@@ -31,8 +31,9 @@ from musclesim.wrist.synth import SyntheticSpec, draw_subjects, simulate_trial_t
 
 from .base import check
 from .config import Key, Table
+from .protocol import Outcome, RunOptions
 
-__all__ = ["SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "run_protocol", "analyse", "fit_results", "figures", "notes",
+__all__ = ["SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "run", "analyse", "fit_results", "figures", "notes",
            "synthetic_spec"]
 
 _PARAMS = ("h", "f1", "g1", "g3", "m_hand", "k_hand", "b_hand")
@@ -105,11 +106,11 @@ def nominal_task(args: tuple) -> dict[str, Any]:
     return {k: np.asarray(x).tolist() for k, x in r.items()}
 
 
-def run_protocol(cfg: Mapping[str, Any], variants: list[str], *, folder: Path, work: Path, workers: int,
-                 max_sims: int | None = None, progress: bool = True, executor: str = "local",
-                 address: str | None = None) -> dict[str, Any]:
-    """The runner's hook: nominal responses (resumable task record in ``work``) and the demo fit,
-    on ``executor`` (local processes, or a Dask cluster at ``address``)."""
+def run(cfg: Mapping[str, Any], variants: list[str], opts: RunOptions) -> Outcome:
+    """The nominal responses (resumable task record in ``opts.work``) and the demo fit, on
+    ``opts.executor`` (local processes, or a Dask cluster at ``opts.address``)."""
+    work, workers, max_sims, progress = opts.work, opts.workers, opts.max_sims, opts.progress
+    executor, address = opts.executor, opts.address
     p = cfg["protocol"]
     seed = int(cfg.get("seed", 0))
     work = Path(work)
@@ -159,7 +160,7 @@ def run_protocol(cfg: Mapping[str, Any], variants: list[str], *, folder: Path, w
                          "initial_torque": tr["initial_torque"], "repetition": tr["repetition"]})
         context = {"fit": fit, "truth": truth}
     muscles = {"huxley": {"kind": "huxley", **load_setup(n_bins=cfg["simulation"]["n_bins"]).muscle, **nominal}}
-    return {"runs": runs, "series": series, "muscles": muscles, "context": context}
+    return Outcome(runs=runs, series=series, muscles=muscles, context=context, record=work / "tasks.jsonl")
 
 
 def _detect(row: Mapping[str, Any], opts) -> float:
@@ -217,8 +218,8 @@ def fit_results(cfg: Mapping[str, Any], fit: Mapping[str, Any], truth: list | No
     return res, checks
 
 
-def analyse(cfg: Mapping[str, Any], runs: list[dict[str, Any]], series: Mapping[str, Any],
-            context: Mapping[str, Any]) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    runs, series, context = outcome.runs, outcome.series, outcome.context
     p = cfg["protocol"]
     res: dict[str, Any] = {"conditions": []}
     drift = []

@@ -1,0 +1,122 @@
+"""The one contract between the runner and a protocol module (``exp1a.py`` ... ``wrist.py``).
+
+A protocol module is registered in :mod:`.registry` and satisfies :class:`Protocol`:
+
+* ``SCHEMA`` -- its TOML tables (see :mod:`.config`); ``THESIS_KEYS``, ``CLAIM_KEYS`` -- the names of
+  the published values and conclusions its TOML must give.
+* ``run(cfg, variants, opts) -> Outcome`` -- every simulation of the scenario, on the executor that
+  ``opts`` names. Protocols made of independent prescribed-input runs (Exp 1) plan
+  :class:`~.base.RunSpec` lists and hand them to :func:`run_planned`; searching or optimising
+  protocols (Exp 2, Exp 3, the wrist) drive their own tasks and keep a resumable task record.
+* ``analyse(cfg, outcome) -> (results, checks)`` -- numbers and conclusions from the outcome
+  (``outcome.series[run id]`` = the columns written to ``series/<id>.csv``).
+* ``figures(folder, summary, series) -> list[str]`` -- PNGs (paths relative to ``folder``), made
+  from saved results only; ``notes(summary) -> str`` -- prose for report.md ("" for none).
+
+The runner (:mod:`musclesim.app.runner`) calls exactly these, the same way for every protocol.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Mapping, Protocol as _TypingProtocol, runtime_checkable
+
+import numpy as np
+
+from musclesim.executor import get_executor
+from musclesim.io import UserError
+from musclesim.progress import bar
+
+from .base import RunSpec, execute, muscle_params
+
+__all__ = ["RunOptions", "Outcome", "Protocol", "run_planned"]
+
+Series = dict[str, dict[str, np.ndarray]]
+Results = tuple[dict[str, Any], list[dict[str, Any]]]
+
+
+@dataclass(frozen=True)
+class RunOptions:
+    """How and where a scenario runs (what ``musclesim run`` was told).
+
+    ``work``: the folder of this scenario's task record while it runs (``--resume`` continues from
+    it); ``max_sims``: stop after that many new simulations (protocols with a record);
+    ``executor``/``address``/``workers``: :func:`musclesim.executor.get_executor`."""
+
+    scenario: str
+    work: Path
+    workers: int = 1
+    max_sims: int | None = None
+    progress: bool = True
+    executor: str = "local"
+    address: str | None = None
+
+
+@dataclass
+class Outcome:
+    """What a protocol's ``run`` returns.
+
+    ``runs``: one JSON-able description per saved series (``id``, ``file`` = ``series/<id>.csv``, ...),
+    stored in summary.json; ``series``: ``{run id: {column: array}}``; ``muscles``: the parameter set
+    of each model (summary.json ``parameters.muscles``); ``context``: the protocol's own data for
+    ``analyse`` (search outcomes, a fit); ``record``: the task record file, copied into the results
+    as ``tasks/<scenario>.jsonl`` (None: the protocol keeps none)."""
+
+    runs: list[dict[str, Any]]
+    series: Series
+    muscles: dict[str, Any]
+    context: dict[str, Any] = field(default_factory=dict)
+    record: Path | None = None
+
+
+@runtime_checkable
+class Protocol(_TypingProtocol):
+    """The interface every module in :data:`.registry.PROTOCOLS` provides (module docstring)."""
+
+    SCHEMA: dict[str, Any]
+    THESIS_KEYS: tuple[str, ...]
+    CLAIM_KEYS: tuple[str, ...]
+
+    def run(self, cfg: Mapping[str, Any], variants: list[str], opts: RunOptions) -> Outcome: ...
+
+    def analyse(self, cfg: Mapping[str, Any], outcome: Outcome) -> Results: ...
+
+    def figures(self, folder: Path, summary: Mapping[str, Any], series: Mapping[str, Any]) -> list[str]: ...
+
+    def notes(self, summary: Mapping[str, Any]) -> str: ...
+
+
+def _execute_all(specs: list[RunSpec], opts: RunOptions) -> Series:
+    out: Series = {}
+    with bar(total=len(specs), desc=opts.scenario, unit="run", enabled=opts.progress) as pbar:
+        if opts.executor == "local" and (opts.workers <= 1 or len(specs) == 1):
+            for spec in specs:
+                pbar.set_postfix_str(spec.id, refresh=False)
+                out[spec.id] = execute(spec)
+                pbar.update(1)
+            return out
+        n = min(opts.workers, len(specs)) if opts.executor == "local" else opts.workers
+        with get_executor(opts.executor, workers=n, address=opts.address) as ex:
+            for sid, res in ex.map(execute, {spec.id: spec for spec in specs}):
+                out[sid] = res
+                pbar.set_postfix_str(sid, refresh=False)
+                pbar.update(1)
+    return {spec.id: out[spec.id] for spec in specs}
+
+
+def run_planned(plan: Callable[[Mapping[str, Any], list[str]], list[RunSpec]], cfg: Mapping[str, Any],
+                variants: list[str], opts: RunOptions) -> Outcome:
+    """``run`` of a protocol of independent runs: ``plan(cfg, variants)`` -> :class:`RunSpec` list,
+    each executed (in order, or on the executor), described, and the parameters of each model's first
+    run. A ``ValueError`` of the plan is the scenario file's fault: a :class:`UserError` naming it."""
+    try:
+        specs = plan(cfg, variants)
+    except ValueError as exc:
+        raise UserError(f"{cfg['file']}: {exc}") from None
+    series = _execute_all(specs, opts)
+    first: dict[str, RunSpec] = {}
+    for spec in specs:
+        first.setdefault(spec.variant, spec)
+    return Outcome(runs=[spec.describe() for spec in specs], series=series,
+                   muscles={v: muscle_params(s) for v, s in first.items()})

@@ -118,3 +118,19 @@ def test_every_registered_protocol_has_the_one_shape():
         assert not hasattr(mod, "run_protocol"), name
         for fn, params in shapes.items():
             assert list(inspect.signature(getattr(mod, fn)).parameters) == params, (name, fn)
+
+
+def test_the_native_slot_layout_has_one_owner():
+    """Only musclesim/sim/native.py (the dispatcher and native.Slot) touches the words of a registry
+    row or of its bookkeeping: no other module names W_*/B_* or indexes REG."""
+    import re
+
+    pattern = re.compile(r"\b(?:N|native)\.(?:W_|B_)\w+|\bREG\s*\[")
+    offenders = []
+    for path in sorted((ROOT / "musclesim").rglob("*.py")):
+        if path.name == "native.py" and path.parent.name == "sim":
+            continue
+        for no, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
+            if pattern.search(line):
+                offenders.append(f"{path.relative_to(ROOT)}:{no}: {line.strip()}")
+    assert offenders == []

@@ -303,15 +303,12 @@ class Simulation:
         self._l = np.zeros(nm)
         self._v = np.zeros(nm)
         self._u = np.zeros(nm)
-        self._book = np.zeros(N.BOOK_WORDS, dtype=np.int64)
-        self._sched = np.zeros((1, 1))
-        self._auxaid = np.zeros(1, dtype=np.int64)
-        self._rec = np.zeros((1, 1))
+        self._native = N.Slot()  # its registry row and bookkeeping words
         self._slot = -1
         self._initial_activation = np.zeros(nm)
         self._set_initial(activation)
         self._register(callback)
-        self._finalizer = weakref.finalize(self, _release, self._slot, self._token)
+        self._finalizer = weakref.finalize(self, _release, self._native, self._token)
         mujoco.mj_forward(self.model, self.data)
 
     # ---- construction --------------------------------------------------------------------------
@@ -359,81 +356,21 @@ class Simulation:
         self._s0[:] = self._s
         self._out0[:] = self._out
         self._held0[:] = self._held
-        self._book[:] = 0
-        self._book[N.B_NDONE] = int(d.timer.number[_STEP])
+        self._native.restart(int(d.timer.number[_STEP]))
 
     def _register(self, callback: str | None) -> None:
-        free = np.flatnonzero(N.REG[:, N.W_DATA] == 0)
-        if free.size == 0:
-            raise RuntimeError(f"more than {N.MAX_SLOTS} live musclesim simulations; close() some")
-        slot = int(free[0])
-        ms, d, m = self.muscles, self.data, self.model
-        ms_arrays = dict(kind=ms.kind_ids, pflat=ms.p_flat, poff=ms.p_off, soff=ms.s_off, tid=ms.tendon_ids,
-                         aid=ms.actuator_ids, loff=ms.offsets, jp=ms.joint_passive, siteid=ms.site_ids)
-        self._keep = ms_arrays  # the registry holds raw addresses: keep the arrays alive
-        row = np.zeros(N.SLOT_WORDS, dtype=np.int64)
-        row[N.W_NMUS] = self._nm
-        row[N.W_KIND] = ms.kind_ids.ctypes.data
-        row[N.W_PFLAT] = ms.p_flat.ctypes.data
-        row[N.W_POFF] = ms.p_off.ctypes.data
-        row[N.W_SFLAT] = self._s.ctypes.data
-        row[N.W_SOFF] = ms.s_off.ctypes.data
-        row[N.W_SLEN] = self._s.size
-        row[N.W_TID] = ms.tendon_ids.ctypes.data
-        row[N.W_AID] = ms.actuator_ids.ctypes.data
-        row[N.W_LOFF] = ms.offsets.ctypes.data
-        row[N.W_L] = self._l.ctypes.data
-        row[N.W_V] = self._v.ctypes.data
-        row[N.W_U] = self._u.ctypes.data
-        row[N.W_OUT] = self._out.ctypes.data
-        row[N.W_HELD] = self._held.ctypes.data
-        row[N.W_BOOK] = self._book.ctypes.data
-        row[N.W_TENLEN] = d.ten_length.ctypes.data
-        row[N.W_TENVEL] = d.ten_velocity.ctypes.data
-        row[N.W_NTEN] = m.ntendon
-        row[N.W_CTRL] = d.ctrl.ctypes.data
-        row[N.W_NU] = m.nu
-        row[N.W_TIMER] = d.timer.number.ctypes.data + 0  # element mjTIMER_STEP = 0
-        assert _STEP == 0
-        row[N.W_UISACT] = 0
-        row[N.W_S0] = self._s0.ctypes.data
-        row[N.W_OUT0] = self._out0.ctypes.data
-        row[N.W_HELD0] = self._held0.ctypes.data
-        row[N.W_TIME] = d._address + N.data_time_offset()
-        row[N.W_QPOS] = d.qpos.ctypes.data
-        row[N.W_NQ] = m.nq
-        row[N.W_QVEL] = d.qvel.ctypes.data
-        row[N.W_NV] = m.nv
-        row[N.W_SITEX] = d.site_xpos.ctypes.data
-        row[N.W_SITEID] = ms.site_ids.ctypes.data
-        row[N.W_NSITE] = ms.site_ids.size
-        row[N.W_JP] = ms.joint_passive.ctypes.data
-        row[N.W_NJP] = ms.joint_passive.shape[0]
-        self._clear_schedule(row)
-        self._clear_recording(row)
+        ms = self.muscles
+        self._keep = (ms.kind_ids, ms.p_flat, ms.p_off, ms.s_off, ms.tendon_ids, ms.actuator_ids, ms.offsets,
+                      ms.joint_passive, ms.site_ids)  # the registry holds raw addresses: keep the arrays alive
         CB.install(mode=callback, raiser=_raise_for_slot)
-        row[N.W_DATA] = d._address
-        N.REG[slot] = row
+        slot = self._native.bind(self.model, self.data, kind_ids=ms.kind_ids, p_flat=ms.p_flat, p_off=ms.p_off,
+                                 s_off=ms.s_off, tendon_ids=ms.tendon_ids, actuator_ids=ms.actuator_ids,
+                                 offsets=ms.offsets, site_ids=ms.site_ids, joint_passive=ms.joint_passive,
+                                 state=self._s, state0=self._s0, out=self._out, out0=self._out0, held=self._held,
+                                 held0=self._held0, l=self._l, v=self._v, u=self._u)
         self._slot = slot
         self._token = next(_TOKENS)
         _LIVE[slot] = (self._token, weakref.ref(self))
-
-    def _clear_schedule(self, row=None) -> None:
-        row = N.REG[self._slot] if row is None else row
-        row[N.W_SCHED] = self._sched.ctypes.data
-        row[N.W_SCHED_ROWS] = 1
-        row[N.W_SCHED_COLS] = 1
-        row[N.W_AUXAID] = self._auxaid.ctypes.data
-        row[N.W_NAUX] = 0
-        self._book[N.B_SCHED_ON] = 0
-
-    def _clear_recording(self, row=None) -> None:
-        row = N.REG[self._slot] if row is None else row
-        row[N.W_REC] = self._rec.ctypes.data
-        row[N.W_REC_ROWS] = 0
-        row[N.W_REC_W] = 1
-        self._book[N.B_REC_ON] = 0
-        self._book[N.B_WANT_ROW0] = 0
 
     # ---- user API ------------------------------------------------------------------------------
     @property
@@ -451,11 +388,11 @@ class Simulation:
     @property
     def advances(self) -> int:
         """How many times the muscle state was advanced (one per completed mj_step)."""
-        return int(self._book[N.B_NADV])
+        return self._native.advances
 
     @property
     def callback_calls(self) -> int:
-        return int(self._book[N.B_NCALLS])
+        return self._native.calls
 
     def set_excitation(self, u: float | Sequence[float]) -> None:
         """Excitation in [0, 1] per muscle (or one value for all), held until changed."""
@@ -502,8 +439,7 @@ class Simulation:
             if kid < 0:
                 raise KeyError(f"no keyframe {keyframe!r} in the model")
             mujoco.mj_resetDataKeyframe(m, d, kid)
-        self._clear_schedule()
-        self._clear_recording()
+        self._native.clear()
         self._set_initial(self._initial_activation if activation is None else activation)
         mujoco.mj_forward(m, d)
 
@@ -513,7 +449,7 @@ class Simulation:
         phys = np.empty(mujoco.mj_stateSize(self.model, spec))
         mujoco.mj_getState(self.model, self.data, phys, spec)
         return SimState(physics=phys, muscle=self._s.copy(), held=self._held.copy(), out=self._out.copy(),
-                        excitation=self._u.copy(), error=int(self._book[N.B_ERR]))
+                        excitation=self._u.copy(), error=self._native.error[0])
 
     def set_state(self, state: SimState) -> None:
         """Restore a :meth:`get_state` checkpoint (of this or a same-model simulation)."""
@@ -524,10 +460,8 @@ class Simulation:
         self._held[:] = state.held
         self._out[:] = state.out
         self._u[:] = state.excitation
-        self._book[N.B_ERR] = state.error
-        self._book[N.B_NDONE] = int(self.data.timer.number[_STEP])
-        self._clear_schedule()
-        self._clear_recording()
+        self._native.restore(int(self.data.timer.number[_STEP]), state.error)
+        self._native.clear()
         mujoco.mj_forward(self.model, self.data)
 
     def copy(self) -> "Simulation":
@@ -547,7 +481,7 @@ class Simulation:
         """Unregister from the callback (the last simulation restores the previous callback)."""
         if self._slot >= 0:
             self._finalizer.detach()
-            _release(self._slot, self._token)
+            _release(self._native, self._token)
             self._slot = -1
 
     def __enter__(self) -> "Simulation":
@@ -566,10 +500,11 @@ _LIVE: dict[int, tuple[int, "weakref.ref[Simulation]"]] = {}
 _TOKENS = itertools.count(1)
 
 
-def _release(slot: int, token: int) -> None:
+def _release(native: N.Slot, token: int) -> None:
+    slot = native.index
     entry = _LIVE.get(slot)
     if entry is not None and entry[0] == token:
-        N.REG[slot] = 0
+        native.release()
         del _LIVE[slot]
         CB.uninstall()
 
@@ -579,14 +514,12 @@ def _raise_for_slot(slot: int) -> None:
     sim = entry[1]() if entry is not None else None
     if sim is None:
         return
-    err = int(sim._book[N.B_ERR])
+    err, n_err, i = sim._native.error
     if err == 0:
         return
-    n_err = int(sim._book[N.B_ERRSTEP])
     n_now = int(sim.data.timer.number[_STEP])
     t_err = float(sim.data.time) - (n_now - n_err) * float(sim.model.opt.timestep)
     if err == N.ERR_NONFINITE:
-        i = int(sim._book[N.B_ERRMUS])
         b = sim.muscles.muscles[i]
         vals = ", ".join(f"{k}={v:.4g}" for k, v in zip(OUTPUT_NAMES, sim._out[i]))
         raise MuscleError(f"muscle {b.name!r} ({b.kind} on tendon {b.tendon!r}) produced a non-finite value at "

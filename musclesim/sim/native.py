@@ -63,16 +63,18 @@ def _drop_stale_cache() -> None:
 
 _drop_stale_cache()
 
-__all__ = ["REG", "MAX_SLOTS", "SLOT_WORDS", "dispatch", "build_cfunc", "model_timestep_offset",
+__all__ = ["REG", "MAX_SLOTS", "SLOT_WORDS", "Slot", "dispatch", "build_cfunc", "model_timestep_offset",
            "data_time_offset"]
 
 MAX_SLOTS = 256
 
 # ---- slot layout (int64 words) ---------------------------------------------------------------
+# Only this module reads or writes these words: the dispatcher below, and :class:`Slot` (which
+# the Simulation and the rollouts go through).
 (W_DATA, W_NMUS, W_KIND, W_PFLAT, W_POFF, W_SFLAT, W_SOFF, W_SLEN, W_TID, W_AID, W_LOFF, W_L, W_V,
- W_U, W_OUT, W_HELD, W_BOOK, W_TENLEN, W_TENVEL, W_NTEN, W_CTRL, W_NU, W_TIMER, W_UISACT, W_S0,
+ W_U, W_OUT, W_HELD, W_BOOK, W_TENLEN, W_TENVEL, W_NTEN, W_CTRL, W_NU, W_TIMER, W_S0,
  W_OUT0, W_HELD0, W_SCHED, W_SCHED_ROWS, W_SCHED_COLS, W_AUXAID, W_NAUX, W_REC, W_REC_ROWS, W_REC_W,
- W_TIME, W_QPOS, W_NQ, W_QVEL, W_NV, W_SITEX, W_SITEID, W_NSITE, W_JP, W_NJP) = range(45)
+ W_TIME, W_QPOS, W_NQ, W_QVEL, W_NV, W_SITEX, W_SITEID, W_NSITE, W_JP, W_NJP) = range(44)
 SLOT_WORDS = 48
 
 # ---- bookkeeping words (int64) ---------------------------------------------------------------
@@ -84,6 +86,159 @@ ERR_NONFINITE, ERR_MISSED = 1, 3
 JP_WIDTH = 10  # joint passive row: act id, rest, t_max, shape, range, n joints, qpos adr x4
 
 REG = np.zeros((MAX_SLOTS, SLOT_WORDS), dtype=np.int64)
+
+
+# ---- the one owner of a registry row ------------------------------------------------------------
+class Slot:
+    """One row of :data:`REG` and its bookkeeping words: the only writer of the slot layout.
+
+    A :class:`~musclesim.sim.binding.Simulation` makes one (:meth:`__init__` allocates the
+    bookkeeping words), :meth:`bind` s it to its ``MjData`` and arrays, and :meth:`release` s it;
+    :func:`~musclesim.sim.rollout.rollout` points it at a schedule and a recording buffer for the
+    length of one run (:meth:`set_schedule`, :meth:`set_recording`, :meth:`clear`). The arrays whose
+    addresses a row holds must stay alive while it is bound: the owner keeps them (``keep``)."""
+
+    def __init__(self) -> None:
+        self.index = -1
+        self.book = np.zeros(BOOK_WORDS, dtype=np.int64)
+        # what an idle row points at: a 1 x 1 schedule and recording, no auxiliary actuator
+        self._idle_sched = np.zeros((1, 1))
+        self._idle_auxaid = np.zeros(1, dtype=np.int64)
+        self._idle_rec = np.zeros((1, 1))
+        self._keep: tuple = ()
+
+    # ---- binding ---------------------------------------------------------------------------------
+    def bind(self, model: mujoco.MjModel, data: mujoco.MjData, *, kind_ids: np.ndarray, p_flat: np.ndarray,
+             p_off: np.ndarray, s_off: np.ndarray, tendon_ids: np.ndarray, actuator_ids: np.ndarray,
+             offsets: np.ndarray, site_ids: np.ndarray, joint_passive: np.ndarray, state: np.ndarray,
+             state0: np.ndarray, out: np.ndarray, out0: np.ndarray, held: np.ndarray, held0: np.ndarray,
+             l: np.ndarray, v: np.ndarray, u: np.ndarray) -> int:
+        """Take a free row for ``data`` and fill it; returns the row index. The muscle-set arrays
+        (``kind_ids`` ... ``joint_passive``) and the state arrays (``state`` ... ``u``) are the ones
+        the dispatcher reads and writes in place."""
+        free = np.flatnonzero(REG[:, W_DATA] == 0)
+        if free.size == 0:
+            raise RuntimeError(f"more than {MAX_SLOTS} live musclesim simulations; close() some")
+        nm = int(l.size)
+        row = np.zeros(SLOT_WORDS, dtype=np.int64)
+        row[W_NMUS] = nm
+        row[W_KIND] = kind_ids.ctypes.data
+        row[W_PFLAT] = p_flat.ctypes.data
+        row[W_POFF] = p_off.ctypes.data
+        row[W_SFLAT] = state.ctypes.data
+        row[W_SOFF] = s_off.ctypes.data
+        row[W_SLEN] = state.size
+        row[W_TID] = tendon_ids.ctypes.data
+        row[W_AID] = actuator_ids.ctypes.data
+        row[W_LOFF] = offsets.ctypes.data
+        row[W_L] = l.ctypes.data
+        row[W_V] = v.ctypes.data
+        row[W_U] = u.ctypes.data
+        row[W_OUT] = out.ctypes.data
+        row[W_HELD] = held.ctypes.data
+        row[W_BOOK] = self.book.ctypes.data
+        row[W_TENLEN] = data.ten_length.ctypes.data
+        row[W_TENVEL] = data.ten_velocity.ctypes.data
+        row[W_NTEN] = model.ntendon
+        row[W_CTRL] = data.ctrl.ctypes.data
+        row[W_NU] = model.nu
+        row[W_TIMER] = data.timer.number.ctypes.data + 0  # element mjTIMER_STEP = 0
+        assert int(mujoco.mjtTimer.mjTIMER_STEP) == 0
+        row[W_S0] = state0.ctypes.data
+        row[W_OUT0] = out0.ctypes.data
+        row[W_HELD0] = held0.ctypes.data
+        row[W_TIME] = data._address + data_time_offset()
+        row[W_QPOS] = data.qpos.ctypes.data
+        row[W_NQ] = model.nq
+        row[W_QVEL] = data.qvel.ctypes.data
+        row[W_NV] = model.nv
+        row[W_SITEX] = data.site_xpos.ctypes.data
+        row[W_SITEID] = site_ids.ctypes.data
+        row[W_NSITE] = site_ids.size
+        row[W_JP] = joint_passive.ctypes.data
+        row[W_NJP] = joint_passive.shape[0]
+        self._idle(row)
+        row[W_DATA] = data._address  # last: the dispatcher matches rows on this word
+        self.index = int(free[0])
+        REG[self.index] = row
+        return self.index
+
+    def release(self) -> None:
+        """Free the row (the dispatcher no longer finds this ``MjData``)."""
+        if self.index >= 0:
+            REG[self.index] = 0
+            self.index = -1
+
+    # ---- one rollout: schedule and recording -----------------------------------------------------
+    def set_schedule(self, table: np.ndarray, auxaid: np.ndarray, n_aux: int) -> None:
+        """Drive the muscles (columns ``0 .. n_muscles - 1``) and ``n_aux`` other actuators (ids
+        ``auxaid``, the next columns) from ``table`` (float64, C order), row k = step k from now."""
+        row = REG[self.index]
+        row[W_SCHED] = table.ctypes.data
+        row[W_SCHED_ROWS] = table.shape[0]
+        row[W_SCHED_COLS] = table.shape[1]
+        row[W_AUXAID] = auxaid.ctypes.data
+        row[W_NAUX] = n_aux
+        self.book[B_SCHED_START] = self.book[B_NDONE]
+        self.book[B_SCHED_ON] = 1
+
+    def set_recording(self, rec: np.ndarray, rows: int) -> None:
+        """Write sample k (from now) into row k of ``rec`` (float64, C order) for ``k < rows``
+        (``rows = 0``: record nothing); sample 0 is taken at the next callback of this step."""
+        row = REG[self.index]
+        row[W_REC] = rec.ctypes.data
+        row[W_REC_ROWS] = rows
+        row[W_REC_W] = rec.shape[1]
+        self.book[B_REC_START] = self.book[B_NDONE]
+        self.book[B_REC_ON] = 1 if rows else 0
+        self.book[B_WANT_ROW0] = 1
+
+    def clear(self) -> None:
+        """No schedule, no recording: the row points at its idle arrays again."""
+        self._idle(REG[self.index])
+
+    def _idle(self, row: np.ndarray) -> None:
+        row[W_SCHED] = self._idle_sched.ctypes.data
+        row[W_SCHED_ROWS] = 1
+        row[W_SCHED_COLS] = 1
+        row[W_AUXAID] = self._idle_auxaid.ctypes.data
+        row[W_NAUX] = 0
+        row[W_REC] = self._idle_rec.ctypes.data
+        row[W_REC_ROWS] = 0
+        row[W_REC_W] = 1
+        self.book[B_SCHED_ON] = 0
+        self.book[B_REC_ON] = 0
+        self.book[B_WANT_ROW0] = 0
+
+    # ---- bookkeeping ---------------------------------------------------------------------------
+    def restart(self, n_done: int, *, error: int = 0) -> None:
+        """Clear the bookkeeping (calls, advances, errors) and say the muscle state belongs to step
+        ``n_done``, with ``error`` (0: none) -- after an equilibrium or a restored checkpoint."""
+        self.book[:] = 0
+        self.book[B_NDONE] = n_done
+        self.book[B_ERR] = error
+
+    def restore(self, n_done: int, error: int) -> None:
+        """A checkpoint was restored: its error flag, and the step its muscle state belongs to."""
+        self.book[B_ERR] = error
+        self.book[B_NDONE] = n_done
+
+    @property
+    def n_done(self) -> int:
+        return int(self.book[B_NDONE])
+
+    @property
+    def advances(self) -> int:
+        return int(self.book[B_NADV])
+
+    @property
+    def calls(self) -> int:
+        return int(self.book[B_NCALLS])
+
+    @property
+    def error(self) -> tuple[int, int, int]:
+        """``(code, step, muscle index)``: code 0 none, ``ERR_NONFINITE`` or ``ERR_MISSED``."""
+        return int(self.book[B_ERR]), int(self.book[B_ERRSTEP]), int(self.book[B_ERRMUS])
 
 
 # ---- raw pointers ----------------------------------------------------------------------------
@@ -218,7 +373,7 @@ def _handle(slot, m_addr, ts_off):
                     r = rows - 1
                 for i in range(nm):
                     u[i] = sched[r, i]
-            K.step_set(kinds, pflat, poff, sflat, soff, l, v, u, slot[W_UISACT] != 0, dt, out)
+            K.step_set(kinds, pflat, poff, sflat, soff, l, v, u, False, dt, out)  # u is excitation
             bad = -1
             for i in range(nm):
                 for c in range(K.N_OUT):

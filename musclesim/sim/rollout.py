@@ -18,7 +18,6 @@ import numpy as np
 
 from musclesim.muscles import N_OUT
 
-from . import native as N
 from .binding import OUTPUT_NAMES, Simulation
 
 __all__ = ["Event", "Recording", "rollout"]
@@ -151,23 +150,10 @@ def rollout(sim: Simulation, duration: float, *, excitation: Any = None,
             raise ValueError(f"event at t = {ev.time} s is outside the rollout [{t0}, {t0 + n_steps * dt}] s")
         ev_at.setdefault(k, []).append(ev)
 
-    row = N.REG[sim._slot]
-    book = sim._book
+    slot = sim._native
     keep = (table, auxaid, rec)  # alive while the registry points at them
-    n0 = int(book[N.B_NDONE])
-    row[N.W_SCHED] = table.ctypes.data
-    row[N.W_SCHED_ROWS] = n_steps
-    row[N.W_SCHED_COLS] = table.shape[1]
-    row[N.W_AUXAID] = auxaid.ctypes.data
-    row[N.W_NAUX] = len(aux_ids)
-    row[N.W_REC] = rec.ctypes.data
-    row[N.W_REC_ROWS] = n_steps + 1 if record else 0
-    row[N.W_REC_W] = width
-    book[N.B_SCHED_START] = n0
-    book[N.B_REC_START] = n0
-    book[N.B_SCHED_ON] = 1
-    book[N.B_REC_ON] = 1 if record else 0
-    book[N.B_WANT_ROW0] = 1
+    slot.set_schedule(table, auxaid, len(aux_ids))
+    slot.set_recording(rec, n_steps + 1 if record else 0)
     try:
         mujoco.mj_forward(m, d)  # sample 0, and the scheduled controls of step 0
         k = 0
@@ -181,8 +167,7 @@ def rollout(sim: Simulation, duration: float, *, excitation: Any = None,
                 _apply(sim, ev)
     finally:
         sim._u[:] = u[-1]
-        sim._clear_schedule()
-        sim._clear_recording()
+        slot.clear()
         del keep
     if not record:
         return None

@@ -21,7 +21,7 @@ from .config import Key, Table
 from .variants import VARIANTS
 
 __all__ = ["RunSpec", "execute", "Check", "grid", "ramp_profile", "step_excitation", "keep_mask",
-           "muscle_overrides", "SIM_SCHEMA", "MUSCLE_SCHEMA", "INITIAL_SCHEMA", "EXCITATION_SCHEMA",
+           "passive_start", "muscle_overrides", "N_BINS", "SIM_SCHEMA", "MUSCLE_SCHEMA", "INITIAL_SCHEMA", "EXCITATION_SCHEMA",
            "OUTPUT_SCHEMA", "RAMP_ENTRY", "check", "agrees", "save_figure"]
 
 
@@ -112,16 +112,35 @@ def keep_mask(n: int, dt: float, stride: int, windows: list[list[float]]) -> np.
     return keep
 
 
+def passive_start(l_ce0: float, *, l_mtc: float | None = None, tendon: float | None = None,
+                  what: str = "the tendon") -> tuple[float, float]:
+    """The one rule every protocol starts its muscles with: the passive CE at ``l_ce0``.
+
+    With the tendon and the PE slack, nothing pulls on the CE and ``l_ce = l_mtc - tendon`` (the slack
+    length of a compliant tendon, the length of a rigid one). Give ``l_mtc`` (m) to size the tendon,
+    ``tendon = l_mtc - l_ce0`` (Exp 1: prescribed MTC length; Exp 3: the model's start pose), or give
+    ``tendon`` to place the MTC, ``l_mtc = l_ce0 + tendon`` (Exp 2: tendon from table A.1, start
+    length from table A.3). Returns ``(l_mtc, tendon)``; a tendon that is not positive is a
+    ``ValueError`` that names ``what``."""
+    if (l_mtc is None) == (tendon is None):
+        raise TypeError("passive_start: give exactly one of l_mtc and tendon")
+    if tendon is None:
+        tendon = l_mtc - l_ce0
+    else:
+        l_mtc = l_ce0 + tendon
+    if tendon <= 0:
+        raise ValueError(f"{what}: l_mtc {l_mtc} m - l_ce0 {l_ce0} m = {tendon} m leaves no tendon")
+    return l_mtc, tendon
+
+
 def muscle_overrides(cfg: Mapping[str, Any], variant: str, *, l_ce_opt: float, l_mtc0: float,
                      l_ce0: float) -> dict[str, Any]:
     """Overrides for ``create()``: the ``[muscle]`` table, ``l_ce_opt``, the Huxley bin count, and the
-    tendon length that puts the passive CE at ``l_ce0`` when the MTC is at ``l_mtc0`` (slack tendon,
-    slack PE): ``l_se_slack = l_t = l_mtc0 - l_ce0``."""
+    tendon length that puts the passive CE at ``l_ce0`` when the MTC is at ``l_mtc0``
+    (:func:`passive_start`): ``l_se_slack = l_t = l_mtc0 - l_ce0``."""
     over = dict(cfg["muscle"])
     over["l_ce_opt"] = l_ce_opt
-    tendon = l_mtc0 - l_ce0
-    if tendon <= 0:
-        raise ValueError(f"initial.l_mtc - initial.l_ce0 = {tendon} m: the tendon needs a positive length")
+    _, tendon = passive_start(l_ce0, l_mtc=l_mtc0, what="initial.l_mtc - initial.l_ce0")
     over["l_se_slack"] = tendon
     over["l_t"] = tendon
     if VARIANTS[variant].kind == "huxley":
@@ -129,11 +148,13 @@ def muscle_overrides(cfg: Mapping[str, Any], variant: str, *, l_ce_opt: float, l
     return over
 
 
-# ---- schema pieces shared by the Exp 1 protocols ----------------------------------------------
+# ---- schema pieces shared by the protocols ---------------------------------------------------
+#: ``[simulation] n_bins`` of every scenario that runs a Huxley muscle (Exp 1, 2, 3, wrist)
+N_BINS = Key("int", "-", lo=60, doc="Huxley bins (multiple of 6)")
 SIM_SCHEMA = Table({
     "dt": Key("float", "s", lo=0.0, lo_open=True, hi=0.01, doc="integration step"),
     "t_end": Key("float", "s", lo=0.0, lo_open=True, required=False),
-    "n_bins": Key("int", "-", lo=60, doc="Huxley bins (multiple of 6)"),
+    "n_bins": N_BINS,
 })
 MUSCLE_SCHEMA = Table({
     "f_max": Key("float", "N", lo=0.0, lo_open=True),

@@ -31,7 +31,7 @@ from musclesim.muscles import create
 from musclesim.progress import bar
 from musclesim.sim import Event, Simulation, rollout
 
-from .base import agrees, check, save_figure
+from .base import N_BINS, agrees, check, passive_start, save_figure
 from .config import ArrayOfTables, Key, ScenarioError, Table
 from .stability import Criterion, SearchSpec, SimulationLimit, ThresholdSearch, classify, drive, exc_key, fell
 from .protocol import Outcome, RunOptions
@@ -61,7 +61,7 @@ SCHEMA: dict[str, Any] = {
         "se_slack_ratio": Key("float", "-", lo=0.0, lo_open=True, doc="l_se_slack / l_ce_opt (table A.1)"),
     }),
     "simulation": Table({
-        "n_bins": Key("int", "-", lo=60, doc="Huxley bins (multiple of 6)"),
+        "n_bins": N_BINS,
     }),
     "excitation": Table({"t_on": Key("float", "s", lo=0.0, doc="symmetric excitation starts")}),
     "perturbation": Table({
@@ -138,7 +138,8 @@ def _groups(cfg: Mapping[str, Any]) -> dict[str, list[str]]:
 def region_overrides(cfg: Mapping[str, Any], region: Mapping[str, Any], variant: str) -> dict[str, dict[str, Any]]:
     """Per-muscle overrides for ``Simulation.load``: the region's l_ce_opt; a tendon slack of
     ``se_slack_ratio * l_ce_opt`` (table A.1); ``l_rest`` (the MTC length in the start pose) =
-    l_ce0 + l_se_slack, so that the passive CE starts at the region's l_ce0 (table A.3); Hill_simple's
+    l_ce0 + l_se_slack, so that the passive CE starts at the region's l_ce0 (table A.3;
+    :func:`.base.passive_start`); Hill_simple's
     rigid tendon l_t = l_se_slack; Huxley's bin count; the variant's fixed options."""
     var = VARIANTS[variant]
     over: dict[str, dict[str, Any]] = {}
@@ -147,8 +148,9 @@ def region_overrides(cfg: Mapping[str, Any], region: Mapping[str, Any], variant:
             raise ScenarioError(f"{cfg['file']}: region {region['id']!r} has no '{g}' lengths, but muscles.{g} "
                                 f"names {', '.join(names)}")
         l_opt, l0 = region[g]["l_ce_opt"], region[g]["l_ce0"]
-        slack = cfg["muscles"]["se_slack_ratio"] * l_opt
-        p = {"l_ce_opt": l_opt, "l_se_slack": slack, "l_t": slack, "l_rest": l0 + slack, **var.options}
+        l_rest, slack = passive_start(l0, tendon=cfg["muscles"]["se_slack_ratio"] * l_opt,
+                                      what=f"region {region['id']!r}, {g}")
+        p = {"l_ce_opt": l_opt, "l_se_slack": slack, "l_t": slack, "l_rest": l_rest, **var.options}
         if var.kind == "huxley":
             p["n_bins"] = cfg["simulation"]["n_bins"]
         for n in names:

@@ -39,7 +39,7 @@ from musclesim.progress import bar
 from musclesim.sim import MuscleError, MuscleSet, Simulation, load_model, read_spec, spec_path
 
 from . import reach
-from .base import check, save_figure
+from .base import N_BINS, check, passive_start, save_figure
 from .config import ArrayOfTables, Key, ScenarioError, Table
 from .protocol import Outcome, RunOptions
 from .variants import VARIANTS
@@ -73,7 +73,7 @@ SCHEMA: dict[str, Any] = {
                      doc="passive CE length at the start pose (table A.3); sets the tendon slack length"),
     }), min_len=1),
     "simulation": Table({
-        "n_bins": Key("int", "-", lo=60, doc="Huxley bins (multiple of 6)"),
+        "n_bins": N_BINS,
     }),
     "controller": Table({
         "control_dt": Key("float", "s", lo=0.0, lo_open=True, hi=0.05,
@@ -189,11 +189,9 @@ class _Bound:
             raise ValueError(f"muscle_group does not cover muscle(s) {', '.join(missing)} of {path.name}")
         for ms in spec.muscles:
             l_ce0 = next(g[2] for g in p.groups if ms.name in g[0])
-            tendon = ms.l_rest - l_ce0
-            if tendon <= 0:
-                raise ValueError(f"muscle {ms.name}: l_rest {ms.l_rest} m - l_ce0 {l_ce0} m leaves no tendon")
             # the tendon (compliant: slack length; Hill_simple: rigid length) that puts the passive CE
             # at l_ce0 in the start pose, for every model alike
+            _, tendon = passive_start(l_ce0, l_mtc=ms.l_rest, what=f"muscle {ms.name} (l_rest - l_ce0)")
             over[ms.name]["l_se_slack" if var.kind != "hill_simple" else "l_t"] = tendon
             over[ms.name].update(var.options)
             if var.kind == "huxley":

@@ -29,7 +29,7 @@ from musclesim.wrist.recordings import RecordingSet, Trial
 from musclesim.wrist.signal import detect_onset
 from musclesim.wrist.synth import SyntheticSpec, draw_subjects, simulate_trial_task, trial_tasks
 
-from .base import check
+from .base import N_BINS, check
 from .config import Key, Table
 from .protocol import Outcome, RunOptions
 
@@ -49,7 +49,7 @@ SCHEMA: dict[str, Any] = {
         "duration": Key("float", "s", lo=0.0, lo_open=True, doc="simulated time"),
         "sample_rate": Key("float", "Hz", lo=0.0, lo_open=True, doc="of the written recordings"),
     }),
-    "simulation": Table({"n_bins": Key("int", "-", lo=60, doc="Huxley bins (multiple of 6)")}),
+    "simulation": Table({"n_bins": N_BINS}),
     "subject": Table({
         "nominal": Table({p: Key("float", "SI", lo=0.0, lo_open=True) for p in _PARAMS}),
         "spread": Table({p: Key("float", "-", lo=0.0) for p in _PARAMS}),

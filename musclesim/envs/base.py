@@ -266,7 +266,7 @@ class MusclePhysics(dm_mujoco.Physics):
 
     def muscle_activations(self) -> np.ndarray:
         """Activation (0-1) of each muscle."""
-        return self.simulation.output("act")
+        return self.simulation.output("activation")
 
     def muscle_forces(self) -> np.ndarray:
         """MTC tension (N, pulling) of each muscle, the value in its actuator's ``ctrl``."""

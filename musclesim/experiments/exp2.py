@@ -214,7 +214,7 @@ def _simulate(args: Mapping[str, Any], keep: bool) -> tuple[dict[str, Any], dict
                     "ball_x_m": ball[idx, 0], "ball_z_m": ball[idx, 2]}
             for k, name in enumerate(chunks[0][0].muscle_names):
                 cols[f"force_{name}_N"] = cat(lambda r: r.force[:, k])[idx]
-                cols[f"act_{name}"] = cat(lambda r: r.act[:, k])[idx]
+                cols[f"act_{name}"] = cat(lambda r: r.activation[:, k])[idx]
                 cols[f"l_ce_{name}_m"] = cat(lambda r: r.l_ce[:, k])[idx]
         return verdict, cols
     finally:

@@ -286,7 +286,7 @@ def simulate_reach(p: ReachProblem, x: Iterable[float], *, record: bool = False)
             v = d.ten_velocity[b.tid]
             if record:
                 cols_l[i] = l
-                cols_a[i] = sim.output("act")
+                cols_a[i] = sim.output("activation")
                 cols_f[i] = sim.output("force")
                 q[i] = d.qpos[b.qadr]
             u = reach.feedback(params, l, v, l_ref[i], v_ref[i], u, lo=p.u_min, hi=p.u_max)
@@ -302,7 +302,7 @@ def simulate_reach(p: ReachProblem, x: Iterable[float], *, record: bool = False)
     if record:
         l = b.l_offset + d.ten_length[b.tid]
         cols_l[n] = l
-        cols_a[n] = sim.output("act")
+        cols_a[n] = sim.output("activation")
         cols_f[n] = sim.output("force")
         cols_u[n] = u
         q[n] = d.qpos[b.qadr]

@@ -15,14 +15,14 @@ sources and the readings of the garbled seed equations are in ``docs/models.md``
 Low-level (for couplings that step many muscles): ``Muscle.initial_state``, ``Muscle.step``,
 ``Muscle.evaluate`` and the numba kernels ``kernels.step_set`` / ``kernels.evaluate_set``; the
 output slots are ``OUT_FORCE, OUT_F_CE, OUT_F_PE, OUT_F_SE, OUT_L_CE, OUT_V_CE, OUT_ACT,
-OUT_STIFF`` (``N_OUT`` of them).
+OUT_STIFF`` (``N_OUT`` of them), named in ``OUTPUT_NAMES`` (with series columns: ``OUTPUTS``).
 """
 
 from .kernels import (N_OUT, OUT_ACT, OUT_F_CE, OUT_F_PE, OUT_F_SE, OUT_FORCE, OUT_L_CE, OUT_STIFF,
-                      OUT_V_CE)
+                      OUT_V_CE, OUTPUT_NAMES, OUTPUTS)
 from .model import KINDS, Muscle, SimResult, create, pack, simulate, thelen_toe
 from .params import HillParams, HuxleyParams, MuscleParams, describe
 
 __all__ = ["create", "simulate", "Muscle", "SimResult", "KINDS", "pack", "thelen_toe", "HuxleyParams",
            "HillParams", "MuscleParams", "describe", "N_OUT", "OUT_FORCE", "OUT_F_CE", "OUT_F_PE",
-           "OUT_F_SE", "OUT_L_CE", "OUT_V_CE", "OUT_ACT", "OUT_STIFF"]
+           "OUT_F_SE", "OUT_L_CE", "OUT_V_CE", "OUT_ACT", "OUT_STIFF", "OUTPUTS", "OUTPUT_NAMES"]

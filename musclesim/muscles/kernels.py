@@ -33,6 +33,11 @@ from numba import njit
 # ---- output slots ----------------------------------------------------------------------------
 OUT_FORCE, OUT_F_CE, OUT_F_PE, OUT_F_SE, OUT_L_CE, OUT_V_CE, OUT_ACT, OUT_STIFF = range(8)
 N_OUT = 8
+#: the one set of output names: per slot (in slot order) its name -- the attribute of
+#: ``SimResult`` and of ``sim.Recording``, the key of ``Simulation.output`` -- and its series column
+OUTPUTS = (("force", "force_N"), ("f_ce", "f_ce_N"), ("f_pe", "f_pe_N"), ("f_se", "f_se_N"), ("l_ce", "l_ce_m"),
+           ("v_ce", "v_ce_m_per_s"), ("activation", "activation"), ("stiffness", "stiffness_N_per_m"))
+OUTPUT_NAMES = tuple(name for name, _ in OUTPUTS)
 
 # ---- packed parameter slots (shared) ----------------------------------------------------------
 P_FMAX, P_LOPT, P_FLW, P_USE_FL, P_RIGID, P_LT, P_SE_EXP, P_SE_SLACK = range(8)

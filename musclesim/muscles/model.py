@@ -129,9 +129,10 @@ class Muscle:
         return out
 
 
-_COLUMNS = (("t", "t_s"), ("l_mtc", "l_mtc_m"), ("excitation", "excitation"), ("activation", "activation"),
-            ("force", "force_N"), ("f_ce", "f_ce_N"), ("f_pe", "f_pe_N"), ("f_se", "f_se_N"),
-            ("l_ce", "l_ce_m"), ("v_ce", "v_ce_m_per_s"), ("stiffness", "stiffness_N_per_m"))
+_OUT_COLUMN = dict(K.OUTPUTS)
+#: the series file's columns (README, "What a results folder holds"): the inputs, then the outputs
+_COLUMNS = (("t", "t_s"), ("l_mtc", "l_mtc_m"), ("excitation", "excitation")) + tuple(
+    (name, _OUT_COLUMN[name]) for name in ("activation", "force", "f_ce", "f_pe", "f_se", "l_ce", "v_ce", "stiffness"))
 
 
 @dataclass(frozen=True)
@@ -246,7 +247,4 @@ def simulate(muscle: Muscle, t: Any, l_mtc: Any, *, excitation: Any = None, acti
                                  f"(step {bad}); check the time step and the inputs")
     return SimResult(muscle=muscle.kind, t=t, l_mtc=l,
                      excitation=np.full(n, np.nan) if is_act else u,
-                     activation=out[:, K.OUT_ACT].copy(), force=out[:, K.OUT_FORCE].copy(),
-                     f_ce=out[:, K.OUT_F_CE].copy(), f_pe=out[:, K.OUT_F_PE].copy(),
-                     f_se=out[:, K.OUT_F_SE].copy(), l_ce=out[:, K.OUT_L_CE].copy(),
-                     v_ce=out[:, K.OUT_V_CE].copy(), stiffness=out[:, K.OUT_STIFF].copy())
+                     **{name: out[:, i].copy() for i, name in enumerate(K.OUTPUT_NAMES)})

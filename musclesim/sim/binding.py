@@ -27,7 +27,7 @@ import mujoco
 import numpy as np
 
 from musclesim import resources
-from musclesim.muscles import KINDS, N_OUT, OUT_FORCE, Muscle, create
+from musclesim.muscles import KINDS, N_OUT, OUT_FORCE, OUTPUT_NAMES, Muscle, create
 
 from . import callback as CB
 from . import native as N
@@ -36,7 +36,7 @@ from .spec import ModelSpec, read_spec
 
 __all__ = ["load_model", "spec_path", "MuscleSet", "Simulation", "SimState", "OUTPUT_NAMES"]
 
-OUTPUT_NAMES = ("force", "f_ce", "f_pe", "f_se", "l_ce", "v_ce", "act", "stiffness")
+
 _STEP = int(mujoco.mjtTimer.mjTIMER_STEP)
 
 
@@ -420,8 +420,9 @@ class Simulation:
         return self._out.copy()
 
     def output(self, name: str) -> np.ndarray:
-        """One output column by name (``OUTPUT_NAMES``), per muscle."""
-        return self._out[:, OUTPUT_NAMES.index(name)].copy()
+        """One output column by name (``OUTPUT_NAMES``), per muscle (``"act"``: deprecated name of
+        ``"activation"``)."""
+        return self._out[:, OUTPUT_NAMES.index("activation" if name == "act" else name)].copy()
 
     def l_mtc(self) -> np.ndarray:
         return self.muscles.l_mtc(self.data)

@@ -16,9 +16,9 @@ from typing import Any, Mapping, Sequence
 import mujoco
 import numpy as np
 
-from musclesim.muscles import N_OUT
+from musclesim.muscles import N_OUT, OUTPUT_NAMES
 
-from .binding import OUTPUT_NAMES, Simulation
+from .binding import Simulation
 
 __all__ = ["Event", "Recording", "rollout"]
 
@@ -40,7 +40,7 @@ class Recording:
 
     ``t`` (n,) s; ``qpos`` (n, nq); ``qvel`` (n, nv); ``sites`` {site name: (n, 3) m};
     ``l_mtc``, ``v_mtc`` (n, M) m, m/s; ``force`` (MTC force), ``f_ce``, ``f_pe``, ``f_se`` (n, M) N;
-    ``l_ce`` (n, M) m; ``v_ce`` (n, M) m/s; ``act`` (n, M); ``stiffness`` (n, M) N/m;
+    ``l_ce`` (n, M) m; ``v_ce`` (n, M) m/s; ``activation`` (n, M); ``stiffness`` (n, M) N/m;
     ``excitation`` (n_steps, M): the schedule that was applied.
     """
 
@@ -56,13 +56,18 @@ class Recording:
     f_se: np.ndarray
     l_ce: np.ndarray
     v_ce: np.ndarray
-    act: np.ndarray
+    activation: np.ndarray
     stiffness: np.ndarray
     excitation: np.ndarray
     muscle_names: tuple[str, ...]
     joint_names: tuple[str, ...]
     joint_qposadr: tuple[int, ...]
     joint_dofadr: tuple[int, ...]
+
+    @property
+    def act(self) -> np.ndarray:
+        """Deprecated name of :attr:`activation` (kept for code written against musclesim 0.1)."""
+        return self.activation
 
     def joint(self, name: str) -> tuple[np.ndarray, np.ndarray]:
         """(angle, velocity) series of a hinge or slide joint by name."""

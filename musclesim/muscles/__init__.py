@@ -18,6 +18,10 @@ output slots are ``OUT_FORCE, OUT_F_CE, OUT_F_PE, OUT_F_SE, OUT_L_CE, OUT_V_CE, 
 OUT_STIFF`` (``N_OUT`` of them), named in ``OUTPUT_NAMES`` (with series columns: ``OUTPUTS``).
 """
 
+from .jitcache import drop_stale_kernels
+
+drop_stale_kernels()  # before any kernel is compiled or loaded from numba's cache (jitcache.py)
+
 from .kernels import (N_OUT, OUT_ACT, OUT_F_CE, OUT_F_PE, OUT_F_SE, OUT_FORCE, OUT_L_CE, OUT_STIFF,
                       OUT_V_CE, OUTPUT_NAMES, OUTPUTS)
 from .model import KINDS, Muscle, SimResult, create, pack, simulate, thelen_toe

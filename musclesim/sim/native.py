@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import ctypes
 import math
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -33,32 +34,16 @@ from numba import carray, cfunc, njit, types
 from numba.extending import intrinsic
 
 from musclesim.muscles import kernels as K
+from musclesim.muscles.jitcache import drop_stale
 
 
 def _drop_stale_cache() -> None:
     """numba's on-disk cache of this module is keyed on this file only, not on the kernels it
-    compiles in: after an edit of ``musclesim/muscles/kernels.py`` the cached dispatcher would keep
-    running the old kernels. Keep a digest of kernels.py beside the cache and drop this module's
-    cache entries when it changes. (Best effort: a read-only install simply keeps its cache.)"""
-    import hashlib
-    from pathlib import Path
-
-    here = Path(__file__).resolve().parent
-    digest = hashlib.sha256(Path(K.__file__).read_bytes()).hexdigest()[:20]
-    cache = here / "__pycache__"
-    stamp = cache / "native.kernels-digest"
-    try:
-        if stamp.read_text() == digest:
-            return
-    except OSError:
-        pass
-    try:
-        cache.mkdir(exist_ok=True)
-        for f in cache.glob("native.*.nb[ic]"):
-            f.unlink()
-        stamp.write_text(digest)
-    except OSError:
-        pass
+    compiles in: after an edit of any kernel source (``musclesim/muscles/{layout, elements,
+    activation, hill, huxley_transport, huxley, kernels}.py``) the cached dispatcher would keep
+    running the old kernels. :func:`musclesim.muscles.jitcache.drop_stale` keeps a digest of them
+    beside this module's cache and drops its entries when it changes."""
+    drop_stale(Path(__file__).resolve().parent / "__pycache__", ("native",), "native.kernels-digest")
 
 
 _drop_stale_cache()

@@ -197,7 +197,7 @@ def _hand_propagator(hand: HandParams, dt: float) -> np.ndarray:
     return np.ascontiguousarray(math.exp(sigma * dt) * (c * np.eye(2) + sm * B))
 
 
-@njit(cache=False)  # not cached: numba's cache would not notice edits of kernels.py (inlined)
+@njit(cache=False)  # not cached: numba's cache would not notice edits of the kernels it calls
 def _run(kind, p, s, qh, vh, dt, phi, k, b, mh, r, l_off, q0, tau_out, f_out, q_out):
     n = qh.shape[0]
     out = np.empty(K.N_OUT)

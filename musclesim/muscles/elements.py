@@ -1,0 +1,64 @@
+"""The passive elements and the force-length factor, shared by every muscle kind: the Gaussian
+force-length relation of the CE, the series element (tendon: exponential or Thelen toe + linear)
+and the parallel element.
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from .layout import (P_FLW, P_FMAX, P_LOPT, P_PE_SH, P_PE_SLACK, P_PE_XM, P_SE_EPS_TOE, P_SE_EXP, P_SE_FTOE,
+                     P_SE_KLIN, P_SE_SH, P_SE_SLACK, P_SE_XM, P_USE_FL, P_USE_PE)
+
+
+@njit(cache=True)
+def force_length(p, l_ce):
+    """Gaussian force-length factor and its derivative (1/m)."""
+    if p[P_USE_FL] == 0.0:
+        return 1.0, 0.0
+    w = p[P_FLW]
+    d = (l_ce - p[P_LOPT]) / w
+    fl = math.exp(-d * d)
+    return fl, -2.0 * d / w * fl
+
+
+@njit(cache=True)
+def series_element(p, l_se):
+    """Tendon force (N) and stiffness (N/m) at tendon length l_se."""
+    slack = p[P_SE_SLACK]
+    eps = (l_se - slack) / slack
+    if eps <= 0.0:
+        return 0.0, 0.0
+    fmax = p[P_FMAX]
+    k = p[P_SE_SH]
+    if p[P_SE_EXP] != 0.0:
+        e0 = p[P_SE_XM]
+        den = math.exp(k) - 1.0
+        ex = math.exp(k * eps / e0)
+        return fmax * (ex - 1.0) / den, fmax * k / e0 * ex / (den * slack)
+    eps_toe = p[P_SE_EPS_TOE]
+    if eps <= eps_toe:
+        den = math.exp(k) - 1.0
+        ex = math.exp(k * eps / eps_toe)
+        ftoe = p[P_SE_FTOE]
+        return fmax * ftoe * (ex - 1.0) / den, fmax * ftoe * k / eps_toe * ex / (den * slack)
+    klin = p[P_SE_KLIN]
+    return fmax * (p[P_SE_FTOE] + klin * (eps - eps_toe)), fmax * klin / slack
+
+
+@njit(cache=True)
+def parallel_element(p, l_ce):
+    """Passive force (N) and stiffness (N/m) at CE length l_ce (l_PE = l_CE)."""
+    if p[P_USE_PE] == 0.0:
+        return 0.0, 0.0
+    slack = p[P_PE_SLACK]
+    eps = (l_ce - slack) / slack
+    if eps <= 0.0:
+        return 0.0, 0.0
+    k = p[P_PE_SH]
+    e0 = p[P_PE_XM]
+    den = math.exp(k) - 1.0
+    ex = math.exp(k * eps / e0)
+    return p[P_FMAX] * (ex - 1.0) / den, p[P_FMAX] * k / e0 * ex / (den * slack)

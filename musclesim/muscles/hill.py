@@ -1,0 +1,227 @@
+"""The Hill-type model (Hill_expanded; Hill_simple is its rigid-tendon, no-PE configuration):
+force-velocity hyperbolae (Winters & Stark 1985 / Stroeve 1998), the CE-length solve, and the
+init / evaluate / step kernels.
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from .activation import activation_step
+from .elements import force_length, parallel_element, series_element
+from .layout import (NEWTON_MAX, OUT_ACT, OUT_FORCE, OUT_F_CE, OUT_F_PE, OUT_F_SE, OUT_L_CE, OUT_STIFF,
+                     OUT_V_CE, P_AMIN, P_FMAX, P_LOPT, P_LT, P_RIGID, P_SE_SLACK, P_USE_FV, P_VER, P_VML,
+                     P_VSH, P_VSHL, P_VVM, S_ACT, S_LCE, S_VCE)
+
+
+# ================================================================================================
+# Hill force-velocity (Winters & Stark 1985 / Stroeve 1998 hyperbolae)
+# ================================================================================================
+@njit(cache=True)
+def hill_vmax(p, afl):
+    return p[P_VVM] * (1.0 - p[P_VER] * (1.0 - afl))
+
+
+@njit(cache=True)
+def hill_fv(p, v, vmax):
+    """F_V(v) and dF_V/dv. v > 0 lengthening. Shortening: Vsh (vmax + v)/(Vsh vmax - v);
+    lengthening: (Vsh Vshl vmax + Vml v)/(Vsh Vshl vmax + v); 0 below -vmax."""
+    if p[P_USE_FV] == 0.0:
+        return 1.0, 0.0
+    vsh = p[P_VSH]
+    if v <= -vmax:
+        return 0.0, 0.0
+    if v <= 0.0:
+        den = vsh * vmax - v
+        return vsh * (vmax + v) / den, vsh * vmax * (1.0 + vsh) / (den * den)
+    k = vsh * p[P_VSHL] * vmax
+    den = k + v
+    return (k + p[P_VML] * v) / den, k * (p[P_VML] - 1.0) / (den * den)
+
+
+@njit(cache=True)
+def hill_fv_inverse(p, f, vmax):
+    """CE velocity (m/s) at which F_V = f; exact inverse of hill_fv for 0 <= f < V_ml."""
+    vsh = p[P_VSH]
+    if f <= 0.0:
+        return -vmax
+    if f <= 1.0:
+        return vsh * vmax * (f - 1.0) / (f + vsh)
+    vml = p[P_VML]
+    if f >= vml:
+        return math.inf
+    return vsh * p[P_VSHL] * vmax * (f - 1.0) / (vml - f)
+
+
+@njit(cache=True)
+def _hill_afl(p, a, l_ce):
+    fl, dfl = force_length(p, l_ce)
+    afl = a * fl
+    if afl < p[P_AMIN]:
+        return p[P_AMIN], 0.0
+    return afl, a * dfl
+
+
+@njit(cache=True)
+def _hill_ce(p, a, l_ce, v):
+    """CE force (N), dF/dl (N/m), dF/dv (N s/m) of the Hill CE."""
+    afl, dafl = _hill_afl(p, a, l_ce)
+    vmax = hill_vmax(p, afl)
+    fv, dfv = hill_fv(p, v, vmax)
+    fmax = p[P_FMAX]
+    # vmax depends on afl too; its effect on dF/dl is included through dvmax/dl
+    dvmax = p[P_VVM] * p[P_VER] * dafl
+    dfv_dvmax = 0.0
+    if p[P_USE_FV] != 0.0 and v > -vmax:
+        # numerical partial of F_V with respect to vmax (smooth away from v = -vmax)
+        hstep = 1e-7 * vmax + 1e-12
+        fv2, _ = hill_fv(p, v, vmax + hstep)
+        dfv_dvmax = (fv2 - fv) / hstep
+    return fmax * afl * fv, fmax * (dafl * fv + afl * dfv_dvmax * dvmax), fmax * afl * dfv
+
+
+# ================================================================================================
+# Scalar root finding: safeguarded Newton on a bracket
+# ================================================================================================
+@njit(cache=True)
+def _hill_residual(p, a, l, l_mtc, l_old, dt, quasi_static):
+    if quasi_static:
+        v = 0.0
+    else:
+        v = (l - l_old) / dt
+    fse, kse = series_element(p, l_mtc - l)
+    fpe, kpe = parallel_element(p, l)
+    fce, dfl, dfv = _hill_ce(p, a, l, v)
+    r = fse - fpe - fce
+    dr = -kse - kpe - dfl
+    if not quasi_static:
+        dr -= dfv / dt
+    return r, dr
+
+
+@njit(cache=True)
+def _hill_solve(p, a, l_mtc, l_old, l_guess, dt, quasi_static):
+    """CE length solving F_SE(l_mtc - l) = F_CE(l, (l - l_old)/dt) + F_PE(l) (backward Euler)."""
+    tol = 1e-12 * p[P_FMAX]
+    # plain Newton from the guess first; bracketing below if it does not converge monotonically
+    x = l_guess
+    r, dr = _hill_residual(p, a, x, l_mtc, l_old, dt, quasi_static)
+    for _ in range(8):
+        if abs(r) <= tol:
+            return x
+        if dr >= 0.0:
+            break
+        if abs(r / dr) <= 1e-15 * abs(x):  # converged to rounding of the length itself
+            return x
+        xn = x - r / dr
+        rn, drn = _hill_residual(p, a, xn, l_mtc, l_old, dt, quasi_static)
+        if not abs(rn) < abs(r):
+            if abs(r) <= 1e-9 * p[P_FMAX]:  # stalled at rounding level: accept
+                return x
+            break
+        x, r, dr = xn, rn, drn
+    r0, dr0 = _hill_residual(p, a, l_old, l_mtc, l_old, dt, quasi_static)
+    if r0 == 0.0:
+        return l_old
+    step = 1e-7 * p[P_LOPT]
+    lo = l_old
+    hi = l_old
+    rlo = r0
+    rhi = r0
+    if r0 > 0.0:  # root at longer CE
+        for _ in range(200):
+            hi = l_old + step
+            rhi, _d = _hill_residual(p, a, hi, l_mtc, l_old, dt, quasi_static)
+            if rhi <= 0.0:
+                break
+            lo = hi
+            rlo = rhi
+            step *= 2.0
+    else:
+        for _ in range(200):
+            lo = l_old - step
+            rlo, _d = _hill_residual(p, a, lo, l_mtc, l_old, dt, quasi_static)
+            if rlo >= 0.0:
+                break
+            hi = lo
+            rhi = rlo
+            step *= 2.0
+    if rlo == 0.0:
+        return lo
+    if rhi == 0.0:
+        return hi
+    x = 0.5 * (lo + hi)
+    for _ in range(NEWTON_MAX):
+        r, dr = _hill_residual(p, a, x, l_mtc, l_old, dt, quasi_static)
+        if abs(r) <= tol or (dr != 0.0 and abs(r / dr) <= 1e-15 * abs(x)):
+            return x
+        if r > 0.0:
+            lo = x
+        else:
+            hi = x
+        if hi - lo <= 1e-15 * (abs(x) + 1e-30):
+            return x
+        xn = x - r / dr if dr != 0.0 else 0.5 * (lo + hi)
+        if not (lo < xn < hi):
+            xn = 0.5 * (lo + hi)
+        x = xn
+    return x
+
+
+# ================================================================================================
+# Hill model (Hill_expanded; Hill_simple is the rigid-tendon, no-PE configuration)
+# ================================================================================================
+@njit(cache=True)
+def hill_evaluate(p, s, l_mtc, out):
+    a = s[S_ACT]
+    l_ce = s[S_LCE]
+    v = s[S_VCE]
+    fce, dfl, _dfv = _hill_ce(p, a, l_ce, v)
+    fpe, _k = parallel_element(p, l_ce)
+    if p[P_RIGID] != 0.0:
+        fse = fce + fpe
+    else:
+        fse, _k = series_element(p, l_mtc - l_ce)
+    out[OUT_FORCE] = fse
+    out[OUT_F_CE] = fce
+    out[OUT_F_PE] = fpe
+    out[OUT_F_SE] = fse
+    out[OUT_L_CE] = l_ce
+    out[OUT_V_CE] = v
+    out[OUT_ACT] = a
+    out[OUT_STIFF] = dfl
+
+
+@njit(cache=True)
+def hill_init(p, s, l_mtc, a):
+    s[S_ACT] = a
+    s[S_VCE] = 0.0
+    if p[P_RIGID] != 0.0:
+        s[S_LCE] = l_mtc - p[P_LT]
+        return
+    s[S_LCE] = _hill_init_length(p, a, l_mtc)
+
+
+@njit(cache=True)
+def _hill_init_length(p, a, l_mtc):
+    l_start = l_mtc - p[P_SE_SLACK]
+    return _hill_solve(p, a, l_mtc, l_start, l_start, 1.0, True)
+
+
+@njit(cache=True)
+def hill_step(p, s, l_mtc_next, v_mtc, u, u_is_act, dt, out):
+    a0 = s[S_ACT]
+    a = u if u_is_act else activation_step(p, a0, u, dt)
+    s[S_ACT] = a
+    if p[P_RIGID] != 0.0:
+        s[S_LCE] = l_mtc_next - p[P_LT]
+        s[S_VCE] = v_mtc
+    else:
+        l_old = s[S_LCE]
+        quasi = p[P_USE_FV] == 0.0
+        l_new = _hill_solve(p, a, l_mtc_next, l_old, l_old + s[S_VCE] * dt, dt, quasi)
+        s[S_LCE] = l_new
+        s[S_VCE] = (l_new - l_old) / dt
+    hill_evaluate(p, s, l_mtc_next, out)

@@ -1,0 +1,274 @@
+"""The Huxley cross-bridge muscle-tendon model (Vardy et al.'s state-space form): init, evaluate
+and step kernels, the CE-length correction; the transport of the distribution is in
+:mod:`.huxley_transport`. State layout: :mod:`.layout`.
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from .activation import activation_step
+from .elements import force_length, parallel_element, series_element
+from .huxley_transport import transport, region_rate
+from .layout import (NEWTON_MAX, OUT_ACT, OUT_FORCE, OUT_F_CE, OUT_F_PE, OUT_F_SE, OUT_L_CE, OUT_STIFF,
+                     OUT_V_CE, P_C, P_C2, P_DX, P_F1, P_FMAX, P_H, P_LAM, P_LOPT, P_LT, P_NB, P_RIGID,
+                     P_SE_SLACK, S_ACT, S_DT, S_HI, S_IF, S_IH, S_LCE, S_LO, S_N, S_N0, S_SPLIT, S_VCE, S_X,
+                     S_X0)
+
+
+@njit(cache=True)
+def _huxley_roll(p, s):
+    """Keep bin 0's centre within half a bin of the window edge by shifting whole bins.
+
+    Only the active range moves (every bin outside it is zero), so a shift costs O(active bins)."""
+    nb = int(p[P_NB])
+    dx = p[P_DX]
+    ref = -2.0 * p[P_H] + 0.5 * dx
+    k = int(math.floor((s[S_X0] - ref) / dx + 0.5))
+    if k == 0:
+        return
+    n = s[S_N:S_N + nb]
+    lo = int(s[S_LO])
+    hi = int(s[S_HI])
+    if hi <= lo:
+        lo = 0
+        hi = 0
+    if k > 0:  # grid moved right: bins past the right edge leave, empty bins enter at the left
+        new_lo = lo + k if lo + k < nb else nb
+        new_hi = hi + k if hi + k < nb else nb
+        for i in range(new_hi - 1, new_lo - 1, -1):  # descending: source i - k is not yet overwritten
+            n[i] = n[i - k]
+        for i in range(lo, new_lo if new_lo < hi else hi):
+            n[i] = 0.0
+    else:
+        m = -k
+        new_lo = lo - m if lo - m > 0 else 0
+        new_hi = hi - m if hi - m > 0 else 0
+        for i in range(new_lo, new_hi):
+            n[i] = n[i + m]
+        for i in range(new_hi if new_hi > lo else lo, hi):
+            n[i] = 0.0
+    s[S_X0] -= k * dx
+    for j in range(2):
+        kb = int(s[S_SPLIT + 4 * j])
+        if kb >= 0:
+            kb += k
+            s[S_SPLIT + 4 * j] = kb if 0 <= kb < nb else -1
+    s[S_LO] = new_lo
+    s[S_HI] = new_hi
+
+
+@njit(cache=True)
+def _huxley_sums(p, s):
+    """X, N0, I_H and the active range of a state without split cells (initialisation)."""
+    nb = int(p[P_NB])
+    dx = p[P_DX]
+    x0 = s[S_X0]
+    X = 0.0
+    N0 = 0.0
+    i_h = 0.0
+    lo = nb
+    hi = 0
+    for i in range(nb):
+        x = x0 + i * dx
+        n = s[S_N + i]
+        if n != 0.0:
+            al, be, _ss = region_rate(p, x)
+            X += x * n
+            N0 += n
+            i_h -= (al * x + be * (x * x + dx * dx / 12.0)) * n  # exact over the cell
+            if i < lo:
+                lo = i
+            hi = i + 1
+    s[S_X] = X * dx
+    s[S_N0] = N0 * dx
+    s[S_IH] = i_h * dx
+    s[S_LO] = lo if lo < hi else 0
+    s[S_HI] = hi
+
+
+@njit(cache=True)
+def huxley_evaluate(p, s, l_mtc, out):
+    a = s[S_ACT]
+    l_ce = s[S_LCE]
+    fl, _dfl = force_length(p, l_ce)
+    A = a * fl * p[P_C2]
+    fce = A * s[S_X]
+    fpe, _k = parallel_element(p, l_ce)
+    if p[P_RIGID] != 0.0:
+        fse = fce + fpe
+    else:
+        fse, _k = series_element(p, l_mtc - l_ce)
+    out[OUT_FORCE] = fse
+    out[OUT_F_CE] = fce
+    out[OUT_F_PE] = fpe
+    out[OUT_F_SE] = fse
+    out[OUT_L_CE] = l_ce
+    out[OUT_V_CE] = s[S_VCE]
+    out[OUT_ACT] = a
+    out[OUT_STIFF] = A * s[S_N0] / p[P_LAM]
+
+
+@njit(cache=True)
+def _huxley_residual(p, a, l, l_mtc, X, N0, xi_per_m):
+    """Equilibrium residual after shifting the CE by (l - l_ref); X, N0 at the reference."""
+    fl, dfl = force_length(p, l)
+    c2 = p[P_C2]
+    fce = a * fl * c2 * X
+    fse, kse = series_element(p, l_mtc - l)
+    fpe, kpe = parallel_element(p, l)
+    r = fse - fce - fpe
+    dr = -kse - kpe - a * dfl * c2 * X - a * fl * c2 * N0 * xi_per_m
+    return r, dr
+
+
+@njit(cache=True)
+def _huxley_correct(p, a, l_pred, l_mtc, X, N0):
+    """Length correction delta (m) so that F_SE = F_CE + F_PE exactly after the step.
+
+    Shifting every bin by delta/lambda changes X by N0*delta/lambda exactly (n unchanged)."""
+    lam = p[P_LAM]
+    tol = 1e-12 * p[P_FMAX]
+    inv_lam = 1.0 / lam
+    r, dr = _huxley_residual(p, a, l_pred, l_mtc, X, N0, inv_lam)
+    if abs(r) <= tol:
+        return 0.0  # in equilibrium (this includes the degenerate case of nothing loaded)
+    # plain Newton first (the residual after the predictor is small); bracketing if it fails
+    d = -r / dr if dr < 0.0 else 0.0
+    r_prev = abs(r)
+    for _ in range(8 if dr < 0.0 else 0):
+        rr, drr = _huxley_residual(p, a, l_pred + d, l_mtc, X + N0 * d * inv_lam, N0, inv_lam)
+        if abs(rr) <= tol:
+            return d
+        if abs(rr / drr) <= 1e-15 * abs(l_pred):  # converged to rounding of the length itself
+            return d
+        if not (abs(rr) < r_prev) or drr >= 0.0:
+            if abs(rr) <= 1e-9 * p[P_FMAX]:  # stalled at rounding level: accept
+                return d
+            break
+        r_prev = abs(rr)
+        d -= rr / drr
+    # bracket (the residual falls with the length wherever the tendon is taut)
+    step = abs(r / dr) if dr < 0.0 else 1e-9 * p[P_LOPT]
+    if step == 0.0 or not math.isfinite(step) or step > 0.1 * p[P_LOPT]:
+        step = 1e-9 * p[P_LOPT]
+    if r > 0.0:
+        lo, hi = 0.0, step
+        for _ in range(200):
+            rr, _d = _huxley_residual(p, a, l_pred + hi, l_mtc, X + N0 * hi * inv_lam, N0, inv_lam)
+            if rr <= 0.0:
+                break
+            lo = hi
+            hi *= 2.0
+    else:
+        lo, hi = -step, 0.0
+        for _ in range(200):
+            rr, _d = _huxley_residual(p, a, l_pred + lo, l_mtc, X + N0 * lo * inv_lam, N0, inv_lam)
+            if rr >= 0.0:
+                break
+            hi = lo
+            lo *= 2.0
+    d = min(max(-r / dr, lo), hi) if dr < 0.0 else 0.5 * (lo + hi)
+    for _ in range(NEWTON_MAX):
+        rr, drr = _huxley_residual(p, a, l_pred + d, l_mtc, X + N0 * d * inv_lam, N0, inv_lam)
+        if abs(rr) <= tol or (drr != 0.0 and abs(rr / drr) <= 1e-15 * abs(l_pred)):
+            return d
+        if rr > 0.0:
+            lo = d
+        else:
+            hi = d
+        if hi - lo <= 1e-16 * (abs(l_pred) + 1.0):
+            return d
+        dn = d - rr / drr if drr != 0.0 else 0.5 * (lo + hi)
+        if not (lo < dn < hi):
+            dn = 0.5 * (lo + hi)
+        d = dn
+    return d
+
+
+@njit(cache=True)
+def huxley_init(p, s, l_mtc, a):
+    nb = int(p[P_NB])
+    dx = p[P_DX]
+    h = p[P_H]
+    s[S_ACT] = a
+    s[S_VCE] = 0.0
+    s[S_X0] = -2.0 * h + 0.5 * dx
+    c = p[P_C]
+    for i in range(nb):
+        x = s[S_X0] + i * dx
+        s[S_N + i] = c if 0.0 <= x <= h else 0.0
+    _huxley_sums(p, s)
+    s[S_IF] = p[P_F1] * h * h / 3.0
+    s[S_DT] = 0.0
+    for j in range(2):  # the aligned grid has cell edges at x = 0 and x = h: no split cells
+        s[S_SPLIT + 4 * j] = -1.0
+        s[S_SPLIT + 4 * j + 1] = 0.0
+        s[S_SPLIT + 4 * j + 2] = 0.0
+        s[S_SPLIT + 4 * j + 3] = 0.0
+    if p[P_RIGID] != 0.0:
+        s[S_LCE] = l_mtc - p[P_LT]
+        return
+    # isometric equilibrium: F_SE(l_mtc - l) = a F_L(l) C2 X + F_PE(l); start at the slack tendon
+    l_hi = l_mtc - p[P_SE_SLACK]
+    d = _huxley_correct(p, a, l_hi, l_mtc, s[S_X], 0.0)
+    s[S_LCE] = l_hi + d
+
+
+@njit(cache=True)
+def huxley_step(p, s, l_mtc_next, v_mtc, u, u_is_act, dt, out):
+    h = p[P_H]
+    lam = p[P_LAM]
+    c2 = p[P_C2]
+    a0 = s[S_ACT]
+    a1 = u if u_is_act else activation_step(p, a0, u, dt)
+    l0 = s[S_LCE]
+    rigid = p[P_RIGID] != 0.0
+
+    # ---- predictor: CE velocity from d/dt (F_SE - F_CE - F_PE) = 0 at the start of the step
+    if rigid:
+        v = v_mtc
+    else:
+        fl, dfl = force_length(p, l0)
+        X = s[S_X]
+        N0 = s[S_N0]
+        _fse, kse = series_element(p, l_mtc_next - v_mtc * dt - l0)
+        _fpe, kpe = parallel_element(p, l0)
+        adot = (a1 - a0) / dt
+        num = kse * v_mtc - adot * fl * c2 * X - a0 * fl * c2 * (s[S_IF] + s[S_IH])
+        den = kse + kpe + a0 * fl * c2 * N0 / lam + a0 * dfl * c2 * X
+        if den > 1e-12 * p[P_FMAX] / p[P_LOPT]:
+            v = num / den
+        else:
+            v = v_mtc
+    delta = v * dt / lam  # cross-bridge displacement over the step
+
+    # ---- transport and exact reaction over the step (active bins only)
+    # the piece bookkeeping at the breakpoints assumes |delta| < h/2; a faster step is split into
+    # equal sub-steps (exact as well: the velocity is constant over the step)
+    m_sub = int(math.ceil(abs(delta) / (0.45 * h))) if abs(delta) > 0.45 * h else 1
+    for _ in range(m_sub):
+        X, N0 = transport(p, s, delta / m_sub, dt / m_sub)
+        if m_sub > 1:
+            _huxley_roll(p, s)
+    l_pred = l0 + v * dt
+    s[S_ACT] = a1
+
+    # ---- corrector: restore F_SE = F_CE + F_PE exactly by a rigid shift of the population
+    if rigid:
+        l_new = l_mtc_next - p[P_LT]
+        xi = (l_new - l_pred) / lam
+    else:
+        d = _huxley_correct(p, a1, l_pred, l_mtc_next, X, N0)
+        l_new = l_pred + d
+        xi = d / lam
+    X += N0 * xi
+    s[S_X0] += xi
+    s[S_X] = X
+    s[S_N0] = N0
+    s[S_LCE] = l_new
+    s[S_VCE] = (l_new - l0) / dt
+    _huxley_roll(p, s)
+    huxley_evaluate(p, s, l_mtc_next, out)

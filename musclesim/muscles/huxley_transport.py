@@ -1,0 +1,326 @@
+"""Transport of the Huxley bound-fraction distribution over one step (:mod:`.huxley`).
+
+The Huxley grid moves rigidly with the cross-bridge velocity; bins leaving one edge of the window
+re-enter at the other with n = 0 (the upstream value at both edges). Along each bin's
+characteristic the rate equation dn/dt = f - (f+g) n is integrated exactly for constant velocity
+over the step, splitting the step where the characteristic crosses x = 0 or x = h. See
+docs/models.md for the derivation.
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from .layout import (P_C, P_DX, P_F1, P_G1, P_G2, P_G3, P_H, P_NB, S_DT, S_HI, S_IH, S_LO, S_N, S_OLD,
+                     S_SPLIT, S_X0)
+
+
+@njit(cache=True)
+def region_rate(p, x):
+    """(alpha, beta, n_ss) with total rate f+g = alpha + beta x in the region of x."""
+    h = p[P_H]
+    if x < 0.0:
+        return p[P_G2], 0.0, 0.0
+    if x <= h:
+        return 0.0, (p[P_F1] + p[P_G1]) / h, p[P_C]
+    return -p[P_G3], (p[P_G1] + p[P_G3]) / h, 0.0
+
+
+@njit(cache=True)
+def _advance_bin(p, n, xa, delta, dt):
+    """Exact solution of dn/dt = f - (f+g) n along x(t) = xa + delta t/dt, splitting at 0 and h."""
+    h = p[P_H]
+    if delta == 0.0:
+        al, be, ss = region_rate(p, xa)
+        return ss + (n - ss) * math.exp(-dt * (al + be * xa))
+    xb = xa + delta
+    x = xa
+    t_left = dt
+    for _ in range(4):
+        # next breakpoint in the direction of motion
+        if delta > 0.0:
+            if x < 0.0:
+                bp = 0.0
+            elif x < h:
+                bp = h
+            else:
+                bp = math.inf
+            x_end = xb if xb <= bp else bp
+        else:
+            if x > h:
+                bp = h
+            elif x > 0.0:
+                bp = 0.0
+            else:
+                bp = -math.inf
+            x_end = xb if xb >= bp else bp
+        xm = 0.5 * (x + x_end)
+        al, be, ss = region_rate(p, xm)
+        tau = (x_end - x) / delta * dt
+        if tau > t_left:
+            tau = t_left
+        n = ss + (n - ss) * math.exp(-tau * (al + be * xm))
+        t_left -= tau
+        x = x_end
+        if x == xb or t_left <= 0.0:
+            break
+    return n
+
+
+
+_FM = {"reassoc", "contract", "nsz", "arcp"}
+
+
+@njit(cache=True, fastmath=_FM)
+def _sum_region(n, pw, i0, i1, x0, dx, delta, ss, fac0, cut):
+    """Bins i0..i1-1 that stay in one region all step: n <- ss + (n - ss) fac0 pw[i - i0].
+
+    pw[j] = q^j is the cached power table of the region (fac0 q^j = exp(-integral of the rate)).
+    Returns sum(n), sum(x n), sum(x^2 n) at the end-of-step positions x = x0 + i dx + delta."""
+    S0 = 0.0
+    S1 = 0.0
+    S2 = 0.0
+    nn = n[i0:i1]
+    # the position runs as a float induction variable (an int-to-float conversion per bin
+    # would keep LLVM from vectorising the loop on AVX2); its rounding drift is ~1e-13 relative
+    x = x0 + delta + i0 * dx
+    for j in range(i1 - i0):
+        v = ss + (nn[j] - ss) * (fac0 * pw[j])
+        v = v if v >= cut else 0.0
+        nn[j] = v
+        S0 += v
+        S1 += x * v
+        S2 += x * x * v
+        x += dx
+    return S0, S1, S2
+
+
+@njit(cache=True)
+def _huxley_tables(p, s, dt):
+    """(Re)build the power tables q^j of regions [0, h] and x > h for time step dt."""
+    nb = int(p[P_NB])
+    dx = p[P_DX]
+    h = p[P_H]
+    q1 = math.exp(-dt * (p[P_F1] + p[P_G1]) / h * dx)
+    q2 = math.exp(-dt * (p[P_G1] + p[P_G3]) / h * dx)
+    t1 = s[S_N + nb:S_N + 2 * nb]
+    t2 = s[S_N + 2 * nb:S_N + 3 * nb]
+    for j in range(nb):
+        t1[j] = q1 ** j
+        t2[j] = q2 ** j
+    s[S_DT] = dt
+
+
+@njit(cache=True)
+def _special_range(x0, dx, delta, b, nb):
+    """Cells [s, e) whose material touches breakpoint b during the step: the union of the
+    cell's span at the start and at the end of the step contains b strictly inside."""
+    dmax = delta if delta > 0.0 else 0.0
+    dmin = delta if delta < 0.0 else 0.0
+    i = int(math.floor((b - x0 - dmax) / dx - 0.5))
+    if i < 0:
+        i = 0
+    while i > 0 and x0 + ((i - 1) + 0.5) * dx + dmax > b:
+        i -= 1
+    while i < nb and not (x0 + (i + 0.5) * dx + dmax > b):
+        i += 1
+    e = int(math.floor((b - x0 - dmin) / dx + 0.5))
+    if e < i:
+        e = i
+    while e > i and x0 + ((e - 1) - 0.5) * dx + dmin >= b:
+        e -= 1
+    while e < nb and not (x0 + (e - 0.5) * dx + dmin >= b):
+        e += 1
+    return i, e
+
+
+@njit(cache=True)
+def _piece_sums(p, v, a, b):
+    """(mass, int x n, -int x (f+g) n) of a piece [a, b) of constant n = v in one region."""
+    al, be, _ss = region_rate(p, 0.5 * (a + b))
+    m = v * (b - a)
+    x1 = v * (b * b - a * a) * 0.5
+    ih = -v * (al * (b * b - a * a) * 0.5 + be * (b * b * b - a * a * a) / 3.0)
+    return m, x1, ih
+
+
+@njit(cache=True)
+def _special_cell(p, s, n, k, x0, dx, delta, dt, old):
+    """Advance one cell that a breakpoint splits or that crosses one during the step.
+
+    The cell's material is cut into pieces whose points share their region history (cuts at
+    x = b and x = b - delta for b in {0, h}); each piece is advanced exactly along the
+    characteristic of its midpoint; the cell is then re-assembled: if a breakpoint lies inside
+    it at the end of the step it keeps the mean n left and right of the breakpoint, else one
+    mean. Returns the cell's (N0, X, I_H) contributions (not yet times anything)."""
+    h = p[P_H]
+    L = x0 + (k - 0.5) * dx
+    R = L + dx
+    # which breakpoint (if any) splits the cell at the start (held split) and at the end
+    j0 = -1
+    for j in range(2):
+        if int(old[4 * j]) == k:
+            j0 = j
+    je = -1
+    tiny = 1e-9 * dx  # a split closer than this to a cell edge is no split (rounding of edges)
+    for j in range(2):
+        bj = 0.0 if j == 0 else h
+        if L + delta + tiny < bj < R + delta - tiny:
+            je = j
+    b_end = 0.0 if je == 0 else h
+    # sorted cut candidates
+    if delta >= 0.0:
+        c0, c1, c2, c3 = -delta, 0.0, h - delta, h
+    else:
+        c0, c1, c2, c3 = 0.0, -delta, h, h - delta
+    m_left = 0.0
+    m_right = 0.0
+    m_all = 0.0
+    for piece in range(2 if j0 >= 0 else 1):
+        if j0 >= 0:
+            w_l = old[4 * j0 + 1]
+            if piece == 0:
+                pa, pb, v = L, L + w_l, old[4 * j0 + 2]
+            else:
+                pa, pb, v = L + w_l, R, old[4 * j0 + 3]
+        else:
+            pa, pb, v = L, R, n[k]
+        if pb <= pa:
+            continue
+        a = pa
+        for ci in range(5):
+            if ci == 0:
+                cut = c0
+            elif ci == 1:
+                cut = c1
+            elif ci == 2:
+                cut = c2
+            elif ci == 3:
+                cut = c3
+            else:
+                cut = pb
+            if cut <= a:
+                continue
+            if cut > pb:
+                cut = pb
+            vm = _advance_bin(p, v, 0.5 * (a + cut), delta, dt)
+            mass = vm * (cut - a)
+            m_all += mass
+            if je >= 0:
+                if 0.5 * (a + cut) + delta < b_end:
+                    m_left += mass
+                else:
+                    m_right += mass
+            a = cut
+            if a >= pb:
+                break
+    Le = L + delta
+    Re = R + delta
+    if je >= 0:
+        w_l = b_end - Le
+        nl = m_left / w_l
+        nr = m_right / (Re - b_end)
+        s[S_SPLIT + 4 * je] = k
+        s[S_SPLIT + 4 * je + 1] = w_l
+        s[S_SPLIT + 4 * je + 2] = nl
+        s[S_SPLIT + 4 * je + 3] = nr
+        n[k] = m_all / dx
+        m1, x1, ih1 = _piece_sums(p, nl, Le, b_end)
+        m2, x2, ih2 = _piece_sums(p, nr, b_end, Re)
+        return m1 + m2, x1 + x2, ih1 + ih2
+    v = m_all / dx
+    n[k] = v
+    return _piece_sums(p, v, Le, Re)
+
+
+@njit(cache=True)
+def transport(p, s, delta, dt):
+    """Move the grid by delta and integrate the binding/unbinding exactly over dt.
+
+    Returns (X, N0) at the end of the step and stores I_H and the active range."""
+    nb = int(p[P_NB])
+    dx = p[P_DX]
+    h = p[P_H]
+    if abs(s[S_DT] - dt) > 1e-9 * dt:  # tables depend on dt only; tolerate rounding of t
+        _huxley_tables(p, s, dt)
+    n = s[S_N:S_N + nb]
+    pw1 = s[S_N + nb:S_N + 2 * nb]
+    pw2 = s[S_N + 2 * nb:S_N + 3 * nb]
+    x0 = s[S_X0]
+    # cells touching a breakpoint during the step (and cells holding a split from before)
+    s0, e0 = _special_range(x0, dx, delta, 0.0, nb)
+    sh, eh = _special_range(x0, dx, delta, h, nb)
+    old = s[S_OLD:S_OLD + 8]  # the splits at the start of the step (scratch slots, no allocation)
+    old[:] = s[S_SPLIT:S_SPLIT + 8]
+    for j in range(2):
+        kb = int(old[4 * j])
+        if kb >= 0:
+            if j == 0:
+                if kb < s0:
+                    s0 = kb
+                if kb >= e0:
+                    e0 = kb + 1
+            else:
+                if kb < sh:
+                    sh = kb
+                if kb >= eh:
+                    eh = kb + 1
+        s[S_SPLIT + 4 * j] = -1.0  # re-established by _special_cell where a split remains
+    # active range: bins with n != 0 plus everything from the 0-breakpoint cells to the h ones
+    lo = int(s[S_LO])
+    if s0 < lo:
+        lo = s0
+    hi = int(s[S_HI])
+    if eh > hi:
+        hi = eh
+    c = p[P_C]
+    be1 = (p[P_F1] + p[P_G1]) / h
+    be2 = (p[P_G1] + p[P_G3]) / h
+    g2 = p[P_G2]
+    g3 = p[P_G3]
+    cut = 1e-16 * c
+    xs = x0 + delta
+    # region x < 0 for the whole step: cells [lo, s0)
+    e0f = math.exp(-dt * g2)
+    N_0 = 0.0
+    X_0 = 0.0
+    x = xs + lo * dx
+    for i in range(lo, s0):
+        v = n[i] * e0f
+        v = v if v >= cut else 0.0
+        n[i] = v
+        N_0 += v
+        X_0 += x * v
+        x += dx
+    # region [0, h]: cells [e0, sh); region x > h: cells [eh, hi)
+    xm = x0 + e0 * dx + 0.5 * delta
+    N_1, X_1, XX_1 = _sum_region(n, pw1, e0, sh, x0, dx, delta, c, math.exp(-dt * be1 * xm), -1.0)
+    xm = x0 + eh * dx + 0.5 * delta
+    N_2, X_2, XX_2 = _sum_region(n, pw2, eh, hi, x0, dx, delta, 0.0, math.exp(-dt * (be2 * xm - g3)), cut)
+    d12 = dx * dx / 12.0  # int x^2 over a cell = (x_c^2 + dx^2/12) dx
+    X = (X_0 + X_1 + X_2) * dx
+    N0 = (N_0 + N_1 + N_2) * dx
+    IH = -(g2 * X_0 + be1 * (XX_1 + d12 * N_1) + be2 * (XX_2 + d12 * N_2) - g3 * X_2) * dx
+    # the cells at the breakpoints
+    for rng in range(2):
+        i_start = s0 if rng == 0 else sh
+        i_stop = e0 if rng == 0 else eh
+        for i in range(i_start, i_stop):
+            m, x1, ih = _special_cell(p, s, n, i, x0, dx, delta, dt, old)
+            X += x1
+            N0 += m
+            IH += ih
+    # new active range
+    new_lo = lo
+    while new_lo < hi and n[new_lo] == 0.0:
+        new_lo += 1
+    new_hi = hi
+    while new_hi > new_lo and n[new_hi - 1] == 0.0:
+        new_hi -= 1
+    s[S_X0] = xs
+    s[S_LO] = new_lo if new_lo < new_hi else 0
+    s[S_HI] = new_hi
+    s[S_IH] = IH
+    return X, N0

@@ -1,0 +1,65 @@
+"""The packed layouts every kernel works on (the fast path of :mod:`musclesim.muscles`).
+
+Every kernel works on two flat float64 arrays: ``p`` (packed parameters, written by
+:func:`musclesim.muscles.model.pack`) and ``s`` (the state, advanced in place). Outputs go into
+``out`` (length :data:`N_OUT`).
+
+State layout (all models)::
+
+    s[0] activation a (-)      s[1] l_ce (m)      s[2] v_ce (m/s, last step, + = lengthening)
+
+Huxley adds::
+
+    s[3] x0: position of bin 0's centre (m)       s[4] lo, s[5] hi: active bin index range
+    s[6] X = sum x n dx   s[7] N0 = sum n dx   s[8] I_f = sum x f dx   s[9] I_H = -sum x (f+g) n dx
+    s[10] dt of the cached power tables
+    s[11 + 4j : 15 + 4j] for breakpoint j (x = 0, x = h): index of the cell that the breakpoint
+          splits (-1: none), width of its left part (m), mean n of its left and right parts
+    s[19:27] scratch
+    s[27:27+N] n (mean bound fraction in each bin); s[27+N:27+3N] power tables (cache)
+
+The Huxley transport (the grid moving with the cross-bridges) is described in
+:mod:`.huxley_transport`.
+"""
+
+from __future__ import annotations
+
+# ---- output slots ----------------------------------------------------------------------------
+OUT_FORCE, OUT_F_CE, OUT_F_PE, OUT_F_SE, OUT_L_CE, OUT_V_CE, OUT_ACT, OUT_STIFF = range(8)
+N_OUT = 8
+#: the one set of output names: per slot (in slot order) its name -- the attribute of
+#: ``SimResult`` and of ``sim.Recording``, the key of ``Simulation.output`` -- and its series column
+OUTPUTS = (("force", "force_N"), ("f_ce", "f_ce_N"), ("f_pe", "f_pe_N"), ("f_se", "f_se_N"), ("l_ce", "l_ce_m"),
+           ("v_ce", "v_ce_m_per_s"), ("activation", "activation"), ("stiffness", "stiffness_N_per_m"))
+OUTPUT_NAMES = tuple(name for name, _ in OUTPUTS)
+
+# ---- packed parameter slots (shared) ----------------------------------------------------------
+P_FMAX, P_LOPT, P_FLW, P_USE_FL, P_RIGID, P_LT, P_SE_EXP, P_SE_SLACK = range(8)
+P_SE_SH, P_SE_XM, P_SE_FTOE, P_SE_EPS_TOE, P_SE_KLIN, P_USE_PE, P_PE_SLACK, P_PE_SH = range(8, 16)
+P_PE_XM, P_TACT, P_TDEACT = range(16, 19)
+N_SHARED = 20
+# Huxley
+P_F1, P_G1, P_G2, P_G3, P_H, P_LAM, P_NB, P_DX, P_C2, P_C = range(20, 30)
+N_P_HUXLEY = 30
+# Hill
+P_USE_FV, P_VVM, P_VER, P_VML, P_VSH, P_VSHL, P_AMIN = range(20, 27)
+N_P_HILL = 27
+
+S_ACT, S_LCE, S_VCE = 0, 1, 2
+S_X0, S_LO, S_HI, S_X, S_N0, S_IF, S_IH = 3, 4, 5, 6, 7, 8, 9
+S_DT = 10
+# per breakpoint j (0: x = 0, 1: x = h): the cell holding a split, the split's material offset
+# from the cell's left edge (m), and the mean n left and right of the split
+S_SPLIT = 11
+S_OLD = 19   # scratch: copy of the 8 split slots at the start of a step
+S_N = 27
+
+KIND_HUXLEY = 0
+KIND_HILL = 1
+
+#: iterations of the safeguarded Newton solves (Hill and Huxley CE length)
+NEWTON_MAX = 60
+
+
+def state_size(kind: int, n_bins: int) -> int:
+    return S_N + 3 * n_bins if kind == KIND_HUXLEY else 3

@@ -32,7 +32,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", type=Path, default=None)
     a = ap.parse_args(argv)
 
-    from musclesim.experiments import exp3, registry
+    from musclesim.experiments import exp3, reach_sim, registry
     from musclesim.experiments.protocol import RunOptions
 
     cfg = registry.load("exp3", quick=a.quick)
@@ -42,7 +42,7 @@ def main(argv: list[str] | None = None) -> int:
     for m in cfg["models"]:
         p = exp3.problem_for(cfg, m)
         t0 = time.perf_counter()
-        exp3._bound(p)
+        reach_sim.built(p)
         build = time.perf_counter() - t0
         walls, cpus = [], []
         for _ in range(a.repeat):
@@ -50,7 +50,7 @@ def main(argv: list[str] | None = None) -> int:
             exp3.simulate_reach(p, X_THESIS)
             walls.append(time.perf_counter() - w0)
             cpus.append(time.process_time() - c0)
-        steps = exp3._bound(p).n_ctrl * exp3._bound(p).substeps
+        steps = reach_sim.built(p).n_ctrl * reach_sim.built(p).substeps
         out["per_simulation"][m] = {"wall_s": min(walls), "cpu_s": min(cpus), "build_s": build,
                                     "mujoco_steps": steps, "us_per_step": 1e6 * min(cpus) / steps}
         print(f"{m:14s} one reach ({p.t_end} s, {steps} steps, control {1 / p.control_dt:g} Hz): "

@@ -12,7 +12,7 @@ import pytest
 
 from musclesim.executor import SerialExecutor, TaskRecord, get_executor
 from musclesim.experiments.protocol import RunOptions
-from musclesim.experiments import exp3, reach, registry
+from musclesim.experiments import exp3, reach, reach_sim, registry
 from musclesim.io import UserError
 
 T = 0.35
@@ -240,7 +240,7 @@ def test_controller_in_the_loop_follows_eq_2_48(quick_cfg):
         np.testing.assert_allclose(r["series"]["u_m6"][:-1], u[1:], rtol=0, atol=1e-15)
         # the muscles are symmetric and equally excited: the arm stays where it is, the cost is that
         # of an arm that does not move
-        assert r["cost_radial"] == pytest.approx(exp3._still_cost(p)["cost_radial"], rel=1e-3)
+        assert r["cost_radial"] == pytest.approx(reach_sim.still_cost(p)["cost_radial"], rel=1e-3)
 
 
 def test_reach_is_deterministic_and_history_free(quick_cfg):
@@ -250,14 +250,14 @@ def test_reach_is_deterministic_and_history_free(quick_cfg):
     exp3.simulate_reach(p, x2)
     b = exp3.simulate_reach(p, x1)
     assert a == b
-    assert not a["failed"] and a["cost_radial"] < 0.05 * exp3._still_cost(p)["cost_radial"]
+    assert not a["failed"] and a["cost_radial"] < 0.05 * reach_sim.still_cost(p)["cost_radial"]
     assert exp3.objective(np.array(x1), p) == math.log10(a["cost_radial"])
 
 
 def test_bad_configuration_is_named(quick_cfg):
     bad = dict(quick_cfg, controller=dict(quick_cfg["controller"], control_dt=0.0003))
     with pytest.raises(ValueError, match="control_dt = 0.0003 s is not a whole number of MuJoCo steps"):
-        exp3._Bound(exp3.problem_for(bad, "hill_simple"))
+        reach_sim._Bound(exp3.problem_for(bad, "hill_simple"))
     bad = dict(quick_cfg, optimiser=dict(quick_cfg["optimiser"], bounds=dict(quick_cfg["optimiser"]["bounds"],
                                                                                   c=[1.0, -1.0])))
     with pytest.raises(ValueError, match=r"optimiser.bounds.c = \[1.0, -1.0\]"):
@@ -265,12 +265,12 @@ def test_bad_configuration_is_named(quick_cfg):
     groups = [dict(g) for g in quick_cfg["muscle_group"]]
     groups[1]["muscles"] = ["m5"]
     with pytest.raises(ValueError, match="does not cover muscle.* m6"):
-        exp3._Bound(exp3.problem_for(dict(quick_cfg, muscle_group=groups), "hill_simple"))
+        reach_sim._Bound(exp3.problem_for(dict(quick_cfg, muscle_group=groups), "hill_simple"))
 
 
 def test_same_seed_same_optimum_with_one_or_two_workers(quick_cfg):
     p = exp3.problem_for(quick_cfg, "hill_expanded")
-    exp3._bound(p)   # built before the workers fork
+    reach_sim.built(p)   # built before the workers fork
     opt = dict(quick_cfg["optimiser"], popsize=2, maxiter=1)
     bounds = exp3._bounds(quick_cfg)
     out = []

@@ -16,40 +16,34 @@ optimum (the others fixed) and the normalised cost change recorded.
 
 Unlike Exp 1, this protocol is not a list of prescribed-length runs: its ``run()`` drives
 its own tasks (not :func:`.protocol.run_planned`), then the usual ``analyse``/``figures``.
-Every number comes from ``scenarios/exp3.toml``; the model geometry from the MJCF.
+Every number comes from ``scenarios/exp3.toml``; the model geometry from the MJCF. The reach
+simulation is :mod:`.reach_sim`, the optimiser and the sweep on the executor :mod:`.optimiser`;
+this module holds the schema, ``run``, the analysis and the figures.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import inspect
-import math
 import time
-from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterable, Mapping
+from typing import Any, Mapping
 
-import mujoco
 import numpy as np
-from scipy.optimize import differential_evolution
 
 from musclesim.executor import TaskRecord, config_fingerprint, get_executor
-from musclesim.io import UserError
 from musclesim.progress import bar
-from musclesim.sim import MuscleError, MuscleSet, Simulation, load_model, read_spec, spec_path
 
-from . import reach
-from .base import N_BINS, check, passive_start, save_figure
+from .base import N_BINS, check, save_figure
 from .config import ArrayOfTables, Key, ScenarioError, Table
+from .optimiser import ExecutorMap, SimulationBudget, optimise, sweep
 from .protocol import Outcome, RunOptions
+from .reach_sim import PARAM_NAMES, ReachProblem, built, objective, problem_for, simulate_reach, still_cost
 from .variants import VARIANTS
 
 __all__ = ["SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "PARAM_NAMES", "ReachProblem", "problem_for", "simulate_reach",
            "objective", "ExecutorMap", "SimulationBudget", "optimise", "sweep", "run", "analyse", "figures",
            "notes", "fingerprint"]
 
-PARAM_NAMES = ("a", "b", "c", "d")
-PARAM_UNITS = ("1/m", "s/m", "-", "-")
 
 # ---- scenario schema -------------------------------------------------------------------------------
 SCHEMA: dict[str, Any] = {
@@ -118,386 +112,6 @@ CLAIM_KEYS = ("huxley_lower_cost", "huxley_more_robust_a", "huxley_more_robust_b
               "hill_expanded_more_robust_c", "hill_expanded_more_robust_d", "hill_simple_no_optimum")
 
 
-# ---- one reach problem: everything a worker needs, as plain hashable values -------------------------
-@dataclass(frozen=True)
-class ReachProblem:
-    """One model variant on the reach. Frozen and hashable: it is the key of the per-process cache of
-    built simulations and travels to worker processes (small: no arrays)."""
-
-    variant: str
-    model: str
-    hand_site: str
-    shoulder_joint: str
-    elbow_joint: str
-    elbow_branch: int
-    start: tuple[float, float]
-    end: tuple[float, float]
-    duration: float
-    t_end: float
-    control_dt: float
-    u_min: float
-    u_max: float
-    u_initial: float
-    objective: str
-    failure_cost: float
-    groups: tuple[tuple[tuple[str, ...], float, float], ...]   # (muscles, l_ce_opt, l_ce0)
-    n_bins: int
-
-
-def problem_for(cfg: Mapping[str, Any], variant: str) -> ReachProblem:
-    """The :class:`ReachProblem` of ``variant`` under a validated exp3 config."""
-    arm, rc, ctl, opt = cfg["arm"], cfg["reach"], cfg["controller"], cfg["optimiser"]
-    for key in ("start", "end"):
-        if len(rc[key]) != 2:
-            raise ValueError(f"reach.{key} = {rc[key]!r}: expected [x, y] in m")
-    if ctl["u_min"] > ctl["u_max"]:
-        raise ValueError(f"controller.u_min = {ctl['u_min']} exceeds controller.u_max = {ctl['u_max']}")
-    if not ctl["u_min"] <= ctl["u_initial"] <= ctl["u_max"]:
-        raise ValueError(f"controller.u_initial = {ctl['u_initial']} is outside [u_min, u_max]")
-    groups = tuple((tuple(g["muscles"]), float(g["l_ce_opt"]), float(g["l_ce0"])) for g in cfg["muscle_group"])
-    return ReachProblem(variant=variant, model=arm["model"], hand_site=arm["hand_site"],
-                        shoulder_joint=arm["shoulder_joint"], elbow_joint=arm["elbow_joint"],
-                        elbow_branch=int(arm["elbow_branch"]) or 1,
-                        start=(float(rc["start"][0]), float(rc["start"][1])),
-                        end=(float(rc["end"][0]), float(rc["end"][1])), duration=float(rc["duration"]),
-                        t_end=float(rc["t_end"]), control_dt=float(ctl["control_dt"]), u_min=float(ctl["u_min"]),
-                        u_max=float(ctl["u_max"]), u_initial=float(ctl["u_initial"]), objective=opt["objective"],
-                        failure_cost=float(opt["failure_cost"]), groups=groups,
-                        n_bins=int(cfg["simulation"]["n_bins"]))
-
-
-class _Bound:
-    """A built simulation of one :class:`ReachProblem` in this process, with its start checkpoint and
-    the reference movement sampled at the control instants."""
-
-    def __init__(self, p: ReachProblem):
-
-
-        model, path = load_model(p.model)
-        spec = read_spec(spec_path(path))
-        var = VARIANTS[p.variant]
-        names = spec.muscle_names
-        over: dict[str, dict[str, Any]] = {}
-        for muscles, l_opt, l_ce0 in p.groups:
-            for mname in muscles:
-                if mname not in names:
-                    raise ValueError(f"muscle_group names muscle {mname!r}; muscles of {path.name}: "
-                                     f"{', '.join(names)}")
-                over[mname] = {"l_ce_opt": l_opt}
-        missing = [n for n in names if n not in over]
-        if missing:
-            raise ValueError(f"muscle_group does not cover muscle(s) {', '.join(missing)} of {path.name}")
-        for ms in spec.muscles:
-            l_ce0 = next(g[2] for g in p.groups if ms.name in g[0])
-            # the tendon (compliant: slack length; Hill_simple: rigid length) that puts the passive CE
-            # at l_ce0 in the start pose, for every model alike
-            _, tendon = passive_start(l_ce0, l_mtc=ms.l_rest, what=f"muscle {ms.name} (l_rest - l_ce0)")
-            over[ms.name]["l_se_slack" if var.kind != "hill_simple" else "l_t"] = tendon
-            over[ms.name].update(var.options)
-            if var.kind == "huxley":
-                over[ms.name]["n_bins"] = p.n_bins
-        self.muscle_overrides = over
-        jid = {}
-        for role, jn in (("shoulder", p.shoulder_joint), ("elbow", p.elbow_joint)):
-            j = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, jn)
-            if j < 0:
-                raise ValueError(f"arm.{role}_joint = {jn!r}: no such joint in {path.name}")
-            jid[role] = j
-        self.arm = reach.PlanarArm.from_model(model, hand_site=p.hand_site)
-        ms_set = MuscleSet(model, spec, kind=var.kind, overrides=over)
-        self.names = ms_set.names
-        qadr = [int(model.jnt_qposadr[jid["shoulder"]]), int(model.jnt_qposadr[jid["elbow"]])]
-        R = np.zeros((len(ms_set), 2))
-        for i, b in enumerate(ms_set.muscles):
-            for jn, c in b.moment_arms.items():
-                if jn not in (p.shoulder_joint, p.elbow_joint):
-                    raise ValueError(f"muscle {b.name} crosses joint {jn!r}, which is not part of the arm")
-                R[i, 0 if jn == p.shoulder_joint else 1] = c
-        self.moment_arms = R
-        # l_mtc = offset + ten_length and ten_length = R q for fixed tendons: l_mtc = offset + R q
-        self.l_offset = ms_set.offsets.copy()
-        dt = float(model.opt.timestep)
-        self.substeps = int(round(p.control_dt / dt))
-        if self.substeps < 1 or abs(self.substeps * dt - p.control_dt) > 1e-9 * p.control_dt + 1e-12:
-            raise ValueError(f"controller.control_dt = {p.control_dt} s is not a whole number of MuJoCo steps "
-                             f"({dt} s in {path.name})")
-        self.n_ctrl = int(round(p.t_end / p.control_dt))
-        if abs(self.n_ctrl * p.control_dt - p.t_end) > 1e-9:
-            raise ValueError(f"reach.t_end = {p.t_end} s is not a whole number of control intervals "
-                             f"({p.control_dt} s)")
-        self.t = np.arange(self.n_ctrl + 1) * p.control_dt
-        self.ref = reach.reference(self.t, self.arm, np.array(p.start), np.array(p.end), p.duration,
-                                   moment_arms=R, l_offset=self.l_offset, elbow=p.elbow_branch)
-        data = mujoco.MjData(model)
-        data.qpos[qadr[0]] = self.ref.q[0, 0]
-        data.qpos[qadr[1]] = self.ref.q[0, 1]
-        self.sim = Simulation(ms_set, data=data, activation=p.u_initial)
-        self.start_state = self.sim.get_state()
-        self.site = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, p.hand_site)
-        if self.site < 0:
-            raise ValueError(f"arm.hand_site = {p.hand_site!r}: no such site in {path.name}")
-        self.tid = ms_set.tendon_ids.copy()
-        self.qadr = qadr
-        self.dt = dt
-
-
-_CACHE: dict[ReachProblem, _Bound] = {}
-
-
-def _bound(p: ReachProblem) -> _Bound:
-    b = _CACHE.get(p)
-    if b is None:
-        b = _CACHE[p] = _Bound(p)
-    return b
-
-
-def simulate_reach(p: ReachProblem, x: Iterable[float], *, record: bool = False) -> dict[str, Any]:
-    """Run the reach of ``p`` with feedback parameters ``x`` = (a, b, c, d) from the start checkpoint.
-
-    The controller acts at ``t_i = i·control_dt``: it reads l_MTC, v_MTC of every muscle and computes
-    ``u_{i+1}`` (eq. 2.48 from ``u_i``), which is held over ``[t_i, t_i+1)`` (no neural delay; u_0 is
-    ``u_initial``). Returns ``cost_radial`` (eq. 2.49), ``cost_euclidean`` (m² s), ``endpoint_error``
-    (|p − p_end| at t_end, m), ``failed`` (a muscle became non-finite: costs are ``failure_cost``) and,
-    with ``record``, the columns of the run sampled at the control instants."""
-
-
-    b = _bound(p)
-    sim, m, d = b.sim, b.sim.model, b.sim.data
-    params = np.asarray(list(x), dtype=float)
-    if params.shape != (4,) or not np.all(np.isfinite(params)):
-        raise ValueError(f"feedback parameters must be 4 finite numbers (a, b, c, d), got {x!r}")
-    sim.set_state(b.start_state)
-    n = b.n_ctrl
-    nm = len(b.names)
-    hand = np.empty((n + 1, 2))
-    hand[0] = d.site_xpos[b.site, :2]
-    u = np.full(nm, p.u_initial)
-    if record:
-        cols_u = np.empty((n + 1, nm))
-        cols_a = np.empty((n + 1, nm))
-        cols_l = np.empty((n + 1, nm))
-        cols_f = np.empty((n + 1, nm))
-        q = np.empty((n + 1, 2))
-    l_ref, v_ref = b.ref.l_mtc, b.ref.v_mtc
-    failed = ""
-    try:
-        for i in range(n):
-            l = b.l_offset + d.ten_length[b.tid]
-            v = d.ten_velocity[b.tid]
-            if record:
-                cols_l[i] = l
-                cols_a[i] = sim.output("activation")
-                cols_f[i] = sim.output("force")
-                q[i] = d.qpos[b.qadr]
-            u = reach.feedback(params, l, v, l_ref[i], v_ref[i], u, lo=p.u_min, hi=p.u_max)
-            if record:
-                cols_u[i] = u
-            sim.set_excitation(u)
-            mujoco.mj_step(m, d, nstep=b.substeps)
-            mujoco.mj_forward(m, d)   # completes the muscle advance over the last step with u (see docs/coupling.md)
-            hand[i + 1] = d.site_xpos[b.site, :2]
-        sim.check()
-    except MuscleError as exc:
-        failed = str(exc)
-    if record:
-        l = b.l_offset + d.ten_length[b.tid]
-        cols_l[n] = l
-        cols_a[n] = sim.output("activation")
-        cols_f[n] = sim.output("force")
-        cols_u[n] = u
-        q[n] = d.qpos[b.qadr]
-    out: dict[str, Any] = {"failed": bool(failed), "error": failed}
-    if failed:
-        out.update(cost_radial=p.failure_cost, cost_euclidean=p.failure_cost, endpoint_error=float("nan"))
-    else:
-        origin = b.arm.origin
-        out.update(cost_radial=reach.radial_cost(b.t, hand, b.ref.hand, origin),
-                   cost_euclidean=reach.euclidean_cost(b.t, hand, b.ref.hand),
-                   endpoint_error=float(np.linalg.norm(hand[-1] - np.asarray(p.end))))
-    if record:
-        o = np.asarray(b.arm.origin)
-        series = {"t_s": b.t, "hand_x_m": hand[:, 0], "hand_y_m": hand[:, 1],
-                  "ref_x_m": b.ref.hand[:, 0], "ref_y_m": b.ref.hand[:, 1],
-                  "hand_r_m": np.linalg.norm(hand - o, axis=1), "ref_r_m": np.linalg.norm(b.ref.hand - o, axis=1),
-                  "q_shoulder_rad": q[:, 0], "q_elbow_rad": q[:, 1],
-                  "ref_q_shoulder_rad": b.ref.q[:, 0], "ref_q_elbow_rad": b.ref.q[:, 1]}
-        for j, name in enumerate(b.names):
-            series[f"u_{name}"] = cols_u[:, j]
-            series[f"act_{name}"] = cols_a[:, j]
-            series[f"l_mtc_{name}_m"] = cols_l[:, j]
-            series[f"l_opt_{name}_m"] = l_ref[:, j]
-            series[f"force_{name}_N"] = cols_f[:, j]
-        out["series"] = series
-    return out
-
-
-def objective(x: np.ndarray, p: ReachProblem) -> float:
-    """What the optimiser minimises: ``log10`` of the cost of ``x`` (module level: it is pickled to the
-    worker processes). Differential evolution only compares costs, so the logarithm leaves the search
-    unchanged; it makes scipy's convergence test ``std(E) <= tol·|mean(E)|`` a test of the *relative*
-    spread of the population's costs, which span decades."""
-    r = simulate_reach(p, x)
-    c = float(r["cost_radial"] if p.objective == "radial" else r["cost_euclidean"])
-    return math.log10(max(c, 1e-300))
-
-
-def _still_cost(p: ReachProblem) -> dict[str, float]:
-    """Costs of an arm that stays at the start: the scale against which an optimum is judged."""
-    b = _bound(p)
-    still = np.repeat(np.asarray(p.start, float)[None, :], b.t.size, axis=0)
-    return {"cost_radial": reach.radial_cost(b.t, still, b.ref.hand, b.arm.origin),
-            "cost_euclidean": reach.euclidean_cost(b.t, still, b.ref.hand)}
-
-
-# ---- scipy's workers= on the musclesim executor -------------------------------------------------------
-class SimulationBudget:
-    """Counts new simulations against ``max_new`` (``--max-sims``); raises a :class:`UserError` that
-    says how to resume once the limit is reached (everything finished is already recorded)."""
-
-    def __init__(self, max_new: int | None = None):
-        self.max_new = max_new
-        self.new = 0
-        self.reused = 0
-
-    def room(self) -> int | None:
-        return None if self.max_new is None else max(self.max_new - self.new, 0)
-
-    def stop(self) -> None:
-        raise UserError(f"stopped after {self.new} new simulations (limit {self.max_new}); every finished one is "
-                        f"recorded, resume with --resume")
-
-
-def _xkey(x: Iterable[float]) -> str:
-    """Exact text key of a parameter vector (float.hex: no rounding)."""
-    return ",".join(float(v).hex() for v in x)
-
-
-class ExecutorMap:
-    """A map-like callable for ``differential_evolution(workers=...)`` that runs through a
-    :class:`musclesim.executor.Executor`: ``self(func, iterable) -> list`` in input order.
-
-    The executor yields results as they finish; they are put back in order, so the optimiser sees
-    exactly what a serial map would give (identical results for any worker count). With a
-    :class:`~musclesim.executor.TaskRecord`, every evaluation is recorded under ``prefix + x`` and a
-    rerun of the same seeded optimisation takes recorded values instead of simulating (resume).
-    Counts ``calls``, ``evaluations`` (all) and, in ``budget``, new and reused ones."""
-
-    def __init__(self, executor, *, record=None, prefix: str = "", budget: SimulationBudget | None = None):
-        self.executor = executor
-        self.record = record
-        self.prefix = prefix
-        self.budget = budget or SimulationBudget()
-        self.calls = 0
-        self.evaluations = 0
-
-    def __call__(self, func, iterable):
-        xs = list(iterable)
-        out: list[Any] = [None] * len(xs)
-        tasks = {}
-        for i, x in enumerate(xs):
-            key = self.prefix + _xkey(x)
-            if self.record is not None and key in self.record:
-                out[i] = self.record.done[key]
-                self.budget.reused += 1
-            else:
-                tasks[str(i)] = x
-        room = self.budget.room()
-        if room is not None and len(tasks) > room:
-            tasks = dict(list(tasks.items())[:room])
-            stop = True
-        else:
-            stop = False
-        for key, res in self.executor.map(func, tasks):
-            i = int(key)
-            out[i] = res
-            self.budget.new += 1
-            if self.record is not None:
-                self.record.add(self.prefix + _xkey(xs[i]), res)
-        if stop:
-            self.budget.stop()
-        self.calls += 1
-        self.evaluations += len(xs)
-        return out
-
-
-def _rng_kw(seed: int) -> dict[str, Any]:
-    """scipy >= 1.15 seeds differential_evolution with ``rng`` (a numpy Generator); older ones with ``seed``."""
-
-
-    name = "rng" if "rng" in inspect.signature(differential_evolution).parameters else "seed"
-    return {name: int(seed)}
-
-
-def optimise(func, bounds: list[tuple[float, float]], opt: Mapping[str, Any], *, executor, seed: int,
-             args: tuple = (), callback=None, record=None, prefix: str = "",
-             budget: SimulationBudget | None = None) -> dict[str, Any]:
-    """``scipy.optimize.differential_evolution`` of ``func(x, *args)`` with the ``[optimiser]`` settings
-    (``strategy``, ``popsize``, ``maxiter``, ``tol``, ``mutation``, ``recombination``, ``polish``), seeded,
-    ``updating='deferred'``, evaluations through ``executor`` (:class:`ExecutorMap`; ``record``/``prefix``
-    make it resumable). Identical results for any worker count. Returns the optimum ``x``, ``fun`` (the
-    value of ``func`` there) and the run's bookkeeping (JSON-able)."""
-
-    mapper = ExecutorMap(executor, record=record, prefix=prefix, budget=budget)
-    t0 = time.perf_counter()
-    res = differential_evolution(func, bounds, args=args, strategy=opt["strategy"], maxiter=int(opt["maxiter"]),
-                                 popsize=int(opt["popsize"]), tol=float(opt["tol"]),
-                                 mutation=tuple(opt["mutation"][:2]), recombination=float(opt["recombination"]),
-                                 polish=bool(opt["polish"]), init="latinhypercube", updating="deferred",
-                                 workers=mapper, callback=callback, **_rng_kw(seed))
-    wall = time.perf_counter() - t0
-    return {"x": [float(v) for v in res.x], "fun": float(res.fun), "nfev": int(res.nfev), "nit": int(res.nit),
-            "success": bool(res.success), "message": str(res.message), "wall_seconds": wall,
-            "map_calls": mapper.calls, "population": int(opt["popsize"]) * len(bounds)}
-
-
-def _sweep_task(args: tuple[ReachProblem, tuple[float, ...]]) -> dict[str, Any]:
-    p, x = args
-    r = simulate_reach(p, x)
-    return {k: r[k] for k in ("cost_radial", "cost_euclidean", "endpoint_error", "failed")}
-
-
-def sweep(problems: Mapping[str, ReachProblem], optima: Mapping[str, list[float]], scales_percent: list[float],
-          *, executor, record=None, budget: SimulationBudget | None = None
-          ) -> dict[str, dict[str, list[dict[str, Any]]]]:
-    """Cost of each model's optimum with one parameter scaled by ``1 + s/100`` for each ``s``, the
-    others fixed: ``{model: {param: [row per scale]}}`` (one executor map for all models; recorded
-    and resumable with ``record``)."""
-    budget = budget or SimulationBudget()
-    tasks = {}
-    for model, p in problems.items():
-        x0 = np.asarray(optima[model], dtype=float)
-        for j, name in enumerate(PARAM_NAMES):
-            for s in scales_percent:
-                x = x0.copy()
-                x[j] = x0[j] * (1.0 + s / 100.0)
-                tasks[f"sweep/{model}/{name}/{s:g}/{_xkey(x)}"] = (p, tuple(float(v) for v in x))
-    done = {k: record.done[k] for k in tasks if record is not None and k in record}
-    budget.reused += len(done)
-    todo = {k: v for k, v in tasks.items() if k not in done}
-    room = budget.room()
-    stop = room is not None and len(todo) > room
-    if stop:
-        todo = dict(list(todo.items())[:room])
-    for key, res in executor.map(_sweep_task, todo):
-        done[key] = res
-        budget.new += 1
-        if record is not None:
-            record.add(key, res)
-    if stop:
-        budget.stop()
-    out: dict[str, dict[str, list[dict[str, Any]]]] = {}
-    for model in problems:
-        out[model] = {}
-        for j, name in enumerate(PARAM_NAMES):
-            rows = []
-            for key, (p, x) in tasks.items():
-                _, m, n, s, _ = key.split("/")
-                if m == model and n == name:
-                    rows.append({"scale_percent": float(s), "value": x[j], **done[key]})
-            out[model][name] = rows
-    return out
-
-
 # ---- the protocol contract (.protocol): run -> analyse -> figures
 def _bounds(cfg: Mapping[str, Any]) -> list[tuple[float, float]]:
     b = cfg["optimiser"]["bounds"]
@@ -521,7 +135,7 @@ def _thesis_vectors(cfg: Mapping[str, Any]) -> dict[str, list[float]]:
 
 
 def _muscle_params(p: ReachProblem) -> dict[str, Any]:
-    b = _bound(p)
+    b = built(p)
     return {bm.name: {"kind": bm.kind, "tendon": bm.tendon, "l_rest": bm.l_rest, **dataclasses.asdict(bm.muscle.params)}
             for bm in b.sim.muscles.muscles}
 
@@ -550,7 +164,7 @@ def run(cfg: Mapping[str, Any], variants: list[str], opts: RunOptions) -> Outcom
         problems = {v: problem_for(cfg, v) for v in variants}
         bounds = _bounds(cfg)
         for p in problems.values():
-            _bound(p)  # build (and validate) here: forked workers inherit the built simulations
+            built(p)  # build (and validate) here: forked workers inherit the built simulations
     except ValueError as exc:
         raise ScenarioError(f"{cfg['file']}: {exc}") from None
     opt = cfg["optimiser"]
@@ -584,7 +198,7 @@ def run(cfg: Mapping[str, Any], variants: list[str], opts: RunOptions) -> Outcom
                 runs.append({"id": rid, "model": v, "file": f"series/{rid}.csv", "what": "optimal reach",
                              "optimiser": res, "cost_radial": best["cost_radial"],
                              "cost_euclidean": best["cost_euclidean"], "endpoint_error_m": best["endpoint_error"],
-                             "failed": best["failed"], "error": best["error"], "still": _still_cost(p),
+                             "failed": best["failed"], "error": best["error"], "still": still_cost(p),
                              "thesis_vectors": tv, "n_samples": int(series[rid]["t_s"].shape[0])})
             t0 = time.perf_counter()
             scales = [float(s) for s in cfg["robustness"]["scales_percent"]]

@@ -61,17 +61,9 @@ class PlanarArm:
                    shoulder_body: str = "upper_arm") -> "PlanarArm":
         """Link lengths from an ``arm_2dof_reach``-like MjModel: |pos| of the lower-arm body in the
         upper arm's frame and |pos| of the hand site in the lower arm's frame."""
-        import mujoco
-
-        def bid(name):
-            i = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)
-            if i < 0:
-                raise KeyError(f"the model has no body {name!r}")
-            return i
-        sid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, hand_site)
-        if sid < 0:
-            raise KeyError(f"the model has no site {hand_site!r}")
-        sh, el = bid(shoulder_body), bid(elbow_body)
+        # MuJoCo's named accessors raise KeyError naming the valid names
+        sid = model.site(hand_site).id
+        sh, el = model.body(shoulder_body).id, model.body(elbow_body).id
         l1 = float(np.linalg.norm(model.body_pos[el][:2]))
         l2 = float(np.linalg.norm(model.site_pos[sid][:2]))
         o = model.body_pos[sh]

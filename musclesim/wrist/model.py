@@ -114,10 +114,10 @@ def _setup_cached(n_bins: int | None) -> WristSetup:
     params = ms.overrides_for("huxley")
     if n_bins is not None:
         params["n_bins"] = int(n_bins)
-    tid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_TENDON, ms.tendon)
+    tid = model.tendon(ms.tendon).id
     adr = model.tendon_adr[tid]
     coef = float(model.wrap_prm[adr])  # l_MTC = l_rest + coef * q_wrist, coef = -r
-    aid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, "perturbator")
+    aid = model.actuator("perturbator").id
     return WristSetup(moment_arm=-coef, l_rest=float(ms.l_rest), muscle=params,
                       servo_kp=float(model.actuator_gainprm[aid, 0]))
 
@@ -130,9 +130,9 @@ def mjcf_hand() -> HandParams:
 
 
     model, _ = load_model(MODEL_NAME)
-    hid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "hand")
+    hid = model.body("hand").id
     d2 = float(model.body_ipos[hid, 0] ** 2 + model.body_ipos[hid, 2] ** 2)
-    tid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_TENDON, "hand_handle")
+    tid = model.tendon("hand_handle").id
     return HandParams(m_hand=float(model.body_inertia[hid, 1] + model.body_mass[hid] * d2),
                       k_hand=float(model.tendon_stiffness[tid]), b_hand=float(model.tendon_damping[tid]))
 
@@ -303,20 +303,20 @@ def simulate_mujoco(setup: WristSetup, theta: Mapping[str, float], hand: HandPar
     # state satisfies F_SE = F_CE + F_PE
     ms.muscles = [dataclasses.replace(bm, muscle=_EquilibriumMuscle(bm.muscle)) for bm in ms.muscles]
     # hand parameters of this subject
-    hid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "hand")
+    hid = model.body("hand").id
     d_com = float(np.hypot(model.body_ipos[hid, 0], model.body_ipos[hid, 2]))
     i_yy = hand.m_hand - model.body_mass[hid] * d_com ** 2
     if i_yy <= 0:
         raise ValueError(f"m_hand = {hand.m_hand} kg m^2 is below the point-mass part "
                          f"{model.body_mass[hid] * d_com ** 2:.4g} of the MJCF hand")
     model.body_inertia[hid, 1] = i_yy
-    tid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_TENDON, "hand_handle")
+    tid = model.tendon("hand_handle").id
     model.tendon_stiffness[tid] = hand.k_hand
     model.tendon_damping[tid] = hand.b_hand
     a = activation_for(setup, tau0)
     d = mujoco.MjData(model)
-    jw = model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, "wrist")]
-    jh = model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, "handle")]
+    jw = model.jnt_qposadr[model.joint("wrist").id]
+    jh = model.jnt_qposadr[model.joint("handle").id]
     d.qpos[jw] = tau0 / hand.k_hand      # spring carries the initial torque
     d.qpos[jh] = 0.0
     d.act[0] = -tau0 / setup.servo_kp    # servo holds the handle at 0 against the spring

@@ -1,6 +1,9 @@
 """Experiments 2a and 2b (thesis 2.4, 3.2, Figs. 3.5/3.6, table A.3): the least symmetric
 co-contraction that keeps an upright arm holding a ball stable, with no feedback.
 
+(Size, ~540 lines: schema, one simulation, the resumable search driver, analysis and figures of one
+protocol; the search itself is the state machine of :mod:`.stability`.)
+
 One module serves both scenarios (``scenarios/exp2a.toml``: 1-DoF arm, two muscles;
 ``scenarios/exp2b.toml``: 2-DoF arm, six muscles); everything that differs is in the TOML.
 

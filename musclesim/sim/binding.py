@@ -13,6 +13,10 @@ Quick start::
     sim.set_excitation([0.5, 0.5])
     sim.step(2000)                      # mujoco.mj_step(sim.model, sim.data, nstep=2000) works too
     sim.outputs()                       # (n_muscles, N_OUT): force, F_CE, F_PE, F_SE, l_CE, v_CE, a, stiffness
+
+Size (~530 lines): the spec validation of :class:`MuscleSet` (every error names the file, the
+entry and the valid names) and the Simulation's lifecycle (equilibrium, registration, reset,
+checkpoints, copy, release) belong together; the raw slot layout is in :mod:`.native`.
 """
 
 from __future__ import annotations

@@ -26,6 +26,9 @@ consistent estimator, ``s^2 (J^T J)^+`` when the residuals have one variance); s
 
 VAF (%) = ``100 (1 - var(y - y_model) / var(y))`` over the window ([V] IV), against the smoothed
 torque that was fitted (``vaf``) and against the raw torque (``vaf_raw``).
+
+(Size, ~580 lines: one estimator -- residual, block-sparse Jacobian, the two solvers, the sandwich
+covariance -- whose pieces share the parameter scaling; the whole-set driver is :mod:`.fitset`.)
 """
 
 from __future__ import annotations

@@ -281,8 +281,7 @@ def ramp_reference(t: np.ndarray, onset: float, velocity: float, amplitude: floa
 
 
 def simulate_mujoco(setup: WristSetup, theta: Mapping[str, float], hand: HandParams, *, tau0: float,
-                    velocity: float, amplitude: float, onset: float, duration: float,
-                    sim_cache: dict | None = None) -> dict[str, np.ndarray]:
+                    velocity: float, amplitude: float, onset: float, duration: float) -> dict[str, np.ndarray]:
     """One ramp-and-hold trial on the MuJoCo wrist model, starting at rest holding ``tau0`` (N m).
 
     The perturbator's reference is its integrator state (ctrl = reference velocity, see the MJCF):

@@ -24,6 +24,8 @@ import multiprocessing
 import os
 from typing import Any, Callable, Iterator, Mapping
 
+from threadpoolctl import threadpool_limits
+
 from ..io import UserError
 
 __all__ = ["Executor", "SerialExecutor", "LocalExecutor", "default_workers", "EXECUTORS", "ExecutorError",
@@ -87,8 +89,6 @@ def _one_blas_thread() -> None:
     every core; each one's BLAS spinning up a thread per core as well oversubscribes the machine
     (measured: the wrist fit, whose least-squares steps are dense linear algebra, ran 4-5x slower
     per subject with two workers on two cores)."""
-    from threadpoolctl import threadpool_limits
-
     threadpool_limits(limits=1)
 
 

@@ -22,6 +22,7 @@ import hashlib
 import logging
 import threading
 import uuid
+from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import Any, Callable, Iterator, Mapping
 
@@ -96,8 +97,6 @@ def package_fingerprint() -> str:
 def worker_versions() -> dict[str, str]:
     """Versions of :data:`_VERSIONED` and the musclesim :func:`package_fingerprint` in this process
     (run on every worker at connect)."""
-    from importlib.metadata import PackageNotFoundError, version
-
     out = {}
     for name in _VERSIONED:
         try:

@@ -4,6 +4,11 @@
 is :mod:`.protocol`.
 
 Nothing here knows a protocol's numbers; they come from the validated TOML config.
+
+Imports: every protocol imports ``matplotlib.pyplot`` inside its ``figures()`` (and
+:func:`save_figure`), after ``matplotlib.use("Agg")``: it costs ~0.5 s per process (measured:
+0.46-0.52 s on the 2-core machine at load 5, beside 0.9 s for numpy, scipy, mujoco and numba), and
+the simulation workers, which import every protocol, never draw.
 """
 
 from __future__ import annotations

@@ -29,7 +29,7 @@ from pathlib import Path
 
 import pytest
 
-from musclesim import cli
+from musclesim.app import cli
 
 ROOT = Path(__file__).resolve().parent.parent
 README = ROOT / "README.md"

@@ -10,14 +10,16 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from musclesim import cli
+from musclesim.app import cli
 from musclesim.experiments import exp2, registry
 from musclesim.experiments import scenes as exp_scenes
 from musclesim.experiments.stability import SearchSpec, find_threshold
-from musclesim.muscles import KINDS
+from musclesim.muscles import KINDS as ALL_KINDS
 from musclesim.render import gl, scenes
 from musclesim.render.overlay import annotate
 from musclesim.render.paths import HIGH, LOW, MARKER_RGBA
+
+KINDS = tuple(k for k in ALL_KINDS if k != "huxley_thesis")  # the control kind: 15 000 bins, too slow here
 
 needs_gl = pytest.mark.skipif(gl.available() is None, reason="no OpenGL backend on this machine")
 
@@ -102,6 +104,9 @@ def act(time_step):
 def test_render_env_with_a_policy_module(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     (tmp_path / "mypolicy.py").write_text(POLICY)
+    from musclesim import envs
+
+    scenes.use_environments(envs.ALL_TASKS, envs.load)
     sc = scenes.build_env("arm1dof-stabilise", kind="hill_simple", policy="mypolicy:act", quick=True)
     c = sc.clips[0]
     import mypolicy

@@ -37,6 +37,8 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
+from .suite import ALL_TASKS, load
+
 __all__ = ["MuscleGymEnv", "gym_id", "register_all", "ids"]
 
 NAMESPACE = "musclesim"
@@ -64,12 +66,10 @@ class MuscleGymEnv(gymnasium.Env):
                  task_kwargs: Mapping[str, Any] | None = None,
                  environment_kwargs: Mapping[str, Any] | None = None, render_mode: str | None = None,
                  render_width: int = 320, render_height: int = 240, camera_id: int | str = -1):
-        from musclesim import envs
-
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode {render_mode!r}: musclesim environments render 'rgb_array' (or None)")
-        self.env = envs.load(domain, task, muscle=muscle, muscle_overrides=muscle_overrides,
-                             task_kwargs=task_kwargs, environment_kwargs=environment_kwargs)
+        self.env = load(domain, task, muscle=muscle, muscle_overrides=muscle_overrides,
+                        task_kwargs=task_kwargs, environment_kwargs=environment_kwargs)
         self.domain, self.task_name = domain, task
         self.render_mode = render_mode
         self.render_size = (int(render_height), int(render_width))
@@ -115,8 +115,6 @@ class MuscleGymEnv(gymnasium.Env):
 
 def ids() -> dict[str, tuple[str, str]]:
     """Gymnasium id -> ``(domain, task)`` for every musclesim environment."""
-    from musclesim.envs import ALL_TASKS
-
     return {gym_id(d, t): (d, t) for d, t in ALL_TASKS}
 
 

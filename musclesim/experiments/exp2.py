@@ -1,6 +1,9 @@
 """Experiments 2a and 2b (thesis 2.4, 3.2, Figs. 3.5/3.6, table A.3): the least symmetric
 co-contraction that keeps an upright arm holding a ball stable, with no feedback.
 
+(Size, ~540 lines: schema, one simulation, the resumable search driver, analysis and figures of one
+protocol; the search itself is the state machine of :mod:`.stability`.)
+
 One module serves both scenarios (``scenarios/exp2a.toml``: 1-DoF arm, two muscles;
 ``scenarios/exp2b.toml``: 2-DoF arm, six muscles); everything that differs is in the TOML.
 
@@ -13,7 +16,7 @@ ball falls first. Searches run in parallel through :mod:`musclesim.executor`, ev
 recorded as it finishes (resumable). After the searches, the run at each threshold is simulated
 once more with its series saved (the example time series of the figures).
 
-Protocol hook used by the runner: :func:`run_protocol` (instead of ``plan``), then :func:`analyse`.
+The protocol contract (:mod:`.protocol`): :func:`run` drives the searches, then :func:`analyse`.
 """
 
 from __future__ import annotations
@@ -25,12 +28,19 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from .base import save_figure
+from musclesim.executor import TaskRecord, config_fingerprint, get_executor
+from musclesim.io import read_series, write_series
+from musclesim.muscles import create
+from musclesim.progress import bar
+from musclesim.sim import Event, Simulation, rollout
+
+from .base import N_BINS, agrees, check, passive_start, save_figure
 from .config import ArrayOfTables, Key, ScenarioError, Table
-from .stability import Criterion, SearchSpec, SimulationLimit, ThresholdSearch, drive, exc_key
+from .stability import Criterion, SearchSpec, SimulationLimit, ThresholdSearch, classify, drive, exc_key, fell
+from .protocol import Outcome, RunOptions
 from .variants import VARIANTS, published
 
-__all__ = ["SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "REGION_IDS", "run_protocol", "analyse", "figures", "notes",
+__all__ = ["SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "REGION_IDS", "run", "analyse", "figures", "notes",
            "simulate_task", "simulate_series", "task_args", "criterion", "search_spec"]
 
 REGION_IDS = ("high_positive", "medium_positive", "low_positive", "low_negative", "high_negative")
@@ -54,7 +64,7 @@ SCHEMA: dict[str, Any] = {
         "se_slack_ratio": Key("float", "-", lo=0.0, lo_open=True, doc="l_se_slack / l_ce_opt (table A.1)"),
     }),
     "simulation": Table({
-        "n_bins": Key("int", "-", lo=60, doc="Huxley bins (multiple of 6)"),
+        "n_bins": N_BINS,
     }),
     "excitation": Table({"t_on": Key("float", "s", lo=0.0, doc="symmetric excitation starts")}),
     "perturbation": Table({
@@ -131,7 +141,8 @@ def _groups(cfg: Mapping[str, Any]) -> dict[str, list[str]]:
 def region_overrides(cfg: Mapping[str, Any], region: Mapping[str, Any], variant: str) -> dict[str, dict[str, Any]]:
     """Per-muscle overrides for ``Simulation.load``: the region's l_ce_opt; a tendon slack of
     ``se_slack_ratio * l_ce_opt`` (table A.1); ``l_rest`` (the MTC length in the start pose) =
-    l_ce0 + l_se_slack, so that the passive CE starts at the region's l_ce0 (table A.3); Hill_simple's
+    l_ce0 + l_se_slack, so that the passive CE starts at the region's l_ce0 (table A.3;
+    :func:`.base.passive_start`); Hill_simple's
     rigid tendon l_t = l_se_slack; Huxley's bin count; the variant's fixed options."""
     var = VARIANTS[variant]
     over: dict[str, dict[str, Any]] = {}
@@ -140,8 +151,9 @@ def region_overrides(cfg: Mapping[str, Any], region: Mapping[str, Any], variant:
             raise ScenarioError(f"{cfg['file']}: region {region['id']!r} has no '{g}' lengths, but muscles.{g} "
                                 f"names {', '.join(names)}")
         l_opt, l0 = region[g]["l_ce_opt"], region[g]["l_ce0"]
-        slack = cfg["muscles"]["se_slack_ratio"] * l_opt
-        p = {"l_ce_opt": l_opt, "l_se_slack": slack, "l_t": slack, "l_rest": l0 + slack, **var.options}
+        l_rest, slack = passive_start(l0, tendon=cfg["muscles"]["se_slack_ratio"] * l_opt,
+                                      what=f"region {region['id']!r}, {g}")
+        p = {"l_ce_opt": l_opt, "l_se_slack": slack, "l_t": slack, "l_rest": l_rest, **var.options}
         if var.kind == "huxley":
             p["n_bins"] = cfg["simulation"]["n_bins"]
         for n in names:
@@ -161,9 +173,6 @@ def task_args(cfg: Mapping[str, Any], variant: str, region_id: str, e: float) ->
 
 # ---- one simulation ---------------------------------------------------------------------------------
 def _simulate(args: Mapping[str, Any], keep: bool) -> tuple[dict[str, Any], dict[str, np.ndarray] | None]:
-    from musclesim.sim import Event, Simulation, rollout
-    from .stability import classify, fell
-
     wall0 = time.perf_counter()
     crit = Criterion(**args["criterion"])
     sim = Simulation.load(args["model"], kind=args["kind"], overrides=args["overrides"], activation=0.0)
@@ -208,7 +217,7 @@ def _simulate(args: Mapping[str, Any], keep: bool) -> tuple[dict[str, Any], dict
                     "ball_x_m": ball[idx, 0], "ball_z_m": ball[idx, 2]}
             for k, name in enumerate(chunks[0][0].muscle_names):
                 cols[f"force_{name}_N"] = cat(lambda r: r.force[:, k])[idx]
-                cols[f"act_{name}"] = cat(lambda r: r.act[:, k])[idx]
+                cols[f"act_{name}"] = cat(lambda r: r.activation[:, k])[idx]
                 cols[f"l_ce_{name}_m"] = cat(lambda r: r.l_ce[:, k])[idx]
         return verdict, cols
     finally:
@@ -218,7 +227,6 @@ def _simulate(args: Mapping[str, Any], keep: bool) -> tuple[dict[str, Any], dict
 def warm_up(cfg: Mapping[str, Any], variants: list[str]) -> None:
     """Run a few steps of every muscle kind in this process, so that worker processes forked from
     it inherit the loaded numba kernels instead of each loading them (~6 s) on its first task."""
-    from musclesim.sim import Simulation, rollout
 
     for kind in dict.fromkeys(VARIANTS[m].kind for m in variants):
         sim = Simulation.load(cfg["arm"]["model"], kind=kind)
@@ -237,7 +245,6 @@ def simulate_task(args: Mapping[str, Any]) -> dict[str, Any]:
 def simulate_series(args: Mapping[str, Any]) -> dict[str, Any]:
     """The same run with its series written to ``args['series_path']`` (CSV, every
     ``args['stride']``-th step); returns the verdict. Used for the example runs at the thresholds."""
-    from musclesim.io import write_series
 
     verdict, cols = _simulate(args, keep=True)
     path = Path(args["series_path"])
@@ -249,7 +256,6 @@ def simulate_series(args: Mapping[str, Any]) -> dict[str, Any]:
 # ---- the protocol hook ------------------------------------------------------------------------------
 def fingerprint(cfg: Mapping[str, Any]) -> str:
     """Hash of everything that decides a simulation's verdict (not models, thesis values, claims)."""
-    from musclesim.executor import config_fingerprint
 
     keys = ("arm", "muscles", "simulation", "excitation", "perturbation", "stability", "search", "regions")
     return config_fingerprint({k: cfg[k] for k in keys})
@@ -259,20 +265,15 @@ def _region_ids(cfg: Mapping[str, Any]) -> list[str]:
     return [r["id"] for r in cfg["regions"]]
 
 
-def run_protocol(cfg: Mapping[str, Any], variants: list[str], *, folder: Path, work: Path, workers: int,
-                 max_sims: int | None = None, progress: bool = True, executor: str = "local",
-                 address: str | None = None) -> dict[str, Any]:
-    """Run every (model, region) search, then the example runs; returns what the runner needs:
-    ``runs`` (descriptors of the saved series), ``series``, ``muscles`` (parameters per variant) and
-    ``context`` (the search outcomes, for :func:`analyse`).
+def run(cfg: Mapping[str, Any], variants: list[str], opts: RunOptions) -> Outcome:
+    """Run every (model, region) search, then the example runs; the outcome's ``runs`` describe the
+    saved example series, ``muscles`` the parameters per variant and ``context`` the search outcomes
+    (for :func:`analyse`).
 
-    ``work`` holds the task record (``tasks.jsonl``) and the example series while the run is in
+    ``opts.work`` holds the task record (``tasks.jsonl``) and the example series while the run is in
     progress; a run stopped for any reason resumes from it."""
-    from musclesim.executor import TaskRecord, get_executor
-    from musclesim.io import read_series
-    from musclesim.muscles import create
-    from musclesim.progress import bar
-
+    work, workers, max_sims, progress = opts.work, opts.workers, opts.max_sims, opts.progress
+    executor, address = opts.executor, opts.address
     try:
         criterion(cfg)  # validate before anything runs
     except ValueError as exc:
@@ -359,7 +360,7 @@ def run_protocol(cfg: Mapping[str, Any], variants: list[str], *, folder: Path, w
                    "simulated_seconds": stats["simulated_s"], "worker_wall_seconds": stats["wall_s"],
                    "wall_seconds": time.perf_counter() - t0, "workers": workers, "fingerprint": fp,
                    "record_lines_before": n_before}
-        return {"runs": runs, "series": series, "muscles": muscles, "context": context}
+        return Outcome(runs=runs, series=series, muscles=muscles, context=context, record=record.path)
     finally:
         record.close()
 
@@ -377,10 +378,8 @@ def _pct_more(x: float | None, ref: float | None) -> float | None:
     return 100.0 * (x - ref) / ref
 
 
-def analyse(cfg: Mapping[str, Any], runs: list[dict[str, Any]], series: Mapping[str, Any],
-            context: Mapping[str, Any]) -> tuple[dict[str, Any], list[dict[str, Any]]]:
-    from .base import check
-
+def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    context = outcome.context
     out = context["searches"]
     models, regions = context["variants"], context["regions"]
     mx = {m: {r: out[f"{m}/{r}"]["min_excitation"] for r in regions} for m in models}
@@ -450,7 +449,6 @@ def analyse(cfg: Mapping[str, Any], runs: list[dict[str, Any]], series: Mapping[
                             f"{'increases' if strict else 'does not decrease'} from more to less positive "
                             f"regions (regions in table A.3 order)", **per))
     if "published_percentages" in claims:
-        from musclesim.report import agrees
         rows = {k: {"thesis": e["value"], "ours": res.get(k), "agrees": agrees(e, res.get(k))}
                 for k, e in cfg["thesis"].items()}
         checks.append(check(cfg, "published_percentages", all(v["agrees"] for v in rows.values()),

@@ -35,7 +35,7 @@ from musclesim.io import UserError
 from .video import Clip, clip_from_recording
 
 __all__ = ["SCENES", "SCENE_MODELS", "Scene", "build", "names", "register", "record_episode", "env_names",
-           "build_env"]
+           "build_env", "use_environments"]
 
 
 @dataclass(frozen=True)
@@ -171,13 +171,21 @@ def make_policy(policy: Any, spec, seed: int = 0) -> Callable[[Any], np.ndarray]
     return lambda ts: np.full(spec.shape, c)
 
 
+#: ``(ALL_TASKS, load)`` of :mod:`musclesim.envs`, handed over by the command layer through
+#: :func:`use_environments` (render sits below envs in the layers: envs draws with render's drawer)
+_ENVIRONMENTS: tuple[tuple[tuple[str, str], ...], Callable[..., Any]] | None = None
+
+
+def use_environments(all_tasks, load: Callable[..., Any]) -> None:
+    """Make the environments ``(domain, task)`` of ``all_tasks``, made by ``load(domain, task, ...)``,
+    render targets ``DOMAIN-TASK`` (``musclesim render`` calls this with :mod:`musclesim.envs`)."""
+    global _ENVIRONMENTS
+    _ENVIRONMENTS = (tuple(all_tasks), load)
+
+
 def env_names() -> list[str]:
-    """``DOMAIN-TASK`` of every environment, or [] when :mod:`musclesim.envs` is not installed."""
-    try:
-        from musclesim import envs
-    except ImportError:
-        return []
-    return [f"{d}-{t}" for d, t in envs.ALL_TASKS]
+    """``DOMAIN-TASK`` of every environment handed over by :func:`use_environments` ([] before)."""
+    return [] if _ENVIRONMENTS is None else [f"{d}-{t}" for d, t in _ENVIRONMENTS[0]]
 
 
 def episode_clip(env, policy: Any = "random", *, seed: int = 0, duration: float | None = None,
@@ -211,11 +219,12 @@ def build_env(name: str, *, kind: str = "huxley", policy: Any = "random", seed: 
               duration: float | None = None, quick: bool = False) -> Scene:
     """One episode of environment ``DOMAIN-TASK`` under ``policy`` (:func:`make_policy`); the task's
     seed is ``seed``. Default duration: the episode, at most 3 s (0.2 s with ``quick``)."""
-    from musclesim import envs
-
+    if _ENVIRONMENTS is None:
+        raise UserError(f"{name}: environment targets need musclesim.envs handed over first "
+                        f"(render.scenes.use_environments(envs.ALL_TASKS, envs.load))")
     domain, _, task = name.partition("-")
     try:
-        env = envs.load(domain, task, muscle=kind, task_kwargs={"random": seed})
+        env = _ENVIRONMENTS[1](domain, task, muscle=kind, task_kwargs={"random": seed})
     except ValueError as exc:
         raise UserError(str(exc)) from None
     make_policy(policy, env.action_spec(), seed)  # a bad policy fails before anything runs

@@ -4,7 +4,7 @@
 stands for its parts) and writes one report with, per scenario, the table
 ``quantity | thesis | ours | agrees?``: one row per published value in ``summary['thesis']`` and one
 per published conclusion in ``summary['checks']``. A protocol module adds its figures through its
-``figures()`` function and, optionally, prose through ``notes(summary) -> str``.
+``figures()`` function and prose through ``notes(summary) -> str`` (:mod:`musclesim.experiments.protocol`).
 """
 
 from __future__ import annotations
@@ -14,9 +14,10 @@ import os
 from pathlib import Path
 from typing import Any, Mapping
 
-from . import resources
-from .experiments import registry
-from .io import UserError, atomic_write_text, read_series, read_summary
+from .. import resources
+from ..experiments import registry
+from ..experiments.base import agrees
+from ..io import UserError, atomic_write_text, read_series, read_summary
 
 __all__ = ["build", "expand", "comparison_rows", "agrees", "fmt"]
 
@@ -39,31 +40,6 @@ def fmt(v: Any, unit: str = "") -> str:
     if isinstance(v, Mapping):
         return "; ".join(f"{k}: {fmt(x, unit)}" for k, x in v.items())
     return str(v)
-
-
-def _interval(v: Any) -> tuple[float, float]:
-    if isinstance(v, (list, tuple)):
-        return float(v[0]), float(v[1])
-    return float(v), float(v)
-
-
-def agrees(entry: Mapping[str, Any], ours: Any) -> bool | None:
-    """Whether ``ours`` agrees with a published value ``entry`` (see :mod:`.experiments.config`).
-
-    A ``{model: value}`` result agrees when every model's value does. ``None``: not judged."""
-    if ours is None or entry["compare"] == "none":
-        return None
-    if isinstance(ours, Mapping):
-        verdicts = [agrees(entry, v) for v in ours.values()]
-        return None if any(x is None for x in verdicts) else all(verdicts)
-    ref_lo, ref_hi = _interval(entry["value"])
-    lo, hi = _interval(ours)
-    if entry["compare"] == "overlap":
-        return lo <= ref_hi and ref_lo <= hi
-    tol = float(entry.get("rel_tol", 0.0))
-    ok_lo = abs(lo - ref_lo) <= tol * abs(ref_lo)
-    ok_hi = abs(hi - ref_hi) <= tol * abs(ref_hi)
-    return ok_lo and ok_hi
 
 
 def _yes_no(v: bool | None) -> str:
@@ -178,9 +154,7 @@ def build(folders: list[Path], md_path: Path, *, display_root: Path | None = Non
             lines.append(f"- not tested: {sk['claim']} [{sk['source']}] -- {sk['reason']}")
         if skipped:
             lines.append("")
-        notes = getattr(mod, "notes", None)
-        if notes is not None:
-            lines += [notes(s), ""]
+        lines += [mod.notes(s), ""]
         for fig in figs:
             rel = os.path.relpath(fig, base)
             lines += [f"![{fig.stem}]({rel})", ""]

@@ -2,7 +2,7 @@
 
 Part 1 times ``simulate_reach`` at the thesis's Huxley vector (best of ``--repeat``; wall and CPU
 time, so that a busy shared machine can be told apart from a slow code path). Part 2 (skipped with
-``--sims-only``) runs the protocol's ``run_protocol`` with the scenario's default budget (or
+``--sims-only``) runs the protocol's ``run`` with the scenario's default budget (or
 ``--quick``) on ``--workers`` processes and prints, per model, the evaluations and wall time of the
 differential evolution and of the robustness sweep. ``--json FILE`` writes the numbers.
 
@@ -32,7 +32,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", type=Path, default=None)
     a = ap.parse_args(argv)
 
-    from musclesim.experiments import exp3, registry
+    from musclesim.experiments import exp3, reach_sim, registry
+    from musclesim.experiments.protocol import RunOptions
 
     cfg = registry.load("exp3", quick=a.quick)
     cfg["seed"] = 0
@@ -41,7 +42,7 @@ def main(argv: list[str] | None = None) -> int:
     for m in cfg["models"]:
         p = exp3.problem_for(cfg, m)
         t0 = time.perf_counter()
-        exp3._bound(p)
+        reach_sim.built(p)
         build = time.perf_counter() - t0
         walls, cpus = [], []
         for _ in range(a.repeat):
@@ -49,7 +50,7 @@ def main(argv: list[str] | None = None) -> int:
             exp3.simulate_reach(p, X_THESIS)
             walls.append(time.perf_counter() - w0)
             cpus.append(time.process_time() - c0)
-        steps = exp3._bound(p).n_ctrl * exp3._bound(p).substeps
+        steps = reach_sim.built(p).n_ctrl * reach_sim.built(p).substeps
         out["per_simulation"][m] = {"wall_s": min(walls), "cpu_s": min(cpus), "build_s": build,
                                     "mujoco_steps": steps, "us_per_step": 1e6 * min(cpus) / steps}
         print(f"{m:14s} one reach ({p.t_end} s, {steps} steps, control {1 / p.control_dt:g} Hz): "
@@ -59,19 +60,19 @@ def main(argv: list[str] | None = None) -> int:
         print(f"load average before part 2: {os.getloadavg()}")
         with tempfile.TemporaryDirectory(prefix="bench_exp3-") as tmp:
             t0 = time.perf_counter()
-            done = exp3.run_protocol(cfg, list(cfg["models"]), folder=Path(tmp), work=Path(tmp) / "work",
-                                     workers=a.workers, progress=False)
+            done = exp3.run(cfg, list(cfg["models"]), RunOptions("exp3", work=Path(tmp) / "work", workers=a.workers,
+                                                                 progress=False))
             total = time.perf_counter() - t0
         rows = {}
-        for r in done["runs"]:
+        for r in done.runs:
             if r["what"] == "optimal reach":
                 o = r["optimiser"]
                 rows[r["model"]] = {"evaluations": o["nfev"], "generations": o["nit"], "de_wall_s": o["wall_seconds"],
                                     "cost_radial": r["cost_radial"], "x": o["x"], "converged": o["success"]}
                 print(f"{r['model']:14s} DE: {o['nfev']} evaluations, {o['nit']} generations, "
                       f"{o['wall_seconds']:.1f} s wall; C = {r['cost_radial']:.4g} m^2 s at {o['x']}")
-        sweep_n = sum(r["evaluations"] for r in done["runs"] if r["what"] == "robustness sweep")
-        ctx = done["context"]
+        sweep_n = sum(r["evaluations"] for r in done.runs if r["what"] == "robustness sweep")
+        ctx = done.context
         print(f"sweep: {sweep_n} evaluations, {ctx['sweep_wall_seconds']:.1f} s wall; whole protocol "
               f"{total:.1f} s wall with {a.workers} worker(s); load average after: {os.getloadavg()}")
         out.update(optimisation=rows, sweep={"evaluations": sweep_n, "wall_s": ctx["sweep_wall_seconds"]},

@@ -49,7 +49,9 @@ def flat(obs_list):
     return np.concatenate([np.concatenate([np.ravel(v) for v in o.values()]) for o in obs_list])
 
 
-CASES = [(d, t, k) for d, t in envs.ALL_TASKS for k in KINDS]
+# huxley_thesis (15 000 random bins per muscle) once, on the smallest task: it is a control kind
+CASES = [(d, t, k) for d, t in envs.ALL_TASKS for k in KINDS if k != "huxley_thesis"]
+CASES.append(("arm1dof", "stabilise", "huxley_thesis"))
 
 
 @pytest.mark.parametrize("domain,task,kind", CASES, ids=[f"{d}-{t}-{k}" for d, t, k in CASES])

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from musclesim.experiments import exp1b_dynamic as D
+from musclesim.experiments.protocol import RunOptions
 from musclesim.experiments.registry import load
 
 
@@ -20,9 +21,9 @@ from musclesim.experiments.registry import load
 def results(tmp_path_factory):
     cfg = load("exp1b_dynamic", quick=True)
     work = tmp_path_factory.mktemp("dyn")
-    done = D.run_protocol(cfg, list(cfg["models"]), folder=work, work=work / "w", workers=1, progress=False)
-    res, checks = D.analyse(cfg, done["runs"], done["series"], done["context"])
-    return cfg, res, done
+    out = D.run(cfg, list(cfg["models"]), RunOptions(scenario="exp1b_dynamic", work=work / "w", progress=False))
+    res, checks = D.analyse(cfg, out)
+    return cfg, res, {"muscles": out.muscles}
 
 
 def test_huxley_ce_reaches_the_short_range_stiffness(results):

@@ -78,7 +78,7 @@ def test_compare_explains_a_threshold_below_the_bound():
     searches = {sk: {"min_excitation": 0.3, "bracket": [0.25, 0.3], "evaluated": [[0.25, False], [0.3, True]]}}
     verdicts = {sk: {"0.300000000": {"reason": "stable", "max_dev_window_m": 4e-4,
                                      "outward_velocity_rad_per_s": 1e-5, "t_stop_s": 10.0}}}
-    out = SB.compare(cfg, ["hill_simple"], ["high_positive"], searches, verdicts)
+    out = SB.compare(cfg, ["hill_simple"], ["high_positive"], searches, verdicts, task_args=exp2.task_args)
     d = out["stability_bound_detail"]["hill_simple"]["high_positive"]
     assert out["stability_bound"]["hill_simple"]["high_positive"] == pytest.approx(0.3704, abs=5e-4)
     assert d["agrees"] is False

@@ -1,15 +1,14 @@
-"""What a protocol module provides, and the pieces the single-muscle protocols share.
-
-A protocol module (``exp1a.py`` ...) is registered in :mod:`.registry` and has:
-
-* ``SCHEMA`` -- its TOML tables (see :mod:`.config`); ``THESIS_KEYS``, ``CLAIM_KEYS`` -- the names of
-  the published values and conclusions its TOML must give.
-* ``plan(cfg, variants) -> list[RunSpec]`` -- the simulations to run.
-* ``analyse(cfg, runs, series) -> (results, checks)`` -- numbers and conclusions from the saved
-  series (``series[run.id]`` = the columns written to ``series/<id>.csv``).
-* ``figures(folder, summary, series) -> list[str]`` -- PNGs (paths relative to ``folder``).
+"""The pieces the protocols share: :class:`RunSpec` (one prescribed-input run of one muscle) and
+:func:`execute`, time grids and inputs, the schema tables of the Exp 1 protocols, the checks
+(:func:`check`, :func:`agrees`) and :func:`save_figure`. The interface a protocol module implements
+is :mod:`.protocol`.
 
 Nothing here knows a protocol's numbers; they come from the validated TOML config.
+
+Imports: every protocol imports ``matplotlib.pyplot`` inside its ``figures()`` (and
+:func:`save_figure`), after ``matplotlib.use("Agg")``: it costs ~0.5 s per process (measured:
+0.46-0.52 s on the 2-core machine at load 5, beside 0.9 s for numpy, scipy, mujoco and numba), and
+the simulation workers, which import every protocol, never draw.
 """
 
 from __future__ import annotations
@@ -21,12 +20,14 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from musclesim.muscles import create, simulate
+
 from .config import Key, Table
 from .variants import VARIANTS
 
 __all__ = ["RunSpec", "execute", "Check", "grid", "ramp_profile", "step_excitation", "keep_mask",
-           "muscle_overrides", "SIM_SCHEMA", "MUSCLE_SCHEMA", "INITIAL_SCHEMA", "EXCITATION_SCHEMA",
-           "OUTPUT_SCHEMA", "RAMP_ENTRY", "index_of", "check", "save_figure"]
+           "passive_start", "muscle_overrides", "N_BINS", "SIM_SCHEMA", "MUSCLE_SCHEMA", "INITIAL_SCHEMA", "EXCITATION_SCHEMA",
+           "OUTPUT_SCHEMA", "RAMP_ENTRY", "check", "agrees", "save_figure"]
 
 
 @dataclass
@@ -54,7 +55,6 @@ class RunSpec:
 
 def execute(spec: RunSpec) -> dict[str, np.ndarray]:
     """Run one :class:`RunSpec`; returns the kept samples as ``{column_with_unit: array}``."""
-    from musclesim.muscles import create, simulate  # imported here: numba loads only when needed
 
     var = VARIANTS[spec.variant]
     muscle = create(var.kind, **{**spec.overrides, **var.options})
@@ -67,7 +67,6 @@ def execute(spec: RunSpec) -> dict[str, np.ndarray]:
 
 def muscle_params(spec: RunSpec) -> dict[str, Any]:
     """The full parameter set a run used (every field of the muscle's dataclass)."""
-    from musclesim.muscles import create
 
     var = VARIANTS[spec.variant]
     m = create(var.kind, **{**spec.overrides, **var.options})
@@ -118,24 +117,35 @@ def keep_mask(n: int, dt: float, stride: int, windows: list[list[float]]) -> np.
     return keep
 
 
-def index_of(t: np.ndarray, time: float, dt: float) -> int:
-    """Index of the saved sample at ``time`` (s); it must exist (to half a step)."""
-    i = int(np.argmin(np.abs(t - time)))
-    if abs(t[i] - time) > 0.5 * dt:
-        raise ValueError(f"no saved sample at t = {time} s (nearest {t[i]} s); widen output.detail")
-    return i
+def passive_start(l_ce0: float, *, l_mtc: float | None = None, tendon: float | None = None,
+                  what: str = "the tendon") -> tuple[float, float]:
+    """The one rule every protocol starts its muscles with: the passive CE at ``l_ce0``.
+
+    With the tendon and the PE slack, nothing pulls on the CE and ``l_ce = l_mtc - tendon`` (the slack
+    length of a compliant tendon, the length of a rigid one). Give ``l_mtc`` (m) to size the tendon,
+    ``tendon = l_mtc - l_ce0`` (Exp 1: prescribed MTC length; Exp 3: the model's start pose), or give
+    ``tendon`` to place the MTC, ``l_mtc = l_ce0 + tendon`` (Exp 2: tendon from table A.1, start
+    length from table A.3). Returns ``(l_mtc, tendon)``; a tendon that is not positive is a
+    ``ValueError`` that names ``what``."""
+    if (l_mtc is None) == (tendon is None):
+        raise TypeError("passive_start: give exactly one of l_mtc and tendon")
+    if tendon is None:
+        tendon = l_mtc - l_ce0
+    else:
+        l_mtc = l_ce0 + tendon
+    if tendon <= 0:
+        raise ValueError(f"{what}: l_mtc {l_mtc} m - l_ce0 {l_ce0} m = {tendon} m leaves no tendon")
+    return l_mtc, tendon
 
 
 def muscle_overrides(cfg: Mapping[str, Any], variant: str, *, l_ce_opt: float, l_mtc0: float,
                      l_ce0: float) -> dict[str, Any]:
     """Overrides for ``create()``: the ``[muscle]`` table, ``l_ce_opt``, the Huxley bin count, and the
-    tendon length that puts the passive CE at ``l_ce0`` when the MTC is at ``l_mtc0`` (slack tendon,
-    slack PE): ``l_se_slack = l_t = l_mtc0 - l_ce0``."""
+    tendon length that puts the passive CE at ``l_ce0`` when the MTC is at ``l_mtc0``
+    (:func:`passive_start`): ``l_se_slack = l_t = l_mtc0 - l_ce0``."""
     over = dict(cfg["muscle"])
     over["l_ce_opt"] = l_ce_opt
-    tendon = l_mtc0 - l_ce0
-    if tendon <= 0:
-        raise ValueError(f"initial.l_mtc - initial.l_ce0 = {tendon} m: the tendon needs a positive length")
+    _, tendon = passive_start(l_ce0, l_mtc=l_mtc0, what="initial.l_mtc - initial.l_ce0")
     over["l_se_slack"] = tendon
     over["l_t"] = tendon
     if VARIANTS[variant].kind == "huxley":
@@ -143,11 +153,13 @@ def muscle_overrides(cfg: Mapping[str, Any], variant: str, *, l_ce_opt: float, l
     return over
 
 
-# ---- schema pieces shared by the Exp 1 protocols ----------------------------------------------
+# ---- schema pieces shared by the protocols ---------------------------------------------------
+#: ``[simulation] n_bins`` of every scenario that runs a Huxley muscle (Exp 1, 2, 3, wrist)
+N_BINS = Key("int", "-", lo=60, doc="Huxley bins (multiple of 6)")
 SIM_SCHEMA = Table({
     "dt": Key("float", "s", lo=0.0, lo_open=True, hi=0.01, doc="integration step"),
     "t_end": Key("float", "s", lo=0.0, lo_open=True, required=False),
-    "n_bins": Key("int", "-", lo=60, doc="Huxley bins (multiple of 6)"),
+    "n_bins": N_BINS,
 })
 MUSCLE_SCHEMA = Table({
     "f_max": Key("float", "N", lo=0.0, lo_open=True),
@@ -184,6 +196,31 @@ def detail_windows(cfg: Mapping[str, Any]) -> list[list[float]]:
 
 # ---- checks -----------------------------------------------------------------------------------
 Check = dict[str, Any]
+
+
+def _interval(v: Any) -> tuple[float, float]:
+    if isinstance(v, (list, tuple)):
+        return float(v[0]), float(v[1])
+    return float(v), float(v)
+
+
+def agrees(entry: Mapping[str, Any], ours: Any) -> bool | None:
+    """Whether ``ours`` agrees with a published value ``entry`` (see :mod:`.config`).
+
+    A ``{model: value}`` result agrees when every model's value does. ``None``: not judged."""
+    if ours is None or entry["compare"] == "none":
+        return None
+    if isinstance(ours, Mapping):
+        verdicts = [agrees(entry, v) for v in ours.values()]
+        return None if any(x is None for x in verdicts) else all(verdicts)
+    ref_lo, ref_hi = _interval(entry["value"])
+    lo, hi = _interval(ours)
+    if entry["compare"] == "overlap":
+        return lo <= ref_hi and ref_lo <= hi
+    tol = float(entry.get("rel_tol", 0.0))
+    ok_lo = abs(lo - ref_lo) <= tol * abs(ref_lo)
+    ok_hi = abs(hi - ref_hi) <= tol * abs(ref_hi)
+    return ok_lo and ok_hi
 
 
 def check(cfg: Mapping[str, Any], key: str, holds: bool, criterion: str, **numbers: Any) -> Check:

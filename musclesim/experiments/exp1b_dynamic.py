@@ -15,8 +15,8 @@ up to the onset of its small stretch) is simulated once per task; every perturba
 copy of that state, beside an unperturbed copy over the same time grid whose output is subtracted
 (it removes the slow force drift after the hold exactly, in a linear response).
 
-Protocol hooks: :func:`run_protocol` (tasks through :mod:`musclesim.executor`, recorded, resumable),
-:func:`analyse`, :func:`figures`, :func:`notes`.
+Protocol (:mod:`.protocol`): :func:`run` (tasks through :mod:`musclesim.executor`, recorded,
+resumable), :func:`analyse`, :func:`figures`, :func:`notes`.
 """
 
 from __future__ import annotations
@@ -30,9 +30,10 @@ import numpy as np
 
 from .base import grid, ramp_profile, save_figure, step_excitation
 from .config import Key, ScenarioError, Table
+from .protocol import Outcome, RunOptions
 from .variants import VARIANTS
 
-__all__ = ["SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "run_protocol", "analyse", "figures", "notes", "task",
+__all__ = ["SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "run", "analyse", "figures", "notes", "task",
            "task_args", "identify"]
 
 SCHEMA: dict[str, Any] = {
@@ -65,9 +66,14 @@ LEVELS = ("ce", "mtc")
 # ---- configuration -----------------------------------------------------------------------------
 def _history(cfg: Mapping[str, Any]) -> dict[str, Any]:
     """The operating point's scenario config (same --quick as this one)."""
-    from . import registry
+    from musclesim.resources import scenario_path
 
-    return registry.load(cfg["operating_point"]["scenario"], quick=bool(cfg.get("quick", False)))
+    from . import exp1b
+    from .config import load_config
+
+    name = cfg["operating_point"]["scenario"]  # the schema allows exp1b only
+    return load_config(scenario_path(name), exp1b.SCHEMA, thesis_keys=exp1b.THESIS_KEYS,
+                       claim_keys=exp1b.CLAIM_KEYS, quick=bool(cfg.get("quick", False)))
 
 
 def task_args(cfg: Mapping[str, Any], op: Mapping[str, Any], variant: str, part: str) -> dict[str, Any]:
@@ -203,23 +209,22 @@ def task(args: Mapping[str, Any]) -> dict[str, Any]:
 
 
 # ---- the protocol hook ------------------------------------------------------------------------------
-def run_protocol(cfg: Mapping[str, Any], variants: list[str], *, folder: Path, work: Path, workers: int,
-                 max_sims: int | None = None, progress: bool = True, executor: str = "local",
-                 address: str | None = None) -> dict[str, Any]:
-    """One task per (model, part), through the executor and recorded in ``work/tasks.jsonl``
-    (resumable); returns ``runs`` (none with series), ``series``, ``muscles``, ``context``."""
+def run(cfg: Mapping[str, Any], variants: list[str], opts: RunOptions) -> Outcome:
+    """One task per (model, part), through the executor and recorded in ``opts.work/tasks.jsonl``
+    (resumable); the outcome has no series (the results are in the summary)."""
     import dataclasses
 
     from musclesim.executor import TaskRecord, config_fingerprint, get_executor
     from musclesim.muscles import create
     from musclesim.progress import bar
 
+    workers, progress, executor, address = opts.workers, opts.progress, opts.executor, opts.address
     try:
         op = _history(cfg)
     except ScenarioError as exc:
         raise ScenarioError(f"{cfg['file']}: operating_point.scenario: {exc}") from None
     tasks = {f"{m}/{part}": task_args(cfg, op, m, part) for m in variants for part in ("sine", "ramp")}
-    work = Path(work)
+    work = Path(opts.work)
     work.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     record = TaskRecord(work / "tasks.jsonl")
@@ -241,7 +246,7 @@ def run_protocol(cfg: Mapping[str, Any], variants: list[str], *, folder: Path, w
     context = {"tasks": done, "variants": list(variants), "muscles": muscles,
                "wall_seconds": time.perf_counter() - t0,
                "operating_point_scenario": cfg["operating_point"]["scenario"]}
-    return {"runs": [], "series": {}, "muscles": muscles, "context": context}
+    return Outcome(runs=[], series={}, muscles=muscles, context=context, record=work / "tasks.jsonl")
 
 
 # ---- analysis ---------------------------------------------------------------------------------------
@@ -261,8 +266,8 @@ def _fl(params: Mapping[str, Any], l_ce: float) -> tuple[float, float]:
     return float(fl), float(dfl)
 
 
-def analyse(cfg: Mapping[str, Any], runs: list[dict[str, Any]], series: Mapping[str, Any],
-            context: Mapping[str, Any]) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    context = outcome.context
     done = context["tasks"]
     models = context["variants"]
     params = context.get("muscles", {})

@@ -294,13 +294,15 @@ def time_scale(K: np.ndarray, M: np.ndarray) -> dict[str, float]:
 
 
 def compare(cfg: Mapping[str, Any], variants: Sequence[str], regions: Sequence[str],
-            searches: Mapping[str, Mapping[str, Any]], verdicts: Mapping[str, Mapping[str, Any]]) -> dict[str, Any]:
+            searches: Mapping[str, Mapping[str, Any]], verdicts: Mapping[str, Mapping[str, Any]], *,
+            task_args: Any) -> dict[str, Any]:
     """Per (model, region): the static bound, whether the measured threshold sits on it within the
     search tolerance, and, where it does not, the numbers that say why (JSON-able).
 
     ``searches``: ``ThresholdSearch.result()`` per ``"model/region"``; ``verdicts``: the recorded
-    verdict of every evaluated excitation, ``verdicts[sk][exc_key(e)]``."""
-    from .exp2 import task_args
+    verdict of every evaluated excitation, ``verdicts[sk][exc_key(e)]``; ``task_args(cfg, model,
+    region, e)``: the protocol's simulation arguments (``model``, ``kind``, ``overrides``), so that
+    the bound sees exactly the muscles the simulation does."""
     from .stability import exc_key
 
     tol = float(cfg["search"]["tolerance"])

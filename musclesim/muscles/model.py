@@ -10,11 +10,15 @@ from typing import Any
 import numpy as np
 
 from . import kernels as K
-from .params import HillParams, HuxleyParams, MuscleParams
+from .params import HillParams, HuxleyParams, HuxleyThesisParams, MuscleParams
 
 __all__ = ["Muscle", "SimResult", "create", "simulate", "KINDS", "pack", "thelen_toe"]
 
-KINDS = ("huxley", "hill_expanded", "hill_simple")
+KINDS = ("huxley", "hill_expanded", "hill_simple", "huxley_thesis")
+
+#: parameter class of each kind (Hill_simple is Hill_expanded with options; see create)
+_PARAMS = {"huxley": HuxleyParams, "hill_expanded": HillParams, "hill_simple": HillParams,
+           "huxley_thesis": HuxleyThesisParams}
 
 
 def thelen_toe(f_toe: float, shape: float, strain: float) -> tuple[float, float]:
@@ -53,8 +57,22 @@ def _pack_shared(prm: MuscleParams, n: int) -> np.ndarray:
     return p
 
 
+def _pack_thesis(prm: HuxleyThesisParams) -> np.ndarray:
+    """The Huxley slots, then the seeded uniform positions on [-2h, 4h] (ascending); C2 from the
+    trapezoid rule over them ([T] eq. 2.33)."""
+    p = pack(HuxleyParams(**{f.name: getattr(prm, f.name) for f in dataclasses.fields(HuxleyParams)}))
+    rng = np.random.default_rng(int(prm.seed))
+    x0 = np.sort(rng.uniform(-2.0 * prm.h, 4.0 * prm.h, int(prm.n_bins)))
+    n0 = np.where((x0 > 0.0) & (x0 <= prm.h), prm.f1 / (prm.f1 + prm.g1), 0.0)
+    y = x0 * n0
+    p[K.P_C2] = prm.f_max / float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(x0)))
+    return np.concatenate([p, x0])
+
+
 def pack(prm: MuscleParams) -> np.ndarray:
     """Flat float64 parameter vector read by the kernels (slots named in :mod:`.kernels`)."""
+    if isinstance(prm, HuxleyThesisParams):
+        return _pack_thesis(prm)
     if isinstance(prm, HuxleyParams):
         p = _pack_shared(prm, K.N_P_HUXLEY)
         nb = int(prm.n_bins)
@@ -94,7 +112,10 @@ class Muscle:
     def __init__(self, kind: str, params: MuscleParams):
         self.kind = kind
         self.params = params
-        self.kind_id = K.KIND_HUXLEY if isinstance(params, HuxleyParams) else K.KIND_HILL
+        if isinstance(params, HuxleyThesisParams):
+            self.kind_id = K.KIND_HUXLEY_THESIS
+        else:
+            self.kind_id = K.KIND_HUXLEY if isinstance(params, HuxleyParams) else K.KIND_HILL
         self.p = pack(params)
         n_bins = int(params.n_bins) if isinstance(params, HuxleyParams) else 0
         self.state_size = K.state_size(self.kind_id, n_bins)
@@ -129,9 +150,10 @@ class Muscle:
         return out
 
 
-_COLUMNS = (("t", "t_s"), ("l_mtc", "l_mtc_m"), ("excitation", "excitation"), ("activation", "activation"),
-            ("force", "force_N"), ("f_ce", "f_ce_N"), ("f_pe", "f_pe_N"), ("f_se", "f_se_N"),
-            ("l_ce", "l_ce_m"), ("v_ce", "v_ce_m_per_s"), ("stiffness", "stiffness_N_per_m"))
+_OUT_COLUMN = dict(K.OUTPUTS)
+#: the series file's columns (README, "What a results folder holds"): the inputs, then the outputs
+_COLUMNS = (("t", "t_s"), ("l_mtc", "l_mtc_m"), ("excitation", "excitation")) + tuple(
+    (name, _OUT_COLUMN[name]) for name in ("activation", "force", "f_ce", "f_pe", "f_se", "l_ce", "v_ce", "stiffness"))
 
 
 @dataclass(frozen=True)
@@ -161,7 +183,9 @@ class SimResult:
 
 
 def create(kind: str, **overrides: Any) -> Muscle:
-    """Make a muscle: ``kind`` in ``"huxley"``, ``"hill_expanded"``, ``"hill_simple"``.
+    """Make a muscle: ``kind`` in ``"huxley"``, ``"hill_expanded"``, ``"hill_simple"``,
+    ``"huxley_thesis"`` (Huxley with the thesis's numerics: random bins, forward Euler, no drift
+    correction; :class:`HuxleyThesisParams`).
 
     ``overrides`` are parameter/option names of :class:`HuxleyParams` or :class:`HillParams`,
     e.g. ``f_max=900.0, l_ce_opt=0.28, n_bins=1200, tendon="rigid", parallel_element=False,
@@ -170,7 +194,7 @@ def create(kind: str, **overrides: Any) -> Muscle:
     """
     if kind not in KINDS:
         raise ValueError(f"unknown muscle kind {kind!r}; valid kinds: {', '.join(KINDS)}")
-    cls = HuxleyParams if kind == "huxley" else HillParams
+    cls = _PARAMS[kind]
     names = {f.name for f in dataclasses.fields(cls)}
     unknown = sorted(set(overrides) - names)
     if unknown:
@@ -246,7 +270,4 @@ def simulate(muscle: Muscle, t: Any, l_mtc: Any, *, excitation: Any = None, acti
                                  f"(step {bad}); check the time step and the inputs")
     return SimResult(muscle=muscle.kind, t=t, l_mtc=l,
                      excitation=np.full(n, np.nan) if is_act else u,
-                     activation=out[:, K.OUT_ACT].copy(), force=out[:, K.OUT_FORCE].copy(),
-                     f_ce=out[:, K.OUT_F_CE].copy(), f_pe=out[:, K.OUT_F_PE].copy(),
-                     f_se=out[:, K.OUT_F_SE].copy(), l_ce=out[:, K.OUT_L_CE].copy(),
-                     v_ce=out[:, K.OUT_V_CE].copy(), stiffness=out[:, K.OUT_STIFF].copy())
+                     **{name: out[:, i].copy() for i, name in enumerate(K.OUTPUT_NAMES)})

@@ -34,12 +34,14 @@ from dataclasses import dataclass
 from functools import lru_cache
 from typing import Any, Mapping
 
+import mujoco
 import numpy as np
 from numba import njit
 from scipy.optimize import brentq
 
 from musclesim.muscles import OUT_F_CE, OUT_F_PE, OUT_F_SE, Muscle, create
 from musclesim.muscles import kernels as K
+from musclesim.sim import MuscleSet, Simulation, load_model, read_spec, rollout, spec_path
 
 from .signal import derivative
 
@@ -104,9 +106,7 @@ class WristSetup:
 
 @lru_cache(maxsize=4)
 def _setup_cached(n_bins: int | None) -> WristSetup:
-    import mujoco
 
-    from musclesim.sim import load_model, read_spec, spec_path
 
     model, path = load_model(MODEL_NAME)
     spec = read_spec(spec_path(path))
@@ -114,10 +114,10 @@ def _setup_cached(n_bins: int | None) -> WristSetup:
     params = ms.overrides_for("huxley")
     if n_bins is not None:
         params["n_bins"] = int(n_bins)
-    tid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_TENDON, ms.tendon)
+    tid = model.tendon(ms.tendon).id
     adr = model.tendon_adr[tid]
     coef = float(model.wrap_prm[adr])  # l_MTC = l_rest + coef * q_wrist, coef = -r
-    aid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, "perturbator")
+    aid = model.actuator("perturbator").id
     return WristSetup(moment_arm=-coef, l_rest=float(ms.l_rest), muscle=params,
                       servo_kp=float(model.actuator_gainprm[aid, 0]))
 
@@ -127,14 +127,12 @@ def mjcf_hand() -> HandParams:
 
     ``m_hand`` is the hand body's inertia about the wrist axis, ``I_yy + m d^2`` (the MJCF's
     0.003 kg m^2 is about the hand's centre of mass, 0.07 m from the axis: 0.00496 kg m^2 in all)."""
-    import mujoco
 
-    from musclesim.sim import load_model
 
     model, _ = load_model(MODEL_NAME)
-    hid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "hand")
+    hid = model.body("hand").id
     d2 = float(model.body_ipos[hid, 0] ** 2 + model.body_ipos[hid, 2] ** 2)
-    tid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_TENDON, "hand_handle")
+    tid = model.tendon("hand_handle").id
     return HandParams(m_hand=float(model.body_inertia[hid, 1] + model.body_mass[hid] * d2),
                       k_hand=float(model.tendon_stiffness[tid]), b_hand=float(model.tendon_damping[tid]))
 
@@ -199,7 +197,7 @@ def _hand_propagator(hand: HandParams, dt: float) -> np.ndarray:
     return np.ascontiguousarray(math.exp(sigma * dt) * (c * np.eye(2) + sm * B))
 
 
-@njit(cache=False)  # not cached: numba's cache would not notice edits of kernels.py (inlined)
+@njit(cache=False)  # not cached: numba's cache would not notice edits of the kernels it calls
 def _run(kind, p, s, qh, vh, dt, phi, k, b, mh, r, l_off, q0, tau_out, f_out, q_out):
     n = qh.shape[0]
     out = np.empty(K.N_OUT)
@@ -283,8 +281,7 @@ def ramp_reference(t: np.ndarray, onset: float, velocity: float, amplitude: floa
 
 
 def simulate_mujoco(setup: WristSetup, theta: Mapping[str, float], hand: HandParams, *, tau0: float,
-                    velocity: float, amplitude: float, onset: float, duration: float,
-                    sim_cache: dict | None = None) -> dict[str, np.ndarray]:
+                    velocity: float, amplitude: float, onset: float, duration: float) -> dict[str, np.ndarray]:
     """One ramp-and-hold trial on the MuJoCo wrist model, starting at rest holding ``tau0`` (N m).
 
     The perturbator's reference is its integrator state (ctrl = reference velocity, see the MJCF):
@@ -294,9 +291,7 @@ def simulate_mujoco(setup: WristSetup, theta: Mapping[str, float], hand: HandPar
     Returns the samples ``t`` (s, one per step), ``angle`` (handle, rad), ``angle_velocity`` (rad/s),
     ``wrist`` (rad), ``torque``
     (interaction torque, N m), ``force`` (MTC force, N), ``reference`` (rad)."""
-    import mujoco
 
-    from musclesim.sim import MuscleSet, Simulation, load_model, read_spec, rollout, spec_path
 
     model, path = load_model(MODEL_NAME)
     spec = read_spec(spec_path(path))
@@ -307,20 +302,20 @@ def simulate_mujoco(setup: WristSetup, theta: Mapping[str, float], hand: HandPar
     # state satisfies F_SE = F_CE + F_PE
     ms.muscles = [dataclasses.replace(bm, muscle=_EquilibriumMuscle(bm.muscle)) for bm in ms.muscles]
     # hand parameters of this subject
-    hid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "hand")
+    hid = model.body("hand").id
     d_com = float(np.hypot(model.body_ipos[hid, 0], model.body_ipos[hid, 2]))
     i_yy = hand.m_hand - model.body_mass[hid] * d_com ** 2
     if i_yy <= 0:
         raise ValueError(f"m_hand = {hand.m_hand} kg m^2 is below the point-mass part "
                          f"{model.body_mass[hid] * d_com ** 2:.4g} of the MJCF hand")
     model.body_inertia[hid, 1] = i_yy
-    tid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_TENDON, "hand_handle")
+    tid = model.tendon("hand_handle").id
     model.tendon_stiffness[tid] = hand.k_hand
     model.tendon_damping[tid] = hand.b_hand
     a = activation_for(setup, tau0)
     d = mujoco.MjData(model)
-    jw = model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, "wrist")]
-    jh = model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, "handle")]
+    jw = model.jnt_qposadr[model.joint("wrist").id]
+    jh = model.jnt_qposadr[model.joint("handle").id]
     d.qpos[jw] = tau0 / hand.k_hand      # spring carries the initial torque
     d.qpos[jh] = 0.0
     d.act[0] = -tau0 / setup.servo_kp    # servo holds the handle at 0 against the spring

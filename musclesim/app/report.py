@@ -4,7 +4,7 @@
 stands for its parts) and writes one report with, per scenario, the table
 ``quantity | thesis | ours | agrees?``: one row per published value in ``summary['thesis']`` and one
 per published conclusion in ``summary['checks']``. A protocol module adds its figures through its
-``figures()`` function and, optionally, prose through ``notes(summary) -> str``.
+``figures()`` function and prose through ``notes(summary) -> str`` (:mod:`musclesim.experiments.protocol`).
 """
 
 from __future__ import annotations
@@ -14,8 +14,10 @@ import os
 from pathlib import Path
 from typing import Any, Mapping
 
-from .experiments import registry
-from .io import UserError, atomic_write_text, read_series, read_summary
+from .. import resources
+from ..experiments import registry
+from ..experiments.base import agrees
+from ..io import UserError, atomic_write_text, read_series, read_summary
 
 __all__ = ["build", "expand", "comparison_rows", "agrees", "fmt"]
 
@@ -38,31 +40,6 @@ def fmt(v: Any, unit: str = "") -> str:
     if isinstance(v, Mapping):
         return "; ".join(f"{k}: {fmt(x, unit)}" for k, x in v.items())
     return str(v)
-
-
-def _interval(v: Any) -> tuple[float, float]:
-    if isinstance(v, (list, tuple)):
-        return float(v[0]), float(v[1])
-    return float(v), float(v)
-
-
-def agrees(entry: Mapping[str, Any], ours: Any) -> bool | None:
-    """Whether ``ours`` agrees with a published value ``entry`` (see :mod:`.experiments.config`).
-
-    A ``{model: value}`` result agrees when every model's value does. ``None``: not judged."""
-    if ours is None or entry["compare"] == "none":
-        return None
-    if isinstance(ours, Mapping):
-        verdicts = [agrees(entry, v) for v in ours.values()]
-        return None if any(x is None for x in verdicts) else all(verdicts)
-    ref_lo, ref_hi = _interval(entry["value"])
-    lo, hi = _interval(ours)
-    if entry["compare"] == "overlap":
-        return lo <= ref_hi and ref_lo <= hi
-    tol = float(entry.get("rel_tol", 0.0))
-    ok_lo = abs(lo - ref_lo) <= tol * abs(ref_lo)
-    ok_hi = abs(hi - ref_hi) <= tol * abs(ref_hi)
-    return ok_lo and ok_hi
 
 
 def _yes_no(v: bool | None) -> str:
@@ -134,6 +111,27 @@ def _figures(folder: Path, summary: Mapping[str, Any]) -> list[Path]:
     return [folder / p for p in mod.figures(folder, summary, series)]
 
 
+#: the documents a report refers to, shipped with the package (musclesim.resources.doc_path)
+_DOCS = ("models", "coupling")
+
+
+def _model_card_link(md_path: Path) -> str:
+    """A Markdown link to the model card that works wherever the report is read.
+
+    A report inside a results folder gets its own copy of the shipped documents in ``docs/`` (so
+    the folder stays self-contained when it is moved or shared, and the protocols' notes that cite
+    ``docs/models.md`` resolve relative to it); a report written elsewhere links to the copy the
+    installed package carries."""
+    folder = md_path.parent
+    if not (folder / "summary.json").is_file():
+        card = resources.doc_path("models").resolve()
+        return f"[{card.name}]({card.as_uri()})"
+    (folder / "docs").mkdir(exist_ok=True)
+    for name in _DOCS:
+        atomic_write_text(folder / "docs" / f"{name}.md", resources.doc_path(name).read_text(encoding="utf-8"))
+    return "[docs/models.md](docs/models.md)"
+
+
 def build(folders: list[Path], md_path: Path, *, display_root: Path | None = None) -> Path:
     """Rebuild figures in every scenario folder of ``folders`` and write the report to ``md_path``."""
     entries = expand(folders)
@@ -162,9 +160,7 @@ def build(folders: list[Path], md_path: Path, *, display_root: Path | None = Non
             lines.append(f"- not tested: {sk['claim']} [{sk['source']}] -- {sk['reason']}")
         if skipped:
             lines.append("")
-        notes = getattr(mod, "notes", None)
-        if notes is not None:
-            lines += [notes(s), ""]
+        lines += [mod.notes(s), ""]
         for fig in figs:
             rel = os.path.relpath(fig, base)
             lines += [f"![{fig.stem}]({rel})", ""]
@@ -174,7 +170,7 @@ def build(folders: list[Path], md_path: Path, *, display_root: Path | None = Non
         for c in s["checks"]:
             if not c["holds"]:
                 causes[str(c.get("cause"))] = causes.get(str(c.get("cause")), 0) + 1
-    cause_line = ("Causes of the conclusions that do not hold (docs/models.md; musclesim/experiments/causes.py): "
+    cause_line = ("Causes of the conclusions that do not hold (each row's **Cause**; musclesim/experiments/causes.py): "
                   + ", ".join(f"{k} {v}" for k, v in sorted(causes.items())) + ".") if causes else ""
     head = ["# musclesim report", "",
             f"Results: {', '.join(str(display_root or f) for f in folders)}. Figures and this file are made "
@@ -182,6 +178,6 @@ def build(folders: list[Path], md_path: Path, *, display_root: Path | None = Non
             "",
             f"**{n_hold} of {n_checks} published conclusions tested hold in our data.** "
             f"Total simulation wall time {total_wall:.1f} s. Where our numbers differ from the thesis, "
-            f"`docs/models.md` says why.", ""] + ([cause_line, ""] if cause_line else [])
+            f"the model card ({_model_card_link(md_path)}) says why.", ""] + ([cause_line, ""] if cause_line else [])
     atomic_write_text(md_path, "\n".join(head + sections) + "\n")
     return md_path

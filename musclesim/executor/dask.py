@@ -18,15 +18,18 @@ the caller's :class:`~musclesim.executor.TaskRecord`.
 
 from __future__ import annotations
 
+import hashlib
 import logging
 import threading
 import uuid
+from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import Any, Callable, Iterator, Mapping
 
 import distributed  # the optional extra: musclesim.executor turns its absence into an install hint
 
-from .executor import ClusterLost, Executor, ExecutorError
+from .. import resources
+from .base import ClusterLost, Executor, ExecutorError
 
 __all__ = ["DaskExecutor", "worker_versions", "package_fingerprint"]
 
@@ -77,9 +80,7 @@ class _Task:
 def package_fingerprint() -> str:
     """SHA-256 (16 hex digits) of musclesim's installed files: its code, models/ and scenarios/
     (what a worker reads when it builds a simulation), without caches."""
-    import hashlib
 
-    from . import resources
 
     h = hashlib.sha256()
     code = Path(__file__).resolve().parent
@@ -96,8 +97,6 @@ def package_fingerprint() -> str:
 def worker_versions() -> dict[str, str]:
     """Versions of :data:`_VERSIONED` and the musclesim :func:`package_fingerprint` in this process
     (run on every worker at connect)."""
-    from importlib.metadata import PackageNotFoundError, version
-
     out = {}
     for name in _VERSIONED:
         try:

@@ -72,6 +72,10 @@ def build_parser() -> argparse.ArgumentParser:
                         "(searching scenarios: exp2a, exp2b)")
     r.add_argument("--max-sims", type=int, default=None, metavar="N",
                    help="stop after N new simulations of a searching scenario; continue with --resume")
+    r.add_argument("--set", action="append", default=None, metavar="KEY=VALUE", dest="set",
+                   help="change one value of the scenario file (dotted key, e.g. search.tolerance=0.01) or "
+                        "of its muscles (spec.MUSCLE.PARAM or spec.*.PARAM, e.g. spec.*.f_max=2000); "
+                        "repeatable, validated like the file, recorded in summary.json")
     r.add_argument("--no-progress", action="store_true", help="no progress bars")
     # wrist only (musclesim.experiments.wrist): also write a synthetic recording set and its truth
     r.add_argument("--subjects", type=int, default=None, metavar="N",
@@ -158,6 +162,7 @@ def _cmd_list() -> int:
 def _cmd_run(a: argparse.Namespace) -> int:
     from ..experiments import registry  # these import mujoco: after gl.configure() (module docstring)
     from ..experiments import scenes  # noqa: F401 -- registers the exp2a/exp2b scenes for --video
+    from ..experiments.overrides import parse as parse_overrides
     from . import runner, synthetic
 
     scenario_names = registry.resolve(a.scenario)  # unknown name: fail before anything else
@@ -168,7 +173,10 @@ def _cmd_run(a: argparse.Namespace) -> int:
         raise UserError(f"--max-sims {a.max_sims}: must be at least 1")
     check_executor_options(a)
     _default_workers(a)
+    overrides = parse_overrides(a.set)
     if a.subjects is not None or a.noise is not None:
+        if overrides:
+            raise UserError("--set does not apply to the synthetic recording set (--subjects); run wrist without it")
         if a.scenario != "wrist":
             raise UserError("--subjects / --repetitions / --noise belong to scenario wrist only")
         if a.subjects is None:
@@ -183,7 +191,7 @@ def _cmd_run(a: argparse.Namespace) -> int:
     out = runner.run(a.scenario, muscle=a.muscle, out=a.resume if a.resume is not None else a.out,
                      quick=a.quick, seed=a.seed, workers=a.workers, force=a.force,
                      progress=not a.no_progress, resume=a.resume is not None, max_sims=a.max_sims,
-                     executor=a.executor, address=a.address)
+                     executor=a.executor, address=a.address, overrides=overrides)
     s = read_summary(out)
     checks = s["checks"]
     held = sum(bool(c["holds"]) for c in checks)

@@ -17,6 +17,7 @@ import musclesim
 
 from . import report
 from ..experiments import registry
+from ..experiments.overrides import Overrides, check_spec
 from ..experiments.protocol import RunOptions
 from ..experiments.variants import MUSCLE_CHOICES, select_variants
 from ..executor import EXECUTORS, ClusterLost
@@ -34,8 +35,11 @@ def default_out(name: str, *, now: datetime | None = None) -> Path:
 def run_scenario_into(folder: Path, name: str, *, muscle: str = "all", quick: bool = False, seed: int = 0,
                       workers: int = 1, progress: bool = True, work: Path | None = None,
                       max_sims: int | None = None, executor: str = "local",
-                      address: str | None = None) -> dict[str, Any]:
+                      address: str | None = None, overrides: Overrides | None = None) -> dict[str, Any]:
     """Simulate scenario ``name`` and write its series and summary.json into ``folder`` (which exists).
+
+    ``overrides``: ``musclesim run --set`` (:mod:`musclesim.experiments.overrides`), applied to the
+    scenario file and its muscles, validated before anything runs and recorded in summary.json.
 
     Every protocol runs through the one contract of :mod:`musclesim.experiments.protocol`:
     ``run(cfg, variants, opts) -> Outcome``, then ``analyse(cfg, outcome)``. ``work``: folder for the
@@ -44,11 +48,13 @@ def run_scenario_into(folder: Path, name: str, *, muscle: str = "all", quick: bo
     ``executor``/``address``: where the simulations run (:func:`musclesim.executor.get_executor`)."""
     t0 = time.perf_counter()
     mod = registry.protocol(name)
-    cfg = registry.load(name, quick=quick)
+    cfg = registry.load(name, quick=quick, overrides=overrides)
     cfg["seed"] = seed
     variants = select_variants(cfg["models"], muscle)
     if not variants:
         raise UserError(f"scenario {name!r} has no model of kind {muscle!r}; its models: {', '.join(cfg['models'])}")
+    if overrides and overrides.spec:
+        check_spec(overrides.spec, variants)
     work = Path(work) if work is not None else folder / ".work"
     opts = RunOptions(scenario=name, work=work / name, workers=workers, max_sims=max_sims, progress=progress,
                       executor=executor, address=address)
@@ -71,7 +77,8 @@ def run_scenario_into(folder: Path, name: str, *, muscle: str = "all", quick: bo
         "models": variants,
         "parameters": {"config": {k: v for k, v in cfg.items() if k not in ("thesis", "claims")},
                        "muscles": muscles,
-                       "quick": quick, "workers": workers, "executor": executor},
+                       "quick": quick, "workers": workers, "executor": executor,
+                       "overrides": (overrides or Overrides()).record()},
         "results": results,
         "thesis": cfg["thesis"],
         "checks": checks,
@@ -106,7 +113,7 @@ def work_dir(target: Path) -> Path:
 def run(name: str, *, muscle: str = "all", out: Path | None = None, quick: bool = False, seed: int = 0,
         workers: int = 1, force: bool = False, progress: bool = True, resume: bool = False,
         max_sims: int | None = None,
-        executor: str = "local", address: str | None = None) -> Path:
+        executor: str = "local", address: str | None = None, overrides: Overrides | None = None) -> Path:
     """Run scenario or suite ``name``; returns the finished results folder.
 
     A suite writes one sub-folder per scenario, a summary.json of its own (``scenario`` = the suite,
@@ -121,6 +128,13 @@ def run(name: str, *, muscle: str = "all", out: Path | None = None, quick: bool 
     if muscle not in MUSCLE_CHOICES:
         raise UserError(f"unknown muscle {muscle!r}; valid: {', '.join(MUSCLE_CHOICES)}")
     parts = registry.resolve(name)
+    if overrides and name in registry.SUITES:
+        raise UserError(f"--set changes one scenario: run the part of {name!r} you want to change "
+                        f"({', '.join(parts)}) with --set, e.g. musclesim run {parts[0]} --set ...")
+    if overrides:  # a bad key or value fails here, before anything is written
+        cfg = registry.load(name, quick=quick, overrides=overrides)
+        if overrides.spec:
+            check_spec(overrides.spec, select_variants(cfg["models"], muscle) or list(cfg["models"]))
     if workers < 1:
         raise UserError(f"--workers {workers}: must be at least 1")
     if executor not in EXECUTORS:
@@ -175,7 +189,7 @@ def run(name: str, *, muscle: str = "all", out: Path | None = None, quick: bool 
         else:
             run_scenario_into(tmp, name, muscle=muscle, quick=quick, seed=seed, workers=workers,
                               progress=progress, work=work, max_sims=max_sims, executor=executor,
-                              address=address)
+                              address=address, overrides=overrides)
         report.build([tmp], tmp / "report.md", display_root=target)
     shutil.rmtree(work, ignore_errors=True)  # the result holds its own copy of every record
     return target

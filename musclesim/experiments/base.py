@@ -23,10 +23,11 @@ import numpy as np
 from musclesim.muscles import create, simulate
 
 from .config import Key, Table
+from .overrides import spec_overrides
 from .variants import VARIANTS
 
 __all__ = ["RunSpec", "execute", "Check", "grid", "ramp_profile", "step_excitation", "keep_mask",
-           "passive_start", "muscle_overrides", "N_BINS", "SIM_SCHEMA", "MUSCLE_SCHEMA", "INITIAL_SCHEMA", "EXCITATION_SCHEMA",
+           "passive_start", "muscle_overrides", "bin_override", "N_BINS", "N_BINS_THESIS", "SIM_SCHEMA", "MUSCLE_SCHEMA", "INITIAL_SCHEMA", "EXCITATION_SCHEMA",
            "OUTPUT_SCHEMA", "RAMP_ENTRY", "check", "agrees", "save_figure"]
 
 
@@ -148,18 +149,33 @@ def muscle_overrides(cfg: Mapping[str, Any], variant: str, *, l_ce_opt: float, l
     _, tendon = passive_start(l_ce0, l_mtc=l_mtc0, what="initial.l_mtc - initial.l_ce0")
     over["l_se_slack"] = tendon
     over["l_t"] = tendon
-    if VARIANTS[variant].kind == "huxley":
-        over["n_bins"] = cfg["simulation"]["n_bins"]
+    over.update(bin_override(cfg, VARIANTS[variant].kind))
+    over.update(spec_overrides(cfg).get("*", {}))  # musclesim run --set spec.*.PARAM=VALUE
     return over
+
+
+def bin_override(cfg: Mapping[str, Any], kind: str) -> dict[str, Any]:
+    """The bin count a scenario gives muscle kind ``kind``: ``[simulation] n_bins`` for huxley,
+    ``[simulation] n_bins_thesis`` (when given) for the huxley_thesis control, nothing otherwise."""
+    sim = cfg["simulation"]
+    if kind == "huxley":
+        return {"n_bins": sim["n_bins"]}
+    if kind == "huxley_thesis" and sim.get("n_bins_thesis") is not None:
+        return {"n_bins": sim["n_bins_thesis"]}
+    return {}
 
 
 # ---- schema pieces shared by the protocols ---------------------------------------------------
 #: ``[simulation] n_bins`` of every scenario that runs a Huxley muscle (Exp 1, 2, 3, wrist)
 N_BINS = Key("int", "-", lo=60, doc="Huxley bins (multiple of 6)")
+#: ``[simulation] n_bins_thesis``: random bins of the huxley_thesis control (default: the kind's 15 000)
+N_BINS_THESIS = Key("int", "-", lo=60, required=False,
+                    doc="huxley_thesis random bins (multiple of 6; default 15 000, the thesis's Exp 1 count)")
 SIM_SCHEMA = Table({
     "dt": Key("float", "s", lo=0.0, lo_open=True, hi=0.01, doc="integration step"),
     "t_end": Key("float", "s", lo=0.0, lo_open=True, required=False),
     "n_bins": N_BINS,
+    "n_bins_thesis": N_BINS_THESIS,
 })
 MUSCLE_SCHEMA = Table({
     "f_max": Key("float", "N", lo=0.0, lo_open=True),

@@ -244,8 +244,10 @@ def full_schema(protocol_schema: Mapping[str, Any], thesis_keys: tuple[str, ...]
 
 
 def load_config(path: Path, protocol_schema: Mapping[str, Any], *, thesis_keys: tuple[str, ...] = (),
-                claim_keys: tuple[str, ...] = (), quick: bool = False) -> dict[str, Any]:
-    """Read and validate one scenario file; with ``quick`` apply its ``[quick]`` table on top."""
+                claim_keys: tuple[str, ...] = (), quick: bool = False,
+                overrides: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """Read and validate one scenario file; with ``quick`` apply its ``[quick]`` table on top, then
+    ``overrides`` (nested keys, ``musclesim run --set``), and validate the result in full."""
     path = Path(path)
     file = str(path)
     try:
@@ -263,7 +265,11 @@ def load_config(path: Path, protocol_schema: Mapping[str, Any], *, thesis_keys: 
         validate(quick_raw, qschema, file, "quick", partial=True)
         if quick:
             # validate the merged file in full so that overrides obey the same ranges and lengths
-            cfg = validate(_merge(raw, quick_raw), {k: v for k, v in schema.items() if k != "quick"}, file)
+            raw = _merge(raw, quick_raw)
+            cfg = validate(raw, {k: v for k, v in schema.items() if k != "quick"}, file)
+    if overrides:
+        cfg = validate(_merge(raw, dict(overrides)), {k: v for k, v in schema.items() if k != "quick"},
+                       f"{file} with --set")
     cfg.setdefault("thesis", {})
     cfg.setdefault("claims", {})
     cfg["quick"] = bool(quick)

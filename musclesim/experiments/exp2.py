@@ -34,9 +34,10 @@ from musclesim.muscles import create
 from musclesim.progress import bar
 from musclesim.sim import Event, Simulation, rollout
 
-from .base import N_BINS, agrees, check, passive_start, save_figure
+from .base import N_BINS, N_BINS_THESIS, agrees, bin_override, check, passive_start, save_figure
 from .config import ArrayOfTables, Key, ScenarioError, Table
 from .stability import Criterion, SearchSpec, SimulationLimit, ThresholdSearch, classify, drive, exc_key, fell
+from .overrides import merge_spec
 from .protocol import Outcome, RunOptions
 from .variants import VARIANTS, published
 
@@ -65,6 +66,7 @@ SCHEMA: dict[str, Any] = {
     }),
     "simulation": Table({
         "n_bins": N_BINS,
+        "n_bins_thesis": N_BINS_THESIS,
     }),
     "excitation": Table({"t_on": Key("float", "s", lo=0.0, doc="symmetric excitation starts")}),
     "perturbation": Table({
@@ -154,11 +156,10 @@ def region_overrides(cfg: Mapping[str, Any], region: Mapping[str, Any], variant:
         l_rest, slack = passive_start(l0, tendon=cfg["muscles"]["se_slack_ratio"] * l_opt,
                                       what=f"region {region['id']!r}, {g}")
         p = {"l_ce_opt": l_opt, "l_se_slack": slack, "l_t": slack, "l_rest": l_rest, **var.options}
-        if var.kind == "huxley":
-            p["n_bins"] = cfg["simulation"]["n_bins"]
+        p.update(bin_override(cfg, var.kind))
         for n in names:
             over[n] = dict(p)
-    return over
+    return merge_spec(over, cfg)  # musclesim run --set spec.MUSCLE.PARAM=VALUE on top
 
 
 def task_args(cfg: Mapping[str, Any], variant: str, region_id: str, e: float) -> dict[str, Any]:

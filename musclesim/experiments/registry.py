@@ -8,12 +8,14 @@ Adding a scenario is one TOML file in ``scenarios/`` plus one protocol module (t
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import Any, Mapping
 
 from ..io import UserError
-from ..resources import list_scenarios, scenario_path
+from ..resources import list_scenarios, model_path, scenario_path
+from ..sim import read_spec, spec_path
 from . import exp1a, exp1b, exp1c, exp2, exp3, wrist
 from .config import load_config
+from .overrides import SPEC, Overrides
 from .protocol import Protocol
 
 __all__ = ["PROTOCOLS", "SUITES", "SUITE_DESCRIPTIONS", "names", "protocol", "load", "describe", "resolve"]
@@ -68,11 +70,40 @@ def scenario_file(name: str) -> Path:
     return scenario_path(name)
 
 
-def load(name: str, *, quick: bool = False) -> dict[str, Any]:
-    """Validated config of scenario ``name`` (its TOML read against its protocol's schema)."""
+#: scenarios whose muscles take ``--set spec.MUSCLE.PARAM`` (the others refuse it: exp3 builds its arm
+#: in the workers from a frozen problem description, the wrist estimates its muscle parameters)
+SPEC_SCENARIOS = ("exp1a", "exp1b", "exp1c", "exp1b_dynamic", "exp2a", "exp2b")
+
+
+def load(name: str, *, quick: bool = False, overrides: Overrides | None = None) -> dict[str, Any]:
+    """Validated config of scenario ``name`` (its TOML read against its protocol's schema), with
+    ``overrides`` (``--set``) applied and validated the same way; the muscle-parameter part of
+    them is kept as ``cfg["muscle_spec"]`` (:func:`.overrides.merge_spec`)."""
     mod = protocol(name)
-    return load_config(scenario_file(name), mod.SCHEMA, thesis_keys=mod.THESIS_KEYS,
-                       claim_keys=mod.CLAIM_KEYS, quick=quick)
+    cfg = load_config(scenario_file(name), mod.SCHEMA, thesis_keys=mod.THESIS_KEYS,
+                      claim_keys=mod.CLAIM_KEYS, quick=quick,
+                      overrides=overrides.scenario if overrides else None)
+    if overrides and overrides.spec:
+        if name not in SPEC_SCENARIOS:
+            raise UserError(f"--set {SPEC}.*: scenario {name!r} does not take muscle parameters from the command "
+                            f"line (scenarios that do: {', '.join(SPEC_SCENARIOS)})")
+        _check_muscle_names(cfg, name, overrides.spec)
+        cfg["muscle_spec"] = {k: dict(v) for k, v in overrides.spec.items()}
+    return cfg
+
+
+def _check_muscle_names(cfg: Mapping[str, Any], name: str, spec: Mapping[str, Any]) -> None:
+    named = sorted(set(spec) - {"*"})
+    if not named:
+        return
+    model = cfg.get("arm", {}).get("model")
+    if model is None:
+        raise UserError(f"--set {SPEC}.{named[0]}.*: scenario {name!r} has one unnamed muscle; use {SPEC}.*.PARAM")
+    valid = read_spec(spec_path(model_path(model))).muscle_names
+    bad = [m for m in named if m not in valid]
+    if bad:
+        raise UserError(f"--set {SPEC}.{bad[0]}.*: model {model!r} has no muscle {bad[0]!r}; its muscles: "
+                        f"{', '.join(valid)} (or * for all)")
 
 
 def describe(name: str) -> str:

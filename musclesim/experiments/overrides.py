@@ -1,0 +1,128 @@
+"""``musclesim run SCENARIO --set KEY=VALUE``: change one number of a scenario without editing files.
+
+Two kinds of key:
+
+* a dotted key into the scenario's TOML, e.g. ``search.tolerance=0.01``, ``simulation.n_bins=1200``,
+  ``perturbation.dqvel=0.0314``, ``muscle.f_max=2000`` (Exp 1); applied on top of the file (and of its
+  ``[quick]`` table) and validated with the file's own schema, so an unknown key or a value out of
+  range is refused exactly as in the file (the message names the file, the key and the value);
+* ``spec.MUSCLE.PARAM`` or ``spec.*.PARAM``: a parameter of the model's muscles (their
+  ``.muscles.toml``) for every model variant, e.g. ``spec.*.f_max=2000``, ``spec.m1.se_strain=0.04``;
+  checked against the muscle kinds' parameter sets before anything runs.
+
+``VALUE`` is read as a TOML value (``0.01``, ``true``, ``[1, 2]``, ``"text"``); a bare word that is not
+TOML (``arm_2dof_ball``) is taken as a string. The published values (``thesis.*``, ``claims.*``) and
+the ``[quick]`` table are not settable. Everything set is recorded in ``summary.json`` under
+``parameters.overrides``.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass, field
+from typing import Any, Mapping, Sequence
+
+from musclesim.io import UserError
+from musclesim.muscles import create
+
+from .variants import VARIANTS
+
+__all__ = ["Overrides", "parse", "check_spec", "spec_overrides", "merge_spec", "SPEC"]
+
+#: the prefix of the muscle-parameter keys
+SPEC = "spec"
+_NOT_SETTABLE = ("thesis", "claims", "quick", "file")
+
+
+@dataclass(frozen=True)
+class Overrides:
+    """``scenario``: nested dict of TOML keys; ``spec``: ``{muscle name or "*": {parameter: value}}``;
+    ``given``: the ``KEY=VALUE`` strings as typed."""
+
+    scenario: dict[str, Any] = field(default_factory=dict)
+    spec: dict[str, dict[str, Any]] = field(default_factory=dict)
+    given: tuple[str, ...] = ()
+
+    def __bool__(self) -> bool:
+        return bool(self.given)
+
+    def record(self) -> dict[str, Any]:
+        """What ``summary.json`` keeps (``parameters.overrides``)."""
+        return {"set": list(self.given), "scenario": self.scenario, "spec": self.spec}
+
+
+def _value(text: str) -> Any:
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text
+
+
+def parse(items: Sequence[str] | None) -> Overrides:
+    """``--set`` arguments -> :class:`Overrides`; a malformed one is a :class:`UserError` naming it."""
+    scenario: dict[str, Any] = {}
+    spec: dict[str, dict[str, Any]] = {}
+    given = []
+    for item in items or ():
+        key, sep, text = item.partition("=")
+        key = key.strip()
+        parts = key.split(".")
+        if not sep or not key or any(not p.strip() for p in parts):
+            raise UserError(f"--set {item!r}: expected KEY=VALUE with a dotted KEY, e.g. --set search.tolerance=0.01 "
+                            f"or --set spec.*.f_max=2000")
+        if text.strip() == "":
+            raise UserError(f"--set {item!r}: no value after '='")
+        value = _value(text.strip())
+        if parts[0] == SPEC:
+            if len(parts) != 3:
+                raise UserError(f"--set {item!r}: muscle parameters are spec.MUSCLE.PARAM or spec.*.PARAM "
+                                f"(e.g. --set spec.*.f_max=2000)")
+            spec.setdefault(parts[1], {})[parts[2]] = value
+        else:
+            if parts[0] in _NOT_SETTABLE:
+                raise UserError(f"--set {item!r}: [{parts[0]}] is not settable (published values, the quick "
+                                f"table and the file name stay as shipped)")
+            node = scenario
+            for i, p in enumerate(parts[:-1]):
+                nxt = node.setdefault(p, {})
+                if not isinstance(nxt, dict):
+                    raise UserError(f"--set {item!r}: {'.'.join(parts[:i + 1])} is set to a value by another --set")
+                node = nxt
+            if isinstance(node.get(parts[-1]), dict):
+                raise UserError(f"--set {item!r}: {key} is a table; set one of its keys")
+            node[parts[-1]] = value
+        given.append(f"{key}={text.strip()}")
+    return Overrides(scenario=scenario, spec=spec, given=tuple(given))
+
+
+def check_spec(spec: Mapping[str, Mapping[str, Any]], variants: Sequence[str]) -> None:
+    """Refuse muscle parameters that no variant's kind has, or values its parameter set rejects
+    (the message names the key and the value), before any simulation runs."""
+    for muscle, params in spec.items():
+        for name, value in params.items():
+            for v in variants:
+                kind = VARIANTS[v].kind
+                try:
+                    create(kind, **{**VARIANTS[v].options, name: value})
+                except (ValueError, TypeError) as exc:
+                    raise UserError(f"--set {SPEC}.{muscle}.{name}={value!r}: {exc}") from None
+
+
+def spec_overrides(cfg: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
+    """The ``--set spec.*`` parameters recorded in a loaded config (``{}`` when none)."""
+    return {k: dict(v) for k, v in cfg.get("muscle_spec", {}).items()}
+
+
+def merge_spec(per_muscle: Mapping[str, Mapping[str, Any]], cfg: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
+    """Per-muscle overrides of a protocol with the user's ``spec`` parameters on top: ``*`` goes into
+    every muscle the protocol names (and stays as ``*`` for the others), a named muscle's last."""
+    spec = spec_overrides(cfg)
+    out = {k: dict(v) for k, v in per_muscle.items()}
+    star = spec.pop("*", {})
+    if star:
+        for name in out:
+            out[name].update(star)
+        out.setdefault("*", {}).update(star)
+    for name, params in spec.items():
+        out.setdefault(name, {}).update(params)
+    return out

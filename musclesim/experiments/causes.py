@@ -84,7 +84,10 @@ def _exp2(cid: str, s: Mapping[str, Any], check: Mapping[str, Any], _all: Mappin
     mx = res["min_excitation"]
     models = list(mx)
     tol = res.get("tolerance")
-    agree = res.get("stability_bound_agrees", {})
+    # (the published checks are about the thesis's models; a control such as huxley_thesis runs beside)
+    from .variants import published
+
+    agree = {m: row for m, row in res.get("stability_bound_agrees", {}).items() if m in published(list(mx))}
     n_on = sum(bool(v) for row in agree.values() for v in row.values())
     n_all = sum(len(row) for row in agree.values())
     on_txt = f"{n_on} of {n_all} thresholds sit on their static bound within the search tolerance {tol}"

@@ -345,13 +345,24 @@ def compare(cfg: Mapping[str, Any], variants: Sequence[str], regions: Sequence[s
                     if bool(stable) != statically_stable:
                         v = verdicts.get(sk, {}).get(exc_key(e), {})
                         K = np.array(js(e)["K"])
+                        lam, vec = np.linalg.eigh(0.5 * (K + K.T))
+                        inertia = float(vec[:, 0] @ M @ vec[:, 0])  # along the softest direction
+                        t_end = float(cfg["stability"]["t_end"])
+                        # damping a 1-DoF I s^2 + B s + lambda = 0 needs for its root to be 1 / t_end
+                        b_need = (-lam[0] - inertia / t_end ** 2) * t_end if lam[0] < 0 else None
                         ev.append({"excitation": e, "stable": bool(stable), "lambda_min": js(e)["lambda_min"],
-                                   **time_scale(K, M), "reason": v.get("reason"),
+                                   **time_scale(K, M), "inertia_kg_m2": inertia,
+                                   "damping_for_efold_t_end_N_m_s_per_rad": b_need, "reason": v.get("reason"),
                                    "max_dev_window_m": v.get("max_dev_window_m"),
                                    "outward_velocity_rad_per_s": v.get("outward_velocity_rad_per_s"),
                                    "t_stop_s": v.get("t_stop_s")})
                 row["contradicting_runs"] = ev
                 row["why"] = _why(row, crit)
+                if a["kind"] == "huxley_thesis":
+                    row["why"] = ("the bound assumes the continuum equilibrium F_SE = F_CE + F_PE with a static CE "
+                                  "force a F_L F_max; huxley_thesis integrates the CE velocity without drift "
+                                  "correction ([T] 2.1.2), so its static force need not follow it (exp1b: its "
+                                  "equilibrium residual) -- " + row["why"])
             bound[m][r] = b
             detail[m][r] = row
     return {"stability_bound": bound, "stability_bound_detail": detail,
@@ -369,8 +380,10 @@ def _why(row: Mapping[str, Any], crit: Mapping[str, Any]) -> str:
         x = min(below, key=lambda r: r["excitation"])
         parts.append(
             f"stable below the static bound: at u = {x['excitation']:.4g} the net stiffness is negative "
-            f"(lambda_min = {x['lambda_min']:.3g} N m/rad; undamped e-folding time >= {x.get('efold_s', math.nan):.3g} s) "
-            f"but the damped divergence is too slow to show within {t_end:g} s: the ball stayed within "
+            f"(lambda_min = {x['lambda_min']:.3g} N m/rad; undamped e-folding time >= {x.get('efold_s', math.nan):.3g} s; "
+            f"an e-folding time of {t_end:g} s needs a joint damping of "
+            f"{x.get('damping_for_efold_t_end_N_m_s_per_rad') or math.nan:.3g} N m s/rad along the softest direction) "
+            f"and the divergence is too slow to show within {t_end:g} s: the ball stayed within "
             f"{1e3 * (x['max_dev_window_m'] or 0):.3g} mm (band {1e3 * band:g} mm) and drifted outward at "
             f"{x['outward_velocity_rad_per_s'] or 0:.2g} rad/s (tolerance {vtol:.3g})")
     if above:

@@ -434,9 +434,16 @@ def dispatch(m_addr, d_addr, reg_addr, nrows, ts_off):
 def build_cfunc(reg_addr: int, nrows: int, ts_off: int):
     """Compile the native ``void(const mjModel*, mjData*)`` callback for this process's registry."""
 
+    # The three numbers reach dispatch as loads from a constant array, not as closure constants:
+    # integer constants are typed as literals, so every process (every registry address) compiled
+    # a new specialisation of dispatch (~5 s) and added it to numba's disk cache; through the array
+    # dispatch keeps one signature (int64 x 5) and loads from the cache; only this small wrapper
+    # compiles per process.
+    consts = np.array([reg_addr, nrows, ts_off], dtype=np.int64)
+
     @cfunc(types.void(types.voidptr, types.voidptr))
     def _control(m, d):
-        dispatch(_addr(m), _addr(d), reg_addr, nrows, ts_off)
+        dispatch(_addr(m), _addr(d), consts[0], consts[1], consts[2])
 
     return _control
 

@@ -99,6 +99,17 @@ class Muscle:
         n_bins = int(params.n_bins) if isinstance(params, HuxleyParams) else 0
         self.state_size = K.state_size(self.kind_id, n_bins)
 
+    @property
+    def min_l_mtc(self) -> float:
+        """MTC lengths (m) must exceed this: the tendon's slack length (rigid: its length), the MTC
+        length at which the contractile element's length reaches zero."""
+        prm = self.params
+        return prm.resolved_l_t if prm.tendon == "rigid" else prm.resolved_l_se_slack
+
+    @property
+    def _tendon_what(self) -> str:
+        return "rigid tendon's length l_t" if self.params.tendon == "rigid" else "tendon slack length l_se_slack"
+
     def __repr__(self) -> str:
         return f"Muscle({self.kind!r}, f_max={self.params.f_max:g} N, l_ce_opt={self.params.l_ce_opt:g} m)"
 
@@ -108,8 +119,9 @@ class Muscle:
         a = _finite_scalar("activation", activation)
         if not 0.0 <= a <= 1.0:
             raise ValueError(f"activation = {a!r}: allowed range is [0, 1]")
-        if l_mtc <= 0.0:
-            raise ValueError(f"l_mtc = {l_mtc!r} m: must be > 0")
+        if l_mtc <= self.min_l_mtc:
+            raise ValueError(f"l_mtc = {l_mtc!r} m: must be > {self.min_l_mtc:g} m, the {self._tendon_what} "
+                             f"(shorter, the contractile element would have a negative length)")
         s = np.zeros(self.state_size)
         K.init_any(self.kind_id, self.p, s, l_mtc, a)
         return s
@@ -233,9 +245,10 @@ def simulate(muscle: Muscle, t: Any, l_mtc: Any, *, excitation: Any = None, acti
         raise ValueError(f"t must be strictly increasing: t[{i}] = {float(t[i])!r}, t[{i + 1}] = {float(t[i + 1])!r}")
     n = t.shape[0]
     l = _as_series("l_mtc", l_mtc, n)
-    if (l <= 0).any():
-        i = int(np.flatnonzero(l <= 0)[0])
-        raise ValueError(f"l_mtc[{i}] = {float(l[i])!r} m: must be > 0")
+    if (l <= muscle.min_l_mtc).any():
+        i = int(np.flatnonzero(l <= muscle.min_l_mtc)[0])
+        raise ValueError(f"l_mtc[{i}] = {float(l[i])!r} m: must be > {muscle.min_l_mtc:g} m, the "
+                         f"{muscle._tendon_what} (shorter, the contractile element would have a negative length)")
     is_act = activation is not None
     u = _as_series("activation" if is_act else "excitation", activation if is_act else excitation, n, 0.0, 1.0)
     s = muscle.initial_state(l[0], u[0])

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -36,12 +37,24 @@ def _f(default: Any, unit: str, source: str, lo: float | None = None, hi: float 
 
 
 def _check_range(cls_name: str, f: dataclasses.Field, value: Any) -> None:
+    """``value`` must have the field's declared type (``None`` only where the field allows it: the
+    derived lengths), and a number must be finite and in the field's range."""
     md = f.metadata
+    declared = str(f.type)
     if value is None:
+        if "None" in declared:
+            return
+        raise ValueError(f"{cls_name}.{f.name} = None: expected a number in {md.get('unit', '')} "
+                         f"(default {f.default!r})")
+    if declared == "bool":
+        if not isinstance(value, bool):
+            raise ValueError(f"{cls_name}.{f.name} = {value!r}: expected True or False")
         return
-    if isinstance(value, (bool, str)):
+    if declared == "str":
+        if not isinstance(value, str):
+            raise ValueError(f"{cls_name}.{f.name} = {value!r}: expected a string")
         return
-    if not isinstance(value, (int, float)):
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) or type(value).__name__ == "bool_":
         raise ValueError(f"{cls_name}.{f.name} = {value!r}: expected a number in {md.get('unit', '')}")
     v = float(value)
     if not math.isfinite(v):

@@ -15,18 +15,24 @@ Layout of one scenario's folder::
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
+import glob
+import io
 import json
 import math
 import os
 import shutil
+import sys
 import tempfile
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Callable, Iterator, Mapping
 
 import numpy as np
 
 __all__ = ["UserError", "ResultsDir", "write_series", "read_series", "write_json", "read_json",
-           "read_summary", "atomic_write_text", "SUMMARY_KEYS", "jsonable"]
+           "read_summary", "atomic_write_text", "SUMMARY_KEYS", "jsonable", "read_text", "decode_text",
+           "shorten", "results_lock", "resolve_out"]
 
 #: keys every summary.json carries (other tools read them)
 SUMMARY_KEYS = ("scenario", "models", "parameters", "results", "thesis", "checks", "version", "seed",
@@ -37,6 +43,50 @@ class UserError(Exception):
     """A mistake in the user's input (scenario, option, TOML, output folder).
 
     The command line prints its message as one line and exits non-zero, without a traceback."""
+
+
+def shorten(items: Any, n: int = 8) -> str:
+    """``items`` joined by ", ", at most ``n`` of them (then "... and K more"): keeps a one-line error
+    short whatever the file held (a header of 200 000 columns)."""
+    items = [str(i) for i in items]
+    text = ", ".join(i if len(i) <= 60 else i[:57] + "..." for i in items[:n])
+    return text + (f", ... and {len(items) - n} more" if len(items) > n else "")
+
+
+# ---- decoding a user's file: the one place ------------------------------------------------------
+_BOM = b"\xef\xbb\xbf"
+
+
+def decode_text(path: str | os.PathLike, data: bytes, *, error: type[UserError] = UserError) -> str:
+    """``data`` (the bytes of file ``path``) as text: UTF-8, with or without a byte-order mark (what
+    Excel writes). Anything else -- UTF-16, a binary file, a Parquet file under another suffix --
+    raises ``error`` (a :class:`UserError`) naming the file, the line and what to do."""
+    if data.startswith(_BOM):
+        data = data[len(_BOM):]
+    if data[:2] in (b"\xff\xfe", b"\xfe\xff"):
+        raise error(f"{path}: UTF-16 text; musclesim reads UTF-8: save it as UTF-8 (Excel: 'CSV UTF-8')")
+    if data.startswith(b"PAR1"):
+        raise error(f"{path}: a Parquet file, not text; give it the suffix .parquet")
+    nul = data.find(b"\x00")
+    if nul >= 0:
+        line = data.count(b"\n", 0, nul) + 1
+        raise error(f"{path}: a binary file, not text (NUL byte on line {line}); "
+                    f"give a UTF-8 text file")
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data.count(b"\n", 0, exc.start) + 1
+        raise error(f"{path}: not UTF-8 text (byte 0x{data[exc.start]:02x} on line {line}); save it as UTF-8") from None
+
+
+def read_text(path: str | os.PathLike, *, error: type[UserError] = UserError) -> str:
+    """The text of a user's file (recordings, scenario TOML, muscle specs, summaries, series), decoded
+    by :func:`decode_text`; an unreadable file raises ``error`` naming it."""
+    try:
+        data = Path(path).read_bytes()
+    except OSError as exc:
+        raise error(f"{path}: cannot be read ({exc.strerror or exc})") from None
+    return decode_text(path, data, error=error)
 
 
 # ---- JSON -------------------------------------------------------------------------------------
@@ -76,8 +126,10 @@ def write_json(path: Path, data: Any) -> None:
 
 
 def read_json(path: Path) -> Any:
-    with open(path, encoding="utf-8") as fh:
-        return json.load(fh)
+    """The JSON content of ``path``; :class:`UserError` if it is not UTF-8 text (other problems:
+    ``ValueError``/``OSError`` as :func:`json.loads` and :func:`open` raise them)."""
+    text = read_text(path)
+    return json.loads(text)
 
 
 def read_summary(folder: Path) -> dict[str, Any]:
@@ -114,11 +166,20 @@ def write_series(path: Path, columns: Mapping[str, np.ndarray]) -> None:
 
 
 def read_series(path: Path) -> dict[str, np.ndarray]:
-    """Columns of a series CSV written by :func:`write_series`, keyed by their header names."""
+    """Columns of a series CSV written by :func:`write_series`, keyed by their header names.
+
+    A file that is not such a table (edited, truncated by a full disk) raises :class:`UserError`
+    naming the file and the line."""
     path = Path(path)
-    with open(path, encoding="utf-8") as fh:
-        header = fh.readline().strip().split(",")
-    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    text = read_text(path)
+    header = text.split("\n", 1)[0].strip().split(",")
+    try:
+        data = np.loadtxt(io.StringIO(text), delimiter=",", skiprows=1, ndmin=2)
+    except ValueError as exc:
+        raise UserError(f"{path}: not a complete series table ({str(exc).splitlines()[0][:200]}); rerun the "
+                        f"scenario to rewrite it") from None
+    if data.shape[0] == 0:
+        raise UserError(f"{path}: the series table has no rows; rerun the scenario to rewrite it")
     if data.shape[1] != len(header):
         raise UserError(f"{path}: {data.shape[1]} columns but {len(header)} names in the header")
     return {name: data[:, i].copy() for i, name in enumerate(header)}
@@ -127,6 +188,97 @@ def read_series(path: Path) -> dict[str, np.ndarray]:
 # ---- the results folder -----------------------------------------------------------------------
 def _is_nonempty_dir(path: Path) -> bool:
     return path.is_dir() and any(path.iterdir())
+
+
+def resolve_out(target: Path) -> Path:
+    """The folder ``--out target`` names: a symbolic link is followed (the results replace the
+    folder it points to, never the link); a dangling one is refused with :class:`UserError`."""
+    target = Path(target)
+    real = Path(os.path.realpath(target))
+    here = Path.cwd().resolve()
+    if real == here or real in here.parents:
+        raise UserError(f"--out {target}: is the current folder or one above it, which cannot be replaced; "
+                        f"give a sub-folder")
+    if target.is_symlink():
+        if not target.exists():
+            raise UserError(f"--out {target}: a dangling symbolic link (to {os.readlink(target)}); remove it or "
+                            f"choose another --out")
+        return Path(os.path.realpath(target))
+    return target
+
+
+# one lock per results folder: which runs of this process hold which lock file (reentrant)
+_HELD: dict[str, list[Any]] = {}
+
+
+def _lock_file(target: Path) -> Path:
+    return target.parent / f".{target.name}.lock"
+
+
+def _acquire(target: Path) -> str:
+    path = _lock_file(target)
+    key = os.path.abspath(path)
+    if key in _HELD:
+        _HELD[key][1] += 1
+        return key
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        probe = path.parent
+        while not probe.exists() and probe != probe.parent:
+            probe = probe.parent
+        raise UserError(f"--out {target}: cannot write in {probe} ({exc.strerror or exc}); "
+                        f"choose another --out") from None
+    while True:
+        try:
+            fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+        except OSError as exc:
+            raise UserError(f"--out {target}: cannot write in {path.parent} ({exc.strerror or exc}); "
+                            f"choose another --out") from None
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = os.read(fd, 32).decode(errors="replace").strip() or "?"
+            os.close(fd)
+            raise UserError(f"--out {target}: another musclesim run (pid {holder}) is writing this results folder; "
+                            f"wait for it to finish or choose another --out") from None
+        try:  # the previous holder may have removed the file between our open and our lock
+            same = os.stat(path).st_ino == os.fstat(fd).st_ino
+        except FileNotFoundError:
+            same = False
+        if same:
+            break
+        os.close(fd)
+    os.ftruncate(fd, 0)
+    os.write(fd, f"{os.getpid()}\n".encode())
+    _HELD[key] = [fd, 1, path]
+    return key
+
+
+def _release(key: str) -> None:
+    held = _HELD[key]
+    held[1] -= 1
+    if held[1] == 0:
+        del _HELD[key]
+        fd, _, path = held
+        Path(path).unlink(missing_ok=True)
+        fcntl.flock(fd, fcntl.LOCK_UN)
+        os.close(fd)
+
+
+@contextlib.contextmanager
+def results_lock(target: Path) -> Iterator[Path]:
+    """Hold the lock of results folder ``target`` (a ``.NAME.lock`` file beside it, ``flock``ed):
+    a second run into the same folder -- another process, or this one -- is refused with
+    :class:`UserError` before it touches anything. The kernel drops the lock when the holder dies,
+    however it dies. Reentrant within one process; yields the resolved folder
+    (:func:`resolve_out`)."""
+    real = resolve_out(target)
+    key = _acquire(real)
+    try:
+        yield real
+    finally:
+        _release(key)
 
 
 class ResultsDir:
@@ -140,54 +292,82 @@ class ResultsDir:
 
     ``target`` must be absent, an empty folder, or -- with ``force`` -- a previous musclesim results
     folder (one that holds a summary.json); anything else is refused with :class:`UserError`
-    before anything is created.
+    before anything is created. A symbolic link is followed. The folder's lock
+    (:func:`results_lock`) is held from construction to the end of the ``with`` block; temporary
+    folders left by a killed run into the same target are removed on entry.
     """
 
-    def __init__(self, target: Path, *, force: bool = False):
-        self.target = Path(target)
+    def __init__(self, target: Path, *, force: bool = False, log: Callable[[str], None] | None = None):
+        self.given = Path(target)
+        self.target = resolve_out(target)
         self.force = force
         self.tmp: Path | None = None
-        self.check()
+        self.log = log or (lambda msg: print(msg, file=sys.stderr))
+        self._lock = _acquire(self.target)
+        try:
+            self.check()
+        except BaseException:
+            _release(self._lock)
+            raise
 
     def check(self) -> None:
-        t = self.target
+        t, given = self.target, self.given
         if t.exists() and not t.is_dir():
-            raise UserError(f"--out {t}: exists and is not a folder; choose another --out")
+            raise UserError(f"--out {given}: exists and is not a folder; choose another --out")
+        if t.is_dir() and os.path.ismount(t):
+            raise UserError(f"--out {given}: is a mount point, which cannot be replaced by a rename; give a "
+                            f"folder inside it")
         if _is_nonempty_dir(t):
             if not self.force:
-                raise UserError(f"--out {t}: folder exists and is not empty; pass --force to replace it "
+                raise UserError(f"--out {given}: folder exists and is not empty; pass --force to replace it "
                                 f"or choose another --out")
             if not (t / "summary.json").is_file():
-                raise UserError(f"--out {t}: not a musclesim results folder (no summary.json); refusing to "
+                raise UserError(f"--out {given}: not a musclesim results folder (no summary.json); refusing to "
                                 f"replace it even with --force")
         parent = t.parent if str(t.parent) else Path(".")
         probe = parent
         while not probe.exists():
             probe = probe.parent
         if not probe.is_dir() or not os.access(probe, os.W_OK | os.X_OK):
-            raise UserError(f"--out {t}: cannot write in {probe} (permission denied); choose another --out")
+            raise UserError(f"--out {given}: cannot write in {probe} (permission denied); choose another --out")
+
+    def _remove_stale(self) -> None:
+        """Temporary folders of killed runs into this target (we hold its lock: no live run owns them)."""
+        t = self.target
+        stale = [p for pat in (".partial-*", ".old-*") for p in t.parent.glob(f".{glob.escape(t.name)}{pat}")
+                 if p.is_dir() and not p.is_symlink()]
+        for p in stale:
+            shutil.rmtree(p, ignore_errors=True)
+        if stale:
+            self.log(f"musclesim: removed {len(stale)} temporary folder(s) of an earlier run into {self.given} "
+                     f"that was killed: {shorten(p.name for p in stale)}")
 
     def __enter__(self) -> Path:
         parent = self.target.parent
         try:
             parent.mkdir(parents=True, exist_ok=True)
+            self._remove_stale()
             self.tmp = Path(tempfile.mkdtemp(prefix=f".{self.target.name}.partial-{os.getpid()}-", dir=parent))
         except OSError as exc:
-            raise UserError(f"--out {self.target}: cannot create it ({exc.strerror or exc}); "
+            _release(self._lock)
+            raise UserError(f"--out {self.given}: cannot create it ({exc.strerror or exc}); "
                             f"choose another --out") from None
         return self.tmp
 
     def __exit__(self, exc_type, exc, tb) -> bool:
         assert self.tmp is not None
-        if exc_type is not None:
-            shutil.rmtree(self.tmp, ignore_errors=True)
-            return False
         try:
-            self._commit()
-        except BaseException:
-            shutil.rmtree(self.tmp, ignore_errors=True)
-            raise
-        return False
+            if exc_type is not None:
+                shutil.rmtree(self.tmp, ignore_errors=True)
+                return False
+            try:
+                self._commit()
+            except BaseException:
+                shutil.rmtree(self.tmp, ignore_errors=True)
+                raise
+            return False
+        finally:
+            _release(self._lock)
 
     def _commit(self) -> None:
         assert self.tmp is not None

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
 
-from ..io import UserError
+from ..io import UserError, read_text
 from .variants import VARIANTS
 
 __all__ = ["ScenarioError", "Key", "Table", "TableMap", "ArrayOfTables", "COMMON", "load_config",
@@ -248,11 +248,9 @@ def load_config(path: Path, protocol_schema: Mapping[str, Any], *, thesis_keys: 
     """Read and validate one scenario file; with ``quick`` apply its ``[quick]`` table on top."""
     path = Path(path)
     file = str(path)
+    text = read_text(path, error=ScenarioError)
     try:
-        with open(path, "rb") as fh:
-            raw = tomllib.load(fh)
-    except OSError as exc:
-        raise ScenarioError(f"{file}: cannot be read ({exc.strerror or exc})") from None
+        raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"{file}: malformed TOML ({exc})") from None
     schema = full_schema(protocol_schema, thesis_keys, claim_keys)

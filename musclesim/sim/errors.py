@@ -3,6 +3,8 @@ and how to fix it."""
 
 from __future__ import annotations
 
+from musclesim.io import UserError
+
 __all__ = ["CouplingError", "ModelFileError", "SpecError", "MuscleError", "CallbackError"]
 
 
@@ -10,12 +12,14 @@ class CouplingError(Exception):
     """Base class of every error of :mod:`musclesim.sim`."""
 
 
-class ModelFileError(CouplingError, FileNotFoundError):
-    """An MJCF model (or its companion muscle spec) is missing or does not compile."""
+class ModelFileError(CouplingError, FileNotFoundError, UserError):
+    """An MJCF model (or its companion muscle spec) is missing or does not compile (a user error:
+    the command line prints it as one line)."""
 
 
-class SpecError(CouplingError, ValueError):
-    """A muscle spec (``<model>.muscles.toml``) or a Python override is invalid for its model."""
+class SpecError(CouplingError, ValueError, UserError):
+    """A muscle spec (``<model>.muscles.toml``) or a Python override is invalid for its model (a
+    user error: the command line prints it as one line)."""
 
 
 class MuscleError(CouplingError, RuntimeError):

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
+from musclesim.io import read_text
 from musclesim.muscles import KINDS
 
 from .errors import ModelFileError, SpecError
@@ -111,9 +112,9 @@ def read_spec(path: str | Path) -> ModelSpec:
     if not path.is_file():
         raise ModelFileError(f"muscle spec {path} not found; each model in models/ needs a "
                              f"<name>.muscles.toml beside its <name>.xml")
+    text = read_text(path, error=SpecError)
     try:
-        with path.open("rb") as fh:
-            raw = tomllib.load(fh)
+        raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise _err(path, "file", f"not valid TOML ({exc})") from None
     _unknown(path, "top level", raw, {"model", "muscle", "joint_passive"})

@@ -35,6 +35,7 @@ Columns that are not in the table above are not used; they are listed in
 from __future__ import annotations
 
 import csv
+import io
 import math
 import re
 from dataclasses import dataclass, field
@@ -43,7 +44,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from musclesim.io import UserError
+from musclesim.io import UserError, read_text, shorten
 
 from .signal import OnsetError, detect_onset
 
@@ -129,11 +130,8 @@ class RecordingSet:
 
 # ---- reading ----------------------------------------------------------------------------------
 def _read_csv(path: Path) -> tuple[list[str], dict[str, list[Any]], int]:
-    try:
-        fh = open(path, newline="", encoding="utf-8")
-    except OSError as exc:
-        raise RecordingError(f"{path}: cannot be read ({exc.strerror or exc})") from None
-    with fh:
+    text = read_text(path, error=RecordingError)  # UTF-8 (a byte-order mark is dropped) or one line why not
+    with io.StringIO(text, newline="") as fh:
         reader = csv.reader(fh)
         try:
             header = next(reader)
@@ -204,7 +202,7 @@ def _parse_header(path: Path, header: Sequence[str]) -> tuple[dict[str, str], di
         missing.append("initial_torque" if "velocity" in names else "velocity")
     if missing:
         raise RecordingError(f"{path}: missing column(s) {', '.join(missing)}; the header has "
-                             f"{', '.join(header)}. Required: subject, condition or (velocity, initial_torque), "
+                             f"{shorten(header)}. Required: subject, condition or (velocity, initial_torque), "
                              f"repetition, t [s], angle [rad], torque [N*m]; optional: onset [s]")
     return names, factors, ignored
 

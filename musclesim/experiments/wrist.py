@@ -394,23 +394,21 @@ def run_with_synthetic(*, out: Path | None, subjects: int, repetitions: int, noi
                        workers: int = 1, force: bool = False, quick: bool = False, progress: bool = True) -> Path:
     """``musclesim run wrist --subjects N ...``: the scenario run plus ``recordings.csv`` and
     ``truth.json`` (the parameters every synthetic subject was simulated with)."""
+    from musclesim import options as opt
     from musclesim import report, runner
     from musclesim.executor import get_executor
-    from musclesim.io import ResultsDir, UserError, write_json
+    from musclesim.io import ResultsDir, write_json
     from musclesim.progress import bar
     from musclesim.wrist.recordings import write_recordings
     from musclesim.wrist.synth import draw_subjects, simulate_trial_task, trial_tasks
 
     from . import registry
 
-    if subjects < 1:
-        raise UserError(f"--subjects {subjects}: must be at least 1")
-    if repetitions < 1:
-        raise UserError(f"--repetitions {repetitions}: must be at least 1")
+    subjects = opt.count(subjects, "--subjects")
+    repetitions = opt.count(repetitions, "--repetitions")
+    seed = opt.seed(seed)
     cfg = registry.load("wrist", quick=quick)
-    sigma = cfg["noise"]["torque"] if noise is None else float(noise)
-    if sigma < 0:
-        raise UserError(f"--noise {noise}: must be >= 0 (N m)")
+    sigma = cfg["noise"]["torque"] if noise is None else opt.amount(noise, "--noise", unit="N m")
     target = Path(out) if out is not None else runner.default_out("wrist")
     with ResultsDir(target, force=force) as tmp:
         runner.run_scenario_into(tmp, "wrist", quick=quick, seed=seed, workers=workers, progress=progress,

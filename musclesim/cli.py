@@ -14,20 +14,25 @@
                             [--force] ...      (musclesim.render.command; `run ... --video` too)
 
 ``main(argv)`` returns the exit status: 0 success, 2 bad input (one line on stderr, no traceback),
-130 interrupted (Ctrl-C; nothing is left that looks like a finished result).
+130 interrupted (Ctrl-C), 143 terminated (SIGTERM, handled like Ctrl-C): nothing is left that looks
+like a finished result, and the message says how to continue with ``--resume`` where a task record was kept.
 """
 
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
+import threading
 from pathlib import Path
 
+from . import options as opt
+from .options import argtype
 from .render import command as render_command
 
 __all__ = ["main", "build_parser"]
 
-EXIT_OK, EXIT_USAGE, EXIT_INTERRUPTED = 0, 2, 130
+EXIT_OK, EXIT_USAGE, EXIT_INTERRUPTED, EXIT_TERMINATED = 0, 2, 130, 143
 
 
 class _Parser(argparse.ArgumentParser):
@@ -52,8 +57,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--out", type=Path, default=None, metavar="DIR",
                    help="results folder (default: results/SCENARIO-<timestamp>)")
     r.add_argument("--quick", action="store_true", help="reduced fidelity (coarser step, fewer runs) for tests")
-    r.add_argument("--seed", type=int, default=0, metavar="N", help="seed recorded with the results (default 0)")
-    r.add_argument("--workers", type=int, default=None, metavar="N",
+    r.add_argument("--seed", type=argtype(opt.seed, "--seed"), default=0, metavar="N",
+                   help="seed recorded with the results (default 0)")
+    r.add_argument("--workers", type=argtype(opt.count, "--workers"), default=None, metavar="N",
                    help="parallel processes (default: all cores); with --executor dask: Dask workers that "
                         "must have joined before the run starts (default 1)")
     add_executor_options(r)
@@ -61,14 +67,14 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--resume", type=Path, default=None, metavar="DIR",
                    help="continue a stopped run into DIR from its task record, redoing nothing finished "
                         "(searching scenarios: exp2a, exp2b)")
-    r.add_argument("--max-sims", type=int, default=None, metavar="N",
+    r.add_argument("--max-sims", type=argtype(opt.count, "--max-sims"), default=None, metavar="N",
                    help="stop after N new simulations of a searching scenario; continue with --resume")
     r.add_argument("--no-progress", action="store_true", help="no progress bars")
     # wrist only (musclesim.experiments.wrist): also write a synthetic recording set and its truth
-    r.add_argument("--subjects", type=int, default=None, metavar="N",
+    r.add_argument("--subjects", type=argtype(opt.count, "--subjects"), default=None, metavar="N",
                    help="wrist: also write a synthetic recording set of N subjects (recordings.csv, truth.json)")
-    r.add_argument("--repetitions", type=int, default=3, metavar="R", help="wrist: repetitions per condition (3)")
-    r.add_argument("--noise", type=float, default=None, metavar="SIGMA",
+    r.add_argument("--repetitions", type=argtype(opt.count, "--repetitions"), default=3, metavar="R", help="wrist: repetitions per condition (3)")
+    r.add_argument("--noise", type=argtype(opt.amount, "--noise", unit="N m"), default=None, metavar="SIGMA",
                    help="wrist: torque noise sd in N m (default: scenarios/wrist.toml)")
     render_command.add_video_option(r)
     rep = sub.add_parser("report", help="rebuild figures and report.md from saved results, without simulating")
@@ -79,10 +85,12 @@ def build_parser() -> argparse.ArgumentParser:
     f = sub.add_parser("fit", help="estimate Huxley and hand parameters from wrist recordings (Vardy et al.)")
     f.add_argument("recordings", type=Path, metavar="RECORDINGS", help="CSV or Parquet (README: 'Wrist recordings')")
     f.add_argument("--out", type=Path, required=True, metavar="DIR", help="results folder")
-    f.add_argument("--workers", type=int, default=None, metavar="N",
+    f.add_argument("--workers", type=argtype(opt.count, "--workers"), default=None, metavar="N",
                    help="parallel processes across subjects (default: all cores)")
-    f.add_argument("--starts", type=int, default=None, metavar="N", help="starts per subject (scenarios/wrist.toml)")
-    f.add_argument("--seed", type=int, default=0, metavar="N", help="seed of the random starts (0)")
+    f.add_argument("--starts", type=argtype(opt.count, "--starts"), default=None, metavar="N",
+                   help="starts per subject (scenarios/wrist.toml)")
+    f.add_argument("--seed", type=argtype(opt.seed, "--seed"), default=0, metavar="N",
+                   help="seed of the random starts (0)")
     f.add_argument("--solver", choices=("trf", "lm"), default=None,
                    help="trf: scipy's trust-region reflective (default); lm: block Levenberg-Marquardt, "
                         "~3x faster on 45 trials (docs/models.md, 'Wrist')")
@@ -213,6 +221,37 @@ def _cmd_report(a: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM (what ``timeout``, ``kill`` and batch schedulers send): handled like Ctrl-C."""
+
+
+def _on_sigterm(signum, frame):  # pragma: no cover - exercised through a subprocess
+    raise Terminated()
+
+
+def _one_line(text: str, limit: int = 600) -> str:
+    """A message as one line of at most ``limit`` characters (an input file can hold anything)."""
+    text = " ".join(str(text).split())
+    return text if len(text) <= limit else text[:limit - 30] + f" ... ({len(text) - limit + 30} more characters)"
+
+
+def _interrupted_hint(args: argparse.Namespace | None) -> str:
+    """What an interrupted command left and how to continue it."""
+    if args is None:
+        return ""
+    out = getattr(args, "resume", None) if args.command == "run" else None
+    out = out if isinstance(out, Path) else getattr(args, "out", None)
+    if out is None:
+        return ""
+    from .runner import work_dir
+
+    work = work_dir(Path(out))
+    if any(work.glob("**/*.jsonl")):
+        again = f"--resume {out}" if args.command == "run" else "--resume"
+        return f"; nothing was written to {out}, the finished tasks are kept in {work}: continue with the same command plus {again}"
+    return f"; nothing was written to {out}"
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``musclesim`` command; returns the exit status."""
     from .render import gl
@@ -220,10 +259,12 @@ def main(argv: list[str] | None = None) -> int:
     gl.configure()  # MUJOCO_GL=egl on a headless machine: must precede the first `import mujoco`
     from .io import UserError
 
-    out_hint = None
+    args = None
+    previous = None
+    if threading.current_thread() is threading.main_thread():
+        previous = signal.signal(signal.SIGTERM, _on_sigterm)
     try:
         args = build_parser().parse_args(argv)
-        out_hint = getattr(args, "out", None)
         if args.command == "list":
             return _cmd_list()
         if args.command == "run":
@@ -234,14 +275,17 @@ def main(argv: list[str] | None = None) -> int:
             return _cmd_fit(args)
         return _cmd_report(args)
     except UserError as exc:
-        print(f"musclesim: error: {exc}", file=sys.stderr)
+        print(f"musclesim: error: {_one_line(exc)}", file=sys.stderr)
         return EXIT_USAGE
-    except KeyboardInterrupt:
-        where = f" to {out_hint}" if out_hint is not None else ""
-        print(f"\nmusclesim: interrupted; nothing was written{where}", file=sys.stderr)
-        return EXIT_INTERRUPTED
+    except KeyboardInterrupt as exc:
+        what = "terminated (SIGTERM)" if isinstance(exc, Terminated) else "interrupted"
+        print(f"\nmusclesim: {what}{_interrupted_hint(args)}", file=sys.stderr)
+        return EXIT_TERMINATED if isinstance(exc, Terminated) else EXIT_INTERRUPTED
     except SystemExit as exc:  # --help
         return int(exc.code or 0) if not isinstance(exc.code, str) else EXIT_USAGE
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":

@@ -34,6 +34,7 @@ __all__ = ["Executor", "SerialExecutor", "LocalExecutor", "get_executor", "TaskR
 #: the engines ``--executor`` accepts; "local" needs nothing beyond musclesim itself
 EXECUTORS = ("local", "dask")
 CONFIG_KEY = "__config__"  # the record entry that holds the configuration fingerprint
+OPTIONS_KEY = "__options__"  # the options that gave it (for the message when they differ)
 
 #: the one command that installs the Dask engine (printed when it is missing)
 DASK_INSTALL = "pip install 'musclesim[dask]'"
@@ -219,16 +220,25 @@ class TaskRecord:
         os.fsync(self._fh.fileno())
         self._done[key] = result
 
-    def bind_config(self, fingerprint: str, what: str) -> None:
+    def bind_config(self, fingerprint: str, what: str, *, options: str | None = None) -> None:
         """Tie the record to a configuration: a record made with another fingerprint is refused
         (a user error naming ``what`` -- e.g. "configuration of exp2a.toml" -- and both
-        fingerprints), so ``--resume`` never mixes results of two set-ups."""
+        fingerprints), so ``--resume`` never mixes results of two set-ups. ``options``: the
+        command-line options that reproduce the configuration (e.g. ``--starts 1 --seed 0``); kept
+        in the record so that a refusal can say which options the stopped run had."""
         old = self._done.get(CONFIG_KEY)
         if old is not None and old != fingerprint:
             from .io import UserError
+            n = len([k for k in self._done if not k.startswith("__")])
+            used = self._done.get(OPTIONS_KEY)
+            how = (f"resume with the options of the stopped run ({used})" if used else
+                   "resume with the options of the stopped run")
             raise UserError(f"--resume: the record {self.path} was made with another {what} "
-                            f"(fingerprint {old}, now {fingerprint}); rerun without --resume")
+                            f"(fingerprint {old}, now {fingerprint}); {how}, or rerun without --resume, which "
+                            f"discards the {n} recorded task(s)")
         self.add(CONFIG_KEY, fingerprint)
+        if options is not None:
+            self.add(OPTIONS_KEY, options)
 
     def close(self) -> None:
         if not self._fh.closed:

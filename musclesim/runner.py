@@ -18,12 +18,13 @@ import numpy as np
 
 import musclesim
 
+from . import options as opt
 from . import report
 from .experiments import registry
 from .experiments.base import RunSpec, execute, muscle_params
 from .experiments.variants import MUSCLE_CHOICES, select_variants
 from .executor import EXECUTORS, ClusterLost, get_executor
-from .io import ResultsDir, UserError, write_json, write_series
+from .io import ResultsDir, UserError, results_lock, write_json, write_series
 from .progress import bar
 
 __all__ = ["run", "default_out"]
@@ -161,19 +162,34 @@ def run(name: str, *, muscle: str = "all", out: Path | None = None, quick: bool 
     if muscle not in MUSCLE_CHOICES:
         raise UserError(f"unknown muscle {muscle!r}; valid: {', '.join(MUSCLE_CHOICES)}")
     parts = registry.resolve(name)
-    if workers < 1:
-        raise UserError(f"--workers {workers}: must be at least 1")
+    workers = opt.count(workers, "--workers")
+    seed = opt.seed(seed)
+    if max_sims is not None:
+        max_sims = opt.count(max_sims, "--max-sims")
     if executor not in EXECUTORS:
         raise UserError(f"unknown executor {executor!r}; valid: {', '.join(EXECUTORS)}")
     if resume and out is None:
         raise UserError("--resume needs the results folder of the run to continue")
     target = Path(out) if out is not None else default_out(name)
+    with results_lock(target):  # one run at a time into a folder and its task record
+        _run_locked(name, parts, target, muscle=muscle, quick=quick, seed=seed, workers=workers, force=force,
+                    progress=progress, resume=resume, max_sims=max_sims, executor=executor, address=address)
+    return target
+
+
+def _run_locked(name: str, parts: list[str], target: Path, *, muscle: str, quick: bool, seed: int, workers: int,
+                force: bool, progress: bool, resume: bool, max_sims: int | None, executor: str,
+                address: str | None) -> None:
+    """:func:`run` once the folder's lock is held."""
     work = work_dir(target)
     if resume:
         done_tasks = target / "tasks"
         if not work.is_dir() and not done_tasks.is_dir():
             raise UserError(f"--resume {target}: nothing to resume (no record in {work} or {done_tasks}); "
                             f"run without --resume")
+        if not work.is_dir() and not force:
+            raise UserError(f"--resume {target}: this run has finished (its record is in {done_tasks}); nothing "
+                            f"to resume. To recompute it from that record, replacing the folder, add --force")
         if not work.is_dir():  # a finished run: start from its copy of the record
             work.mkdir(parents=True)
             for f in done_tasks.glob("*.jsonl"):
@@ -184,7 +200,7 @@ def run(name: str, *, muscle: str = "all", out: Path | None = None, quick: bool 
                     shutil.copytree(saved, work / f.stem / "series")
     elif work.exists():
         shutil.rmtree(work)
-    with _resumable_on_cluster_loss(target, work), ResultsDir(target, force=force or resume) as tmp:
+    with _resumable_on_cluster_loss(target, work), ResultsDir(target, force=force) as tmp:
         if name in registry.SUITES:
             t0 = time.perf_counter()
             summaries = {}
@@ -218,4 +234,4 @@ def run(name: str, *, muscle: str = "all", out: Path | None = None, quick: bool 
                               address=address)
         report.build([tmp], tmp / "report.md", display_root=target)
     shutil.rmtree(work, ignore_errors=True)  # the result holds its own copy of every record
-    return target
+

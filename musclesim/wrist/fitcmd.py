@@ -28,7 +28,8 @@ from typing import Any, Callable, Mapping
 import numpy as np
 
 import musclesim
-from musclesim.io import ResultsDir, UserError, write_json, write_series
+from musclesim import options as opt
+from musclesim.io import ResultsDir, UserError, results_lock, shorten, write_json, write_series
 
 from .fitting import FitOptions, fit_subject_task, group_summary, identifiability
 from .recordings import RecordingSet, read_recordings
@@ -156,8 +157,10 @@ def fit_recordings(recordings: Path, out: Path, *, workers: int = 1, seed: int =
     from musclesim.runner import work_dir
 
     log = log or (lambda msg: print(msg, file=sys.stderr))
-    if workers < 1:
-        raise UserError(f"--workers {workers}: must be at least 1")
+    workers = opt.count(workers, "--workers")
+    seed = opt.seed(seed)
+    if n_starts is not None:
+        n_starts = opt.count(n_starts, "--starts")
     cfg = registry.load("wrist")
     if solver not in (None, "trf", "lm"):
         raise UserError(f"--solver {solver}: must be trf or lm")
@@ -166,34 +169,39 @@ def fit_recordings(recordings: Path, out: Path, *, workers: int = 1, seed: int =
     for s in recs.skipped:
         log(f"musclesim fit: skipped trial {s['trial']}: {s['reason']}")
     if recs.ignored_columns:
-        log(f"musclesim fit: columns not used: {', '.join(recs.ignored_columns)}")
-    work = work_dir(Path(out))
-    if resume and not (work / "fit.jsonl").is_file():
-        raise UserError(f"--resume: nothing to resume for --out {out} (no record {work / 'fit.jsonl'}); "
-                        f"run without --resume")
-    if not resume and work.exists():
-        shutil.rmtree(work)
-    with ResultsDir(out, force=force) as tmp:
-        with TaskRecord(work / "fit.jsonl") as record:
-            # the options, then the recording file's bytes: a record of other data or options is refused
-            record.bind_config(config_fingerprint(opts.to_json(), files=(recordings,)),
-                               f"recording file or fit options ({recordings})")
+        log(f"musclesim fit: columns not used: {shorten(recs.ignored_columns)}")
+    with results_lock(out):  # one run at a time into a folder and its task record
+        work = work_dir(Path(out))
+        if resume and not (work / "fit.jsonl").is_file():
+            raise UserError(f"--resume: nothing to resume for --out {out} (no record {work / 'fit.jsonl'}); "
+                            f"run without --resume")
+        if not resume and work.exists():
+            shutil.rmtree(work)
+        with ResultsDir(out, force=force) as tmp:
+            with TaskRecord(work / "fit.jsonl") as record:
+                # the options, then the recording file's bytes: a record of other data or options is refused
+                options = f"--starts {opts.n_starts} --seed {seed} --solver {opts.solver}"
+                record.bind_config(config_fingerprint(opts.to_json(), files=(recordings,)),
+                                   f"recording file or fit options ({recordings})", options=options)
 
-            def n_fitted() -> int:
-                return sum(s in record for s in recs.subjects)
+                def n_fitted() -> int:
+                    return sum(s in record for s in recs.subjects)
 
-            if resume:
-                log(f"musclesim fit: resuming, {n_fitted()} of {len(recs.subjects)} subject(s) already fitted")
-            try:
-                fit = fit_set(recs, opts, workers=workers, progress=progress, executor=executor, address=address,
-                              record=record)
-            except BaseException:
-                kept = n_fitted()
-                if kept:
-                    log(f"musclesim fit: {kept} fitted subject(s) are kept in {work}; continue with "
-                        f"'musclesim fit {recordings} --out {out} --resume'")
-                raise
-        write_fit(tmp, fit, cfg=cfg, seed=seed, workers=workers)
-        report.build([tmp], tmp / "report.md", display_root=out)
-    shutil.rmtree(work, ignore_errors=True)
+                if resume:
+                    log(f"musclesim fit: resuming, {n_fitted()} of {len(recs.subjects)} subject(s) already fitted")
+                try:
+                    fit = fit_set(recs, opts, workers=workers, progress=progress, executor=executor, address=address,
+                                  record=record)
+                except BaseException:
+                    kept = n_fitted()
+                    if kept:
+                        again = f"musclesim fit {recordings} --out {out} {options}"
+                        if executor != "local":
+                            again += f" --executor {executor} --address {address}"
+                        log(f"musclesim fit: {kept} fitted subject(s) are kept in {work}; continue with "
+                            f"'{again} --resume'")
+                    raise
+            write_fit(tmp, fit, cfg=cfg, seed=seed, workers=workers)
+            report.build([tmp], tmp / "report.md", display_root=out)
+        shutil.rmtree(work, ignore_errors=True)
     return Path(out)

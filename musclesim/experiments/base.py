@@ -21,7 +21,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from .config import Key, Table
+from .config import MAX_BINS, MAX_STEPS, Key, Table
 from .variants import VARIANTS
 
 __all__ = ["RunSpec", "execute", "Check", "grid", "ramp_profile", "step_excitation", "keep_mask",
@@ -81,8 +81,13 @@ def steps(duration: float, dt: float) -> int:
 
 
 def grid(t_end: float, dt: float) -> np.ndarray:
-    """``t_i = i dt`` for ``i = 0 .. round(t_end / dt)`` (s), shape ``(n,)``."""
-    return np.arange(steps(t_end, dt) + 1) * dt
+    """``t_i = i dt`` for ``i = 0 .. round(t_end / dt)`` (s), shape ``(n,)``; at most
+    :data:`~musclesim.experiments.config.MAX_STEPS` steps (``ValueError`` naming t_end and dt)."""
+    n = steps(t_end, dt)
+    if n > MAX_STEPS:
+        raise ValueError(f"t_end / dt = {t_end:g} s / {dt:g} s = {n} steps, more than the {MAX_STEPS} one run may "
+                         f"take; shorten t_end or raise dt")
+    return np.arange(n + 1) * dt
 
 
 def ramp_profile(n: int, dt: float, l0: float, ramps: list[Mapping[str, Any]]) -> tuple[np.ndarray, np.ndarray]:
@@ -94,6 +99,10 @@ def ramp_profile(n: int, dt: float, l0: float, ramps: list[Mapping[str, Any]]) -
     for r in ramps:
         s = steps(r["t_start"], dt)
         e = s + steps(r["duration"], dt)
+        if e > n - 1:
+            raise ValueError(f"ramp {r.get('label', '?')!r}: t_start + duration = {r['t_start'] + r['duration']:g} s "
+                             f"ends after the simulation (t_end = {(n - 1) * dt:g} s); shorten it or raise "
+                             f"simulation.t_end")
         v[s:min(e, n - 1)] += r["velocity"]
     v[-1] = 0.0
     l = l0 + np.concatenate(([0.0], np.cumsum(v[:-1]) * dt))
@@ -146,8 +155,8 @@ def muscle_overrides(cfg: Mapping[str, Any], variant: str, *, l_ce_opt: float, l
 # ---- schema pieces shared by the Exp 1 protocols ----------------------------------------------
 SIM_SCHEMA = Table({
     "dt": Key("float", "s", lo=0.0, lo_open=True, hi=0.01, doc="integration step"),
-    "t_end": Key("float", "s", lo=0.0, lo_open=True, required=False),
-    "n_bins": Key("int", "-", lo=60, doc="Huxley bins (multiple of 6)"),
+    "t_end": Key("float", "s", lo=0.0, lo_open=True, hi=100.0, required=False),
+    "n_bins": Key("int", "-", lo=60, hi=MAX_BINS, multiple_of=6, doc="Huxley bins (multiple of 6)"),
 })
 MUSCLE_SCHEMA = Table({
     "f_max": Key("float", "N", lo=0.0, lo_open=True),

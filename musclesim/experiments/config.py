@@ -27,8 +27,15 @@ from typing import Any, Mapping
 from ..io import UserError, read_text
 from .variants import VARIANTS
 
-__all__ = ["ScenarioError", "Key", "Table", "TableMap", "ArrayOfTables", "COMMON", "load_config",
+__all__ = ["ScenarioError", "MAX_BINS", "MAX_STEPS", "Key", "Table", "TableMap", "ArrayOfTables", "COMMON", "load_config",
            "validate"]
+
+
+#: resource bounds of a scenario's numbers (not physiology: what one run may cost). Huxley bins:
+#: 20x the accuracy-driven default 600 (docs/models.md); time steps of one simulated run: 5e6
+#: steps of the 12 saved outputs are ~0.5 GB of float64 before the stride is applied
+MAX_BINS = 12000
+MAX_STEPS = 5_000_000
 
 
 class ScenarioError(UserError):
@@ -41,7 +48,8 @@ class Key:
 
     ``kind``: ``"float"``, ``"int"``, ``"str"``, ``"bool"``, ``"floats"`` (list of numbers),
     ``"strs"`` (list of strings), ``"range"`` (number or [lo, hi]). ``lo``/``hi`` bound numbers
-    (inclusive unless ``lo_open``/``hi_open``); ``choices`` restrict strings; ``min_len`` lists."""
+    (inclusive unless ``lo_open``/``hi_open``); ``multiple_of`` an integer; ``choices`` restrict
+    strings; ``min_len`` lists."""
 
     kind: str
     unit: str = ""
@@ -52,6 +60,7 @@ class Key:
     choices: tuple[str, ...] | None = None
     required: bool = True
     min_len: int = 0
+    multiple_of: int | None = None
     doc: str = ""
 
 
@@ -140,7 +149,10 @@ def _check_key(file: str, key: str, value: Any, spec: Key) -> Any:
     if k == "float":
         return float(_check_number(file, key, value, spec))
     if k == "int":
-        return int(_check_number(file, key, value, spec, integer=True))
+        v = int(_check_number(file, key, value, spec, integer=True))
+        if spec.multiple_of and v % spec.multiple_of:
+            raise _bad(file, key, value, f"must be a multiple of {spec.multiple_of}")
+        return v
     if k == "bool":
         if not isinstance(value, bool):
             raise _bad(file, key, value, "expected true or false")

@@ -26,7 +26,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from .base import save_figure
-from .config import ArrayOfTables, Key, ScenarioError, Table
+from .config import MAX_BINS, ArrayOfTables, Key, ScenarioError, Table
 from .stability import Criterion, SearchSpec, SimulationLimit, ThresholdSearch, drive, exc_key
 from .variants import VARIANTS
 
@@ -54,7 +54,7 @@ SCHEMA: dict[str, Any] = {
         "se_slack_ratio": Key("float", "-", lo=0.0, lo_open=True, doc="l_se_slack / l_ce_opt (table A.1)"),
     }),
     "simulation": Table({
-        "n_bins": Key("int", "-", lo=60, doc="Huxley bins (multiple of 6)"),
+        "n_bins": Key("int", "-", lo=60, hi=MAX_BINS, multiple_of=6, doc="Huxley bins (multiple of 6)"),
     }),
     "excitation": Table({"t_on": Key("float", "s", lo=0.0, doc="symmetric excitation starts")}),
     "perturbation": Table({
@@ -63,7 +63,7 @@ SCHEMA: dict[str, Any] = {
         "dqvel": Key("float", "rad/s", doc="added to the hinge's angular velocity"),
     }),
     "stability": Table({
-        "t_end": Key("float", "s", lo=0.0, lo_open=True),
+        "t_end": Key("float", "s", lo=0.0, lo_open=True, hi=120.0),
         "band": Key("float", "m", lo=0.0, lo_open=True),
         "window": Key("float", "s", lo=0.0, lo_open=True),
         "outward_velocity_tol": Key("float", "rad/s", lo=0.0),

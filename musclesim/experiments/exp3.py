@@ -31,7 +31,7 @@ import numpy as np
 
 from . import reach
 from .base import check, save_figure
-from .config import ArrayOfTables, Key, Table
+from .config import MAX_BINS, ArrayOfTables, Key, Table
 from .variants import VARIANTS
 
 __all__ = ["SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "PARAM_NAMES", "ReachProblem", "problem_for", "simulate_reach",
@@ -54,7 +54,7 @@ SCHEMA: dict[str, Any] = {
         "start": Key("floats", "m", min_len=2, doc="hand start [x, y] in the model frame (shoulder at origin)"),
         "end": Key("floats", "m", min_len=2, doc="hand end [x, y]"),
         "duration": Key("float", "s", lo=0.0, lo_open=True, doc="movement time of the minimum-jerk reach"),
-        "t_end": Key("float", "s", lo=0.0, lo_open=True, doc="end of the cost integral (t_f of eq. 2.49)"),
+        "t_end": Key("float", "s", lo=0.0, lo_open=True, hi=10.0, doc="end of the cost integral (t_f of eq. 2.49)"),
     }),
     "muscle_group": ArrayOfTables(Table({
         "muscles": Key("strs", min_len=1, doc="muscle names of the model's .muscles.toml"),
@@ -63,7 +63,7 @@ SCHEMA: dict[str, Any] = {
                      doc="passive CE length at the start pose (table A.3); sets the tendon slack length"),
     }), min_len=1),
     "simulation": Table({
-        "n_bins": Key("int", "-", lo=60, doc="Huxley bins (multiple of 6)"),
+        "n_bins": Key("int", "-", lo=60, hi=MAX_BINS, multiple_of=6, doc="Huxley bins (multiple of 6)"),
     }),
     "controller": Table({
         "control_dt": Key("float", "s", lo=0.0, lo_open=True, hi=0.05,

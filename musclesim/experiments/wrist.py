@@ -22,7 +22,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from .config import Key, Table
+from .config import MAX_BINS, Key, Table
 
 __all__ = ["SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "run_protocol", "analyse", "fit_results", "figures", "notes",
            "run_with_synthetic", "synthetic_spec"]
@@ -44,7 +44,8 @@ SCHEMA: dict[str, Any] = {
         "duration": Key("float", "s", lo=0.0, lo_open=True, doc="simulated time"),
         "sample_rate": Key("float", "Hz", lo=0.0, lo_open=True, doc="of the written recordings"),
     }),
-    "simulation": Table({"n_bins": Key("int", "-", lo=60, doc="Huxley bins (multiple of 6)")}),
+    "simulation": Table({"n_bins": Key("int", "-", lo=60, hi=MAX_BINS, multiple_of=6,
+                                       doc="Huxley bins (multiple of 6)")}),
     "subject": Table({
         "nominal": Table({p: Key("float", "SI", lo=0.0, lo_open=True) for p in _PARAMS}),
         "spread": Table({p: Key("float", "-", lo=0.0) for p in _PARAMS}),

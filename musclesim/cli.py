@@ -104,9 +104,14 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _default_workers(a: argparse.Namespace) -> None:
     """--workers left out: all cores locally, one worker to wait for on a cluster."""
+    from .executor import default_workers
+
+    local = getattr(a, "executor", "local") == "local"
     if a.workers is None:
-        from .executor import default_workers
-        a.workers = 1 if getattr(a, "executor", "local") != "local" else default_workers()
+        a.workers = 1 if not local else default_workers()
+    elif local and a.workers > default_workers():
+        print(f"musclesim: warning: --workers {a.workers} is more than the {default_workers()} core(s) this process "
+              f"may use; the extra processes only share those cores", file=sys.stderr)
 
 
 def _cmd_fit(a: argparse.Namespace) -> int:

@@ -19,10 +19,12 @@ only when asked for). The engine decides nothing about results: it only decides 
 from __future__ import annotations
 
 import concurrent.futures as cf
+import contextlib
 import hashlib
 import json
 import multiprocessing
 import os
+import signal
 from pathlib import Path
 from typing import Any, Callable, Iterator, Mapping
 
@@ -86,37 +88,103 @@ class SerialExecutor(Executor):
             yield key, fn(args)
 
 
-def _one_blas_thread() -> None:
-    """Worker initialiser: one BLAS/OpenMP thread per worker process. The processes already use
-    every core; each one's BLAS spinning up a thread per core as well oversubscribes the machine
-    (measured: the wrist fit, whose least-squares steps are dense linear algebra, ran 4-5x slower
-    per subject with two workers on two cores)."""
+def _die_with_parent() -> None:
+    """Linux: the kernel sends this process SIGKILL when its parent dies, however the parent died
+    (SIGKILL and the out-of-memory killer included): no worker outlives the run that made it."""
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        PR_SET_PDEATHSIG = 1
+        libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+    except (OSError, AttributeError):  # pragma: no cover - not Linux
+        return
+
+
+def _worker_init(parent: int) -> None:
+    """Worker initialiser.
+
+    * dies with the parent (:func:`_die_with_parent`; if the parent is already gone, now);
+    * ignores Ctrl-C: the terminal sends SIGINT to the whole process group, and an idle worker
+      would print a traceback of its own; the parent handles it and stops the workers;
+    * one BLAS/OpenMP thread per worker process. The processes already use every core; each one's
+      BLAS spinning up a thread per core as well oversubscribes the machine (measured: the wrist
+      fit, whose least-squares steps are dense linear algebra, ran 4-5x slower per subject with two
+      workers on two cores)."""
+    _die_with_parent()
+    if os.getppid() != parent:
+        os._exit(1)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
     from threadpoolctl import threadpool_limits
 
     threadpool_limits(limits=1)
 
 
 class LocalExecutor(Executor):
-    """Worker processes on this machine. Results are yielded as they complete."""
+    """Worker processes on this machine. Results are yielded as they complete.
+
+    At most ``workers`` processes, and never more than a batch has tasks: the pool is made (or
+    enlarged) by :meth:`map` for the batch it runs. Workers die with the parent process, and when
+    :meth:`map` is left by an exception (Ctrl-C, SIGTERM, a failed task) the running ones are
+    stopped at once rather than waited for."""
 
     def __init__(self, workers: int):
         self.workers = int(workers)
         # fork is fast and shares the already-loaded numba cache; it is the Linux default
-        method = "fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn"
-        self._pool = cf.ProcessPoolExecutor(max_workers=self.workers, mp_context=multiprocessing.get_context(method),
-                                            initializer=_one_blas_thread)
+        self._method = "fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn"
+        self._pool: cf.ProcessPoolExecutor | None = None
+        self._size = 0
+
+    def _pool_for(self, n_tasks: int) -> cf.ProcessPoolExecutor:
+        size = max(1, min(self.workers, n_tasks))
+        if self._pool is None or size > self._size:
+            if self._pool is not None:
+                self._pool.shutdown(wait=True)
+            self._pool = cf.ProcessPoolExecutor(max_workers=size, mp_context=multiprocessing.get_context(self._method),
+                                                initializer=_worker_init, initargs=(os.getpid(),))
+            self._size = size
+        return self._pool
 
     def map(self, fn, tasks):
-        futures = {self._pool.submit(fn, args): key for key, args in tasks.items()}
+        if not tasks:
+            return
+        pool = self._pool_for(len(tasks))
+        futures = {pool.submit(fn, args): key for key, args in tasks.items()}
+        done = False
         try:
             for fut in cf.as_completed(futures):
                 yield futures[fut], fut.result()
+            done = True
         finally:
             for fut in futures:
                 fut.cancel()
+            if not done:
+                self._stop()
+
+    def _stop(self) -> None:
+        """Stop the workers now (their tasks' results are not wanted any more)."""
+        pool, self._pool, self._size = self._pool, None, 0
+        if pool is None:
+            return
+        procs = list(getattr(pool, "_processes", {}).values())  # the stdlib keeps them here since 3.2
+        for p in procs:
+            with contextlib.suppress(Exception):
+                p.kill()
+        pool.shutdown(wait=True, cancel_futures=True)
+        for p in procs:
+            with contextlib.suppress(Exception):
+                p.join(timeout=5)
 
     def close(self) -> None:
-        self._pool.shutdown(wait=True, cancel_futures=True)
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool = None
+
+    def __exit__(self, exc_type, *exc: Any) -> None:
+        if exc_type is not None:
+            self._stop()
+        self.close()
 
 
 def _dask_executor_class() -> type[Executor]:

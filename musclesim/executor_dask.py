@@ -118,8 +118,11 @@ class DaskExecutor(Executor):
 
     def __init__(self, address: str, *, min_workers: int = 1, timeout_s: float = 60.0):
         self.address = str(address)
-        self._quiet = _QuietClientLogs()
         as_file = "://" not in self.address and Path(self.address).is_file()
+        if "://" not in self.address and not as_file and (self.address.endswith(".json") or "/" in self.address):
+            raise ExecutorError(f"--address {self.address}: no such scheduler file; give the file written by "
+                                f"'dask scheduler --scheduler-file FILE' or the scheduler's tcp://HOST:PORT")
+        self._quiet = _QuietClientLogs()
         try:
             if as_file:
                 self._client = distributed.Client(scheduler_file=self.address, timeout=timeout_s,
@@ -192,9 +195,11 @@ class DaskExecutor(Executor):
                 except distributed.KilledWorker as exc:
                     raise ExecutorError(f"task {futures[fut]!r} was given up after the Dask workers running it "
                                         f"died ({_first_line(exc)}); are the workers out of memory or crashing?") from None
-                except distributed.CancelledError as exc:
+                except (distributed.CancelledError, OSError) as exc:  # OSError: CommClosedError & co.
                     raise self._lost(len(pending) + 1, len(tasks), exc) from None
                 yield futures[fut], result
+        except OSError as exc:  # the connection dropped while waiting for the next result
+            raise self._lost(len(pending), len(tasks), exc) from None
         finally:
             if pending:
                 try:

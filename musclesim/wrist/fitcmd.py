@@ -31,7 +31,8 @@ import musclesim
 from musclesim import options as opt
 from musclesim.io import ResultsDir, UserError, results_lock, shorten, write_json, write_series
 
-from .fitting import FitOptions, fit_subject_task, group_summary, identifiability
+from .fitting import FitOptions, fit_subject_task, group_summary, identifiability, split_holdable
+from .model import load_setup
 from .recordings import RecordingSet, read_recordings
 
 __all__ = ["fit_set", "fit_recordings", "fit_options_from_config", "series_id"]
@@ -166,6 +167,9 @@ def fit_recordings(recordings: Path, out: Path, *, workers: int = 1, seed: int =
         raise UserError(f"--solver {solver}: must be trf or lm")
     opts = fit_options_from_config(cfg, seed=seed, n_starts=n_starts, solver=solver)
     recs = read_recordings(recordings, window=opts.window, baseline=opts.baseline, strict=False)
+    recs = split_holdable(recs, opts, load_setup(n_bins=opts.n_bins))
+    if not recs.trials:
+        raise UserError(f"{recordings}: no trial can be fitted; " + "; ".join(s["reason"] for s in recs.skipped[:3]))
     for s in recs.skipped:
         log(f"musclesim fit: skipped trial {s['trial']}: {s['reason']}")
     if recs.ignored_columns:

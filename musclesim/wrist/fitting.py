@@ -33,7 +33,7 @@ from __future__ import annotations
 import math
 import time
 import zlib
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
@@ -41,11 +41,12 @@ from scipy.optimize import least_squares
 
 from musclesim.muscles import HuxleyParams
 
-from .model import HAND_NAMES, HUXLEY_NAMES, HandParams, WristSetup, load_setup, mjcf_hand, simulate_reduced
-from .recordings import Trial
+from .model import (HAND_NAMES, HUXLEY_NAMES, HandParams, WristSetup, activation_for, load_setup, mjcf_hand,
+                    simulate_reduced)
+from .recordings import RecordingSet, Trial
 from .signal import derivative, savgol_samples, smooth
 
-__all__ = ["FitOptions", "Prepared", "prepare", "vaf", "sandwich_covariance", "fit_subject", "fit_subject_task",
+__all__ = ["FitOptions", "Prepared", "prepare", "vaf", "sandwich_covariance", "fit_subject", "fit_subject_task", "split_holdable",
            "condition_means", "group_summary", "nominal_huxley", "identifiability"]
 
 PARAM_NAMES = HUXLEY_NAMES + HAND_NAMES
@@ -512,6 +513,22 @@ def fit_subject(trials: Sequence[Trial], opts: FitOptions, *, setup: WristSetup 
         "wall_seconds": time.perf_counter() - t_start,
         "series": series,
     }
+
+
+def split_holdable(recs: RecordingSet, opts: FitOptions, setup: WristSetup) -> RecordingSet:
+    """``recs`` without the trials whose resting torque the model cannot hold (it needs an
+    activation outside (0, 1]: above the lumped flexor's maximum torque, or not a flexion); those
+    are added to ``skipped`` with the reason, like the trials the reader skips, so that one such
+    trial does not stop the fit of every subject."""
+    keep, skipped = [], list(recs.skipped)
+    for tr in recs.trials:
+        try:
+            activation_for(setup, prepare(tr, opts).tau0)
+        except ValueError as exc:
+            skipped.append({"trial": tr.key, "rows": list(tr.rows), "reason": f"resting torque: {exc}"})
+            continue
+        keep.append(tr)
+    return replace(recs, trials=keep, skipped=skipped)
 
 
 def fit_subject_task(args: tuple[list[Trial], FitOptions]) -> dict[str, Any]:

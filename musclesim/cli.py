@@ -219,7 +219,7 @@ def _cmd_report(a: argparse.Namespace) -> int:
     if not md.parent.is_dir():
         raise UserError(f"{what}: folder {md.parent} does not exist")
     try:
-        path = report.build(list(a.dirs), md)
+        path = report.build(list(a.dirs), md, saved=True)
     except PermissionError as exc:
         raise UserError(f"cannot write the report or its figures ({exc.filename}: permission denied)") from None
     print(path)

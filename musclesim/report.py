@@ -128,41 +128,37 @@ def _figures(folder: Path, summary: Mapping[str, Any]) -> list[Path]:
     return [folder / p for p in mod.figures(folder, summary, series)]
 
 
-def build(folders: list[Path], md_path: Path, *, display_root: Path | None = None) -> Path:
-    """Rebuild figures in every scenario folder of ``folders`` and write the report to ``md_path``."""
-    entries = expand(folders)
+#: what a summary.json edited by hand (a value of another type, a missing entry) makes the report raise
+_LAYOUT_ERRORS = (KeyError, TypeError, ValueError, IndexError, AttributeError)
+
+
+def build(folders: list[Path], md_path: Path, *, display_root: Path | None = None,
+          saved: bool = False) -> Path:
+    """Rebuild figures in every scenario folder of ``folders`` and write the report to ``md_path``.
+
+    ``saved``: the folders are saved results that may have been edited since (``musclesim report``):
+    a summary.json that does not have the layout musclesim writes is a :class:`UserError` naming
+    it, not a traceback."""
+    catch = _LAYOUT_ERRORS if saved else ()
+    try:
+        entries = expand(folders)
+    except catch as exc:
+        raise UserError(f"{', '.join(map(str, folders))}: a summary.json does not have the layout musclesim "
+                        f"writes ({type(exc).__name__}: {exc}); rerun the scenario or restore the file") from None
     md_path = Path(md_path)
     base = md_path.parent
     sections = []
     n_checks = n_hold = 0
     total_wall = 0.0
     for folder, s in entries:
-        figs = _figures(folder, s)
-        mod = registry.PROTOCOLS[s["scenario"]]
-        rows = comparison_rows(s)
-        n_checks += len(s["checks"])
-        n_hold += sum(bool(c["holds"]) for c in s["checks"])
-        total_wall += float(s["wall_seconds"])
-        quick = s["parameters"].get("quick", False)
-        lines = [f"## {s['scenario']}: {s.get('description', '')}", "",
-                 f"Source: {s['parameters']['config'].get('source', '')}. Models: {', '.join(s['models'])}. "
-                 f"Wall time {s['wall_seconds']:.1f} s, seed {s['seed']}, musclesim {s['version']}"
-                 f"{', **--quick (reduced fidelity)**' if quick else ''}.", "",
-                 "| quantity | thesis | ours | agrees? |", "|---|---|---|---|"]
-        lines += [f"| {' | '.join(_cell(x) for x in r)} |" for r in rows]
-        lines.append("")
-        skipped = s.get("checks_skipped", [])
-        for sk in skipped:
-            lines.append(f"- not tested: {sk['claim']} [{sk['source']}] -- {sk['reason']}")
-        if skipped:
-            lines.append("")
-        notes = getattr(mod, "notes", None)
-        if notes is not None:
-            lines += [notes(s), ""]
-        for fig in figs:
-            rel = os.path.relpath(fig, base)
-            lines += [f"![{fig.stem}]({rel})", ""]
-        sections.append("\n".join(lines))
+        try:
+            sections.append(_section(folder, s, base))
+            n_checks += len(s["checks"])
+            n_hold += sum(bool(c["holds"]) for c in s["checks"])
+            total_wall += float(s["wall_seconds"])
+        except catch as exc:
+            raise UserError(f"{folder / 'summary.json'}: does not have the layout musclesim writes "
+                            f"({type(exc).__name__}: {exc}); rerun the scenario or restore the file") from None
     head = ["# musclesim report", "",
             f"Results: {', '.join(str(display_root or f) for f in folders)}. Figures and this file are made "
             f"from summary.json and the series CSVs; `musclesim report` rebuilds them without re-simulating.",
@@ -172,3 +168,30 @@ def build(folders: list[Path], md_path: Path, *, display_root: Path | None = Non
             f"`docs/models.md` says why.", ""]
     atomic_write_text(md_path, "\n".join(head + sections) + "\n")
     return md_path
+
+
+def _section(folder: Path, s: Mapping[str, Any], base: Path) -> str:
+    """One scenario's part of the report (its figures are rebuilt on the way)."""
+    figs = _figures(folder, s)
+    mod = registry.PROTOCOLS[s["scenario"]]
+    rows = comparison_rows(s)
+    quick = s["parameters"].get("quick", False)
+    lines = [f"## {s['scenario']}: {s.get('description', '')}", "",
+             f"Source: {s['parameters']['config'].get('source', '')}. Models: {', '.join(s['models'])}. "
+             f"Wall time {s['wall_seconds']:.1f} s, seed {s['seed']}, musclesim {s['version']}"
+             f"{', **--quick (reduced fidelity)**' if quick else ''}.", "",
+             "| quantity | thesis | ours | agrees? |", "|---|---|---|---|"]
+    lines += [f"| {' | '.join(_cell(x) for x in r)} |" for r in rows]
+    lines.append("")
+    skipped = s.get("checks_skipped", [])
+    for sk in skipped:
+        lines.append(f"- not tested: {sk['claim']} [{sk['source']}] -- {sk['reason']}")
+    if skipped:
+        lines.append("")
+    notes = getattr(mod, "notes", None)
+    if notes is not None:
+        lines += [notes(s), ""]
+    for fig in figs:
+        rel = os.path.relpath(fig, base)
+        lines += [f"![{fig.stem}]({rel})", ""]
+    return "\n".join(lines)

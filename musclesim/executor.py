@@ -25,6 +25,7 @@ import json
 import multiprocessing
 import os
 import signal
+import threading
 from pathlib import Path
 from typing import Any, Callable, Iterator, Mapping
 
@@ -121,6 +122,32 @@ def _worker_init(parent: int) -> None:
     threadpool_limits(limits=1)
 
 
+@contextlib.contextmanager
+def _signals_deferred() -> Iterator[None]:
+    """Hold Ctrl-C and SIGTERM while worker processes are forked, then deliver them.
+
+    A Python signal handler runs wherever the main thread is; during a fork that is inside the
+    interpreter's at-fork callbacks, which swallow the exception (``Exception ignored in
+    _releaseLock``) -- the interrupt would be lost and the run go on."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    got: list[int] = []
+    sigs = (signal.SIGINT, signal.SIGTERM)
+    saved = {s: signal.getsignal(s) for s in sigs}
+    for s in sigs:
+        if saved[s] not in (signal.SIG_IGN, None):
+            signal.signal(s, lambda signum, frame: got.append(signum))
+    try:
+        yield
+    finally:
+        for s in sigs:
+            if saved[s] is not None:
+                signal.signal(s, saved[s])
+        for s in dict.fromkeys(got):
+            signal.raise_signal(s)
+
+
 class LocalExecutor(Executor):
     """Worker processes on this machine. Results are yielded as they complete.
 
@@ -149,8 +176,9 @@ class LocalExecutor(Executor):
     def map(self, fn, tasks):
         if not tasks:
             return
-        pool = self._pool_for(len(tasks))
-        futures = {pool.submit(fn, args): key for key, args in tasks.items()}
+        with _signals_deferred():  # the first submit forks the workers
+            pool = self._pool_for(len(tasks))
+            futures = {pool.submit(fn, args): key for key, args in tasks.items()}
         done = False
         try:
             for fut in cf.as_completed(futures):
@@ -171,7 +199,8 @@ class LocalExecutor(Executor):
         for p in procs:
             with contextlib.suppress(Exception):
                 p.kill()
-        pool.shutdown(wait=True, cancel_futures=True)
+        with contextlib.suppress(RuntimeError):  # interrupted before the pool's manager thread started
+            pool.shutdown(wait=True, cancel_futures=True)
         for p in procs:
             with contextlib.suppress(Exception):
                 p.join(timeout=5)

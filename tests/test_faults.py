@@ -1,0 +1,646 @@
+"""The fault suite (issue 17): every defect found by trying to break musclesim, reproduced, with the
+promised behaviour asserted -- the exit status, one line on stderr naming the file / key / value,
+the results folder unchanged, no stray processes or folders.
+
+Cheap by design: ``--quick`` runs, hand-made recordings of a few samples, subprocesses only where
+a signal or a second process is the point, and every wait bounded. Test names carry the item
+number of the issue (``test_01_...`` .. ``test_15_...``).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import multiprocessing
+import os
+import shutil
+import signal
+import stat
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from musclesim import cli, runner
+from musclesim.experiments import registry
+from musclesim.muscles import create, simulate
+
+ROOT = Path(__file__).resolve().parents[1]
+TIMEOUT_S = 60  # any single wait
+
+
+# ---- helpers ----------------------------------------------------------------------------------------
+def run_cli(capsys, *argv) -> tuple[int, str, str]:
+    rc = cli.main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+def one_line_error(err: str) -> str:
+    """The single stderr line of a refused command (warnings and progress excluded)."""
+    lines = [ln for ln in err.strip().splitlines() if ln.startswith("musclesim: error: ")]
+    assert "Traceback" not in err, err
+    assert len(lines) == 1 and len(err.strip().splitlines()) == 1, err
+    return lines[0]
+
+
+def snapshot(folder: Path) -> dict[str, tuple[int, int]]:
+    return {str(p.relative_to(folder)): (p.stat().st_size, p.stat().st_mtime_ns) for p in sorted(folder.rglob("*"))}
+
+
+def no_temporary_folders(parent: Path) -> None:
+    left = [p.name for p in parent.iterdir() if ".partial-" in p.name or ".old-" in p.name or p.name.endswith(".lock")]
+    assert left == [], left
+
+
+def children_of(pid: int) -> list[int]:
+    """Process ids whose parent is ``pid`` (Linux /proc)."""
+    out = []
+    for d in Path("/proc").iterdir():
+        if d.name.isdigit():
+            try:
+                fields = (d / "stat").read_text().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[1]) == pid:
+                out.append(int(d.name))
+    return out
+
+
+def alive(pid: int) -> bool:
+    try:
+        state = (Path("/proc") / str(pid) / "stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"
+
+
+def wait_until(cond, what: str, timeout: float = TIMEOUT_S) -> None:
+    deadline = time.monotonic() + timeout
+    while not cond():
+        assert time.monotonic() < deadline, f"timed out waiting for {what}"
+        time.sleep(0.02)
+
+
+def musclesim_process(*argv, **kw) -> subprocess.Popen:
+    """``python -m musclesim ARGV`` in its own session (so a signal to its group reaches its
+    workers as a terminal's Ctrl-C would), SIGINT at its default (not ignored as in a background job)."""
+    return subprocess.Popen([sys.executable, "-m", "musclesim", *map(str, argv)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True, cwd=kw.get("cwd", ROOT),
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+
+
+def recording_rows(subject="S01", repetition=1, torque=1.0, n=151, dt=1e-3, onset=0.03):
+    """A hand-made trial that the reader accepts: rest, then a -1.3 rad/s ramp from ``onset``."""
+    t = np.arange(n) * dt
+    angle = np.where(t < onset, 0.0, -1.3 * (t - onset))
+    return [{"subject": subject, "condition": "v1.30_T1.00", "repetition": repetition, "t": float(ti),
+             "angle": float(a), "torque": float(torque), "onset": onset} for ti, a in zip(t, angle)]
+
+
+def write_csv(path: Path, rows: list[dict], *, bom: bool = False, encoding: str = "utf-8") -> Path:
+    cols = list(rows[0])
+    text = ",".join(cols) + "\n" + "".join(",".join(str(r[c]) for c in cols) + "\n" for r in rows)
+    data = text.encode(encoding)
+    path.write_bytes((b"\xef\xbb\xbf" if bom else b"") + data)
+    return path
+
+
+@pytest.fixture(scope="module")
+def exp1a_result(tmp_path_factory):
+    """One finished ``run exp1a --quick`` (copied by the tests that change it)."""
+    out = tmp_path_factory.mktemp("runs") / "exp1a"
+    assert cli.main(["run", "exp1a", "--quick", "--out", str(out), "--no-progress", "--workers", "1"]) == 0
+    return out
+
+
+@pytest.fixture(scope="module")
+def wrist_recording(tmp_path_factory):
+    """Two subjects, one fast ramp each, simulated on the MuJoCo wrist model (noise-free)."""
+    from musclesim.wrist.fitting import nominal_huxley
+    from musclesim.wrist.model import mjcf_hand
+    from musclesim.wrist.recordings import write_recordings
+    from musclesim.wrist.synth import SyntheticSpec, draw_subjects, simulate_trial_task, trial_tasks
+
+    nom = {**nominal_huxley(), **mjcf_hand().as_dict()}
+    spec = SyntheticSpec(velocities=(3.25,), initial_torques=(1.5,), amplitude=0.15, onset=0.02, duration=0.085,
+                         sample_every=1, nominal=nom, spread={p: 0.1 for p in nom}, noise=0.0,
+                         angle_per_torque=0.0005, seed=3)
+    truth = draw_subjects(spec, 1)[0]
+    rows = [r for a in trial_tasks(spec, [truth], 1).values() for r in simulate_trial_task(a)]
+    rows += [dict(r, subject="S02") for r in rows]
+    return rows, write_recordings(tmp_path_factory.mktemp("rec") / "rec.csv", rows)
+
+
+# ---- 1. two runs into one --out ---------------------------------------------------------------------
+def test_01_a_second_run_into_the_same_out_is_refused_and_touches_nothing(tmp_path, capsys):
+    """A holds the folder (its lock and its task record); B is refused in one line and leaves A's
+    record alone. The kernel drops the lock when A dies, even by SIGKILL: the next run works."""
+    out = tmp_path / "r"
+    holder = subprocess.Popen([sys.executable, "-c", textwrap.dedent(f"""
+        import sys, pathlib
+        from musclesim.io import results_lock
+        with results_lock(pathlib.Path({str(out)!r})):
+            work = pathlib.Path({str(tmp_path / '.r.tasks')!r}); work.mkdir(); (work / "A.jsonl").write_text("a")
+            print("locked", flush=True)
+            sys.stdin.read()
+        """)], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == "locked"
+        before = snapshot(tmp_path)
+        rc, _, err = run_cli(capsys, "run", "exp2a", "--quick", "--muscle", "hill_simple", "--out", out, "--no-progress")
+        line = one_line_error(err)
+        assert rc == 2 and f"--out {out}: another musclesim run (pid {holder.pid})" in line
+        assert snapshot(tmp_path) == before                    # A's record untouched, nothing new
+    finally:
+        holder.kill()
+        holder.wait(timeout=TIMEOUT_S)
+    assert not alive(holder.pid)
+    shutil.rmtree(tmp_path / ".r.tasks")
+    rc, _, err = run_cli(capsys, "run", "exp1a", "--quick", "--out", out, "--no-progress", "--workers", "1")
+    assert rc == 0, err
+    no_temporary_folders(tmp_path)
+
+
+# ---- 2. muscle parameters of the wrong type, MTC shorter than its tendon ---------------------------
+@pytest.mark.parametrize("kind,name", [("huxley", "t_act"), ("huxley", "t_deact"), ("huxley", "fl_width"),
+                                       ("huxley", "f1"), ("hill_expanded", "v_sh"), ("hill_expanded", "v_er"),
+                                       ("hill_simple", "a_min")])
+def test_02_a_parameter_set_to_none_is_refused_by_name(kind, name):
+    with pytest.raises(ValueError, match=rf"Params\.{name} = None: expected a number"):
+        create(kind, **{name: None})
+
+
+@pytest.mark.parametrize("value", ["900", True, [900.0]])
+def test_02_f_max_must_be_a_number(value):
+    with pytest.raises(ValueError, match=r"f_max = .*: expected a number in N"):
+        create("huxley", f_max=value)
+
+
+def test_02_options_keep_their_types_and_derived_lengths_may_be_none():
+    with pytest.raises(ValueError, match=r"force_length = 1: expected True or False"):
+        create("hill_expanded", force_length=1)
+    with pytest.raises(ValueError, match=r"tendon = 3: expected a string"):
+        create("huxley", tendon=3)
+    m = create("huxley", l_se_slack=None, n_bins=np.int64(120), f_max=np.float32(900.0))  # numpy numbers are numbers
+    assert m.params.resolved_l_se_slack == pytest.approx(0.2 * m.params.l_ce_opt)
+
+
+@pytest.mark.parametrize("kind", ["huxley", "hill_expanded", "hill_simple"])
+def test_02_an_mtc_shorter_than_its_tendon_is_refused(kind):
+    m = create(kind)
+    slack = m.min_l_mtc
+    assert slack == pytest.approx(0.2 * m.params.l_ce_opt)      # [T] table A.1, also l_t of the rigid tendon
+    with pytest.raises(ValueError, match=r"l_mtc = .* m: must be > 0.053432 m, the .*tendon"):
+        m.initial_state(0.9 * slack, 0.5)
+    t = np.linspace(0.0, 0.01, 11)
+    with pytest.raises(ValueError, match=r"l_mtc\[5\] = .* m: must be > 0.053432 m"):
+        simulate(m, t, np.where(t < 0.0045, 1.5 * slack, 0.5 * slack), activation=0.5)
+    r = simulate(m, t, np.full(11, 5.0 * slack), activation=0.5)
+    assert np.all(r.l_ce > 0)
+
+
+# ---- 3. --resume on a finished folder; 15: the interrupt line names --resume -----------------------
+def test_03_15_resume_of_a_finished_run_needs_force_and_ctrl_c_says_how_to_resume(tmp_path, capsys, monkeypatch):
+    from musclesim.experiments import exp2
+
+    out = tmp_path / "e2"
+    argv = ["run", "exp2a", "--quick", "--muscle", "hill_simple", "--no-progress", "--workers", "1"]
+    real, calls = exp2.simulate_task, []
+
+    def interrupted(args):
+        calls.append(1)
+        if len(calls) == 4:
+            raise KeyboardInterrupt
+        return real(args)
+    monkeypatch.setattr(exp2, "simulate_task", interrupted)
+    rc, _, err = run_cli(capsys, *argv, "--out", out)
+    assert rc == 130 and "Traceback" not in err
+    assert f"the finished tasks are kept in {tmp_path / '.e2.tasks'}: continue with the same command plus " \
+           f"--resume {out}" in err
+    monkeypatch.setattr(exp2, "simulate_task", real)
+    assert run_cli(capsys, *argv, "--resume", out)[0] == 0
+    before = snapshot(out)
+    rc, _, err = run_cli(capsys, "run", "exp2a", "--quick", "--muscle", "huxley", "--resume", out)
+    line = one_line_error(err)
+    assert rc == 2 and f"--resume {out}: this run has finished" in line and "add --force" in line
+    assert snapshot(out) == before                              # the other models' results are still there
+    no_temporary_folders(tmp_path)
+    assert not (tmp_path / ".e2.tasks").exists()
+
+
+# ---- 4. the fit's resume hint and refusal -----------------------------------------------------------
+def test_04_following_the_fits_resume_hint_resumes(tmp_path, capsys, monkeypatch, wrist_recording):
+    import musclesim.wrist.fitcmd as fitcmd
+
+    _, rec = wrist_recording
+    out = tmp_path / "fit"
+    real = fitcmd.fit_subject_task
+
+    def stop_at_s02(args):
+        if args[0][0].subject == "S02":
+            raise KeyboardInterrupt
+        return real(args)
+    monkeypatch.setattr(fitcmd, "fit_subject_task", stop_at_s02)
+    rc, _, err = run_cli(capsys, "fit", rec, "--out", out, "--starts", "1", "--solver", "lm", "--workers", "1",
+                         "--no-progress")
+    assert rc == 130
+    hint = err.split("continue with '", 1)[1].split("'", 1)[0]
+    assert "--starts 1" in hint and "--solver lm" in hint and hint.endswith("--resume")
+    # other options: the refusal says which the stopped fit had, and what rerunning without --resume costs
+    rc, _, err = run_cli(capsys, "fit", rec, "--out", out, "--starts", "2", "--resume", "--no-progress")
+    line = one_line_error(err)
+    assert rc == 2 and "(--starts 1 --seed 0 --solver lm)" in line and "discards the 1 recorded task(s)" in line
+    monkeypatch.setattr(fitcmd, "fit_subject_task", real)
+    assert hint.startswith("musclesim fit ")
+    rc, _, err = run_cli(capsys, *hint.split()[1:], "--workers", "1", "--no-progress")
+    assert rc == 0, err
+    assert "resuming, 1 of 2 subject(s) already fitted" in err
+    assert sorted(json.loads((out / "fit.json").read_text())["subjects"]) == ["S01", "S02"]
+
+
+# ---- 5. --noise NaN / inf ---------------------------------------------------------------------------
+@pytest.mark.parametrize("value", ["nan", "inf", "-inf", "-0.1"])
+def test_05_noise_must_be_finite_and_non_negative(tmp_path, capsys, value):
+    rc, _, err = run_cli(capsys, "run", "wrist", "--subjects", "1", f"--noise={value}", "--out", tmp_path / "w")
+    line = one_line_error(err)
+    assert rc == 2 and f"--noise {value}: allowed range is [0, inf] N m (a finite number)" in line
+    assert list(tmp_path.iterdir()) == []
+
+
+# ---- 6. files that are not UTF-8 ---------------------------------------------------------------------
+def test_06_a_utf8_bom_is_accepted(tmp_path):
+    from musclesim.wrist.recordings import read_recordings
+
+    rows = recording_rows()
+    plain = read_recordings(write_csv(tmp_path / "plain.csv", rows))
+    bom = read_recordings(write_csv(tmp_path / "bom.csv", rows, bom=True))
+    assert [t.key for t in bom.trials] == [t.key for t in plain.trials] == ["S01/v1.30_T1.00/rep1"]
+    assert np.array_equal(bom.trials[0].angle, plain.trials[0].angle) and bom.trials[0].onset == 0.03
+
+
+def _non_utf8_files(tmp_path: Path) -> dict[str, tuple[Path, str]]:
+    rows = recording_rows()
+    latin = tmp_path / "latin1.csv"
+    latin.write_bytes("subject,condition\nJürgen,a\n".encode("latin-1"))
+    parquet = tmp_path / "table.csv"
+    parquet.write_bytes(b"PAR1\x15\x04\x15\x10\x15\x14L\x15\x02\x15\x00\x12\x00\x00")
+    binary = tmp_path / "binary.csv"
+    binary.write_bytes(bytes(range(256)))
+    return {"utf16": (write_csv(tmp_path / "utf16.csv", rows, encoding="utf-16"), "UTF-16 text"),
+            "latin1": (latin, "not UTF-8 text (byte 0xfc on line 2)"),
+            "parquet": (parquet, "a Parquet file, not text; give it the suffix .parquet"),
+            "binary": (binary, "a binary file, not text (NUL byte on line 1)")}
+
+
+@pytest.mark.parametrize("which", ["utf16", "latin1", "parquet", "binary"])
+def test_06_a_recording_that_is_not_utf8_is_one_line(tmp_path, capsys, which):
+    path, says = _non_utf8_files(tmp_path)[which]
+    rc, _, err = run_cli(capsys, "fit", path, "--out", tmp_path / "fit")
+    line = one_line_error(err)
+    assert rc == 2 and line == f"musclesim: error: {path}: {says}" + line.split(says, 1)[1]
+    assert not (tmp_path / "fit").exists()
+
+
+@pytest.mark.parametrize("which", ["utf16", "latin1", "binary"])
+def test_06_a_scenario_or_muscle_spec_that_is_not_utf8_is_one_line(tmp_path, capsys, monkeypatch, which):
+    from musclesim.io import UserError
+    from musclesim.sim.spec import read_spec
+
+    path, says = _non_utf8_files(tmp_path)[which]
+    toml = path.with_suffix(".toml")
+    path.rename(toml)
+    monkeypatch.setattr(registry, "scenario_file", lambda name: toml)
+    rc, _, err = run_cli(capsys, "run", "exp1a", "--quick", "--out", tmp_path / "o")
+    assert rc == 2 and f"{toml}: {says}" in one_line_error(err)
+    with pytest.raises(UserError, match=f"^{toml}: {says}".replace("(", r"\(").replace(")", r"\)")):
+        read_spec(toml)
+
+
+# ---- 7. an initial torque the model cannot hold ------------------------------------------------------
+def test_07_a_trial_above_the_models_torque_limit_is_skipped_not_fatal(tmp_path, capsys, wrist_recording):
+    from musclesim.wrist.model import load_setup
+    from musclesim.wrist.recordings import write_recordings
+
+    rows, _ = wrist_recording
+    setup = load_setup()
+    limit = setup.f_max * setup.moment_arm
+    strong = dict(rows[0], repetition=2, torque=rows[0]["torque"] + 2.0 * limit)
+    rec = write_recordings(tmp_path / "rec.csv", [rows[0], strong])
+    out = tmp_path / "fit"
+    rc, _, err = run_cli(capsys, "fit", rec, "--out", out, "--starts", "1", "--solver", "lm", "--workers", "1",
+                         "--no-progress")
+    assert rc == 0, err
+    assert "skipped trial S01/v3.25_T1.50/rep2: resting torque: initial torque" in err
+    fit = json.loads((out / "fit.json").read_text())
+    assert [s["trial"] for s in fit["skipped_trials"]] == ["S01/v3.25_T1.50/rep2"]
+    assert f"holds at most {limit:.3g} N m" in fit["skipped_trials"][0]["reason"]
+    assert len(fit["subjects"]["S01"]["trials"]) == 1
+    assert not (tmp_path / ".fit.tasks").exists()
+    no_temporary_folders(tmp_path)
+
+
+# ---- 8. negative seeds ---------------------------------------------------------------------------------
+@pytest.mark.parametrize("argv", [["run", "exp3", "--quick"], ["run", "wrist", "--subjects", "1"],
+                                  ["fit", "rec.csv"], ["run", "exp1a"]])
+def test_08_a_negative_seed_is_one_line(tmp_path, capsys, argv):
+    rc, _, err = run_cli(capsys, *argv, "--seed", "-3", "--out", tmp_path / "o")
+    line = one_line_error(err)
+    assert rc == 2 and "--seed -3: allowed range is [0, 9223372036854775807]" in line
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_08_seeds_and_counts_are_checked_in_the_api_too(tmp_path):
+    from musclesim.io import UserError
+    from musclesim.wrist.fitcmd import fit_recordings
+
+    with pytest.raises(UserError, match=r"^--seed -1: allowed range"):
+        runner.run("exp1a", out=tmp_path / "o", seed=-1)
+    with pytest.raises(UserError, match=r"^--starts 0: allowed range is \[1, inf\]"):
+        fit_recordings(tmp_path / "rec.csv", tmp_path / "o", n_starts=0)
+    assert list(tmp_path.iterdir()) == []
+
+
+# ---- 9. --out that cannot be replaced: refused before computing ------------------------------------
+@pytest.fixture
+def no_simulation(monkeypatch):
+    def fail(spec):
+        raise AssertionError("simulated before checking --out")
+    monkeypatch.setattr(runner, "execute", fail)
+
+
+def test_09_a_dangling_symlink_is_refused_before_computing(tmp_path, capsys, no_simulation):
+    link = tmp_path / "link"
+    link.symlink_to(tmp_path / "gone")
+    rc, _, err = run_cli(capsys, "run", "exp1a", "--quick", "--out", link)
+    assert rc == 2 and f"--out {link}: a dangling symbolic link (to {tmp_path / 'gone'})" in one_line_error(err)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["link"] and link.is_symlink()
+
+
+def test_09_the_current_folder_is_refused_before_computing(tmp_path, capsys, monkeypatch, no_simulation):
+    (tmp_path / "summary.json").write_text("{}")
+    monkeypatch.chdir(tmp_path)
+    for out in (".", str(tmp_path.parent)):
+        rc, _, err = run_cli(capsys, "run", "exp1a", "--quick", "--out", out, "--force")
+        assert rc == 2 and "is the current folder or one above it" in one_line_error(err)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["summary.json"]
+
+
+def test_09_a_mount_point_is_refused_before_computing(capsys, no_simulation):
+    mounts = [line.split()[1] for line in Path("/proc/self/mounts").read_text().splitlines()]
+    here = Path.cwd().resolve()
+    usable = [m for m in mounts if m != "/" and os.path.ismount(m) and Path(m) not in here.parents and Path(m) != here]
+    if not usable:
+        pytest.skip("no mount point to try")
+    rc, _, err = run_cli(capsys, "run", "exp1a", "--quick", "--out", usable[0], "--force")
+    assert rc == 2 and f"--out {usable[0]}: is a mount point" in one_line_error(err)
+
+
+def test_09_15_out_through_a_symlink_writes_the_folder_it_points_to(tmp_path, capsys, exp1a_result):
+    """An empty folder behind a link, then --force on a results folder behind a link: the link stays
+    a link, the folder it names holds the result, and no .NAME.old-PID is left anywhere."""
+    real, link = tmp_path / "real", tmp_path / "link"
+    real.mkdir()
+    link.symlink_to(real)
+    argv = ["run", "exp1a", "--quick", "--out", link, "--no-progress", "--workers", "1"]
+    assert run_cli(capsys, *argv)[0] == 0
+    assert link.is_symlink() and (real / "summary.json").is_file()
+    first = (real / "summary.json").stat().st_mtime_ns
+    rc, _, err = run_cli(capsys, *argv)
+    assert rc == 2 and f"--out {link}: folder exists and is not empty; pass --force" in one_line_error(err)
+    assert run_cli(capsys, *argv, "--force")[0] == 0
+    assert link.is_symlink() and (real / "summary.json").stat().st_mtime_ns != first
+    no_temporary_folders(tmp_path)
+
+
+# ---- 10. the Dask scheduler: lost, or a scheduler file that does not exist --------------------------
+def test_10_a_missing_scheduler_file_is_one_line_at_once(tmp_path, capsys):
+    pytest.importorskip("distributed")
+    missing = tmp_path / "missing" / "file.json"
+    t0 = time.monotonic()
+    rc, _, err = run_cli(capsys, "run", "exp1a", "--quick", "--out", tmp_path / "o", "--no-progress", "--executor", "dask",
+                         "--address", missing)
+    assert rc == 2 and f"--address {missing}: no such scheduler file" in one_line_error(err)
+    assert time.monotonic() - t0 < 10
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
+def test_10_a_connection_lost_while_waiting_is_cluster_lost(monkeypatch):
+    distributed = pytest.importorskip("distributed")
+    from distributed.comm.core import CommClosedError
+
+    from musclesim.executor import ClusterLost
+    from musclesim.executor_dask import DaskExecutor
+
+    class Future:
+        status = "pending"
+
+    class Client:
+        loop = None
+
+        def submit(self, *a, **kw):
+            return Future()
+
+        def cancel(self, futures):
+            pass
+
+    def as_completed(futures, loop=None):
+        raise CommClosedError("in <TCP (closed) ConnectionPool.gather local=tcp://127.0.0.1:1 remote=...>: Stream is closed")
+        yield
+    ex = object.__new__(DaskExecutor)
+    ex.address, ex._client = "tcp://127.0.0.1:8786", Client()
+    monkeypatch.setattr(distributed, "as_completed", as_completed)
+    with pytest.raises(ClusterLost) as lost:
+        list(ex.map(len, {"a": [1], "b": [2]}))
+    msg = str(lost.value)
+    assert "\n" not in msg and msg.startswith("lost the Dask scheduler at tcp://127.0.0.1:8786 with 2 of 2 tasks")
+
+
+# ---- 11. scenario values out of bounds ---------------------------------------------------------------
+@pytest.mark.parametrize("edit,says", [
+    (("n_bins = 300", "n_bins = 100"), "key 'quick.simulation.n_bins' = 100: must be a multiple of 6"),
+    (("n_bins = 300", "n_bins = 600000000"), "key 'quick.simulation.n_bins' = 600000000: allowed range is [60, 12000]"),
+    (("dt = 5e-4", "dt = 1e-12"), "t_end / dt = 6 s / 1e-12 s = 6000000000000 steps, more than the 5000000"),
+    (("dt = 5e-4", "dt = 5e-4, t_end = 1e9"), "key 'quick.simulation.t_end' = 1000000000.0: allowed range is (0, 100] s"),
+])
+def test_11_scenario_values_are_bounded(tmp_path, capsys, monkeypatch, edit, says):
+    text = registry.scenario_file("exp1a").read_text()
+    quick = text.index("[quick]")
+    head, tail = text[:quick], text[quick:]
+    assert edit[0] in tail
+    bad = tmp_path / "exp1a.toml"
+    bad.write_text(head + tail.replace(edit[0], edit[1], 1))
+    monkeypatch.setattr(registry, "scenario_file", lambda name: bad)
+    rc, _, err = run_cli(capsys, "run", "exp1a", "--quick", "--out", tmp_path / "o")
+    line = one_line_error(err)
+    assert rc == 2 and line.startswith(f"musclesim: error: {bad}: ") and says in line
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["exp1a.toml"]
+
+
+def test_11_a_ramp_after_t_end_is_an_error_not_dropped(tmp_path, capsys, monkeypatch):
+    text = registry.scenario_file("exp1a").read_text()
+    t_end = registry.load("exp1a", quick=True)["simulation"]["t_end"]
+    at = text.index("[analysis]")
+    bad = tmp_path / "exp1a.toml"
+    bad.write_text(text[:at] + f'[[ramps]]\nlabel = "late"\nt_start = {t_end + 0.5}\nvelocity = 0.01\n'
+                   f'duration = 0.1\n\n' + text[at:])
+    monkeypatch.setattr(registry, "scenario_file", lambda name: bad)
+    rc, _, err = run_cli(capsys, "run", "exp1a", "--quick", "--out", tmp_path / "o")
+    line = one_line_error(err)
+    assert rc == 2 and f"{bad}: ramp 'late': t_start + duration = {t_end + 0.6:g} s ends after the simulation " \
+                       f"(t_end = {t_end:g} s)" in line
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["exp1a.toml"]
+
+
+# ---- 12. report on edited or truncated results ---------------------------------------------------------
+@pytest.mark.parametrize("edit", ["checks", "runs", "parameters"])
+def test_12_report_on_an_edited_summary_is_one_line(tmp_path, capsys, exp1a_result, edit):
+    d = tmp_path / "r"
+    shutil.copytree(exp1a_result, d)
+    s = json.loads((d / "summary.json").read_text())
+    s[edit] = 7 if edit != "runs" else [{"id": "x"}]
+    (d / "summary.json").write_text(json.dumps(s))
+    before = snapshot(d)
+    rc, _, err = run_cli(capsys, "report", d)
+    line = one_line_error(err)
+    assert rc == 2 and f"{d / 'summary.json'}" in line and "does not have the layout musclesim writes" in line
+    assert snapshot(d) == before
+
+
+def test_12_report_on_a_truncated_series_is_one_line(tmp_path, capsys, exp1a_result):
+    d = tmp_path / "r"
+    shutil.copytree(exp1a_result, d)
+    f = sorted((d / "series").iterdir())[0]
+    data = f.read_bytes()
+    f.write_bytes(data[:len(data) // 2].rstrip(b"\n")[:-3])  # cut mid-row, as a full disk leaves it
+    rc, _, err = run_cli(capsys, "report", d)
+    line = one_line_error(err)
+    assert rc == 2 and f"{f}: not a complete series table" in line
+
+
+# ---- 13. SIGTERM and SIGKILL of the parent ---------------------------------------------------------------
+def _started_workers(proc: subprocess.Popen, n: int) -> list[int]:
+    wait_until(lambda: len(children_of(proc.pid)) >= n or proc.poll() is not None, "the worker processes")
+    assert proc.poll() is None, proc.communicate()
+    return children_of(proc.pid)
+
+
+def test_13_sigterm_is_handled_like_ctrl_c(tmp_path):
+    out = tmp_path / "r"
+    proc = musclesim_process("run", "exp1b", "--quick", "--workers", "2", "--out", out, "--no-progress")
+    try:
+        workers = _started_workers(proc, 2)
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=TIMEOUT_S)
+    finally:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert proc.returncode == 143, err
+    assert "musclesim: terminated (SIGTERM); nothing was written to" in err and "Traceback" not in err
+    wait_until(lambda: not any(alive(w) for w in workers), "the workers to end", 10)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_13_workers_die_with_a_killed_parent_and_the_next_run_cleans_up(tmp_path, capsys):
+    out = tmp_path / "r"
+    proc = musclesim_process("run", "exp1b", "--quick", "--workers", "2", "--out", out, "--no-progress")
+    try:
+        workers = _started_workers(proc, 2)
+        wait_until(lambda: any(".partial-" in p.name for p in tmp_path.iterdir()), "the temporary folder")
+        proc.kill()
+        proc.communicate(timeout=TIMEOUT_S)
+    finally:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, signal.SIGKILL)
+    wait_until(lambda: not any(alive(w) for w in workers), "the orphaned workers to die", 10)
+    assert any(".partial-" in p.name for p in tmp_path.iterdir())  # what SIGKILL leaves ...
+    rc, _, err = run_cli(capsys, "run", "exp1a", "--quick", "--out", out, "--no-progress", "--workers", "1")
+    assert rc == 0 and "removed 1 temporary folder(s) of an earlier run" in err
+    no_temporary_folders(tmp_path)                                 # ... the next run removes
+
+
+# ---- 14. worker processes: as many as tasks, quiet on Ctrl-C ----------------------------------------------
+def _whoami(_):
+    return os.getpid(), signal.getsignal(signal.SIGINT) == signal.SIG_IGN
+
+
+def test_14_no_more_workers_than_tasks_and_workers_leave_ctrl_c_to_the_parent():
+    from musclesim.executor import get_executor
+
+    with get_executor("local", workers=6) as ex:
+        seen = []
+        for _, (pid, ignores_sigint) in ex.map(_whoami, {"a": 0, "b": 1}):
+            seen.append(len(multiprocessing.active_children()))
+            assert ignores_sigint and pid != os.getpid()
+        assert max(seen) <= 2
+    assert multiprocessing.active_children() == []
+
+
+def test_14_ctrl_c_with_two_workers_prints_no_worker_traceback(tmp_path):
+    out = tmp_path / "r"
+    proc = musclesim_process("run", "exp1b", "--quick", "--workers", "2", "--out", out, "--no-progress")
+    try:
+        workers = _started_workers(proc, 2)
+        os.killpg(proc.pid, signal.SIGINT)          # what a terminal's Ctrl-C does: the whole group
+        _, err = proc.communicate(timeout=TIMEOUT_S)
+    finally:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err and "KeyboardInterrupt" not in err
+    assert err.strip().splitlines()[-1].startswith("musclesim: interrupted; nothing was written to")
+    wait_until(lambda: not any(alive(w) for w in workers), "the workers to end", 10)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_14_more_workers_than_cores_warns(tmp_path, capsys):
+    from musclesim.executor import default_workers
+
+    rc, _, err = run_cli(capsys, "run", "exp1a", "--quick", "--out", tmp_path / "o", "--no-progress",
+                         "--workers", default_workers() + 1)
+    assert rc == 0
+    assert f"musclesim: warning: --workers {default_workers() + 1} is more than the {default_workers()} core(s)" in err
+
+
+# ---- 15. file modes, --starts, a huge header ---------------------------------------------------------------
+def test_15_results_files_follow_the_umask(exp1a_result, tmp_path):
+    from musclesim.io import write_json
+
+    for name in ("summary.json", "report.md"):
+        mode = stat.S_IMODE((exp1a_result / name).stat().st_mode)
+        assert mode == 0o666 & ~_umask(), (name, oct(mode))
+    old = os.umask(0o027)
+    try:
+        write_json(tmp_path / "x.json", {"a": 1})
+    finally:
+        os.umask(old)
+    assert stat.S_IMODE((tmp_path / "x.json").stat().st_mode) == 0o640
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+@pytest.mark.parametrize("starts", ["0", "-2", "x"])
+def test_15_starts_must_be_a_positive_integer(tmp_path, capsys, starts):
+    rec = write_csv(tmp_path / "rec.csv", recording_rows())
+    rc, _, err = run_cli(capsys, "fit", rec, "--out", tmp_path / "fit", "--starts", starts)
+    line = one_line_error(err)
+    assert rc == 2 and line.startswith(f"musclesim: error: --starts {starts}: ")
+    assert not (tmp_path / "fit").exists()
+
+
+def test_15_a_header_of_200000_columns_gives_a_short_line(tmp_path, capsys):
+    rec = tmp_path / "wide.csv"
+    names = ["subject", "repetition"] + [f"c{i}" for i in range(200_000)]
+    rec.write_text(",".join(names) + "\n" + ",".join(["S01", "1"] + ["0"] * 200_000) + "\n")
+    rc, _, err = run_cli(capsys, "fit", rec, "--out", tmp_path / "fit")
+    line = one_line_error(err)
+    assert rc == 2 and f"{rec}: missing column(s) t, angle, torque" in line
+    assert "... and 199994 more" in line and len(line) < 1000

@@ -152,10 +152,10 @@ def build(folders: list[Path], md_path: Path, *, display_root: Path | None = Non
     total_wall = 0.0
     for folder, s in entries:
         try:
-            sections.append(_section(folder, s, base))
             n_checks += len(s["checks"])
             n_hold += sum(bool(c["holds"]) for c in s["checks"])
             total_wall += float(s["wall_seconds"])
+            sections.append(_section(folder, s, base))
         except catch as exc:
             raise UserError(f"{folder / 'summary.json'}: does not have the layout musclesim writes "
                             f"({type(exc).__name__}: {exc}); rerun the scenario or restore the file") from None
@@ -171,9 +171,8 @@ def build(folders: list[Path], md_path: Path, *, display_root: Path | None = Non
 
 
 def _section(folder: Path, s: Mapping[str, Any], base: Path) -> str:
-    """One scenario's part of the report (its figures are rebuilt on the way)."""
-    figs = _figures(folder, s)
-    mod = registry.PROTOCOLS[s["scenario"]]
+    """One scenario's part of the report (its figures are rebuilt last, once the text is made)."""
+    mod = registry.PROTOCOLS.get(s["scenario"])
     rows = comparison_rows(s)
     quick = s["parameters"].get("quick", False)
     lines = [f"## {s['scenario']}: {s.get('description', '')}", "",
@@ -191,7 +190,7 @@ def _section(folder: Path, s: Mapping[str, Any], base: Path) -> str:
     notes = getattr(mod, "notes", None)
     if notes is not None:
         lines += [notes(s), ""]
-    for fig in figs:
+    for fig in _figures(folder, s):
         rel = os.path.relpath(fig, base)
         lines += [f"![{fig.stem}]({rel})", ""]
     return "\n".join(lines)

@@ -92,8 +92,9 @@ def test_stopped_run_resumes_to_the_same_summary(runs, capsys):
     assert _huxley(resumed) == _huxley(_summary(runs / "w1")["results"])
     assert resumed["simulations_reused"] == 5
     assert resumed["simulations_run"] == _n_huxley_sims(runs / "w1") - 5   # nothing finished was redone
-    # resuming a finished run simulates nothing
-    assert _run(*argv, "--resume", out) == 0
+    # resuming a finished run replaces it, so it needs --force (issue 17); it then simulates nothing
+    assert _run(*argv, "--resume", out) == 2
+    assert _run(*argv, "--resume", out, "--force") == 0
     assert _summary(out)["results"]["simulations_run"] == 0
 
 

@@ -466,7 +466,7 @@ def test_10_a_connection_lost_while_waiting_is_cluster_lost(monkeypatch):
     (("n_bins = 300", "n_bins = 600000000"), "key 'quick.simulation.n_bins' = 600000000: allowed range is [60, 12000]"),
     (("dt = 5e-4", "dt = 1e-12"), "t_end / dt = 6 s / 1e-12 s = 6000000000000 steps, more than the 5000000"),
     (("dt = 5e-4", "dt = 5e-4, t_end = 1e9"), "key 'quick.simulation.t_end' = 1000000000.0: allowed range is (0, 100] s"),
-])
+], ids=["bins_not_a_multiple_of_6", "bins_huge", "steps_huge", "t_end_huge"])
 def test_11_scenario_values_are_bounded(tmp_path, capsys, monkeypatch, edit, says):
     text = registry.scenario_file("exp1a").read_text()
     quick = text.index("[quick]")

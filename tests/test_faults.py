@@ -407,7 +407,7 @@ def test_09_an_empty_mount_point_is_refused_before_computing(tmp_path, capsys, m
     mnt.mkdir()
     real = os.path.ismount
     monkeypatch.setattr(os.path, "ismount", lambda p: Path(p) == mnt or real(p))
-    rc, _, err = run_cli(capsys, "run", "exp1a", "--quick", "--out", mnt, "--no-progress")
+    rc, _, err = run_cli(capsys, "run", "exp1a", "--quick", "--out", mnt, "--no-progress", "--workers", "1")
     assert rc == 2 and f"--out {mnt}: is a mount point" in one_line_error(err)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["scratch"] and list(mnt.iterdir()) == []
 

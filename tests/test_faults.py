@@ -441,15 +441,23 @@ def test_10_a_missing_scheduler_file_is_one_line_at_once(tmp_path, capsys):
     assert sorted(p.name for p in tmp_path.iterdir()) == []
 
 
-def test_10_a_connection_lost_while_waiting_is_cluster_lost(monkeypatch):
+@pytest.mark.parametrize("where", ["waiting", "gathering"])
+def test_10_a_connection_lost_while_waiting_is_cluster_lost(monkeypatch, where):
+    """The scheduler's connection closes while the client waits for the next result, or while it
+    gathers one: a CommClosedError either way, which must become the one-line ClusterLost."""
     distributed = pytest.importorskip("distributed")
     from distributed.comm.core import CommClosedError
 
     from musclesim.executor import ClusterLost
     from musclesim.executor_dask import DaskExecutor
 
+    closed = CommClosedError("in <TCP (closed) ConnectionPool.gather local=tcp://127.0.0.1:1>: Stream is closed")
+
     class Future:
         status = "pending"
+
+        def result(self):
+            raise closed
 
     class Client:
         loop = None
@@ -461,8 +469,9 @@ def test_10_a_connection_lost_while_waiting_is_cluster_lost(monkeypatch):
             pass
 
     def as_completed(futures, loop=None):
-        raise CommClosedError("in <TCP (closed) ConnectionPool.gather local=tcp://127.0.0.1:1 remote=...>: Stream is closed")
-        yield
+        if where == "waiting":
+            raise closed
+        yield from futures
     ex = object.__new__(DaskExecutor)
     ex.address, ex._client = "tcp://127.0.0.1:8786", Client()
     monkeypatch.setattr(distributed, "as_completed", as_completed)
@@ -470,6 +479,32 @@ def test_10_a_connection_lost_while_waiting_is_cluster_lost(monkeypatch):
         list(ex.map(len, {"a": [1], "b": [2]}))
     msg = str(lost.value)
     assert "\n" not in msg and msg.startswith("lost the Dask scheduler at tcp://127.0.0.1:8786 with 2 of 2 tasks")
+
+
+def test_10_losing_the_scheduler_mid_run_is_one_line_that_says_how_to_resume(tmp_path):
+    """The command line on a real cluster (``dask scheduler`` + ``dask worker`` subprocesses): the
+    scheduler is SIGKILLed once a few simulations are recorded."""
+    pytest.importorskip("distributed")
+    from test_executor_dask import subprocess_cluster
+
+    out = tmp_path / "e2"
+    with subprocess_cluster(tmp_path, n_workers=1) as (scheduler, sched_file):
+        proc = musclesim_process("run", "exp2a", "--quick", "--muscle", "hill_simple", "--no-progress",
+                                 "--executor", "dask", "--address", sched_file, "--out", out)
+        try:
+            rec = tmp_path / ".e2.tasks" / "exp2a" / "tasks.jsonl"
+            wait_until(lambda: proc.poll() is not None or (rec.is_file() and len(rec.read_text().splitlines()) >= 3),
+                       "three recorded simulations")
+            os.killpg(scheduler.pid, signal.SIGKILL)
+            _, err = proc.communicate(timeout=TIMEOUT_S)
+        finally:
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(proc.pid, signal.SIGKILL)
+    line = one_line_error(err)
+    assert proc.returncode == 2 and f"lost the Dask scheduler at {sched_file} with " in line
+    assert line.endswith(f"the finished simulations are recorded in {tmp_path / '.e2.tasks'}: restart the cluster "
+                         f"and continue with --resume {out}")
+    assert not out.exists() and not any(".partial-" in p.name for p in tmp_path.iterdir())
 
 
 # ---- 11. scenario values out of bounds ---------------------------------------------------------------

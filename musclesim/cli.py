@@ -73,7 +73,8 @@ def build_parser() -> argparse.ArgumentParser:
     # wrist only (musclesim.experiments.wrist): also write a synthetic recording set and its truth
     r.add_argument("--subjects", type=argtype(opt.count, "--subjects"), default=None, metavar="N",
                    help="wrist: also write a synthetic recording set of N subjects (recordings.csv, truth.json)")
-    r.add_argument("--repetitions", type=argtype(opt.count, "--repetitions"), default=3, metavar="R", help="wrist: repetitions per condition (3)")
+    r.add_argument("--repetitions", type=argtype(opt.count, "--repetitions"), default=3, metavar="R",
+                   help="wrist: repetitions per condition (3)")
     r.add_argument("--noise", type=argtype(opt.amount, "--noise", unit="N m"), default=None, metavar="SIGMA",
                    help="wrist: torque noise sd in N m (default: scenarios/wrist.toml)")
     render_command.add_video_option(r)

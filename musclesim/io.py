@@ -3,7 +3,8 @@
 A results folder is only ever complete or absent. :class:`ResultsDir` builds it under a hidden
 temporary name beside the target (``.NAME.partial-<pid>``) and renames it into place when the run
 has finished; an interrupted or failed run removes its temporary folder and leaves the target
-untouched.
+untouched. One run at a time writes a folder: :func:`results_lock` (``.NAME.lock`` beside it). Every
+user file is decoded in one place, :func:`read_text`.
 
 Layout of one scenario's folder::
 

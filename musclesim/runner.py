@@ -182,6 +182,7 @@ def _run_locked(name: str, parts: list[str], target: Path, *, muscle: str, quick
                 address: str | None) -> None:
     """:func:`run` once the folder's lock is held."""
     work = work_dir(target)
+    copied = False
     if resume:
         done_tasks = target / "tasks"
         if not work.is_dir() and not done_tasks.is_dir():
@@ -190,7 +191,8 @@ def _run_locked(name: str, parts: list[str], target: Path, *, muscle: str, quick
         if not work.is_dir() and not force:
             raise UserError(f"--resume {target}: this run has finished (its record is in {done_tasks}); nothing "
                             f"to resume. To recompute it from that record, replacing the folder, add --force")
-        if not work.is_dir():  # a finished run: start from its copy of the record
+        if not work.is_dir():  # a finished run (with --force): start from its copy of the record
+            copied = True
             work.mkdir(parents=True)
             for f in done_tasks.glob("*.jsonl"):
                 (work / f.stem).mkdir()
@@ -200,6 +202,19 @@ def _run_locked(name: str, parts: list[str], target: Path, *, muscle: str, quick
                     shutil.copytree(saved, work / f.stem / "series")
     elif work.exists():
         shutil.rmtree(work)
+    try:
+        _run_into(name, parts, target, work, muscle=muscle, quick=quick, seed=seed, workers=workers, force=force,
+                  progress=progress, max_sims=max_sims, executor=executor, address=address)
+    except BaseException:
+        if copied:  # the finished folder keeps its own record: leave nothing beside it
+            shutil.rmtree(work, ignore_errors=True)
+        raise
+    shutil.rmtree(work, ignore_errors=True)  # the result holds its own copy of every record
+
+
+def _run_into(name: str, parts: list[str], target: Path, work: Path, *, muscle: str, quick: bool, seed: int,
+              workers: int, force: bool, progress: bool, max_sims: int | None, executor: str,
+              address: str | None) -> None:
     with _resumable_on_cluster_loss(target, work), ResultsDir(target, force=force) as tmp:
         if name in registry.SUITES:
             t0 = time.perf_counter()
@@ -233,5 +248,4 @@ def _run_locked(name: str, parts: list[str], target: Path, *, muscle: str, quick
                               progress=progress, work=work, max_sims=max_sims, executor=executor,
                               address=address)
         report.build([tmp], tmp / "report.md", display_root=target)
-    shutil.rmtree(work, ignore_errors=True)  # the result holds its own copy of every record
 

@@ -99,8 +99,9 @@ def test_stopped_run_resumes_to_the_same_summary(runs, capsys):
 
 
 def test_resume_refuses_another_configuration_and_a_missing_record(runs, capsys):
-    assert _run("run", "exp2a", "--resume", runs / "w1") == 2      # made with --quick
+    assert _run("run", "exp2a", "--resume", runs / "w1", "--force") == 2      # made with --quick
     assert "another configuration" in capsys.readouterr().err
+    assert not runner.work_dir(runs / "w1").exists()     # the record copied from the finished folder is gone
     assert _run("run", "exp2a", "--quick", "--resume", runs / "nothing_here") == 2
     assert "nothing to resume" in capsys.readouterr().err
 

@@ -36,7 +36,7 @@ def test_quick_exp2a_writes_thresholds_checks_figures_and_record(runs):
     d = runs / "w1"
     s = _summary(d)
     r = s["results"]
-    assert s["scenario"] == "exp2a" and s["models"] == ["huxley", "hill_expanded", "hill_simple"]
+    assert s["scenario"] == "exp2a" and s["models"] == ["huxley", "hill_expanded", "hill_simple", "huxley_thesis"]
     assert set(r["min_excitation"]["huxley"]) == {"high_positive", "high_negative"}
     for m, row in r["min_excitation"].items():
         for reg, v in row.items():
@@ -92,14 +92,16 @@ def test_stopped_run_resumes_to_the_same_summary(runs, capsys):
     assert _huxley(resumed) == _huxley(_summary(runs / "w1")["results"])
     assert resumed["simulations_reused"] == 5
     assert resumed["simulations_run"] == _n_huxley_sims(runs / "w1") - 5   # nothing finished was redone
-    # resuming a finished run simulates nothing
-    assert _run(*argv, "--resume", out) == 0
+    # resuming a finished run replaces it, so it needs --force (issue 17); it then simulates nothing
+    assert _run(*argv, "--resume", out) == 2
+    assert _run(*argv, "--resume", out, "--force") == 0
     assert _summary(out)["results"]["simulations_run"] == 0
 
 
 def test_resume_refuses_another_configuration_and_a_missing_record(runs, capsys):
-    assert _run("run", "exp2a", "--resume", runs / "w1") == 2      # made with --quick
+    assert _run("run", "exp2a", "--resume", runs / "w1", "--force") == 2      # made with --quick
     assert "another configuration" in capsys.readouterr().err
+    assert not runner.work_dir(runs / "w1").exists()     # the record copied from the finished folder is gone
     assert _run("run", "exp2a", "--quick", "--resume", runs / "nothing_here") == 2
     assert "nothing to resume" in capsys.readouterr().err
 

@@ -15,13 +15,14 @@ from typing import Any, Iterator
 
 import musclesim
 
+from . import options as opt
 from . import report
 from ..experiments import registry
 from ..experiments.overrides import Overrides, check_spec
 from ..experiments.protocol import RunOptions
 from ..experiments.variants import MUSCLE_CHOICES, select_variants
 from ..executor import EXECUTORS, ClusterLost
-from ..io import ResultsDir, UserError, write_json, write_series
+from ..io import ResultsDir, UserError, results_lock, write_json, write_series
 
 __all__ = ["run", "default_out"]
 
@@ -135,20 +136,38 @@ def run(name: str, *, muscle: str = "all", out: Path | None = None, quick: bool 
         cfg = registry.load(name, quick=quick, overrides=overrides)
         if overrides.spec:
             check_spec(overrides.spec, select_variants(cfg["models"], muscle) or list(cfg["models"]))
-    if workers < 1:
-        raise UserError(f"--workers {workers}: must be at least 1")
+    workers = opt.count(workers, "--workers")
+    seed = opt.seed(seed)
+    if max_sims is not None:
+        max_sims = opt.count(max_sims, "--max-sims")
     if executor not in EXECUTORS:
         raise UserError(f"unknown executor {executor!r}; valid: {', '.join(EXECUTORS)}")
     if resume and out is None:
         raise UserError("--resume needs the results folder of the run to continue")
     target = Path(out) if out is not None else default_out(name)
+    with results_lock(target):  # one run at a time into a folder and its task record
+        _run_locked(name, parts, target, muscle=muscle, quick=quick, seed=seed, workers=workers, force=force,
+                    progress=progress, resume=resume, max_sims=max_sims, executor=executor, address=address,
+                    overrides=overrides)
+    return target
+
+
+def _run_locked(name: str, parts: list[str], target: Path, *, muscle: str, quick: bool, seed: int, workers: int,
+                force: bool, progress: bool, resume: bool, max_sims: int | None, executor: str,
+                address: str | None, overrides: Overrides | None) -> None:
+    """:func:`run` once the folder's lock is held."""
     work = work_dir(target)
+    copied = False
     if resume:
         done_tasks = target / "tasks"
         if not work.is_dir() and not done_tasks.is_dir():
             raise UserError(f"--resume {target}: nothing to resume (no record in {work} or {done_tasks}); "
                             f"run without --resume")
-        if not work.is_dir():  # a finished run: start from its copy of the record
+        if not work.is_dir() and not force:
+            raise UserError(f"--resume {target}: this run has finished (its record is in {done_tasks}); nothing "
+                            f"to resume. To recompute it from that record, replacing the folder, add --force")
+        if not work.is_dir():  # a finished run (with --force): start from its copy of the record
+            copied = True
             work.mkdir(parents=True)
             for f in done_tasks.glob("*.jsonl"):
                 (work / f.stem).mkdir()
@@ -158,7 +177,20 @@ def run(name: str, *, muscle: str = "all", out: Path | None = None, quick: bool 
                     shutil.copytree(saved, work / f.stem / "series")
     elif work.exists():
         shutil.rmtree(work)
-    with _resumable_on_cluster_loss(target, work), ResultsDir(target, force=force or resume) as tmp:
+    try:
+        _run_into(name, parts, target, work, muscle=muscle, quick=quick, seed=seed, workers=workers, force=force,
+                  progress=progress, max_sims=max_sims, executor=executor, address=address, overrides=overrides)
+    except BaseException:
+        if copied:  # the finished folder keeps its own record: leave nothing beside it
+            shutil.rmtree(work, ignore_errors=True)
+        raise
+    shutil.rmtree(work, ignore_errors=True)  # the result holds its own copy of every record
+
+
+def _run_into(name: str, parts: list[str], target: Path, work: Path, *, muscle: str, quick: bool, seed: int,
+              workers: int, force: bool, progress: bool, max_sims: int | None, executor: str,
+              address: str | None, overrides: Overrides | None) -> None:
+    with _resumable_on_cluster_loss(target, work), ResultsDir(target, force=force) as tmp:
         if name in registry.SUITES:
             t0 = time.perf_counter()
             summaries = {}
@@ -191,5 +223,4 @@ def run(name: str, *, muscle: str = "all", out: Path | None = None, quick: bool 
                               progress=progress, work=work, max_sims=max_sims, executor=executor,
                               address=address, overrides=overrides)
         report.build([tmp], tmp / "report.md", display_root=target)
-    shutil.rmtree(work, ignore_errors=True)  # the result holds its own copy of every record
-    return target
+

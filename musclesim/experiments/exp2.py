@@ -75,7 +75,7 @@ SCHEMA: dict[str, Any] = {
         "dqvel": Key("float", "rad/s", doc="added to the hinge's angular velocity"),
     }),
     "stability": Table({
-        "t_end": Key("float", "s", lo=0.0, lo_open=True),
+        "t_end": Key("float", "s", lo=0.0, lo_open=True, hi=120.0),
         "band": Key("float", "m", lo=0.0, lo_open=True),
         "window": Key("float", "s", lo=0.0, lo_open=True),
         "outward_velocity_tol": Key("float", "rad/s", lo=0.0),

@@ -265,3 +265,36 @@ def test_wrist_fit_on_a_cluster_equals_the_local_fit(tmp_path):
         for a, b in zip(dask["subjects"][s]["trials"], local["subjects"][s]["trials"]):
             for p in ("h", "f1", "g1", "g3", "vaf"):
                 assert a[p] == pytest.approx(b[p], rel=1e-6), (s, p)
+
+
+def test_synthetic_recordings_on_a_cluster_equal_the_local_ones(tmp_path):
+    """``musclesim run wrist --subjects N --executor dask``: the scenario and the synthetic
+    recordings run on the cluster (the command used to run the recordings locally whatever
+    --executor said). truth.json is the local run's byte for byte; recordings.csv to 1e-9: with a
+    cold numba cache the last bits of a MuJoCo run can depend on which process compiled which
+    kernel first (a callee loaded from the disk cache is linked as machine code, not inlined), so
+    bytes are not a fair check across processes."""
+    from musclesim.app.cli import main
+
+    common = ["run", "wrist", "--quick", "--subjects", "1", "--repetitions", "1", "--no-progress"]
+    assert main(common + ["--out", str(tmp_path / "local"), "--workers", "1"]) == 0
+    with local_cluster(2) as cluster:
+        assert main(common + ["--out", str(tmp_path / "dask"), "--executor", "dask", "--address",
+                              cluster.scheduler_address, "--workers", "2"]) == 0
+    assert (tmp_path / "dask" / "truth.json").read_bytes() == (tmp_path / "local" / "truth.json").read_bytes()
+    rows = {}
+    for side in ("local", "dask"):
+        lines = (tmp_path / side / "recordings.csv").read_text().splitlines()
+        rows[side] = [line.split(",") for line in lines]
+    assert len(rows["dask"]) == len(rows["local"]) > 100
+    assert rows["dask"][0] == rows["local"][0]  # the header
+    for a, b in zip(rows["dask"][1:], rows["local"][1:]):
+        for x, y in zip(a, b):
+            try:
+                fx, fy = float(x), float(y)
+            except ValueError:
+                assert x == y
+                continue
+            assert fx == pytest.approx(fy, rel=1e-9, abs=1e-12)
+    summary = json.loads((tmp_path / "dask" / "summary.json").read_text())
+    assert summary["parameters"]["executor"] == "dask"

@@ -175,7 +175,8 @@ def _cmd_run(a: argparse.Namespace) -> int:
             raise UserError("--noise needs --subjects N (the synthetic recording set)")
         out = synthetic.run_with_synthetic(out=a.out, subjects=a.subjects, repetitions=a.repetitions,
                                            noise=a.noise, seed=a.seed, workers=a.workers, force=a.force,
-                                           quick=a.quick, progress=not a.no_progress)
+                                           quick=a.quick, progress=not a.no_progress, executor=a.executor,
+                                           address=a.address)
         s = read_summary(out)
         print(f"{out}: {s['scenario']} done; synthetic recordings: {out / 'recordings.csv'}, truth: "
               f"{out / 'truth.json'}; report: {out / 'report.md'}")

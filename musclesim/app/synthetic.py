@@ -21,9 +21,11 @@ __all__ = ["run_with_synthetic"]
 
 
 def run_with_synthetic(*, out: Path | None, subjects: int, repetitions: int, noise: float | None, seed: int = 0,
-                       workers: int = 1, force: bool = False, quick: bool = False, progress: bool = True) -> Path:
+                       workers: int = 1, force: bool = False, quick: bool = False, progress: bool = True,
+                       executor: str = "local", address: str | None = None) -> Path:
     """``musclesim run wrist --subjects N ...``: the scenario run plus ``recordings.csv`` and
-    ``truth.json`` (the parameters every synthetic subject was simulated with)."""
+    ``truth.json`` (the parameters every synthetic subject was simulated with). ``executor`` /
+    ``address``: where the scenario's and the recordings' simulations run, as for ``musclesim run``."""
     if subjects < 1:
         raise UserError(f"--subjects {subjects}: must be at least 1")
     if repetitions < 1:
@@ -35,13 +37,13 @@ def run_with_synthetic(*, out: Path | None, subjects: int, repetitions: int, noi
     target = Path(out) if out is not None else runner.default_out("wrist")
     with ResultsDir(target, force=force) as tmp:
         runner.run_scenario_into(tmp, "wrist", quick=quick, seed=seed, workers=workers, progress=progress,
-                                 work=tmp / ".work")
+                                 work=tmp / ".work", executor=executor, address=address)
         spec = wrist.synthetic_spec(cfg, noise=sigma, seed=seed)
         truth = draw_subjects(spec, subjects)
         tasks = trial_tasks(spec, truth, repetitions)
         rows: dict[str, list] = {}
         with bar(total=len(tasks), desc="recordings", unit="run", enabled=progress) as pbar:
-            with get_executor("local", workers=workers) as ex:
+            with get_executor(executor, workers=workers, address=address) as ex:
                 for key, rr in ex.map(simulate_trial_task, tasks):
                     rows[key] = rr
                     pbar.update(1)

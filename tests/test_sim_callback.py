@@ -228,7 +228,11 @@ def _release_earlier_simulations():
     import gc
     gc.collect()
     for obj in gc.get_objects():  # still referenced (e.g. by pytest's saved tracebacks): close them
-        if isinstance(obj, Simulation):
+        try:
+            is_sim = isinstance(obj, Simulation)
+        except ReferenceError:  # a weak proxy whose referent is gone (dm_control leaves some)
+            continue
+        if is_sim:
             obj.close()
     gc.collect()
 

@@ -11,37 +11,37 @@ from pathlib import Path
 
 from ..executor import get_executor
 from ..experiments import registry, wrist
-from ..io import ResultsDir, UserError, write_json
+from ..io import ResultsDir, write_json
 from ..progress import bar
 from ..wrist.recordings import write_recordings
 from ..wrist.synth import draw_subjects, simulate_trial_task, trial_tasks
+from . import options as opt
 from . import report, runner
 
 __all__ = ["run_with_synthetic"]
 
 
 def run_with_synthetic(*, out: Path | None, subjects: int, repetitions: int, noise: float | None, seed: int = 0,
-                       workers: int = 1, force: bool = False, quick: bool = False, progress: bool = True) -> Path:
+                       workers: int = 1, force: bool = False, quick: bool = False, progress: bool = True,
+                       executor: str = "local", address: str | None = None) -> Path:
     """``musclesim run wrist --subjects N ...``: the scenario run plus ``recordings.csv`` and
-    ``truth.json`` (the parameters every synthetic subject was simulated with)."""
-    if subjects < 1:
-        raise UserError(f"--subjects {subjects}: must be at least 1")
-    if repetitions < 1:
-        raise UserError(f"--repetitions {repetitions}: must be at least 1")
+    ``truth.json`` (the parameters every synthetic subject was simulated with). ``executor`` /
+    ``address``: where the scenario's and the recordings' simulations run, as for ``musclesim run``."""
+    subjects = opt.count(subjects, "--subjects")
+    repetitions = opt.count(repetitions, "--repetitions")
+    seed = opt.seed(seed)
     cfg = registry.load("wrist", quick=quick)
-    sigma = cfg["noise"]["torque"] if noise is None else float(noise)
-    if sigma < 0:
-        raise UserError(f"--noise {noise}: must be >= 0 (N m)")
+    sigma = cfg["noise"]["torque"] if noise is None else opt.amount(noise, "--noise", unit="N m")
     target = Path(out) if out is not None else runner.default_out("wrist")
     with ResultsDir(target, force=force) as tmp:
         runner.run_scenario_into(tmp, "wrist", quick=quick, seed=seed, workers=workers, progress=progress,
-                                 work=tmp / ".work")
+                                 work=tmp / ".work", executor=executor, address=address)
         spec = wrist.synthetic_spec(cfg, noise=sigma, seed=seed)
         truth = draw_subjects(spec, subjects)
         tasks = trial_tasks(spec, truth, repetitions)
         rows: dict[str, list] = {}
         with bar(total=len(tasks), desc="recordings", unit="run", enabled=progress) as pbar:
-            with get_executor("local", workers=workers) as ex:
+            with get_executor(executor, workers=workers, address=address) as ex:
                 for key, rr in ex.map(simulate_trial_task, tasks):
                     rows[key] = rr
                     pbar.update(1)

@@ -58,7 +58,7 @@ SCHEMA: dict[str, Any] = {
         "start": Key("floats", "m", min_len=2, doc="hand start [x, y] in the model frame (shoulder at origin)"),
         "end": Key("floats", "m", min_len=2, doc="hand end [x, y]"),
         "duration": Key("float", "s", lo=0.0, lo_open=True, doc="movement time of the minimum-jerk reach"),
-        "t_end": Key("float", "s", lo=0.0, lo_open=True, doc="end of the cost integral (t_f of eq. 2.49)"),
+        "t_end": Key("float", "s", lo=0.0, lo_open=True, hi=10.0, doc="end of the cost integral (t_f of eq. 2.49)"),
     }),
     "muscle_group": ArrayOfTables(Table({
         "muscles": Key("strs", min_len=1, doc="muscle names of the model's .muscles.toml"),

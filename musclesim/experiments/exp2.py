@@ -406,6 +406,9 @@ def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], l
     # the static-stiffness bound beside each threshold (stability_bound.py)
     from .stability_bound import compare
     res.update(compare(cfg, models, regions, out, context.get("verdicts", {}), task_args=task_args))
+    # how the seeds' gap choices move that bound (gap_sensitivity.py)
+    from .gap_sensitivity import sensitivity
+    res["gap_sensitivity"] = sensitivity(cfg, models, regions, task_args=task_args)
     ws = context["worker_wall_seconds"]
     res["sim_seconds_per_wall_second_per_worker"] = context["simulated_seconds"] / ws if ws > 0 else None
     # percentages the thesis quotes (every pair we can compute; the TOML picks the published ones)
@@ -560,6 +563,10 @@ def notes(summary: Mapping[str, Any]) -> str:
     bn = bound_notes(summary)
     if bn:
         lines += ["", bn]
+    from .gap_sensitivity import table as gap_table
+    gt = gap_table(res, regions, {r["id"]: r["label"] for r in cfg["regions"]})
+    if gt:
+        lines += ["", gt]
     if res["monotone_violations"]:
         lines.append("Non-monotone searches (an unstable excitation above a stable one): "
                      + "; ".join(f"{k}: {v}" for k, v in res["monotone_violations"].items()) + ".")

@@ -115,13 +115,23 @@ def _exp2(cid: str, s: Mapping[str, Any], check: Mapping[str, Any], _all: Mappin
                     f"N/m, and reaches {d['stiffness_N_per_m'][-1]:.3g} N/m only at {d['frequency_Hz'][-1]:g} Hz)")
     if cid == "huxley_stabilises_all":
         neg = {r: d["lambda_min_at_1"] for r, d in det.get("huxley", {}).items() if d["bound"] is None}
+        # the control with the thesis's numerics: where it "stabilises" what huxley cannot
+        ctl = mx.get("huxley_thesis", {})
+        extra = [r for r in neg if ctl.get(r) is not None]
+        ctl_txt, ctl_ev, also = "", {}, []
+        if extra:
+            also = ["numerics"]
+            ctl_ev = {"huxley_thesis_min_excitation": ctl}
+            ctl_txt = ("; the thesis's result is reproduced by its numerics: the huxley_thesis control (random bins, "
+                       "forward Euler, no drift correction) passes the criterion in " + ", ".join(extra)
+                       + " (docs/models.md 2.5: it depends on the draw of the bins and shrinks with their number)")
         return _out("physics",
                     "in the regions Huxley does not stabilise the net joint stiffness is negative even at full "
                     "activation (lambda_min at a = 1: " + ", ".join(f"{r} {v:.3g} N m/rad" for r, v in neg.items())
                     + "), so the upright arm diverges whatever the damping; "
                     "stabilising there would need a static stiffness above the F_L slope, which a Huxley CE "
-                    "does not have once its bridges turn over" + turnover,
-                    lambda_min_at_full_activation_N_m_per_rad=neg, **_bound_evidence(res), **dyn_ev)
+                    "does not have once its bridges turn over" + turnover + ctl_txt, also,
+                    lambda_min_at_full_activation_N_m_per_rad=neg, **_bound_evidence(res), **dyn_ev, **ctl_ev)
     if cid in ("hill_expanded_stable_regions", "hill_simple_stable_regions"):
         m = cid[:-len("_stable_regions")]
         b = {r: d["bound"] for r, d in det.get(m, {}).items()}

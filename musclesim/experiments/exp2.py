@@ -556,9 +556,21 @@ def notes(summary: Mapping[str, Any]) -> str:
               "docs/models.md, 'Experiment 2: stability criterion and perturbation'."]
     if "huxley_thesis" in res["min_excitation"]:
         lines.append("`huxley_thesis` is a control, not one of the thesis's models: the same Huxley model with the "
-                     "thesis's numerics (random bins, forward Euler, no drift correction, [T] 2.1.2). Where its row "
-                     "equals `huxley`'s, the thesis's Exp 2 numbers do not come from its numerics. The published "
+                     "thesis's numerics (random bins, forward Euler, no drift correction, [T] 2.1.2). The published "
                      "checks count only huxley and the Hill models.")
+        mt, mh = res["min_excitation"]["huxley_thesis"], res["min_excitation"].get("huxley", {})
+        extra = [r for r in regions if mt.get(r) is not None and mh.get(r) is None]
+        bins = cfg["simulation"].get("n_bins_thesis") or 15000
+        if extra and "huxley" in res["min_excitation"]:
+            lines.append(f"**With the thesis's numerics ({bins} random bins) Huxley passes the criterion in "
+                         f"{', '.join(r.replace('_', ' ') for r in extra)}, where the same model with converged "
+                         f"numerics (`huxley`) does not and the static bound says no model can**: the thesis's "
+                         f"stabilisation claims are reproduced by its discretisation, not by the model "
+                         f"(docs/models.md 2.5: the effect changes with the draw of the bins and shrinks with "
+                         f"their number; at 15 000 bins the negative regions are no longer stabilised).")
+        elif "huxley" in res["min_excitation"]:
+            lines.append(f"With the thesis's numerics ({bins} random bins) Huxley stabilises no region that `huxley` "
+                         f"does not: here the thesis's numbers do not come from its numerics.")
     from .stability_bound import notes as bound_notes
     bn = bound_notes(summary)
     if bn:

@@ -90,12 +90,13 @@ def _huxley_sums(p, s):
 
 
 @njit(cache=True)
-def huxley_evaluate(p, s, l_mtc, out):
-    a = s[S_ACT]
-    l_ce = s[S_LCE]
+def outputs(p, a, l_ce, v_ce, X, N0, l_mtc, out):
+    """The outputs of a Huxley CE with bound-population moments ``X = int x n dx`` and
+    ``N0 = int n dx`` (shared by ``huxley`` and ``huxley_thesis``): F_CE = a F_L C2 X, the
+    short-range stiffness a F_L C2 N0 / lambda, and the tendon force at ``l_mtc``."""
     fl, _dfl = force_length(p, l_ce)
     A = a * fl * p[P_C2]
-    fce = A * s[S_X]
+    fce = A * X
     fpe, _k = parallel_element(p, l_ce)
     if p[P_RIGID] != 0.0:
         fse = fce + fpe
@@ -106,9 +107,14 @@ def huxley_evaluate(p, s, l_mtc, out):
     out[OUT_F_PE] = fpe
     out[OUT_F_SE] = fse
     out[OUT_L_CE] = l_ce
-    out[OUT_V_CE] = s[S_VCE]
+    out[OUT_V_CE] = v_ce
     out[OUT_ACT] = a
-    out[OUT_STIFF] = A * s[S_N0] / p[P_LAM]
+    out[OUT_STIFF] = A * N0 / p[P_LAM]
+
+
+@njit(cache=True)
+def huxley_evaluate(p, s, l_mtc, out):
+    outputs(p, s[S_ACT], s[S_LCE], s[S_VCE], s[S_X], s[S_N0], l_mtc, out)
 
 
 @njit(cache=True)

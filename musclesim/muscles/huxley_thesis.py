@@ -39,11 +39,10 @@ import numpy as np
 from numba import njit
 
 from .elements import force_length, parallel_element, series_element
-from .huxley import _huxley_correct
+from .huxley import _huxley_correct, outputs
 from .huxley_transport import _FM  # the fast-math flags of the vectorised loops
-from .layout import (N_P_HUXLEY, OUT_ACT, OUT_F_CE, OUT_F_PE, OUT_F_SE, OUT_FORCE, OUT_L_CE, OUT_STIFF, OUT_V_CE, P_C,
-                     P_C2, P_F1, P_FMAX, P_G1, P_G2, P_G3, P_H, P_LAM, P_LOPT, P_LT, P_NB, P_RIGID, P_SE_SLACK,
-                     P_TACT, P_TDEACT, T_ACT, T_HEAD, T_IF, T_IH, T_LCE, T_N_INT, T_VCE, T_X, T_X_INT)
+from .layout import (N_P_HUXLEY, P_C, P_C2, P_F1, P_FMAX, P_G1, P_G2, P_G3, P_H, P_LAM, P_LOPT, P_LT, P_NB, P_RIGID,
+                     P_SE_SLACK, P_TACT, P_TDEACT, T_ACT, T_HEAD, T_IF, T_IH, T_LCE, T_N_INT, T_VCE, T_X, T_X_INT)
 
 __all__ = ["thesis_init", "thesis_step", "thesis_evaluate", "thesis_sums"]
 
@@ -196,24 +195,7 @@ def thesis_sums(p, s):
 
 @njit(cache=True)
 def thesis_evaluate(p, s, l_mtc, out):
-    a = s[T_ACT]
-    l_ce = s[T_LCE]
-    fl, _dfl = force_length(p, l_ce)
-    A = a * fl * p[P_C2]
-    fce = A * s[T_X_INT]
-    fpe, _k = parallel_element(p, l_ce)
-    if p[P_RIGID] != 0.0:
-        fse = fce + fpe
-    else:
-        fse, _k = series_element(p, l_mtc - l_ce)
-    out[OUT_FORCE] = fse
-    out[OUT_F_CE] = fce
-    out[OUT_F_PE] = fpe
-    out[OUT_F_SE] = fse
-    out[OUT_L_CE] = l_ce
-    out[OUT_V_CE] = s[T_VCE]
-    out[OUT_ACT] = a
-    out[OUT_STIFF] = A * s[T_N_INT] / p[P_LAM]
+    outputs(p, s[T_ACT], s[T_LCE], s[T_VCE], s[T_X_INT], s[T_N_INT], l_mtc, out)
 
 
 @njit(cache=True)

@@ -693,3 +693,16 @@ def test_15_a_header_of_200000_columns_gives_a_short_line(tmp_path, capsys):
     line = one_line_error(err)
     assert rc == 2 and f"{rec}: missing column(s) t, angle, torque" in line
     assert "... and 199994 more" in line and len(line) < 1000
+
+
+# ---- render's own numbers (its parser lives in musclesim.render.command) ---------------------------
+@pytest.mark.parametrize("option, value, words", [
+    ("--seed", "-1", "--seed -1: must be between 0"),
+    ("--duration", "nan", "--duration nan: must be a finite number"),
+    ("--fps", "inf", "--fps inf: must be a finite number"),
+])
+def test_render_refuses_bad_numbers_in_one_line(tmp_path, capsys, option, value, words):
+    out = tmp_path / "x.gif"
+    rc, _, err = run_cli(capsys, "render", "arm1dof-stabilise", "--quick", "--out", out, option, value)
+    assert rc == 2 and words in one_line_error(err)
+    assert not out.exists()

@@ -16,6 +16,7 @@ before anything is simulated; mistakes are :class:`~musclesim.io.UserError` s (o
 from __future__ import annotations
 
 import argparse
+import math
 from pathlib import Path
 
 from musclesim.io import UserError
@@ -58,6 +59,12 @@ def add_parser(sub) -> argparse.ArgumentParser:
 
 
 def _check_numbers(a) -> None:
+    for name in ("fps", "speed", "duration"):  # NaN passes every comparison below: refuse it first
+        v = getattr(a, name, None)
+        if v is not None and not math.isfinite(v):
+            raise UserError(f"--{name} {v}: must be a finite number")
+    if a.seed < 0 or a.seed > 2**32 - 1:
+        raise UserError(f"--seed {a.seed}: must be between 0 and 2**32 - 1 (the environments' seed range)")
     if a.fps <= 0 or a.fps > 240:
         raise UserError(f"--fps {a.fps:g}: must be in (0, 240]")
     for name in ("width", "height"):

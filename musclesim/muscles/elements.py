@@ -9,8 +9,9 @@ import math
 
 from numba import njit
 
-from .layout import (P_FLW, P_FMAX, P_LOPT, P_PE_SH, P_PE_SLACK, P_PE_XM, P_SE_EPS_TOE, P_SE_EXP, P_SE_FTOE,
-                     P_SE_KLIN, P_SE_SH, P_SE_SLACK, P_SE_XM, P_USE_FL, P_USE_PE)
+from .layout import (OUT_ACT, OUT_F_CE, OUT_F_PE, OUT_F_SE, OUT_FORCE, OUT_L_CE, OUT_STIFF, OUT_V_CE, P_FLW, P_FMAX,
+                     P_LOPT, P_PE_SH, P_PE_SLACK, P_PE_XM, P_RIGID, P_SE_EPS_TOE, P_SE_EXP, P_SE_FTOE, P_SE_KLIN,
+                     P_SE_SH, P_SE_SLACK, P_SE_XM, P_USE_FL, P_USE_PE)
 
 
 @njit(cache=True)
@@ -62,3 +63,23 @@ def parallel_element(p, l_ce):
     den = math.exp(k) - 1.0
     ex = math.exp(k * eps / e0)
     return p[P_FMAX] * (ex - 1.0) / den, p[P_FMAX] * k / e0 * ex / (den * slack)
+
+
+@njit(cache=True)
+def mtc_outputs(p, a, l_ce, v_ce, fce, stiffness, l_mtc, out):
+    """Write every output slot of a muscle-tendon complex whose CE gives ``fce`` (N) and
+    ``stiffness`` (N/m) at ``l_ce``: the parallel element at ``l_ce`` and the MTC force, which is the
+    tendon force at ``l_mtc`` (a rigid tendon carries F_CE + F_PE). Shared by every muscle kind."""
+    fpe, _k = parallel_element(p, l_ce)
+    if p[P_RIGID] != 0.0:
+        fse = fce + fpe
+    else:
+        fse, _k = series_element(p, l_mtc - l_ce)
+    out[OUT_FORCE] = fse
+    out[OUT_F_CE] = fce
+    out[OUT_F_PE] = fpe
+    out[OUT_F_SE] = fse
+    out[OUT_L_CE] = l_ce
+    out[OUT_V_CE] = v_ce
+    out[OUT_ACT] = a
+    out[OUT_STIFF] = stiffness

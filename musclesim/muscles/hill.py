@@ -10,10 +10,9 @@ import math
 from numba import njit
 
 from .activation import activation_step
-from .elements import force_length, parallel_element, series_element
-from .layout import (NEWTON_MAX, OUT_ACT, OUT_FORCE, OUT_F_CE, OUT_F_PE, OUT_F_SE, OUT_L_CE, OUT_STIFF,
-                     OUT_V_CE, P_AMIN, P_FMAX, P_LOPT, P_LT, P_RIGID, P_SE_SLACK, P_USE_FV, P_VER, P_VML,
-                     P_VSH, P_VSHL, P_VVM, S_ACT, S_LCE, S_VCE)
+from .elements import force_length, mtc_outputs, parallel_element, series_element
+from .layout import (NEWTON_MAX, P_AMIN, P_FMAX, P_LOPT, P_LT, P_RIGID, P_SE_SLACK, P_USE_FV, P_VER, P_VML, P_VSH,
+                     P_VSHL, P_VVM, S_ACT, S_LCE, S_VCE)
 
 
 # ================================================================================================
@@ -179,19 +178,7 @@ def hill_evaluate(p, s, l_mtc, out):
     l_ce = s[S_LCE]
     v = s[S_VCE]
     fce, dfl, _dfv = _hill_ce(p, a, l_ce, v)
-    fpe, _k = parallel_element(p, l_ce)
-    if p[P_RIGID] != 0.0:
-        fse = fce + fpe
-    else:
-        fse, _k = series_element(p, l_mtc - l_ce)
-    out[OUT_FORCE] = fse
-    out[OUT_F_CE] = fce
-    out[OUT_F_PE] = fpe
-    out[OUT_F_SE] = fse
-    out[OUT_L_CE] = l_ce
-    out[OUT_V_CE] = v
-    out[OUT_ACT] = a
-    out[OUT_STIFF] = dfl
+    mtc_outputs(p, a, l_ce, v, fce, dfl, l_mtc, out)
 
 
 @njit(cache=True)

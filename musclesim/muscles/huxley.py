@@ -10,12 +10,10 @@ import math
 from numba import njit
 
 from .activation import activation_step
-from .elements import force_length, parallel_element, series_element
+from .elements import force_length, mtc_outputs, parallel_element, series_element
 from .huxley_transport import transport, region_rate
-from .layout import (NEWTON_MAX, OUT_ACT, OUT_FORCE, OUT_F_CE, OUT_F_PE, OUT_F_SE, OUT_L_CE, OUT_STIFF,
-                     OUT_V_CE, P_C, P_C2, P_DX, P_F1, P_FMAX, P_H, P_LAM, P_LOPT, P_LT, P_NB, P_RIGID,
-                     P_SE_SLACK, S_ACT, S_DT, S_HI, S_IF, S_IH, S_LCE, S_LO, S_N, S_N0, S_SPLIT, S_VCE, S_X,
-                     S_X0)
+from .layout import (NEWTON_MAX, P_C, P_C2, P_DX, P_F1, P_FMAX, P_H, P_LAM, P_LOPT, P_LT, P_NB, P_RIGID, P_SE_SLACK,
+                     S_ACT, S_DT, S_HI, S_IF, S_IH, S_LCE, S_LO, S_N, S_N0, S_SPLIT, S_VCE, S_X, S_X0)
 
 
 @njit(cache=True)
@@ -96,20 +94,7 @@ def outputs(p, a, l_ce, v_ce, X, N0, l_mtc, out):
     short-range stiffness a F_L C2 N0 / lambda, and the tendon force at ``l_mtc``."""
     fl, _dfl = force_length(p, l_ce)
     A = a * fl * p[P_C2]
-    fce = A * X
-    fpe, _k = parallel_element(p, l_ce)
-    if p[P_RIGID] != 0.0:
-        fse = fce + fpe
-    else:
-        fse, _k = series_element(p, l_mtc - l_ce)
-    out[OUT_FORCE] = fse
-    out[OUT_F_CE] = fce
-    out[OUT_F_PE] = fpe
-    out[OUT_F_SE] = fse
-    out[OUT_L_CE] = l_ce
-    out[OUT_V_CE] = v_ce
-    out[OUT_ACT] = a
-    out[OUT_STIFF] = A * N0 / p[P_LAM]
+    mtc_outputs(p, a, l_ce, v_ce, A * X, A * N0 / p[P_LAM], l_mtc, out)
 
 
 @njit(cache=True)

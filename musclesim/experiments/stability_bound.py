@@ -176,8 +176,17 @@ class Arm:
         self.arms = [np.array([b.moment_arms.get(n, 0.0) for n in self.joints]) for b in self.ms.muscles]
         self.K_passive = _passive_stiffness(self.m, self.d, self.ms, self.joint_ids)
         self.K_gravity = _gravity_hessian(self.m, self.d, self.joint_ids)
+        self._stiffness: dict[float, JointStiffness] = {}
 
     def stiffness(self, activation: float) -> JointStiffness:
+        """:class:`JointStiffness` at ``activation`` (kept: the bound's search and the reports ask
+        for the same activations again; treat the result as read-only)."""
+        a = float(activation)
+        if a not in self._stiffness:
+            self._stiffness[a] = self._compute(a)
+        return self._stiffness[a]
+
+    def _compute(self, activation: float) -> JointStiffness:
         n = len(self.joints)
         Km = np.zeros((n, n))
         per: dict[str, list[Any]] = {"k_mtc": [], "k_ce": [], "k_se": [], "l_ce": [], "force": []}
@@ -249,13 +258,7 @@ def bound_for(model: str, kind: str, overrides: Mapping[str, Mapping[str, Any]] 
     """The static bound of one (model, region): ``activation`` (None where no a <= 1 reaches it),
     the net stiffness at a = 0 and a = 1, and the breakdown at the bound (JSON-able)."""
     arm = Arm(model, kind, overrides)
-    cache: dict[float, JointStiffness] = {}
-
-    def js(a: float) -> JointStiffness:
-        if a not in cache:
-            cache[a] = arm.stiffness(a)
-        return cache[a]
-
+    js = arm.stiffness
     a_star = least_activation(lambda a: js(a)["lambda_min"])
     at = js(a_star) if a_star is not None else None
     one = js(1.0)
@@ -316,13 +319,7 @@ def compare(cfg: Mapping[str, Any], variants: Sequence[str], regions: Sequence[s
             a = task_args(cfg, m, r, 0.0)
             arm = Arm(a["model"], a["kind"], a["overrides"])
             M = _mass_matrix(arm)
-            cache: dict[float, JointStiffness] = {}
-
-            def js(e: float) -> JointStiffness:
-                if e not in cache:
-                    cache[e] = arm.stiffness(e)
-                return cache[e]
-
+            js = arm.stiffness
             b = least_activation(lambda e: js(e)["lambda_min"])
             res = searches[sk]
             thr = res["min_excitation"]

@@ -83,3 +83,14 @@ def test_bad_set_exits_2_naming_key_and_value_and_writes_nothing(tmp_path, capsy
 def test_set_is_refused_for_a_suite(capsys):
     assert cli.main(["run", "thesis", "--quick", "--set", "muscle.f_max=2"]) == 2
     assert "one scenario" in capsys.readouterr().err
+
+
+def test_spec_reaches_the_muscles_of_exp1b_dynamic(tmp_path):
+    """exp1b_dynamic builds its muscles from exp1b's file (its operating point): a --set spec.* must
+    reach them too. The Hill CE's static stiffness at the operating point is a F_max F_L': x 2."""
+    def fl_slope(*extra):
+        out = tmp_path / f"d{len(list(tmp_path.iterdir()))}"
+        assert cli.main(["run", "exp1b_dynamic", "--quick", "--muscle", "hill_expanded", "--no-progress",
+                         "--out", str(out), *extra]) == 0
+        return json.loads((out / "summary.json").read_text())["results"]["fl_slope_stiffness_N_per_m"]["hill_expanded"]
+    assert fl_slope("--set", "spec.*.f_max=2") == pytest.approx(2.0 * fl_slope(), rel=1e-9)

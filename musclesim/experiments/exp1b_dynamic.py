@@ -72,8 +72,11 @@ def _history(cfg: Mapping[str, Any]) -> dict[str, Any]:
     from .config import load_config
 
     name = cfg["operating_point"]["scenario"]  # the schema allows exp1b only
-    return load_config(scenario_path(name), exp1b.SCHEMA, thesis_keys=exp1b.THESIS_KEYS,
-                       claim_keys=exp1b.CLAIM_KEYS, quick=bool(cfg.get("quick", False)))
+    op = load_config(scenario_path(name), exp1b.SCHEMA, thesis_keys=exp1b.THESIS_KEYS,
+                     claim_keys=exp1b.CLAIM_KEYS, quick=bool(cfg.get("quick", False)))
+    if cfg.get("muscle_spec"):  # --set spec.*.PARAM: the muscles are built from the operating point's config
+        op["muscle_spec"] = cfg["muscle_spec"]
+    return op
 
 
 def task_args(cfg: Mapping[str, Any], op: Mapping[str, Any], variant: str, part: str) -> dict[str, Any]:

@@ -30,7 +30,7 @@ import numpy as np
 
 from musclesim.executor import TaskRecord, config_fingerprint, get_executor
 from musclesim.io import read_series, write_series
-from musclesim.muscles import create
+from musclesim.muscles import HuxleyThesisParams, create
 from musclesim.progress import bar
 from musclesim.sim import Event, Simulation, rollout
 
@@ -560,7 +560,7 @@ def notes(summary: Mapping[str, Any]) -> str:
                      "checks count only huxley and the Hill models.")
         mt, mh = res["min_excitation"]["huxley_thesis"], res["min_excitation"].get("huxley", {})
         extra = [r for r in regions if mt.get(r) is not None and mh.get(r) is None]
-        bins = cfg["simulation"].get("n_bins_thesis") or 15000
+        bins = cfg["simulation"].get("n_bins_thesis") or HuxleyThesisParams.n_bins  # the kind's default
         if extra and "huxley" in res["min_excitation"]:
             lines.append(f"**With the thesis's numerics ({bins} random bins) Huxley passes the criterion in "
                          f"{', '.join(r.replace('_', ' ') for r in extra)}, where the same model with converged "

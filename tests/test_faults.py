@@ -706,3 +706,10 @@ def test_render_refuses_bad_numbers_in_one_line(tmp_path, capsys, option, value,
     rc, _, err = run_cli(capsys, "render", "arm1dof-stabilise", "--quick", "--out", out, option, value)
     assert rc == 2 and words in one_line_error(err)
     assert not out.exists()
+
+
+def test_output_piped_into_a_closed_reader_is_no_traceback():
+    """`musclesim list | head -1`: the reader closes the pipe early; no BrokenPipeError traceback."""
+    proc = subprocess.run(f"{sys.executable} -m musclesim list | head -1", shell=True, capture_output=True,
+                          text=True, cwd=ROOT, timeout=120)
+    assert proc.stdout.startswith("exp1a") and "Traceback" not in proc.stderr, proc.stderr

@@ -108,6 +108,7 @@ def _phase_cells(p, s, delta, dt, n):
     x0 = s[K.S_X0]
     old = s[K.S_SPLIT:K.S_SPLIT + 8].copy()
     work = s.copy()
+    work[K.S_OLD:K.S_OLD + 8] = old  # where the transport puts the splits held at the start
     a0, e0 = T._special_range(x0, dx, delta, 0.0, nb)
     ah, eh = T._special_range(x0, dx, delta, p[K.P_H], nb)
     for j in range(2):
@@ -121,13 +122,13 @@ def _phase_cells(p, s, delta, dt, n):
                 eh = max(eh, kb + 1)
     acc = 0.0
     r = T.cell_rates(p, s, delta, dt, e0, ah, eh)
-    pr, wr, oldr = _rf(p), _rf(work), _rf(old)
+    wr = _rf(work)
+    h = p[K.P_H]
     for _ in range(n):
-        nn = wr[K.S_N:K.S_N + nb]
         for i in range(a0, e0):
-            acc += T._special_cell(pr, r, wr, nn, i, x0, dx, delta, dt, oldr)[0]
+            acc += T._special_cell(r, wr, i, x0, dx, delta, dt, 0, 0.0)[0]
         for i in range(ah, eh):
-            acc += T._special_cell(pr, r, wr, nn, i, x0, dx, delta, dt, oldr)[0]
+            acc += T._special_cell(r, wr, i, x0, dx, delta, dt, 1, h)[0]
     return acc
 
 

@@ -19,3 +19,21 @@ def activation_step(p, a, u, dt):
         u = 1.0
     tau = p[P_TACT] if u > a else p[P_TDEACT]
     return u + (a - u) * math.exp(-dt / tau)
+
+
+@njit(cache=True, inline="always")
+def activation_decays(p, dt):
+    """The two decays :func:`activation_step` uses over dt (exp(-dt/t_act), exp(-dt/t_deact)), for a
+    kernel that caches them."""
+    return math.exp(-dt / p[P_TACT]), math.exp(-dt / p[P_TDEACT])
+
+
+@njit(cache=True, inline="always")
+def activation_step_with(a, u, e_act, e_deact):
+    """:func:`activation_step` given its two decays over dt (:func:`activation_decays`): the same
+    numbers."""
+    if u < 0.0:
+        u = 0.0
+    elif u > 1.0:
+        u = 1.0
+    return u + (a - u) * (e_act if u > a else e_deact)

@@ -10,8 +10,8 @@ import math
 from numba import njit
 
 from .layout import (OUT_ACT, OUT_F_CE, OUT_F_PE, OUT_F_SE, OUT_FORCE, OUT_L_CE, OUT_STIFF, OUT_V_CE, P_FLW, P_FMAX,
-                     P_LOPT, P_PE_SH, P_PE_SLACK, P_PE_XM, P_RIGID, P_SE_EPS_TOE, P_SE_EXP, P_SE_FTOE, P_SE_KLIN,
-                     P_SE_SH, P_SE_SLACK, P_SE_XM, P_USE_FL, P_USE_PE)
+                     P_LOPT, P_PE_DEN, P_PE_SH, P_PE_SLACK, P_PE_XM, P_RIGID, P_SE_DEN, P_SE_EPS_TOE, P_SE_EXP,
+                     P_SE_FTOE, P_SE_KLIN, P_SE_SH, P_SE_SLACK, P_SE_XM, P_USE_FL, P_USE_PE)
 
 
 @njit(cache=True, inline="always")
@@ -28,13 +28,13 @@ def force_length(p, l_ce):
 @njit(cache=True)
 def series_element(p, l_se):
     """Tendon force (N) and stiffness (N/m) at tendon length l_se."""
-    return series_element_den(p, l_se, 0.0)
+    return series_element_den(p, l_se, p[P_SE_DEN])
 
 
 @njit(cache=True, inline="always")
 def series_element_den(p, l_se, den):
-    """:func:`series_element` given ``den = exp(shape) - 1`` (:func:`se_den`; a kernel that evaluates
-    the tendon several times per step computes it once); ``den <= 0``: computed here."""
+    """:func:`series_element` given ``den = exp(shape) - 1`` (:func:`se_den`, the packed constant);
+    ``den <= 0``: computed here."""
     slack = p[P_SE_SLACK]
     eps = (l_se - slack) / slack
     if eps <= 0.0:
@@ -58,16 +58,16 @@ def series_element_den(p, l_se, den):
     return fmax * (p[P_SE_FTOE] + klin * (eps - eps_toe)), fmax * klin / slack
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def se_den(p):
-    """``exp(shape) - 1`` of the series element (a constant of the muscle)."""
-    return math.exp(p[P_SE_SH]) - 1.0
+    """``exp(shape) - 1`` of the series element (a constant of the muscle, packed in ``P_SE_DEN``)."""
+    return p[P_SE_DEN]
 
 
 @njit(cache=True)
 def parallel_element(p, l_ce):
     """Passive force (N) and stiffness (N/m) at CE length l_ce (l_PE = l_CE)."""
-    return parallel_element_den(p, l_ce, 0.0)
+    return parallel_element_den(p, l_ce, p[P_PE_DEN])
 
 
 @njit(cache=True, inline="always")
@@ -88,10 +88,10 @@ def parallel_element_den(p, l_ce, den):
     return p[P_FMAX] * (ex - 1.0) / den, p[P_FMAX] * k / e0 * ex / (den * slack)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def pe_den(p):
-    """``exp(shape) - 1`` of the parallel element (a constant of the muscle)."""
-    return math.exp(p[P_PE_SH]) - 1.0
+    """``exp(shape) - 1`` of the parallel element (a constant of the muscle, packed in ``P_PE_DEN``)."""
+    return p[P_PE_DEN]
 
 
 @njit(cache=True)

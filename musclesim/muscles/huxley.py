@@ -9,13 +9,14 @@ import math
 
 from numba import njit
 
-from .activation import activation_step
+from .activation import activation_decays, activation_step_with
 from .elements import (force_length, mtc_outputs, mtc_write, parallel_element_den, pe_den, se_den,
                        series_element_den)
 from .huxley_transport import transport, region_rate
 from .layout import (NEWTON_MAX, P_C, P_C2, P_DX, P_F1, P_FMAX, P_H, P_LAM, P_LOPT, P_LT, P_NB, P_RIGID, P_SE_SLACK,
                      P_USE_PE,
-                     S_ACT, S_DT, S_HI, S_IF, S_IH, S_LCE, S_LO, S_N, S_N0, S_SPLIT, S_VCE, S_X, S_X0)
+                     S_ACT, S_ADT, S_DT, S_EACT, S_EDEACT, S_GDT, S_HI, S_IF, S_IH, S_LCE, S_LO, S_N, S_N0,
+                     S_PDFL, S_PFL, S_PKPE, S_PL, S_SPLIT, S_VCE, S_X, S_X0)
 
 
 @njit(cache=True, inline="always")
@@ -115,7 +116,8 @@ def huxley_evaluate(p, s, l_mtc, out):
 @njit(cache=True, inline="always")
 def _huxley_residual(p, a, l, l_mtc, X, N0, xi_per_m, dse, dpe):
     """Equilibrium residual after shifting the CE by (l - l_ref); X, N0 at the reference. Also
-    returns F_L, F_SE and F_PE at l. ``dse``, ``dpe``: the elements' exp(shape) - 1 (0: compute)."""
+    returns ``ev`` = (F_L, F_SE, F_PE, dF_L/dl, dF_PE/dl) at l. ``dse``, ``dpe``: the elements'
+    exp(shape) - 1 (0: compute)."""
     fl, dfl = force_length(p, l)
     c2 = p[P_C2]
     fce = a * fl * c2 * X
@@ -123,7 +125,7 @@ def _huxley_residual(p, a, l, l_mtc, X, N0, xi_per_m, dse, dpe):
     fpe, kpe = parallel_element_den(p, l, dpe)
     r = fse - fce - fpe
     dr = -kse - kpe - a * dfl * c2 * X - a * fl * c2 * N0 * xi_per_m
-    return r, dr, fl, fse, fpe
+    return r, dr, (fl, fse, fpe, dfl, kpe)
 
 
 @njit(cache=True)
@@ -134,31 +136,31 @@ def _huxley_correct(p, a, l_pred, l_mtc, X, N0):
     return _correct(p, a, l_pred, l_mtc, X, N0, 0.0, 0.0)[0]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _correct(p, a, l_pred, l_mtc, X, N0, dse, dpe):
-    """:func:`_huxley_correct`; returns (delta, delta of the last residual evaluation, and F_L,
-    F_SE, F_PE there): where the two deltas are equal the outputs need no new evaluation."""
+    """:func:`_huxley_correct`; returns (delta, delta of the last residual evaluation, and its
+    ``ev``: F_L, F_SE, F_PE, dF_L/dl, dF_PE/dl there): where the two deltas are equal the outputs
+    need no new evaluation, and the next step's predictor has its F_L and parallel-element terms."""
     lam = p[P_LAM]
     tol = 1e-12 * p[P_FMAX]
     inv_lam = 1.0 / lam
-    r, dr, fl_e, fse_e, fpe_e = _huxley_residual(p, a, l_pred, l_mtc, X, N0, inv_lam, dse, dpe)
+    r, dr, ev = _huxley_residual(p, a, l_pred, l_mtc, X, N0, inv_lam, dse, dpe)
     d_e = 0.0
     if abs(r) <= tol:
-        return 0.0, d_e, fl_e, fse_e, fpe_e  # in equilibrium (this includes the degenerate case of nothing loaded)
+        return 0.0, d_e, ev  # in equilibrium (includes the degenerate case of nothing loaded)
     # plain Newton first (the residual after the predictor is small); bracketing if it fails
     d = -r / dr if dr < 0.0 else 0.0
     r_prev = abs(r)
     for _ in range(8 if dr < 0.0 else 0):
-        rr, drr, fl_e, fse_e, fpe_e = _huxley_residual(p, a, l_pred + d, l_mtc, X + N0 * d * inv_lam, N0, inv_lam,
-                                                       dse, dpe)
+        rr, drr, ev = _huxley_residual(p, a, l_pred + d, l_mtc, X + N0 * d * inv_lam, N0, inv_lam, dse, dpe)
         d_e = d
         if abs(rr) <= tol:
-            return d, d_e, fl_e, fse_e, fpe_e
+            return d, d_e, ev
         if abs(rr / drr) <= 1e-15 * abs(l_pred):  # converged to rounding of the length itself
-            return d, d_e, fl_e, fse_e, fpe_e
+            return d, d_e, ev
         if not (abs(rr) < r_prev) or drr >= 0.0:
             if abs(rr) <= 1e-9 * p[P_FMAX]:  # stalled at rounding level: accept
-                return d, d_e, fl_e, fse_e, fpe_e
+                return d, d_e, ev
             break
         r_prev = abs(rr)
         d -= rr / drr
@@ -169,8 +171,7 @@ def _correct(p, a, l_pred, l_mtc, X, N0, dse, dpe):
     if r > 0.0:
         lo, hi = 0.0, step
         for _ in range(200):
-            rr, _d, fl_e, fse_e, fpe_e = _huxley_residual(p, a, l_pred + hi, l_mtc, X + N0 * hi * inv_lam, N0,
-                                                          inv_lam, dse, dpe)
+            rr, _d, ev = _huxley_residual(p, a, l_pred + hi, l_mtc, X + N0 * hi * inv_lam, N0, inv_lam, dse, dpe)
             d_e = hi
             if rr <= 0.0:
                 break
@@ -179,8 +180,7 @@ def _correct(p, a, l_pred, l_mtc, X, N0, dse, dpe):
     else:
         lo, hi = -step, 0.0
         for _ in range(200):
-            rr, _d, fl_e, fse_e, fpe_e = _huxley_residual(p, a, l_pred + lo, l_mtc, X + N0 * lo * inv_lam, N0,
-                                                          inv_lam, dse, dpe)
+            rr, _d, ev = _huxley_residual(p, a, l_pred + lo, l_mtc, X + N0 * lo * inv_lam, N0, inv_lam, dse, dpe)
             d_e = lo
             if rr >= 0.0:
                 break
@@ -188,22 +188,21 @@ def _correct(p, a, l_pred, l_mtc, X, N0, dse, dpe):
             lo *= 2.0
     d = min(max(-r / dr, lo), hi) if dr < 0.0 else 0.5 * (lo + hi)
     for _ in range(NEWTON_MAX):
-        rr, drr, fl_e, fse_e, fpe_e = _huxley_residual(p, a, l_pred + d, l_mtc, X + N0 * d * inv_lam, N0, inv_lam,
-                                                       dse, dpe)
+        rr, drr, ev = _huxley_residual(p, a, l_pred + d, l_mtc, X + N0 * d * inv_lam, N0, inv_lam, dse, dpe)
         d_e = d
         if abs(rr) <= tol or (drr != 0.0 and abs(rr / drr) <= 1e-15 * abs(l_pred)):
-            return d, d_e, fl_e, fse_e, fpe_e
+            return d, d_e, ev
         if rr > 0.0:
             lo = d
         else:
             hi = d
         if hi - lo <= 1e-16 * (abs(l_pred) + 1.0):
-            return d, d_e, fl_e, fse_e, fpe_e
+            return d, d_e, ev
         dn = d - rr / drr if drr != 0.0 else 0.5 * (lo + hi)
         if not (lo < dn < hi):
             dn = 0.5 * (lo + hi)
         d = dn
-    return d, d_e, fl_e, fse_e, fpe_e
+    return d, d_e, ev
 
 
 @njit(cache=True)
@@ -221,6 +220,9 @@ def huxley_init(p, s, l_mtc, a):
     _huxley_sums(p, s)
     s[S_IF] = p[P_F1] * h * h / 3.0
     s[S_DT] = 0.0
+    s[S_ADT] = 0.0
+    s[S_GDT] = 0.0
+    s[S_PL] = math.nan
     for j in range(2):  # the aligned grid has cell edges at x = 0 and x = h: no split cells
         s[S_SPLIT + 4 * j] = -1.0
         s[S_SPLIT + 4 * j + 1] = 0.0
@@ -247,13 +249,16 @@ def predictor_velocity(p, kse, kpe, fl, dfl, v_mtc, adot, a0, c2, lam, X, dX, N)
     return num / den if den > 1e-12 * p[P_FMAX] / p[P_LOPT] else v_mtc
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def huxley_step(p, s, l_mtc_next, v_mtc, u, u_is_act, dt, out):
     h = p[P_H]
     lam = p[P_LAM]
     c2 = p[P_C2]
     a0 = s[S_ACT]
-    a1 = u if u_is_act else activation_step(p, a0, u, dt)
+    if not u_is_act and s[S_ADT] != dt:  # the activation's decays over dt, cached for dt
+        s[S_EACT], s[S_EDEACT] = activation_decays(p, dt)
+        s[S_ADT] = dt
+    a1 = u if u_is_act else activation_step_with(a0, u, s[S_EACT], s[S_EDEACT])
     l0 = s[S_LCE]
     rigid = p[P_RIGID] != 0.0
     # the elements' exp(shape) - 1, used by the predictor, every corrector iteration and the outputs
@@ -264,11 +269,14 @@ def huxley_step(p, s, l_mtc_next, v_mtc, u, u_is_act, dt, out):
     if rigid:
         v = v_mtc
     else:
-        fl, dfl = force_length(p, l0)
+        if s[S_PL] == l0:  # the last step's final residual evaluation was at l0: its F_L, F_PE terms
+            fl, dfl, kpe = s[S_PFL], s[S_PDFL], s[S_PKPE]
+        else:
+            fl, dfl = force_length(p, l0)
+            _fpe, kpe = parallel_element_den(p, l0, dpe)
         X = s[S_X]
         N0 = s[S_N0]
         _fse, kse = series_element_den(p, l_mtc_next - v_mtc * dt - l0, dse)
-        _fpe, kpe = parallel_element_den(p, l0, dpe)
         adot = (a1 - a0) / dt
         v = predictor_velocity(p, kse, kpe, fl, dfl, v_mtc, adot, a0, c2, lam, X, s[S_IF] + s[S_IH], N0)
     delta = v * dt / lam  # cross-bridge displacement over the step
@@ -287,14 +295,18 @@ def huxley_step(p, s, l_mtc_next, v_mtc, u, u_is_act, dt, out):
     # ---- corrector: restore F_SE = F_CE + F_PE exactly by a rigid shift of the population
     reuse = False
     fl_e = fse_e = fpe_e = 0.0
+    s[S_PL] = math.nan
     if rigid:
         l_new = l_mtc_next - p[P_LT]
         xi = (l_new - l_pred) / lam
     else:
-        d, d_e, fl_e, fse_e, fpe_e = _correct(p, a1, l_pred, l_mtc_next, X, N0, dse, dpe)
+        d, d_e, ev = _correct(p, a1, l_pred, l_mtc_next, X, N0, dse, dpe)
+        fl_e, fse_e, fpe_e, dfl_e, kpe_e = ev
         reuse = d == d_e  # the last residual was evaluated at the final length
         l_new = l_pred + d
         xi = d / lam
+        if reuse:  # the next step's predictor starts from l_new
+            s[S_PL], s[S_PFL], s[S_PDFL], s[S_PKPE] = l_new, fl_e, dfl_e, kpe_e
     X += N0 * xi
     s[S_X0] += xi
     s[S_X] = X

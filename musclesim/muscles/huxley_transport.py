@@ -13,8 +13,8 @@ import math
 
 from numba import njit
 
-from .layout import (P_C, P_DX, P_F1, P_G1, P_G2, P_G3, P_H, P_NB, S_DT, S_HI, S_IH, S_LO, S_N, S_OLD,
-                     S_SPLIT, S_X0)
+from .layout import (P_C, P_DX, P_F1, P_G1, P_G2, P_G3, P_H, P_NB, S_DT, S_EG2, S_GDT, S_HI, S_IH, S_LO, S_N,
+                     S_OLD, S_SPLIT, S_X0)
 
 
 @njit(cache=True, inline="always")
@@ -44,19 +44,21 @@ _FM = {"reassoc", "contract", "nsz", "arcp"}
 
 
 @njit(cache=True, fastmath=_FM)
-def _sum_region(n, pw, i0, i1, x0, dx, delta, ss, fac0, cut):
-    """Bins i0..i1-1 that stay in one region all step: n <- ss + (n - ss) fac0 pw[i - i0].
+def _sum_region(nn, pw, i0, x0, dx, delta, ss, fac0, cut):
+    """Bins nn (a view of the bins i0..i1-1) that stay in one region all step:
+    n <- ss + (n - ss) fac0 pw[i - i0]; bin i's centre is at x0 + i dx at the start of the step.
 
     pw[j] = q^j is the cached power table of the region (fac0 q^j = exp(-integral of the rate)).
-    Returns sum(n), sum(x n), sum(x^2 n) at the end-of-step positions x = x0 + i dx + delta."""
+    Returns sum(n), sum(x n), sum(x^2 n) at the end-of-step positions x = x0 + i dx + delta.
+    (Separate views of the bins and the table let LLVM vectorise the loop; indexing one array
+    ``s`` for both does not.)"""
     S0 = 0.0
     S1 = 0.0
     S2 = 0.0
-    nn = n[i0:i1]
     # the position runs as a float induction variable (an int-to-float conversion per bin
     # would keep LLVM from vectorising the loop on AVX2); its rounding drift is ~1e-13 relative
     x = x0 + delta + i0 * dx
-    for j in range(i1 - i0):
+    for j in range(nn.shape[0]):
         v = ss + (nn[j] - ss) * (fac0 * pw[j])
         v = v if v >= cut else 0.0
         nn[j] = v
@@ -148,116 +150,101 @@ def cell_rates(p, s, delta, dt, e0, sh, eh):
         e1b = 0.0
     x2 = s[S_X0] + eh * dx + 0.5 * delta
     e2 = math.exp(-dt * (be2 * x2 - g3))
-    return (h, g2, be1, c, g3, be2, math.exp(-dt * g2), x1a, e1a, x1b, e1b, x2, e2)
+    if s[S_GDT] != dt:  # exp(-dt g2) is a constant of the step length: cached for it
+        s[S_EG2] = math.exp(-dt * g2)
+        s[S_GDT] = dt
+    return (h, g2, be1, c, g3, be2, s[S_EG2], x1a, e1a, x1b, e1b, x2, e2)
 
 
 @njit(cache=True, inline="always")
-def _decay(q, xm, dt):
-    """(exp(-dt (f+g)(xm)), n_ss) for a path that stays in the region of its midpoint xm all step
-    (``q``: :func:`cell_rates`)."""
+def _decay(q, xm, dt, jb):
+    """(exp(-dt (f+g)(xm)), n_ss) for a path that stays in the region of its midpoint xm all step,
+    within h/2 of breakpoint ``jb`` (0: x = 0, 1: x = h); ``q``: :func:`cell_rates`."""
     h, g2, be1, c, g3, be2, e0f, x1a, e1a, x1b, e1b, x2, e2 = q
-    if xm < 0.0:
-        return e0f, 0.0
+    if jb == 0:
+        if xm < 0.0:
+            return e0f, 0.0
+        return exp_near(e1a, -dt * be1 * (xm - x1a), -dt * be1 * xm), c
     if xm <= h:
-        if xm < 0.5 * h:
-            return exp_near(e1a, -dt * be1 * (xm - x1a), -dt * be1 * xm), c
         return exp_near(e1b, -dt * be1 * (xm - x1b), -dt * be1 * xm), c
     return exp_near(e2, -dt * be2 * (xm - x2), -dt * (be2 * xm - g3)), 0.0
 
 
 @njit(cache=True, inline="always")
-def _advance_piece(q, n, xa, delta, dt):
+def _advance_piece(q, n, xa, delta, dt, b, jb):
     """Exact solution of dn/dt = f - (f+g) n along x(t) = xa + delta t/dt, split where the path
-    crosses x = 0 or x = h (at most one of them: |delta| < h); ``q``: :func:`cell_rates`."""
-    h = q[0]
+    crosses breakpoint b (``jb`` 0: x = 0, 1: x = h), the only one it can cross: the cells of one
+    breakpoint lie within |delta| + dx < h/2 of it (the caller sub-steps to |delta| <= 0.45 h);
+    ``q``: :func:`cell_rates`."""
     xb = xa + delta
     lo = xa if delta >= 0.0 else xb
     hi = xb if delta >= 0.0 else xa
-    if lo < 0.0 < hi:
-        bp = 0.0
-    elif lo < h < hi:
-        bp = h
-    else:
-        e, ss = _decay(q, 0.5 * (xa + xb), dt)
+    if not (lo < b < hi):
+        e, ss = _decay(q, 0.5 * (xa + xb), dt, jb)
         return ss + (n - ss) * e
-    tau = (bp - xa) / delta * dt
+    tau = (b - xa) / delta * dt
     if tau > dt:
         tau = dt
-    xm = 0.5 * (xa + bp)
+    xm = 0.5 * (xa + b)
     al, be, ss = _region(q, xm)
     arg = -tau * (al + be * xm)
     n = ss + (n - ss) * exp_near(1.0, arg, arg)
-    xm = 0.5 * (bp + xb)
+    xm = 0.5 * (b + xb)
     al, be, ss = _region(q, xm)
     arg = -(dt - tau) * (al + be * xm)
     return ss + (n - ss) * exp_near(1.0, arg, arg)
 
 
 @njit(cache=True, inline="always")
-def _special_cell(p, r, s, n, k, x0, dx, delta, dt, old):
-    """Advance one cell that a breakpoint splits or that crosses one during the step.
+def _special_cell(r, s, k, x0, dx, delta, dt, jb, b):
+    """Advance one cell that breakpoint b (``jb`` 0: x = 0, 1: x = h) splits or that crosses it
+    during the step.
 
     The cell's material is cut into pieces whose points share their region history (cuts at
-    x = b and x = b - delta for b in {0, h}); each piece is advanced exactly along the
-    characteristic of its midpoint; the cell is then re-assembled: if a breakpoint lies inside
-    it at the end of the step it keeps the mean n left and right of the breakpoint, else one
+    x = b and x = b - delta; the other breakpoint's cuts lie more than h/2 away); each piece is
+    advanced exactly along the characteristic of its midpoint; the cell is then re-assembled: if
+    b lies inside it at the end of the step it keeps the mean n left and right of b, else one
     mean. Returns the cell's (N0, X, I_H) contributions (not yet times anything). ``r``:
-    :func:`cell_rates` (``|delta| < h``: the caller sub-steps faster steps)."""
-    h = p[P_H]
+    :func:`cell_rates` (``|delta| <= 0.45 h``: the caller sub-steps faster steps); the splits
+    held at the start of the step are in the scratch slots s[S_OLD:S_OLD + 8]."""
     L = x0 + (k - 0.5) * dx
     R = L + dx
-    # which breakpoint (if any) splits the cell at the start (held split) and at the end
-    j0 = -1
-    for j in range(2):
-        if int(old[4 * j]) == k:
-            j0 = j
-    je = -1
+    # does b split the cell at the start (held split) and at the end
+    held = int(s[S_OLD + 4 * jb]) == k
     tiny = 1e-9 * dx  # a split closer than this to a cell edge is no split (rounding of edges)
-    for j in range(2):
-        bj = 0.0 if j == 0 else h
-        if L + delta + tiny < bj < R + delta - tiny:
-            je = j
-    b_end = 0.0 if je == 0 else h
-    # sorted cut candidates
+    split = L + delta + tiny < b < R + delta - tiny
+    # the two cuts in order (b - delta written as the negation where b = 0: the same number)
+    cb = -delta if jb == 0 else b - delta
     if delta >= 0.0:
-        c0, c1, c2, c3 = -delta, 0.0, h - delta, h
+        ca, cc = cb, b
     else:
-        c0, c1, c2, c3 = 0.0, -delta, h, h - delta
+        ca, cc = b, cb
     m_left = 0.0
     m_right = 0.0
     m_all = 0.0
-    for piece in range(2 if j0 >= 0 else 1):
-        if j0 >= 0:
-            w_l = old[4 * j0 + 1]
+    for piece in range(2 if held else 1):
+        if held:
+            w_l = s[S_OLD + 4 * jb + 1]
             if piece == 0:
-                pa, pb, v = L, L + w_l, old[4 * j0 + 2]
+                pa, pb, v = L, L + w_l, s[S_OLD + 4 * jb + 2]
             else:
-                pa, pb, v = L + w_l, R, old[4 * j0 + 3]
+                pa, pb, v = L + w_l, R, s[S_OLD + 4 * jb + 3]
         else:
-            pa, pb, v = L, R, n[k]
+            pa, pb, v = L, R, s[S_N + k]
         if pb <= pa:
             continue
         a = pa
-        for ci in range(5):
-            if ci == 0:
-                cut = c0
-            elif ci == 1:
-                cut = c1
-            elif ci == 2:
-                cut = c2
-            elif ci == 3:
-                cut = c3
-            else:
-                cut = pb
+        for ci in range(3):
+            cut = ca if ci == 0 else (cc if ci == 1 else pb)
             if cut <= a:
                 continue
             if cut > pb:
                 cut = pb
-            vm = _advance_piece(r, v, 0.5 * (a + cut), delta, dt)
+            vm = _advance_piece(r, v, 0.5 * (a + cut), delta, dt, b, jb)
             mass = vm * (cut - a)
             m_all += mass
-            if je >= 0:
-                if 0.5 * (a + cut) + delta < b_end:
+            if split:
+                if 0.5 * (a + cut) + delta < b:
                     m_left += mass
                 else:
                     m_right += mass
@@ -266,20 +253,20 @@ def _special_cell(p, r, s, n, k, x0, dx, delta, dt, old):
                 break
     Le = L + delta
     Re = R + delta
-    if je >= 0:
-        w_l = b_end - Le
+    if split:
+        w_l = b - Le
         nl = m_left / w_l
-        nr = m_right / (Re - b_end)
-        s[S_SPLIT + 4 * je] = k
-        s[S_SPLIT + 4 * je + 1] = w_l
-        s[S_SPLIT + 4 * je + 2] = nl
-        s[S_SPLIT + 4 * je + 3] = nr
-        n[k] = m_all / dx
-        m1, x1, ih1 = _piece_sums(r, nl, Le, b_end)
-        m2, x2, ih2 = _piece_sums(r, nr, b_end, Re)
+        nr = m_right / (Re - b)
+        s[S_SPLIT + 4 * jb] = k
+        s[S_SPLIT + 4 * jb + 1] = w_l
+        s[S_SPLIT + 4 * jb + 2] = nl
+        s[S_SPLIT + 4 * jb + 3] = nr
+        s[S_N + k] = m_all / dx
+        m1, x1, ih1 = _piece_sums(r, nl, Le, b)
+        m2, x2, ih2 = _piece_sums(r, nr, b, Re)
         return m1 + m2, x1 + x2, ih1 + ih2
     v = m_all / dx
-    n[k] = v
+    s[S_N + k] = v
     return _piece_sums(r, v, Le, Re)
 
 
@@ -293,17 +280,14 @@ def transport(p, s, delta, dt):
     h = p[P_H]
     if abs(s[S_DT] - dt) > 1e-9 * dt:  # tables depend on dt only; tolerate rounding of t
         _huxley_tables(p, s, dt)
-    n = s[S_N:S_N + nb]
-    pw1 = s[S_N + nb:S_N + 2 * nb]
-    pw2 = s[S_N + 2 * nb:S_N + 3 * nb]
     x0 = s[S_X0]
     # cells touching a breakpoint during the step (and cells holding a split from before)
     s0, e0 = _special_range(x0, dx, delta, 0.0, nb)
     sh, eh = _special_range(x0, dx, delta, h, nb)
-    old = s[S_OLD:S_OLD + 8]  # the splits at the start of the step (scratch slots, no allocation)
-    old[:] = s[S_SPLIT:S_SPLIT + 8]
+    for j in range(8):  # the splits at the start of the step, into the scratch slots S_OLD
+        s[S_OLD + j] = s[S_SPLIT + j]
     for j in range(2):
-        kb = int(old[4 * j])
+        kb = int(s[S_OLD + 4 * j])
         if kb >= 0:
             if j == 0:
                 if kb < s0:
@@ -337,34 +321,37 @@ def transport(p, s, delta, dt):
     X_0 = 0.0
     x = xs + lo * dx
     for i in range(lo, s0):
-        v = n[i] * e0f
+        v = s[S_N + i] * e0f
         v = v if v >= cut else 0.0
-        n[i] = v
+        s[S_N + i] = v
         N_0 += v
         X_0 += x * v
         x += dx
     # region [0, h]: cells [e0, sh); region x > h: cells [eh, hi)
-    N_1, X_1, XX_1 = _sum_region(n, pw1, e0, sh, x0, dx, delta, c, r[8], -1.0)
-    N_2, X_2, XX_2 = _sum_region(n, pw2, eh, hi, x0, dx, delta, 0.0, r[12], cut)
+    N_1, X_1, XX_1 = _sum_region(s[S_N + e0:S_N + sh], s[S_N + nb:S_N + 2 * nb], e0, x0, dx, delta, c, r[8],
+                                 -1.0)
+    N_2, X_2, XX_2 = _sum_region(s[S_N + eh:S_N + hi], s[S_N + 2 * nb:S_N + 3 * nb], eh, x0, dx, delta, 0.0,
+                                 r[12], cut)
     d12 = dx * dx / 12.0  # int x^2 over a cell = (x_c^2 + dx^2/12) dx
     X = (X_0 + X_1 + X_2) * dx
     N0 = (N_0 + N_1 + N_2) * dx
     IH = -(g2 * X_0 + be1 * (XX_1 + d12 * N_1) + be2 * (XX_2 + d12 * N_2) - g3 * X_2) * dx
     # the cells at the breakpoints
-    for rng in range(2):
-        i_start = s0 if rng == 0 else sh
-        i_stop = e0 if rng == 0 else eh
+    for jb in range(2):
+        i_start = s0 if jb == 0 else sh
+        i_stop = e0 if jb == 0 else eh
+        b = 0.0 if jb == 0 else h
         for i in range(i_start, i_stop):
-            m, x1, ih = _special_cell(p, r, s, n, i, x0, dx, delta, dt, old)
+            m, x1, ih = _special_cell(r, s, i, x0, dx, delta, dt, jb, b)
             X += x1
             N0 += m
             IH += ih
     # new active range
     new_lo = lo
-    while new_lo < hi and n[new_lo] == 0.0:
+    while new_lo < hi and s[S_N + new_lo] == 0.0:
         new_lo += 1
     new_hi = hi
-    while new_hi > new_lo and n[new_hi - 1] == 0.0:
+    while new_hi > new_lo and s[S_N + new_hi - 1] == 0.0:
         new_hi -= 1
     s[S_X0] = xs
     s[S_LO] = new_lo if new_lo < new_hi else 0

@@ -16,7 +16,11 @@ Huxley adds::
     s[11 + 4j : 15 + 4j] for breakpoint j (x = 0, x = h): index of the cell that the breakpoint
           splits (-1: none), width of its left part (m), mean n of its left and right parts
     s[19:27] scratch
-    s[27:27+N] n (mean bound fraction in each bin); s[27+N:27+3N] power tables (cache)
+    s[27:36] caches of values that depend only on dt or on l_ce (each with the value it was made
+          for: an exact match reuses it, so a cache never changes a result): s[27] dt, s[28:30]
+          exp(-dt/t_act), exp(-dt/t_deact); s[30] dt, s[31] exp(-dt g2) (the transport's step);
+          s[32] l_ce (NaN: none), s[33:36] F_L, dF_L/dl, dF_PE/dl there (the predictor's)
+    s[36:36+N] n (mean bound fraction in each bin); s[36+N:36+3N] power tables (cache)
 
 hill_srs adds ``s[3]``: the strain of its short-range stiffness element (in units of l_ce_opt, :mod:`.srs`).
 
@@ -39,16 +43,19 @@ OUTPUT_NAMES = tuple(name for name, _ in OUTPUTS)
 P_FMAX, P_LOPT, P_FLW, P_USE_FL, P_RIGID, P_LT, P_SE_EXP, P_SE_SLACK = range(8)
 P_SE_SH, P_SE_XM, P_SE_FTOE, P_SE_EPS_TOE, P_SE_KLIN, P_USE_PE, P_PE_SLACK, P_PE_SH = range(8, 16)
 P_PE_XM, P_TACT, P_TDEACT = range(16, 19)
-N_SHARED = 20
+# exp(shape) - 1 of the series and the parallel element: constants of the muscle, written by the
+# packer (math.exp: the libm exp the kernels call) so that no kernel computes them per step
+P_SE_DEN, P_PE_DEN = 19, 20
+N_SHARED = 21
 # Huxley
-P_F1, P_G1, P_G2, P_G3, P_H, P_LAM, P_NB, P_DX, P_C2, P_C = range(20, 30)
-N_P_HUXLEY = 30
+P_F1, P_G1, P_G2, P_G3, P_H, P_LAM, P_NB, P_DX, P_C2, P_C = range(N_SHARED, N_SHARED + 10)
+N_P_HUXLEY = N_SHARED + 10
 # Hill
-P_USE_FV, P_VVM, P_VER, P_VML, P_VSH, P_VSHL, P_AMIN = range(20, 27)
-N_P_HILL = 27
+P_USE_FV, P_VVM, P_VER, P_VML, P_VSH, P_VSHL, P_AMIN = range(N_SHARED, N_SHARED + 7)
+N_P_HILL = N_SHARED + 7
 # hill_srs (:mod:`.srs`): the Hill slots, then the short-range stiffness element
-P_SRS_GAMMA, P_SRS_RANGE, P_SRS_TAU = range(27, 30)
-N_P_HILL_SRS = 30
+P_SRS_GAMMA, P_SRS_RANGE, P_SRS_TAU = range(N_P_HILL, N_P_HILL + 3)
+N_P_HILL_SRS = N_P_HILL + 3
 
 S_ACT, S_LCE, S_VCE = 0, 1, 2
 S_X0, S_LO, S_HI, S_X, S_N0, S_IF, S_IH = 3, 4, 5, 6, 7, 8, 9
@@ -57,7 +64,10 @@ S_DT = 10
 # from the cell's left edge (m), and the mean n left and right of the split
 S_SPLIT = 11
 S_OLD = 19   # scratch: copy of the 8 split slots at the start of a step
-S_N = 27
+S_ADT, S_EACT, S_EDEACT = 27, 28, 29  # activation decays over dt S_ADT
+S_GDT, S_EG2 = 30, 31                 # exp(-dt g2) over the transport step S_GDT
+S_PL, S_PFL, S_PDFL, S_PKPE = 32, 33, 34, 35  # F_L, dF_L/dl, dF_PE/dl at l_ce = S_PL
+S_N = 36
 
 # huxley_thesis (:mod:`.huxley_thesis`): a, l_ce, v_ce, index of the smallest position, the trapezoid
 # integrals X, N, I_f, I_H, then n_bins positions and n_bins bound fractions

@@ -72,6 +72,8 @@ def _pack_shared(prm: MuscleParams, n: int) -> np.ndarray:
     p[K.P_PE_XM] = prm.pe_strain
     p[K.P_TACT] = prm.t_act
     p[K.P_TDEACT] = prm.t_deact
+    p[K.P_SE_DEN] = math.exp(prm.se_shape) - 1.0
+    p[K.P_PE_DEN] = math.exp(prm.pe_shape) - 1.0
     return p
 
 

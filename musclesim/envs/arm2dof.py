@@ -53,7 +53,6 @@ bounds=(0, 0.01 m), margin=0.1 m, gaussian)``, ``effort`` (0.2) = ``1 - mean(exc
 
 from __future__ import annotations
 
-import collections
 from typing import Any, Mapping, Sequence
 
 import mujoco
@@ -62,7 +61,8 @@ from dm_control.rl import control
 from dm_control.utils import containers
 
 from .arms import ArmPhysics, BallStabilise
-from .base import MuscleKind, MuscleTask, effort_term, make_environment, norm, tolerance
+from .base import MuscleKind, MuscleTask, effort_term, make_environment, norm
+from .rewards import Tolerance
 
 _STABILISE_MODEL = "arm_2dof_ball"
 _REACH_MODEL = "arm_2dof_reach"
@@ -77,6 +77,8 @@ TARGET_DISTANCE = (0.30, 0.60)
 TARGET_DIRECTION = (np.pi / 4, 3 * np.pi / 4)
 
 SUITE = containers.TaggedTasks()
+
+_REACH_TOLERANCE = Tolerance((0.0, 0.01), margin=0.1, sigmoid="gaussian")
 
 
 class Physics(ArmPhysics):
@@ -98,7 +100,11 @@ class ReachPhysics(ArmPhysics):
 
     def target_position(self) -> np.ndarray:
         """The target site's (x, y) (m); it is a worldbody site, so its ``site_pos`` is its position."""
-        return self._raw[0].site_pos[self._site_ids["target"], self._plane]
+        return self._raw[0].site_pos.take(self._site_flat["target"])
+
+    def write_target_position(self, out: np.ndarray) -> None:
+        """Write :meth:`target_position` into ``out`` (shape ``(2,)``)."""
+        self._raw[0].site_pos.take(self._site_flat["target"], out=out, mode="clip")
 
     def set_target(self, xy: Sequence[float]) -> None:
         """Move the target site to ``xy`` (m, in the arm's plane)."""
@@ -150,20 +156,23 @@ class Reach(MuscleTask):
         else:
             physics.set_target(self._target)
 
-    def task_observations(self, physics: ReachPhysics) -> collections.OrderedDict:
-        """Joint angles and velocities, hand and target positions, and their difference."""
-        obs = collections.OrderedDict()
-        obs["joint_angle"] = physics.joint_angles()
-        obs["joint_velocity"] = physics.joint_velocities()
-        obs["hand_position"] = physics.hand_position()
-        obs["target"] = physics.target_position()
-        obs["hand_to_target"] = obs["target"] - obs["hand_position"]
-        return obs
+    def task_observation_sizes(self, physics: ReachPhysics) -> tuple[tuple[str, int], ...]:
+        """Joint angles and velocities (one per joint), hand and target positions and their difference (2 each)."""
+        n = len(physics.JOINTS)
+        return (("joint_angle", n), ("joint_velocity", n), ("hand_position", 2), ("target", 2), ("hand_to_target", 2))
+
+    def write_task_observations(self, physics: ReachPhysics, out: np.ndarray) -> None:
+        n = 2 * len(physics.JOINTS)
+        hand, target = out[n:n + 2], out[n + 2:n + 4]
+        physics.write_joint_state(out)
+        physics.write_site_position("hand", hand)
+        physics.write_target_position(target)
+        np.subtract(target, hand, out=out[n + 4:n + 6])
 
     def reward_terms(self, physics: ReachPhysics) -> dict[str, float]:
         """``reach`` (1 within 1 cm of the target, gaussian margin 10 cm) and ``effort``."""
         d = norm(physics.target_position() - physics.hand_position())
-        reach = tolerance(d, bounds=(0.0, 0.01), margin=0.1, sigmoid="gaussian")
+        reach = _REACH_TOLERANCE(d)
         return {"reach": reach, "effort": effort_term(physics)}
 
 

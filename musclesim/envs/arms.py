@@ -5,15 +5,17 @@ Not a domain itself: :mod:`musclesim.envs.arm1dof` and :mod:`musclesim.envs.arm2
 
 from __future__ import annotations
 
-import collections
 from typing import ClassVar
 
 import mujoco
 import numpy as np
 
-from .base import MusclePhysics, MuscleTask, effort_term, norm, tolerance
+from .base import MusclePhysics, MuscleTask, effort_term, norm
+from .rewards import Tolerance
 
 __all__ = ["ArmPhysics", "BallStabilise"]
+
+_UPRIGHT_TOLERANCE = Tolerance((0.0, 0.001), margin=0.05, sigmoid="gaussian")
 
 
 class ArmPhysics(MusclePhysics):
@@ -22,6 +24,7 @@ class ArmPhysics(MusclePhysics):
 
     JOINTS: ClassVar[tuple[str, ...]] = ()
     PLANE: ClassVar[tuple[int, int]] = (0, 2)
+    _ref_cache: dict[str, np.ndarray] | None = None
 
     def _bind(self, *args) -> None:
         super()._bind(*args)
@@ -35,6 +38,10 @@ class ArmPhysics(MusclePhysics):
         self._site_ids = {m.site(i).name: i for i in range(m.nsite)}
         d = self._raw[1]
         self._qpos, self._qvel, self._site_xpos = d.qpos, d.qvel, d.site_xpos
+        # flat indices of each site's in-plane coordinates into site_xpos (n_site, 3)
+        self._site_flat = {name: np.array([3 * i + a for a in self.PLANE], dtype=np.intp)
+                           for name, i in self._site_ids.items()}
+        self._site_flat_ij = {name: tuple(idx.tolist()) for name, idx in self._site_flat.items()}
 
     def joint_angles(self) -> np.ndarray:
         """``qpos`` of :attr:`JOINTS` (rad), shape ``(n_joints,)``."""
@@ -46,16 +53,36 @@ class ArmPhysics(MusclePhysics):
 
     def site_position(self, site: str) -> np.ndarray:
         """Position (m) of ``site`` in the arm's plane, shape ``(2,)``."""
-        return self._site_xpos[self._site_ids[site], self._plane]
+        return self._site_xpos.take(self._site_flat[site])
+
+    def site_coordinates(self, site: str) -> tuple[float, float]:
+        """:meth:`site_position` as two floats."""
+        xpos, (i, j) = self._site_xpos, self._site_flat_ij[site]
+        return (xpos.item(i), xpos.item(j))
+
+    def write_joint_state(self, out: np.ndarray) -> None:
+        """Write :meth:`joint_angles` then :meth:`joint_velocities` into ``out[:2 * n_joints]``."""
+        n = self._qadr.size
+        self._qpos.take(self._qadr, out=out[:n], mode="clip")
+        self._qvel.take(self._vadr, out=out[n:2 * n], mode="clip")
+
+    def write_site_position(self, site: str, out: np.ndarray) -> None:
+        """Write :meth:`site_position` into ``out`` (shape ``(2,)``)."""
+        self._site_xpos.take(self._site_flat[site], out=out, mode="clip")
 
     def site_reference_position(self, site: str) -> np.ndarray:
         """Where ``site`` is at the model's reference pose ``qpos0`` (the drawn pose), shape ``(2,)``."""
-        if getattr(self, "_ref_cache", None) is None:
+        return self._site_reference(site).copy()
+
+    def _site_reference(self, site: str) -> np.ndarray:
+        """:meth:`site_reference_position` itself (computed once; not to be modified)."""
+        cache = self._ref_cache
+        if cache is None:
             d = mujoco.MjData(self.model.ptr)  # qpos = qpos0; kinematics only, never stepped
             mujoco.mj_kinematics(self.model.ptr, d)
-            self._ref_cache = {self.model.id2name(i, "site"): d.site_xpos[i][list(self.PLANE)].copy()
-                               for i in range(self.model.nsite)}
-        return self._ref_cache[site].copy()
+            cache = self._ref_cache = {self.model.id2name(i, "site"): d.site_xpos[i][list(self.PLANE)].copy()
+                                       for i in range(self.model.nsite)}
+        return cache[site]
 
 
 class BallStabilise(MuscleTask):
@@ -89,6 +116,7 @@ class BallStabilise(MuscleTask):
         self._kick_rate = float(kick_rate)
         self._fall = float(fall_distance)
         self.control_timestep = 0.01  # set by make_environment from the environment
+        self._distance: tuple | None = None  # (physics, ball position, its distance)
 
     def initialize_pose(self, physics: ArmPhysics) -> None:
         """Random start angles around upright and a random kick of every joint's velocity."""
@@ -105,24 +133,36 @@ class BallStabilise(MuscleTask):
 
     def ball_offset(self, physics: ArmPhysics) -> np.ndarray:
         """The ball site's displacement from its upright position (m, in the arm's plane)."""
-        return physics.site_position("ball") - physics.site_reference_position("ball")
+        return physics.site_position("ball") - physics._site_reference("ball")
 
-    def task_observations(self, physics: ArmPhysics) -> collections.OrderedDict:
-        """Joint angles and velocities, the ball's position and its upright position."""
-        obs = collections.OrderedDict()
-        obs["joint_angle"] = physics.joint_angles()
-        obs["joint_velocity"] = physics.joint_velocities()
-        obs["ball_position"] = physics.site_position("ball")
-        obs["target"] = physics.site_reference_position("ball")
-        return obs
+    def ball_distance(self, physics: ArmPhysics) -> float:
+        """``norm(ball_offset)`` (m); the reward and the termination of a step read it from the
+        same ball position, so it is kept for that position (it depends on nothing else)."""
+        key = physics.site_coordinates("ball")
+        cached = self._distance
+        if cached is not None and cached[0] is physics and cached[1] == key:
+            return cached[2]
+        d = norm(self.ball_offset(physics))
+        self._distance = (physics, key, d)
+        return d
+
+    def task_observation_sizes(self, physics: ArmPhysics) -> tuple[tuple[str, int], ...]:
+        """Joint angles and velocities (one per joint), the ball's position and its upright position (2 each)."""
+        n = len(physics.JOINTS)
+        return (("joint_angle", n), ("joint_velocity", n), ("ball_position", 2), ("target", 2))
+
+    def write_task_observations(self, physics: ArmPhysics, out: np.ndarray) -> None:
+        n = 2 * len(physics.JOINTS)
+        physics.write_joint_state(out)
+        physics.write_site_position("ball", out[n:n + 2])
+        out[n + 2:n + 4] = physics._site_reference("ball")
 
     def reward_terms(self, physics: ArmPhysics) -> dict[str, float]:
         """``upright`` (1 within 1 mm of upright, the thesis's criterion; gaussian margin 5 cm) and ``effort``."""
-        d = norm(self.ball_offset(physics))
-        upright = tolerance(d, bounds=(0.0, 0.001), margin=0.05, sigmoid="gaussian")
+        upright = _UPRIGHT_TOLERANCE(self.ball_distance(physics))
         return {"upright": upright, "effort": effort_term(physics)}
 
     def get_termination(self, physics: ArmPhysics):
-        if norm(self.ball_offset(physics)) > self._fall:
+        if self.ball_distance(physics) > self._fall:
             return 0.0
         return None

@@ -35,7 +35,6 @@ Muscle failures (a non-finite muscle value, see :class:`musclesim.sim.MuscleErro
 from __future__ import annotations
 
 import collections
-import math
 from typing import Any, Callable, ClassVar, Mapping, Sequence
 
 import mujoco
@@ -44,7 +43,6 @@ from dm_control import mujoco as dm_mujoco
 from dm_control.mujoco import wrapper
 from dm_control.rl import control
 from dm_control.suite import base
-from dm_control.utils import rewards
 from dm_env import specs
 
 from musclesim.muscles import N_OUT, OUT_FORCE, OUTPUT_NAMES
@@ -52,11 +50,16 @@ from musclesim.render.paths import MuscleDrawer
 from musclesim.sim import MuscleError, MuscleSet, Simulation, SimState, load_model, read_spec, spec_path
 from musclesim.sim.spec import ModelSpec
 
-__all__ = ["MusclePhysics", "MuscleTask", "MuscleKind", "make_environment", "tolerance", "norm"]
+from .rewards import effort_term, norm, tolerance  # noqa: F401  (re-exported: the tasks' reward pieces)
+
+__all__ = ["MusclePhysics", "MuscleTask", "MuscleKind", "make_environment", "tolerance", "norm", "effort_term"]
 
 #: ``"huxley" | "hill_expanded" | "hill_simple"``, or ``{muscle name: kind}`` (unnamed muscles get
 #: the model spec's ``default_kind``).
 MuscleKind = str | Mapping[str, str]
+
+#: the muscle observations every task appends, one value per muscle each (in action order)
+MUSCLE_OBSERVATIONS = ("muscle_length", "muscle_velocity", "muscle_activation", "muscle_force", "muscle_stiffness")
 
 _COL_ACT = OUTPUT_NAMES.index("activation")
 _COL_STIFF = OUTPUT_NAMES.index("stiffness")
@@ -120,6 +123,10 @@ class MusclePhysics(dm_mujoco.Physics):
         self._u = self._sim.excitation_buffer
         self._out = self._sim.output_buffer
         self._zeros = np.zeros(nm)
+        # the muscle observations' flat indices into the (n_muscles, N_OUT) outputs: activations,
+        # forces, stiffnesses (write_muscle_observations)
+        self._obs_out_idx = np.array([c + N_OUT * i for c in (_COL_ACT, OUT_FORCE, _COL_STIFF) for i in range(nm)],
+                                     dtype=np.intp)
 
     @property
     def simulation(self) -> Simulation:
@@ -158,6 +165,12 @@ class MusclePhysics(dm_mujoco.Physics):
         if u.shape != self._zeros.shape:
             raise ValueError(f"excitation has shape {u.shape}; expected ({self.n_muscles},), one value per "
                              f"muscle {', '.join(self._muscle_names)}")
+        for x in u.tolist():
+            if not 0.0 < x <= 1.0:
+                break
+        else:  # every value in (0, 1], which np.clip leaves as it is (the common case; no ufunc calls)
+            self._u[:] = u
+            return
         if not np.isfinite(u).all():
             raise ValueError(f"excitation {u.tolist()} is not finite; each value must be in [0, 1]")
         u.clip(0.0, 1.0, out=self._u)  # the held excitation, in place (what Simulation.set_excitation sets)
@@ -186,10 +199,24 @@ class MusclePhysics(dm_mujoco.Physics):
         time). It never runs ``mj_step2`` on a ``ctrl`` that the callback has not just written.
         """
         m, d = self._raw
-        with self.check_invalid_state():
-            mujoco.mj_step(m, d, nstep)
-            mujoco.mj_forward(m, d)
-        self.check_muscles()
+        # dm_control's check_invalid_state (a warning counter went up: PhysicsError), without its
+        # context manager's cost unless a counter moved
+        warnings = self._warnings
+        before = warnings.tobytes()
+        mujoco.mj_step(m, d, nstep)
+        mujoco.mj_forward(m, d)
+        if warnings.tobytes() != before:
+            self._check_new_warnings(before)
+        if self._sim.failed:
+            self.check_muscles()
+
+    def _check_new_warnings(self, before: bytes) -> None:
+        """dm_control's ``check_invalid_state`` exit for warning counts ``before`` (raw bytes) the
+        step: its PhysicsError message, or its log line inside ``suppress_physics_errors``."""
+        check = self.check_invalid_state()
+        check.__enter__()
+        np.copyto(self._warnings_before, np.frombuffer(before, dtype=self._warnings.dtype))
+        check.__exit__(None, None, None)
 
     def check_muscles(self) -> None:
         """Raise ``PhysicsError`` (from the ``MuscleError``) if a muscle produced a non-finite value."""
@@ -331,6 +358,16 @@ class MusclePhysics(dm_mujoco.Physics):
         """Excitation (0-1) currently held for each muscle."""
         return self._u.copy()
 
+    def write_muscle_observations(self, out: np.ndarray, start: int) -> None:
+        """Write :meth:`muscle_lengths`, :meth:`muscle_velocities`, :meth:`muscle_activations`,
+        :meth:`muscle_forces`, :meth:`muscle_stiffness`, one after another, into ``out[start:]``
+        (the same values, without an array per accessor)."""
+        nm = self._u.size
+        tids = self._tendon_ids
+        np.add(self._offsets, self._ten_length.take(tids), out=out[start:start + nm])
+        self._ten_velocity.take(tids, out=out[start + nm:start + 2 * nm], mode="clip")
+        self._out.take(self._obs_out_idx, out=out[start + 2 * nm:start + 5 * nm], mode="clip")
+
     def mean_excitation(self) -> float:
         """Mean of :meth:`excitation` (``np.mean``'s arithmetic: ``add.reduce / n``), without the copy."""
         return float(np.add.reduce(self._u) / self._u.size)
@@ -351,6 +388,7 @@ class MuscleTask(base.Task):
 
     #: reward term -> weight (weights sum to 1, each term is in [0, 1], so the reward is in [0, 1])
     REWARD_WEIGHTS: ClassVar[Mapping[str, float]] = {}
+    _obs_plan: tuple | None = None
 
     def __init__(self, *, random: int | np.random.RandomState | None = None, initial_activation: float = 0.0):
         super().__init__(random=random)
@@ -381,29 +419,64 @@ class MuscleTask(base.Task):
         self.before_physics(physics)
 
     def get_observation(self, physics: MusclePhysics) -> collections.OrderedDict:
-        obs = collections.OrderedDict(
-            (k, np.array(v, dtype=np.float64, copy=True)) for k, v in self.task_observations(physics).items())
-        # new float64 arrays already
-        obs["muscle_length"] = physics.muscle_lengths()
-        obs["muscle_velocity"] = physics.muscle_velocities()
-        obs["muscle_activation"] = physics.muscle_activations()
-        obs["muscle_force"] = physics.muscle_forces()
-        obs["muscle_stiffness"] = physics.muscle_stiffness()
-        return obs
+        """:meth:`task_observations`, then :data:`MUSCLE_OBSERVATIONS` (one value per muscle each).
+
+        Every call returns new arrays: the observation of a task that implements
+        :meth:`task_observation_sizes` and :meth:`write_task_observations` is one new float64
+        buffer, filled once, each key a 1-d view of it (nothing writes to it later); a task that
+        overrides :meth:`task_observations` gets a copy of each of its values."""
+        plan = self._obs_plan
+        if plan is None or plan[0] is not physics:
+            plan = self._plan_observation(physics)
+        _, n_task, size, keys, slices = plan
+        if n_task is None:
+            obs = collections.OrderedDict(
+                (k, np.array(v, dtype=np.float64, copy=True)) for k, v in self.task_observations(physics).items())
+            # new float64 arrays already
+            obs["muscle_length"] = physics.muscle_lengths()
+            obs["muscle_velocity"] = physics.muscle_velocities()
+            obs["muscle_activation"] = physics.muscle_activations()
+            obs["muscle_force"] = physics.muscle_forces()
+            obs["muscle_stiffness"] = physics.muscle_stiffness()
+            return obs
+        buf = np.empty(size)
+        self.write_task_observations(physics, buf)
+        physics.write_muscle_observations(buf, n_task)
+        return collections.OrderedDict(zip(keys, [buf[s] for s in slices]))
+
+    def _plan_observation(self, physics: MusclePhysics) -> tuple:
+        """(physics, task values, total values, keys, slices) of the observation; task values
+        None where the task overrides :meth:`task_observations` (no flat layout to fill)."""
+        cls = type(self)
+        if (cls.task_observations is not MuscleTask.task_observations
+                or cls.task_observation_sizes is MuscleTask.task_observation_sizes):
+            plan = (physics, None, None, None, None)
+        else:
+            sizes = list(self.task_observation_sizes(physics))
+            n_task = sum(n for _, n in sizes)
+            sizes += [(k, physics.n_muscles) for k in MUSCLE_OBSERVATIONS]
+            ends = np.cumsum([n for _, n in sizes]).tolist()
+            slices = tuple(slice(e - n, e) for (_, n), e in zip(sizes, ends))
+            plan = (physics, n_task, ends[-1], tuple(k for k, _ in sizes), slices)
+        self._obs_plan = plan
+        return plan
 
     def get_reward(self, physics: MusclePhysics) -> float:
         """Sum of the weighted :meth:`reward_terms` (also kept in :attr:`last_reward_terms`)."""
-        terms = self.weighted_reward_terms(physics)
-        self.last_reward_terms = dict(terms)
+        terms = self._weigh(self.reward_terms(physics))
+        self.last_reward_terms = terms  # a new dict each step
         return float(sum(terms.values()))
 
     def weighted_reward_terms(self, physics: MusclePhysics) -> dict[str, float]:
         """``{term: weight * value}``; their plain ``sum`` is :meth:`get_reward` exactly."""
-        raw = self.reward_terms(physics)
-        if raw.keys() != self.REWARD_WEIGHTS.keys():
+        return self._weigh(self.reward_terms(physics))
+
+    def _weigh(self, raw: Mapping[str, float]) -> dict[str, float]:
+        weights = self.REWARD_WEIGHTS
+        if raw.keys() != weights.keys():
             raise RuntimeError(f"{type(self).__name__}: reward terms {sorted(raw)} do not match the weights "
-                               f"{sorted(self.REWARD_WEIGHTS)}")
-        return {k: float(self.REWARD_WEIGHTS[k] * raw[k]) for k in self.REWARD_WEIGHTS}
+                               f"{sorted(weights)}")
+        return {k: float(w * raw[k]) for k, w in weights.items()}
 
     # ---- to implement --------------------------------------------------------------------------
     def initialize_pose(self, physics: MusclePhysics) -> None:
@@ -414,63 +487,31 @@ class MuscleTask(base.Task):
         """Hook run after the excitation is set, before the physics sub-steps of a control step."""
 
     def task_observations(self, physics: MusclePhysics) -> collections.OrderedDict:
-        """The task's own observations; the muscle observations are appended by :meth:`get_observation`."""
+        """The task's own observations (the muscle observations are appended by :meth:`get_observation`).
+
+        A task gives them either as :meth:`task_observation_sizes` + :meth:`write_task_observations`
+        (this method then splits the written values; :meth:`get_observation` fills one buffer with
+        them and the muscles' values), or by overriding this method."""
+        sizes = self.task_observation_sizes(physics)
+        buf = np.empty(sum(n for _, n in sizes))
+        self.write_task_observations(physics, buf)
+        obs, i = collections.OrderedDict(), 0
+        for key, n in sizes:
+            obs[key], i = buf[i:i + n], i + n
+        return obs
+
+    def task_observation_sizes(self, physics: MusclePhysics) -> Sequence[tuple[str, int]]:
+        """``((key, size), ...)``: the task's observations, each a float64 vector of ``size`` values."""
+        raise NotImplementedError
+
+    def write_task_observations(self, physics: MusclePhysics, out: np.ndarray) -> None:
+        """Write the task's observation values, concatenated in :meth:`task_observation_sizes`'s
+        order, into ``out[:n]`` (n: their total size)."""
         raise NotImplementedError
 
     def reward_terms(self, physics: MusclePhysics) -> dict[str, float]:
         """``{term: value in [0, 1]}`` with the keys of ``REWARD_WEIGHTS``."""
         raise NotImplementedError
-
-
-def tolerance(x: float, bounds: tuple[float, float], margin: float, sigmoid: str,
-              value_at_margin: float = 0.1) -> float:
-    """``dm_control.utils.rewards.tolerance`` of a scalar, the same value bit for bit
-    (``tests/test_envs_fast.py``) at a tenth of its cost: the ``gaussian`` and ``quadratic``
-    sigmoids are the same floating-point operations on numpy scalars, without its ``np.where`` s
-    (which evaluate both branches); any other sigmoid goes to dm_control's function."""
-    lower, upper = bounds
-    if margin <= 0 or sigmoid not in _SCALES or not lower <= upper:
-        return float(rewards.tolerance(x, bounds=bounds, margin=margin, sigmoid=sigmoid,
-                                       value_at_margin=value_at_margin))
-    if lower <= x <= upper:
-        return 1.0
-    d = ((lower - x) if x < lower else (x - upper)) / margin
-    # s is a numpy float64 (the scale is), as dm_control's; its ** 2 is numpy's scalar power, which
-    # is not always s * s in the last bit
-    if sigmoid == "gaussian":
-        s = d * _SCALES["gaussian"](value_at_margin)
-        return float(np.exp(-0.5 * s ** 2))
-    s = d * _SCALES["quadratic"](value_at_margin)  # quadratic
-    return float(1 - s ** 2) if abs(s) < 1 else 0.0
-
-
-# dm_control's scales, computed as it computes them (numpy scalars)
-_SCALES: dict[str, Callable[[float], Any]] = {
-    "gaussian": lambda v: _cached_scale("gaussian", v, lambda: np.sqrt(-2 * np.log(v))),
-    "quadratic": lambda v: _cached_scale("quadratic", v, lambda: np.sqrt(1 - v)),
-}
-_SCALE_CACHE: dict[tuple[str, float], Any] = {}
-
-
-def _cached_scale(kind: str, v: float, make: Callable[[], Any]) -> Any:
-    key = (kind, v)
-    if key not in _SCALE_CACHE:
-        if not (0 < v < 1 if kind == "gaussian" else 0 <= v < 1):
-            raise ValueError(f"value_at_margin = {v!r} out of range for the {kind} sigmoid")
-        _SCALE_CACHE[key] = make()
-    return _SCALE_CACHE[key]
-
-
-def norm(v: np.ndarray) -> float:
-    """``float(np.linalg.norm(v))`` of a vector, bit for bit (it is ``sqrt(v.dot(v))``), without
-    its argument handling."""
-    return math.sqrt(v.dot(v))
-
-
-def effort_term(physics: MusclePhysics) -> float:
-    """1 at zero mean excitation, falling quadratically to 0 at mean excitation 1."""
-    return tolerance(physics.mean_excitation(), bounds=(0.0, 0.0), margin=1.0, value_at_margin=0.0,
-                     sigmoid="quadratic")
 
 
 def make_environment(physics: MusclePhysics, task: MuscleTask, *, time_limit: float, control_timestep: float,

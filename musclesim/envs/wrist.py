@@ -47,7 +47,6 @@ bounds=(0, 0.05 N m), margin=0.5 N m, gaussian)``, ``effort`` (0.2) = ``1 - exci
 
 from __future__ import annotations
 
-import collections
 from typing import Any, Mapping, Sequence
 
 import mujoco
@@ -55,7 +54,8 @@ import numpy as np
 from dm_control.rl import control
 from dm_control.utils import containers
 
-from .base import MuscleKind, MusclePhysics, MuscleTask, effort_term, make_environment, tolerance
+from .base import MuscleKind, MusclePhysics, MuscleTask, effort_term, make_environment
+from .rewards import Tolerance
 
 _MODEL = "wrist_perturbator"
 _DEFAULT_TIME_LIMIT = 1.0   # s
@@ -67,6 +67,11 @@ RAMP_SPEEDS = (0.65, 1.30, 1.95, 2.60, 3.25)
 RAMP_AMPLITUDE = 0.15
 
 SUITE = containers.TaggedTasks()
+
+_TORQUE_TOLERANCE = Tolerance((0.0, 0.05), margin=0.5, sigmoid="gaussian")
+
+_OBSERVATION_SIZES = tuple((key, 1) for key in ("wrist_angle", "wrist_velocity", "handle_angle", "handle_velocity",
+                                                "interaction_torque", "target_torque"))
 
 
 class Physics(MusclePhysics):
@@ -83,6 +88,10 @@ class Physics(MusclePhysics):
         self._tid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_TENDON, "hand_handle")
         self._aid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, "perturbator")
         self._d = d
+        # (wrist angle, wrist velocity, handle angle, handle velocity): (array, index) of each
+        self._joint_state_at = ((d.qpos, self._jq["wrist"]), (d.qvel, self._jv["wrist"]),
+                                (d.qpos, self._jq["handle"]), (d.qvel, self._jv["handle"]))
+        self._spring = (m.tendon_stiffness, m.tendon_damping, d.ten_length, d.ten_velocity)
 
     def wrist_angle(self) -> float:
         """``qpos`` of the wrist (rad, + = flexion)."""
@@ -112,12 +121,15 @@ class Physics(MusclePhysics):
         """kp of the perturbator (N m/rad), from the MJCF actuator ``perturbator``."""
         return float(self.named.model.actuator_gainprm["perturbator"][0])
 
+    def joint_state(self) -> tuple[float, float, float, float]:
+        """(:meth:`wrist_angle`, :meth:`wrist_velocity`, :meth:`handle_angle`, :meth:`handle_velocity`)."""
+        return tuple([a.item(i) for a, i in self._joint_state_at])
+
     def interaction_torque(self) -> float:
         """Flexion torque (N m) the hand exerts on the handle through the spring-damper."""
-        m, d, t = self._raw[0], self._d, self._tid
-        k = float(m.tendon_stiffness[t])
-        b = float(m.tendon_damping[t])
-        return float(k * d.ten_length[t] + b * d.ten_velocity[t])
+        k, b, length, velocity = self._spring
+        t = self._tid
+        return k.item(t) * length.item(t) + b.item(t) * velocity.item(t)
 
     def flexor_torque_per_activation(self) -> float:
         """F_max * r (N m): the isometric flexion torque of the flexor at activation 1."""
@@ -195,21 +207,17 @@ class Hold(MuscleTask):
         t, dt = physics.time(), self.control_timestep
         physics.set_servo_velocity((self.reference(t + dt) - self.reference(t)) / dt)
 
-    def task_observations(self, physics: Physics) -> collections.OrderedDict:
-        """Wrist and handle angles and velocities, the interaction torque and the target torque."""
-        obs = collections.OrderedDict()
-        obs["wrist_angle"] = np.array([physics.wrist_angle()])
-        obs["wrist_velocity"] = np.array([physics.wrist_velocity()])
-        obs["handle_angle"] = np.array([physics.handle_angle()])
-        obs["handle_velocity"] = np.array([physics.handle_velocity()])
-        obs["interaction_torque"] = np.array([physics.interaction_torque()])
-        obs["target_torque"] = np.array([self.target_torque])
-        return obs
+    def task_observation_sizes(self, physics: Physics) -> tuple[tuple[str, int], ...]:
+        """Wrist and handle angles and velocities, the interaction torque and the target torque, one value each."""
+        return _OBSERVATION_SIZES
+
+    def write_task_observations(self, physics: Physics, out: np.ndarray) -> None:
+        out[:6] = (*physics.joint_state(), physics.interaction_torque(), self.target_torque)
 
     def reward_terms(self, physics: Physics) -> dict[str, float]:
         """``torque`` (1 within 0.05 N m of the target, gaussian margin 0.5 N m) and ``effort``."""
         err = abs(physics.interaction_torque() - self.target_torque)
-        torque = tolerance(err, bounds=(0.0, 0.05), margin=0.5, sigmoid="gaussian")
+        torque = _TORQUE_TOLERANCE(err)
         return {"torque": torque, "effort": effort_term(physics)}
 
 

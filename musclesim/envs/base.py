@@ -169,7 +169,7 @@ class MusclePhysics(dm_mujoco.Physics):
             if not 0.0 < x <= 1.0:
                 break
         else:  # every value in (0, 1], which np.clip leaves as it is (the common case; no ufunc calls)
-            self._u[:] = u
+            np.copyto(self._u, u)
             return
         if not np.isfinite(u).all():
             raise ValueError(f"excitation {u.tolist()} is not finite; each value must be in [0, 1]")
@@ -217,6 +217,10 @@ class MusclePhysics(dm_mujoco.Physics):
         check.__enter__()
         np.copyto(self._warnings_before, np.frombuffer(before, dtype=self._warnings.dtype))
         check.__exit__(None, None, None)
+
+    def time(self) -> float:
+        """Simulation time (s): dm_control's ``physics.time()``, read from the raw ``MjData``."""
+        return self._raw[1].time
 
     def check_muscles(self) -> None:
         """Raise ``PhysicsError`` (from the ``MuscleError``) if a muscle produced a non-finite value."""
@@ -364,13 +368,23 @@ class MusclePhysics(dm_mujoco.Physics):
         (the same values, without an array per accessor)."""
         nm = self._u.size
         tids = self._tendon_ids
+        if nm == 1:  # one muscle: five floats (the same sum and values, fewer numpy calls)
+            t, (i_act, i_force, i_stiff) = self._tendon_ids.item(0), self._obs_out_idx.tolist()
+            o = self._out
+            out[start:start + 5] = (self._offsets.item(0) + self._ten_length.item(t), self._ten_velocity.item(t),
+                                    o.item(i_act), o.item(i_force), o.item(i_stiff))
+            return
         np.add(self._offsets, self._ten_length.take(tids), out=out[start:start + nm])
         self._ten_velocity.take(tids, out=out[start + nm:start + 2 * nm], mode="clip")
         self._out.take(self._obs_out_idx, out=out[start + 2 * nm:start + 5 * nm], mode="clip")
 
     def mean_excitation(self) -> float:
         """Mean of :meth:`excitation` (``np.mean``'s arithmetic: ``add.reduce / n``), without the copy."""
-        return float(np.add.reduce(self._u) / self._u.size)
+        u = self._u
+        n = u.size
+        if n <= 2:  # add.reduce of one or two values is the value, or their one sum: the same in floats
+            return u.item(0) / 1 if n == 1 else (u.item(0) + u.item(1)) / 2
+        return float(np.add.reduce(u) / n)
 
 
 class MuscleTask(base.Task):
@@ -442,6 +456,8 @@ class MuscleTask(base.Task):
         buf = np.empty(size)
         self.write_task_observations(physics, buf)
         physics.write_muscle_observations(buf, n_task)
+        if slices is None:  # every key one value: the rows of buf as (size, 1), views made in C
+            return collections.OrderedDict(zip(keys, buf.reshape(size, 1)))
         return collections.OrderedDict(zip(keys, [buf[s] for s in slices]))
 
     def _plan_observation(self, physics: MusclePhysics) -> tuple:
@@ -457,6 +473,8 @@ class MuscleTask(base.Task):
             sizes += [(k, physics.n_muscles) for k in MUSCLE_OBSERVATIONS]
             ends = np.cumsum([n for _, n in sizes]).tolist()
             slices = tuple(slice(e - n, e) for (_, n), e in zip(sizes, ends))
+            if all(n == 1 for _, n in sizes):
+                slices = None
             plan = (physics, n_task, ends[-1], tuple(k for k, _ in sizes), slices)
         self._obs_plan = plan
         return plan

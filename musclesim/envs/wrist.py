@@ -88,9 +88,9 @@ class Physics(MusclePhysics):
         self._tid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_TENDON, "hand_handle")
         self._aid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, "perturbator")
         self._d = d
-        # (wrist angle, wrist velocity, handle angle, handle velocity): (array, index) of each
-        self._joint_state_at = ((d.qpos, self._jq["wrist"]), (d.qvel, self._jv["wrist"]),
-                                (d.qpos, self._jq["handle"]), (d.qvel, self._jv["handle"]))
+        # wrist angle, wrist velocity, handle angle, handle velocity: their indices into qpos, qvel
+        self._joint_state_at = (d.qpos, d.qvel, self._jq["wrist"], self._jv["wrist"], self._jq["handle"],
+                                self._jv["handle"])
         self._spring = (m.tendon_stiffness, m.tendon_damping, d.ten_length, d.ten_velocity)
 
     def wrist_angle(self) -> float:
@@ -123,7 +123,8 @@ class Physics(MusclePhysics):
 
     def joint_state(self) -> tuple[float, float, float, float]:
         """(:meth:`wrist_angle`, :meth:`wrist_velocity`, :meth:`handle_angle`, :meth:`handle_velocity`)."""
-        return tuple([a.item(i) for a, i in self._joint_state_at])
+        qpos, qvel, qw, vw, qh, vh = self._joint_state_at
+        return (qpos.item(qw), qvel.item(vw), qpos.item(qh), qvel.item(vh))
 
     def interaction_torque(self) -> float:
         """Flexion torque (N m) the hand exerts on the handle through the spring-damper."""

@@ -116,3 +116,45 @@ def test_a_failed_muscle_still_raises_physics_error():
         assert env.physics.simulation.failed
     finally:
         env.close()
+
+
+def test_float_square_is_numpy_scalar_square():
+    """Tolerance squares floats: ``x ** 2`` of a float and of a numpy float64 are both libm's pow
+    (not always ``x * x``), so the reward keeps dm_control's last bit."""
+    rng = np.random.RandomState(7)
+    xs = np.concatenate([rng.uniform(-30, 30, 100_000), rng.normal(size=50_000) * 1e-3, [0.0, -0.0, 1e-160, 1e154]])
+    assert all(x ** 2 == np.float64(x) ** 2 for x in xs.tolist())
+
+
+@pytest.mark.parametrize("n", [1, 2, 6])
+def test_mean_excitation_is_np_mean(n):
+    rng = np.random.RandomState(n)
+    env = envs.load("wrist" if n == 1 else "arm1dof" if n == 2 else "arm2dof",
+                    "hold" if n == 1 else "stabilise" if n == 2 else "reach", muscle="hill_simple",
+                    task_kwargs={"random": 0})
+    try:
+        ph = env.physics
+        values = [rng.uniform(0, 1, n) for _ in range(3000)] + [np.zeros(n), np.full(n, 1.0), np.full(n, 1e-300)]
+        for u in values:
+            ph.set_excitation(u)
+            got = ph.mean_excitation()
+            assert type(got) is float and got == float(np.mean(ph.excitation())), u
+    finally:
+        env.close()
+
+
+def test_excitation_fast_path_equals_np_clip():
+    """An excitation in (0, 1] is copied as it is, anything else clipped: np.clip's values and signs."""
+    env = envs.load("arm2dof", "reach", muscle="hill_simple", task_kwargs={"random": 0})
+    try:
+        ph = env.physics
+        special = [0.0, -0.0, 1.0, 5e-324, -5e-324, 1 - 2 ** -53, 1 + 2 ** -52, 0.5, -1.0, 2.0]
+        rng = np.random.RandomState(3)
+        for row in [np.array(special[i:i + 6] + [0.3] * max(0, i - 4)) for i in range(5)] + \
+                [rng.uniform(-0.5, 1.5, 6) for _ in range(200)] + [rng.uniform(0, 1, 6) for _ in range(200)]:
+            ph.set_excitation(row)
+            ref = np.clip(row, 0.0, 1.0)
+            got = ph.excitation()
+            assert np.array_equal(got, ref) and np.array_equal(np.signbit(got), np.signbit(ref)), row
+    finally:
+        env.close()

@@ -2,7 +2,8 @@
 
 Layout as dm_control's suite: one module per domain (:mod:`.arm1dof`, :mod:`.arm2dof`,
 :mod:`.wrist`), each with a ``Physics`` subclass with named accessors, ``Task`` subclasses and a
-tagged registry ``SUITE``; shared pieces in :mod:`.base` and :mod:`.arms`. Each module's docstring
+tagged registry ``SUITE``; shared pieces in :mod:`.base` (the ``Physics``), :mod:`.task` (the ``Task``
+base), :mod:`.rewards` and :mod:`.arms`. Each module's docstring
 is its documentation: a table of every action and observation with its MJCF name and unit.
 
     from musclesim import envs

@@ -43,7 +43,8 @@ from dm_control.rl import control
 from dm_control.utils import containers
 
 from .arms import ArmPhysics, BallStabilise
-from .base import MuscleKind, make_environment
+from .base import MuscleKind
+from .task import make_environment
 
 _MODEL = "arm_1dof_ball"
 _DEFAULT_TIME_LIMIT = 5.0    # s

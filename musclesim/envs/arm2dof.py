@@ -61,8 +61,9 @@ from dm_control.rl import control
 from dm_control.utils import containers
 
 from .arms import ArmPhysics, BallStabilise
-from .base import MuscleKind, MuscleTask, effort_term, make_environment, norm
-from .rewards import Tolerance
+from .base import MuscleKind
+from .rewards import Tolerance, effort_term, norm
+from .task import MuscleTask, make_environment
 
 _STABILISE_MODEL = "arm_2dof_ball"
 _REACH_MODEL = "arm_2dof_reach"

@@ -10,8 +10,9 @@ from typing import ClassVar
 import mujoco
 import numpy as np
 
-from .base import MusclePhysics, MuscleTask, effort_term, norm
-from .rewards import Tolerance
+from .base import MusclePhysics
+from .rewards import Tolerance, effort_term, norm
+from .task import MuscleTask
 
 __all__ = ["ArmPhysics", "BallStabilise"]
 

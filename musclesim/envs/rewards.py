@@ -16,9 +16,11 @@ class Tolerance:
     """``dm_control.utils.rewards.tolerance`` of a scalar with fixed ``bounds``, ``margin``,
     ``sigmoid`` and ``value_at_margin``: ``Tolerance(...)(x)`` is ``tolerance(x, ...)``, the same
     value bit for bit (``tests/test_envs_fast.py``) at a tenth of its cost. The ``gaussian`` and
-    ``quadratic`` sigmoids are the same floating-point operations on numpy scalars, without its
-    ``np.where`` s (which evaluate both branches), their scale computed once; any other sigmoid (or
-    a zero margin) goes to dm_control's function."""
+    ``quadratic`` sigmoids are the same floating-point operations, without its ``np.where`` s
+    (which evaluate both branches), their scale computed once (as dm_control computes it); any
+    other sigmoid (or a zero margin) goes to dm_control's function. The operations are on floats:
+    ``+ - * /`` are IEEE's in both; ``** 2`` of a float and of a numpy float64 are both libm's
+    ``pow`` (which is not always ``s * s`` in the last bit); ``exp`` stays numpy's."""
 
     __slots__ = ("lower", "upper", "margin", "sigmoid", "value_at_margin", "scale", "delegate")
 
@@ -26,7 +28,7 @@ class Tolerance:
         self.lower, self.upper = bounds
         self.margin, self.sigmoid, self.value_at_margin = margin, sigmoid, value_at_margin
         self.delegate = margin <= 0 or sigmoid not in ("gaussian", "quadratic") or not self.lower <= self.upper
-        self.scale = None if self.delegate else _scale(sigmoid, value_at_margin)
+        self.scale = None if self.delegate else float(_scale(sigmoid, value_at_margin))
 
     def __call__(self, x: float) -> float:
         lower, upper = self.lower, self.upper
@@ -35,8 +37,6 @@ class Tolerance:
                                            value_at_margin=self.value_at_margin))
         if lower <= x <= upper:
             return 1.0
-        # s is a numpy float64 (the scale is), as dm_control's; its ** 2 is numpy's scalar power,
-        # which is not always s * s in the last bit
         s = ((lower - x) if x < lower else (x - upper)) / self.margin * self.scale
         if self.sigmoid == "gaussian":
             return float(np.exp(-0.5 * s ** 2))

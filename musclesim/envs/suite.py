@@ -13,7 +13,8 @@ from dm_control.rl import control
 from musclesim.muscles import KINDS
 
 from . import arm1dof, arm2dof, wrist
-from .base import MuscleKind, MusclePhysics, MuscleTask
+from .base import MuscleKind, MusclePhysics
+from .task import MuscleTask
 
 __all__ = ["load", "ALL_TASKS", "BENCHMARKING", "TASKS_BY_DOMAIN", "DOMAINS", "MusclePhysics", "MuscleTask",
            "MuscleKind", "KINDS"]

@@ -54,8 +54,9 @@ import numpy as np
 from dm_control.rl import control
 from dm_control.utils import containers
 
-from .base import MuscleKind, MusclePhysics, MuscleTask, effort_term, make_environment
-from .rewards import Tolerance
+from .base import MuscleKind, MusclePhysics
+from .rewards import Tolerance, effort_term
+from .task import MuscleTask, make_environment
 
 _MODEL = "wrist_perturbator"
 _DEFAULT_TIME_LIMIT = 1.0   # s

@@ -1,0 +1,178 @@
+"""The ``Task`` base of the musclesim dm_control domains: the action is one excitation per muscle,
+the observation the task's own values and the muscles' (:data:`MUSCLE_OBSERVATIONS`), the reward a
+weighted sum of terms in [0, 1]; :func:`make_environment` puts a task and its physics in a
+``dm_control.rl.control.Environment``."""
+
+from __future__ import annotations
+
+import collections
+from typing import Any, ClassVar, Mapping, Sequence
+
+import numpy as np
+from dm_control.rl import control
+from dm_control.suite import base
+from dm_env import specs
+
+from .base import MusclePhysics
+
+__all__ = ["MuscleTask", "MUSCLE_OBSERVATIONS", "make_environment"]
+
+#: the muscle observations every task appends, one value per muscle each (in action order)
+MUSCLE_OBSERVATIONS = ("muscle_length", "muscle_velocity", "muscle_activation", "muscle_force", "muscle_stiffness")
+
+
+class MuscleTask(base.Task):
+    """A dm_control suite task whose action is one excitation per muscle.
+
+    Subclasses implement :meth:`initialize_pose` (set ``qpos``/``qvel`` with ``self.random``),
+    :meth:`task_observations` and :meth:`reward_terms`; optionally :meth:`before_physics` (e.g.
+    perturbations) and :meth:`get_termination`.
+
+    Args:
+        random: seed or ``numpy.random.RandomState`` (all randomness of the task goes through it).
+        initial_activation: activation (0-1) of every muscle at the isometric equilibrium an episode
+            starts from; also the excitation held until the first action.
+    """
+
+    #: reward term -> weight (weights sum to 1, each term is in [0, 1], so the reward is in [0, 1])
+    REWARD_WEIGHTS: ClassVar[Mapping[str, float]] = {}
+    _obs_plan: tuple | None = None
+
+    def __init__(self, *, random: int | np.random.RandomState | None = None, initial_activation: float = 0.0):
+        super().__init__(random=random)
+        if not 0.0 <= float(initial_activation) <= 1.0:
+            raise ValueError(f"initial_activation = {initial_activation!r}: must be in [0, 1]")
+        self._initial_activation = float(initial_activation)
+        self.last_reward_terms: dict[str, float] = {}
+
+    # ---- dm_control Task API -------------------------------------------------------------------
+    def action_spec(self, physics: MusclePhysics) -> specs.BoundedArray:
+        """Excitation per muscle, float64, in [0, 1] (values outside are clipped)."""
+        return specs.BoundedArray(shape=(physics.n_muscles,), dtype=np.float64, minimum=0.0, maximum=1.0,
+                                  name="\t".join(physics.muscle_names))
+
+    def initialize_episode(self, physics: MusclePhysics) -> None:
+        self.initialize_pose(physics)
+        physics.equilibrate_muscles(self.initial_activation(physics))
+        self.last_reward_terms = {}
+        super().initialize_episode(physics)
+
+    def initial_activation(self, physics: MusclePhysics) -> float | np.ndarray:
+        """Activation of every muscle (or one per muscle) at the equilibrium an episode starts from."""
+        return self._initial_activation
+
+    def before_step(self, action, physics: MusclePhysics) -> None:
+        action = getattr(action, "continuous_actions", action)
+        physics.set_excitation(action)
+        self.before_physics(physics)
+
+    def get_observation(self, physics: MusclePhysics) -> collections.OrderedDict:
+        """:meth:`task_observations`, then :data:`MUSCLE_OBSERVATIONS` (one value per muscle each).
+
+        Every call returns new arrays: the observation of a task that implements
+        :meth:`task_observation_sizes` and :meth:`write_task_observations` is one new float64
+        buffer, filled once, each key a 1-d view of it (nothing writes to it later); a task that
+        overrides :meth:`task_observations` gets a copy of each of its values."""
+        plan = self._obs_plan
+        if plan is None or plan[0] is not physics:
+            plan = self._plan_observation(physics)
+        _, n_task, size, keys, slices = plan
+        if n_task is None:
+            obs = collections.OrderedDict(
+                (k, np.array(v, dtype=np.float64, copy=True)) for k, v in self.task_observations(physics).items())
+            # new float64 arrays already
+            obs["muscle_length"] = physics.muscle_lengths()
+            obs["muscle_velocity"] = physics.muscle_velocities()
+            obs["muscle_activation"] = physics.muscle_activations()
+            obs["muscle_force"] = physics.muscle_forces()
+            obs["muscle_stiffness"] = physics.muscle_stiffness()
+            return obs
+        buf = np.empty(size)
+        self.write_task_observations(physics, buf)
+        physics.write_muscle_observations(buf, n_task)
+        if slices is None:  # every key one value: the rows of buf as (size, 1), views made in C
+            return collections.OrderedDict(zip(keys, buf.reshape(size, 1)))
+        return collections.OrderedDict(zip(keys, [buf[s] for s in slices]))
+
+    def _plan_observation(self, physics: MusclePhysics) -> tuple:
+        """(physics, task values, total values, keys, slices) of the observation; task values
+        None where the task overrides :meth:`task_observations` (no flat layout to fill)."""
+        cls = type(self)
+        if (cls.task_observations is not MuscleTask.task_observations
+                or cls.task_observation_sizes is MuscleTask.task_observation_sizes):
+            plan = (physics, None, None, None, None)
+        else:
+            sizes = list(self.task_observation_sizes(physics))
+            n_task = sum(n for _, n in sizes)
+            sizes += [(k, physics.n_muscles) for k in MUSCLE_OBSERVATIONS]
+            ends = np.cumsum([n for _, n in sizes]).tolist()
+            slices = tuple(slice(e - n, e) for (_, n), e in zip(sizes, ends))
+            if all(n == 1 for _, n in sizes):
+                slices = None
+            plan = (physics, n_task, ends[-1], tuple(k for k, _ in sizes), slices)
+        self._obs_plan = plan
+        return plan
+
+    def get_reward(self, physics: MusclePhysics) -> float:
+        """Sum of the weighted :meth:`reward_terms` (also kept in :attr:`last_reward_terms`)."""
+        terms = self._weigh(self.reward_terms(physics))
+        self.last_reward_terms = terms  # a new dict each step
+        return float(sum(terms.values()))
+
+    def weighted_reward_terms(self, physics: MusclePhysics) -> dict[str, float]:
+        """``{term: weight * value}``; their plain ``sum`` is :meth:`get_reward` exactly."""
+        return self._weigh(self.reward_terms(physics))
+
+    def _weigh(self, raw: Mapping[str, float]) -> dict[str, float]:
+        weights = self.REWARD_WEIGHTS
+        if raw.keys() != weights.keys():
+            raise RuntimeError(f"{type(self).__name__}: reward terms {sorted(raw)} do not match the weights "
+                               f"{sorted(weights)}")
+        return {k: float(w * raw[k]) for k, w in weights.items()}
+
+    # ---- to implement --------------------------------------------------------------------------
+    def initialize_pose(self, physics: MusclePhysics) -> None:
+        """Set the episode's start ``qpos``/``qvel`` (random draws through ``self.random`` only)."""
+        raise NotImplementedError
+
+    def before_physics(self, physics: MusclePhysics) -> None:
+        """Hook run after the excitation is set, before the physics sub-steps of a control step."""
+
+    def task_observations(self, physics: MusclePhysics) -> collections.OrderedDict:
+        """The task's own observations (the muscle observations are appended by :meth:`get_observation`).
+
+        A task gives them either as :meth:`task_observation_sizes` + :meth:`write_task_observations`
+        (this method then splits the written values; :meth:`get_observation` fills one buffer with
+        them and the muscles' values), or by overriding this method."""
+        sizes = self.task_observation_sizes(physics)
+        buf = np.empty(sum(n for _, n in sizes))
+        self.write_task_observations(physics, buf)
+        obs, i = collections.OrderedDict(), 0
+        for key, n in sizes:
+            obs[key], i = buf[i:i + n], i + n
+        return obs
+
+    def task_observation_sizes(self, physics: MusclePhysics) -> Sequence[tuple[str, int]]:
+        """``((key, size), ...)``: the task's observations, each a float64 vector of ``size`` values."""
+        raise NotImplementedError
+
+    def write_task_observations(self, physics: MusclePhysics, out: np.ndarray) -> None:
+        """Write the task's observation values, concatenated in :meth:`task_observation_sizes`'s
+        order, into ``out[:n]`` (n: their total size)."""
+        raise NotImplementedError
+
+    def reward_terms(self, physics: MusclePhysics) -> dict[str, float]:
+        """``{term: value in [0, 1]}`` with the keys of ``REWARD_WEIGHTS``."""
+        raise NotImplementedError
+
+
+def make_environment(physics: MusclePhysics, task: MuscleTask, *, time_limit: float, control_timestep: float,
+                     environment_kwargs: Mapping[str, Any] | None) -> control.Environment:
+    """``control.Environment`` with the domain's default control step unless overridden; the task
+    is told the environment's actual control step (``task.control_timestep``, s)."""
+    kwargs = dict(environment_kwargs or {})
+    if "n_sub_steps" not in kwargs:
+        kwargs.setdefault("control_timestep", control_timestep)
+    env = control.Environment(physics, task, time_limit=time_limit, **kwargs)
+    task.control_timestep = env.control_timestep()
+    return env

@@ -1,7 +1,8 @@
 """Every environment step equals a plain reference, bit for bit: dm_control's ``Environment.step``
-written out from its documented semantics, each task's action, perturbation, observations, reward
-and termination computed from dm_control's named indexing, ``dm_control.utils.rewards`` and numpy
-(as the domain docstrings specify them), on a twin environment driven by the same actions. The
+and ``reset`` written out from their documented semantics (dm_control's own ``Physics.reset`` and
+``after_reset``), each task's episode start, action, perturbation, observations, reward and
+termination computed from dm_control's named indexing, ``dm_control.utils.rewards`` and numpy (as
+the domain docstrings specify them), on a twin environment driven by the same actions. The
 environment's fast paths (one observation buffer, cached addresses, the step's warning check) must
 give the same episodes, and no array it returns may change afterwards."""
 
@@ -13,6 +14,7 @@ import dm_env
 import mujoco
 import numpy as np
 import pytest
+from dm_control import mujoco as dm_mujoco
 from dm_control.rl import control
 from dm_control.utils import rewards
 
@@ -54,9 +56,39 @@ class Reference:
         self.reset_next = True
 
     def reset(self):
+        """dm_control's reset: its Physics.reset, the episode's pose (as each task's docstring
+        draws it, from the task's RandomState), the muscles' isometric equilibrium, after_reset."""
         self.reset_next, self.count = False, 0
-        with self.physics.reset_context():
-            self.task.initialize_episode(self.physics)
+        ph, named, rs = self.physics, self.physics.named, self.task.random
+        dm_mujoco.Physics.reset(ph)
+        if self.domain == "wrist":
+            self.target_torque = float(rs.uniform(0.9, 2.1))
+            self.ramp_speed = float((0.65, 1.30, 1.95, 2.60, 3.25)[rs.randint(5)])
+            self.onset = float(rs.uniform(0.0, 0.02))
+            q_handle = self.target_torque / float(named.model.actuator_gainprm["perturbator"][0])
+            named.data.qpos["handle"] = q_handle
+            named.data.qpos["wrist"] = q_handle + self.target_torque / float(named.model.tendon_stiffness["hand_handle"])
+            named.data.qvel[["handle", "wrist"]] = 0.0
+            named.data.act["perturbator"] = 0.0
+            named.data.ctrl["perturbator"] = 0.0
+            activation = self.target_torque / ph.flexor_torque_per_activation()
+        else:
+            n = len(self.joints)
+            named.data.qpos[self.joints] = named.model.qpos0[self.joints] + rs.uniform(-0.01, 0.01, n)
+            if self.kick_joint is not None:
+                named.data.qvel[self.joints] = rs.uniform(-0.1, 0.1, n)
+                activation = 0.1
+            else:
+                named.data.qvel[self.joints] = 0.0
+                if self.task_name == "reach":
+                    dist, ang = rs.uniform(0.30, 0.60), rs.uniform(np.pi / 4, 3 * np.pi / 4)
+                    target = (dist * np.cos(ang), dist * np.sin(ang))
+                else:
+                    target = (-0.2, 0.4525)
+                named.model.site_pos["target", self.plane] = np.asarray(target, dtype=np.float64)
+                activation = 0.05
+        ph.equilibrate_muscles(activation)
+        dm_mujoco.Physics.after_reset(ph)
         return dm_env.TimeStep(dm_env.StepType.FIRST, None, None, self._observation())
 
     def step(self, action):
@@ -86,8 +118,7 @@ class Reference:
 
     # ---- the task as its docstring specifies it ------------------------------------------------
     def _servo_reference(self, t):
-        task = self.task
-        return -task.ramp_speed * float(np.clip(t - task.onset, 0.0, 0.15 / task.ramp_speed))
+        return -self.ramp_speed * float(np.clip(t - self.onset, 0.0, 0.15 / self.ramp_speed))
 
     def _interaction_torque(self):
         named = self.physics.named
@@ -108,7 +139,7 @@ class Reference:
                                ("handle_angle", named.data.qpos["handle"]),
                                ("handle_velocity", named.data.qvel["handle"]),
                                ("interaction_torque", [self._interaction_torque()]),
-                               ("target_torque", [self.task.target_torque])):
+                               ("target_torque", [self.target_torque])):
                 obs[key] = np.array(value, dtype=np.float64)
         else:
             obs["joint_angle"] = named.data.qpos[self.joints].copy()
@@ -133,7 +164,7 @@ class Reference:
         effort = rewards.tolerance(float(np.mean(self.physics.simulation.excitation)), bounds=(0.0, 0.0),
                                    margin=1.0, value_at_margin=0.0, sigmoid="quadratic")
         if self.domain == "wrist":
-            err = abs(self._interaction_torque() - self.task.target_torque)
+            err = abs(self._interaction_torque() - self.target_torque)
             raw = {"torque": rewards.tolerance(err, bounds=(0.0, 0.05), margin=0.5, sigmoid="gaussian")}
         elif self.kick_joint is not None:
             d = float(np.linalg.norm(self._site("ball") - self.ball_ref))

@@ -146,10 +146,9 @@ class Reach(MuscleTask):
 
     def initialize_pose(self, physics: ReachPhysics) -> None:
         """Random start angles around the reference pose, at rest; a random (or the fixed) target."""
-        joints = list(physics.JOINTS)
-        q0 = physics.named.model.qpos0[joints]
-        physics.named.data.qpos[joints] = q0 + self.random.uniform(-self._start_angle, self._start_angle, len(joints))
-        physics.named.data.qvel[joints] = 0.0
+        n = len(physics.JOINTS)
+        physics.set_joint_state(physics.reference_joint_angles()
+                                + self.random.uniform(-self._start_angle, self._start_angle, n), 0.0)
         if self._target is None:
             dist = self.random.uniform(*TARGET_DISTANCE)
             ang = self.random.uniform(*TARGET_DIRECTION)

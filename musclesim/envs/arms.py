@@ -36,6 +36,7 @@ class ArmPhysics(MusclePhysics):
         self._qadr = np.array([m.jnt_qposadr[j] for j in jid], dtype=np.intp)
         self._vadr = np.array([m.jnt_dofadr[j] for j in jid], dtype=np.intp)
         self._plane = np.array(self.PLANE, dtype=np.intp)
+        self._dof = {j: int(m.jnt_dofadr[i]) for j, i in zip(self.JOINTS, jid)}
         self._site_ids = {m.site(i).name: i for i in range(m.nsite)}
         d = self._raw[1]
         self._qpos, self._qvel, self._site_xpos = d.qpos, d.qvel, d.site_xpos
@@ -51,6 +52,19 @@ class ArmPhysics(MusclePhysics):
     def joint_velocities(self) -> np.ndarray:
         """``qvel`` of :attr:`JOINTS` (rad/s), shape ``(n_joints,)``."""
         return self._qvel[self._vadr]
+
+    def reference_joint_angles(self) -> np.ndarray:
+        """``qpos0`` of :attr:`JOINTS` (rad): the model's reference pose."""
+        return self.model.ptr.qpos0[self._qadr]
+
+    def set_joint_state(self, angles: np.ndarray | float, velocities: np.ndarray | float) -> None:
+        """Set ``qpos`` and ``qvel`` of :attr:`JOINTS` (rad, rad/s; arrays of ``(n_joints,)`` or scalars)."""
+        self._qpos[self._qadr] = angles
+        self._qvel[self._vadr] = velocities
+
+    def kick(self, joint: str, dv: float) -> None:
+        """Add ``dv`` (rad/s) to the velocity of ``joint``."""
+        self._qvel[self._dof[joint]] += dv
 
     def site_position(self, site: str) -> np.ndarray:
         """Position (m) of ``site`` in the arm's plane, shape ``(2,)``."""
@@ -121,16 +135,15 @@ class BallStabilise(MuscleTask):
 
     def initialize_pose(self, physics: ArmPhysics) -> None:
         """Random start angles around upright and a random kick of every joint's velocity."""
-        joints = list(physics.JOINTS)
-        q0 = physics.named.model.qpos0[joints]
-        physics.named.data.qpos[joints] = q0 + self.random.uniform(-self._start_angle, self._start_angle, len(joints))
-        physics.named.data.qvel[joints] = self.random.uniform(-self._kick, self._kick, len(joints))
+        n = len(physics.JOINTS)
+        angles = physics.reference_joint_angles() + self.random.uniform(-self._start_angle, self._start_angle, n)
+        physics.set_joint_state(angles, self.random.uniform(-self._kick, self._kick, n))
 
     def before_physics(self, physics: ArmPhysics) -> None:
         # one draw per control step whatever happens, so the RNG stream does not depend on the policy
         hit, dv = self.random.uniform(), self.random.uniform(-self._kick, self._kick)
         if hit < self._kick_rate * self.control_timestep:
-            physics.named.data.qvel[self._kick_joint] += dv
+            physics.kick(self._kick_joint, dv)
 
     def ball_offset(self, physics: ArmPhysics) -> np.ndarray:
         """The ball site's displacement from its upright position (m, in the arm's plane)."""

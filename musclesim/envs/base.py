@@ -57,6 +57,7 @@ __all__ = ["MusclePhysics", "MuscleKind", "tolerance", "norm", "effort_term"]
 #: the model spec's ``default_kind``).
 MuscleKind = str | Mapping[str, str]
 
+_DSBL_ACTUATION = int(mujoco.mjtDisableBit.mjDSBL_ACTUATION)
 _COL_ACT = OUTPUT_NAMES.index("activation")
 _COL_STIFF = OUTPUT_NAMES.index("stiffness")
 
@@ -218,6 +219,36 @@ class MusclePhysics(dm_mujoco.Physics):
         """Simulation time (s): dm_control's ``physics.time()``, read from the raw ``MjData``."""
         return self._raw[1].time
 
+    def reset(self, keyframe_id: int | None = None) -> None:
+        """dm_control's ``reset``: ``mj_resetData`` (or ``mj_resetDataKeyframe``), then a forward
+        pass with actuation disabled (see :meth:`after_reset`)."""
+        if keyframe_id is not None:
+            super().reset(keyframe_id)
+            return
+        mujoco.mj_resetData(self.model.ptr, self.data.ptr)
+        self._forward_without_actuation()
+
+    def after_reset(self) -> None:
+        """dm_control's ``after_reset``: a forward pass with actuation disabled."""
+        self._forward_without_actuation()
+
+    def _forward_without_actuation(self) -> None:
+        """dm_control's ``with model.disable("actuation"): physics.forward()`` (which checks the
+        warnings as :meth:`step` does), without its two context managers. Also run by dm_control
+        while it builds the physics, before the muscles are bound."""
+        m, d = self.model.ptr, self.data.ptr
+        opt = m.opt
+        old = opt.disableflags
+        opt.disableflags = old | _DSBL_ACTUATION
+        try:
+            warnings = self._warnings
+            before = warnings.tobytes()
+            mujoco.mj_forward(m, d)
+            if warnings.tobytes() != before:
+                self._check_new_warnings(before)
+        finally:
+            opt.disableflags = old
+
     def check_muscles(self) -> None:
         """Raise ``PhysicsError`` (from the ``MuscleError``) if a muscle produced a non-finite value."""
         if not self.simulation.failed:
@@ -259,19 +290,20 @@ class MusclePhysics(dm_mujoco.Physics):
         """
         sim = self.simulation
         a = np.broadcast_to(np.asarray(activation, dtype=np.float64), (self.n_muscles,)).copy()
-        if not np.all((a >= 0.0) & (a <= 1.0)):
+        a_list = a.tolist()
+        if not all(0.0 <= x <= 1.0 for x in a_list):
             raise ValueError(f"activation = {activation!r}: each value must be in [0, 1]")
-        m, d = self.model.ptr, self.data.ptr
+        m, d = self._raw
         mujoco.mj_fwdPosition(m, d)
-        lengths = sim.l_mtc()
+        lengths = sim.l_mtc().tolist()
         states, outs = [], []
-        for i, b in enumerate(sim.muscles.muscles):
-            s = b.muscle.initial_state(float(lengths[i]), float(a[i]))
-            out = b.muscle.evaluate(s, float(lengths[i]))
-            if not np.all(np.isfinite(out)):
+        for b, length, act in zip(sim.muscles.muscles, lengths, a_list):
+            s = b.muscle.initial_state(length, act)
+            out = b.muscle.evaluate(s, length)
+            if not np.isfinite(out).all():
                 raise control.PhysicsError(
                     f"muscle {b.name!r} ({b.kind}) has no finite isometric equilibrium at l_MTC = "
-                    f"{lengths[i]:.6g} m; the initial pose is outside the muscle's range")
+                    f"{length:.6g} m; the initial pose is outside the muscle's range")
             states.append(s)
             outs.append(out)
         out = np.array(outs).reshape(self.n_muscles, N_OUT)

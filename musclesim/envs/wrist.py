@@ -93,6 +93,7 @@ class Physics(MusclePhysics):
         self._joint_state_at = (d.qpos, d.qvel, self._jq["wrist"], self._jv["wrist"], self._jq["handle"],
                                 self._jv["handle"])
         self._spring = (m.tendon_stiffness, m.tendon_damping, d.ten_length, d.ten_velocity)
+        self._act = int(m.actuator_actadr[self._aid])  # the servo's integrator state in act
 
     def wrist_angle(self) -> float:
         """``qpos`` of the wrist (rad, + = flexion)."""
@@ -112,15 +113,15 @@ class Physics(MusclePhysics):
 
     def servo_reference(self) -> float:
         """The perturbator's reference angle (rad): its integrator state ``act``."""
-        return float(self.named.data.act["perturbator"])
+        return float(self._d.act[self._act])
 
     def interaction_stiffness(self) -> float:
         """k of the hand-handle spring (N m/rad), from the MJCF tendon ``hand_handle``."""
-        return float(self.named.model.tendon_stiffness["hand_handle"])
+        return float(self._raw[0].tendon_stiffness[self._tid])
 
     def servo_stiffness(self) -> float:
         """kp of the perturbator (N m/rad), from the MJCF actuator ``perturbator``."""
-        return float(self.named.model.actuator_gainprm["perturbator"][0])
+        return float(self._raw[0].actuator_gainprm[self._aid, 0])
 
     def joint_state(self) -> tuple[float, float, float, float]:
         """(:meth:`wrist_angle`, :meth:`wrist_velocity`, :meth:`handle_angle`, :meth:`handle_velocity`)."""
@@ -137,6 +138,14 @@ class Physics(MusclePhysics):
         """F_max * r (N m): the isometric flexion torque of the flexor at activation 1."""
         b = self.simulation.muscles.muscles[0]
         return float(b.muscle.params.f_max * abs(b.moment_arms["wrist"]))
+
+    def set_pose(self, wrist: float, handle: float, servo_reference: float) -> None:
+        """Wrist and handle angles (rad), both at rest, and the servo's reference angle (rad)."""
+        d = self._d
+        d.qpos[self._jq["handle"]] = handle
+        d.qpos[self._jq["wrist"]] = wrist
+        d.qvel[self._jv["handle"]] = d.qvel[self._jv["wrist"]] = 0.0
+        d.act[self._act] = servo_reference
 
     def set_servo_velocity(self, velocity: float) -> None:
         """The perturbator's reference velocity (rad/s), its ``ctrl``."""
@@ -183,10 +192,7 @@ class Hold(MuscleTask):
         self.onset = float(self.random.uniform(*self._onset_range))
         t = self.target_torque
         q_handle = t / physics.servo_stiffness()
-        physics.named.data.qpos["handle"] = q_handle
-        physics.named.data.qpos["wrist"] = q_handle + t / physics.interaction_stiffness()
-        physics.named.data.qvel[["handle", "wrist"]] = 0.0
-        physics.named.data.act["perturbator"] = 0.0
+        physics.set_pose(wrist=q_handle + t / physics.interaction_stiffness(), handle=q_handle, servo_reference=0.0)
         physics.set_servo_velocity(0.0)
 
     def initial_activation(self, physics: Physics) -> float:

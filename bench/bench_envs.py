@@ -129,7 +129,7 @@ def _per_call_us(fn, n: int) -> float:
 def components(domain: str, task: str, kind: str, n: int = 2000) -> dict:
     """Where an env step's Python goes: each piece called ``n`` times in a row (hot caches, best of
     5), and the whole ``env.step`` with the physics sub-steps taken out (``physics.step`` keeps only
-    its state check and muscle check)."""
+    its state check and muscle check, as ``MusclePhysics.step`` runs them)."""
     env = envs.load(domain, task, muscle=kind, task_kwargs={"random": 0, "time_limit": 1e9})
     env.reset()
     ph, tk = env.physics, env.task
@@ -138,10 +138,12 @@ def components(domain: str, task: str, kind: str, n: int = 2000) -> dict:
     for _ in range(5):
         env.step(a)
 
-    def state_checks():
-        with ph.check_invalid_state():
-            pass
-        ph.check_muscles()
+    def state_checks():  # MusclePhysics.step without its mj_step and mj_forward
+        before = ph._warnings.tobytes()
+        if ph._warnings.tobytes() != before:
+            ph._check_new_warnings(before)
+        if ph._sim.failed:
+            ph.check_muscles()
 
     row = {"task": f"{domain}/{task}", "muscle": kind,
            "before_step_us": _per_call_us(lambda: tk.before_step(a, ph), n),
@@ -168,7 +170,8 @@ def main() -> None:
     kinds = [k for k in args.kinds.split(",") if k]
     tasks = envs.ALL_TASKS if not args.tasks else [tuple(x.split("/")) for x in args.tasks.split(",")]
     if args.components:
-        comp = [components(d, t, "hill_simple") for d, t in (("arm2dof", "reach"), ("wrist", "hold"))]
+        comp = [components(d, t, "hill_simple") for d, t in (("arm1dof", "stabilise"), ("arm2dof", "reach"),
+                                                               ("wrist", "hold"))]
         keys = ["before_step_us", "get_reward_us", "get_observation_us", "state_checks_us", "random_action_us",
                 "env_step_without_physics_us"]
         table = markdown_table(["task", "muscle", "before_step", "get_reward", "get_observation",

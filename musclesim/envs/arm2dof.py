@@ -103,9 +103,10 @@ class ReachPhysics(ArmPhysics):
         """The target site's (x, y) (m); it is a worldbody site, so its ``site_pos`` is its position."""
         return self._raw[0].site_pos.take(self._site_flat["target"])
 
-    def write_target_position(self, out: np.ndarray) -> None:
-        """Write :meth:`target_position` into ``out`` (shape ``(2,)``)."""
-        self._raw[0].site_pos.take(self._site_flat["target"], out=out, mode="clip")
+    def target_coordinates(self) -> tuple[float, float]:
+        """:meth:`target_position` as two floats."""
+        pos, (i, j) = self._raw[0].site_pos, self._site_flat_ij["target"]
+        return (pos.item(i), pos.item(j))
 
     def set_target(self, xy: Sequence[float]) -> None:
         """Move the target site to ``xy`` (m, in the arm's plane)."""
@@ -161,13 +162,10 @@ class Reach(MuscleTask):
         n = len(physics.JOINTS)
         return (("joint_angle", n), ("joint_velocity", n), ("hand_position", 2), ("target", 2), ("hand_to_target", 2))
 
-    def write_task_observations(self, physics: ReachPhysics, out: np.ndarray) -> None:
-        n = 2 * len(physics.JOINTS)
-        hand, target = out[n:n + 2], out[n + 2:n + 4]
-        physics.write_joint_state(out)
-        physics.write_site_position("hand", hand)
-        physics.write_target_position(target)
-        np.subtract(target, hand, out=out[n + 4:n + 6])
+    def task_observation_values(self, physics: ReachPhysics) -> list[float]:
+        hx, hy = physics.site_coordinates("hand")
+        tx, ty = physics.target_coordinates()
+        return [*physics.joint_state_values(), hx, hy, tx, ty, tx - hx, ty - hy]
 
     def reward_terms(self, physics: ReachPhysics) -> dict[str, float]:
         """``reach`` (1 within 1 cm of the target, gaussian margin 10 cm) and ``effort``."""

@@ -44,6 +44,7 @@ class ArmPhysics(MusclePhysics):
         self._site_flat = {name: np.array([3 * i + a for a in self.PLANE], dtype=np.intp)
                            for name, i in self._site_ids.items()}
         self._site_flat_ij = {name: tuple(idx.tolist()) for name, idx in self._site_flat.items()}
+        self._qadr_list, self._vadr_list = self._qadr.tolist(), self._vadr.tolist()
 
     def joint_angles(self) -> np.ndarray:
         """``qpos`` of :attr:`JOINTS` (rad), shape ``(n_joints,)``."""
@@ -75,15 +76,10 @@ class ArmPhysics(MusclePhysics):
         xpos, (i, j) = self._site_xpos, self._site_flat_ij[site]
         return (xpos.item(i), xpos.item(j))
 
-    def write_joint_state(self, out: np.ndarray) -> None:
-        """Write :meth:`joint_angles` then :meth:`joint_velocities` into ``out[:2 * n_joints]``."""
-        n = self._qadr.size
-        self._qpos.take(self._qadr, out=out[:n], mode="clip")
-        self._qvel.take(self._vadr, out=out[n:2 * n], mode="clip")
-
-    def write_site_position(self, site: str, out: np.ndarray) -> None:
-        """Write :meth:`site_position` into ``out`` (shape ``(2,)``)."""
-        self._site_xpos.take(self._site_flat[site], out=out, mode="clip")
+    def joint_state_values(self) -> list[float]:
+        """:meth:`joint_angles` then :meth:`joint_velocities`, as floats."""
+        qpos, qvel = self._qpos, self._qvel
+        return [qpos.item(i) for i in self._qadr_list] + [qvel.item(i) for i in self._vadr_list]
 
     def site_reference_position(self, site: str) -> np.ndarray:
         """Where ``site`` is at the model's reference pose ``qpos0`` (the drawn pose), shape ``(2,)``."""
@@ -165,11 +161,9 @@ class BallStabilise(MuscleTask):
         n = len(physics.JOINTS)
         return (("joint_angle", n), ("joint_velocity", n), ("ball_position", 2), ("target", 2))
 
-    def write_task_observations(self, physics: ArmPhysics, out: np.ndarray) -> None:
-        n = 2 * len(physics.JOINTS)
-        physics.write_joint_state(out)
-        physics.write_site_position("ball", out[n:n + 2])
-        out[n + 2:n + 4] = physics._site_reference("ball")
+    def task_observation_values(self, physics: ArmPhysics) -> list[float]:
+        return [*physics.joint_state_values(), *physics.site_coordinates("ball"),
+                *physics._site_reference("ball").tolist()]
 
     def reward_terms(self, physics: ArmPhysics) -> dict[str, float]:
         """``upright`` (1 within 1 mm of upright, the thesis's criterion; gaussian margin 5 cm) and ``effort``."""

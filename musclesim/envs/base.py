@@ -121,9 +121,10 @@ class MusclePhysics(dm_mujoco.Physics):
         self._out = self._sim.output_buffer
         self._zeros = np.zeros(nm)
         # the muscle observations' flat indices into the (n_muscles, N_OUT) outputs: activations,
-        # forces, stiffnesses (write_muscle_observations)
+        # forces, stiffnesses; (muscle, tendon) pairs (muscle_observation_values)
         self._obs_out_idx = np.array([c + N_OUT * i for c in (_COL_ACT, OUT_FORCE, _COL_STIFF) for i in range(nm)],
                                      dtype=np.intp)
+        self._tendon_list = tuple(enumerate(self._tendon_ids.tolist()))
 
     @property
     def simulation(self) -> Simulation:
@@ -390,21 +391,14 @@ class MusclePhysics(dm_mujoco.Physics):
         """Excitation (0-1) currently held for each muscle."""
         return self._u.copy()
 
-    def write_muscle_observations(self, out: np.ndarray, start: int) -> None:
-        """Write :meth:`muscle_lengths`, :meth:`muscle_velocities`, :meth:`muscle_activations`,
-        :meth:`muscle_forces`, :meth:`muscle_stiffness`, one after another, into ``out[start:]``
-        (the same values, without an array per accessor)."""
-        nm = self._u.size
-        tids = self._tendon_ids
-        if nm == 1:  # one muscle: five floats (the same sum and values, fewer numpy calls)
-            t, (i_act, i_force, i_stiff) = self._tendon_ids.item(0), self._obs_out_idx.tolist()
-            o = self._out
-            out[start:start + 5] = (self._offsets.item(0) + self._ten_length.item(t), self._ten_velocity.item(t),
-                                    o.item(i_act), o.item(i_force), o.item(i_stiff))
-            return
-        np.add(self._offsets, self._ten_length.take(tids), out=out[start:start + nm])
-        self._ten_velocity.take(tids, out=out[start + nm:start + 2 * nm], mode="clip")
-        self._out.take(self._obs_out_idx, out=out[start + 2 * nm:start + 5 * nm], mode="clip")
+    def muscle_observation_values(self) -> list[float]:
+        """:meth:`muscle_lengths`, :meth:`muscle_velocities`, :meth:`muscle_activations`,
+        :meth:`muscle_forces`, :meth:`muscle_stiffness`, one after another, as floats (the same
+        values and sums; no array per accessor)."""
+        tl, tv, off = self._ten_length, self._ten_velocity, self._offsets
+        tendons = self._tendon_list
+        return ([off.item(i) + tl.item(t) for i, t in tendons] + [tv.item(t) for _, t in tendons]
+                + self._out.take(self._obs_out_idx).tolist())
 
     def mean_excitation(self) -> float:
         """Mean of :meth:`excitation` (``np.mean``'s arithmetic: ``add.reduce / n``), without the copy."""

@@ -70,14 +70,15 @@ class MuscleTask(base.Task):
         """:meth:`task_observations`, then :data:`MUSCLE_OBSERVATIONS` (one value per muscle each).
 
         Every call returns new arrays: the observation of a task that implements
-        :meth:`task_observation_sizes` and :meth:`write_task_observations` is one new float64
-        buffer, filled once, each key a 1-d view of it (nothing writes to it later); a task that
-        overrides :meth:`task_observations` gets a copy of each of its values."""
+        :meth:`task_observation_sizes` and :meth:`task_observation_values` is one new float64
+        array of its values and the muscles' (:meth:`MusclePhysics.muscle_observation_values`),
+        each key a 1-d view of it (nothing writes to it later); a task that overrides
+        :meth:`task_observations` gets a copy of each of its values."""
         plan = self._obs_plan
         if plan is None or plan[0] is not physics:
             plan = self._plan_observation(physics)
-        _, n_task, size, keys, slices = plan
-        if n_task is None:
+        _, keys, slices = plan
+        if keys is None:
             obs = collections.OrderedDict(
                 (k, np.array(v, dtype=np.float64, copy=True)) for k, v in self.task_observations(physics).items())
             # new float64 arrays already
@@ -87,29 +88,23 @@ class MuscleTask(base.Task):
             obs["muscle_force"] = physics.muscle_forces()
             obs["muscle_stiffness"] = physics.muscle_stiffness()
             return obs
-        buf = np.empty(size)
-        self.write_task_observations(physics, buf)
-        physics.write_muscle_observations(buf, n_task)
-        if slices is None:  # every key one value: the rows of buf as (size, 1), views made in C
-            return collections.OrderedDict(zip(keys, buf.reshape(size, 1)))
+        buf = np.array(self.task_observation_values(physics) + physics.muscle_observation_values())
+        if slices is None:  # every key one value: the rows of buf as (n, 1), views made in C
+            return collections.OrderedDict(zip(keys, buf.reshape(buf.size, 1)))
         return collections.OrderedDict(zip(keys, [buf[s] for s in slices]))
 
     def _plan_observation(self, physics: MusclePhysics) -> tuple:
-        """(physics, task values, total values, keys, slices) of the observation; task values
-        None where the task overrides :meth:`task_observations` (no flat layout to fill)."""
+        """(physics, keys, slices into the values) of the observation; keys None where the task
+        overrides :meth:`task_observations`, slices None where every key has one value."""
         cls = type(self)
         if (cls.task_observations is not MuscleTask.task_observations
                 or cls.task_observation_sizes is MuscleTask.task_observation_sizes):
-            plan = (physics, None, None, None, None)
+            plan = (physics, None, None)
         else:
-            sizes = list(self.task_observation_sizes(physics))
-            n_task = sum(n for _, n in sizes)
-            sizes += [(k, physics.n_muscles) for k in MUSCLE_OBSERVATIONS]
+            sizes = list(self.task_observation_sizes(physics)) + [(k, physics.n_muscles) for k in MUSCLE_OBSERVATIONS]
             ends = np.cumsum([n for _, n in sizes]).tolist()
             slices = tuple(slice(e - n, e) for (_, n), e in zip(sizes, ends))
-            if all(n == 1 for _, n in sizes):
-                slices = None
-            plan = (physics, n_task, ends[-1], tuple(k for k, _ in sizes), slices)
+            plan = (physics, tuple(k for k, _ in sizes), None if all(n == 1 for _, n in sizes) else slices)
         self._obs_plan = plan
         return plan
 
@@ -141,12 +136,11 @@ class MuscleTask(base.Task):
     def task_observations(self, physics: MusclePhysics) -> collections.OrderedDict:
         """The task's own observations (the muscle observations are appended by :meth:`get_observation`).
 
-        A task gives them either as :meth:`task_observation_sizes` + :meth:`write_task_observations`
-        (this method then splits the written values; :meth:`get_observation` fills one buffer with
-        them and the muscles' values), or by overriding this method."""
+        A task gives them either as :meth:`task_observation_sizes` + :meth:`task_observation_values`
+        (this method then splits the values; :meth:`get_observation` makes one array of them and
+        the muscles' values), or by overriding this method."""
         sizes = self.task_observation_sizes(physics)
-        buf = np.empty(sum(n for _, n in sizes))
-        self.write_task_observations(physics, buf)
+        buf = np.array(self.task_observation_values(physics), dtype=np.float64)
         obs, i = collections.OrderedDict(), 0
         for key, n in sizes:
             obs[key], i = buf[i:i + n], i + n
@@ -156,9 +150,8 @@ class MuscleTask(base.Task):
         """``((key, size), ...)``: the task's observations, each a float64 vector of ``size`` values."""
         raise NotImplementedError
 
-    def write_task_observations(self, physics: MusclePhysics, out: np.ndarray) -> None:
-        """Write the task's observation values, concatenated in :meth:`task_observation_sizes`'s
-        order, into ``out[:n]`` (n: their total size)."""
+    def task_observation_values(self, physics: MusclePhysics) -> list[float]:
+        """The task's observation values as floats, concatenated in :meth:`task_observation_sizes`'s order."""
         raise NotImplementedError
 
     def reward_terms(self, physics: MusclePhysics) -> dict[str, float]:

@@ -219,8 +219,8 @@ class Hold(MuscleTask):
         """Wrist and handle angles and velocities, the interaction torque and the target torque, one value each."""
         return _OBSERVATION_SIZES
 
-    def write_task_observations(self, physics: Physics, out: np.ndarray) -> None:
-        out[:6] = (*physics.joint_state(), physics.interaction_torque(), self.target_torque)
+    def task_observation_values(self, physics: Physics) -> list[float]:
+        return [*physics.joint_state(), physics.interaction_torque(), self.target_torque]
 
     def reward_terms(self, physics: Physics) -> dict[str, float]:
         """``torque`` (1 within 0.05 N m of the target, gaussian margin 0.5 N m) and ``effort``."""

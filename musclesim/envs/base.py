@@ -121,10 +121,9 @@ class MusclePhysics(dm_mujoco.Physics):
         self._out = self._sim.output_buffer
         self._zeros = np.zeros(nm)
         # the muscle observations' flat indices into the (n_muscles, N_OUT) outputs: activations,
-        # forces, stiffnesses; (muscle, tendon) pairs (muscle_observation_values)
+        # forces, stiffnesses (muscle_observation_values)
         self._obs_out_idx = np.array([c + N_OUT * i for c in (_COL_ACT, OUT_FORCE, _COL_STIFF) for i in range(nm)],
                                      dtype=np.intp)
-        self._tendon_list = tuple(enumerate(self._tendon_ids.tolist()))
 
     @property
     def simulation(self) -> Simulation:
@@ -395,10 +394,11 @@ class MusclePhysics(dm_mujoco.Physics):
         """:meth:`muscle_lengths`, :meth:`muscle_velocities`, :meth:`muscle_activations`,
         :meth:`muscle_forces`, :meth:`muscle_stiffness`, one after another, as floats (the same
         values and sums; no array per accessor)."""
-        tl, tv, off = self._ten_length, self._ten_velocity, self._offsets
-        tendons = self._tendon_list
-        return ([off.item(i) + tl.item(t) for i, t in tendons] + [tv.item(t) for _, t in tendons]
-                + self._out.take(self._obs_out_idx).tolist())
+        tl, tv, off, tids = self._ten_length, self._ten_velocity, self._offsets, self._tendon_ids
+        if tids.size == 1:  # one muscle: floats throughout (the same sum)
+            t = tids.item(0)
+            return [off.item(0) + tl.item(t), tv.item(t), *self._out.take(self._obs_out_idx).tolist()]
+        return (off + tl.take(tids)).tolist() + tv.take(tids).tolist() + self._out.take(self._obs_out_idx).tolist()
 
     def mean_excitation(self) -> float:
         """Mean of :meth:`excitation` (``np.mean``'s arithmetic: ``add.reduce / n``), without the copy."""

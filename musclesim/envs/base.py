@@ -75,6 +75,7 @@ class MusclePhysics(dm_mujoco.Physics):
     _sim: Simulation | None = None
     _config: tuple[ModelSpec, Any, Any] | None = None
     _drawer: MuscleDrawer | None = None
+    _raw: tuple[Any, Any] | None = None  # (MjModel, MjData) of the bound muscles, set by _bind
 
     # ---- construction --------------------------------------------------------------------------
     @classmethod
@@ -204,8 +205,9 @@ class MusclePhysics(dm_mujoco.Physics):
         mujoco.mj_forward(m, d)
         if warnings.tobytes() != before:
             self._check_new_warnings(before)
-        if self._sim.failed:
-            self.check_muscles()
+        sim = self._sim
+        if sim is None or sim.failed:
+            self.check_muscles()  # raises (no muscles bound, or a muscle failed)
 
     def _check_new_warnings(self, before: bytes) -> None:
         """dm_control's ``check_invalid_state`` exit for warning counts ``before`` (raw bytes) the
@@ -217,7 +219,8 @@ class MusclePhysics(dm_mujoco.Physics):
 
     def time(self) -> float:
         """Simulation time (s): dm_control's ``physics.time()``, read from the raw ``MjData``."""
-        return self._raw[1].time
+        raw = self._raw
+        return raw[1].time if raw is not None else super().time()
 
     def reset(self, keyframe_id: int | None = None) -> None:
         """dm_control's ``reset``: ``mj_resetData`` (or ``mj_resetDataKeyframe``), then a forward

@@ -24,9 +24,10 @@ MUSCLE_OBSERVATIONS = ("muscle_length", "muscle_velocity", "muscle_activation", 
 class MuscleTask(base.Task):
     """A dm_control suite task whose action is one excitation per muscle.
 
-    Subclasses implement :meth:`initialize_pose` (set ``qpos``/``qvel`` with ``self.random``),
-    :meth:`task_observations` and :meth:`reward_terms`; optionally :meth:`before_physics` (e.g.
-    perturbations) and :meth:`get_termination`.
+    Subclasses implement :meth:`initialize_pose` (set ``qpos``/``qvel`` with ``self.random``), their
+    observations (:meth:`task_observation_sizes` + :meth:`task_observation_values`, the fast path:
+    one array per step; or :meth:`task_observations`) and :meth:`reward_terms`; optionally
+    :meth:`before_physics` (e.g. perturbations) and :meth:`get_termination`.
 
     Args:
         random: seed or ``numpy.random.RandomState`` (all randomness of the task goes through it).

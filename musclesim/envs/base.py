@@ -122,7 +122,7 @@ class MusclePhysics(dm_mujoco.Physics):
         self._out = self._sim.output_buffer
         self._zeros = np.zeros(nm)
         # the muscle observations' flat indices into the (n_muscles, N_OUT) outputs: activations,
-        # forces, stiffnesses (muscle_observation_values)
+        # forces, stiffnesses (write_muscle_observations)
         self._obs_out_idx = np.array([c + N_OUT * i for c in (_COL_ACT, OUT_FORCE, _COL_STIFF) for i in range(nm)],
                                      dtype=np.intp)
 
@@ -393,15 +393,19 @@ class MusclePhysics(dm_mujoco.Physics):
         """Excitation (0-1) currently held for each muscle."""
         return self._u.copy()
 
-    def muscle_observation_values(self) -> list[float]:
-        """:meth:`muscle_lengths`, :meth:`muscle_velocities`, :meth:`muscle_activations`,
-        :meth:`muscle_forces`, :meth:`muscle_stiffness`, one after another, as floats (the same
-        values and sums; no array per accessor)."""
-        tl, tv, off, tids = self._ten_length, self._ten_velocity, self._offsets, self._tendon_ids
-        if tids.size == 1:  # one muscle: floats throughout (the same sum)
+    def write_muscle_observations(self, out: np.ndarray, start: int) -> None:
+        """Write :meth:`muscle_lengths`, :meth:`muscle_velocities`, :meth:`muscle_activations`,
+        :meth:`muscle_forces`, :meth:`muscle_stiffness`, one after another, into ``out[start:]``
+        (the same values and sums, without an array per accessor)."""
+        tl, tv, off, tids, o = self._ten_length, self._ten_velocity, self._offsets, self._tendon_ids, self._out
+        if tids.size == 1:  # one muscle: five floats
             t = tids.item(0)
-            return [off.item(0) + tl.item(t), tv.item(t), *self._out.take(self._obs_out_idx).tolist()]
-        return (off + tl.take(tids)).tolist() + tv.take(tids).tolist() + self._out.take(self._obs_out_idx).tolist()
+            out[start:start + 5] = [off.item(0) + tl.item(t), tv.item(t), *o.take(self._obs_out_idx).tolist()]
+            return
+        nm = tids.size
+        np.add(off, tl.take(tids), out=out[start:start + nm])
+        tv.take(tids, out=out[start + nm:start + 2 * nm], mode="clip")  # valid indices: no buffered out
+        o.take(self._obs_out_idx, out=out[start + 2 * nm:start + 5 * nm], mode="clip")
 
     def mean_excitation(self) -> float:
         """Mean of :meth:`excitation` (``np.mean``'s arithmetic: ``add.reduce / n``), without the copy."""

@@ -72,13 +72,13 @@ class MuscleTask(base.Task):
 
         Every call returns new arrays: the observation of a task that implements
         :meth:`task_observation_sizes` and :meth:`task_observation_values` is one new float64
-        array of its values and the muscles' (:meth:`MusclePhysics.muscle_observation_values`),
+        array of its values and the muscles' (:meth:`MusclePhysics.write_muscle_observations`),
         each key a 1-d view of it (nothing writes to it later); a task that overrides
         :meth:`task_observations` gets a copy of each of its values."""
         plan = self._obs_plan
         if plan is None or plan[0] is not physics:
             plan = self._plan_observation(physics)
-        _, keys, slices = plan
+        _, keys, slices, n_task, size = plan
         if keys is None:
             obs = collections.OrderedDict(
                 (k, np.array(v, dtype=np.float64, copy=True)) for k, v in self.task_observations(physics).items())
@@ -89,23 +89,27 @@ class MuscleTask(base.Task):
             obs["muscle_force"] = physics.muscle_forces()
             obs["muscle_stiffness"] = physics.muscle_stiffness()
             return obs
-        buf = np.array(self.task_observation_values(physics) + physics.muscle_observation_values())
-        if slices is None:  # every key one value: the rows of buf as (n, 1), views made in C
-            return collections.OrderedDict(zip(keys, buf.reshape(buf.size, 1)))
+        buf = np.empty(size)
+        buf[:n_task] = self.task_observation_values(physics)
+        physics.write_muscle_observations(buf, n_task)
+        if slices is None:  # every key one value: the rows of buf as (size, 1), views made in C
+            return collections.OrderedDict(zip(keys, buf.reshape(size, 1)))
         return collections.OrderedDict(zip(keys, [buf[s] for s in slices]))
 
     def _plan_observation(self, physics: MusclePhysics) -> tuple:
-        """(physics, keys, slices into the values) of the observation; keys None where the task
-        overrides :meth:`task_observations`, slices None where every key has one value."""
+        """(physics, keys, slices, task values, all values) of the observation; keys None where
+        the task overrides :meth:`task_observations`, slices None where every key has one value."""
         cls = type(self)
         if (cls.task_observations is not MuscleTask.task_observations
                 or cls.task_observation_sizes is MuscleTask.task_observation_sizes):
-            plan = (physics, None, None)
+            plan = (physics, None, None, None, None)
         else:
-            sizes = list(self.task_observation_sizes(physics)) + [(k, physics.n_muscles) for k in MUSCLE_OBSERVATIONS]
+            task_sizes = list(self.task_observation_sizes(physics))
+            sizes = task_sizes + [(k, physics.n_muscles) for k in MUSCLE_OBSERVATIONS]
             ends = np.cumsum([n for _, n in sizes]).tolist()
             slices = tuple(slice(e - n, e) for (_, n), e in zip(sizes, ends))
-            plan = (physics, tuple(k for k, _ in sizes), None if all(n == 1 for _, n in sizes) else slices)
+            plan = (physics, tuple(k for k, _ in sizes), None if all(n == 1 for _, n in sizes) else slices,
+                    sum(n for _, n in task_sizes), ends[-1])
         self._obs_plan = plan
         return plan
 
@@ -138,8 +142,8 @@ class MuscleTask(base.Task):
         """The task's own observations (the muscle observations are appended by :meth:`get_observation`).
 
         A task gives them either as :meth:`task_observation_sizes` + :meth:`task_observation_values`
-        (this method then splits the values; :meth:`get_observation` makes one array of them and
-        the muscles' values), or by overriding this method."""
+        (this method then splits the values; :meth:`get_observation` puts them and the muscles'
+        values in one new array), or by overriding this method."""
         sizes = self.task_observation_sizes(physics)
         buf = np.array(self.task_observation_values(physics), dtype=np.float64)
         obs, i = collections.OrderedDict(), 0

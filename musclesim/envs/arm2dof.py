@@ -53,7 +53,6 @@ bounds=(0, 0.01 m), margin=0.1 m, gaussian)``, ``effort`` (0.2) = ``1 - mean(exc
 
 from __future__ import annotations
 
-import collections
 from typing import Any, Mapping, Sequence
 
 import mujoco
@@ -62,7 +61,9 @@ from dm_control.rl import control
 from dm_control.utils import containers
 
 from .arms import ArmPhysics, BallStabilise
-from .base import MuscleKind, MuscleTask, effort_term, make_environment, norm, tolerance
+from .base import MuscleKind
+from .rewards import Tolerance, effort_term, norm
+from .task import MuscleTask, make_environment
 
 _STABILISE_MODEL = "arm_2dof_ball"
 _REACH_MODEL = "arm_2dof_reach"
@@ -77,6 +78,8 @@ TARGET_DISTANCE = (0.30, 0.60)
 TARGET_DIRECTION = (np.pi / 4, 3 * np.pi / 4)
 
 SUITE = containers.TaggedTasks()
+
+_REACH_TOLERANCE = Tolerance((0.0, 0.01), margin=0.1, sigmoid="gaussian")
 
 
 class Physics(ArmPhysics):
@@ -98,7 +101,12 @@ class ReachPhysics(ArmPhysics):
 
     def target_position(self) -> np.ndarray:
         """The target site's (x, y) (m); it is a worldbody site, so its ``site_pos`` is its position."""
-        return self._raw[0].site_pos[self._site_ids["target"], self._plane]
+        return self._raw[0].site_pos.take(self._site_flat["target"])
+
+    def target_coordinates(self) -> tuple[float, float]:
+        """:meth:`target_position` as two floats."""
+        pos, (i, j) = self._raw[0].site_pos, self._site_flat_ij["target"]
+        return (pos.item(i), pos.item(j))
 
     def set_target(self, xy: Sequence[float]) -> None:
         """Move the target site to ``xy`` (m, in the arm's plane)."""
@@ -139,10 +147,9 @@ class Reach(MuscleTask):
 
     def initialize_pose(self, physics: ReachPhysics) -> None:
         """Random start angles around the reference pose, at rest; a random (or the fixed) target."""
-        joints = list(physics.JOINTS)
-        q0 = physics.named.model.qpos0[joints]
-        physics.named.data.qpos[joints] = q0 + self.random.uniform(-self._start_angle, self._start_angle, len(joints))
-        physics.named.data.qvel[joints] = 0.0
+        n = len(physics.JOINTS)
+        physics.set_joint_state(physics.reference_joint_angles()
+                                + self.random.uniform(-self._start_angle, self._start_angle, n), 0.0)
         if self._target is None:
             dist = self.random.uniform(*TARGET_DISTANCE)
             ang = self.random.uniform(*TARGET_DIRECTION)
@@ -150,20 +157,20 @@ class Reach(MuscleTask):
         else:
             physics.set_target(self._target)
 
-    def task_observations(self, physics: ReachPhysics) -> collections.OrderedDict:
-        """Joint angles and velocities, hand and target positions, and their difference."""
-        obs = collections.OrderedDict()
-        obs["joint_angle"] = physics.joint_angles()
-        obs["joint_velocity"] = physics.joint_velocities()
-        obs["hand_position"] = physics.hand_position()
-        obs["target"] = physics.target_position()
-        obs["hand_to_target"] = obs["target"] - obs["hand_position"]
-        return obs
+    def task_observation_sizes(self, physics: ReachPhysics) -> tuple[tuple[str, int], ...]:
+        """Joint angles and velocities (one per joint), hand and target positions and their difference (2 each)."""
+        n = len(physics.JOINTS)
+        return (("joint_angle", n), ("joint_velocity", n), ("hand_position", 2), ("target", 2), ("hand_to_target", 2))
+
+    def task_observation_values(self, physics: ReachPhysics) -> list[float]:
+        hx, hy = physics.site_coordinates("hand")
+        tx, ty = physics.target_coordinates()
+        return [*physics.joint_state_values(), hx, hy, tx, ty, tx - hx, ty - hy]
 
     def reward_terms(self, physics: ReachPhysics) -> dict[str, float]:
         """``reach`` (1 within 1 cm of the target, gaussian margin 10 cm) and ``effort``."""
         d = norm(physics.target_position() - physics.hand_position())
-        reach = tolerance(d, bounds=(0.0, 0.01), margin=0.1, sigmoid="gaussian")
+        reach = _REACH_TOLERANCE(d)
         return {"reach": reach, "effort": effort_term(physics)}
 
 

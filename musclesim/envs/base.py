@@ -1,4 +1,6 @@
-"""Shared pieces of the musclesim dm_control domains: a muscle-driven ``Physics`` and a ``Task`` base.
+"""Shared pieces of the musclesim dm_control domains: a muscle-driven ``Physics`` (the ``Task`` base
+:class:`~musclesim.envs.task.MuscleTask` and ``make_environment`` are in :mod:`.task`, the reward
+pieces in :mod:`.rewards`).
 
 :class:`MusclePhysics` is a ``dm_control.mujoco.Physics`` whose ``physics.data`` is bound to a
 :class:`musclesim.sim.Simulation`: the process-wide musclesim control callback advances every
@@ -34,30 +36,28 @@ Muscle failures (a non-finite muscle value, see :class:`musclesim.sim.MuscleErro
 
 from __future__ import annotations
 
-import collections
-import math
-from typing import Any, Callable, ClassVar, Mapping, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 import mujoco
 import numpy as np
 from dm_control import mujoco as dm_mujoco
 from dm_control.mujoco import wrapper
 from dm_control.rl import control
-from dm_control.suite import base
-from dm_control.utils import rewards
-from dm_env import specs
 
 from musclesim.muscles import N_OUT, OUT_FORCE, OUTPUT_NAMES
 from musclesim.render.paths import MuscleDrawer
 from musclesim.sim import MuscleError, MuscleSet, Simulation, SimState, load_model, read_spec, spec_path
 from musclesim.sim.spec import ModelSpec
 
-__all__ = ["MusclePhysics", "MuscleTask", "MuscleKind", "make_environment", "tolerance", "norm"]
+from .rewards import effort_term, norm, tolerance  # noqa: F401  (re-exported: the tasks' reward pieces)
+
+__all__ = ["MusclePhysics", "MuscleKind", "tolerance", "norm", "effort_term"]
 
 #: ``"huxley" | "hill_expanded" | "hill_simple"``, or ``{muscle name: kind}`` (unnamed muscles get
 #: the model spec's ``default_kind``).
 MuscleKind = str | Mapping[str, str]
 
+_DSBL_ACTUATION = int(mujoco.mjtDisableBit.mjDSBL_ACTUATION)
 _COL_ACT = OUTPUT_NAMES.index("activation")
 _COL_STIFF = OUTPUT_NAMES.index("stiffness")
 
@@ -75,6 +75,7 @@ class MusclePhysics(dm_mujoco.Physics):
     _sim: Simulation | None = None
     _config: tuple[ModelSpec, Any, Any] | None = None
     _drawer: MuscleDrawer | None = None
+    _raw: tuple[Any, Any] | None = None  # (MjModel, MjData) of the bound muscles, set by _bind
 
     # ---- construction --------------------------------------------------------------------------
     @classmethod
@@ -120,6 +121,10 @@ class MusclePhysics(dm_mujoco.Physics):
         self._u = self._sim.excitation_buffer
         self._out = self._sim.output_buffer
         self._zeros = np.zeros(nm)
+        # the muscle observations' flat indices into the (n_muscles, N_OUT) outputs: activations,
+        # forces, stiffnesses (write_muscle_observations)
+        self._obs_out_idx = np.array([c + N_OUT * i for c in (_COL_ACT, OUT_FORCE, _COL_STIFF) for i in range(nm)],
+                                     dtype=np.intp)
 
     @property
     def simulation(self) -> Simulation:
@@ -158,6 +163,12 @@ class MusclePhysics(dm_mujoco.Physics):
         if u.shape != self._zeros.shape:
             raise ValueError(f"excitation has shape {u.shape}; expected ({self.n_muscles},), one value per "
                              f"muscle {', '.join(self._muscle_names)}")
+        for x in u.tolist():
+            if not 0.0 < x <= 1.0:
+                break
+        else:  # every value in (0, 1], which np.clip leaves as it is (the common case; no ufunc calls)
+            np.copyto(self._u, u)
+            return
         if not np.isfinite(u).all():
             raise ValueError(f"excitation {u.tolist()} is not finite; each value must be in [0, 1]")
         u.clip(0.0, 1.0, out=self._u)  # the held excitation, in place (what Simulation.set_excitation sets)
@@ -186,10 +197,60 @@ class MusclePhysics(dm_mujoco.Physics):
         time). It never runs ``mj_step2`` on a ``ctrl`` that the callback has not just written.
         """
         m, d = self._raw
-        with self.check_invalid_state():
-            mujoco.mj_step(m, d, nstep)
+        # dm_control's check_invalid_state (a warning counter went up: PhysicsError), without its
+        # context manager's cost unless a counter moved
+        warnings = self._warnings
+        before = warnings.tobytes()
+        mujoco.mj_step(m, d, nstep)
+        mujoco.mj_forward(m, d)
+        if warnings.tobytes() != before:
+            self._check_new_warnings(before)
+        sim = self._sim
+        if sim is None or sim.failed:
+            self.check_muscles()  # raises (no muscles bound, or a muscle failed)
+
+    def _check_new_warnings(self, before: bytes) -> None:
+        """dm_control's ``check_invalid_state`` exit for warning counts ``before`` (raw bytes) the
+        step: its PhysicsError message, or its log line inside ``suppress_physics_errors``."""
+        check = self.check_invalid_state()
+        check.__enter__()
+        np.copyto(self._warnings_before, np.frombuffer(before, dtype=self._warnings.dtype))
+        check.__exit__(None, None, None)
+
+    def time(self) -> float:
+        """Simulation time (s): dm_control's ``physics.time()``, read from the raw ``MjData``."""
+        raw = self._raw
+        return raw[1].time if raw is not None else super().time()
+
+    def reset(self, keyframe_id: int | None = None) -> None:
+        """dm_control's ``reset``: ``mj_resetData`` (or ``mj_resetDataKeyframe``), then a forward
+        pass with actuation disabled (see :meth:`after_reset`)."""
+        if keyframe_id is not None:
+            super().reset(keyframe_id)
+            return
+        mujoco.mj_resetData(self.model.ptr, self.data.ptr)
+        self._forward_without_actuation()
+
+    def after_reset(self) -> None:
+        """dm_control's ``after_reset``: a forward pass with actuation disabled."""
+        self._forward_without_actuation()
+
+    def _forward_without_actuation(self) -> None:
+        """dm_control's ``with model.disable("actuation"): physics.forward()`` (which checks the
+        warnings as :meth:`step` does), without its two context managers. Also run by dm_control
+        while it builds the physics, before the muscles are bound."""
+        m, d = self.model.ptr, self.data.ptr
+        opt = m.opt
+        old = opt.disableflags
+        opt.disableflags = old | _DSBL_ACTUATION
+        try:
+            warnings = self._warnings
+            before = warnings.tobytes()
             mujoco.mj_forward(m, d)
-        self.check_muscles()
+            if warnings.tobytes() != before:
+                self._check_new_warnings(before)
+        finally:
+            opt.disableflags = old
 
     def check_muscles(self) -> None:
         """Raise ``PhysicsError`` (from the ``MuscleError``) if a muscle produced a non-finite value."""
@@ -232,19 +293,20 @@ class MusclePhysics(dm_mujoco.Physics):
         """
         sim = self.simulation
         a = np.broadcast_to(np.asarray(activation, dtype=np.float64), (self.n_muscles,)).copy()
-        if not np.all((a >= 0.0) & (a <= 1.0)):
+        a_list = a.tolist()
+        if not all(0.0 <= x <= 1.0 for x in a_list):
             raise ValueError(f"activation = {activation!r}: each value must be in [0, 1]")
-        m, d = self.model.ptr, self.data.ptr
+        m, d = self._raw
         mujoco.mj_fwdPosition(m, d)
-        lengths = sim.l_mtc()
+        lengths = sim.l_mtc().tolist()
         states, outs = [], []
-        for i, b in enumerate(sim.muscles.muscles):
-            s = b.muscle.initial_state(float(lengths[i]), float(a[i]))
-            out = b.muscle.evaluate(s, float(lengths[i]))
-            if not np.all(np.isfinite(out)):
+        for b, length, act in zip(sim.muscles.muscles, lengths, a_list):
+            s = b.muscle.initial_state(length, act)
+            out = b.muscle.evaluate(s, length)
+            if not np.isfinite(out).all():
                 raise control.PhysicsError(
                     f"muscle {b.name!r} ({b.kind}) has no finite isometric equilibrium at l_MTC = "
-                    f"{lengths[i]:.6g} m; the initial pose is outside the muscle's range")
+                    f"{length:.6g} m; the initial pose is outside the muscle's range")
             states.append(s)
             outs.append(out)
         out = np.array(outs).reshape(self.n_muscles, N_OUT)
@@ -331,155 +393,24 @@ class MusclePhysics(dm_mujoco.Physics):
         """Excitation (0-1) currently held for each muscle."""
         return self._u.copy()
 
+    def write_muscle_observations(self, out: np.ndarray, start: int) -> None:
+        """Write :meth:`muscle_lengths`, :meth:`muscle_velocities`, :meth:`muscle_activations`,
+        :meth:`muscle_forces`, :meth:`muscle_stiffness`, one after another, into ``out[start:]``
+        (the same values and sums, without an array per accessor)."""
+        tl, tv, off, tids, o = self._ten_length, self._ten_velocity, self._offsets, self._tendon_ids, self._out
+        if tids.size == 1:  # one muscle: five floats
+            t = tids.item(0)
+            out[start:start + 5] = [off.item(0) + tl.item(t), tv.item(t), *o.take(self._obs_out_idx).tolist()]
+            return
+        nm = tids.size
+        np.add(off, tl.take(tids), out=out[start:start + nm])
+        tv.take(tids, out=out[start + nm:start + 2 * nm], mode="clip")  # valid indices: no buffered out
+        o.take(self._obs_out_idx, out=out[start + 2 * nm:start + 5 * nm], mode="clip")
+
     def mean_excitation(self) -> float:
         """Mean of :meth:`excitation` (``np.mean``'s arithmetic: ``add.reduce / n``), without the copy."""
-        return float(np.add.reduce(self._u) / self._u.size)
-
-
-class MuscleTask(base.Task):
-    """A dm_control suite task whose action is one excitation per muscle.
-
-    Subclasses implement :meth:`initialize_pose` (set ``qpos``/``qvel`` with ``self.random``),
-    :meth:`task_observations` and :meth:`reward_terms`; optionally :meth:`before_physics` (e.g.
-    perturbations) and :meth:`get_termination`.
-
-    Args:
-        random: seed or ``numpy.random.RandomState`` (all randomness of the task goes through it).
-        initial_activation: activation (0-1) of every muscle at the isometric equilibrium an episode
-            starts from; also the excitation held until the first action.
-    """
-
-    #: reward term -> weight (weights sum to 1, each term is in [0, 1], so the reward is in [0, 1])
-    REWARD_WEIGHTS: ClassVar[Mapping[str, float]] = {}
-
-    def __init__(self, *, random: int | np.random.RandomState | None = None, initial_activation: float = 0.0):
-        super().__init__(random=random)
-        if not 0.0 <= float(initial_activation) <= 1.0:
-            raise ValueError(f"initial_activation = {initial_activation!r}: must be in [0, 1]")
-        self._initial_activation = float(initial_activation)
-        self.last_reward_terms: dict[str, float] = {}
-
-    # ---- dm_control Task API -------------------------------------------------------------------
-    def action_spec(self, physics: MusclePhysics) -> specs.BoundedArray:
-        """Excitation per muscle, float64, in [0, 1] (values outside are clipped)."""
-        return specs.BoundedArray(shape=(physics.n_muscles,), dtype=np.float64, minimum=0.0, maximum=1.0,
-                                  name="\t".join(physics.muscle_names))
-
-    def initialize_episode(self, physics: MusclePhysics) -> None:
-        self.initialize_pose(physics)
-        physics.equilibrate_muscles(self.initial_activation(physics))
-        self.last_reward_terms = {}
-        super().initialize_episode(physics)
-
-    def initial_activation(self, physics: MusclePhysics) -> float | np.ndarray:
-        """Activation of every muscle (or one per muscle) at the equilibrium an episode starts from."""
-        return self._initial_activation
-
-    def before_step(self, action, physics: MusclePhysics) -> None:
-        action = getattr(action, "continuous_actions", action)
-        physics.set_excitation(action)
-        self.before_physics(physics)
-
-    def get_observation(self, physics: MusclePhysics) -> collections.OrderedDict:
-        obs = collections.OrderedDict(
-            (k, np.array(v, dtype=np.float64, copy=True)) for k, v in self.task_observations(physics).items())
-        # new float64 arrays already
-        obs["muscle_length"] = physics.muscle_lengths()
-        obs["muscle_velocity"] = physics.muscle_velocities()
-        obs["muscle_activation"] = physics.muscle_activations()
-        obs["muscle_force"] = physics.muscle_forces()
-        obs["muscle_stiffness"] = physics.muscle_stiffness()
-        return obs
-
-    def get_reward(self, physics: MusclePhysics) -> float:
-        """Sum of the weighted :meth:`reward_terms` (also kept in :attr:`last_reward_terms`)."""
-        terms = self.weighted_reward_terms(physics)
-        self.last_reward_terms = dict(terms)
-        return float(sum(terms.values()))
-
-    def weighted_reward_terms(self, physics: MusclePhysics) -> dict[str, float]:
-        """``{term: weight * value}``; their plain ``sum`` is :meth:`get_reward` exactly."""
-        raw = self.reward_terms(physics)
-        if raw.keys() != self.REWARD_WEIGHTS.keys():
-            raise RuntimeError(f"{type(self).__name__}: reward terms {sorted(raw)} do not match the weights "
-                               f"{sorted(self.REWARD_WEIGHTS)}")
-        return {k: float(self.REWARD_WEIGHTS[k] * raw[k]) for k in self.REWARD_WEIGHTS}
-
-    # ---- to implement --------------------------------------------------------------------------
-    def initialize_pose(self, physics: MusclePhysics) -> None:
-        """Set the episode's start ``qpos``/``qvel`` (random draws through ``self.random`` only)."""
-        raise NotImplementedError
-
-    def before_physics(self, physics: MusclePhysics) -> None:
-        """Hook run after the excitation is set, before the physics sub-steps of a control step."""
-
-    def task_observations(self, physics: MusclePhysics) -> collections.OrderedDict:
-        """The task's own observations; the muscle observations are appended by :meth:`get_observation`."""
-        raise NotImplementedError
-
-    def reward_terms(self, physics: MusclePhysics) -> dict[str, float]:
-        """``{term: value in [0, 1]}`` with the keys of ``REWARD_WEIGHTS``."""
-        raise NotImplementedError
-
-
-def tolerance(x: float, bounds: tuple[float, float], margin: float, sigmoid: str,
-              value_at_margin: float = 0.1) -> float:
-    """``dm_control.utils.rewards.tolerance`` of a scalar, the same value bit for bit
-    (``tests/test_envs_fast.py``) at a tenth of its cost: the ``gaussian`` and ``quadratic``
-    sigmoids are the same floating-point operations on numpy scalars, without its ``np.where`` s
-    (which evaluate both branches); any other sigmoid goes to dm_control's function."""
-    lower, upper = bounds
-    if margin <= 0 or sigmoid not in _SCALES or not lower <= upper:
-        return float(rewards.tolerance(x, bounds=bounds, margin=margin, sigmoid=sigmoid,
-                                       value_at_margin=value_at_margin))
-    if lower <= x <= upper:
-        return 1.0
-    d = ((lower - x) if x < lower else (x - upper)) / margin
-    # s is a numpy float64 (the scale is), as dm_control's; its ** 2 is numpy's scalar power, which
-    # is not always s * s in the last bit
-    if sigmoid == "gaussian":
-        s = d * _SCALES["gaussian"](value_at_margin)
-        return float(np.exp(-0.5 * s ** 2))
-    s = d * _SCALES["quadratic"](value_at_margin)  # quadratic
-    return float(1 - s ** 2) if abs(s) < 1 else 0.0
-
-
-# dm_control's scales, computed as it computes them (numpy scalars)
-_SCALES: dict[str, Callable[[float], Any]] = {
-    "gaussian": lambda v: _cached_scale("gaussian", v, lambda: np.sqrt(-2 * np.log(v))),
-    "quadratic": lambda v: _cached_scale("quadratic", v, lambda: np.sqrt(1 - v)),
-}
-_SCALE_CACHE: dict[tuple[str, float], Any] = {}
-
-
-def _cached_scale(kind: str, v: float, make: Callable[[], Any]) -> Any:
-    key = (kind, v)
-    if key not in _SCALE_CACHE:
-        if not (0 < v < 1 if kind == "gaussian" else 0 <= v < 1):
-            raise ValueError(f"value_at_margin = {v!r} out of range for the {kind} sigmoid")
-        _SCALE_CACHE[key] = make()
-    return _SCALE_CACHE[key]
-
-
-def norm(v: np.ndarray) -> float:
-    """``float(np.linalg.norm(v))`` of a vector, bit for bit (it is ``sqrt(v.dot(v))``), without
-    its argument handling."""
-    return math.sqrt(v.dot(v))
-
-
-def effort_term(physics: MusclePhysics) -> float:
-    """1 at zero mean excitation, falling quadratically to 0 at mean excitation 1."""
-    return tolerance(physics.mean_excitation(), bounds=(0.0, 0.0), margin=1.0, value_at_margin=0.0,
-                     sigmoid="quadratic")
-
-
-def make_environment(physics: MusclePhysics, task: MuscleTask, *, time_limit: float, control_timestep: float,
-                     environment_kwargs: Mapping[str, Any] | None) -> control.Environment:
-    """``control.Environment`` with the domain's default control step unless overridden; the task
-    is told the environment's actual control step (``task.control_timestep``, s)."""
-    kwargs = dict(environment_kwargs or {})
-    if "n_sub_steps" not in kwargs:
-        kwargs.setdefault("control_timestep", control_timestep)
-    env = control.Environment(physics, task, time_limit=time_limit, **kwargs)
-    task.control_timestep = env.control_timestep()
-    return env
+        u = self._u
+        n = u.size
+        if n <= 2:  # add.reduce of one or two values is the value, or their one sum: the same in floats
+            return u.item(0) / 1 if n == 1 else (u.item(0) + u.item(1)) / 2
+        return float(np.add.reduce(u) / n)

@@ -47,7 +47,6 @@ bounds=(0, 0.05 N m), margin=0.5 N m, gaussian)``, ``effort`` (0.2) = ``1 - exci
 
 from __future__ import annotations
 
-import collections
 from typing import Any, Mapping, Sequence
 
 import mujoco
@@ -55,7 +54,9 @@ import numpy as np
 from dm_control.rl import control
 from dm_control.utils import containers
 
-from .base import MuscleKind, MusclePhysics, MuscleTask, effort_term, make_environment, tolerance
+from .base import MuscleKind, MusclePhysics
+from .rewards import Tolerance, effort_term
+from .task import MuscleTask, make_environment
 
 _MODEL = "wrist_perturbator"
 _DEFAULT_TIME_LIMIT = 1.0   # s
@@ -67,6 +68,11 @@ RAMP_SPEEDS = (0.65, 1.30, 1.95, 2.60, 3.25)
 RAMP_AMPLITUDE = 0.15
 
 SUITE = containers.TaggedTasks()
+
+_TORQUE_TOLERANCE = Tolerance((0.0, 0.05), margin=0.5, sigmoid="gaussian")
+
+_OBSERVATION_SIZES = tuple((key, 1) for key in ("wrist_angle", "wrist_velocity", "handle_angle", "handle_velocity",
+                                                "interaction_torque", "target_torque"))
 
 
 class Physics(MusclePhysics):
@@ -83,6 +89,11 @@ class Physics(MusclePhysics):
         self._tid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_TENDON, "hand_handle")
         self._aid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, "perturbator")
         self._d = d
+        # wrist angle, wrist velocity, handle angle, handle velocity: their indices into qpos, qvel
+        self._joint_state_at = (d.qpos, d.qvel, self._jq["wrist"], self._jv["wrist"], self._jq["handle"],
+                                self._jv["handle"])
+        self._spring = (m.tendon_stiffness, m.tendon_damping, d.ten_length, d.ten_velocity)
+        self._act = int(m.actuator_actadr[self._aid])  # the servo's integrator state in act
 
     def wrist_angle(self) -> float:
         """``qpos`` of the wrist (rad, + = flexion)."""
@@ -102,27 +113,39 @@ class Physics(MusclePhysics):
 
     def servo_reference(self) -> float:
         """The perturbator's reference angle (rad): its integrator state ``act``."""
-        return float(self.named.data.act["perturbator"])
+        return float(self._d.act[self._act])
 
     def interaction_stiffness(self) -> float:
         """k of the hand-handle spring (N m/rad), from the MJCF tendon ``hand_handle``."""
-        return float(self.named.model.tendon_stiffness["hand_handle"])
+        return float(self._raw[0].tendon_stiffness[self._tid])
 
     def servo_stiffness(self) -> float:
         """kp of the perturbator (N m/rad), from the MJCF actuator ``perturbator``."""
-        return float(self.named.model.actuator_gainprm["perturbator"][0])
+        return float(self._raw[0].actuator_gainprm[self._aid, 0])
+
+    def joint_state(self) -> tuple[float, float, float, float]:
+        """(:meth:`wrist_angle`, :meth:`wrist_velocity`, :meth:`handle_angle`, :meth:`handle_velocity`)."""
+        qpos, qvel, qw, vw, qh, vh = self._joint_state_at
+        return (qpos.item(qw), qvel.item(vw), qpos.item(qh), qvel.item(vh))
 
     def interaction_torque(self) -> float:
         """Flexion torque (N m) the hand exerts on the handle through the spring-damper."""
-        m, d, t = self._raw[0], self._d, self._tid
-        k = float(m.tendon_stiffness[t])
-        b = float(m.tendon_damping[t])
-        return float(k * d.ten_length[t] + b * d.ten_velocity[t])
+        k, b, length, velocity = self._spring
+        t = self._tid
+        return k.item(t) * length.item(t) + b.item(t) * velocity.item(t)
 
     def flexor_torque_per_activation(self) -> float:
         """F_max * r (N m): the isometric flexion torque of the flexor at activation 1."""
         b = self.simulation.muscles.muscles[0]
         return float(b.muscle.params.f_max * abs(b.moment_arms["wrist"]))
+
+    def set_pose(self, wrist: float, handle: float, servo_reference: float) -> None:
+        """Wrist and handle angles (rad), both at rest, and the servo's reference angle (rad)."""
+        d = self._d
+        d.qpos[self._jq["handle"]] = handle
+        d.qpos[self._jq["wrist"]] = wrist
+        d.qvel[self._jv["handle"]] = d.qvel[self._jv["wrist"]] = 0.0
+        d.act[self._act] = servo_reference
 
     def set_servo_velocity(self, velocity: float) -> None:
         """The perturbator's reference velocity (rad/s), its ``ctrl``."""
@@ -169,10 +192,7 @@ class Hold(MuscleTask):
         self.onset = float(self.random.uniform(*self._onset_range))
         t = self.target_torque
         q_handle = t / physics.servo_stiffness()
-        physics.named.data.qpos["handle"] = q_handle
-        physics.named.data.qpos["wrist"] = q_handle + t / physics.interaction_stiffness()
-        physics.named.data.qvel[["handle", "wrist"]] = 0.0
-        physics.named.data.act["perturbator"] = 0.0
+        physics.set_pose(wrist=q_handle + t / physics.interaction_stiffness(), handle=q_handle, servo_reference=0.0)
         physics.set_servo_velocity(0.0)
 
     def initial_activation(self, physics: Physics) -> float:
@@ -195,21 +215,17 @@ class Hold(MuscleTask):
         t, dt = physics.time(), self.control_timestep
         physics.set_servo_velocity((self.reference(t + dt) - self.reference(t)) / dt)
 
-    def task_observations(self, physics: Physics) -> collections.OrderedDict:
-        """Wrist and handle angles and velocities, the interaction torque and the target torque."""
-        obs = collections.OrderedDict()
-        obs["wrist_angle"] = np.array([physics.wrist_angle()])
-        obs["wrist_velocity"] = np.array([physics.wrist_velocity()])
-        obs["handle_angle"] = np.array([physics.handle_angle()])
-        obs["handle_velocity"] = np.array([physics.handle_velocity()])
-        obs["interaction_torque"] = np.array([physics.interaction_torque()])
-        obs["target_torque"] = np.array([self.target_torque])
-        return obs
+    def task_observation_sizes(self, physics: Physics) -> tuple[tuple[str, int], ...]:
+        """Wrist and handle angles and velocities, the interaction torque and the target torque, one value each."""
+        return _OBSERVATION_SIZES
+
+    def task_observation_values(self, physics: Physics) -> list[float]:
+        return [*physics.joint_state(), physics.interaction_torque(), self.target_torque]
 
     def reward_terms(self, physics: Physics) -> dict[str, float]:
         """``torque`` (1 within 0.05 N m of the target, gaussian margin 0.5 N m) and ``effort``."""
         err = abs(physics.interaction_torque() - self.target_torque)
-        torque = tolerance(err, bounds=(0.0, 0.05), margin=0.5, sigmoid="gaussian")
+        torque = _TORQUE_TOLERANCE(err)
         return {"torque": torque, "effort": effort_term(physics)}
 
 

@@ -136,7 +136,7 @@ def _huxley_correct(p, a, l_pred, l_mtc, X, N0):
     return _correct(p, a, l_pred, l_mtc, X, N0, 0.0, 0.0)[0]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _correct(p, a, l_pred, l_mtc, X, N0, dse, dpe):
     """:func:`_huxley_correct`; returns (delta, delta of the last residual evaluation, and its
     ``ev``: F_L, F_SE, F_PE, dF_L/dl, dF_PE/dl there): where the two deltas are equal the outputs
@@ -249,7 +249,7 @@ def predictor_velocity(p, kse, kpe, fl, dfl, v_mtc, adot, a0, c2, lam, X, dX, N)
     return num / den if den > 1e-12 * p[P_FMAX] / p[P_LOPT] else v_mtc
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def huxley_step(p, s, l_mtc_next, v_mtc, u, u_is_act, dt, out):
     h = p[P_H]
     lam = p[P_LAM]

@@ -337,17 +337,15 @@ def transport(p, s, delta, dt):
     N0 = (N_0 + N_1 + N_2) * dx
     IH = -(g2 * X_0 + be1 * (XX_1 + d12 * N_1) + be2 * (XX_2 + d12 * N_2) - g3 * X_2) * dx
     # the cells at the breakpoints
-    # (two loops with the breakpoint as a literal: the compiler folds each cell's branches on it)
-    for i in range(s0, e0):
-        m, x1, ih = _special_cell(r, s, i, x0, dx, delta, dt, 0, 0.0)
-        X += x1
-        N0 += m
-        IH += ih
-    for i in range(sh, eh):
-        m, x1, ih = _special_cell(r, s, i, x0, dx, delta, dt, 1, h)
-        X += x1
-        N0 += m
-        IH += ih
+    for jb in range(2):
+        i_start = s0 if jb == 0 else sh
+        i_stop = e0 if jb == 0 else eh
+        b = 0.0 if jb == 0 else h
+        for i in range(i_start, i_stop):
+            m, x1, ih = _special_cell(r, s, i, x0, dx, delta, dt, jb, b)
+            X += x1
+            N0 += m
+            IH += ih
     # new active range
     new_lo = lo
     while new_lo < hi and s[S_N + new_lo] == 0.0:

@@ -37,3 +37,51 @@ def test_no_notice_for_other_code(notice, capsys):
     assert _jitted("somebody_else", 1.0)(1.0) == 2.0
     assert capsys.readouterr().err == ""
     assert not notice.shown
+
+
+# ---- a second run compiles nothing -----------------------------------------------------------------
+_WRIST_PIECE = """
+import sys
+from numba.core import event
+compiled = []
+class Count(event.Listener):
+    def on_start(self, ev):
+        f = getattr((ev.data or {}).get("dispatcher"), "py_func", None)
+        if (getattr(f, "__module__", "") or "").startswith("musclesim."):
+            compiled.append(f"{f.__module__}.{f.__qualname__}")
+    def on_end(self, ev):
+        pass
+event.register("numba:compile", Count())
+import numpy as np
+from musclesim.wrist.fitting import nominal_huxley
+from musclesim.wrist.model import load_setup, mjcf_hand, ramp_reference, simulate_reduced
+t = np.arange(0.0, 0.005, 1e-4)
+qh = ramp_reference(t, 0.001, 3.25, 0.15)
+tau, F = simulate_reduced(load_setup(n_bins=60), nominal_huxley(), mjcf_hand(), qh, 1e-4, 1.5)
+assert np.all(np.isfinite(tau))
+print("COMPILED", sorted(set(compiled)))
+"""
+
+
+def _compiled_in_child(code: str, env: dict) -> list[str]:
+    import ast
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=900)
+    assert out.returncode == 0, out.stderr[-3000:]
+    line = [ln for ln in out.stdout.splitlines() if ln.startswith("COMPILED ")][-1]
+    return ast.literal_eval(line[len("COMPILED "):])
+
+
+def test_the_wrist_model_compiles_nothing_on_its_second_run():
+    """The reduced wrist model (the wrist fit's inner loop, ``musclesim.wrist.model._run``) is found
+    in numba's disk cache by the next process: it used to be ``cache=False`` and was compiled (and
+    the compile notice printed) on every ``musclesim run wrist``. Two processes in turn on the
+    project's own cache (warm after the first test run: this test stays cheap); the second may
+    compile no musclesim function."""
+    import os
+
+    env = dict(os.environ)
+    _compiled_in_child(_WRIST_PIECE, env)              # fills the cache where it was cold
+    assert _compiled_in_child(_WRIST_PIECE, env) == []

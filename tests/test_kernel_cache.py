@@ -3,6 +3,7 @@ kernels (and the native dispatcher's) whenever any kernel source changes."""
 
 from __future__ import annotations
 
+import re
 import shutil
 from pathlib import Path
 
@@ -46,3 +47,50 @@ def test_a_callee_edit_drops_the_callers_cache(tmp_path, monkeypatch):
         fh.write("\n# edited\n")
     assert jitcache.drop_stale(cache, ("kernels", "huxley"), "stamp")
     assert not planted[0].exists()
+
+
+def _jit_modules() -> list[str]:
+    """Every module of musclesim whose source defines numba functions."""
+    root = Path(jitcache.__file__).resolve().parents[1]
+    found = []
+    for p in sorted(root.rglob("*.py")):
+        if re.search(r"^\s*@(njit|jit|cfunc)\b|[^_.\w]cfunc\(", p.read_text(encoding="utf-8"), re.M):
+            found.append(".".join(("musclesim",) + p.relative_to(root).with_suffix("").parts))
+    return found
+
+
+def test_every_numba_function_is_disk_cached():
+    """A jitted function without ``cache=True`` is compiled again by every process (the wrist model's
+    ``_run`` was, on every ``musclesim run wrist``). Every numba dispatcher defined in musclesim has a
+    disk cache; every module outside musclesim.muscles with one drops it when the kernels change."""
+    import importlib
+
+    from numba.core.caching import NullCache
+    from numba.core.registry import CPUDispatcher
+
+    mods = _jit_modules()
+    assert "musclesim.wrist.model" in mods and "musclesim.sim.native" in mods
+    n = 0
+    for name in mods:
+        mod = importlib.import_module(name)
+        for attr, obj in vars(mod).items():
+            if isinstance(obj, CPUDispatcher) and obj.py_func.__module__ == name:
+                assert not isinstance(obj._cache, NullCache), f"{name}.{attr}: @njit without cache=True"
+                n += 1
+        if not name.startswith("musclesim.muscles."):
+            assert "drop_stale_beside(__file__)" in Path(mod.__file__).read_text(encoding="utf-8"), name
+    assert n > 50
+
+
+def test_cache_dir_is_numbas(tmp_path, monkeypatch):
+    """jitcache drops entries where numba keeps them: beside the source, or under NUMBA_CACHE_DIR."""
+    from numba import config
+    from numba.core import caching
+
+    src = Path(jitcache.__file__).resolve().parent / "kernels.py"
+    monkeypatch.setattr(config, "CACHE_DIR", "")
+    assert jitcache.cache_dir(src) == src.parent / "__pycache__"
+    monkeypatch.setattr(config, "CACHE_DIR", str(tmp_path))
+    locator = caching.UserProvidedCacheLocator.from_function(_fake_package, str(src))
+    assert jitcache.cache_dir(src) == Path(locator.get_cache_path())
+    assert jitcache.cache_dir(src).parent == tmp_path

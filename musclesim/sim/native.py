@@ -27,7 +27,6 @@ from __future__ import annotations
 import ctypes
 import math
 import threading
-from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -37,19 +36,13 @@ from numba import carray, cfunc, njit, types
 from numba.extending import intrinsic
 
 from musclesim.muscles import kernels as K
-from musclesim.muscles.jitcache import drop_stale
+from musclesim.muscles.jitcache import drop_stale_beside
 
-
-def _drop_stale_cache() -> None:
-    """numba's on-disk cache of this module is keyed on this file only, not on the kernels it
-    compiles in: after an edit of any kernel source (``musclesim/muscles/{layout, elements,
-    activation, hill, huxley_transport, huxley, kernels}.py``) the cached dispatcher would keep
-    running the old kernels. :func:`musclesim.muscles.jitcache.drop_stale` keeps a digest of them
-    beside this module's cache and drops its entries when it changes."""
-    drop_stale(Path(__file__).resolve().parent / "__pycache__", ("native",), "native.kernels-digest")
-
-
-_drop_stale_cache()
+# numba's on-disk cache of this module is keyed on this file only, not on the kernels it compiles
+# in: after an edit of any kernel source the cached dispatcher would keep running the old kernels.
+# musclesim.muscles.jitcache keeps a digest of them beside this module's cache and drops its
+# entries when it changes.
+drop_stale_beside(__file__)
 
 __all__ = ["REG", "REG_LOCK", "MAX_SLOTS", "SLOT_WORDS", "Slot", "dispatch", "build_cfunc",
            "model_timestep_offset", "data_time_offset"]

@@ -38,6 +38,7 @@ from musclesim import envs  # noqa: E402
 from musclesim.executor import LocalExecutor, ThreadExecutor, get_executor  # noqa: E402
 from musclesim.experiments import exp2, registry  # noqa: E402
 from musclesim.sim import SimBatch, Simulation, ThreadPool, batch, rollout  # noqa: E402
+from musclesim.sim.warm import warm_up  # noqa: E402
 
 MODEL = "arm_2dof_ball"
 
@@ -123,7 +124,7 @@ def bench_exp2(threads: list[int], rounds: int, variants: tuple[str, ...] = ("hu
     cfg = registry.load("exp2a")
     rid = cfg["regions"][0]["id"]
     tasks = {f"{v}/{e}": exp2.task_args(cfg, v, rid, e) for v in variants for e in (0.0, 0.25, 0.5, 0.75, 1.0)}
-    exp2.warm_up(cfg, list(variants))  # as exp2.run does before its workers fork
+    warm_up()  # as LocalExecutor does before its workers fork
     nproc = batch.default_threads()
     engines = {f"threads={t}": ThreadExecutor(t) for t in threads}
     engines[f"processes={nproc}"] = LocalExecutor(nproc)

@@ -96,3 +96,33 @@ def test_record_refuses_another_configuration(tmp_path):
     with TaskRecord(path) as rec, pytest.raises(UserError, match="another configuration of exp2a.toml "
                                                                  r"\(fingerprint abc, now xyz\)"):
         rec.bind_config("xyz", "configuration of exp2a.toml")
+
+
+_FORKED_WORKER_STATE = """
+from musclesim.executor import LocalExecutor
+def loaded(_):
+    from musclesim.muscles import kernels as K
+    from musclesim.sim import native as N
+    counts = {f.__name__: len(f.signatures) for f in (K.init_any, K.evaluate_any, K.step_any, K.run)}
+    counts["native callback"] = len(N._CFUNC)  # the MuJoCo callback (its callees come with it)
+    return counts
+with LocalExecutor(2) as ex:
+    print("LOADED", sorted(dict(ex.map(loaded, {"a": 0, "b": 1})).items()))
+"""
+
+
+def test_forked_workers_inherit_the_loaded_kernels():
+    """LocalExecutor loads (on a cold numba cache: compiles) the kernels once before it forks, so
+    its workers start with them instead of each compiling the same kernels at the same time on a
+    first run. In a fresh process that has run no simulation: each worker's kernel dispatchers
+    already hold compiled code when its first task starts."""
+    import ast
+    import subprocess
+
+    out = subprocess.run([sys.executable, "-c", _FORKED_WORKER_STATE], capture_output=True, text=True, timeout=900)
+    assert out.returncode == 0, out.stderr[-3000:]
+    line = [ln for ln in out.stdout.splitlines() if ln.startswith("LOADED ")][-1]
+    per_worker = dict(ast.literal_eval(line[len("LOADED "):]))
+    assert set(per_worker) == {"a", "b"}
+    for counts in per_worker.values():
+        assert all(n >= 1 for n in counts.values()), counts

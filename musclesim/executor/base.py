@@ -147,8 +147,21 @@ def _signals_deferred() -> Iterator[None]:
             signal.raise_signal(s)
 
 
+def _warm_kernels() -> None:
+    """Load (on a cold cache: compile) the numba kernels in this process before it forks workers,
+    so that they inherit them instead of each compiling the same kernels at the same time
+    (:func:`musclesim.sim.warm.warm_up`; once per process). Imported here, not at the top: the
+    executor itself needs no simulator."""
+    from ..sim.warm import warm_up
+
+    warm_up()
+
+
 class LocalExecutor(Executor):
     """Worker processes on this machine. Results are yielded as they complete.
+
+    Before the first fork in a process the numba kernels are loaded (on a cold cache: compiled)
+    once, here (:func:`_warm_kernels`): forked workers inherit them.
 
     At most ``workers`` processes, and never more than a batch has tasks: the pool is made (or
     enlarged) by :meth:`map` for the batch it runs. Workers die with the parent process, and when
@@ -167,6 +180,8 @@ class LocalExecutor(Executor):
         if self._pool is None or size > self._size:
             if self._pool is not None:
                 self._pool.shutdown(wait=True)
+            if self._method == "fork":
+                _warm_kernels()
             self._pool = cf.ProcessPoolExecutor(max_workers=size, mp_context=multiprocessing.get_context(self._method),
                                                 initializer=_worker_init, initargs=(os.getpid(),))
             self._size = size

@@ -229,18 +229,6 @@ def _simulate(args: Mapping[str, Any], keep: bool) -> tuple[dict[str, Any], dict
         sim.close()
 
 
-def warm_up(cfg: Mapping[str, Any], variants: list[str]) -> None:
-    """Run a few steps of every muscle kind in this process, so that worker processes forked from
-    it inherit the loaded numba kernels instead of each loading them (~6 s) on its first task."""
-
-    for kind in dict.fromkeys(VARIANTS[m].kind for m in variants):
-        sim = Simulation.load(cfg["arm"]["model"], kind=kind)
-        try:
-            rollout(sim, 4 * float(sim.model.opt.timestep), excitation=0.1, record=False)
-        finally:
-            sim.close()
-
-
 def simulate_task(args: Mapping[str, Any]) -> dict[str, Any]:
     """One stability run (module-level task for the executor): JSON-able verdict of
     :func:`.stability.classify` plus ``excitation``, ``simulated_s`` and ``wall_s``."""
@@ -311,7 +299,6 @@ def run(cfg: Mapping[str, Any], variants: list[str], opts: RunOptions) -> Outcom
                 m, r = sk.split("/")
                 return task_args(cfg, m, r, e)
 
-            warm_up(cfg, variants)  # compile/load the kernels once, before worker processes fork
             with get_executor(executor, workers=workers, address=address) as ex:
                 drive(searches, make, simulate_task, ex, record, max_new=max_sims, on_result=on_result)
                 outcomes = {sk: s.result() for sk, s in searches.items()}

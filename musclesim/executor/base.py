@@ -161,7 +161,7 @@ class LocalExecutor(Executor):
     """Worker processes on this machine. Results are yielded as they complete.
 
     Before the first fork in a process the numba kernels are loaded (on a cold cache: compiled)
-    once, here (:func:`_warm_kernels`): forked workers inherit them.
+    once, here (:func:`musclesim.sim.warm.warm_up`): forked workers inherit them.
 
     At most ``workers`` processes, and never more than a batch has tasks: the pool is made (or
     enlarged) by :meth:`map` for the batch it runs. Workers die with the parent process, and when

@@ -8,9 +8,10 @@ main process each paid the ~1 min compile concurrently. :func:`warm_up` makes on
 and :class:`musclesim.executor.LocalExecutor` calls it before it forks its workers.
 
 It calls every entry point the simulations use, with the argument types they use, for every muscle
-kind: :func:`musclesim.muscles.create` (initial state, evaluate), :meth:`Muscle.step` and
+kind: a muscle's initial state, outputs and step (:class:`~musclesim.muscles.model.Muscle`),
 :func:`musclesim.muscles.simulate` (the prescribed-length runs), and a few steps of a
-:class:`Simulation` with the native MuJoCo callback and the recorder (:func:`rollout`). A kernel a
+:class:`~musclesim.sim.binding.Simulation` with the native MuJoCo callback and the recorder
+(:func:`~musclesim.sim.rollout.rollout`). A kernel a
 task calls with other argument types is still compiled (and then cached) where it is first called.
 """
 

@@ -91,6 +91,7 @@ def test_cache_dir_is_numbas(tmp_path, monkeypatch):
     monkeypatch.setattr(config, "CACHE_DIR", "")
     assert jitcache.cache_dir(src) == src.parent / "__pycache__"
     monkeypatch.setattr(config, "CACHE_DIR", str(tmp_path))
-    locator = caching.UserProvidedCacheLocator.from_function(_fake_package, str(src))
+    cls = getattr(caching, "UserProvidedCacheLocator", None) or caching._UserProvidedCacheLocator  # older numba
+    locator = cls.from_function(_fake_package, str(src))
     assert jitcache.cache_dir(src) == Path(locator.get_cache_path())
     assert jitcache.cache_dir(src).parent == tmp_path

@@ -1,8 +1,10 @@
 """One line on stderr before musclesim's numba kernels are compiled for the first time.
 
 numba compiles a kernel at its first call and then caches the machine code on disk, so only the
-first run on a machine (or after an upgrade) pays the ~30 s. Without a word, that first run looks
-hung (its progress bar sits at 0 %). numba announces every compilation that misses its disk cache as
+first run on a machine (or after an upgrade or a kernel edit) pays it: about a minute in one process
+on an idle machine, more under load (``musclesim run`` compiles in the main process before any
+worker forks: :mod:`musclesim.sim.warm`). Without a word, that first run looks hung (its progress
+bar sits at 0 %). numba announces every compilation that misses its disk cache as
 a ``numba:compile`` event (cache hits raise none); :func:`install` registers a listener that prints
 the notice at the first such event for a musclesim function and then removes itself.
 """
@@ -15,7 +17,7 @@ from numba.core import event
 
 __all__ = ["install", "MESSAGE"]
 
-MESSAGE = "musclesim: compiling the numba kernels once (about a minute on 2 cores; cached for later runs)..."
+MESSAGE = "musclesim: compiling the numba kernels (first run only, 1-2 minutes; cached for later runs)..."
 
 
 class _Notice(event.Listener):

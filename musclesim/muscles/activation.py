@@ -11,12 +11,19 @@ from .layout import P_TACT, P_TDEACT
 
 
 @njit(cache=True, inline="always")
+def _excitation(u):
+    """The excitation clipped to [0, 1]."""
+    if u < 0.0:
+        return 0.0
+    if u > 1.0:
+        return 1.0
+    return u
+
+
+@njit(cache=True, inline="always")
 def activation_step(p, a, u, dt):
     """Exact update of da/dt = (u - a)/tau over dt, tau = t_act if u > a else t_deact."""
-    if u < 0.0:
-        u = 0.0
-    elif u > 1.0:
-        u = 1.0
+    u = _excitation(u)
     tau = p[P_TACT] if u > a else p[P_TDEACT]
     return u + (a - u) * math.exp(-dt / tau)
 
@@ -32,8 +39,5 @@ def activation_decays(p, dt):
 def activation_step_with(a, u, e_act, e_deact):
     """:func:`activation_step` given its two decays over dt (:func:`activation_decays`): the same
     numbers."""
-    if u < 0.0:
-        u = 0.0
-    elif u > 1.0:
-        u = 1.0
+    u = _excitation(u)
     return u + (a - u) * (e_act if u > a else e_deact)

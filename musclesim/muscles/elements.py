@@ -28,13 +28,13 @@ def force_length(p, l_ce):
 @njit(cache=True)
 def series_element(p, l_se):
     """Tendon force (N) and stiffness (N/m) at tendon length l_se."""
-    return series_element_den(p, l_se, p[P_SE_DEN])
+    return series_element_inline(p, l_se)
 
 
 @njit(cache=True, inline="always")
-def series_element_den(p, l_se, den):
-    """:func:`series_element` given ``den = exp(shape) - 1`` (:func:`se_den`, the packed constant);
-    ``den <= 0``: computed here."""
+def series_element_inline(p, l_se):
+    """:func:`series_element`, inlined into its caller (a kernel that evaluates the tendon several
+    times per step). exp(shape) - 1 is the packed constant ``P_SE_DEN``."""
     slack = p[P_SE_SLACK]
     eps = (l_se - slack) / slack
     if eps <= 0.0:
@@ -43,14 +43,12 @@ def series_element_den(p, l_se, den):
     k = p[P_SE_SH]
     if p[P_SE_EXP] != 0.0:
         e0 = p[P_SE_XM]
-        if den <= 0.0:
-            den = math.exp(k) - 1.0
+        den = p[P_SE_DEN]
         ex = math.exp(k * eps / e0)
         return fmax * (ex - 1.0) / den, fmax * k / e0 * ex / (den * slack)
     eps_toe = p[P_SE_EPS_TOE]
     if eps <= eps_toe:
-        if den <= 0.0:
-            den = math.exp(k) - 1.0
+        den = p[P_SE_DEN]
         ex = math.exp(k * eps / eps_toe)
         ftoe = p[P_SE_FTOE]
         return fmax * ftoe * (ex - 1.0) / den, fmax * ftoe * k / eps_toe * ex / (den * slack)
@@ -58,22 +56,16 @@ def series_element_den(p, l_se, den):
     return fmax * (p[P_SE_FTOE] + klin * (eps - eps_toe)), fmax * klin / slack
 
 
-@njit(cache=True, inline="always")
-def se_den(p):
-    """``exp(shape) - 1`` of the series element (a constant of the muscle, packed in ``P_SE_DEN``)."""
-    return p[P_SE_DEN]
-
-
 @njit(cache=True)
 def parallel_element(p, l_ce):
     """Passive force (N) and stiffness (N/m) at CE length l_ce (l_PE = l_CE)."""
-    return parallel_element_den(p, l_ce, p[P_PE_DEN])
+    return parallel_element_inline(p, l_ce)
 
 
 @njit(cache=True, inline="always")
-def parallel_element_den(p, l_ce, den):
-    """:func:`parallel_element` given ``den = exp(shape) - 1`` (:func:`pe_den`); ``den <= 0``:
-    computed here."""
+def parallel_element_inline(p, l_ce):
+    """:func:`parallel_element`, inlined into its caller. exp(shape) - 1 is the packed constant
+    ``P_PE_DEN``."""
     if p[P_USE_PE] == 0.0:
         return 0.0, 0.0
     slack = p[P_PE_SLACK]
@@ -82,16 +74,9 @@ def parallel_element_den(p, l_ce, den):
         return 0.0, 0.0
     k = p[P_PE_SH]
     e0 = p[P_PE_XM]
-    if den <= 0.0:
-        den = math.exp(k) - 1.0
+    den = p[P_PE_DEN]
     ex = math.exp(k * eps / e0)
     return p[P_FMAX] * (ex - 1.0) / den, p[P_FMAX] * k / e0 * ex / (den * slack)
-
-
-@njit(cache=True, inline="always")
-def pe_den(p):
-    """``exp(shape) - 1`` of the parallel element (a constant of the muscle, packed in ``P_PE_DEN``)."""
-    return p[P_PE_DEN]
 
 
 @njit(cache=True)

@@ -10,11 +10,9 @@ import math
 from numba import njit
 
 from .activation import activation_decays, activation_step_with
-from .elements import (force_length, mtc_outputs, mtc_write, parallel_element_den, pe_den, se_den,
-                       series_element_den)
+from .elements import force_length, mtc_outputs, mtc_write, parallel_element_inline, series_element_inline
 from .huxley_transport import transport, region_rate
 from .layout import (NEWTON_MAX, P_C, P_C2, P_DX, P_F1, P_FMAX, P_H, P_LAM, P_LOPT, P_LT, P_NB, P_RIGID, P_SE_SLACK,
-                     P_USE_PE,
                      S_ACT, S_ADT, S_DT, S_EACT, S_EDEACT, S_GDT, S_HI, S_IF, S_IH, S_LCE, S_LO, S_N, S_N0,
                      S_PDFL, S_PFL, S_PKPE, S_PL, S_SPLIT, S_VCE, S_X, S_X0)
 
@@ -114,15 +112,14 @@ def huxley_evaluate(p, s, l_mtc, out):
 
 
 @njit(cache=True, inline="always")
-def _huxley_residual(p, a, l, l_mtc, X, N0, xi_per_m, dse, dpe):
+def _huxley_residual(p, a, l, l_mtc, X, N0, xi_per_m):
     """Equilibrium residual after shifting the CE by (l - l_ref); X, N0 at the reference. Also
-    returns ``ev`` = (F_L, F_SE, F_PE, dF_L/dl, dF_PE/dl) at l. ``dse``, ``dpe``: the elements'
-    exp(shape) - 1 (0: compute)."""
+    returns ``ev`` = (F_L, F_SE, F_PE, dF_L/dl, dF_PE/dl) at l."""
     fl, dfl = force_length(p, l)
     c2 = p[P_C2]
     fce = a * fl * c2 * X
-    fse, kse = series_element_den(p, l_mtc - l, dse)
-    fpe, kpe = parallel_element_den(p, l, dpe)
+    fse, kse = series_element_inline(p, l_mtc - l)
+    fpe, kpe = parallel_element_inline(p, l)
     r = fse - fce - fpe
     dr = -kse - kpe - a * dfl * c2 * X - a * fl * c2 * N0 * xi_per_m
     return r, dr, (fl, fse, fpe, dfl, kpe)
@@ -133,18 +130,18 @@ def _huxley_correct(p, a, l_pred, l_mtc, X, N0):
     """Length correction delta (m) so that F_SE = F_CE + F_PE exactly after the step.
 
     Shifting every bin by delta/lambda changes X by N0*delta/lambda exactly (n unchanged)."""
-    return _correct(p, a, l_pred, l_mtc, X, N0, 0.0, 0.0)[0]
+    return _correct(p, a, l_pred, l_mtc, X, N0)[0]
 
 
 @njit(cache=True)
-def _correct(p, a, l_pred, l_mtc, X, N0, dse, dpe):
+def _correct(p, a, l_pred, l_mtc, X, N0):
     """:func:`_huxley_correct`; returns (delta, delta of the last residual evaluation, and its
     ``ev``: F_L, F_SE, F_PE, dF_L/dl, dF_PE/dl there): where the two deltas are equal the outputs
     need no new evaluation, and the next step's predictor has its F_L and parallel-element terms."""
     lam = p[P_LAM]
     tol = 1e-12 * p[P_FMAX]
     inv_lam = 1.0 / lam
-    r, dr, ev = _huxley_residual(p, a, l_pred, l_mtc, X, N0, inv_lam, dse, dpe)
+    r, dr, ev = _huxley_residual(p, a, l_pred, l_mtc, X, N0, inv_lam)
     d_e = 0.0
     if abs(r) <= tol:
         return 0.0, d_e, ev  # in equilibrium (includes the degenerate case of nothing loaded)
@@ -152,7 +149,7 @@ def _correct(p, a, l_pred, l_mtc, X, N0, dse, dpe):
     d = -r / dr if dr < 0.0 else 0.0
     r_prev = abs(r)
     for _ in range(8 if dr < 0.0 else 0):
-        rr, drr, ev = _huxley_residual(p, a, l_pred + d, l_mtc, X + N0 * d * inv_lam, N0, inv_lam, dse, dpe)
+        rr, drr, ev = _huxley_residual(p, a, l_pred + d, l_mtc, X + N0 * d * inv_lam, N0, inv_lam)
         d_e = d
         if abs(rr) <= tol:
             return d, d_e, ev
@@ -171,7 +168,7 @@ def _correct(p, a, l_pred, l_mtc, X, N0, dse, dpe):
     if r > 0.0:
         lo, hi = 0.0, step
         for _ in range(200):
-            rr, _d, ev = _huxley_residual(p, a, l_pred + hi, l_mtc, X + N0 * hi * inv_lam, N0, inv_lam, dse, dpe)
+            rr, _d, ev = _huxley_residual(p, a, l_pred + hi, l_mtc, X + N0 * hi * inv_lam, N0, inv_lam)
             d_e = hi
             if rr <= 0.0:
                 break
@@ -180,7 +177,7 @@ def _correct(p, a, l_pred, l_mtc, X, N0, dse, dpe):
     else:
         lo, hi = -step, 0.0
         for _ in range(200):
-            rr, _d, ev = _huxley_residual(p, a, l_pred + lo, l_mtc, X + N0 * lo * inv_lam, N0, inv_lam, dse, dpe)
+            rr, _d, ev = _huxley_residual(p, a, l_pred + lo, l_mtc, X + N0 * lo * inv_lam, N0, inv_lam)
             d_e = lo
             if rr >= 0.0:
                 break
@@ -188,7 +185,7 @@ def _correct(p, a, l_pred, l_mtc, X, N0, dse, dpe):
             lo *= 2.0
     d = min(max(-r / dr, lo), hi) if dr < 0.0 else 0.5 * (lo + hi)
     for _ in range(NEWTON_MAX):
-        rr, drr, ev = _huxley_residual(p, a, l_pred + d, l_mtc, X + N0 * d * inv_lam, N0, inv_lam, dse, dpe)
+        rr, drr, ev = _huxley_residual(p, a, l_pred + d, l_mtc, X + N0 * d * inv_lam, N0, inv_lam)
         d_e = d
         if abs(rr) <= tol or (drr != 0.0 and abs(rr / drr) <= 1e-15 * abs(l_pred)):
             return d, d_e, ev
@@ -261,9 +258,6 @@ def huxley_step(p, s, l_mtc_next, v_mtc, u, u_is_act, dt, out):
     a1 = u if u_is_act else activation_step_with(a0, u, s[S_EACT], s[S_EDEACT])
     l0 = s[S_LCE]
     rigid = p[P_RIGID] != 0.0
-    # the elements' exp(shape) - 1, used by the predictor, every corrector iteration and the outputs
-    dse = 0.0 if rigid else se_den(p)
-    dpe = pe_den(p) if p[P_USE_PE] != 0.0 else 0.0
 
     # ---- predictor: CE velocity from d/dt (F_SE - F_CE - F_PE) = 0 at the start of the step
     if rigid:
@@ -273,10 +267,10 @@ def huxley_step(p, s, l_mtc_next, v_mtc, u, u_is_act, dt, out):
             fl, dfl, kpe = s[S_PFL], s[S_PDFL], s[S_PKPE]
         else:
             fl, dfl = force_length(p, l0)
-            _fpe, kpe = parallel_element_den(p, l0, dpe)
+            _fpe, kpe = parallel_element_inline(p, l0)
         X = s[S_X]
         N0 = s[S_N0]
-        _fse, kse = series_element_den(p, l_mtc_next - v_mtc * dt - l0, dse)
+        _fse, kse = series_element_inline(p, l_mtc_next - v_mtc * dt - l0)
         adot = (a1 - a0) / dt
         v = predictor_velocity(p, kse, kpe, fl, dfl, v_mtc, adot, a0, c2, lam, X, s[S_IF] + s[S_IH], N0)
     delta = v * dt / lam  # cross-bridge displacement over the step
@@ -300,7 +294,7 @@ def huxley_step(p, s, l_mtc_next, v_mtc, u, u_is_act, dt, out):
         l_new = l_mtc_next - p[P_LT]
         xi = (l_new - l_pred) / lam
     else:
-        d, d_e, ev = _correct(p, a1, l_pred, l_mtc_next, X, N0, dse, dpe)
+        d, d_e, ev = _correct(p, a1, l_pred, l_mtc_next, X, N0)
         fl_e, fse_e, fpe_e, dfl_e, kpe_e = ev
         reuse = d == d_e  # the last residual was evaluated at the final length
         l_new = l_pred + d

@@ -307,16 +307,11 @@ def transport(p, s, delta, dt):
     hi = int(s[S_HI])
     if eh > hi:
         hi = eh
-    c = p[P_C]
-    be1 = (p[P_F1] + p[P_G1]) / h
-    be2 = (p[P_G1] + p[P_G3]) / h
-    g2 = p[P_G2]
-    g3 = p[P_G3]
+    r = cell_rates(p, s, delta, dt, e0, sh, eh)
+    _h, g2, be1, c, g3, be2, e0f, _x1a, e1a, _x1b, _e1b, _x2, e2 = r
     cut = 1e-16 * c
     xs = x0 + delta
-    r = cell_rates(p, s, delta, dt, e0, sh, eh)
     # region x < 0 for the whole step: cells [lo, s0)
-    e0f = r[6]
     N_0 = 0.0
     X_0 = 0.0
     x = xs + lo * dx
@@ -328,10 +323,10 @@ def transport(p, s, delta, dt):
         X_0 += x * v
         x += dx
     # region [0, h]: cells [e0, sh); region x > h: cells [eh, hi)
-    N_1, X_1, XX_1 = _sum_region(s[S_N + e0:S_N + sh], s[S_N + nb:S_N + 2 * nb], e0, x0, dx, delta, c, r[8],
+    N_1, X_1, XX_1 = _sum_region(s[S_N + e0:S_N + sh], s[S_N + nb:S_N + 2 * nb], e0, x0, dx, delta, c, e1a,
                                  -1.0)
     N_2, X_2, XX_2 = _sum_region(s[S_N + eh:S_N + hi], s[S_N + 2 * nb:S_N + 3 * nb], eh, x0, dx, delta, 0.0,
-                                 r[12], cut)
+                                 e2, cut)
     d12 = dx * dx / 12.0  # int x^2 over a cell = (x_c^2 + dx^2/12) dx
     X = (X_0 + X_1 + X_2) * dx
     N0 = (N_0 + N_1 + N_2) * dx

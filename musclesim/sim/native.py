@@ -482,6 +482,8 @@ def _scan_rows() -> int:
     """1 + the highest bound row of :data:`REG` (0: none); callers hold :data:`REG_LOCK`."""
     live = np.flatnonzero(REG[:, W_DATA])
     return int(live[-1]) + 1 if live.size else 0
+
+
 _CONSTS_SYMBOL = "musclesim_native_consts"
 
 

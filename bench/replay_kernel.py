@@ -23,7 +23,11 @@ import numpy as np
 from numba import carray, njit
 
 from musclesim.muscles import kernels as K
+from musclesim.muscles.jitcache import drop_stale_beside
 from musclesim.sim import Simulation, native as N, rollout
+
+# numba caches this script's replay keyed on this file only: drop it when a kernel source changes
+drop_stale_beside(__file__)
 
 
 @njit(cache=True)

@@ -23,7 +23,7 @@ def test_every_kernel_file_exists_and_counts():
     here = Path(jitcache.__file__).resolve().parent
     assert all((here / f"{m}.py").is_file() for m in jitcache.KERNEL_MODULES)
     # every module of musclesim.muscles that defines numba kernels is in the digest
-    jitted = {p.stem for p in here.glob("*.py") if "@njit" in p.read_text(encoding="utf-8")}
+    jitted = {p.stem for p in here.glob("*.py") if any(d in p.read_text(encoding="utf-8") for d in ("@njit", "@kernel"))}
     assert jitted <= set(jitcache.KERNEL_MODULES)
 
 
@@ -54,7 +54,7 @@ def _jit_modules() -> list[str]:
     root = Path(jitcache.__file__).resolve().parents[1]
     found = []
     for p in sorted(root.rglob("*.py")):
-        if re.search(r"^\s*@(njit|jit|cfunc)\b|[^_.\w]cfunc\(", p.read_text(encoding="utf-8"), re.M):
+        if re.search(r"^\s*@(njit|jit|cfunc|kernel)\b|[^_.\w]cfunc\(", p.read_text(encoding="utf-8"), re.M):
             found.append(".".join(("musclesim",) + p.relative_to(root).with_suffix("").parts))
     return found
 

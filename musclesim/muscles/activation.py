@@ -5,12 +5,11 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
-
+from .jit import kernel
 from .layout import P_TACT, P_TDEACT
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _excitation(u):
     """The excitation clipped to [0, 1]."""
     if u < 0.0:
@@ -20,7 +19,7 @@ def _excitation(u):
     return u
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def activation_step(p, a, u, dt):
     """Exact update of da/dt = (u - a)/tau over dt, tau = t_act if u > a else t_deact."""
     u = _excitation(u)
@@ -28,14 +27,14 @@ def activation_step(p, a, u, dt):
     return u + (a - u) * math.exp(-dt / tau)
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def activation_decays(p, dt):
     """The two decays :func:`activation_step` uses over dt (exp(-dt/t_act), exp(-dt/t_deact)), for a
     kernel that caches them."""
     return math.exp(-dt / p[P_TACT]), math.exp(-dt / p[P_TDEACT])
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def activation_step_with(a, u, e_act, e_deact):
     """:func:`activation_step` given its two decays over dt (:func:`activation_decays`): the same
     numbers."""

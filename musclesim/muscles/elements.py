@@ -7,14 +7,13 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
-
+from .jit import kernel
 from .layout import (OUT_ACT, OUT_F_CE, OUT_F_PE, OUT_F_SE, OUT_FORCE, OUT_L_CE, OUT_STIFF, OUT_V_CE, P_FLW, P_FMAX,
                      P_LOPT, P_PE_DEN, P_PE_SH, P_PE_SLACK, P_PE_XM, P_RIGID, P_SE_DEN, P_SE_EPS_TOE, P_SE_EXP,
                      P_SE_FTOE, P_SE_KLIN, P_SE_SH, P_SE_SLACK, P_SE_XM, P_USE_FL, P_USE_PE)
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def force_length(p, l_ce):
     """Gaussian force-length factor and its derivative (1/m)."""
     if p[P_USE_FL] == 0.0:
@@ -25,13 +24,13 @@ def force_length(p, l_ce):
     return fl, -2.0 * d / w * fl
 
 
-@njit(cache=True)
+@kernel
 def series_element(p, l_se):
     """Tendon force (N) and stiffness (N/m) at tendon length l_se."""
     return series_element_inline(p, l_se)
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def series_element_inline(p, l_se):
     """:func:`series_element`, inlined into its caller (a kernel that evaluates the tendon several
     times per step). exp(shape) - 1 is the packed constant ``P_SE_DEN``."""
@@ -56,13 +55,13 @@ def series_element_inline(p, l_se):
     return fmax * (p[P_SE_FTOE] + klin * (eps - eps_toe)), fmax * klin / slack
 
 
-@njit(cache=True)
+@kernel
 def parallel_element(p, l_ce):
     """Passive force (N) and stiffness (N/m) at CE length l_ce (l_PE = l_CE)."""
     return parallel_element_inline(p, l_ce)
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def parallel_element_inline(p, l_ce):
     """:func:`parallel_element`, inlined into its caller. exp(shape) - 1 is the packed constant
     ``P_PE_DEN``."""
@@ -79,7 +78,7 @@ def parallel_element_inline(p, l_ce):
     return p[P_FMAX] * (ex - 1.0) / den, p[P_FMAX] * k / e0 * ex / (den * slack)
 
 
-@njit(cache=True)
+@kernel
 def mtc_outputs(p, a, l_ce, v_ce, fce, stiffness, l_mtc, out):
     """Write every output slot of a muscle-tendon complex whose CE gives ``fce`` (N) and
     ``stiffness`` (N/m) at ``l_ce``: the parallel element at ``l_ce`` and the MTC force, which is the
@@ -91,7 +90,7 @@ def mtc_outputs(p, a, l_ce, v_ce, fce, stiffness, l_mtc, out):
     mtc_write(p, a, l_ce, v_ce, fce, stiffness, fpe, fse, out)
 
 
-@njit(cache=True)
+@kernel
 def mtc_write(p, a, l_ce, v_ce, fce, stiffness, fpe, fse, out):
     """:func:`mtc_outputs` given the parallel element's force ``fpe`` at ``l_ce`` and the tendon's
     ``fse`` at ``l_mtc - l_ce`` (ignored for a rigid tendon), for a kernel that has them already."""

@@ -8,10 +8,9 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
-
 from .activation import activation_step
 from .elements import force_length, mtc_outputs, parallel_element, series_element
+from .jit import kernel
 from .layout import (NEWTON_MAX, P_AMIN, P_FMAX, P_LOPT, P_LT, P_RIGID, P_SE_SLACK, P_USE_FV, P_VER, P_VML, P_VSH,
                      P_VSHL, P_VVM, S_ACT, S_LCE, S_SRS_X, S_VCE)
 from .srs import NO_SRS, srs_force, srs_keep, srs_of_state, srs_strain
@@ -20,12 +19,12 @@ from .srs import NO_SRS, srs_force, srs_keep, srs_of_state, srs_strain
 # ================================================================================================
 # Hill force-velocity (Winters & Stark 1985 / Stroeve 1998 hyperbolae)
 # ================================================================================================
-@njit(cache=True)
+@kernel
 def hill_vmax(p, afl):
     return p[P_VVM] * (1.0 - p[P_VER] * (1.0 - afl))
 
 
-@njit(cache=True)
+@kernel
 def hill_fv(p, v, vmax):
     """F_V(v) and dF_V/dv. v > 0 lengthening. Shortening: Vsh (vmax + v)/(Vsh vmax - v);
     lengthening: (Vsh Vshl vmax + Vml v)/(Vsh Vshl vmax + v); 0 below -vmax."""
@@ -42,7 +41,7 @@ def hill_fv(p, v, vmax):
     return (k + p[P_VML] * v) / den, k * (p[P_VML] - 1.0) / (den * den)
 
 
-@njit(cache=True)
+@kernel
 def hill_fv_inverse(p, f, vmax):
     """CE velocity (m/s) at which F_V = f; exact inverse of hill_fv for 0 <= f < V_ml."""
     vsh = p[P_VSH]
@@ -56,7 +55,7 @@ def hill_fv_inverse(p, f, vmax):
     return vsh * p[P_VSHL] * vmax * (f - 1.0) / (vml - f)
 
 
-@njit(cache=True)
+@kernel
 def _hill_afl(p, a, l_ce):
     fl, dfl = force_length(p, l_ce)
     afl = a * fl
@@ -65,7 +64,7 @@ def _hill_afl(p, a, l_ce):
     return afl, a * dfl
 
 
-@njit(cache=True)
+@kernel
 def _hill_ce(p, a, l_ce, v):
     """CE force (N), dF/dl (N/m), dF/dv (N s/m) of the Hill CE."""
     afl, dafl = _hill_afl(p, a, l_ce)
@@ -86,7 +85,7 @@ def _hill_ce(p, a, l_ce, v):
 # ================================================================================================
 # Scalar root finding: safeguarded Newton on a bracket
 # ================================================================================================
-@njit(cache=True)
+@kernel
 def _hill_residual(p, a, l, l_mtc, l_old, dt, quasi_static, x_old, keep):
     """F_SE - F_PE - F_CE at CE length l and its derivative; with the SRS element (``keep`` >= 0,
     strain ``x_old`` at ``l_old``) F_CE includes F_SRS."""
@@ -109,7 +108,7 @@ def _hill_residual(p, a, l, l_mtc, l_old, dt, quasi_static, x_old, keep):
     return r, dr
 
 
-@njit(cache=True)
+@kernel
 def _hill_solve(p, a, l_mtc, l_old, l_guess, dt, quasi_static, x_old, keep):
     """CE length solving F_SE(l_mtc - l) = F_CE(l, (l - l_old)/dt) + F_PE(l) (backward Euler)."""
     tol = 1e-12 * p[P_FMAX]
@@ -181,7 +180,7 @@ def _hill_solve(p, a, l_mtc, l_old, l_guess, dt, quasi_static, x_old, keep):
 # ================================================================================================
 # Hill model (Hill_expanded; Hill_simple is the rigid-tendon, no-PE configuration)
 # ================================================================================================
-@njit(cache=True)
+@kernel
 def hill_evaluate(p, s, l_mtc, out):
     a = s[S_ACT]
     l_ce = s[S_LCE]
@@ -190,7 +189,7 @@ def hill_evaluate(p, s, l_mtc, out):
     mtc_outputs(p, a, l_ce, v, fce, dfl, l_mtc, out)
 
 
-@njit(cache=True)
+@kernel
 def hill_init(p, s, l_mtc, a):
     s[S_ACT] = a
     s[S_VCE] = 0.0
@@ -200,13 +199,13 @@ def hill_init(p, s, l_mtc, a):
     s[S_LCE] = _hill_init_length(p, a, l_mtc)
 
 
-@njit(cache=True)
+@kernel
 def _hill_init_length(p, a, l_mtc):
     l_start = l_mtc - p[P_SE_SLACK]
     return _hill_solve(p, a, l_mtc, l_start, l_start, 1.0, True, 0.0, NO_SRS)
 
 
-@njit(cache=True)
+@kernel
 def _hill_advance(p, s, l_mtc_next, v_mtc, u, u_is_act, dt, keep):
     """Activation and CE length (and velocity) over dt; ``keep`` as in :func:`_hill_residual`."""
     a0 = s[S_ACT]
@@ -224,7 +223,7 @@ def _hill_advance(p, s, l_mtc_next, v_mtc, u, u_is_act, dt, keep):
         s[S_VCE] = (l_new - l_old) / dt
 
 
-@njit(cache=True)
+@kernel
 def hill_step(p, s, l_mtc_next, v_mtc, u, u_is_act, dt, out):
     _hill_advance(p, s, l_mtc_next, v_mtc, u, u_is_act, dt, NO_SRS)
     hill_evaluate(p, s, l_mtc_next, out)
@@ -233,7 +232,7 @@ def hill_step(p, s, l_mtc_next, v_mtc, u, u_is_act, dt, out):
 # ================================================================================================
 # hill_srs: the Hill model plus the short-range stiffness element of .srs (state s[S_SRS_X])
 # ================================================================================================
-@njit(cache=True)
+@kernel
 def hill_srs_evaluate(p, s, l_mtc, out):
     a = s[S_ACT]
     l_ce = s[S_LCE]
@@ -242,13 +241,13 @@ def hill_srs_evaluate(p, s, l_mtc, out):
     mtc_outputs(p, a, l_ce, s[S_VCE], fce + fs, dfl + ks, l_mtc, out)
 
 
-@njit(cache=True)
+@kernel
 def hill_srs_init(p, s, l_mtc, a):
     hill_init(p, s, l_mtc, a)  # isometric equilibrium: the element is unstrained
     s[S_SRS_X] = 0.0
 
 
-@njit(cache=True)
+@kernel
 def hill_srs_step(p, s, l_mtc_next, v_mtc, u, u_is_act, dt, out):
     keep = srs_keep(p, dt)
     l_old = s[S_LCE]

@@ -7,17 +7,16 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
-
 from .activation import activation_decays, activation_step_with
 from .elements import force_length, mtc_outputs, mtc_write, parallel_element_inline, series_element_inline
 from .huxley_transport import transport, region_rate
+from .jit import kernel
 from .layout import (NEWTON_MAX, P_C, P_C2, P_DX, P_F1, P_FMAX, P_H, P_LAM, P_LOPT, P_LT, P_NB, P_RIGID, P_SE_SLACK,
                      S_ACT, S_ADT, S_DT, S_EACT, S_EDEACT, S_GDT, S_HI, S_IF, S_IH, S_LCE, S_LO, S_N, S_N0,
                      S_PDFL, S_PFL, S_PKPE, S_PL, S_SPLIT, S_VCE, S_X, S_X0)
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _huxley_roll(p, s):
     """Keep bin 0's centre within half a bin of the window edge by shifting whole bins.
 
@@ -59,7 +58,7 @@ def _huxley_roll(p, s):
     s[S_HI] = new_hi
 
 
-@njit(cache=True)
+@kernel
 def _huxley_sums(p, s):
     """X, N0, I_H and the active range of a state without split cells (initialisation)."""
     nb = int(p[P_NB])
@@ -88,7 +87,7 @@ def _huxley_sums(p, s):
     s[S_HI] = hi
 
 
-@njit(cache=True)
+@kernel
 def outputs(p, a, l_ce, v_ce, X, N0, l_mtc, out):
     """The outputs of a Huxley CE with bound-population moments ``X = int x n dx`` and
     ``N0 = int n dx`` (shared by ``huxley`` and ``huxley_thesis``): F_CE = a F_L C2 X, the
@@ -98,7 +97,7 @@ def outputs(p, a, l_ce, v_ce, X, N0, l_mtc, out):
     mtc_outputs(p, a, l_ce, v_ce, A * X, A * N0 / p[P_LAM], l_mtc, out)
 
 
-@njit(cache=True)
+@kernel
 def outputs_at(p, a, l_ce, v_ce, X, N0, fl, fpe, fse, out):
     """:func:`outputs` given F_L, F_PE at ``l_ce`` and F_SE at ``l_mtc - l_ce`` (the corrector's last
     residual evaluation has them at the step's final length: same numbers, not recomputed)."""
@@ -106,12 +105,12 @@ def outputs_at(p, a, l_ce, v_ce, X, N0, fl, fpe, fse, out):
     mtc_write(p, a, l_ce, v_ce, A * X, A * N0 / p[P_LAM], fpe, fse, out)
 
 
-@njit(cache=True)
+@kernel
 def huxley_evaluate(p, s, l_mtc, out):
     outputs(p, s[S_ACT], s[S_LCE], s[S_VCE], s[S_X], s[S_N0], l_mtc, out)
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _huxley_residual(p, a, l, l_mtc, X, N0, xi_per_m):
     """Equilibrium residual after shifting the CE by (l - l_ref); X, N0 at the reference. Also
     returns ``ev`` = (F_L, F_SE, F_PE, dF_L/dl, dF_PE/dl) at l."""
@@ -125,7 +124,7 @@ def _huxley_residual(p, a, l, l_mtc, X, N0, xi_per_m):
     return r, dr, (fl, fse, fpe, dfl, kpe)
 
 
-@njit(cache=True)
+@kernel
 def _huxley_correct(p, a, l_pred, l_mtc, X, N0):
     """Length correction delta (m) so that F_SE = F_CE + F_PE exactly after the step.
 
@@ -133,7 +132,7 @@ def _huxley_correct(p, a, l_pred, l_mtc, X, N0):
     return _correct(p, a, l_pred, l_mtc, X, N0)[0]
 
 
-@njit(cache=True)
+@kernel
 def _correct(p, a, l_pred, l_mtc, X, N0):
     """:func:`_huxley_correct`; returns (delta, delta of the last residual evaluation, and its
     ``ev``: F_L, F_SE, F_PE, dF_L/dl, dF_PE/dl there): where the two deltas are equal the outputs
@@ -202,7 +201,7 @@ def _correct(p, a, l_pred, l_mtc, X, N0):
     return d, d_e, ev
 
 
-@njit(cache=True)
+@kernel
 def huxley_init(p, s, l_mtc, a):
     nb = int(p[P_NB])
     dx = p[P_DX]
@@ -234,7 +233,7 @@ def huxley_init(p, s, l_mtc, a):
     s[S_LCE] = l_hi + d
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def predictor_velocity(p, kse, kpe, fl, dfl, v_mtc, adot, a0, c2, lam, X, dX, N):
     """CE velocity from d/dt (F_SE - F_CE - F_PE) = 0 at the start of a step (seed notes' derivation
     of [T] eq. 2.26), for any cross-bridge state summarised by ``X`` (first moment), ``dX`` (its rate
@@ -246,7 +245,7 @@ def predictor_velocity(p, kse, kpe, fl, dfl, v_mtc, adot, a0, c2, lam, X, dX, N)
     return num / den if den > 1e-12 * p[P_FMAX] / p[P_LOPT] else v_mtc
 
 
-@njit(cache=True)
+@kernel
 def huxley_step(p, s, l_mtc_next, v_mtc, u, u_is_act, dt, out):
     h = p[P_H]
     lam = p[P_LAM]

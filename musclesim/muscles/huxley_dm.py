@@ -44,6 +44,7 @@ from numba import njit
 from .activation import activation_step
 from .elements import force_length, parallel_element, series_element
 from .huxley import _huxley_correct, outputs, predictor_velocity
+from .jit import kernel
 from .layout import (D_ACT, D_LCE, D_Q0, D_Q1, D_Q2, D_VCE, P_C2, P_DM_Q0, P_DM_Q1, P_DM_Q2, P_F1, P_G1,
                      P_G2, P_G3, P_H, P_LAM, P_LT, P_RIGID, P_SE_SLACK)
 
@@ -58,7 +59,7 @@ DM_SUB_RATE = 0.5
 DM_SUB_MAX = 1000
 
 
-@njit(cache=True)
+@kernel
 def dm_derivative(m0, m1, m2, w, f1, g1, g2, g3):
     """d/dt of the dimensionless moments ``m_k = Q_k / h^(k+1)`` (1/s) under the Gaussian closure,
     at dimensionless cross-bridge velocity ``w = u / h`` (1/s)."""
@@ -104,7 +105,7 @@ def dm_derivative(m0, m1, m2, w, f1, g1, g2, g3):
             f1 / 4.0 - m0 * psi2 + 2.0 * w * m1)
 
 
-@njit(cache=True)
+@kernel
 def _fastest_rate(m0, m1, m2, f1, g1, g2, g3):
     """f + g at mean + 3 sd (g rises with x for x > 0), or g2 if larger (1/s)."""
     mean = m1 / m0
@@ -117,7 +118,7 @@ def _fastest_rate(m0, m1, m2, f1, g1, g2, g3):
     return r if r > g2 else g2
 
 
-@njit(cache=True)
+@njit(cache=True)  # scratch arrays: needs numba's reference counting (.jit)
 def dm_steady_state(p, w, m_start):
     """The fixed point (m0, m1, m2) of the closed moment equations at constant ``w = u / h`` (1/s):
     Newton's method with a finite-difference Jacobian from ``m_start`` (3 values); NaNs if it fails."""
@@ -145,13 +146,13 @@ def dm_steady_state(p, w, m_start):
     return m
 
 
-@njit(cache=True)
+@kernel
 def dm_evaluate(p, s, l_mtc, out):
     """Write the outputs of state ``s`` at MTC length ``l_mtc`` into ``out`` (no step)."""
     outputs(p, s[D_ACT], s[D_LCE], s[D_VCE], s[D_Q1], s[D_Q0], l_mtc, out)
 
 
-@njit(cache=True)
+@kernel
 def dm_init(p, s, l_mtc, a):
     """The DM's isometric steady state at activation a; l_CE from the equilibrium, as huxley_init."""
     s[D_ACT] = a
@@ -166,7 +167,7 @@ def dm_init(p, s, l_mtc, a):
     s[D_LCE] = l_hi + _huxley_correct(p, a, l_hi, l_mtc, s[D_Q1], 0.0)
 
 
-@njit(cache=True)
+@kernel
 def dm_step(p, s, l_mtc_next, v_mtc, u, u_is_act, dt, out):
     """Advance the DM state ``s`` by ``dt`` to MTC length ``l_mtc_next`` (explicit midpoint, sub-stepped); outputs into ``out``."""
     h = p[P_H]

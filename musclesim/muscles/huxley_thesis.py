@@ -36,17 +36,17 @@ Parameter vector: the ``huxley`` slots (:mod:`.layout`, ``N_P_HUXLEY`` of them) 
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from .elements import force_length, parallel_element, series_element
 from .huxley import _huxley_correct, outputs, predictor_velocity
 from .huxley_transport import _FM  # the fast-math flags of the vectorised loops
+from .jit import kernel
 from .layout import (N_P_HUXLEY, P_C, P_C2, P_F1, P_G1, P_G2, P_G3, P_H, P_LAM, P_LT, P_NB, P_RIGID,
                      P_SE_SLACK, P_TACT, P_TDEACT, T_ACT, T_HEAD, T_IF, T_IH, T_LCE, T_N_INT, T_VCE, T_X, T_X_INT)
 
 __all__ = ["thesis_init", "thesis_step", "thesis_evaluate", "thesis_sums"]
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _rates(x, inv_h, f1, g1, g2, g3):
     """(f, g) of [T] eq. 2.17-2.18 at position x (inv_h = 1/h)."""
     r = x * inv_h
@@ -57,7 +57,7 @@ def _rates(x, inv_h, f1, g1, g2, g3):
     return 0.0, g1 * r + g3 * (r - 1.0)
 
 
-@njit(cache=True)
+@kernel
 def _sort4(a, b, c, d):
     if a > b:
         a, b = b, a
@@ -72,7 +72,7 @@ def _sort4(a, b, c, d):
     return a, b, c, d
 
 
-@njit(cache=True)
+@kernel
 def _thesis_regions(xs, lo, hi, h):
     """Indices b0, b1 splitting the ascending xs[lo:hi] into x < 0, 0 <= x <= h, x > h."""
     b0 = lo + np.searchsorted(xs[lo:hi], 0.0, side="left")
@@ -80,7 +80,7 @@ def _thesis_regions(xs, lo, hi, h):
     return b0, b1
 
 
-@njit(cache=True, fastmath=_FM)
+@kernel(fastmath=_FM)
 def _thesis_euler(xs, ns, lo, hi, h, dt, du, f1, g1, g2, g3):
     """Forward Euler of n at the current positions of the ascending xs[lo:hi], then x += du; region
     by region (no branch in the loops, so they vectorise)."""
@@ -99,7 +99,7 @@ def _thesis_euler(xs, ns, lo, hi, h, dt, du, f1, g1, g2, g3):
         xs[i] += du
 
 
-@njit(cache=True, fastmath=_FM)
+@kernel(fastmath=_FM)
 def _thesis_dot(xs, ns, lo, hi, region, inv_h, f1, g1, g2, g3):
     """Sum over lo <= i < hi (interior bins of one region) of w_i (x n, n, x f, -x (f+g) n),
     w_i = (x[i+1] - x[i-1]) / 2: the trapezoid rule written per point."""
@@ -136,7 +136,7 @@ def _thesis_dot(xs, ns, lo, hi, region, inv_h, f1, g1, g2, g3):
     return X, N, i_f, i_h
 
 
-@njit(cache=True)
+@kernel
 def _thesis_point(p, xs, ns, i, head):
     """The trapezoid terms of bin i with its logical neighbours (for the bins where the
     rotation or the array's ends make them differ from the physical ones)."""
@@ -151,7 +151,7 @@ def _thesis_point(p, xs, ns, i, head):
     return w * x * ns[i], w * ns[i], w * x * f, -w * x * (f + g) * ns[i]
 
 
-@njit(cache=True)
+@kernel
 def thesis_sums(p, s):
     """Trapezoid integrals X, N, I_f, I_H over the positions in ascending (rotated) order."""
     nb = int(p[P_NB])
@@ -193,12 +193,12 @@ def thesis_sums(p, s):
     s[T_IH] = i_h
 
 
-@njit(cache=True)
+@kernel
 def thesis_evaluate(p, s, l_mtc, out):
     outputs(p, s[T_ACT], s[T_LCE], s[T_VCE], s[T_X_INT], s[T_N_INT], l_mtc, out)
 
 
-@njit(cache=True)
+@kernel
 def thesis_init(p, s, l_mtc, a):
     """Isometric state (eq. 2.24) at activation a; l_CE from the equilibrium F_SE = F_CE + F_PE."""
     nb = int(p[P_NB])
@@ -219,7 +219,7 @@ def thesis_init(p, s, l_mtc, a):
     s[T_LCE] = l_hi + _huxley_correct(p, a, l_hi, l_mtc, s[T_X_INT], 0.0)
 
 
-@njit(cache=True)
+@kernel
 def thesis_step(p, s, l_mtc_next, v_mtc, u, u_is_act, dt, out):
     nb = int(p[P_NB])
     h = p[P_H]

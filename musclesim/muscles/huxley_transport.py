@@ -11,13 +11,12 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
-
+from .jit import kernel
 from .layout import (P_C, P_DX, P_F1, P_G1, P_G2, P_G3, P_H, P_NB, S_DT, S_EG2, S_GDT, S_HI, S_IH, S_LO, S_N,
                      S_OLD, S_SPLIT, S_X0)
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def rates(p):
     """The rate constants of the three regions, computed once for a whole cell or step:
     (h, g2, (f1+g1)/h, C, g3, (g1+g3)/h)."""
@@ -25,7 +24,7 @@ def rates(p):
     return h, p[P_G2], (p[P_F1] + p[P_G1]) / h, p[P_C], p[P_G3], (p[P_G1] + p[P_G3]) / h
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _region(r, x):
     if x < 0.0:
         return r[1], 0.0, 0.0
@@ -34,7 +33,7 @@ def _region(r, x):
     return -r[4], r[5], 0.0
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def region_rate(p, x):
     """(alpha, beta, n_ss) with total rate f+g = alpha + beta x in the region of x."""
     return _region(rates(p), x)
@@ -43,7 +42,7 @@ def region_rate(p, x):
 _FM = {"reassoc", "contract", "nsz", "arcp"}
 
 
-@njit(cache=True, fastmath=_FM)
+@kernel(fastmath=_FM)
 def _sum_region(nn, pw, i0, x0, dx, delta, ss, fac0, cut):
     """Bins nn (a view of the bins i0..i1-1) that stay in one region all step:
     n <- ss + (n - ss) fac0 pw[i - i0]; bin i's centre is at x0 + i dx at the start of the step.
@@ -69,7 +68,7 @@ def _sum_region(nn, pw, i0, x0, dx, delta, ss, fac0, cut):
     return S0, S1, S2
 
 
-@njit(cache=True)
+@kernel
 def _huxley_tables(p, s, dt):
     """(Re)build the power tables q^j of regions [0, h] and x > h for time step dt."""
     nb = int(p[P_NB])
@@ -85,7 +84,7 @@ def _huxley_tables(p, s, dt):
     s[S_DT] = dt
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _special_range(x0, dx, delta, b, nb):
     """Cells [s, e) whose material touches breakpoint b during the step: the union of the
     cell's span at the start and at the end of the step contains b strictly inside."""
@@ -108,7 +107,7 @@ def _special_range(x0, dx, delta, b, nb):
     return i, e
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _piece_sums(r, v, a, b):
     """(mass, int x n, -int x (f+g) n) of a piece [a, b) of constant n = v in one region."""
     al, be, _ss = _region(r, 0.5 * (a + b))
@@ -118,7 +117,7 @@ def _piece_sums(r, v, a, b):
     return m, x1, ih
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def exp_near(e_ref, y, arg):
     """exp(arg) given e_ref = exp(arg - y) (0: unknown): where |y| < 1e-2 e_ref times a Taylor
     polynomial of exp(y) (truncation < y^8/8! < 3e-21 relative, below the rounding of the libm
@@ -129,7 +128,7 @@ def exp_near(e_ref, y, arg):
     return math.exp(arg)
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def cell_rates(p, s, delta, dt, e0, sh, eh):
     """:func:`rates` plus the decays over dt that the breakpoint cells reuse, for a step whose
     cells [e0, sh) stay in [0, h] and [eh, ...) stay in x > h: exp(-dt g2), and for the first and
@@ -156,7 +155,7 @@ def cell_rates(p, s, delta, dt, e0, sh, eh):
     return (h, g2, be1, c, g3, be2, s[S_EG2], x1a, e1a, x1b, e1b, x2, e2)
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _decay(q, xm, dt, jb):
     """(exp(-dt (f+g)(xm)), n_ss) for a path that stays in the region of its midpoint xm all step,
     within h/2 of breakpoint ``jb`` (0: x = 0, 1: x = h); ``q``: :func:`cell_rates`."""
@@ -170,7 +169,7 @@ def _decay(q, xm, dt, jb):
     return exp_near(e2, -dt * be2 * (xm - x2), -dt * (be2 * xm - g3)), 0.0
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _advance_piece(q, n, xa, delta, dt, b, jb):
     """Exact solution of dn/dt = f - (f+g) n along x(t) = xa + delta t/dt, split where the path
     crosses breakpoint b (``jb`` 0: x = 0, 1: x = h), the only one it can cross: the cells of one
@@ -195,7 +194,7 @@ def _advance_piece(q, n, xa, delta, dt, b, jb):
     return ss + (n - ss) * exp_near(1.0, arg, arg)
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _special_cell(r, s, k, x0, dx, delta, dt, jb, b):
     """Advance one cell that breakpoint b (``jb`` 0: x = 0, 1: x = h) splits or that crosses it
     during the step.
@@ -270,7 +269,7 @@ def _special_cell(r, s, k, x0, dx, delta, dt, jb, b):
     return _piece_sums(r, v, Le, Re)
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def transport(p, s, delta, dt):
     """Move the grid by delta and integrate the binding/unbinding exactly over dt.
 

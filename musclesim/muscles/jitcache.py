@@ -22,7 +22,7 @@ from typing import Iterable
 __all__ = ["KERNEL_MODULES", "kernel_digest", "cache_dir", "drop_stale", "drop_stale_beside"]
 
 #: every module of musclesim.muscles with numba kernels, callers and callees alike
-KERNEL_MODULES = ("layout", "elements", "activation", "hill", "huxley_transport", "huxley", "huxley_thesis",
+KERNEL_MODULES = ("jit", "layout", "elements", "activation", "hill", "huxley_transport", "huxley", "huxley_thesis",
                   "huxley_dm", "kernels", "srs")
 
 _HERE = Path(__file__).resolve().parent

@@ -13,8 +13,6 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
-
 from .activation import activation_step
 from .elements import force_length, parallel_element, series_element
 from .hill import (hill_evaluate, hill_fv, hill_fv_inverse, hill_init, hill_srs_evaluate, hill_srs_init, hill_srs_step,
@@ -22,6 +20,7 @@ from .hill import (hill_evaluate, hill_fv, hill_fv_inverse, hill_init, hill_srs_
 from .huxley import huxley_evaluate, huxley_init, huxley_step
 from .huxley_dm import dm_evaluate, dm_init, dm_steady_state, dm_step
 from .huxley_thesis import thesis_evaluate, thesis_init, thesis_step, thesis_sums
+from .jit import kernel
 from .layout import *  # noqa: F401,F403 -- the slots, re-exported as K.P_* / K.S_* / K.OUT_*
 from .layout import KIND_HILL_SRS, KIND_HUXLEY, KIND_HUXLEY_DM, KIND_HUXLEY_THESIS, OUT_FORCE, state_size
 
@@ -35,7 +34,7 @@ __all__ = ["activation_step", "force_length", "parallel_element", "series_elemen
 # ================================================================================================
 # Dispatch over kinds and over sets of muscles (for the MuJoCo callback)
 # ================================================================================================
-@njit(cache=True)
+@kernel
 def init_any(kind, p, s, l_mtc, a):
     if kind == KIND_HUXLEY:
         huxley_init(p, s, l_mtc, a)
@@ -49,7 +48,7 @@ def init_any(kind, p, s, l_mtc, a):
         hill_init(p, s, l_mtc, a)
 
 
-@njit(cache=True)
+@kernel
 def step_any(kind, p, s, l_mtc_next, v_mtc, u, u_is_act, dt, out):
     if kind == KIND_HUXLEY:
         huxley_step(p, s, l_mtc_next, v_mtc, u, u_is_act, dt, out)
@@ -63,7 +62,7 @@ def step_any(kind, p, s, l_mtc_next, v_mtc, u, u_is_act, dt, out):
         hill_step(p, s, l_mtc_next, v_mtc, u, u_is_act, dt, out)
 
 
-@njit(cache=True)
+@kernel
 def evaluate_any(kind, p, s, l_mtc, out):
     if kind == KIND_HUXLEY:
         huxley_evaluate(p, s, l_mtc, out)
@@ -77,7 +76,7 @@ def evaluate_any(kind, p, s, l_mtc, out):
         hill_evaluate(p, s, l_mtc, out)
 
 
-@njit(cache=True)
+@kernel
 def step_set(kind_ids, p_flat, p_off, s_flat, s_off, l_next, v_mtc, u, u_is_act, dt, out):
     """Advance muscles m = 0..M-1 by dt. p_off/s_off have M+1 entries (slices of p_flat/s_flat)."""
     for m in range(kind_ids.shape[0]):
@@ -85,14 +84,14 @@ def step_set(kind_ids, p_flat, p_off, s_flat, s_off, l_next, v_mtc, u, u_is_act,
                  l_next[m], v_mtc[m], u[m], u_is_act, dt, out[m])
 
 
-@njit(cache=True)
+@kernel
 def evaluate_set(kind_ids, p_flat, p_off, s_flat, s_off, l_mtc, out):
     for m in range(kind_ids.shape[0]):
         evaluate_any(kind_ids[m], p_flat[p_off[m]:p_off[m + 1]], s_flat[s_off[m]:s_off[m + 1]],
                      l_mtc[m], out[m])
 
 
-@njit(cache=True)
+@kernel
 def run(kind, p, s, t, l_mtc, u, u_is_act, out):
     """Prescribed-kinematics rollout: out[k] are the outputs at t[k]; s starts at t[0]."""
     evaluate_any(kind, p, s, l_mtc[0], out[0])

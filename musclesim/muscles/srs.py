@@ -26,22 +26,21 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
-
 from .elements import force_length
+from .jit import kernel
 from .layout import P_FMAX, P_LOPT, P_SRS_GAMMA, P_SRS_RANGE, P_SRS_TAU, S_LCE, S_SRS_X
 
 #: ``keep`` argument meaning "no SRS element" (the plain Hill kinds)
 NO_SRS = -1.0
 
 
-@njit(cache=True)
+@kernel
 def srs_keep(p, dt):
     """Fraction c = exp(-dt / tau) of the element's strain kept over a step of dt."""
     return math.exp(-dt / p[P_SRS_TAU])
 
 
-@njit(cache=True)
+@kernel
 def srs_strain(p, l_ce, l_old, x_old, keep):
     """Strain x at CE length ``l_ce`` at the end of a step from (``l_old``, ``x_old``), and dx/dl
     (1/m; the lengthening-side slope: at x = 0 the element is in range)."""
@@ -54,7 +53,7 @@ def srs_strain(p, l_ce, l_old, x_old, keep):
     return x, keep / lopt
 
 
-@njit(cache=True)
+@kernel
 def srs_force(p, a, l_ce, x, dx):
     """F_SRS (N) and dF_SRS/dl_ce (N/m) at activation ``a``, CE length ``l_ce`` and strain ``x``
     (with dx/dl = ``dx``)."""
@@ -63,7 +62,7 @@ def srs_force(p, a, l_ce, x, dx):
     return g * fl * x, g * (dfl * x + fl * dx)
 
 
-@njit(cache=True)
+@kernel
 def srs_of_state(p, s, a):
     """F_SRS and its stiffness for the state ``s`` (strain ``s[S_SRS_X]`` at ``s[S_LCE]``)."""
     x = s[S_SRS_X]

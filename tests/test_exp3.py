@@ -295,6 +295,13 @@ BEFORE = {
 }
 
 
+#: how closely ``BEFORE`` must be met: the Hill kinds to the numba cache history (~1e-12). Huxley's
+#: split cells are re-split on their breakpoints since then (docs/models.md 2.3, item 5), which moved
+#: these Huxley numbers by up to 1.2e-4 relative; a one-interval (1 ms) delay moves at least one
+#: number of each vector by 1e-2 or more (measured: 1.1e-3 to 1.1e-2, and 0.9 to 5.7).
+RTOL_BEFORE = {"huxley": 1e-3, "hill_expanded": 1e-9}
+
+
 def _with(cfg, **controller):
     return dict(cfg, controller=dict(cfg["controller"], **controller))
 
@@ -306,7 +313,7 @@ def test_zero_delay_reproduces_the_undelayed_law(quick_cfg, model):
     for x, want in BEFORE[model].items():
         r = exp3.simulate_reach(p, x)
         got = (r["cost_radial"], r["cost_euclidean"], r["endpoint_error"])
-        np.testing.assert_allclose(got, want, rtol=1e-9, atol=0)   # numba cache history: ~1e-12
+        np.testing.assert_allclose(got, want, rtol=RTOL_BEFORE[model], atol=0)
 
 
 def test_delayed_feedback_uses_the_errors_of_k_intervals_ago(quick_cfg):

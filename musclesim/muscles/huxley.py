@@ -9,7 +9,7 @@ import math
 
 from .activation import activation_decays, activation_step_with
 from .elements import force_length, mtc_outputs, mtc_write, parallel_element_inline, series_element_inline
-from .huxley_transport import transport, region_rate
+from .huxley_transport import rebase_splits, region_rate, transport
 from .jit import kernel
 from .layout import (NEWTON_MAX, P_C, P_C2, P_DX, P_F1, P_FMAX, P_H, P_LAM, P_LOPT, P_LT, P_NB, P_RIGID, P_SE_SLACK,
                      S_ACT, S_ADT, S_DT, S_EACT, S_EDEACT, S_GDT, S_HI, S_IF, S_IH, S_LCE, S_LO, S_N, S_N0,
@@ -302,6 +302,8 @@ def huxley_step(p, s, l_mtc_next, v_mtc, u, u_is_act, dt, out):
             s[S_PL], s[S_PFL], s[S_PDFL], s[S_PKPE] = l_new, fl_e, dfl_e, kpe_e
     X += N0 * xi
     s[S_X0] += xi
+    if xi != 0.0:
+        rebase_splits(p, s)
     s[S_X] = X
     s[S_N0] = N0
     s[S_LCE] = l_new

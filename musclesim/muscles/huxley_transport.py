@@ -12,8 +12,8 @@ from __future__ import annotations
 import math
 
 from .jit import kernel
-from .layout import (P_C, P_DX, P_F1, P_G1, P_G2, P_G3, P_H, P_NB, S_DT, S_EG2, S_GDT, S_HI, S_IH, S_LO, S_N,
-                     S_OLD, S_SPLIT, S_X0)
+from .layout import (P_C, P_DX, P_F1, P_G1, P_G2, P_G3, P_H, P_NB, S_DT, S_E1H, S_E2H, S_EG2, S_EG2H, S_GDT,
+                     S_HI, S_IH, S_LO, S_N, S_OLD, S_SPLIT, S_X0)
 
 
 @kernel(inline="always")
@@ -38,6 +38,9 @@ def region_rate(p, x):
     """(alpha, beta, n_ss) with total rate f+g = alpha + beta x in the region of x."""
     return _region(rates(p), x)
 
+
+# the widest sliver (in bins) that rebase_splits moves to the other side of a breakpoint
+REBASE_MAX = 1e-3
 
 _FM = {"reassoc", "contract", "nsz", "arcp"}
 
@@ -149,8 +152,12 @@ def cell_rates(p, s, delta, dt, e0, sh, eh):
         e1b = 0.0
     x2 = s[S_X0] + eh * dx + 0.5 * delta
     e2 = math.exp(-dt * (be2 * x2 - g3))
-    if s[S_GDT] != dt:  # exp(-dt g2) is a constant of the step length: cached for it
+    if s[S_GDT] != dt:  # constants of the step length, cached for it: exp(-dt g2), and the
+        # decays over dt/2 at the breakpoints that a crossing sliver of a split cell takes
         s[S_EG2] = math.exp(-dt * g2)
+        s[S_EG2H] = math.exp(-0.5 * dt * g2)
+        s[S_E1H] = math.exp(-0.5 * dt * be1 * h)
+        s[S_E2H] = math.exp(-0.5 * dt * (be2 * h - g3))
         s[S_GDT] = dt
     return (h, g2, be1, c, g3, be2, s[S_EG2], x1a, e1a, x1b, e1b, x2, e2)
 
@@ -270,6 +277,110 @@ def _special_cell(r, s, k, x0, dx, delta, dt, jb, b):
 
 
 @kernel(inline="always")
+def _split_cell(r, s, k, x0, dx, delta, dt, jb, b):
+    """:func:`_special_cell` for the usual case: cell k holds a split exactly on breakpoint b at the
+    start of the step (:func:`rebase_splits` keeps it there) and b is still inside the cell at the
+    end. The cell's material is then three pieces: the side that moves away from b, the sliver
+    between b and b - delta that crosses b at t = dt/2, and the other side. Same rule as the general
+    cell (each piece along the characteristic of its midpoint), the sliver's two halves with the
+    cached half-step decays at the breakpoints. Returns the cell's (N0, X, I_H) contributions."""
+    L = x0 + (k - 0.5) * dx
+    R = L + dx
+    nl = s[S_OLD + 4 * jb + 2]
+    nr = s[S_OLD + 4 * jb + 3]
+    hd = 0.5 * delta
+    if delta >= 0.0:  # [L, b - delta) stays left, [b - delta, b) crosses, [b, R) stays right
+        e, ss = _decay(r, 0.5 * (L + b - delta) + hd, dt, jb)
+        m_left = (ss + (nl - ss) * e) * (b - delta - L)
+        e, ss = _decay(r, 0.5 * (b + R) + hd, dt, jb)
+        m_right = (ss + (nr - ss) * e) * (R - b)
+        v = nl
+    else:  # [L, b) stays left, [b, b - delta) crosses, [b - delta, R) stays right
+        e, ss = _decay(r, 0.5 * (L + b) + hd, dt, jb)
+        m_left = (ss + (nl - ss) * e) * (b - L)
+        e, ss = _decay(r, 0.5 * (b - delta + R) + hd, dt, jb)
+        m_right = (ss + (nr - ss) * e) * (R - b + delta)
+        v = nr
+    # the sliver: dt/2 on each side of b, at the midpoints x = b -+ |delta|/4 of its two halves
+    q4 = 0.25 * abs(delta)
+    h, be1, c, g3, be2 = r[0], r[2], r[3], r[4], r[5]
+    if jb == 0:
+        e_l, ss_l = s[S_EG2H], 0.0
+        arg = -0.5 * dt * be1 * q4
+        e_r, ss_r = exp_near(1.0, arg, arg), c
+    else:
+        e_l, ss_l = exp_near(s[S_E1H], 0.5 * dt * be1 * q4, -0.5 * dt * be1 * (h - q4)), c
+        e_r, ss_r = exp_near(s[S_E2H], -0.5 * dt * be2 * q4, -0.5 * dt * (be2 * (h + q4) - g3)), 0.0
+    if delta >= 0.0:
+        v = ss_l + (v - ss_l) * e_l
+        m_right += (ss_r + (v - ss_r) * e_r) * delta
+    else:
+        v = ss_r + (v - ss_r) * e_r
+        m_left -= (ss_l + (v - ss_l) * e_l) * delta
+    Le = L + delta
+    Re = R + delta
+    nl = m_left / (b - Le)
+    nr = m_right / (Re - b)
+    s[S_SPLIT + 4 * jb] = k
+    s[S_SPLIT + 4 * jb + 1] = b - Le
+    s[S_SPLIT + 4 * jb + 2] = nl
+    s[S_SPLIT + 4 * jb + 3] = nr
+    s[S_N + k] = (m_left + m_right) / dx
+    m1, x1, ih1 = _piece_sums(r, nl, Le, b)
+    m2, x2, ih2 = _piece_sums(r, nr, b, Re)
+    return m1 + m2, x1 + x2, ih1 + ih2
+
+
+@kernel
+def rebase_splits(p, s):
+    """Put each split back on its breakpoint after the corrector's rigid shift of the grid.
+
+    The shift moves a split cell's material, and with it the boundary between its two means, off
+    the breakpoint by the shift; the sliver between them would take the other side's rates from
+    the next step on (and cost the next step a second crossing piece). The cell is re-split on
+    the breakpoint with the means that keep its mass and its first moment (so X and N0, and with
+    them the corrector's equilibrium, are unchanged): the sliver's mass joins the other side, and
+    the mass q = w (distance of the old boundary from the far edge) (n_l - n_r) / dx moves back so
+    that the moment is kept. A cell the shift moved off its breakpoint, or one whose re-split
+    would leave a side with negative mass, keeps its split as it is."""
+    dx = p[P_DX]
+    h = p[P_H]
+    x0 = s[S_X0]
+    tiny = 1e-9 * dx
+    for j in range(2):
+        k = int(s[S_SPLIT + 4 * j])
+        if k < 0:
+            continue
+        b = 0.0 if j == 0 else h
+        L = x0 + (k - 0.5) * dx
+        R = L + dx
+        w_l = b - L
+        w_r = R - b
+        if not (w_l > tiny and w_r > tiny):
+            continue
+        P = L + s[S_SPLIT + 4 * j + 1]
+        if abs(P - b) > REBASE_MAX * dx:
+            continue
+        nl = s[S_SPLIT + 4 * j + 2]
+        nr = s[S_SPLIT + 4 * j + 3]
+        if P >= b:  # the sliver [b, P) of left material is now right of b
+            w = P - b
+            q = w * (R - P) * (nl - nr) / dx
+            m_l = nl * w_l + q
+            m_r = nr * (R - P) + nl * w - q
+        else:  # the sliver [P, b) of right material is now left of b
+            w = b - P
+            q = w * (P - L) * (nl - nr) / dx
+            m_l = nl * (P - L) + nr * w + q
+            m_r = nr * w_r - q
+        if m_l < 0.0 or m_r < 0.0:
+            continue
+        s[S_SPLIT + 4 * j + 1] = w_l
+        s[S_SPLIT + 4 * j + 2] = m_l / w_l
+        s[S_SPLIT + 4 * j + 3] = m_r / w_r
+
+
+@kernel(inline="always")
 def transport(p, s, delta, dt):
     """Move the grid by delta and integrate the binding/unbinding exactly over dt.
 
@@ -335,6 +446,16 @@ def transport(p, s, delta, dt):
         i_start = s0 if jb == 0 else sh
         i_stop = e0 if jb == 0 else eh
         b = 0.0 if jb == 0 else h
+        kb = int(s[S_OLD + 4 * jb])
+        L = x0 + (kb - 0.5) * dx
+        tiny = 1e-9 * dx
+        if (kb == i_start and i_stop == kb + 1 and abs(L + s[S_OLD + 4 * jb + 1] - b) <= tiny
+                and L + delta + tiny < b < L + dx + delta - tiny):
+            m, x1, ih = _split_cell(r, s, kb, x0, dx, delta, dt, jb, b)
+            X += x1
+            N0 += m
+            IH += ih
+            continue
         for i in range(i_start, i_stop):
             m, x1, ih = _special_cell(r, s, i, x0, dx, delta, dt, jb, b)
             X += x1

@@ -16,11 +16,13 @@ Huxley adds::
     s[11 + 4j : 15 + 4j] for breakpoint j (x = 0, x = h): index of the cell that the breakpoint
           splits (-1: none), width of its left part (m), mean n of its left and right parts
     s[19:27] scratch
-    s[27:36] caches of values that depend only on dt or on l_ce (each with the value it was made
+    s[27:39] caches of values that depend only on dt or on l_ce (each with the value it was made
           for: an exact match reuses it, so a cache never changes a result): s[27] dt, s[28:30]
           exp(-dt/t_act), exp(-dt/t_deact); s[30] dt, s[31] exp(-dt g2) (the transport's step);
-          s[32] l_ce (NaN: none), s[33:36] F_L, dF_L/dl, dF_PE/dl there (the predictor's)
-    s[36:36+N] n (mean bound fraction in each bin); s[36+N:36+3N] power tables (cache)
+          s[32] l_ce (NaN: none), s[33:36] F_L, dF_L/dl, dF_PE/dl there (the predictor's);
+          s[36:39] the decays over dt/2 at the breakpoints, for dt s[30]: exp(-dt g2 / 2),
+          exp(-dt (f1 + g1) / 2), exp(-dt g1 / 2) (x < 0; x = h from below; x = h from above)
+    s[39:39+N] n (mean bound fraction in each bin); s[39+N:39+3N] power tables (cache)
 
 hill_srs adds ``s[3]``: the strain of its short-range stiffness element (in units of l_ce_opt, :mod:`.srs`).
 
@@ -67,7 +69,8 @@ S_OLD = 19   # scratch: copy of the 8 split slots at the start of a step
 S_ADT, S_EACT, S_EDEACT = 27, 28, 29  # activation decays over dt S_ADT
 S_GDT, S_EG2 = 30, 31                 # exp(-dt g2) over the transport step S_GDT
 S_PL, S_PFL, S_PDFL, S_PKPE = 32, 33, 34, 35  # F_L, dF_L/dl, dF_PE/dl at l_ce = S_PL
-S_N = 36
+S_EG2H, S_E1H, S_E2H = 36, 37, 38     # decays over S_GDT / 2 at the breakpoints (the split cells')
+S_N = 39
 
 # huxley_thesis (:mod:`.huxley_thesis`): a, l_ce, v_ce, index of the smallest position, the trapezoid
 # integrals X, N, I_f, I_H, then n_bins positions and n_bins bound fractions

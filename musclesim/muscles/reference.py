@@ -12,6 +12,7 @@ import math
 import numpy as np
 from scipy.optimize import brentq
 
+from .huxley_transport import REBASE_MAX
 from .model import Muscle, SimResult, thelen_toe
 from .params import HillParams, HillSrsParams, HuxleyDMParams, HuxleyParams, HuxleyThesisParams
 from .reference_dm import HuxDM
@@ -304,7 +305,28 @@ class _Hux:
         self.x0 += delta
 
     def shift(self, xi):
+        """Rigid shift of the grid by xi; each split cell is then re-split on its breakpoint with the
+        two means that keep the cell's mass and first moment (when both come out non-negative)."""
         self.x0 += xi
+        if xi == 0.0:
+            return
+        dx = self.dx
+        for j, (k, wl, nl, nr) in list(self.splits.items()):
+            b = (0.0, self.prm.h)[j]
+            L = self.x0 + (k - 0.5) * dx
+            R = L + dx
+            if not (1e-9 * dx < b - L < dx - 1e-9 * dx):
+                continue
+            P = L + wl
+            if abs(P - b) > REBASE_MAX * dx:
+                continue
+            M = nl * (P - L) + nr * (R - P)
+            X1 = nl * (P * P - L * L) / 2 + nr * (R * R - P * P) / 2
+            # m_l + m_r = M, m_l (L + b)/2 + m_r (b + R)/2 = X1
+            m_r = (X1 - M * (L + b) / 2) / (dx / 2)
+            m_l = M - m_r
+            if m_l >= 0.0 and m_r >= 0.0:
+                self.splits[j] = (k, b - L, m_l / (b - L), m_r / (R - b))
 
     def roll(self):
         ref = -2 * self.prm.h + 0.5 * self.dx

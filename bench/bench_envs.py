@@ -8,7 +8,9 @@ plus the ``mj_forward`` that completes the last sub-step's muscle advance, muscl
 callback), the task's state changes applied untimed where ``env.step`` applies them -- so both
 follow one trajectory (checked bit for bit at the end; the Huxley cost depends on the state). The
 two are timed in interleaved blocks (A/B/A/B, ``--repeats`` pairs; block k of both covers the same
-stretch of the trajectory). ``ratio`` is the median over the pairs of bound time / env time (robust
+stretch of the trajectory), in rounds over every task x kind (one pair of each per round, the order
+rotating), so that a slow phase of the host falls on one round of each rather than on every block
+of one. ``ratio`` is the median over the pairs of bound time / env time (robust
 to a block slowed by other load), ``overhead`` the median difference per step; the steps/s columns
 are the best block of each. Times are the thread's CPU time (``time.thread_time``), so preemption
 on a shared machine does not enter (cache and core sharing still do). ``ratio`` is the share of
@@ -82,37 +84,69 @@ def _physics_block(env, rng, n_steps: int, state: dict) -> float:
     return total
 
 
+class Pair:
+    """One task x kind: the environment and its physics-only twin (same seed, same actions), timed
+    one block pair at a time (:meth:`round`) so that the rounds can be interleaved over every task x
+    kind (:func:`measure_all`)."""
+
+    def __init__(self, domain: str, task: str, kind: str, n_steps: int):
+        self.domain, self.task, self.kind, self.n_steps = domain, task, kind, n_steps
+        self.env = envs.load(domain, task, muscle=kind, task_kwargs={"random": 0})
+        self.twin = envs.load(domain, task, muscle=kind, task_kwargs={"random": 0})
+        self.rng_a, self.rng_b = np.random.RandomState(0), np.random.RandomState(0)
+        n_sub = int(round(self.env.control_timestep() / self.env.physics.timestep()))
+        self.env_state = {"ts": self.env.reset()}
+        self.twin.reset()
+        self.twin_state = {"n_sub": n_sub, "count": 0, "limit": self.twin._step_limit, "reset_next": False}
+        _env_block(self.env, self.rng_a, 3, self.env_state)  # warm-up (JIT caches, first-call costs)
+        _physics_block(self.twin, self.rng_b, 3, self.twin_state)
+        self.env_t: list[float] = []
+        self.phys_t: list[float] = []
+
+    def round(self) -> None:
+        """One block of the environment, then the same stretch of the trajectory on the twin."""
+        self.env_t.append(_env_block(self.env, self.rng_a, self.n_steps, self.env_state))
+        self.phys_t.append(_physics_block(self.twin, self.rng_b, self.n_steps, self.twin_state))
+
+    def result(self) -> dict:
+        env, twin, n_steps = self.env, self.twin, self.n_steps
+        best_env, best_phys = min(self.env_t), min(self.phys_t)
+        # block k of both covers the same stretch of the trajectory: the median of the pair ratios is
+        # robust to a block slowed by the machine's other load (in either)
+        ratio = float(np.median(np.array(self.phys_t) / np.array(self.env_t)))
+        same = bool(np.array_equal(env.physics.get_state(), twin.physics.get_state()))
+        if not same:
+            raise AssertionError(f"{self.domain}/{self.task} {self.kind}: the physics-only twin left the "
+                                 "environment's trajectory")
+        row = {"domain": self.domain, "task": self.task, "muscle": self.kind, "steps_per_s": n_steps / best_env,
+               "physics_bound_steps_per_s": n_steps / best_phys, "ratio": ratio,
+               "overhead_us_per_step": float(np.median(np.array(self.env_t) - np.array(self.phys_t))) / n_steps * 1e6,
+               "blocks": len(self.env_t),
+               "control_timestep_s": env.control_timestep(), "physics_timestep_s": env.physics.timestep(),
+               "sub_steps": self.twin_state["n_sub"], "real_time_factor": n_steps * env.control_timestep() / best_env,
+               "same_trajectory": same}
+        env.close()
+        twin.close()
+        return row
+
+
 def measure(domain: str, task: str, kind: str, n_steps: int, repeats: int) -> dict:
-    env = envs.load(domain, task, muscle=kind, task_kwargs={"random": 0})
-    twin = envs.load(domain, task, muscle=kind, task_kwargs={"random": 0})
-    rng_a, rng_b = np.random.RandomState(0), np.random.RandomState(0)
-    n_sub = int(round(env.control_timestep() / env.physics.timestep()))
-    env_state = {"ts": env.reset()}
-    twin.reset()
-    twin_state = {"n_sub": n_sub, "count": 0, "limit": twin._step_limit, "reset_next": False}
-    _env_block(env, rng_a, 3, env_state)  # warm-up (JIT caches, first-call costs)
-    _physics_block(twin, rng_b, 3, twin_state)
-    env_t, phys_t = [], []
-    for _ in range(repeats):
-        env_t.append(_env_block(env, rng_a, n_steps, env_state))
-        phys_t.append(_physics_block(twin, rng_b, n_steps, twin_state))
-    best_env, best_phys = min(env_t), min(phys_t)
-    # block k of both covers the same stretch of the trajectory: the median of the pair ratios is
-    # robust to a block slowed by the machine's other load (in either)
-    ratio = float(np.median(np.array(phys_t) / np.array(env_t)))
-    same = bool(np.array_equal(env.physics.get_state(), twin.physics.get_state()))
-    if not same:
-        raise AssertionError(f"{domain}/{task} {kind}: the physics-only twin left the environment's trajectory")
-    row = {"domain": domain, "task": task, "muscle": kind, "steps_per_s": n_steps / best_env,
-           "physics_bound_steps_per_s": n_steps / best_phys, "ratio": ratio,
-           "overhead_us_per_step": float(np.median(np.array(env_t) - np.array(phys_t))) / n_steps * 1e6,
-           "blocks": repeats,
-           "control_timestep_s": env.control_timestep(), "physics_timestep_s": env.physics.timestep(),
-           "sub_steps": n_sub, "real_time_factor": n_steps * env.control_timestep() / best_env,
-           "same_trajectory": same}
-    env.close()
-    twin.close()
-    return row
+    """One task x kind alone: ``repeats`` block pairs in a row."""
+    return measure_all([(domain, task, kind)], n_steps, repeats)[0]
+
+
+def measure_all(combos, n_steps: int, repeats: int) -> list[dict]:
+    """Every (domain, task, kind) of ``combos``, in ``repeats`` rounds of one block pair each, the
+    order of the combinations rotating from round to round (as ``bench_coupling.py`` does with the
+    kinds). A slow phase of the shared host (seconds long; it slows this Python-heavy environment
+    code more than the compiled physics) then falls on one round of every combination instead of on
+    all the blocks of one, and the median over the rounds leaves it out."""
+    pairs = [Pair(d, t, k, n_steps) for d, t, k in combos]
+    for r in range(repeats):
+        shift = r % len(pairs)
+        for pair in pairs[shift:] + pairs[:shift]:
+            pair.round()
+    return [pair.result() for pair in pairs]
 
 
 def _per_call_us(fn, n: int) -> float:
@@ -181,13 +215,11 @@ def main() -> None:
         if not args.no_save:
             print("wrote", save("bench_envs_components", {"rows": comp}, tables={"components": table}))
         return
-    rows = []
-    for d, t in tasks:
-        for k in kinds:
-            r = measure(d, t, k, args.steps, args.repeats)
-            rows.append(r)
-            print(f"{d}/{t} {k}: {r['steps_per_s']:.0f} env steps/s, bound {r['physics_bound_steps_per_s']:.0f}/s, "
-                  f"ratio {r['ratio']:.2f}, overhead {r['overhead_us_per_step']:.0f} us/step", flush=True)
+    rows = measure_all([(d, t, k) for d, t in tasks for k in kinds], args.steps, args.repeats)
+    for r in rows:
+        print(f"{r['domain']}/{r['task']} {r['muscle']}: {r['steps_per_s']:.0f} env steps/s, bound "
+              f"{r['physics_bound_steps_per_s']:.0f}/s, ratio {r['ratio']:.2f}, overhead "
+              f"{r['overhead_us_per_step']:.0f} us/step")
     cols = ["task", "control / physics step", "muscle", "env steps/s", "physics bound steps/s", "ratio",
             "overhead (us/step)"]
     table = markdown_table(cols, [
@@ -197,7 +229,8 @@ def main() -> None:
     print("\n" + table)
     worst = min(rows, key=lambda r: r["ratio"])
     print(f"\nlowest ratio {worst['ratio']:.2f} ({worst['domain']}/{worst['task']}, {worst['muscle']}); "
-          f"{args.repeats} interleaved pairs of {args.steps}-step blocks; load {os.getloadavg()[0]:.1f}")
+          f"{args.repeats} rounds over every task x kind of one interleaved pair of {args.steps}-step blocks; "
+          f"load {os.getloadavg()[0]:.1f}")
     if not args.no_save:
         path = save("bench_envs", {"steps": args.steps, "repeats": args.repeats, "rows": rows},
                     tables={"envs": table})

@@ -130,11 +130,6 @@ class Pair:
         return row
 
 
-def measure(domain: str, task: str, kind: str, n_steps: int, repeats: int) -> dict:
-    """One task x kind alone: ``repeats`` block pairs in a row."""
-    return measure_all([(domain, task, kind)], n_steps, repeats)[0]
-
-
 def measure_all(combos, n_steps: int, repeats: int) -> list[dict]:
     """Every (domain, task, kind) of ``combos``, in ``repeats`` rounds of one block pair each, the
     order of the combinations rotating from round to round (as ``bench_coupling.py`` does with the

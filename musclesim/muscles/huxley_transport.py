@@ -41,6 +41,8 @@ def region_rate(p, x):
 
 # the widest sliver (in bins) that rebase_splits moves to the other side of a breakpoint
 REBASE_MAX = 1e-3
+# a split closer than this (in bins) to a cell edge is no split (rounding of the edges)
+SPLIT_TINY = 1e-9
 
 _FM = {"reassoc", "contract", "nsz", "arcp"}
 
@@ -217,7 +219,7 @@ def _special_cell(r, s, k, x0, dx, delta, dt, jb, b):
     R = L + dx
     # does b split the cell at the start (held split) and at the end
     held = int(s[S_OLD + 4 * jb]) == k
-    tiny = 1e-9 * dx  # a split closer than this to a cell edge is no split (rounding of edges)
+    tiny = SPLIT_TINY * dx
     split = L + delta + tiny < b < R + delta - tiny
     # the two cuts in order (b - delta written as the negation where b = 0: the same number)
     cb = -delta if jb == 0 else b - delta
@@ -346,7 +348,7 @@ def rebase_splits(p, s):
     dx = p[P_DX]
     h = p[P_H]
     x0 = s[S_X0]
-    tiny = 1e-9 * dx
+    tiny = SPLIT_TINY * dx
     for j in range(2):
         k = int(s[S_SPLIT + 4 * j])
         if k < 0:
@@ -442,13 +444,13 @@ def transport(p, s, delta, dt):
     N0 = (N_0 + N_1 + N_2) * dx
     IH = -(g2 * X_0 + be1 * (XX_1 + d12 * N_1) + be2 * (XX_2 + d12 * N_2) - g3 * X_2) * dx
     # the cells at the breakpoints
+    tiny = SPLIT_TINY * dx
     for jb in range(2):
         i_start = s0 if jb == 0 else sh
         i_stop = e0 if jb == 0 else eh
         b = 0.0 if jb == 0 else h
         kb = int(s[S_OLD + 4 * jb])
         L = x0 + (kb - 0.5) * dx
-        tiny = 1e-9 * dx
         if (kb == i_start and i_stop == kb + 1 and abs(L + s[S_OLD + 4 * jb + 1] - b) <= tiny
                 and L + delta + tiny < b < L + dx + delta - tiny):
             m, x1, ih = _split_cell(r, s, kb, x0, dx, delta, dt, jb, b)

@@ -12,7 +12,7 @@ import math
 import numpy as np
 from scipy.optimize import brentq
 
-from .huxley_transport import REBASE_MAX
+from .huxley_transport import REBASE_MAX, SPLIT_TINY
 from .model import Muscle, SimResult, thelen_toe
 from .params import HillParams, HillSrsParams, HuxleyDMParams, HuxleyParams, HuxleyThesisParams
 from .reference_dm import HuxDM
@@ -281,7 +281,7 @@ class _Hux:
             else:
                 pieces = [(L, R, self.n[k])]
             cuts = sorted(set([b for b in bps] + [b - delta for b in bps]))
-            tiny = 1e-9 * dx  # a split this close to a cell edge is no split (rounding of edges)
+            tiny = SPLIT_TINY * dx  # a split this close to a cell edge is no split (rounding of edges)
             je = [j for j, b in enumerate(bps) if L + delta + tiny < b < R + delta - tiny]
             b_end = bps[je[0]] if je else None
             m_left = m_right = m_all = 0.0
@@ -315,7 +315,7 @@ class _Hux:
             b = (0.0, self.prm.h)[j]
             L = self.x0 + (k - 0.5) * dx
             R = L + dx
-            if not (1e-9 * dx < b - L < dx - 1e-9 * dx):
+            if not (SPLIT_TINY * dx < b - L < dx - SPLIT_TINY * dx):
                 continue
             P = L + wl
             if abs(P - b) > REBASE_MAX * dx:

@@ -23,7 +23,8 @@ def test_every_kernel_file_exists_and_counts():
     here = Path(jitcache.__file__).resolve().parent
     assert all((here / f"{m}.py").is_file() for m in jitcache.KERNEL_MODULES)
     # every module of musclesim.muscles that defines numba kernels is in the digest
-    jitted = {p.stem for p in here.glob("*.py") if any(d in p.read_text(encoding="utf-8") for d in ("@njit", "@kernel"))}
+    jitted = {p.stem for p in here.glob("*.py")
+              if any(d in p.read_text(encoding="utf-8") for d in ("@njit", "@kernel"))}
     assert jitted <= set(jitcache.KERNEL_MODULES)
 
 

@@ -1,0 +1,384 @@
+"""musclesim's muscles as MuJoCo engine plugins: ``musclesim.<kind>`` actuators on any tendon or joint.
+
+After ``import musclesim`` (which calls :func:`register`), plain MuJoCo compiles models such as::
+
+    <extension><plugin plugin="musclesim.huxley"/></extension>
+    <actuator>
+      <plugin name="biceps" plugin="musclesim.huxley" tendon="biceps_path">
+        <config key="f_max" value="600"/> <config key="l_ce_opt" value="0.26716"/>
+      </plugin>
+    </actuator>
+
+The actuator's ``ctrl`` is the excitation u in [0, 1] (clamped, as for MuJoCo's ``<muscle>``); the
+MTC length and velocity are ``actuator_length + length_offset`` and ``actuator_velocity``; the
+force goes to ``actuator_force`` (negative: the muscle pulls) and MuJoCo applies the moment arms.
+The ``<config>`` keys are the fields of the kind's parameter set (:func:`musclesim.muscles.params_class`,
+SI units, defaults as in the model card) plus:
+
+* ``length_offset`` (m, default 0): added to ``actuator_length`` (a fixed tendon's length is a
+  combination of joint angles, not a physical length);
+* ``initial_activation`` ([0, 1], default 0): the activation of the isometric state that
+  ``mj_resetData`` restores (built at the actuator length of the first evaluation after a reset);
+* ``substeps`` (``auto`` or an integer >= 1, default ``auto``): muscle sub-steps per MuJoCo step;
+  ``auto`` takes the fewest equal sub-steps no longer than the kind's largest accurate step
+  (:data:`MAX_DT`, measured by ``bench/bench_substeps.py``); an explicit count that gives a longer
+  sub-step is refused with the numbers.
+
+Errors (unknown key, bad value, a transmission that is not a tendon or a joint, a too coarse step)
+fail the compile or ``MjData`` with one line naming the actuator, key, value and allowed range.
+Outputs are read by name with :class:`MuscleView` (views into ``mjData.plugin_state``);
+:func:`check` raises :class:`MuscleError` for a muscle that produced a non-finite value.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import dataclasses
+import functools
+import math
+import threading
+from typing import Any
+
+import numpy as np
+
+from musclesim.muscles import KINDS, create, params_class
+
+from . import plugin_abi as abi
+from . import plugin_native as P
+from .errors import MuscleError
+
+__all__ = ["register", "registered", "plugin_name", "MAX_DT", "CONFIG_EXTRA", "MuscleView", "muscles", "check",
+           "config_keys"]
+
+#: largest muscle step (s) per kind at which a muscle stays within 1e-3 F_max of a 0.25 ms reference on the
+#: protocol of ``bench/bench_substeps.py`` (stretch, 4 Hz sine, release); ``substeps="auto"`` honours it
+MAX_DT = {"huxley": 0.25e-3, "huxley_thesis": 0.25e-3, "huxley_dm": 0.5e-3, "hill_expanded": 1e-3,
+          "hill_simple": 1e-3, "hill_srs": 1e-3}
+#: the plugin's own config keys beside the parameter fields: (name, unit, default)
+CONFIG_EXTRA = (("length_offset", "m", "0"), ("initial_activation", "-", "0"), ("substeps", "-", "auto"))
+_TRN_OK = {3: "tendon", 0: "joint", 1: "joint"}  # mjTRN_TENDON, mjTRN_JOINT, mjTRN_JOINTINPARENT
+
+
+def plugin_name(kind: str) -> str:
+    """The MuJoCo plugin name of muscle kind ``kind`` (``musclesim.huxley``, ...)."""
+    return f"musclesim.{kind}"
+
+
+def config_keys(kind: str) -> tuple[str, ...]:
+    """Every ``<config>`` key of kind ``kind``'s plugin: its parameter fields, then :data:`CONFIG_EXTRA`."""
+    return tuple(f.name for f in dataclasses.fields(params_class(kind))) + tuple(k for k, _, _ in CONFIG_EXTRA)
+
+
+class _ConfigError(Exception):
+    pass
+
+
+_LOCK = threading.RLock()
+_STATE: dict[str, Any] = {"done": False, "slots": {}, "keep": [], "entry": False}
+_MSG = ctypes.create_string_buffer(4096)
+_NSTATE_T = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_int)
+_INIT_T = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int)
+
+
+def _i32_array(base: int, off: int, n: int) -> np.ndarray:
+    ptr = ctypes.c_void_p.from_address(base + off).value
+    return np.ctypeslib.as_array((ctypes.c_int * n).from_address(ptr)) if ptr and n else np.zeros(0, np.int32)
+
+
+def _kind_of(m: int, instance: int) -> str:
+    o = abi.offsets()
+    nplugin = ctypes.c_int64.from_address(m + o["mjModel.nplugin"]).value
+    slot = int(_i32_array(m, o["mjModel.plugin"], nplugin)[instance])
+    kind = _STATE["slots"].get(slot)
+    if kind is None:
+        raise _ConfigError(f"plugin instance {instance} is not a musclesim muscle")
+    return kind
+
+
+def _actuator_of(m: int, instance: int) -> int:
+    o = abi.offsets()
+    nu = ctypes.c_int64.from_address(m + o["mjModel.nu"]).value
+    hits = np.flatnonzero(_i32_array(m, o["mjModel.actuator_plugin"], nu) == instance)
+    if hits.size != 1:
+        raise _ConfigError(f"plugin instance {instance}: musclesim muscles are actuators; this instance drives "
+                           f"{hits.size} actuators (use one <actuator><plugin ...> per muscle)")
+    return int(hits[0])
+
+
+def _read_config(m: int, instance: int, kind: str) -> tuple[tuple[str, str], ...]:
+    lib = abi.library()
+    out = []
+    for key in config_keys(kind):
+        v = lib.mj_getPluginConfig(m, instance, key.encode())
+        if v:
+            out.append((key, v.decode("utf-8", "replace").strip()))
+    return tuple(out)
+
+
+def _parse_value(kind: str, field: dataclasses.Field, text: str) -> Any:
+    declared = str(field.type)
+    if declared == "bool":
+        low = text.lower()
+        if low in ("true", "1", "yes"):
+            return True
+        if low in ("false", "0", "no"):
+            return False
+        raise _ConfigError(f"key '{field.name}' = '{text}': expected true or false")
+    if declared == "str":
+        return text
+    try:
+        v = float(text)
+    except ValueError:
+        raise _ConfigError(f"key '{field.name}' = '{text}': expected a number in "
+                           f"{field.metadata.get('unit', '')}".rstrip()) from None
+    if declared == "int":
+        if v != int(v):
+            raise _ConfigError(f"key '{field.name}' = '{text}': expected an integer")
+        return int(v)
+    return v
+
+
+@dataclasses.dataclass(frozen=True)
+class _Entry:
+    kind: str
+    muscle: Any
+    length_offset: float
+    initial_activation: float
+    substeps: int  # 0: auto
+
+
+@functools.lru_cache(maxsize=512)
+def _entry(kind: str, config: tuple[tuple[str, str], ...]) -> _Entry:
+    fields = {f.name: f for f in dataclasses.fields(params_class(kind))}
+    values: dict[str, Any] = {}
+    extra = {k: d for k, _, d in CONFIG_EXTRA}
+    for key, text in config:
+        if key in fields:
+            values[key] = _parse_value(kind, fields[key], text)
+        else:
+            extra[key] = text
+    try:
+        muscle = create(kind, **values)
+    except (ValueError, TypeError) as exc:
+        raise _ConfigError(str(exc).replace(f"{params_class(kind).__name__}.", "key ")) from None
+    try:
+        loff = float(extra["length_offset"])
+        a0 = float(extra["initial_activation"])
+    except ValueError:
+        raise _ConfigError(f"length_offset / initial_activation = '{extra['length_offset']}' / "
+                           f"'{extra['initial_activation']}': expected numbers") from None
+    if not math.isfinite(loff) or abs(loff) > 100.0:
+        raise _ConfigError(f"key 'length_offset' = '{extra['length_offset']}' m: allowed range is [-100, 100]")
+    if not 0.0 <= a0 <= 1.0:
+        raise _ConfigError(f"key 'initial_activation' = '{extra['initial_activation']}': allowed range is [0, 1]")
+    sub_text = extra["substeps"].lower()
+    if sub_text == "auto":
+        sub = 0
+    else:
+        try:
+            sub = int(sub_text)
+        except ValueError:
+            sub = -1
+        if not 1 <= sub <= 10000:
+            raise _ConfigError(f"key 'substeps' = '{extra['substeps']}': allowed values are 'auto' or an "
+                               f"integer in [1, 10000]")
+    return _Entry(kind, muscle, loff, a0, sub)
+
+
+def _name(m: int, instance: int) -> str:
+    try:
+        act = _actuator_of(m, instance)
+        return f"musclesim.{_kind_of(m, instance)} actuator {act}"
+    except Exception:
+        return f"musclesim plugin instance {instance}"
+
+
+def _fail(m: int, instance: int, message: str) -> int:
+    text = f"{_name(m, instance)}: {message}".replace("%", "%%")
+    _MSG.value = text.encode("utf-8", "replace")[:4000]
+    return -1
+
+
+def _py_nstate(m: int, instance: int) -> int:
+    try:
+        kind = _kind_of(m, instance)
+        e = _entry(kind, _read_config(m, instance, kind))
+        return P.Q_S + e.muscle.state_size
+    except _ConfigError as exc:
+        return _fail(m, instance, str(exc))
+    except Exception as exc:  # never let an exception cross into MuJoCo
+        return _fail(m, instance, f"internal error: {type(exc).__name__}: {exc}")
+
+
+def _py_init(m: int, d: int, instance: int) -> int:
+    try:
+        kind = _kind_of(m, instance)
+        e = _entry(kind, _read_config(m, instance, kind))
+        act = _actuator_of(m, instance)
+        o = abi.offsets()
+        nu = ctypes.c_int64.from_address(m + o["mjModel.nu"]).value
+        trn = int(_i32_array(m, o["mjModel.actuator_trntype"], nu)[act])
+        if trn not in _TRN_OK:
+            raise _ConfigError("the transmission must be a tendon (fixed or spatial) or a joint")
+        dt = ctypes.c_double.from_address(m + o["mjModel.opt.timestep"]).value
+        if e.substeps > 0 and dt / e.substeps > MAX_DT[kind] * (1.0 + 1e-9):
+            need = math.ceil(dt / MAX_DT[kind] * (1.0 - 1e-12))
+            raise _ConfigError(
+                f"substeps = {e.substeps} at timestep {dt * 1e3:g} ms gives a muscle step of "
+                f"{dt / e.substeps * 1e3:g} ms, longer than {MAX_DT[kind] * 1e3:g} ms, the largest at which a "
+                f"{kind} muscle stays within 1e-3 F_max of a 0.25 ms reference; use substeps >= {need} or 'auto'")
+        _ensure_entry_points()
+        buf = _buffer(e, act)
+        ptr = _LIBC.malloc(buf.nbytes)
+        if not ptr:
+            raise _ConfigError(f"out of memory ({buf.nbytes} bytes)")
+        ctypes.memmove(ptr, buf.ctypes.data, buf.nbytes)
+        pdata = ctypes.c_void_p.from_address(d + o["mjData.plugin_data"]).value
+        ctypes.c_uint64.from_address(pdata + 8 * instance).value = ptr
+        return 0
+    except _ConfigError as exc:
+        return _fail(m, instance, str(exc))
+    except Exception as exc:
+        return _fail(m, instance, f"internal error: {type(exc).__name__}: {exc}")
+
+
+def _buffer(e: _Entry, act: int) -> np.ndarray:
+    mus = e.muscle
+    n_p = mus.p.size
+    words = P.H_N + P.F_N + n_p
+    buf = np.zeros(words, dtype=np.float64)
+    hdr = buf[:P.H_N].view(np.int64)
+    hdr[P.H_KIND] = mus.kind_id
+    hdr[P.H_ACT] = act
+    hdr[P.H_NP] = n_p
+    hdr[P.H_NS] = mus.state_size
+    hdr[P.H_NSTATE] = P.Q_S + mus.state_size
+    hdr[P.H_SUB] = e.substeps
+    hdr[P.H_BYTES] = 8 * words
+    hdr[P.H_ROLE] = P.ROLE_MUSCLE
+    fl = buf[P.H_N:P.H_N + P.F_N]
+    fl[P.F_LOFF] = e.length_offset
+    fl[P.F_A0] = e.initial_activation
+    fl[P.F_MAXDT] = MAX_DT[e.kind]
+    fl[P.F_MINL] = mus.min_l_mtc
+    buf[P.H_N + P.F_N:] = mus.p
+    return buf
+
+
+_LIBC = ctypes.CDLL(None)
+_LIBC.malloc.restype = ctypes.c_void_p
+_LIBC.malloc.argtypes = [ctypes.c_size_t]
+
+
+def _ensure_entry_points() -> None:
+    if not _STATE["entry"]:
+        with _LOCK:
+            if not _STATE["entry"]:
+                from . import plugin_step
+                compute, advance = plugin_step.entry_points()
+                P.CONSTS[P.C_COMPUTE] = compute
+                P.CONSTS[P.C_ADVANCE] = advance
+                _STATE["entry"] = True
+
+
+def register() -> None:
+    """Register ``musclesim.<kind>`` for every kind with MuJoCo (idempotent, thread-safe)."""
+    if _STATE["done"]:
+        return
+    with _LOCK:
+        if _STATE["done"]:
+            return
+        lib = abi.library()
+        o = abi.offsets()
+        for i, name in enumerate(P.C_NAMES[:P.C_PYNSTATE]):
+            P.CONSTS[i] = o[name]
+        py_nstate, py_init = _NSTATE_T(_py_nstate), _INIT_T(_py_init)
+        _STATE["keep"] += [py_nstate, py_init]
+        P.CONSTS[P.C_PYNSTATE] = ctypes.cast(py_nstate, ctypes.c_void_p).value
+        P.CONSTS[P.C_PYINIT] = ctypes.cast(py_init, ctypes.c_void_p).value
+        P.CONSTS[P.C_ERROR] = ctypes.cast(lib.mju_error, ctypes.c_void_p).value
+        P.CONSTS[P.C_MSG] = ctypes.addressof(_MSG)
+        cbs = P.callbacks()
+        for kind in KINDS:
+            name = plugin_name(kind).encode()
+            slot = ctypes.c_int(-1)
+            if lib.mjp_getPlugin(name, ctypes.byref(slot)):
+                _STATE["slots"][slot.value] = kind  # registered already (another copy of this module)
+                continue
+            keys = config_keys(kind)
+            attrs = (ctypes.c_char_p * len(keys))(*[k.encode() for k in keys])
+            plug = abi.MjpPlugin()
+            lib.mjp_defaultPlugin(ctypes.byref(plug))
+            plug.name = name
+            plug.nattribute = len(keys)
+            plug.attributes = attrs
+            plug.capabilityflags = abi.CAP_ACTUATOR
+            for cb, address in cbs.items():
+                setattr(plug, cb, address)
+            _STATE["keep"] += [attrs, plug, name]
+            _STATE["slots"][lib.mjp_registerPlugin(ctypes.byref(plug))] = kind
+        _STATE["done"] = True
+
+
+def registered() -> dict[int, str]:
+    """MuJoCo plugin slot -> musclesim kind, for the registered plugins."""
+    return dict(_STATE["slots"])
+
+
+# ---- reading the muscles of a model -------------------------------------------------------------
+class MuscleView:
+    """One plugin muscle's values, read from ``data.plugin_state`` (no copy is made until read).
+
+    Attributes (floats, SI): ``force`` (MTC force, N, >= 0), ``f_ce``, ``f_pe``, ``f_se``, ``l_ce``,
+    ``v_ce``, ``activation``, ``stiffness`` (N/m), ``mtc_length``, ``mtc_velocity``, ``excitation``
+    (the clamped ctrl of the last step), ``substeps`` (of the last step), ``error`` (0: none).
+    ``view`` is the raw slice of ``plugin_state`` holding them (slots named in
+    :data:`musclesim.sim.plugin_step.QUANTITIES`); ``state`` is the muscle's own state vector.
+    """
+
+    def __init__(self, model, data, actuator: int | str):
+        import mujoco
+        act = actuator if isinstance(actuator, int) else mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR,
+                                                                              actuator)
+        if act < 0 or act >= model.nu:
+            raise KeyError(f"no actuator {actuator!r} in the model")
+        inst = int(model.actuator_plugin[act])
+        if inst < 0 or int(model.plugin[inst]) not in _STATE["slots"]:
+            raise KeyError(f"actuator {actuator!r} is not a musclesim plugin muscle")
+        self.actuator = act
+        self.name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, act) or f"actuator {act}"
+        self.kind = _STATE["slots"][int(model.plugin[inst])]
+        adr, num = int(model.plugin_stateadr[inst]), int(model.plugin_statenum[inst])
+        self.view = data.plugin_state[adr:adr + P.Q_S]
+        self.state = data.plugin_state[adr + P.Q_S:adr + num]
+
+    def __getattr__(self, name: str) -> float:
+        from .plugin_step import QUANTITIES
+        if name in QUANTITIES:
+            return float(self.view[QUANTITIES[name]])
+        raise AttributeError(name)
+
+    def __repr__(self) -> str:
+        return f"MuscleView({self.name!r}, {self.kind}, force={self.force:.6g} N)"
+
+
+def muscles(model, data) -> dict[str, MuscleView]:
+    """Every musclesim plugin muscle of ``model``, by actuator name, as :class:`MuscleView` s of ``data``."""
+    out = {}
+    for act in range(model.nu):
+        inst = int(model.actuator_plugin[act])
+        if inst >= 0 and int(model.plugin[inst]) in _STATE["slots"]:
+            v = MuscleView(model, data, act)
+            out[v.name] = v
+    return out
+
+
+def check(model, data) -> None:
+    """Raise :class:`MuscleError` if a plugin muscle of ``data`` stopped on a non-finite value or an MTC
+    shorter than its tendon (its force is then held at the last valid value)."""
+    for v in muscles(model, data).values():
+        if v.error:
+            what = "a non-finite value" if v.error == P.ERR_NONFINITE else \
+                f"an MTC length {v.mtc_length:.6g} m shorter than its tendon"
+            raise MuscleError(f"muscle {v.name!r} ({v.kind}) stopped at t = {data.time:.6g} s on {what}; "
+                              f"mj_resetData restarts it", muscle=v.name, time=float(data.time))

@@ -1,0 +1,128 @@
+"""The compiled callbacks that MuJoCo calls for musclesim's engine plugins (one set, every kind).
+
+Per plugin instance (= one actuator) MuJoCo keeps two things for us:
+
+* ``plugin_data[instance]``: a buffer allocated with ``malloc`` (:func:`_init` asks Python to fill
+  it once per ``mjData``; ``copy`` duplicates it, ``destroy`` frees it). It holds what depends only
+  on the model: the kind's code, the actuator id, the sizes, the sub-step setting and the packed
+  parameters (:func:`musclesim.muscles.pack`). Layout: ``H_N`` int64 words (``H_*``), then ``F_N``
+  float64 (``F_*``), then the packed parameters.
+* ``plugin_state[stateadr : stateadr + nstate]``: everything that changes (``Q_*``, then the
+  muscle's own state vector), so ``mj_getState``/``mj_setState``, ``mj_copyData``, rollouts and
+  batches carry the muscle exactly.
+
+The callbacks here are small and independent of the muscle kernels, so registering the plugins
+(``import musclesim``) loads no kernel; ``compute`` and ``advance`` jump to the kernels' entry
+points in :mod:`.plugin_step`, whose addresses :mod:`.plugin` writes into :data:`CONSTS` when the
+first musclesim plugin instance is initialised. Error paths: a Python callback (``py_nstate``,
+``py_init``) that returns -1 has written a message; the callback then calls ``mju_error`` with it,
+so the model's compilation (or ``MjData``) fails with that one line.
+"""
+
+from __future__ import annotations
+
+from numba import carray, cfunc, types
+
+from .cptr import (addr, c_free, c_malloc, c_memcpy, call_i32_pi, call_i32_ppi, call_v_p, call_v_ppi, call_v_ppii,
+                   external_consts, f64p, i64p)
+
+__all__ = ["CONSTS", "C_NAMES", "H_N", "F_N", "Q_S", "N_Q", "callbacks"]
+
+# ---- the process's constants (struct offsets, Python entry points), set before loading ------------
+C_NAMES = ("mjData.plugin_data", "mjData.plugin_state", "mjModel.plugin_stateadr", "mjModel.opt.timestep",
+           "mjData.ctrl", "mjData.actuator_length", "mjData.actuator_velocity", "mjData.actuator_force",
+           "mjData.qpos", "mjData.qfrc_passive", "py_nstate", "py_init", "mju_error", "message", "compute",
+           "advance")
+(C_PDATA, C_PSTATE, C_STATEADR, C_TS, C_CTRL, C_ALEN, C_AVEL, C_AFORCE, C_QPOS, C_QFRCP, C_PYNSTATE, C_PYINIT,
+ C_ERROR, C_MSG, C_COMPUTE, C_ADVANCE) = range(len(C_NAMES))
+CONSTS, consts_ptr = external_consts("musclesim_plugin_consts", 16)
+
+# ---- plugin_data buffer: header words, floats, packed parameters ------------------------------------
+(H_KIND, H_ACT, H_NP, H_NS, H_NSTATE, H_SUB, H_BYTES, H_ROLE) = range(8)
+H_N = 12
+ROLE_MUSCLE = 0
+(F_LOFF, F_A0, F_MAXDT, F_MINL) = range(4)
+F_N = 4
+
+# ---- plugin_state of a muscle instance -------------------------------------------------------------
+(Q_INIT, Q_PEND, Q_ERR, Q_HELD, Q_L, Q_V, Q_U, Q_NSUB) = range(8)
+Q_OUT = 8
+N_Q = 8  # output slots reserved (musclesim.muscles.N_OUT of them used; checked by plugin_step)
+Q_S = Q_OUT + N_Q
+ERR_NONFINITE, ERR_TOO_SHORT = 1.0, 2.0
+
+
+def _nstate(m, instance):
+    c = carray(consts_ptr(), (16,))
+    n = call_i32_pi(c[C_PYNSTATE], addr(m), instance)
+    if n < 0:
+        call_v_p(c[C_ERROR], c[C_MSG])  # raises MuJoCo's error: the compile fails with our message
+    return n
+
+
+def _init(m, d, instance):
+    c = carray(consts_ptr(), (16,))
+    r = call_i32_ppi(c[C_PYINIT], addr(m), addr(d), instance)
+    if r < 0:
+        call_v_p(c[C_ERROR], c[C_MSG])
+    return r
+
+
+def _destroy(d, instance):
+    c = carray(consts_ptr(), (16,))
+    pdata = carray(i64p(carray(i64p(addr(d) + c[C_PDATA]), (1,))[0]), (instance + 1,))
+    if pdata[instance] != 0:
+        c_free(pdata[instance])
+        pdata[instance] = 0
+
+
+def _copy(dst, m, src, instance):
+    c = carray(consts_ptr(), (16,))
+    ps = carray(i64p(carray(i64p(addr(src) + c[C_PDATA]), (1,))[0]), (instance + 1,))[instance]
+    pd_arr = carray(i64p(carray(i64p(addr(dst) + c[C_PDATA]), (1,))[0]), (instance + 1,))
+    if ps == 0:
+        return
+    nbytes = carray(i64p(ps), (H_N,))[H_BYTES]
+    if pd_arr[instance] == 0 or pd_arr[instance] == ps:
+        pd_arr[instance] = c_malloc(nbytes)
+    c_memcpy(pd_arr[instance], ps, nbytes)
+
+
+def _reset(m, plugin_state, plugin_data, instance):
+    buf = addr(plugin_data)
+    if buf == 0:
+        return
+    n = carray(i64p(buf), (H_N,))[H_NSTATE]
+    q = carray(f64p(addr(plugin_state)), (n,))
+    for j in range(n):
+        q[j] = 0.0
+
+
+def _compute(m, d, instance, capability_bit):
+    c = carray(consts_ptr(), (16,))
+    call_v_ppii(c[C_COMPUTE], addr(m), addr(d), instance, capability_bit)
+
+
+def _advance(m, d, instance):
+    c = carray(consts_ptr(), (16,))
+    call_v_ppi(c[C_ADVANCE], addr(m), addr(d), instance)
+
+
+_SIGS = {"nstate": (types.int32(types.voidptr, types.int32), _nstate),
+         "init": (types.int32(types.voidptr, types.voidptr, types.int32), _init),
+         "destroy": (types.void(types.voidptr, types.int32), _destroy),
+         "copy": (types.void(types.voidptr, types.voidptr, types.voidptr, types.int32), _copy),
+         "reset": (types.void(types.voidptr, types.voidptr, types.voidptr, types.int32), _reset),
+         "compute": (types.void(types.voidptr, types.voidptr, types.int32, types.int32), _compute),
+         "advance": (types.void(types.voidptr, types.voidptr, types.int32), _advance)}
+_BUILT: dict = {}
+
+
+def callbacks() -> dict[str, int]:
+    """The callbacks' machine-code addresses (compiled once per machine, then loaded from numba's
+    cache); :data:`CONSTS` must be filled first."""
+    if not _BUILT:
+        for name, (sig, fn) in _SIGS.items():
+            _BUILT[name] = cfunc(sig, cache=True)(fn)
+    return {name: f.address for name, f in _BUILT.items()}
+

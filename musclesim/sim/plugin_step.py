@@ -1,0 +1,148 @@
+"""The muscle half of the engine plugins: ``compute`` and ``advance`` with the muscle kernels.
+
+:mod:`.plugin_native`'s small callbacks jump here (the addresses are set when the first plugin
+instance is initialised, so that registering the plugins loads no kernel). The step rule and the
+layouts are described there. One ``compute`` does one of three things:
+
+* after ``reset`` (``Q_INIT == 0``): build the isometric state at the current actuator length and
+  ``initial_activation``, and hold its force;
+* after a completed ``mj_step`` (``Q_PEND != 0``, set by :func:`advance`): advance the muscle over
+  the step, in ``substeps`` equal sub-steps with the MTC length and velocity linear between the
+  previous and the new values (:func:`substep`), excitation ``ctrl`` clamped to [0, 1];
+* otherwise (RK4 stages 2-4, ``mj_forward``): nothing new.
+
+and always writes ``actuator_force = -F``. A non-finite output or an MTC shorter than the tendon
+freezes the muscle (force held) and sets ``Q_ERR``; ``musclesim.sim.plugin.check`` raises it.
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import carray, cfunc, njit, types
+
+from musclesim.muscles import kernels as K
+from musclesim.muscles.jit import kernel
+from musclesim.muscles.jitcache import drop_stale_beside
+
+from . import plugin_native as P
+from .cptr import addr, f64p, i32p, i64p
+
+# numba keys this module's cache on this file only; the digest of the kernels it calls is kept beside
+drop_stale_beside(__file__)
+
+__all__ = ["substep", "entry_points", "QUANTITIES"]
+
+assert K.N_OUT <= P.N_Q
+#: the per-muscle values a user reads (:class:`musclesim.sim.plugin.MuscleView`): name -> slot
+QUANTITIES = {"mtc_length": P.Q_L, "mtc_velocity": P.Q_V, "excitation": P.Q_U, "substeps": P.Q_NSUB,
+              "error": P.Q_ERR, **{name: P.Q_OUT + i for i, name in enumerate(K.OUTPUT_NAMES)}}
+
+
+@kernel
+def substep(kind, p, s, l0, l1, v0, v1, u, dt, n, out):
+    """Advance muscle state ``s`` over ``dt`` in ``n`` equal sub-steps, the MTC length and velocity
+    linear from (``l0``, ``v0``) to (``l1``, ``v1``); the last sub-step ends exactly at ``l1``."""
+    h = dt / n
+    for k in range(1, n):
+        w = k / n
+        K.step_any(kind, p, s, l0 + (l1 - l0) * w, v0 + (v1 - v0) * w, u, False, h, out)
+    K.step_any(kind, p, s, l1, v1, u, False, h, out)
+
+
+@njit(cache=True)  # carray views need numba's runtime (the kernels do not)
+def _ptr_at(base):
+    return carray(i64p(base), (1,))[0]
+
+
+@njit(cache=True)  # carray views need numba's runtime (the kernels do not)
+def muscle_compute(c, m, d, instance):
+    """The muscle instance's ``compute`` (``c``: :data:`plugin_native.CONSTS`)."""
+    buf = carray(i64p(_ptr_at(d + c[P.C_PDATA])), (instance + 1,))[instance]
+    hdr = carray(i64p(buf), (P.H_N,))
+    fl = carray(f64p(buf + 8 * P.H_N), (P.F_N,))
+    p = carray(f64p(buf + 8 * (P.H_N + P.F_N)), (hdr[P.H_NP],))
+    adr = carray(i32p(_ptr_at(m + c[P.C_STATEADR])), (instance + 1,))[instance]
+    q = carray(f64p(_ptr_at(d + c[P.C_PSTATE]) + 8 * adr), (hdr[P.H_NSTATE],))
+    s = q[P.Q_S:]
+    out = q[P.Q_OUT:P.Q_OUT + K.N_OUT]
+    act = hdr[P.H_ACT]
+    kind = hdr[P.H_KIND]
+    alen = carray(f64p(_ptr_at(d + c[P.C_ALEN])), (act + 1,))
+    avel = carray(f64p(_ptr_at(d + c[P.C_AVEL])), (act + 1,))
+    if q[P.Q_INIT] == 0.0:
+        l = alen[act] + fl[P.F_LOFF]
+        if l > fl[P.F_MINL] and math.isfinite(l):
+            K.init_any(kind, p, s, l, fl[P.F_A0])
+            K.evaluate_any(kind, p, s, l, out)
+            q[P.Q_HELD] = out[K.OUT_FORCE]
+            q[P.Q_ERR] = 0.0
+        else:
+            for j in range(K.N_OUT):
+                out[j] = 0.0
+            q[P.Q_HELD] = 0.0
+            q[P.Q_ERR] = P.ERR_TOO_SHORT
+        q[P.Q_L] = l
+        q[P.Q_V] = avel[act]
+        q[P.Q_U] = fl[P.F_A0]
+        q[P.Q_INIT] = 1.0
+        q[P.Q_PEND] = 0.0
+    elif q[P.Q_PEND] != 0.0:
+        q[P.Q_PEND] = 0.0
+        if q[P.Q_ERR] == 0.0:
+            l1 = alen[act] + fl[P.F_LOFF]
+            v1 = avel[act]
+            u = carray(f64p(_ptr_at(d + c[P.C_CTRL])), (act + 1,))[act]
+            u = 0.0 if not u > 0.0 else (1.0 if u > 1.0 else u)  # NaN -> 0; MuJoCo's muscles clamp too
+            dt = carray(f64p(m + c[P.C_TS]), (1,))[0]
+            n = hdr[P.H_SUB]
+            if n <= 0:  # auto: the fewest equal sub-steps no longer than the kind's largest step
+                n = max(1, int(math.ceil(dt / fl[P.F_MAXDT] * (1.0 - 1e-12))))
+            if not l1 > fl[P.F_MINL]:
+                q[P.Q_ERR] = P.ERR_TOO_SHORT
+            else:
+                substep(kind, p, s, q[P.Q_L], l1, q[P.Q_V], v1, u, dt, n, out)
+                ok = True
+                for j in range(K.N_OUT):
+                    if not math.isfinite(out[j]):
+                        ok = False
+                if ok:
+                    q[P.Q_HELD] = out[K.OUT_FORCE]
+                else:
+                    q[P.Q_ERR] = P.ERR_NONFINITE
+            q[P.Q_L] = l1
+            q[P.Q_V] = v1
+            q[P.Q_U] = u
+            q[P.Q_NSUB] = n
+    aforce = carray(f64p(_ptr_at(d + c[P.C_AFORCE])), (act + 1,))
+    aforce[act] = -q[P.Q_HELD]
+
+
+@njit(cache=True)  # carray views need numba's runtime (the kernels do not)
+def muscle_advance(c, m, d, instance):
+    """The muscle instance's ``advance``: a step completed, the next ``compute`` advances the muscle."""
+    adr = carray(i32p(_ptr_at(m + c[P.C_STATEADR])), (instance + 1,))[instance]
+    q = carray(f64p(_ptr_at(d + c[P.C_PSTATE]) + 8 * adr), (P.Q_S,))
+    if q[P.Q_INIT] != 0.0:
+        q[P.Q_PEND] = 1.0
+
+
+def _compute(m, d, instance, capability_bit):
+    muscle_compute(carray(P.consts_ptr(), (16,)), addr(m), addr(d), instance)
+
+
+def _advance(m, d, instance):
+    muscle_advance(carray(P.consts_ptr(), (16,)), addr(m), addr(d), instance)
+
+
+_BUILT: dict = {}
+
+
+def entry_points() -> tuple[int, int]:
+    """Addresses of the compiled ``compute`` and ``advance`` (compiled once per machine, then loaded
+    from numba's cache)."""
+    if not _BUILT:
+        _BUILT["compute"] = cfunc(types.void(types.voidptr, types.voidptr, types.int32, types.int32),
+                                  cache=True)(_compute)
+        _BUILT["advance"] = cfunc(types.void(types.voidptr, types.voidptr, types.int32), cache=True)(_advance)
+    return _BUILT["compute"].address, _BUILT["advance"].address

@@ -42,11 +42,14 @@ from _record import markdown_table, save  # noqa: E402
 
 from musclesim import resources  # noqa: E402
 from musclesim.sim import Simulation  # noqa: E402
+from musclesim.sim.plugin_model import load_plugin_model  # noqa: E402
 
 KINDS = ("huxley", "hill_expanded", "hill_simple")
 ARMS = ("arm_1dof_ball", "arm_2dof_ball", "arm_2dof_reach")
 LABEL = {"builtin": "MuJoCo `<muscle>`", "builtin_cb": "MuJoCo `<muscle>`, musclesim callback installed",
-         "huxley": "Huxley (600 bins)", "hill_expanded": "Hill_expanded", "hill_simple": "Hill_simple"}
+         "huxley": "Huxley (600 bins)", "hill_expanded": "Hill_expanded", "hill_simple": "Hill_simple",
+         "plugin:huxley": "Huxley (600 bins), engine plugin", "plugin:hill_expanded": "Hill_expanded, engine plugin",
+         "plugin:hill_simple": "Hill_simple, engine plugin"}
 
 
 def builtin_arm() -> mujoco.MjModel:
@@ -160,6 +163,12 @@ def main(argv: list[str] | None = None) -> dict:
         sim.sync()
         sims.append(sim)
         runners[kind] = Runner(sim.model, sim.data, sim=sim)
+    for kind in KINDS:  # the engine-plugin form: no callback, the passive joint motors idle as in the built-in arm
+        pm = load_plugin_model("arm_2dof_ball", kind=kind, omit_joint_passive=True)
+        pd = mujoco.MjData(pm)
+        pd.ctrl[[i for i in range(pm.nu) if pm.actuator_plugin[i] >= 0]] = args.excitation
+        mujoco.mj_forward(pm, pd)
+        runners[f"plugin:{kind}"] = Runner(pm, pd, detach=True)
     runners = {"builtin": Runner(bm, bd, detach=True), **runners,
                "builtin_cb": Runner(bm, bd, detach=False)}
     times = interleaved(runners, n, args.rounds)

@@ -52,8 +52,8 @@ __all__ = ["register", "registered", "plugin_name", "MAX_DT", "CONFIG_EXTRA", "M
 
 #: largest muscle step (s) per kind at which a muscle stays within 1e-3 F_max of a 0.25 ms reference on the
 #: protocol of ``bench/bench_substeps.py`` (stretch, 4 Hz sine, release); ``substeps="auto"`` honours it
-MAX_DT = {"huxley": 0.25e-3, "huxley_thesis": 0.25e-3, "huxley_dm": 0.5e-3, "hill_expanded": 1e-3,
-          "hill_simple": 1e-3, "hill_srs": 1e-3}
+MAX_DT = {"huxley": 0.5e-3, "huxley_thesis": 0.25e-3, "huxley_dm": 1e-3, "hill_expanded": 0.25e-3,
+          "hill_simple": 2e-3, "hill_srs": 0.25e-3}
 #: the plugin's own config keys beside the parameter fields: (name, unit, default)
 CONFIG_EXTRA = (("length_offset", "m", "0"), ("initial_activation", "-", "0"), ("substeps", "-", "auto"))
 _TRN_OK = {3: "tendon", 0: "joint", 1: "joint"}  # mjTRN_TENDON, mjTRN_JOINT, mjTRN_JOINTINPARENT

@@ -99,12 +99,12 @@ def _reset(m, plugin_state, plugin_data, instance):
 
 
 def _compute(m, d, instance, capability_bit):
-    c = carray(consts_ptr(), (16,))
+    c = consts_ptr()
     call_v_ppii(c[C_COMPUTE], addr(m), addr(d), instance, capability_bit)
 
 
 def _advance(m, d, instance):
-    c = carray(consts_ptr(), (16,))
+    c = consts_ptr()
     call_v_ppi(c[C_ADVANCE], addr(m), addr(d), instance)
 
 

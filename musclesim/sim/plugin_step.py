@@ -50,28 +50,18 @@ def substep(kind, p, s, l0, l1, v0, v1, u, dt, n, out):
     K.step_any(kind, p, s, l1, v1, u, False, h, out)
 
 
-@njit(cache=True)  # carray views need numba's runtime (the kernels do not)
-def _ptr_at(base):
-    return carray(i64p(base), (1,))[0]
-
-
-@njit(cache=True)  # carray views need numba's runtime (the kernels do not)
-def muscle_compute(c, m, d, instance):
-    """The muscle instance's ``compute`` (``c``: :data:`plugin_native.CONSTS`)."""
-    buf = carray(i64p(_ptr_at(d + c[P.C_PDATA])), (instance + 1,))[instance]
+@njit(cache=True)  # carray views need numba's runtime (the kernels themselves do not)
+def _update(q_addr, buf, alen_l, avel_l, u, dt):
+    """Build (``Q_INIT == 0``) or advance (``Q_PEND != 0``) the muscle of instance state ``q_addr``."""
     hdr = carray(i64p(buf), (P.H_N,))
     fl = carray(f64p(buf + 8 * P.H_N), (P.F_N,))
     p = carray(f64p(buf + 8 * (P.H_N + P.F_N)), (hdr[P.H_NP],))
-    adr = carray(i32p(_ptr_at(m + c[P.C_STATEADR])), (instance + 1,))[instance]
-    q = carray(f64p(_ptr_at(d + c[P.C_PSTATE]) + 8 * adr), (hdr[P.H_NSTATE],))
+    q = carray(f64p(q_addr), (hdr[P.H_NSTATE],))
     s = q[P.Q_S:]
     out = q[P.Q_OUT:P.Q_OUT + K.N_OUT]
-    act = hdr[P.H_ACT]
     kind = hdr[P.H_KIND]
-    alen = carray(f64p(_ptr_at(d + c[P.C_ALEN])), (act + 1,))
-    avel = carray(f64p(_ptr_at(d + c[P.C_AVEL])), (act + 1,))
     if q[P.Q_INIT] == 0.0:
-        l = alen[act] + fl[P.F_LOFF]
+        l = alen_l + fl[P.F_LOFF]
         if l > fl[P.F_MINL] and math.isfinite(l):
             K.init_any(kind, p, s, l, fl[P.F_A0])
             K.evaluate_any(kind, p, s, l, out)
@@ -83,56 +73,61 @@ def muscle_compute(c, m, d, instance):
             q[P.Q_HELD] = 0.0
             q[P.Q_ERR] = P.ERR_TOO_SHORT
         q[P.Q_L] = l
-        q[P.Q_V] = avel[act]
+        q[P.Q_V] = avel_l
         q[P.Q_U] = fl[P.F_A0]
         q[P.Q_INIT] = 1.0
         q[P.Q_PEND] = 0.0
-    elif q[P.Q_PEND] != 0.0:
-        q[P.Q_PEND] = 0.0
-        if q[P.Q_ERR] == 0.0:
-            l1 = alen[act] + fl[P.F_LOFF]
-            v1 = avel[act]
-            u = carray(f64p(_ptr_at(d + c[P.C_CTRL])), (act + 1,))[act]
-            u = 0.0 if not u > 0.0 else (1.0 if u > 1.0 else u)  # NaN -> 0; MuJoCo's muscles clamp too
-            dt = carray(f64p(m + c[P.C_TS]), (1,))[0]
-            n = hdr[P.H_SUB]
-            if n <= 0:  # auto: the fewest equal sub-steps no longer than the kind's largest step
-                n = max(1, int(math.ceil(dt / fl[P.F_MAXDT] * (1.0 - 1e-12))))
-            if not l1 > fl[P.F_MINL]:
-                q[P.Q_ERR] = P.ERR_TOO_SHORT
-            else:
-                substep(kind, p, s, q[P.Q_L], l1, q[P.Q_V], v1, u, dt, n, out)
-                ok = True
-                for j in range(K.N_OUT):
-                    if not math.isfinite(out[j]):
-                        ok = False
-                if ok:
-                    q[P.Q_HELD] = out[K.OUT_FORCE]
-                else:
-                    q[P.Q_ERR] = P.ERR_NONFINITE
-            q[P.Q_L] = l1
-            q[P.Q_V] = v1
-            q[P.Q_U] = u
-            q[P.Q_NSUB] = n
-    aforce = carray(f64p(_ptr_at(d + c[P.C_AFORCE])), (act + 1,))
-    aforce[act] = -q[P.Q_HELD]
-
-
-@njit(cache=True)  # carray views need numba's runtime (the kernels do not)
-def muscle_advance(c, m, d, instance):
-    """The muscle instance's ``advance``: a step completed, the next ``compute`` advances the muscle."""
-    adr = carray(i32p(_ptr_at(m + c[P.C_STATEADR])), (instance + 1,))[instance]
-    q = carray(f64p(_ptr_at(d + c[P.C_PSTATE]) + 8 * adr), (P.Q_S,))
-    if q[P.Q_INIT] != 0.0:
-        q[P.Q_PEND] = 1.0
+        return
+    q[P.Q_PEND] = 0.0
+    if q[P.Q_ERR] != 0.0:
+        return
+    l1 = alen_l + fl[P.F_LOFF]
+    u = 0.0 if not u > 0.0 else (1.0 if u > 1.0 else u)  # NaN -> 0; MuJoCo's muscles clamp ctrl too
+    n = hdr[P.H_SUB]
+    if n <= 0:  # auto: the fewest equal sub-steps no longer than the kind's largest step
+        n = max(1, int(math.ceil(dt / fl[P.F_MAXDT] * (1.0 - 1e-12))))
+    if not l1 > fl[P.F_MINL]:
+        q[P.Q_ERR] = P.ERR_TOO_SHORT
+    else:
+        substep(kind, p, s, q[P.Q_L], l1, q[P.Q_V], avel_l, u, dt, n, out)
+        ok = True
+        for j in range(K.N_OUT):
+            if not math.isfinite(out[j]):
+                ok = False
+        if ok:
+            q[P.Q_HELD] = out[K.OUT_FORCE]
+        else:
+            q[P.Q_ERR] = P.ERR_NONFINITE
+    q[P.Q_L] = l1
+    q[P.Q_V] = avel_l
+    q[P.Q_U] = u
+    q[P.Q_NSUB] = n
 
 
 def _compute(m, d, instance, capability_bit):
-    muscle_compute(carray(P.consts_ptr(), (16,)), addr(m), addr(d), instance)
+    """The muscle instance's ``compute``: the common case (a later RK4 stage, an ``mj_forward``)
+    reads two flags and writes the held force; :func:`_update` builds or advances the muscle."""
+    c = P.consts_ptr()
+    m = addr(m)
+    d = addr(d)
+    buf = i64p(i64p(d + c[P.C_PDATA])[0])[instance]
+    act = i64p(buf)[P.H_ACT]
+    adr = i32p(i64p(m + c[P.C_STATEADR])[0])[instance]
+    q_addr = i64p(d + c[P.C_PSTATE])[0] + 8 * adr
+    q = f64p(q_addr)
+    if q[P.Q_INIT] == 0.0 or q[P.Q_PEND] != 0.0:
+        _update(q_addr, buf, f64p(i64p(d + c[P.C_ALEN])[0])[act], f64p(i64p(d + c[P.C_AVEL])[0])[act],
+                f64p(i64p(d + c[P.C_CTRL])[0])[act], f64p(m + c[P.C_TS])[0])
+    f64p(i64p(d + c[P.C_AFORCE])[0])[act] = -q[P.Q_HELD]
 
 
 def _advance(m, d, instance):
-    muscle_advance(carray(P.consts_ptr(), (16,)), addr(m), addr(d), instance)
+    """The muscle instance's ``advance``: a step completed, the next ``compute`` advances the muscle."""
+    c = P.consts_ptr()
+    adr = i32p(i64p(addr(m) + c[P.C_STATEADR])[0])[instance]
+    q = f64p(i64p(addr(d) + c[P.C_PSTATE])[0] + 8 * adr)
+    if q[P.Q_INIT] != 0.0:
+        q[P.Q_PEND] = 1.0
 
 
 _BUILT: dict = {}

@@ -1,0 +1,279 @@
+"""musclesim's muscles as MuJoCo engine plugins (musclesim.sim.plugin): plain MuJoCo compiles and
+steps them, on spatial tendons and joints; their state lives in mjData, so MuJoCo's own tools
+(mj_getState/mj_setState, mj_copyData, mujoco.rollout, mujoco.batch, threads) carry them exactly;
+the plugin form of a bundled model gives the control-callback path's numbers bit for bit."""
+
+from __future__ import annotations
+
+import copy
+import threading
+
+import mujoco
+import numpy as np
+import pytest
+
+import musclesim  # noqa: F401 -- registers the plugins
+from musclesim.sim import Simulation, plugin
+from musclesim.sim.errors import MuscleError
+from musclesim.sim.plugin_model import load_plugin_model
+
+G = 9.81
+
+# a mass hanging from a spatial tendon (two sites, 0.32 m apart at qpos = 0) under gravity
+HANG = """<mujoco><option timestep="{dt}" gravity="0 0 -9.81"/>
+<extension><plugin plugin="musclesim.{kind}"/></extension>
+<worldbody><body name="mass"><joint name="z" type="slide" axis="0 0 1" damping="5"/>
+<geom size=".03" mass="{mass}"/><site name="low"/></body><site name="high" pos="0 0 0.32"/></worldbody>
+<tendon><spatial name="path"><site site="high"/><site site="low"/></spatial></tendon>
+<actuator><plugin name="mus" plugin="musclesim.{kind}" tendon="path">{cfg}</plugin></actuator></mujoco>"""
+
+# a muscle on a slide joint whose position the test prescribes (actuator_length = qpos)
+SLIDE = """<mujoco><option timestep="{dt}" gravity="0 0 0"/>
+<extension><plugin plugin="musclesim.{kind}"/></extension>
+<worldbody><body><joint name="x" type="slide"/><geom size=".03" mass="1"/></body></worldbody>
+<actuator><plugin name="mus" plugin="musclesim.{kind}" joint="x">
+<config key="length_offset" value="0.32"/>{cfg}</plugin></actuator></mujoco>"""
+
+
+def hang(kind="hill_expanded", dt=0.00025, mass=2.0, cfg=""):
+    return mujoco.MjModel.from_xml_string(HANG.format(kind=kind, dt=dt, mass=mass, cfg=cfg))
+
+
+def cfg(**kv):
+    return "".join(f'<config key="{k}" value="{v}"/>' for k, v in kv.items())
+
+
+@pytest.mark.parametrize("kind", ["hill_expanded", "huxley"])
+def test_a_hanging_mass_settles_where_the_muscle_force_equals_its_weight(kind):
+    m = hang(kind, mass=2.0, cfg=cfg(f_max=600, initial_activation=0.3))
+    d = mujoco.MjData(m)
+    d.ctrl[0] = 0.3
+    for _ in range(int(2.0 / m.opt.timestep)):
+        mujoco.mj_step(m, d)
+    mujoco.mj_forward(m, d)
+    v = plugin.MuscleView(m, d, "mus")
+    assert v.force == pytest.approx(2.0 * G, rel=2e-3)       # static equilibrium: F = m g
+    assert d.actuator_force[0] == -v.force                    # MuJoCo's sign: the muscle pulls
+    assert v.mtc_length == pytest.approx(d.ten_length[0], abs=0)
+    assert v.activation == pytest.approx(0.3, abs=1e-6)
+    assert abs(d.qvel[0]) < 1e-4
+    plugin.check(m, d)
+
+
+@pytest.mark.parametrize("kind", ["hill_expanded", "hill_simple", "huxley"])
+def test_the_plugin_form_of_a_bundled_model_equals_the_callback_path_bit_for_bit(kind):
+    sim = Simulation.load("arm_1dof_ball", kind=kind, activation=0.3)
+    m = load_plugin_model("arm_1dof_ball", kind=kind, activation=0.3)
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    u = np.array([0.5, 0.2])
+    sim.set_excitation(u)
+    ids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, b.actuator) for b in sim.muscles.muscles]
+    d.ctrl[ids] = u
+    for n in (1, 7, 400):
+        sim.step(n)
+        for _ in range(n):
+            mujoco.mj_step(m, d)
+        sim.sync()
+        mujoco.mj_forward(m, d)
+        views = plugin.muscles(m, d)
+        np.testing.assert_array_equal(d.qpos, sim.data.qpos)
+        np.testing.assert_array_equal(d.qvel, sim.data.qvel)
+        for b, f in zip(sim.muscles.muscles, sim.output("force")):
+            assert views[b.actuator].force == f
+
+
+def _run(m, d, n):
+    for _ in range(n):
+        mujoco.mj_step(m, d)
+    return d.qpos.copy(), d.plugin_state.copy()
+
+
+@pytest.mark.parametrize("kind", ["hill_expanded", "huxley"])
+def test_state_round_trip_and_copy_continue_bit_for_bit(kind):
+    m = hang(kind)
+    d = mujoco.MjData(m)
+    d.ctrl[0] = 0.6
+    _run(m, d, 300)
+    spec = mujoco.mjtState.mjSTATE_INTEGRATION
+    saved = np.empty(mujoco.mj_stateSize(m, spec))
+    mujoco.mj_getState(m, d, saved, spec)
+    d2 = mujoco.MjData(m)
+    mujoco.mj_copyData(d2, m, d)
+    d3 = copy.copy(d)
+    ref = _run(m, d, 500)
+    for other in (d2, d3):
+        got = _run(m, other, 500)
+        np.testing.assert_array_equal(got[0], ref[0])
+        np.testing.assert_array_equal(got[1], ref[1])
+    d4 = mujoco.MjData(m)
+    mujoco.mj_setState(m, d4, saved, spec)
+    got = _run(m, d4, 500)
+    np.testing.assert_array_equal(got[1], ref[1])
+    assert d2.plugin_data[0] != d.plugin_data[0] != d3.plugin_data[0]  # each mjData owns its buffer
+
+
+def test_reset_restores_the_initial_isometric_state_and_forward_does_not_advance():
+    m = hang("huxley", cfg=cfg(initial_activation=0.2))
+    fresh = mujoco.MjData(m)
+    mujoco.mj_forward(m, fresh)
+    d = mujoco.MjData(m)
+    d.ctrl[0] = 1.0
+    _run(m, d, 200)
+    mujoco.mj_forward(m, d)
+    before = d.plugin_state.copy()
+    mujoco.mj_forward(m, d)
+    mujoco.mj_forward(m, d)
+    np.testing.assert_array_equal(d.plugin_state, before)   # mj_forward never advances the muscle
+    mujoco.mj_resetData(m, d)
+    mujoco.mj_forward(m, d)
+    np.testing.assert_array_equal(d.plugin_state, fresh.plugin_state)
+
+
+def test_rk4_advances_the_muscle_once_per_step():
+    # activation depends on the excitation and the step count only: under RK4 (four evaluations a
+    # step) it must equal the Euler model's bit for bit, and the force is held across the stages
+    acts = {}
+    for integrator in (mujoco.mjtIntegrator.mjINT_EULER, mujoco.mjtIntegrator.mjINT_RK4):
+        m = hang("hill_expanded")
+        m.opt.integrator = integrator
+        d = mujoco.MjData(m)
+        d.ctrl[0] = 0.5
+        _run(m, d, 50)
+        mujoco.mj_forward(m, d)
+        acts[integrator] = plugin.MuscleView(m, d, "mus").activation
+        assert d.actuator_force[0] == -plugin.MuscleView(m, d, "mus").force
+    assert acts[mujoco.mjtIntegrator.mjINT_RK4] == acts[mujoco.mjtIntegrator.mjINT_EULER] > 0.0
+
+
+def test_mujoco_rollout_on_two_threads_equals_the_serial_rollout():
+    rollout = pytest.importorskip("mujoco.rollout")
+    m = hang("huxley")
+    nstep, nroll = 200, 4
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    datas = [mujoco.MjData(m) for _ in range(2)]
+    mujoco.mj_forward(m, datas[0])
+    x0 = np.empty(mujoco.mj_stateSize(m, spec))
+    mujoco.mj_getState(m, datas[0], x0, spec)
+    x0 = np.tile(x0, (nroll, 1))
+    ctrl = np.linspace(0.1, 0.9, nroll)[:, None, None] * np.ones((nroll, nstep, 1))
+    serial, _ = rollout.rollout(m, datas[0], x0, ctrl)
+    threaded, _ = rollout.rollout(m, datas, x0, ctrl)
+    np.testing.assert_array_equal(threaded, serial)
+    assert np.ptp(serial[:, -1, 1]) > 0  # the excitations made a difference
+
+
+def test_mujoco_batch_equals_a_loop_over_mjdata():
+    batch = pytest.importorskip("mujoco.batch")
+    m = hang("huxley")
+    b = batch.Batch(m, 3)
+    u = np.array([0.2, 0.5, 0.9])
+    b.reset()
+    ctrl = b.data("ctrl") if hasattr(b, "data") else None
+    if ctrl is None:
+        pytest.skip("this mujoco.batch has no ctrl access")
+    ctrl[:, 0] = u
+    b.step(100)
+    got = np.array(b.state)
+    for i in range(3):
+        d = mujoco.MjData(m)
+        mujoco.mj_resetData(m, d)
+        d.ctrl[0] = u[i]
+        _run(m, d, 100)
+        row = np.empty(mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_INTEGRATION))
+        mujoco.mj_getState(m, d, row, mujoco.mjtState.mjSTATE_INTEGRATION)
+        np.testing.assert_array_equal(got[i], row)
+
+
+def test_two_models_with_different_muscles_step_in_four_threads():
+    models = [hang("huxley"), hang("hill_expanded", mass=1.0)]
+    ref = []
+    for m in models:
+        d = mujoco.MjData(m)
+        d.ctrl[0] = 0.7
+        ref.append(_run(m, d, 400)[1])
+    results: dict[int, np.ndarray] = {}
+
+    def work(i):
+        m = models[i % 2]
+        d = mujoco.MjData(m)
+        d.ctrl[0] = 0.7
+        results[i] = _run(m, d, 400)[1]
+
+    threads = [threading.Thread(target=work, args=(i,)) for i in range(4)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    for i in range(4):
+        np.testing.assert_array_equal(results[i], ref[i % 2])
+
+
+@pytest.mark.parametrize("kind, dt", [("huxley", 0.002), ("hill_expanded", 0.002)])
+def test_at_a_2_ms_step_the_sub_steps_keep_the_force_within_1e_3_f_max_of_a_quarter_ms_reference(kind, dt):
+    f_max = 600.0
+    forces = {}
+    for step in (0.00025, dt):
+        m = mujoco.MjModel.from_xml_string(SLIDE.format(kind=kind, dt=step, cfg=cfg(f_max=f_max)))
+        d = mujoco.MjData(m)
+        d.ctrl[0] = 1.0
+        t = np.arange(0.0, 1.0 + 1e-9, step)
+        x = np.where(t < 0.4, 0.0, np.minimum((t - 0.4) * 0.05, 0.002))       # 2 mm stretch at 50 mm/s
+        x = x + np.where(t > 0.5, 0.001 * np.sin(2 * np.pi * 4 * (t - 0.5)), 0.0)  # 4 Hz sine, 1 mm
+        x = x - np.where(t > 0.9, (t - 0.9) * 0.05, 0.0)                       # release at 50 mm/s
+        v = np.gradient(x, step)
+        out = []
+        for k in range(t.size):
+            d.qpos[0], d.qvel[0] = x[k], v[k]
+            mujoco.mj_step(m, d)  # its first evaluation completes the muscle's step to t[k]
+            out.append(plugin.MuscleView(m, d, "mus").force)
+        forces[step] = np.asarray(out)
+        if step == dt:
+            assert plugin.MuscleView(m, d, "mus").substeps == round(dt / plugin.MAX_DT[kind])
+    stride = round(dt / 0.00025)
+    err = np.max(np.abs(forces[dt] - forces[0.00025][::stride]))
+    assert err < 1e-3 * f_max, f"{kind}: {err:.4g} N"
+
+
+@pytest.mark.parametrize("xml_cfg, needle", [
+    (cfg(f_max=-3), "key f_max = -3.0 N: allowed range is (0, inf)"),
+    (cfg(nosuch=1), "unrecognized attribute 'plugin:nosuch'"),
+    (cfg(substeps="x"), "key 'substeps' = 'x': allowed values are 'auto' or an integer in [1, 10000]"),
+    (cfg(initial_activation=2), "key 'initial_activation' = '2': allowed range is [0, 1]"),
+    (cfg(force_length="maybe"), "key 'force_length' = 'maybe': expected true or false"),
+])
+def test_a_bad_config_fails_the_compile_with_one_line_naming_the_key(xml_cfg, needle):
+    with pytest.raises(ValueError) as err:
+        hang("hill_expanded", cfg=xml_cfg)
+    assert needle in str(err.value)
+    hang("hill_expanded")  # MuJoCo and the plugins keep working after the error
+
+
+def test_a_too_coarse_explicit_sub_step_is_refused_with_the_numbers():
+    with pytest.raises(ValueError, match=r"substeps = 1 at timestep 2 ms gives a muscle step of 2 ms, longer than "
+                                         r"0.5 ms.*use substeps >= 4 or 'auto'"):
+        hang("huxley", dt=0.002, cfg=cfg(substeps=1))
+
+
+def test_a_site_transmission_is_refused():
+    xml = HANG.replace('tendon="path"', 'site="low"').format(kind="huxley", dt=0.00025, mass=1, cfg="")
+    with pytest.raises(ValueError, match="transmission must be a tendon"):
+        mujoco.MjModel.from_xml_string(xml)
+
+
+def test_a_muscle_pulled_shorter_than_its_tendon_stops_and_check_raises():
+    m = mujoco.MjModel.from_xml_string(SLIDE.format(kind="hill_expanded", dt=0.001, cfg=""))
+    d = mujoco.MjData(m)
+    mujoco.mj_step(m, d)
+    d.qpos[0] = -0.31  # l_MTC = 0.01 m, shorter than the tendon
+    mujoco.mj_step(m, d)
+    mujoco.mj_forward(m, d)
+    with pytest.raises(MuscleError, match="shorter than its tendon"):
+        plugin.check(m, d)
+
+
+def test_registration_is_idempotent_and_lists_every_kind():
+    plugin.register()
+    plugin.register()
+    from musclesim.muscles import KINDS
+    assert sorted(plugin.registered().values()) == sorted(KINDS)

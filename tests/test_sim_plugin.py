@@ -60,10 +60,12 @@ def test_a_hanging_mass_settles_where_the_muscle_force_equals_its_weight(kind):
     plugin.check(m, d)
 
 
-@pytest.mark.parametrize("kind", ["hill_expanded", "hill_simple", "huxley"])
-def test_the_plugin_form_of_a_bundled_model_equals_the_callback_path_bit_for_bit(kind):
+@pytest.mark.parametrize("kind, shared", [("hill_expanded", True), ("hill_simple", False), ("huxley", True),
+                                          ("huxley", False)])
+def test_the_plugin_form_of_a_bundled_model_equals_the_callback_path_bit_for_bit(kind, shared):
     sim = Simulation.load("arm_1dof_ball", kind=kind, activation=0.3)
-    m = load_plugin_model("arm_1dof_ball", kind=kind, activation=0.3)
+    m = load_plugin_model("arm_1dof_ball", kind=kind, activation=0.3, shared=shared)
+    assert m.nplugin == (1 if shared else 2)
     d = mujoco.MjData(m)
     mujoco.mj_forward(m, d)
     u = np.array([0.5, 0.2])
@@ -163,26 +165,24 @@ def test_mujoco_rollout_on_two_threads_equals_the_serial_rollout():
     assert np.ptp(serial[:, -1, 1]) > 0  # the excitations made a difference
 
 
-def test_mujoco_batch_equals_a_loop_over_mjdata():
+@pytest.mark.parametrize("persistent", [False, True])
+def test_mujoco_batch_on_two_threads_equals_a_loop_over_mjdata(persistent):
     batch = pytest.importorskip("mujoco.batch")
     m = hang("huxley")
-    b = batch.Batch(m, 3)
     u = np.array([0.2, 0.5, 0.9])
+    b = batch.Batch(m, 3, nthread=2, persistent=persistent)
+    ctrl = b.bind("ctrl")
     b.reset()
-    ctrl = b.data("ctrl") if hasattr(b, "data") else None
-    if ctrl is None:
-        pytest.skip("this mujoco.batch has no ctrl access")
     ctrl[:, 0] = u
-    b.step(100)
-    got = np.array(b.state)
+    b.step(nstep=150)
     for i in range(3):
         d = mujoco.MjData(m)
-        mujoco.mj_resetData(m, d)
         d.ctrl[0] = u[i]
-        _run(m, d, 100)
-        row = np.empty(mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_INTEGRATION))
-        mujoco.mj_getState(m, d, row, mujoco.mjtState.mjSTATE_INTEGRATION)
-        np.testing.assert_array_equal(got[i], row)
+        qpos, pstate = _run(m, d, 150)
+        got = b.get_data(i)
+        np.testing.assert_array_equal(got.qpos, qpos)
+        np.testing.assert_array_equal(got.plugin_state, pstate)
+    assert len({float(b.get_data(i).qpos[0]) for i in range(3)}) == 3  # the excitations made a difference
 
 
 def test_two_models_with_different_muscles_step_in_four_threads():

@@ -95,14 +95,26 @@ def _kind_of(m: int, instance: int) -> str:
     return kind
 
 
-def _actuator_of(m: int, instance: int) -> int:
+def _actuators_of(m: int, instance: int) -> list[int]:
     o = abi.offsets()
     nu = ctypes.c_int64.from_address(m + o["mjModel.nu"]).value
-    hits = np.flatnonzero(_i32_array(m, o["mjModel.actuator_plugin"], nu) == instance)
-    if hits.size != 1:
-        raise _ConfigError(f"plugin instance {instance}: musclesim muscles are actuators; this instance drives "
-                           f"{hits.size} actuators (use one <actuator><plugin ...> per muscle)")
-    return int(hits[0])
+    acts = [int(a) for a in np.flatnonzero(_i32_array(m, o["mjModel.actuator_plugin"], nu) == instance)]
+    if not acts:
+        raise _ConfigError(f"plugin instance {instance} drives no actuator; musclesim muscles are actuators "
+                           "(<actuator><plugin ...>)")
+    return acts
+
+
+def _actuator_name(m: int, act: int) -> str:
+    try:
+        o = abi.offsets()
+        nu = ctypes.c_int64.from_address(m + o["mjModel.nu"]).value
+        adr = int(_i32_array(m, o["mjModel.name_actuatoradr"], nu)[act])
+        names = ctypes.c_void_p.from_address(m + o["mjModel.names"]).value
+        name = ctypes.string_at(names + adr).decode("utf-8", "replace") if names else ""
+    except Exception:
+        name = ""
+    return f"'{name}'" if name else f"#{act}"
 
 
 def _read_config(m: int, instance: int, kind: str) -> tuple[tuple[str, str], ...]:
@@ -147,7 +159,34 @@ class _Entry:
     substeps: int  # 0: auto
 
 
+def _split(key: str, text: str, n: int) -> list[str]:
+    parts = text.split()
+    if len(parts) == 1:
+        return parts * n
+    if len(parts) != n:
+        raise _ConfigError(f"key '{key}' has {len(parts)} values for the {n} actuators of this instance: give "
+                           f"one value for all or one per actuator, in actuator order")
+    return parts
+
+
 @functools.lru_cache(maxsize=512)
+def _entries(kind: str, config: tuple[tuple[str, str], ...], n: int) -> tuple[_Entry, ...]:
+    """The muscles of an instance of ``kind`` with ``config`` driving ``n`` actuators."""
+    per = [[] for _ in range(n)]
+    for key, text in config:
+        if not text:
+            continue
+        for i, part in enumerate(_split(key, text, n)):
+            per[i].append((key, part))
+    out = []
+    for i in range(n):
+        try:
+            out.append(_entry(kind, tuple(per[i])))
+        except _ConfigError as exc:
+            raise _ConfigError(f"{exc} (value {i + 1} of {n})" if n > 1 else str(exc)) from None
+    return tuple(out)
+
+
 def _entry(kind: str, config: tuple[tuple[str, str], ...]) -> _Entry:
     fields = {f.name: f for f in dataclasses.fields(params_class(kind))}
     values: dict[str, Any] = {}
@@ -187,8 +226,9 @@ def _entry(kind: str, config: tuple[tuple[str, str], ...]) -> _Entry:
 
 def _name(m: int, instance: int) -> str:
     try:
-        act = _actuator_of(m, instance)
-        return f"musclesim.{_kind_of(m, instance)} actuator {act}"
+        kind = _kind_of(m, instance)
+        acts = _actuators_of(m, instance)
+        return f"musclesim.{kind} actuator {', '.join(_actuator_name(m, a) for a in acts)}"
     except Exception:
         return f"musclesim plugin instance {instance}"
 
@@ -199,11 +239,16 @@ def _fail(m: int, instance: int, message: str) -> int:
     return -1
 
 
+def _instance(m: int, instance: int) -> tuple[str, list[int], tuple[_Entry, ...]]:
+    kind = _kind_of(m, instance)
+    acts = _actuators_of(m, instance)
+    return kind, acts, _entries(kind, _read_config(m, instance, kind), len(acts))
+
+
 def _py_nstate(m: int, instance: int) -> int:
     try:
-        kind = _kind_of(m, instance)
-        e = _entry(kind, _read_config(m, instance, kind))
-        return P.Q_S + e.muscle.state_size
+        _, _, entries = _instance(m, instance)
+        return sum(P.Q_S + e.muscle.state_size for e in entries)
     except _ConfigError as exc:
         return _fail(m, instance, str(exc))
     except Exception as exc:  # never let an exception cross into MuJoCo
@@ -212,23 +257,24 @@ def _py_nstate(m: int, instance: int) -> int:
 
 def _py_init(m: int, d: int, instance: int) -> int:
     try:
-        kind = _kind_of(m, instance)
-        e = _entry(kind, _read_config(m, instance, kind))
-        act = _actuator_of(m, instance)
+        kind, acts, entries = _instance(m, instance)
         o = abi.offsets()
         nu = ctypes.c_int64.from_address(m + o["mjModel.nu"]).value
-        trn = int(_i32_array(m, o["mjModel.actuator_trntype"], nu)[act])
-        if trn not in _TRN_OK:
-            raise _ConfigError("the transmission must be a tendon (fixed or spatial) or a joint")
+        trn = _i32_array(m, o["mjModel.actuator_trntype"], nu)
         dt = ctypes.c_double.from_address(m + o["mjModel.opt.timestep"]).value
-        if e.substeps > 0 and dt / e.substeps > MAX_DT[kind] * (1.0 + 1e-9):
-            need = math.ceil(dt / MAX_DT[kind] * (1.0 - 1e-12))
-            raise _ConfigError(
-                f"substeps = {e.substeps} at timestep {dt * 1e3:g} ms gives a muscle step of "
-                f"{dt / e.substeps * 1e3:g} ms, longer than {MAX_DT[kind] * 1e3:g} ms, the largest at which a "
-                f"{kind} muscle stays within 1e-3 F_max of a 0.25 ms reference; use substeps >= {need} or 'auto'")
+        for act, e in zip(acts, entries):
+            if int(trn[act]) not in _TRN_OK:
+                raise _ConfigError(f"actuator {_actuator_name(m, act)}: the transmission must be a tendon "
+                                   "(fixed or spatial) or a joint")
+            if e.substeps > 0 and dt / e.substeps > MAX_DT[kind] * (1.0 + 1e-9):
+                need = math.ceil(dt / MAX_DT[kind] * (1.0 - 1e-12))
+                raise _ConfigError(
+                    f"substeps = {e.substeps} at timestep {dt * 1e3:g} ms gives a muscle step of "
+                    f"{dt / e.substeps * 1e3:g} ms, longer than {MAX_DT[kind] * 1e3:g} ms, the largest at which a "
+                    f"{kind} muscle stays within 1e-3 F_max of a 0.25 ms reference; use substeps >= {need} or "
+                    f"'auto'")
         _ensure_entry_points()
-        buf = _buffer(e, act)
+        buf = _buffer(entries, acts)
         ptr = _LIBC.malloc(buf.nbytes)
         if not ptr:
             raise _ConfigError(f"out of memory ({buf.nbytes} bytes)")
@@ -242,26 +288,41 @@ def _py_init(m: int, d: int, instance: int) -> int:
         return _fail(m, instance, f"internal error: {type(exc).__name__}: {exc}")
 
 
-def _buffer(e: _Entry, act: int) -> np.ndarray:
-    mus = e.muscle
-    n_p = mus.p.size
-    words = P.H_N + P.F_N + n_p
+def _offsets_in_state(entries: tuple[_Entry, ...]) -> list[int]:
+    """Where each muscle's block starts in its instance's plugin_state."""
+    out, at = [], 0
+    for e in entries:
+        out.append(at)
+        at += P.Q_S + e.muscle.state_size
+    return out
+
+
+def _buffer(entries: tuple[_Entry, ...], acts: list[int]) -> np.ndarray:
+    nm = len(entries)
+    words = P.I_N + nm + sum(P.R_N + P.F_N + e.muscle.p.size for e in entries)
     buf = np.zeros(words, dtype=np.float64)
-    hdr = buf[:P.H_N].view(np.int64)
-    hdr[P.H_KIND] = mus.kind_id
-    hdr[P.H_ACT] = act
-    hdr[P.H_NP] = n_p
-    hdr[P.H_NS] = mus.state_size
-    hdr[P.H_NSTATE] = P.Q_S + mus.state_size
-    hdr[P.H_SUB] = e.substeps
-    hdr[P.H_BYTES] = 8 * words
-    hdr[P.H_ROLE] = P.ROLE_MUSCLE
-    fl = buf[P.H_N:P.H_N + P.F_N]
-    fl[P.F_LOFF] = e.length_offset
-    fl[P.F_A0] = e.initial_activation
-    fl[P.F_MAXDT] = MAX_DT[e.kind]
-    fl[P.F_MINL] = mus.min_l_mtc
-    buf[P.H_N + P.F_N:] = mus.p
+    ints = buf.view(np.int64)
+    ints[P.I_NM] = nm
+    ints[P.I_BYTES] = 8 * words
+    ints[P.I_NSTATE] = sum(P.Q_S + e.muscle.state_size for e in entries)
+    at = P.I_N + nm
+    for k, (e, act, soff) in enumerate(zip(entries, acts, _offsets_in_state(entries))):
+        mus = e.muscle
+        ints[P.I_N + k] = at
+        r = ints[at:at + P.R_N]
+        r[P.R_KIND] = mus.kind_id
+        r[P.R_ACT] = act
+        r[P.R_NP] = mus.p.size
+        r[P.R_NSTATE] = P.Q_S + mus.state_size
+        r[P.R_SOFF] = soff
+        r[P.R_SUB] = e.substeps
+        fl = buf[at + P.R_N:at + P.R_N + P.F_N]
+        fl[P.F_LOFF] = e.length_offset
+        fl[P.F_A0] = e.initial_activation
+        fl[P.F_MAXDT] = MAX_DT[e.kind]
+        fl[P.F_MINL] = mus.min_l_mtc
+        buf[at + P.R_N + P.F_N:at + P.R_N + P.F_N + mus.p.size] = mus.p
+        at += P.R_N + P.F_N + mus.p.size
     return buf
 
 
@@ -333,7 +394,8 @@ class MuscleView:
     ``v_ce``, ``activation``, ``stiffness`` (N/m), ``mtc_length``, ``mtc_velocity``, ``excitation``
     (the clamped ctrl of the last step), ``substeps`` (of the last step), ``error`` (0: none).
     ``view`` is the raw slice of ``plugin_state`` holding them (slots named in
-    :data:`musclesim.sim.plugin_step.QUANTITIES`); ``state`` is the muscle's own state vector.
+    :data:`musclesim.sim.plugin_step.QUANTITIES`); ``state`` is the muscle's own state vector;
+    ``params`` its parameter set.
     """
 
     def __init__(self, model, data, actuator: int | str):
@@ -347,10 +409,13 @@ class MuscleView:
             raise KeyError(f"actuator {actuator!r} is not a musclesim plugin muscle")
         self.actuator = act
         self.name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, act) or f"actuator {act}"
-        self.kind = _STATE["slots"][int(model.plugin[inst])]
-        adr, num = int(model.plugin_stateadr[inst]), int(model.plugin_statenum[inst])
+        kind, acts, entries = _instance(model._address, inst)
+        k = acts.index(act)
+        self.kind = kind
+        self.params = entries[k].muscle.params
+        adr = int(model.plugin_stateadr[inst]) + _offsets_in_state(entries)[k]
         self.view = data.plugin_state[adr:adr + P.Q_S]
-        self.state = data.plugin_state[adr + P.Q_S:adr + num]
+        self.state = data.plugin_state[adr + P.Q_S:adr + P.Q_S + entries[k].muscle.state_size]
 
     def __getattr__(self, name: str) -> float:
         from .plugin_step import QUANTITIES

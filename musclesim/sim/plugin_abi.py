@@ -111,6 +111,7 @@ def _struct(name, fields, structs, nodes):
 OFFSET_NAMES = (("mjModel", "nu"), ("mjModel", "opt.timestep"), ("mjModel", "actuator_plugin"),
                 ("mjModel", "plugin"), ("mjModel", "plugin_stateadr"), ("mjModel", "plugin_statenum"),
                 ("mjModel", "actuator_length0"), ("mjModel", "nplugin"), ("mjModel", "actuator_trntype"),
+                ("mjModel", "names"), ("mjModel", "name_actuatoradr"), ("mjModel", "nnames"),
                 ("mjData", "plugin_state"), ("mjData", "plugin_data"), ("mjData", "ctrl"),
                 ("mjData", "actuator_length"), ("mjData", "actuator_velocity"), ("mjData", "actuator_force"),
                 ("mjData", "qpos"), ("mjData", "qfrc_passive"), ("mjData", "time"))
@@ -127,7 +128,7 @@ def _offset_of(cls, path: str) -> int:
 
 
 _CHECK_XML = """<mujoco><worldbody><body><joint name="j" type="slide"/><geom size=".1" mass="1"/></body>
-</worldbody><actuator><motor joint="j"/></actuator></mujoco>"""
+</worldbody><actuator><motor name="abi_check" joint="j"/></actuator></mujoco>"""
 
 
 def offsets() -> dict[str, int]:
@@ -160,7 +161,10 @@ def _check(found: dict[str, int], layouts) -> None:
             raise PluginABIError(f"{key}: offset {off} beyond the struct ({sizes[struct]} bytes)")
         field = path.split(".")[-1]
         value = getattr(obj.opt, field) if path.startswith("opt.") else getattr(obj, field)
-        if hasattr(value, "ctypes") and getattr(value, "ndim", 0) > 0:
+        if isinstance(value, bytes):
+            ptr = ctypes.c_void_p.from_address(base + off).value
+            ok = bool(ptr) and ctypes.string_at(ptr, len(value)) == value
+        elif hasattr(value, "ctypes") and getattr(value, "ndim", 0) > 0:
             got = ctypes.c_void_p.from_address(base + off).value or 0
             want = value.ctypes.data if value.size else got
             ok = got == want

@@ -43,10 +43,12 @@ def config_of(params: Any, *, length_offset: float = 0.0, initial_activation: fl
 
 
 def plugin_spec(muscles: MuscleSet, xml_path, *, activation: float | Sequence[float] = 0.0,
-                substeps: str | int = "auto", omit_joint_passive: bool = False) -> mujoco.MjSpec:
+                substeps: str | int = "auto", shared: bool = True, omit_joint_passive: bool = False) -> mujoco.MjSpec:
     """An ``MjSpec`` of ``xml_path`` in which each muscle of ``muscles`` (bound to that model) is a
     plugin actuator; ``activation``: the initial activation(s) that ``mj_resetData`` restores.
 
+    ``shared=True`` gives the muscles of one kind one plugin instance (each ``<config>`` value a
+    list, one per actuator), which costs less per step than an instance per muscle (``False``).
     A model with passive joint torques (a ``[[joint_passive]]`` table, thesis eq. 2.45) is refused:
     they have no plugin form yet. ``omit_joint_passive=True`` leaves their motors idle instead (as
     in ``bench/bench_coupling.py``'s built-in arm, for a like-for-like timing; not for results)."""
@@ -56,16 +58,25 @@ def plugin_spec(muscles: MuscleSet, xml_path, *, activation: float | Sequence[fl
     register()
     a = np.broadcast_to(np.asarray(activation, dtype=float), (len(muscles.muscles),))
     spec = mujoco.MjSpec.from_file(str(xml_path))
+    configs = [config_of(b.muscle.params, length_offset=b.offset, initial_activation=float(a[i]), substeps=substeps)
+               for i, b in enumerate(muscles.muscles)]
+    instances: dict[str, Any] = {}
     for kind in sorted({b.kind for b in muscles.muscles}):
         spec.activate_plugin(plugin_name(kind))
-    for i, b in enumerate(muscles.muscles):
+        group = [c for b, c in zip(muscles.muscles, configs) if b.kind == kind]
+        if shared and all(c.keys() == group[0].keys() for c in group):
+            inst = spec.add_plugin(name=f"musclesim:{kind}", plugin_name=plugin_name(kind), active=True)
+            inst.config = {k: " ".join(c[k] for c in group) for k in group[0]}
+            instances[kind] = inst
+    for b, c in zip(muscles.muscles, configs):
         spec.delete(spec.actuator(b.actuator))
-        inst = spec.add_plugin(name=f"musclesim:{b.name}", plugin_name=plugin_name(b.kind), active=True)
-        inst.config = config_of(b.muscle.params, length_offset=b.offset, initial_activation=float(a[i]),
-                                substeps=substeps)
+        inst = instances.get(b.kind)
+        if inst is None:
+            inst = spec.add_plugin(name=f"musclesim:{b.name}", plugin_name=plugin_name(b.kind), active=True)
+            inst.config = c
         act = spec.add_actuator(name=b.actuator, target=b.tendon, trntype=mujoco.mjtTrn.mjTRN_TENDON)
         act.plugin = inst
-        act.plugin.name = f"musclesim:{b.name}"
+        act.plugin.name = inst.name
         act.plugin.active = True
     return spec
 
@@ -73,9 +84,9 @@ def plugin_spec(muscles: MuscleSet, xml_path, *, activation: float | Sequence[fl
 def load_plugin_model(name_or_path: str, *, kind: str | Mapping[str, str] | None = None,
                       overrides: Mapping[str, Mapping[str, Any]] | None = None,
                       activation: float | Sequence[float] = 0.0, substeps: str | int = "auto",
-                      omit_joint_passive: bool = False) -> mujoco.MjModel:
+                      shared: bool = True, omit_joint_passive: bool = False) -> mujoco.MjModel:
     """A bundled model (or an MJCF path with a ``.muscles.toml``) compiled in plugin form."""
     model, path = load_model(name_or_path)
     ms = MuscleSet(model, read_spec(spec_path(path)), kind=kind, overrides=overrides)
-    return plugin_spec(ms, path, activation=activation, substeps=substeps,
+    return plugin_spec(ms, path, activation=activation, substeps=substeps, shared=shared,
                        omit_joint_passive=omit_joint_passive).compile()

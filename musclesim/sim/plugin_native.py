@@ -4,12 +4,17 @@ Per plugin instance (= one actuator) MuJoCo keeps two things for us:
 
 * ``plugin_data[instance]``: a buffer allocated with ``malloc`` (:func:`_init` asks Python to fill
   it once per ``mjData``; ``copy`` duplicates it, ``destroy`` frees it). It holds what depends only
-  on the model: the kind's code, the actuator id, the sizes, the sub-step setting and the packed
-  parameters (:func:`musclesim.muscles.pack`). Layout: ``H_N`` int64 words (``H_*``), then ``F_N``
-  float64 (``F_*``), then the packed parameters.
-* ``plugin_state[stateadr : stateadr + nstate]``: everything that changes (``Q_*``, then the
-  muscle's own state vector), so ``mj_getState``/``mj_setState``, ``mj_copyData``, rollouts and
-  batches carry the muscle exactly.
+  on the model, for each muscle the instance drives: the kind's code, the actuator id, the sizes,
+  the sub-step setting and the packed parameters (:func:`musclesim.muscles.pack`). Layout: ``I_N``
+  header words (``I_*``), a table of record offsets, then per muscle a record of ``R_N`` int64
+  words (``R_*``), ``F_N`` float64 (``F_*``) and the packed parameters.
+* ``plugin_state[stateadr : stateadr + nstate]``: everything that changes, per muscle a block of
+  ``Q_S`` values (``Q_*``) and the muscle's own state vector, so ``mj_getState``/``mj_setState``,
+  ``mj_copyData``, rollouts and batches carry the muscles exactly.
+
+One instance per muscle is the natural MJCF; one shared instance for many muscles costs less
+(MuJoCo's plugin machinery is paid per instance: measured on the 6-muscle arm, 6 instances that
+do nothing add ~6 % to a step, one shared instance ~1 %).
 
 The callbacks here are small and independent of the muscle kernels, so registering the plugins
 (``import musclesim``) loads no kernel; ``compute`` and ``advance`` jump to the kernels' entry
@@ -26,7 +31,7 @@ from numba import carray, cfunc, types
 from .cptr import (addr, c_free, c_malloc, c_memcpy, call_i32_pi, call_i32_ppi, call_v_p, call_v_ppi, call_v_ppii,
                    external_consts, f64p, i64p)
 
-__all__ = ["CONSTS", "C_NAMES", "H_N", "F_N", "Q_S", "N_Q", "callbacks"]
+__all__ = ["CONSTS", "C_NAMES", "I_N", "R_N", "F_N", "Q_S", "N_Q", "callbacks"]
 
 # ---- the process's constants (struct offsets, Python entry points), set before loading ------------
 C_NAMES = ("mjData.plugin_data", "mjData.plugin_state", "mjModel.plugin_stateadr", "mjModel.opt.timestep",
@@ -37,14 +42,18 @@ C_NAMES = ("mjData.plugin_data", "mjData.plugin_state", "mjModel.plugin_stateadr
  C_ERROR, C_MSG, C_COMPUTE, C_ADVANCE) = range(len(C_NAMES))
 CONSTS, consts_ptr = external_consts("musclesim_plugin_consts", 16)
 
-# ---- plugin_data buffer: header words, floats, packed parameters ------------------------------------
-(H_KIND, H_ACT, H_NP, H_NS, H_NSTATE, H_SUB, H_BYTES, H_ROLE) = range(8)
-H_N = 12
-ROLE_MUSCLE = 0
+# ---- plugin_data buffer of an instance: header, record table, one record per muscle -------------------
+# An instance drives one actuator (an <actuator><plugin> with its own <config>) or several (a shared
+# <instance>: each config value one number for all or one per actuator, in actuator order).
+(I_NM, I_BYTES, I_NSTATE) = range(3)
+I_N = 4            # header words; then I_NM words: the word offset of each muscle's record
+# a record: R_N int64 words, F_N float64, then the packed parameters
+(R_KIND, R_ACT, R_NP, R_NSTATE, R_SOFF, R_SUB) = range(6)
+R_N = 6
 (F_LOFF, F_A0, F_MAXDT, F_MINL) = range(4)
 F_N = 4
 
-# ---- plugin_state of a muscle instance -------------------------------------------------------------
+# ---- plugin_state block of one muscle (at stateadr + R_SOFF) ---------------------------------------
 (Q_INIT, Q_PEND, Q_ERR, Q_HELD, Q_L, Q_V, Q_U, Q_NSUB) = range(8)
 Q_OUT = 8
 N_Q = 8  # output slots reserved (musclesim.muscles.N_OUT of them used; checked by plugin_step)
@@ -82,7 +91,7 @@ def _copy(dst, m, src, instance):
     pd_arr = carray(i64p(carray(i64p(addr(dst) + c[C_PDATA]), (1,))[0]), (instance + 1,))
     if ps == 0:
         return
-    nbytes = carray(i64p(ps), (H_N,))[H_BYTES]
+    nbytes = i64p(ps)[I_BYTES]
     if pd_arr[instance] == 0 or pd_arr[instance] == ps:
         pd_arr[instance] = c_malloc(nbytes)
     c_memcpy(pd_arr[instance], ps, nbytes)
@@ -92,8 +101,8 @@ def _reset(m, plugin_state, plugin_data, instance):
     buf = addr(plugin_data)
     if buf == 0:
         return
-    n = carray(i64p(buf), (H_N,))[H_NSTATE]
-    q = carray(f64p(addr(plugin_state)), (n,))
+    n = i64p(buf)[I_NSTATE]
+    q = f64p(addr(plugin_state))
     for j in range(n):
         q[j] = 0.0
 

@@ -51,15 +51,16 @@ def substep(kind, p, s, l0, l1, v0, v1, u, dt, n, out):
 
 
 @njit(cache=True)  # carray views need numba's runtime (the kernels themselves do not)
-def _update(q_addr, buf, alen_l, avel_l, u, dt):
-    """Build (``Q_INIT == 0``) or advance (``Q_PEND != 0``) the muscle of instance state ``q_addr``."""
-    hdr = carray(i64p(buf), (P.H_N,))
-    fl = carray(f64p(buf + 8 * P.H_N), (P.F_N,))
-    p = carray(f64p(buf + 8 * (P.H_N + P.F_N)), (hdr[P.H_NP],))
-    q = carray(f64p(q_addr), (hdr[P.H_NSTATE],))
-    s = q[P.Q_S:]
-    out = q[P.Q_OUT:P.Q_OUT + K.N_OUT]
-    kind = hdr[P.H_KIND]
+def _update(q_addr, rec, alen_l, avel_l, u, dt):
+    """Build (``Q_INIT == 0``) or advance (``Q_PEND != 0``) the muscle of record ``rec`` whose
+    plugin_state block starts at ``q_addr``."""
+    r = i64p(rec)
+    fl = f64p(rec + 8 * P.R_N)
+    p = carray(f64p(rec + 8 * (P.R_N + P.F_N)), (r[P.R_NP],))
+    q = f64p(q_addr)
+    s = carray(f64p(q_addr + 8 * P.Q_S), (r[P.R_NSTATE] - P.Q_S,))
+    out = carray(f64p(q_addr + 8 * P.Q_OUT), (K.N_OUT,))
+    kind = r[P.R_KIND]
     if q[P.Q_INIT] == 0.0:
         l = alen_l + fl[P.F_LOFF]
         if l > fl[P.F_MINL] and math.isfinite(l):
@@ -83,7 +84,7 @@ def _update(q_addr, buf, alen_l, avel_l, u, dt):
         return
     l1 = alen_l + fl[P.F_LOFF]
     u = 0.0 if not u > 0.0 else (1.0 if u > 1.0 else u)  # NaN -> 0; MuJoCo's muscles clamp ctrl too
-    n = hdr[P.H_SUB]
+    n = r[P.R_SUB]
     if n <= 0:  # auto: the fewest equal sub-steps no longer than the kind's largest step
         n = max(1, int(math.ceil(dt / fl[P.F_MAXDT] * (1.0 - 1e-12))))
     if not l1 > fl[P.F_MINL]:
@@ -105,29 +106,37 @@ def _update(q_addr, buf, alen_l, avel_l, u, dt):
 
 
 def _compute(m, d, instance, capability_bit):
-    """The muscle instance's ``compute``: the common case (a later RK4 stage, an ``mj_forward``)
+    """An instance's ``compute``: per muscle, the common case (a later RK4 stage, an ``mj_forward``)
     reads two flags and writes the held force; :func:`_update` builds or advances the muscle."""
     c = P.consts_ptr()
     m = addr(m)
     d = addr(d)
     buf = i64p(i64p(d + c[P.C_PDATA])[0])[instance]
-    act = i64p(buf)[P.H_ACT]
-    adr = i32p(i64p(m + c[P.C_STATEADR])[0])[instance]
-    q_addr = i64p(d + c[P.C_PSTATE])[0] + 8 * adr
-    q = f64p(q_addr)
-    if q[P.Q_INIT] == 0.0 or q[P.Q_PEND] != 0.0:
-        _update(q_addr, buf, f64p(i64p(d + c[P.C_ALEN])[0])[act], f64p(i64p(d + c[P.C_AVEL])[0])[act],
-                f64p(i64p(d + c[P.C_CTRL])[0])[act], f64p(m + c[P.C_TS])[0])
-    f64p(i64p(d + c[P.C_AFORCE])[0])[act] = -q[P.Q_HELD]
+    hdr = i64p(buf)
+    base = i64p(d + c[P.C_PSTATE])[0] + 8 * i32p(i64p(m + c[P.C_STATEADR])[0])[instance]
+    aforce = f64p(i64p(d + c[P.C_AFORCE])[0])
+    for k in range(hdr[P.I_NM]):
+        rec = buf + 8 * hdr[P.I_N + k]
+        r = i64p(rec)
+        act = r[P.R_ACT]
+        q_addr = base + 8 * r[P.R_SOFF]
+        q = f64p(q_addr)
+        if q[P.Q_INIT] == 0.0 or q[P.Q_PEND] != 0.0:
+            _update(q_addr, rec, f64p(i64p(d + c[P.C_ALEN])[0])[act], f64p(i64p(d + c[P.C_AVEL])[0])[act],
+                    f64p(i64p(d + c[P.C_CTRL])[0])[act], f64p(m + c[P.C_TS])[0])
+        aforce[act] = -q[P.Q_HELD]
 
 
 def _advance(m, d, instance):
-    """The muscle instance's ``advance``: a step completed, the next ``compute`` advances the muscle."""
+    """An instance's ``advance``: a step completed, the next ``compute`` advances its muscles."""
     c = P.consts_ptr()
-    adr = i32p(i64p(addr(m) + c[P.C_STATEADR])[0])[instance]
-    q = f64p(i64p(addr(d) + c[P.C_PSTATE])[0] + 8 * adr)
-    if q[P.Q_INIT] != 0.0:
-        q[P.Q_PEND] = 1.0
+    buf = i64p(i64p(addr(d) + c[P.C_PDATA])[0])[instance]
+    hdr = i64p(buf)
+    base = i64p(addr(d) + c[P.C_PSTATE])[0] + 8 * i32p(i64p(addr(m) + c[P.C_STATEADR])[0])[instance]
+    for k in range(hdr[P.I_NM]):
+        q = f64p(base + 8 * i64p(buf + 8 * hdr[P.I_N + k])[P.R_SOFF])
+        if q[P.Q_INIT] != 0.0:
+            q[P.Q_PEND] = 1.0
 
 
 _BUILT: dict = {}

@@ -163,10 +163,10 @@ def main(argv: list[str] | None = None) -> dict:
         sim.sync()
         sims.append(sim)
         runners[kind] = Runner(sim.model, sim.data, sim=sim)
-    for kind in KINDS:  # the engine-plugin form: no callback, the passive joint motors idle as in the built-in arm
-        pm = load_plugin_model("arm_2dof_ball", kind=kind, omit_joint_passive=True)
+    for kind in KINDS:  # the engine-plugin form (musclesim.sim.plugin_model): the same arm, no callback
+        pm = load_plugin_model("arm_2dof_ball", kind=kind)
         pd = mujoco.MjData(pm)
-        pd.ctrl[[i for i in range(pm.nu) if pm.actuator_plugin[i] >= 0]] = args.excitation
+        pd.ctrl[[pm.actuator(b.actuator).id for b in sims[0].muscles.muscles]] = args.excitation
         mujoco.mj_forward(pm, pd)
         runners[f"plugin:{kind}"] = Runner(pm, pd, detach=True)
     runners = {"builtin": Runner(bm, bd, detach=True), **runners,

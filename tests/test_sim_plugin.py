@@ -60,15 +60,20 @@ def test_a_hanging_mass_settles_where_the_muscle_force_equals_its_weight(kind):
     plugin.check(m, d)
 
 
-@pytest.mark.parametrize("kind, shared", [("hill_expanded", True), ("hill_simple", False), ("huxley", True),
-                                          ("huxley", False)])
-def test_the_plugin_form_of_a_bundled_model_equals_the_callback_path_bit_for_bit(kind, shared):
-    sim = Simulation.load("arm_1dof_ball", kind=kind, activation=0.3)
-    m = load_plugin_model("arm_1dof_ball", kind=kind, activation=0.3, shared=shared)
-    assert m.nplugin == (1 if shared else 2)
+@pytest.mark.parametrize("name, kind, shared", [("arm_1dof_ball", "hill_expanded", True),
+                                                ("arm_1dof_ball", "hill_simple", False),
+                                                ("arm_1dof_ball", "huxley", True), ("arm_1dof_ball", "huxley", False),
+                                                ("arm_2dof_ball", "huxley", True), ("arm_2dof_reach", "hill_expanded", True),
+                                                ("wrist_perturbator", "huxley", True)])
+def test_the_plugin_form_of_a_bundled_model_equals_the_callback_path_bit_for_bit(name, kind, shared):
+    # arm_2dof_*: the passive joint torques (eq. 2.45) become musclesim.joint_passive actuators
+    sim = Simulation.load(name, kind=kind, activation=0.3)
+    m = load_plugin_model(name, kind=kind, activation=0.3, shared=shared)
+    n = sim.n_muscles
+    assert m.nplugin == (1 if shared else n) + len(sim.muscles.spec.joint_passive)
     d = mujoco.MjData(m)
     mujoco.mj_forward(m, d)
-    u = np.array([0.5, 0.2])
+    u = np.linspace(0.5, 0.2, n)
     sim.set_excitation(u)
     ids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, b.actuator) for b in sim.muscles.muscles]
     d.ctrl[ids] = u
@@ -272,8 +277,26 @@ def test_a_muscle_pulled_shorter_than_its_tendon_stops_and_check_raises():
         plugin.check(m, d)
 
 
+def test_the_passive_joint_plugin_gives_eq_2_45():
+    xml = """<mujoco><extension><plugin plugin="musclesim.joint_passive"/></extension>
+    <worldbody><body><joint name="a" type="hinge"/><geom size=".1" mass="1"/>
+    <body><joint name="b" type="hinge"/><geom size=".1" mass="1"/></body></body></worldbody>
+    <actuator><plugin name="p" plugin="musclesim.joint_passive" joint="b">
+    <config key="angle_joints" value="a b"/><config key="rest" value="0.5"/><config key="t_max" value="10"/>
+    <config key="shape" value="18"/><config key="range" value="1.5"/></plugin></actuator></mujoco>"""
+    m = mujoco.MjModel.from_xml_string(xml)
+    d = mujoco.MjData(m)
+    d.qpos[:] = [0.9, 0.35]                 # angle 1.25 rad, 0.75 rad above the rest angle
+    mujoco.mj_forward(m, d)
+    want = -10.0 / (np.exp(18.0) - 1.0) * (np.exp(18.0 / 1.5 * 0.75) - 1.0)
+    assert d.actuator_force[0] == pytest.approx(want, rel=1e-12)
+    assert plugin.muscles(m, d) == {}       # not a muscle
+    with pytest.raises(ValueError, match="no joint named 'c'"):
+        mujoco.MjModel.from_xml_string(xml.replace('value="a b"', 'value="a c"'))
+
+
 def test_registration_is_idempotent_and_lists_every_kind():
     plugin.register()
     plugin.register()
     from musclesim.muscles import KINDS
-    assert sorted(plugin.registered().values()) == sorted(KINDS)
+    assert sorted(plugin.registered().values()) == sorted([*KINDS, plugin.JOINT_PASSIVE])

@@ -59,6 +59,13 @@ CONFIG_EXTRA = (("length_offset", "m", "0"), ("initial_activation", "-", "0"), (
 _TRN_OK = {3: "tendon", 0: "joint", 1: "joint"}  # mjTRN_TENDON, mjTRN_JOINT, mjTRN_JOINTINPARENT
 
 
+#: the passive joint torque of the thesis arms ([T] eq. 2.45) as an actuator plugin on a joint (its
+#: config keys: ``angle_joints``, names of the joints whose angles add up to the angle, and the
+#: ``rest`` (rad), ``t_max`` (N m), ``shape`` (-), ``range`` (rad) of musclesim.sim.spec.JointPassiveSpec)
+JOINT_PASSIVE = "joint_passive"
+_JP_KEYS = ("angle_joints", "rest", "t_max", "shape", "range")
+
+
 def plugin_name(kind: str) -> str:
     """The MuJoCo plugin name of muscle kind ``kind`` (``musclesim.huxley``, ...)."""
     return f"musclesim.{kind}"
@@ -66,6 +73,8 @@ def plugin_name(kind: str) -> str:
 
 def config_keys(kind: str) -> tuple[str, ...]:
     """Every ``<config>`` key of kind ``kind``'s plugin: its parameter fields, then :data:`CONFIG_EXTRA`."""
+    if kind == JOINT_PASSIVE:
+        return _JP_KEYS
     return tuple(f.name for f in dataclasses.fields(params_class(kind))) + tuple(k for k, _, _ in CONFIG_EXTRA)
 
 
@@ -239,16 +248,64 @@ def _fail(m: int, instance: int, message: str) -> int:
     return -1
 
 
-def _instance(m: int, instance: int) -> tuple[str, list[int], tuple[_Entry, ...]]:
+def _instance(m: int, instance: int) -> tuple[str, list[int], tuple]:
     kind = _kind_of(m, instance)
     acts = _actuators_of(m, instance)
+    if kind == JOINT_PASSIVE:
+        return kind, acts, _passive_entries(_read_config(m, instance, kind), len(acts))
     return kind, acts, _entries(kind, _read_config(m, instance, kind), len(acts))
+
+
+@dataclasses.dataclass(frozen=True)
+class _Passive:
+    joints: tuple[str, ...]
+    rest: float
+    t_max: float
+    shape: float
+    range: float
+
+
+@functools.lru_cache(maxsize=128)
+def _passive_entries(config: tuple[tuple[str, str], ...], n: int) -> tuple[_Passive, ...]:
+    cfg = dict(config)
+    missing = [k for k in _JP_KEYS if not cfg.get(k)]
+    if missing:
+        raise _ConfigError(f"missing config key(s) {', '.join(missing)} (keys: {', '.join(_JP_KEYS)})")
+    if n != 1:
+        raise _ConfigError(f"one musclesim.joint_passive instance per actuator (this one drives {n})")
+    joints = tuple(cfg["angle_joints"].split())
+    if not 1 <= len(joints) <= 4:
+        raise _ConfigError(f"key 'angle_joints' = '{cfg['angle_joints']}': 1 to 4 joint names")
+    vals = {}
+    for key, lo in (("rest", None), ("t_max", 0.0), ("shape", 0.0), ("range", 0.0)):
+        try:
+            v = float(cfg[key])
+        except ValueError:
+            raise _ConfigError(f"key '{key}' = '{cfg[key]}': expected a number") from None
+        if not math.isfinite(v) or (lo is not None and v <= lo):
+            raise _ConfigError(f"key '{key}' = '{cfg[key]}': allowed range is "
+                               f"{'(-inf, inf)' if lo is None else '(0, inf)'}")
+        vals[key] = v
+    return (_Passive(joints, **vals),)
+
+
+def _joint_qposadr(m: int, name: str) -> int:
+    o = abi.offsets()
+    njnt = ctypes.c_int64.from_address(m + o["mjModel.njnt"]).value
+    adr = _i32_array(m, o["mjModel.name_jntadr"], njnt)
+    names = ctypes.c_void_p.from_address(m + o["mjModel.names"]).value
+    for j in range(njnt):
+        if ctypes.string_at(names + int(adr[j])).decode("utf-8", "replace") == name:
+            if int(_i32_array(m, o["mjModel.jnt_type"], njnt)[j]) != 3:  # mjJNT_HINGE
+                raise _ConfigError(f"key 'angle_joints': joint '{name}' is not a hinge")
+            return int(_i32_array(m, o["mjModel.jnt_qposadr"], njnt)[j])
+    raise _ConfigError(f"key 'angle_joints': no joint named '{name}'")
 
 
 def _py_nstate(m: int, instance: int) -> int:
     try:
-        _, _, entries = _instance(m, instance)
-        return sum(P.Q_S + e.muscle.state_size for e in entries)
+        kind, _, entries = _instance(m, instance)
+        return 0 if kind == JOINT_PASSIVE else sum(P.Q_S + e.muscle.state_size for e in entries)
     except _ConfigError as exc:
         return _fail(m, instance, str(exc))
     except Exception as exc:  # never let an exception cross into MuJoCo
@@ -262,6 +319,11 @@ def _py_init(m: int, d: int, instance: int) -> int:
         nu = ctypes.c_int64.from_address(m + o["mjModel.nu"]).value
         trn = _i32_array(m, o["mjModel.actuator_trntype"], nu)
         dt = ctypes.c_double.from_address(m + o["mjModel.opt.timestep"]).value
+        if kind == JOINT_PASSIVE:
+            if int(trn[acts[0]]) not in (0, 1):
+                raise _ConfigError(f"actuator {_actuator_name(m, acts[0])}: the transmission must be a joint")
+            return _install(m, d, instance, _passive_buffer(entries[0], acts[0],
+                                                            [_joint_qposadr(m, j) for j in entries[0].joints]))
         for act, e in zip(acts, entries):
             if int(trn[act]) not in _TRN_OK:
                 raise _ConfigError(f"actuator {_actuator_name(m, act)}: the transmission must be a tendon "
@@ -273,19 +335,40 @@ def _py_init(m: int, d: int, instance: int) -> int:
                     f"{dt / e.substeps * 1e3:g} ms, longer than {MAX_DT[kind] * 1e3:g} ms, the largest at which a "
                     f"{kind} muscle stays within 1e-3 F_max of a 0.25 ms reference; use substeps >= {need} or "
                     f"'auto'")
-        _ensure_entry_points()
-        buf = _buffer(entries, acts)
-        ptr = _LIBC.malloc(buf.nbytes)
-        if not ptr:
-            raise _ConfigError(f"out of memory ({buf.nbytes} bytes)")
-        ctypes.memmove(ptr, buf.ctypes.data, buf.nbytes)
-        pdata = ctypes.c_void_p.from_address(d + o["mjData.plugin_data"]).value
-        ctypes.c_uint64.from_address(pdata + 8 * instance).value = ptr
-        return 0
+        return _install(m, d, instance, _buffer(entries, acts))
     except _ConfigError as exc:
         return _fail(m, instance, str(exc))
     except Exception as exc:
         return _fail(m, instance, f"internal error: {type(exc).__name__}: {exc}")
+
+
+def _install(m: int, d: int, instance: int, buf: np.ndarray) -> int:
+    """Copy ``buf`` into a malloc'd block and hang it on ``d->plugin_data[instance]``."""
+    _ensure_entry_points()
+    ptr = _LIBC.malloc(buf.nbytes)
+    if not ptr:
+        raise _ConfigError(f"out of memory ({buf.nbytes} bytes)")
+    ctypes.memmove(ptr, buf.ctypes.data, buf.nbytes)
+    pdata = ctypes.c_void_p.from_address(d + abi.offsets()["mjData.plugin_data"]).value
+    ctypes.c_uint64.from_address(pdata + 8 * instance).value = ptr
+    return 0
+
+
+def _passive_buffer(e: _Passive, act: int, qadr: list[int]) -> np.ndarray:
+    words = P.I_N + 1 + P.R_N + P.J_N
+    buf = np.zeros(words, dtype=np.float64)
+    ints = buf.view(np.int64)
+    ints[P.I_NM], ints[P.I_BYTES], ints[P.I_NSTATE] = 1, 8 * words, 0
+    at = P.I_N + 1
+    ints[P.I_N] = at
+    ints[at + P.R_KIND] = P.KIND_JOINT_PASSIVE
+    ints[at + P.R_ACT] = act
+    jp = buf[at + P.R_N:]
+    jp[P.J_REST], jp[P.J_SHAPE], jp[P.J_RANGE] = e.rest, e.shape, e.range
+    jp[P.J_SCALE] = e.t_max / (math.exp(e.shape) - 1.0)  # math.exp: the libm exp the compiled code calls
+    jp[P.J_NJ] = len(qadr)
+    jp[P.J_QADR:P.J_QADR + len(qadr)] = qadr
+    return buf
 
 
 def _offsets_in_state(entries: tuple[_Entry, ...]) -> list[int]:
@@ -360,7 +443,7 @@ def register() -> None:
         P.CONSTS[P.C_ERROR] = ctypes.cast(lib.mju_error, ctypes.c_void_p).value
         P.CONSTS[P.C_MSG] = ctypes.addressof(_MSG)
         cbs = P.callbacks()
-        for kind in KINDS:
+        for kind in (*KINDS, JOINT_PASSIVE):
             name = plugin_name(kind).encode()
             slot = ctypes.c_int(-1)
             if lib.mjp_getPlugin(name, ctypes.byref(slot)):
@@ -405,7 +488,7 @@ class MuscleView:
         if act < 0 or act >= model.nu:
             raise KeyError(f"no actuator {actuator!r} in the model")
         inst = int(model.actuator_plugin[act])
-        if inst < 0 or int(model.plugin[inst]) not in _STATE["slots"]:
+        if inst < 0 or _STATE["slots"].get(int(model.plugin[inst]), JOINT_PASSIVE) == JOINT_PASSIVE:
             raise KeyError(f"actuator {actuator!r} is not a musclesim plugin muscle")
         self.actuator = act
         self.name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, act) or f"actuator {act}"
@@ -432,7 +515,7 @@ def muscles(model, data) -> dict[str, MuscleView]:
     out = {}
     for act in range(model.nu):
         inst = int(model.actuator_plugin[act])
-        if inst >= 0 and int(model.plugin[inst]) in _STATE["slots"]:
+        if inst >= 0 and _STATE["slots"].get(int(model.plugin[inst]), JOINT_PASSIVE) != JOINT_PASSIVE:
             v = MuscleView(model, data, act)
             out[v.name] = v
     return out

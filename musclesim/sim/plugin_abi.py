@@ -112,6 +112,7 @@ OFFSET_NAMES = (("mjModel", "nu"), ("mjModel", "opt.timestep"), ("mjModel", "act
                 ("mjModel", "plugin"), ("mjModel", "plugin_stateadr"), ("mjModel", "plugin_statenum"),
                 ("mjModel", "actuator_length0"), ("mjModel", "nplugin"), ("mjModel", "actuator_trntype"),
                 ("mjModel", "names"), ("mjModel", "name_actuatoradr"), ("mjModel", "nnames"),
+                ("mjModel", "njnt"), ("mjModel", "name_jntadr"), ("mjModel", "jnt_qposadr"), ("mjModel", "jnt_type"),
                 ("mjData", "plugin_state"), ("mjData", "plugin_data"), ("mjData", "ctrl"),
                 ("mjData", "actuator_length"), ("mjData", "actuator_velocity"), ("mjData", "actuator_force"),
                 ("mjData", "qpos"), ("mjData", "qfrc_passive"), ("mjData", "time"))

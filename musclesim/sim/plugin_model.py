@@ -17,8 +17,7 @@ import mujoco
 import numpy as np
 
 from .binding import MuscleSet, load_model, spec_path
-from .errors import SpecError
-from .plugin import plugin_name, register
+from .plugin import JOINT_PASSIVE, plugin_name, register
 from .spec import read_spec
 
 __all__ = ["plugin_spec", "load_plugin_model", "config_of"]
@@ -42,6 +41,14 @@ def config_of(params: Any, *, length_offset: float = 0.0, initial_activation: fl
     return cfg
 
 
+def _to_plugin(act, inst) -> None:
+    """Make actuator ``act`` (a motor on a tendon or joint) a plugin actuator of ``inst``, gear 1."""
+    act.plugin = inst
+    act.plugin.name = inst.name
+    act.plugin.active = True
+    act.gear = [1.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+
+
 def plugin_spec(muscles: MuscleSet, xml_path, *, activation: float | Sequence[float] = 0.0,
                 substeps: str | int = "auto", shared: bool = True, omit_joint_passive: bool = False) -> mujoco.MjSpec:
     """An ``MjSpec`` of ``xml_path`` in which each muscle of ``muscles`` (bound to that model) is a
@@ -49,12 +56,9 @@ def plugin_spec(muscles: MuscleSet, xml_path, *, activation: float | Sequence[fl
 
     ``shared=True`` gives the muscles of one kind one plugin instance (each ``<config>`` value a
     list, one per actuator), which costs less per step than an instance per muscle (``False``).
-    A model with passive joint torques (a ``[[joint_passive]]`` table, thesis eq. 2.45) is refused:
-    they have no plugin form yet. ``omit_joint_passive=True`` leaves their motors idle instead (as
-    in ``bench/bench_coupling.py``'s built-in arm, for a like-for-like timing; not for results)."""
-    if muscles.spec.joint_passive and not omit_joint_passive:
-        raise SpecError(f"{xml_path}: the passive joint torques of its [[joint_passive]] table (thesis eq. 2.45) "
-                        "have no plugin form yet; use musclesim.sim.Simulation for this model")
+    The passive joint torques of a ``[[joint_passive]]`` table (thesis eq. 2.45) become
+    ``musclesim.joint_passive`` actuators on their joints; ``omit_joint_passive=True`` leaves them
+    out (as in ``bench/bench_coupling.py``'s built-in arm, for a like-for-like timing; not for results)."""
     register()
     a = np.broadcast_to(np.asarray(activation, dtype=float), (len(muscles.muscles),))
     spec = mujoco.MjSpec.from_file(str(xml_path))
@@ -68,16 +72,20 @@ def plugin_spec(muscles: MuscleSet, xml_path, *, activation: float | Sequence[fl
             inst = spec.add_plugin(name=f"musclesim:{kind}", plugin_name=plugin_name(kind), active=True)
             inst.config = {k: " ".join(c[k] for c in group) for k in group[0]}
             instances[kind] = inst
+    if muscles.spec.joint_passive and not omit_joint_passive:
+        spec.activate_plugin(plugin_name(JOINT_PASSIVE))
+    # each replaced actuator keeps its place (the order MuJoCo sums the actuators' forces in)
+    for jp in ([] if omit_joint_passive else muscles.spec.joint_passive):
+        inst = spec.add_plugin(name=f"musclesim:{jp.actuator}", plugin_name=plugin_name(JOINT_PASSIVE), active=True)
+        inst.config = {"angle_joints": " ".join(jp.angle_joints), "rest": repr(float(jp.rest)),
+                       "t_max": repr(float(jp.t_max)), "shape": repr(float(jp.shape)), "range": repr(float(jp.range))}
+        _to_plugin(spec.actuator(jp.actuator), inst)
     for b, c in zip(muscles.muscles, configs):
-        spec.delete(spec.actuator(b.actuator))
         inst = instances.get(b.kind)
         if inst is None:
             inst = spec.add_plugin(name=f"musclesim:{b.name}", plugin_name=plugin_name(b.kind), active=True)
             inst.config = c
-        act = spec.add_actuator(name=b.actuator, target=b.tendon, trntype=mujoco.mjtTrn.mjTRN_TENDON)
-        act.plugin = inst
-        act.plugin.name = inst.name
-        act.plugin.active = True
+        _to_plugin(spec.actuator(b.actuator), inst)
     return spec
 
 

@@ -52,6 +52,12 @@ I_N = 4            # header words; then I_NM words: the word offset of each musc
 R_N = 6
 (F_LOFF, F_A0, F_MAXDT, F_MINL) = range(4)
 F_N = 4
+#: R_KIND of a passive joint torque record (``musclesim.joint_passive``, thesis eq. 2.45): its floats
+#: (in place of F_*) are rest, scale = t_max / (exp(shape) - 1), shape, range, the number of joints
+#: summed into the angle and their qpos addresses (up to 4), and it has no plugin_state block
+KIND_JOINT_PASSIVE = -1
+(J_REST, J_SCALE, J_SHAPE, J_RANGE, J_NJ, J_QADR) = range(6)
+J_N = J_QADR + 4
 
 # ---- plugin_state block of one muscle (at stateadr + R_SOFF) ---------------------------------------
 (Q_INIT, Q_PEND, Q_ERR, Q_HELD, Q_L, Q_V, Q_U, Q_NSUB) = range(8)

@@ -105,6 +105,18 @@ def _update(q_addr, rec, alen_l, avel_l, u, dt):
     q[P.Q_NSUB] = n
 
 
+@kernel
+def _joint_passive(jp, qpos):
+    """Thesis eq. 2.45 (the spring part) at the current pose: the same arithmetic, in the same order,
+    as the control callback's (``native._handle``), so both paths give the same torque bit for bit."""
+    ang = 0.0
+    for k in range(int(jp[P.J_NJ])):
+        ang += qpos[int(jp[P.J_QADR + k])]
+    dev = ang - jp[P.J_REST]
+    mag = jp[P.J_SCALE] * (math.exp(jp[P.J_SHAPE] / jp[P.J_RANGE] * abs(dev)) - 1.0)
+    return -mag if dev > 0 else mag
+
+
 def _compute(m, d, instance, capability_bit):
     """An instance's ``compute``: per muscle, the common case (a later RK4 stage, an ``mj_forward``)
     reads two flags and writes the held force; :func:`_update` builds or advances the muscle."""
@@ -119,6 +131,9 @@ def _compute(m, d, instance, capability_bit):
         rec = buf + 8 * hdr[P.I_N + k]
         r = i64p(rec)
         act = r[P.R_ACT]
+        if r[P.R_KIND] == P.KIND_JOINT_PASSIVE:
+            aforce[act] = _joint_passive(f64p(rec + 8 * P.R_N), f64p(i64p(d + c[P.C_QPOS])[0]))
+            continue
         q_addr = base + 8 * r[P.R_SOFF]
         q = f64p(q_addr)
         if q[P.Q_INIT] == 0.0 or q[P.Q_PEND] != 0.0:
@@ -134,7 +149,10 @@ def _advance(m, d, instance):
     hdr = i64p(buf)
     base = i64p(addr(d) + c[P.C_PSTATE])[0] + 8 * i32p(i64p(addr(m) + c[P.C_STATEADR])[0])[instance]
     for k in range(hdr[P.I_NM]):
-        q = f64p(base + 8 * i64p(buf + 8 * hdr[P.I_N + k])[P.R_SOFF])
+        r = i64p(buf + 8 * hdr[P.I_N + k])
+        if r[P.R_KIND] == P.KIND_JOINT_PASSIVE:
+            continue
+        q = f64p(base + 8 * r[P.R_SOFF])
         if q[P.Q_INIT] != 0.0:
             q[P.Q_PEND] = 1.0
 

@@ -9,11 +9,31 @@ Subpackages:
 
 ``import musclesim`` registers the engine plugins with MuJoCo (once per process, as ``import
 mujoco`` registers MuJoCo's own), so that a plain ``mujoco.MjModel.from_xml_path`` compiles models
-whose actuators are ``<plugin plugin="musclesim.huxley" .../>``. Set ``MUJOCO_GL`` before this
-import if you render (it imports ``mujoco``).
+whose actuators are ``<plugin plugin="musclesim.huxley" .../>``. It imports ``mujoco``; musclesim's
+own renderer picks its OpenGL backend when it is made (:mod:`musclesim.render.gl`), so ``MUJOCO_GL``
+may be set before or after this import. An invalid ``MUJOCO_GL`` (which makes ``import mujoco``
+itself fail) does not stop musclesim: rendering reports it when it is asked for.
 """
 
 __version__ = "0.1.0"
+
+
+def _import_mujoco() -> None:
+    import os
+
+    try:
+        import mujoco  # noqa: F401
+    except RuntimeError as exc:  # mujoco refuses to import with an invalid MUJOCO_GL
+        if "MUJOCO_GL" not in str(exc) or "MUJOCO_GL" not in os.environ:
+            raise
+        value = os.environ.pop("MUJOCO_GL")
+        try:
+            import mujoco  # noqa: F401,F811
+        finally:
+            os.environ["MUJOCO_GL"] = value
+
+
+_import_mujoco()
 
 from musclesim.sim.plugin import register as _register_plugins  # noqa: E402
 

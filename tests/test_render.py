@@ -65,17 +65,22 @@ def test_candidates_follow_display_and_user_choice():
     assert gl.candidates({"MUJOCO_GL": "off"}) == []
 
 
-def test_configure_sets_egl_only_when_headless_and_unset():
+def test_configure_never_overrides_the_user_and_does_nothing_once_mujoco_is_imported():
+    # import musclesim registers the engine plugins, which imports mujoco: configure() then changes
+    # nothing (musclesim's renderer picks its backend when it is made: gl.open_context)
     code = ("from musclesim.render import gl; import os, sys; "
             "print(gl.configure(), os.environ.get('MUJOCO_GL'), 'mujoco' in sys.modules)")
     drop = ("MUJOCO_GL", "DISPLAY", "WAYLAND_DISPLAY", "PYOPENGL_PLATFORM")
     env = {k: v for k, v in os.environ.items() if k not in drop}
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
                          check=True).stdout.split()
-    assert out == ["egl", "egl", "False"]
+    assert out == ["None", "None", "True"]
     out = subprocess.run([sys.executable, "-c", code], env={**env, "MUJOCO_GL": "osmesa"}, capture_output=True,
                          text=True, check=True).stdout.split()
-    assert out == ["None", "osmesa", "False"]  # never overrides the user
+    assert out == ["None", "osmesa", "True"]  # never overrides the user
+    out = subprocess.run([sys.executable, "-c", code], env={**env, "MUJOCO_GL": "bogus"}, capture_output=True,
+                         text=True, check=True).stdout.split()
+    assert out == ["None", "bogus", "True"]  # an invalid value does not stop import musclesim
 
 
 def test_no_backend_error_lists_what_was_tried_and_what_to_install(monkeypatch):

@@ -300,3 +300,27 @@ def test_registration_is_idempotent_and_lists_every_kind():
     plugin.register()
     from musclesim.muscles import KINDS
     assert sorted(plugin.registered().values()) == sorted([*KINDS, plugin.JOINT_PASSIVE])
+
+
+def test_the_renderer_draws_a_spatial_tendon_coloured_by_activation():
+    pytest.importorskip("OpenGL")
+    from musclesim.render.paths import HIGH, LOW, colour_plugin_muscles
+    from musclesim.render.renderer import Renderer
+
+    xml = HANG.format(kind="hill_expanded", dt=0.00025, mass=1.0, cfg=cfg(initial_activation=1.0)).replace(
+        "<worldbody>", '<worldbody><light pos="0 -1 0.5" dir="0 1 -0.3"/><camera name="front" pos="0 -0.35 0.16" xyaxes="1 0 0 0 0 1"/>')
+    m = mujoco.MjModel.from_xml_string(xml)
+    m.tendon_width[0] = 0.02
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    try:
+        r = Renderer(m, width=64, height=96, camera="front", quality="fast")
+    except Exception as exc:  # no offscreen OpenGL on this machine
+        pytest.skip(f"no offscreen rendering: {exc}")
+    with r:
+        assert colour_plugin_muscles(m, d) == 1
+        img = r.frame(d.qpos).astype(float) / 255.0
+    column = img[10:60, 28:36].reshape(-1, 3)             # the tendon hangs along the image's centre line
+    red = np.sum((column[:, 0] > 0.5) & (column[:, 1] < 0.3) & (column[:, 2] < 0.3))
+    assert red > 20, f"{red} red pixels on the tendon's line"  # activation 1: red (HIGH), not grey (LOW)
+    assert HIGH[0] > 0.8 and LOW[1] > 0.5

@@ -27,8 +27,10 @@ from typing import Sequence
 import mujoco
 import numpy as np
 
+from musclesim.sim.plugin import muscles
+
 __all__ = ["MusclePath", "MuscleDrawer", "muscle_paths", "path_points", "colour", "add_muscles", "add_markers",
-           "LOW", "HIGH", "LINE_RADIUS", "MARKER_RGBA"]
+           "LOW", "HIGH", "LINE_RADIUS", "MARKER_RGBA", "colour_plugin_muscles"]
 
 LOW = np.array([0.75, 0.75, 0.78])
 HIGH = np.array([0.85, 0.05, 0.05])
@@ -207,3 +209,15 @@ class MuscleDrawer:
         if len(values) != len(self.paths):
             raise ValueError(f"{len(values)} colour values for {len(self.paths)} muscles")
         add_muscles(model, data, scene, self.paths, values, self.ref_dirs)
+
+
+def colour_plugin_muscles(model: mujoco.MjModel, data: mujoco.MjData) -> int:
+    """Colour every musclesim plugin muscle's tendon by its activation in ``data`` (``model.tendon_rgba``,
+    the colour MuJoCo draws a spatial tendon in: wrapping and pulleys as MuJoCo computes them).
+    Returns how many tendons were coloured. A visual setting only: physics is unaffected."""
+    n = 0
+    for view in muscles(model, data).values():
+        if int(model.actuator_trntype[view.actuator]) == int(mujoco.mjtTrn.mjTRN_TENDON):
+            model.tendon_rgba[int(model.actuator_trnid[view.actuator, 0])] = colour(view.activation)
+            n += 1
+    return n

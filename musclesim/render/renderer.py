@@ -1,8 +1,8 @@
 """A context-managed offscreen renderer that draws musclesim's muscles.
 
 It renders from its **own** ``MjData``: :meth:`Renderer.frame` copies a pose (``qpos``) into it and
-runs ``mj_kinematics``/``mj_comPos``/``mj_camlight`` only, which never call the control callback, so
-rendering can never advance, re-apply or reset a muscle state (docs/coupling.md: the callback keys
+runs ``mj_kinematics``/``mj_comPos``/``mj_camlight``/``mj_tendon`` only, which never call the control
+callback or an engine plugin, so rendering can never advance, re-apply or reset a muscle state (docs/coupling.md: the callback keys
 on ``mjData.timer[mjTIMER_STEP]`` of the *bound* data; the renderer's data is not bound, and no step
 is taken). ``tests/test_render.py`` checks a live simulation is bit-identical after rendering.
 
@@ -136,6 +136,8 @@ class Renderer:
         mujoco.mj_kinematics(self.model, d)
         mujoco.mj_comPos(self.model, d)
         mujoco.mj_camlight(self.model, d)
+        if self.model.ntendon:
+            mujoco.mj_tendon(self.model, d)  # the spatial tendons' paths (wrapping, pulleys) that MuJoCo draws
         return d
 
     def frame(self, qpos: np.ndarray, *, paths: Sequence[MusclePath] = (), values: Sequence[float] = (),

@@ -28,12 +28,16 @@ KERNEL_MODULES = ("jit", "layout", "elements", "activation", "hill", "huxley_tra
 _HERE = Path(__file__).resolve().parent
 
 
-def kernel_digest() -> str:
-    """SHA-256 (20 hex digits) of the kernel sources, in :data:`KERNEL_MODULES` order."""
+def kernel_digest(also: Iterable[str | Path] = ()) -> str:
+    """SHA-256 (20 hex digits) of the kernel sources, in :data:`KERNEL_MODULES` order, then of the
+    files ``also``."""
     h = hashlib.sha256()
     for name in KERNEL_MODULES:
         h.update(name.encode() + b"\0")
         h.update((_HERE / f"{name}.py").read_bytes())
+    for path in also:
+        h.update(Path(path).name.encode() + b"\0")
+        h.update(Path(path).read_bytes())
     return h.hexdigest()[:20]
 
 
@@ -56,10 +60,11 @@ def cache_dir(source: str | Path) -> Path:
     return Path(source).parent / "__pycache__"
 
 
-def drop_stale(cache: Path, modules: Iterable[str], stamp: str) -> bool:
+def drop_stale(cache: Path, modules: Iterable[str], stamp: str, also: Iterable[str | Path] = ()) -> bool:
     """Delete ``cache/<module>.*.nbi|nbc`` for each of ``modules`` unless ``cache/<stamp>`` holds the
-    current :func:`kernel_digest`, then write it there. Returns whether anything was dropped."""
-    digest = kernel_digest()
+    current :func:`kernel_digest` (of the kernels and the files ``also``), then write it there.
+    Returns whether anything was dropped."""
+    digest = kernel_digest(also)
     path = Path(cache) / stamp
     try:
         if path.read_text() == digest:
@@ -82,9 +87,10 @@ def drop_stale_kernels() -> bool:
     return drop_stale(cache_dir(_HERE / "kernels.py"), KERNEL_MODULES, "kernels.sources-digest")
 
 
-def drop_stale_beside(source: str | Path) -> bool:
+def drop_stale_beside(source: str | Path, also: Iterable[str | Path] = ()) -> bool:
     """:func:`drop_stale` for one module outside :data:`KERNEL_MODULES` (its file ``source``, e.g. a
-    module's ``__file__``) whose cached functions call the kernels: its entries go when a kernel
-    source changes (stamp ``<module>.kernels-digest`` in its cache folder)."""
+    module's ``__file__``) whose cached functions call the kernels (or code in the files ``also``,
+    e.g. the intrinsics of :mod:`musclesim.sim.cptr`): its entries go when one of those sources
+    changes (stamp ``<module>.kernels-digest`` in its cache folder)."""
     stem = Path(source).stem
-    return drop_stale(cache_dir(source), (stem,), f"{stem}.kernels-digest")
+    return drop_stale(cache_dir(source), (stem,), f"{stem}.kernels-digest", also)

@@ -28,8 +28,14 @@ from __future__ import annotations
 
 from numba import carray, cfunc, types
 
+from musclesim.muscles.jitcache import drop_stale_beside
+
+from . import cptr
 from .cptr import (addr, c_free, c_malloc, c_memcpy, call_i32_pi, call_i32_ppi, call_v_p, call_v_ppi, call_v_ppii,
                    external_consts, f64p, i64p)
+
+# numba keys this module's cache on this file only: drop it when the intrinsics it compiles in change
+drop_stale_beside(__file__, also=(cptr.__file__,))
 
 __all__ = ["CONSTS", "C_NAMES", "I_N", "R_N", "F_N", "Q_S", "N_Q", "callbacks"]
 

@@ -25,11 +25,13 @@ from musclesim.muscles import kernels as K
 from musclesim.muscles.jit import kernel
 from musclesim.muscles.jitcache import drop_stale_beside
 
+from . import cptr
 from . import plugin_native as P
 from .cptr import addr, f64p, i32p, i64p
 
-# numba keys this module's cache on this file only; the digest of the kernels it calls is kept beside
-drop_stale_beside(__file__)
+# numba keys this module's cache on this file only; the digest of the kernels, the layouts of
+# plugin_native and the intrinsics it calls is kept beside
+drop_stale_beside(__file__, also=(P.__file__, cptr.__file__))
 
 __all__ = ["substep", "entry_points", "QUANTITIES"]
 

@@ -90,6 +90,31 @@ def test_the_plugin_form_of_a_bundled_model_equals_the_callback_path_bit_for_bit
             assert views[b.actuator].force == f
 
 
+@pytest.mark.parametrize("name, kind", [("arm_2dof_ball", "huxley"), ("wrist_perturbator", "hill_expanded")])
+def test_a_rollout_of_the_plugin_form_equals_the_callback_rollout_bit_for_bit(name, kind):
+    from musclesim.sim import Event, PluginSimulation, rollout
+
+    sim = Simulation.load(name, kind=kind, activation=0.2)
+    psim = PluginSimulation(load_plugin_model(name, kind=kind, activation=0.2))
+    assert psim.names == tuple(b.actuator for b in sim.muscles.muscles)
+    joint = mujoco.mj_id2name(sim.model, mujoco.mjtObj.mjOBJ_JOINT, 0)
+    kw = dict(excitation=lambda t: 0.4 * (t >= 0.01) + 0.1, events=[Event(0.05, dqvel={joint: 0.3})])
+    if name == "wrist_perturbator":
+        kw["controls"] = {"perturbator": lambda t: 0.5 * (t >= 0.02)}
+    a = rollout(sim, 0.1, **kw)
+    b = rollout(psim, 0.1, **kw)
+    for col in ("t", "qpos", "qvel", "l_mtc", "v_mtc", "force", "f_ce", "l_ce", "activation", "stiffness"):
+        np.testing.assert_array_equal(getattr(b, col), getattr(a, col), err_msg=col)
+    for site, xyz in a.sites.items():
+        np.testing.assert_array_equal(b.sites[site], xyz)
+    state = psim.get_state()
+    again = psim.copy()
+    rollout(psim, 0.02, excitation=0.3)
+    again.set_state(state)
+    rollout(again, 0.02, excitation=0.3)
+    np.testing.assert_array_equal(again.data.plugin_state, psim.data.plugin_state)
+
+
 def _run(m, d, n):
     for _ in range(n):
         mujoco.mj_step(m, d)

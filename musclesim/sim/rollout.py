@@ -19,6 +19,7 @@ import numpy as np
 from musclesim.muscles import N_OUT, OUTPUT_NAMES
 
 from .binding import Simulation
+from .plugin_sim import PluginSimulation
 
 __all__ = ["Event", "Recording", "rollout"]
 
@@ -106,7 +107,7 @@ def _schedule(excitation: Any, t: np.ndarray, nm: int, default: np.ndarray) -> n
     return np.ascontiguousarray(u)
 
 
-def rollout(sim: Simulation, duration: float, *, excitation: Any = None,
+def rollout(sim: Simulation | PluginSimulation, duration: float, *, excitation: Any = None,
             controls: Mapping[str, Any] | None = None, events: Sequence[Event] = (),
             record: bool = True) -> Recording | None:
     """Run ``sim`` for ``duration`` seconds from its current state.
@@ -120,6 +121,8 @@ def rollout(sim: Simulation, duration: float, *, excitation: Any = None,
         record: return a :class:`Recording` (else None).
 
     Raises :class:`~musclesim.sim.errors.MuscleError` if a muscle fails; the recording stops there.
+    A :class:`~musclesim.sim.plugin_sim.PluginSimulation` (muscles as engine plugins, any model) is
+    run by a loop of ``mj_step`` + ``mj_forward`` with the same schedule, events and recording.
     """
     m, d = sim.model, sim.data
     dt = float(m.opt.timestep)
@@ -156,6 +159,9 @@ def rollout(sim: Simulation, duration: float, *, excitation: Any = None,
             raise ValueError(f"event at t = {ev.time} s is outside the rollout [{t0}, {t0 + n_steps * dt}] s")
         ev_at.setdefault(k, []).append(ev)
 
+    if isinstance(sim, PluginSimulation):
+        _plugin_loop(sim, u, table[:, nm:], aux_ids, rec, record, ev_at, n_steps)
+        return _unpack(rec, m, site_names, sim, u) if record else None
     slot = sim._native
     keep = (table, auxaid, rec)  # alive while the registry points at them
     slot.set_schedule(table, auxaid, len(aux_ids))
@@ -180,6 +186,55 @@ def rollout(sim: Simulation, duration: float, *, excitation: Any = None,
     return _unpack(rec, m, site_names, sim, u)
 
 
+def _plugin_loop(sim: PluginSimulation, u: np.ndarray, aux: np.ndarray, aux_ids: list[int], rec: np.ndarray,
+                 record: bool, ev_at: dict[int, list[Event]], n_steps: int) -> None:
+    """The rollout of a plugin-muscle simulation: per step, the controls of row k, ``mj_step`` and
+    ``mj_forward`` (which completes the muscles' step), then sample k + 1 (same columns as the
+    compiled recorder's)."""
+    m, d = sim.model, sim.data
+    ids = sim.muscles.actuator_ids
+    sites = sim.muscles.site_ids
+    out_i, lv_i = sim.muscles.out_index, sim.muscles.lv_index
+    nm = ids.size
+
+    def sample(k: int) -> None:
+        if not record:
+            return
+        row = rec[k]
+        row[0] = d.time
+        j = 1
+        row[j:j + m.nq] = d.qpos
+        j += m.nq
+        row[j:j + m.nv] = d.qvel
+        j += m.nv
+        row[j:j + 3 * sites.size] = d.site_xpos[sites].ravel()
+        j += 3 * sites.size
+        ps = d.plugin_state
+        row[j:j + nm] = ps[lv_i[:, 0]]
+        row[j + nm:j + 2 * nm] = ps[lv_i[:, 1]]
+        row[j + 2 * nm:] = ps[out_i].ravel()
+
+    mujoco.mj_forward(m, d)
+    sim.check()
+    sample(0)
+    for ev in ev_at.get(0, []):
+        _apply(sim, ev)
+    try:
+        for k in range(n_steps):
+            d.ctrl[ids] = u[k]
+            if aux_ids:
+                d.ctrl[aux_ids] = aux[k]
+            mujoco.mj_step(m, d)
+            mujoco.mj_forward(m, d)
+            if sim.failed:
+                sim.check()
+            sample(k + 1)
+            for ev in ev_at.get(k + 1, []):
+                _apply(sim, ev)
+    finally:
+        d.ctrl[ids] = u[-1]
+
+
 def _apply(sim: Simulation, ev: Event) -> None:
     m, d = sim.model, sim.data
     for name, dv in ev.dqvel.items():
@@ -199,7 +254,7 @@ def _apply(sim: Simulation, ev: Event) -> None:
         d.ctrl[a] = c
 
 
-def _unpack(rec: np.ndarray, m, site_names, sim: Simulation, u: np.ndarray) -> Recording:
+def _unpack(rec: np.ndarray, m, site_names, sim: Simulation | PluginSimulation, u: np.ndarray) -> Recording:
     nm = sim.n_muscles
     k = 0
 

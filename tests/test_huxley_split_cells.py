@@ -29,7 +29,7 @@ def _moments(pieces):
 
 
 def _state(p, x0, splits):
-    s = np.zeros(K.state_size(K.KIND_HUXLEY, int(p[K.P_NB])))
+    s = np.zeros(K.S_N + 3 * int(p[K.P_NB]))  # the Huxley state (layout.py): slots, n, power tables
     s[K.S_X0] = x0
     for j in range(2):
         s[K.S_SPLIT + 4 * j] = -1.0

@@ -17,6 +17,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
+from musclesim.muscles import kinds
+
 __all__ = ["Variant", "VARIANTS", "MUSCLE_CHOICES", "CONTROLS", "select_variants", "published"]
 
 
@@ -30,22 +32,18 @@ class Variant:
     color: str = "k"
 
 
+#: one variant per muscle kind (its label and colour from the kinds table), then the thesis's extra
 VARIANTS: dict[str, Variant] = {
-    "huxley": Variant("huxley", "huxley", {}, "Huxley", "tab:red"),
-    "hill_expanded": Variant("hill_expanded", "hill_expanded", {}, "Hill_expanded", "tab:blue"),
-    "hill_simple": Variant("hill_simple", "hill_simple", {}, "Hill_simple", "tab:green"),
-    "huxley_thesis": Variant("huxley_thesis", "huxley_thesis", {}, "Huxley, thesis numerics", "tab:orange"),
-    "huxley_dm": Variant("huxley_dm", "huxley_dm", {}, "Huxley, distribution moments", "tab:brown"),
-    "hill_srs": Variant("hill_srs", "hill_srs", {}, "Hill_expanded + SRS", "tab:cyan"),
+    **{k.name: Variant(k.name, k.name, {}, k.label, k.color) for k in kinds.TABLE},
     "hill_expanded_nofv": Variant("hill_expanded_nofv", "hill_expanded", {"force_velocity": False},
                                   "Hill_expanded without F_V", "tab:purple"),
 }
 
 #: control variants: they run beside the thesis's models but no published check counts them
-CONTROLS = ("huxley_thesis", "huxley_dm", "hill_srs")
+CONTROLS = tuple(k.name for k in kinds.TABLE if k.control)
 
 #: values of ``musclesim run --muscle``
-MUSCLE_CHOICES = ("huxley", "hill_expanded", "hill_simple", "huxley_thesis", "huxley_dm", "hill_srs", "all")
+MUSCLE_CHOICES = (*kinds.KINDS, "all")
 
 
 def select_variants(models: list[str], muscle: str) -> list[str]:

@@ -14,6 +14,8 @@ Quick start::
 Everything is SI (m, s, N); velocities are positive for lengthening. The equations, their
 sources and the readings of the garbled seed equations are in ``docs/models.md``.
 
+The kinds (names, parameter classes, kernel codes, state sizes) are one table, :mod:`.kinds`.
+
 Low-level (for couplings that step many muscles): ``Muscle.initial_state``, ``Muscle.step``,
 ``Muscle.evaluate`` and the numba kernels ``kernels.step_set`` / ``kernels.evaluate_set``; the
 output slots are ``OUT_FORCE, OUT_F_CE, OUT_F_PE, OUT_F_SE, OUT_L_CE, OUT_V_CE, OUT_ACT,

@@ -22,13 +22,13 @@ from .huxley_dm import dm_evaluate, dm_init, dm_steady_state, dm_step
 from .huxley_thesis import thesis_evaluate, thesis_init, thesis_step, thesis_sums
 from .jit import kernel
 from .layout import *  # noqa: F401,F403 -- the slots, re-exported as K.P_* / K.S_* / K.OUT_*
-from .layout import KIND_HILL_SRS, KIND_HUXLEY, KIND_HUXLEY_DM, KIND_HUXLEY_THESIS, OUT_FORCE, state_size
+from .layout import KIND_HILL_SRS, KIND_HUXLEY, KIND_HUXLEY_DM, KIND_HUXLEY_THESIS, OUT_FORCE
 
 __all__ = ["activation_step", "force_length", "parallel_element", "series_element", "hill_evaluate", "hill_fv",
            "hill_fv_inverse", "hill_init", "hill_step", "hill_vmax", "hill_srs_init", "hill_srs_step",
            "hill_srs_evaluate", "huxley_evaluate", "huxley_init", "huxley_step", "thesis_evaluate", "thesis_init",
            "thesis_step", "thesis_sums", "dm_init", "dm_step", "dm_evaluate", "dm_steady_state", "init_any",
-           "step_any", "evaluate_any", "step_set", "evaluate_set", "run", "state_size"]
+           "step_any", "evaluate_any", "step_set", "evaluate_set", "run"]
 
 
 # ================================================================================================

@@ -60,6 +60,7 @@ P_SRS_GAMMA, P_SRS_RANGE, P_SRS_TAU = range(N_P_HILL, N_P_HILL + 3)
 N_P_HILL_SRS = N_P_HILL + 3
 
 S_ACT, S_LCE, S_VCE = 0, 1, 2
+N_S_HILL = 3  # the Hill state: a, l_ce, v_ce (the first three slots of every kind's state)
 S_X0, S_LO, S_HI, S_X, S_N0, S_IF, S_IH = 3, 4, 5, 6, 7, 8, 9
 S_DT = 10
 # per breakpoint j (0: x = 0, 1: x = h): the cell holding a split, the split's material offset
@@ -80,6 +81,8 @@ T_X = 8
 # hill_srs: the Hill state, then the strain of its short-range stiffness element (-, in l_ce_opt)
 S_SRS_X = 3
 
+# kernel dispatch codes (one branch each in kernels.init_any / step_any / evaluate_any); the
+# kinds that use each, their state sizes and packers: musclesim.muscles.kinds
 KIND_HUXLEY = 0
 KIND_HILL = 1
 KIND_HUXLEY_THESIS = 2
@@ -96,15 +99,3 @@ KIND_HUXLEY_DM = 3
 #: iterations of the safeguarded Newton solves (Hill and Huxley CE length)
 NEWTON_MAX = 60
 
-
-def state_size(kind: int, n_bins: int) -> int:
-    """Length of the state vector of one muscle of kind code ``kind`` with ``n_bins`` Huxley bins."""
-    if kind == KIND_HUXLEY:
-        return S_N + 3 * n_bins
-    if kind == KIND_HUXLEY_THESIS:
-        return T_X + 2 * n_bins
-    if kind == KIND_HUXLEY_DM:
-        return N_S_DM
-    if kind == KIND_HILL_SRS:
-        return S_SRS_X + 1
-    return 3

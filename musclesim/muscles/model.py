@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -10,142 +9,17 @@ from typing import Any
 import numpy as np
 
 from . import kernels as K
-from .params import HillParams, HillSrsParams, HuxleyDMParams, HuxleyParams, HuxleyThesisParams, MuscleParams
+from .kinds import KIND_SUMMARY, KINDS, for_params, params_class, spec
+from .packing import thelen_toe
+from .params import MuscleParams
 
 __all__ = ["Muscle", "SimResult", "create", "simulate", "KINDS", "KIND_SUMMARY", "pack", "thelen_toe", "params_class"]
 
-KINDS = ("huxley", "hill_expanded", "hill_simple", "huxley_thesis", "huxley_dm", "hill_srs")
-
-#: parameter class of each kind (Hill_simple is Hill_expanded with options; see create)
-_PARAMS = {"huxley": HuxleyParams, "hill_expanded": HillParams, "hill_simple": HillParams,
-           "huxley_thesis": HuxleyThesisParams, "huxley_dm": HuxleyDMParams, "hill_srs": HillSrsParams}
-
-
-#: one line per kind, for ``musclesim list`` and the docs
-KIND_SUMMARY = {
-    "huxley": "Huxley cross-bridge CE (Vardy state space, moving finite-volume grid), Thelen tendon and PE",
-    "hill_expanded": "Hill-type CE (Stroeve / Winters-Stark force-velocity), compliant tendon and PE",
-    "hill_simple": "Hill_expanded with a rigid tendon and no parallel element",
-    "huxley_thesis": "control: the Huxley model with the thesis's numerics (random bins, forward Euler)",
-    "huxley_dm": "control: Zahalak's distribution-moment approximation of Huxley (3 moments, Gaussian closure)",
-    "hill_srs": "control: Hill_expanded plus De Groote et al. 2017's short-range stiffness element",
-}
-
-
-def params_class(kind: str) -> type[MuscleParams]:
-    """The parameter dataclass of muscle kind ``kind`` (one of :data:`KINDS`)."""
-    if kind not in _PARAMS:
-        raise ValueError(f"unknown muscle kind {kind!r}; kinds: {', '.join(KINDS)}")
-    return _PARAMS[kind]
-
-
-def thelen_toe(f_toe: float, shape: float, strain: float) -> tuple[float, float]:
-    """Toe strain and normalised linear stiffness of the Thelen tendon ([T] eq. 2.36-2.38).
-
-    They make the curve and its slope continuous at the toe and give F_SE(strain) = F_max."""
-    e = math.exp(shape)
-    A = f_toe * shape * e - f_toe * e + f_toe + e - 1.0
-    eps_toe = f_toe * shape * e * strain / A
-    k_lin = A / (strain * (e - 1.0))
-    return eps_toe, k_lin
-
-
-def _pack_shared(prm: MuscleParams, n: int) -> np.ndarray:
-    p = np.zeros(n)
-    eps_toe, k_lin = thelen_toe(prm.se_f_toe, prm.se_shape, prm.se_strain)
-    p[K.P_FMAX] = prm.f_max
-    p[K.P_LOPT] = prm.l_ce_opt
-    p[K.P_FLW] = prm.fl_width
-    p[K.P_USE_FL] = float(prm.force_length)
-    p[K.P_RIGID] = float(prm.tendon == "rigid")
-    p[K.P_LT] = prm.resolved_l_t
-    p[K.P_SE_EXP] = float(prm.se_curve == "exponential")
-    p[K.P_SE_SLACK] = prm.resolved_l_se_slack
-    p[K.P_SE_SH] = prm.se_shape
-    p[K.P_SE_XM] = prm.se_strain
-    p[K.P_SE_FTOE] = prm.se_f_toe
-    p[K.P_SE_EPS_TOE] = eps_toe
-    p[K.P_SE_KLIN] = k_lin
-    p[K.P_USE_PE] = float(prm.parallel_element)
-    p[K.P_PE_SLACK] = prm.resolved_l_pe_slack
-    p[K.P_PE_SH] = prm.pe_shape
-    p[K.P_PE_XM] = prm.pe_strain
-    p[K.P_TACT] = prm.t_act
-    p[K.P_TDEACT] = prm.t_deact
-    p[K.P_SE_DEN] = math.exp(prm.se_shape) - 1.0
-    p[K.P_PE_DEN] = math.exp(prm.pe_shape) - 1.0
-    return p
-
-
-def _pack_thesis(prm: HuxleyThesisParams) -> np.ndarray:
-    """The Huxley slots, then the seeded uniform positions on [-2h, 4h] (ascending); C2 from the
-    trapezoid rule over them ([T] eq. 2.33)."""
-    p = pack(HuxleyParams(**{f.name: getattr(prm, f.name) for f in dataclasses.fields(HuxleyParams)}))
-    rng = np.random.default_rng(int(prm.seed))
-    x0 = np.sort(rng.uniform(-2.0 * prm.h, 4.0 * prm.h, int(prm.n_bins)))
-    n0 = np.where((x0 > 0.0) & (x0 <= prm.h), prm.f1 / (prm.f1 + prm.g1), 0.0)
-    y = x0 * n0
-    p[K.P_C2] = prm.f_max / float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(x0)))
-    return np.concatenate([p, x0])
-
-
-def _pack_dm(prm: HuxleyDMParams) -> np.ndarray:
-    """The rate slots of ``huxley`` and the DM's isometric moments (the fixed point of its closed
-    moment equations, :func:`.huxley_dm.dm_steady_state`); C2 normalises its force to F_max."""
-    p = _pack_shared(prm, K.N_P_DM)
-    c = prm.f1 / (prm.f1 + prm.g1)
-    p[K.P_F1], p[K.P_G1], p[K.P_G2], p[K.P_G3] = prm.f1, prm.g1, prm.g2, prm.g3
-    p[K.P_H] = prm.h
-    p[K.P_LAM] = prm.lam
-    p[K.P_C] = c
-    m = K.dm_steady_state(p, 0.0, np.array([c, c / 2.0, c / 3.0]))  # from the Huxley moments
-    if not np.all(np.isfinite(m)) or m[0] <= 0.0 or m[1] <= 0.0:
-        raise ValueError(f"huxley_dm: no isometric steady state of the moment equations for f1 = {prm.f1:g}, "
-                         f"g1 = {prm.g1:g}, g2 = {prm.g2:g}, g3 = {prm.g3:g} 1/s")
-    h = prm.h
-    p[K.P_DM_Q0], p[K.P_DM_Q1], p[K.P_DM_Q2] = m[0] * h, m[1] * h * h, m[2] * h ** 3
-    p[K.P_C2] = prm.f_max / p[K.P_DM_Q1]
-    return p
-
 
 def pack(prm: MuscleParams) -> np.ndarray:
-    """Flat float64 parameter vector read by the kernels (slots named in :mod:`.kernels`)."""
-    if isinstance(prm, HuxleyThesisParams):
-        return _pack_thesis(prm)
-    if isinstance(prm, HuxleyDMParams):
-        return _pack_dm(prm)
-    if isinstance(prm, HuxleyParams):
-        p = _pack_shared(prm, K.N_P_HUXLEY)
-        nb = int(prm.n_bins)
-        dx = 6.0 * prm.h / nb
-        c = prm.f1 / (prm.f1 + prm.g1)
-        # X of the isometric state on the aligned grid (midpoint rule, exact for x*c on [0, h])
-        centres = -2.0 * prm.h + (np.arange(nb) + 0.5) * dx
-        x_iso = float(np.sum(centres[(centres >= 0.0) & (centres <= prm.h)]) * c * dx)
-        p[K.P_F1], p[K.P_G1], p[K.P_G2], p[K.P_G3] = prm.f1, prm.g1, prm.g2, prm.g3
-        p[K.P_H] = prm.h
-        p[K.P_LAM] = prm.lam
-        p[K.P_NB] = nb
-        p[K.P_DX] = dx
-        p[K.P_C2] = prm.f_max / x_iso
-        p[K.P_C] = c
-        return p
-    if isinstance(prm, HillSrsParams):
-        hill = pack(HillParams(**{f.name: getattr(prm, f.name) for f in dataclasses.fields(HillParams)}))
-        p = np.concatenate([hill, np.zeros(K.N_P_HILL_SRS - hill.size)])
-        p[K.P_SRS_GAMMA], p[K.P_SRS_RANGE], p[K.P_SRS_TAU] = prm.srs_gamma, prm.srs_range, prm.srs_tau
-        return p
-    if isinstance(prm, HillParams):
-        p = _pack_shared(prm, K.N_P_HILL)
-        p[K.P_USE_FV] = float(prm.force_velocity)
-        p[K.P_VVM] = prm.resolved_v_vm
-        p[K.P_VER] = prm.v_er
-        p[K.P_VML] = prm.v_ml
-        p[K.P_VSH] = prm.v_sh
-        p[K.P_VSHL] = prm.v_shl
-        p[K.P_AMIN] = prm.a_min
-        return p
-    raise TypeError(f"unknown parameter set {type(prm).__name__}")
+    """Flat float64 parameter vector read by the kernels (slots named in :mod:`.kernels`), written by
+    the packer of the parameter set's kind (:func:`.kinds.for_params`)."""
+    return for_params(prm).pack(prm)
 
 
 class Muscle:
@@ -156,19 +30,14 @@ class Muscle:
     """
 
     def __init__(self, kind: str, params: MuscleParams):
+        ks = spec(kind)
+        if for_params(params).params is not ks.params:
+            raise TypeError(f"muscle kind {kind!r} takes {ks.params.__name__}, got {type(params).__name__}")
         self.kind = kind
         self.params = params
-        if isinstance(params, HuxleyThesisParams):
-            self.kind_id = K.KIND_HUXLEY_THESIS
-        elif isinstance(params, HuxleyDMParams):
-            self.kind_id = K.KIND_HUXLEY_DM
-        elif isinstance(params, HillSrsParams):
-            self.kind_id = K.KIND_HILL_SRS
-        else:
-            self.kind_id = K.KIND_HUXLEY if isinstance(params, HuxleyParams) else K.KIND_HILL
-        self.p = pack(params)
-        n_bins = int(params.n_bins) if isinstance(params, HuxleyParams) else 0
-        self.state_size = K.state_size(self.kind_id, n_bins)
+        self.kind_id = ks.code
+        self.p = ks.pack(params)
+        self.state_size = ks.state_size(params)
 
     @property
     def min_l_mtc(self) -> float:
@@ -245,30 +114,21 @@ class SimResult:
 
 
 def create(kind: str, **overrides: Any) -> Muscle:
-    """Make a muscle: ``kind`` in ``"huxley"``, ``"hill_expanded"``, ``"hill_simple"``,
-    ``"huxley_thesis"`` (Huxley with the thesis's numerics: random bins, forward Euler, no drift
-    correction; :class:`HuxleyThesisParams`), ``"huxley_dm"`` (Zahalak's distribution-moment
-    approximation of Huxley: three moments, Gaussian closure; :class:`HuxleyDMParams`), ``"hill_srs"``
-    (Hill_expanded plus the short-range stiffness element of De Groote et al. 2017; :class:`HillSrsParams`).
+    """Make a muscle of ``kind``, one of :data:`KINDS` (the table :mod:`.kinds`; ``musclesim list
+    --kinds``): ``"huxley"``, ``"hill_expanded"``, ``"hill_simple"``, ``"huxley_thesis"`` (Huxley with
+    the thesis's numerics: random bins, forward Euler, no drift correction; :class:`HuxleyThesisParams`),
+    ``"huxley_dm"`` (Zahalak's distribution-moment approximation of Huxley: three moments, Gaussian
+    closure; :class:`HuxleyDMParams`), ``"hill_srs"`` (Hill_expanded plus the short-range stiffness
+    element of De Groote et al. 2017; :class:`HillSrsParams`).
 
-    ``overrides`` are parameter/option names of :class:`HuxleyParams` or :class:`HillParams`,
-    e.g. ``f_max=900.0, l_ce_opt=0.28, n_bins=1200, tendon="rigid", parallel_element=False,
+    ``overrides`` are field names of the kind's parameter class (:func:`params_class`), e.g.
+    ``f_max=900.0, l_ce_opt=0.28, n_bins=1200, tendon="rigid", parallel_element=False,
     force_length=False, force_velocity=False``. Hill_simple is Hill_expanded with
-    ``tendon="rigid"`` and ``parallel_element=False`` (both may still be overridden).
+    ``tendon="rigid"`` and ``parallel_element=False`` (its ``KindSpec.base``; both may still be
+    overridden).
     """
-    if kind not in KINDS:
-        raise ValueError(f"unknown muscle kind {kind!r}; valid kinds: {', '.join(KINDS)}")
-    cls = _PARAMS[kind]
-    names = {f.name for f in dataclasses.fields(cls)}
-    unknown = sorted(set(overrides) - names)
-    if unknown:
-        raise ValueError(f"unknown parameter(s) {', '.join(unknown)} for muscle kind {kind!r}; valid: "
-                         f"{', '.join(sorted(names))}")
-    base: dict[str, Any] = {}
-    if kind == "hill_simple":
-        base = {"tendon": "rigid", "parallel_element": False}
-    base.update(overrides)
-    return Muscle(kind, cls(**base))
+    ks = spec(kind)
+    return Muscle(kind, ks.make_params(**overrides))
 
 
 def _finite_scalar(name: str, value: Any) -> float:

@@ -111,8 +111,6 @@ class MuscleParams:
     t_act: float = _f(0.040, "s", "[S] via [T] 2.2.2 (theta_act = 40 ms)", lo=0.0)
     t_deact: float = _f(0.070, "s", "[S] via [T] 2.2.2 (theta_deact = 70 ms)", lo=0.0)
 
-    kind = "base"
-
     def __post_init__(self) -> None:
         name = type(self).__name__
         for f in dataclasses.fields(self):
@@ -155,8 +153,6 @@ class CrossBridgeParams(MuscleParams):
     h: float = _f(2.8418e-8, "m", "[V], [T] table A.1 (maximum bond length)", lo=0.0)
     s: float = _f(2.6e-6, "m", "[V], [T] table A.1 (sarcomere length; lambda = 2 l_ce_opt / s)", lo=0.0)
 
-    kind = "cross_bridge"
-
     @property
     def lam(self) -> float:
         """lambda = 2 l_ce_opt / s: CE velocity per unit cross-bridge velocity ([T] eq. 2.25)."""
@@ -170,8 +166,6 @@ class HuxleyParams(CrossBridgeParams):
     n_bins: int = _f(600, "-", "this project: accuracy-driven default (docs/models.md, bench/bench_muscles.py); "
                      "must be a multiple of 6 and >= 60", lo=59)
 
-    kind = "huxley"
-
     def __post_init__(self) -> None:
         super().__post_init__()
         if int(self.n_bins) != self.n_bins or self.n_bins % 6:
@@ -184,8 +178,6 @@ class HuxleyDMParams(CrossBridgeParams):
     """Zahalak's distribution-moment approximation of the Huxley model (Zahalak 1981; [T] ref. 39):
     the rates and geometry of :class:`CrossBridgeParams`, no grid (:mod:`musclesim.muscles.huxley_dm`)."""
 
-    kind = "huxley_dm"
-
 
 @dataclass(frozen=True)
 class HuxleyThesisParams(HuxleyParams):
@@ -195,8 +187,6 @@ class HuxleyThesisParams(HuxleyParams):
     n_bins: int = _f(15000, "-", "[T] 2.1.2 / Exp 1: 15 000 cross-bridge positions", lo=59)
     seed: int = _f(0, "-", "this project: seed of the uniform draw of the positions on [-2h, 4h] "
                    "([T] 2.1.2 draws them at random without a seed)", lo=0, lo_open=False)
-
-    kind = "huxley_thesis"
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -218,8 +208,6 @@ class HillParams(MuscleParams):
                       "inverse exists at zero activation (cf. OpenSim Thelen2003 min activation 0.01)",
                       lo=0.0, hi=1.0)
 
-    kind = "hill_expanded"
-
     @property
     def resolved_v_vm(self) -> float:
         """Maximum shortening velocity (m/s): ``v_vm``, or 6 ``l_ce_opt`` per second when unset."""
@@ -238,8 +226,6 @@ class HillSrsParams(HillParams):
     srs_tau: float = _f(0.035, "s", "this project: turnover (relaxation and recovery) of the SRS element; the "
                         "middle of the 25-45 ms experimental SRS duration [T] 3.1.2 compares Huxley with "
                         "(Franzen 2019); [DG] need no reset (they simulate <= 100 ms)", lo=0.0)
-
-    kind = "hill_srs"
 
 
 def describe(params: MuscleParams) -> list[dict[str, Any]]:

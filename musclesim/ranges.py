@@ -17,7 +17,14 @@ __all__ = ["OutOfRange", "check_number", "interval"]
 
 
 class OutOfRange(ValueError):
-    """A number that :func:`check_number` refuses; the message says why (without the "where")."""
+    """A number that :func:`check_number` refuses; the message says why (without the "where").
+    ``reason`` is ``"type"`` (not a number), ``"finite"`` (NaN or infinite) or ``"range"`` (outside
+    ``allowed``, the interval as :func:`interval` writes it), for callers that word it their way."""
+
+    def __init__(self, message: str, reason: str, allowed: str = ""):
+        super().__init__(message)
+        self.reason = reason
+        self.allowed = allowed
 
 
 def _g(x: float | None, missing: str) -> str:
@@ -41,13 +48,14 @@ def check_number(value: Any, *, lo: float | None = None, hi: float | None = None
     what = "an integer" if integer else "a number"
     if (isinstance(value, bool) or type(value).__name__ == "bool_" or not isinstance(value, numbers.Real)
             or (integer and not isinstance(value, numbers.Integral))):
-        raise OutOfRange(f"expected {what}{' in ' + unit if unit else ''}")
+        raise OutOfRange(f"expected {what}{' in ' + unit if unit else ''}", "type")
     v = float(value)
     if not math.isfinite(v):
-        raise OutOfRange("must be finite")
-    lo_bad = lo is not None and (v <= lo if lo_open else v < lo)
-    hi_bad = hi is not None and (v >= hi if hi_open else v > hi)
+        raise OutOfRange("must be finite", "finite")
+    x = int(value) if isinstance(value, numbers.Integral) else v  # an integer compared exactly (2**63 - 1)
+    lo_bad = lo is not None and (x <= lo if lo_open else x < lo)
+    hi_bad = hi is not None and (x >= hi if hi_open else x > hi)
     if lo_bad or hi_bad:
-        raise OutOfRange(f"allowed range is {interval(lo, hi, lo_open=lo_open, hi_open=hi_open)}"
-                         f"{' ' + unit if unit else ''}")
+        allowed = interval(lo, hi, lo_open=lo_open, hi_open=hi_open)
+        raise OutOfRange(f"allowed range is {allowed}{' ' + unit if unit else ''}", "range", allowed)
     return v

@@ -13,6 +13,7 @@ import math
 from typing import Any, Callable
 
 from ..io import UserError
+from ..ranges import OutOfRange, check_number, interval
 
 __all__ = ["seed", "count", "amount", "argtype", "MAX_SEED"]
 
@@ -38,16 +39,20 @@ def _as_int(value: Any, flag: str) -> int:
 def seed(value: Any, flag: str = "--seed") -> int:
     """A seed: an integer in [0, 2**63 - 1] (numpy's generators refuse negative seeds)."""
     v = _as_int(value, flag)
-    if not 0 <= v <= MAX_SEED:
-        raise UserError(f"{flag} {v}: allowed range is [0, {MAX_SEED}] (an integer >= 0)")
+    try:
+        check_number(v, lo=0, hi=MAX_SEED, integer=True)
+    except OutOfRange:
+        raise UserError(f"{flag} {v}: allowed range is [0, {MAX_SEED}] (an integer >= 0)") from None
     return v
 
 
 def count(value: Any, flag: str, *, lo: int = 1, hi: int | None = None) -> int:
     """An integer count in [lo, hi] (workers, starts, subjects, repetitions, simulations)."""
     v = _as_int(value, flag)
-    if v < lo or (hi is not None and v > hi):
-        raise UserError(f"{flag} {v}: allowed range is [{lo}, {'inf' if hi is None else hi}]")
+    try:
+        check_number(v, lo=lo, hi=hi, integer=True)
+    except OutOfRange:
+        raise UserError(f"{flag} {v}: allowed range is [{lo}, {'inf' if hi is None else hi}]") from None
     return v
 
 
@@ -57,10 +62,11 @@ def amount(value: Any, flag: str, *, unit: str = "", lo: float = 0.0, hi: float 
         v = float(value) if not isinstance(value, bool) else math.nan
     except (TypeError, ValueError):
         raise UserError(f"{flag} {value}: expected a number{' in ' + unit if unit else ''}") from None
-    if not math.isfinite(v) or not lo <= v <= hi:
-        raise UserError(f"{flag} {value}: allowed range is [{lo:g}, {hi:g}]{' ' + unit if unit else ''} "
-                        f"(a finite number)")
-    return v
+    try:
+        return check_number(v, lo=lo, hi=hi)
+    except OutOfRange:
+        raise UserError(f"{flag} {value}: allowed range is {interval(lo, hi)}{' ' + unit if unit else ''} "
+                        f"(a finite number)") from None
 
 
 def argtype(check: Callable[..., Any], flag: str, **kw: Any) -> Callable[[str], Any]:

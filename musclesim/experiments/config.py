@@ -19,13 +19,13 @@ Keys common to every scenario (:data:`COMMON`)::
 from __future__ import annotations
 
 import copy
-import math
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
 
 from ..io import UserError, read_text
+from ..ranges import OutOfRange, check_number
 from .variants import VARIANTS
 
 __all__ = ["ScenarioError", "MAX_BINS", "MAX_STEPS", "Key", "Table", "TableMap", "ArrayOfTables", "COMMON", "load_config",
@@ -126,22 +126,11 @@ def _bad(file: str, key: str, value: Any, why: str) -> ScenarioError:
 
 
 def _check_number(file: str, key: str, value: Any, spec: Key, integer: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise _bad(file, key, value, f"expected {'an integer' if integer else 'a number'}"
-                   f"{' in ' + spec.unit if spec.unit else ''}")
-    if integer and not isinstance(value, int):
-        raise _bad(file, key, value, "expected an integer")
-    v = float(value)
-    if not math.isfinite(v):
-        raise _bad(file, key, value, "must be finite")
-    lo_bad = spec.lo is not None and (v <= spec.lo if spec.lo_open else v < spec.lo)
-    hi_bad = spec.hi is not None and (v >= spec.hi if spec.hi_open else v > spec.hi)
-    if lo_bad or hi_bad:
-        lb = "(" if spec.lo_open else "["
-        rb = ")" if spec.hi_open else "]"
-        lo = "-inf" if spec.lo is None else f"{spec.lo:g}"
-        hi = "inf" if spec.hi is None else f"{spec.hi:g}"
-        raise _bad(file, key, value, f"allowed range is {lb}{lo}, {hi}{rb}{' ' + spec.unit if spec.unit else ''}")
+    try:
+        check_number(value, lo=spec.lo, hi=spec.hi, lo_open=spec.lo_open, hi_open=spec.hi_open, integer=integer,
+                     unit=spec.unit)
+    except OutOfRange as exc:
+        raise _bad(file, key, value, str(exc)) from None
     return value
 
 

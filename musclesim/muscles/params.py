@@ -23,9 +23,10 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import numbers
 from dataclasses import dataclass, field
 from typing import Any
+
+from ..ranges import OutOfRange, check_number
 
 __all__ = ["MuscleParams", "CrossBridgeParams", "HuxleyParams", "HuxleyThesisParams", "HuxleyDMParams", "HillParams",
            "HillSrsParams", "describe"]
@@ -57,24 +58,14 @@ def _check_range(cls_name: str, f: dataclasses.Field, value: Any) -> None:
         if not isinstance(value, str):
             raise ValueError(f"{cls_name}.{f.name} = {value!r}: expected a string")
         return
-    if isinstance(value, bool) or not isinstance(value, numbers.Real) or type(value).__name__ == "bool_":
-        raise ValueError(f"{cls_name}.{f.name} = {value!r}: expected a number in {md.get('unit', '')}")
-    v = float(value)
-    if not math.isfinite(v):
-        raise ValueError(f"{cls_name}.{f.name} = {value!r}: must be finite")
-    lo, hi = md.get("lo"), md.get("hi")
-    bad = False
-    if lo is not None:
-        bad |= (v <= lo) if md.get("lo_open", True) else (v < lo)
-    if hi is not None:
-        bad |= (v >= hi) if md.get("hi_open", False) else (v > hi)
-    if bad:
-        lb = "(" if md.get("lo_open", True) else "["
-        rb = ")" if md.get("hi_open", False) or hi is None else "]"
-        lo_s = "-inf" if lo is None else f"{lo:g}"
-        hi_s = "inf" if hi is None else f"{hi:g}"
-        raise ValueError(f"{cls_name}.{f.name} = {value!r} {md.get('unit', '')}: allowed range is "
-                         f"{lb}{lo_s}, {hi_s}{rb}")
+    unit = md.get("unit", "")
+    try:
+        check_number(value, lo=md.get("lo"), hi=md.get("hi"), lo_open=md.get("lo_open", True),
+                     hi_open=md.get("hi_open", False), unit=unit)
+    except OutOfRange as exc:
+        if exc.reason == "range":  # the unit beside the value: "f_max = 0.0 N: allowed range is (0, inf)"
+            raise ValueError(f"{cls_name}.{f.name} = {value!r} {unit}: allowed range is {exc.allowed}") from None
+        raise ValueError(f"{cls_name}.{f.name} = {value!r}: {exc}") from None
 
 
 _TENDON = ("compliant", "rigid")

@@ -10,7 +10,6 @@ eq. 2.4 at the model's reference pose ``qpos0``), per-muscle parameters shared b
 
 from __future__ import annotations
 
-import math
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -18,6 +17,7 @@ from typing import Any, Mapping
 
 from musclesim.io import read_text
 from musclesim.muscles import KINDS
+from musclesim.ranges import OutOfRange, check_number
 
 from .errors import ModelFileError, SpecError
 
@@ -86,11 +86,14 @@ def _err(path: Path, where: str, msg: str) -> SpecError:
 
 
 def _num(path: Path, where: str, key: str, value: Any, *, positive: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise _err(path, where, f"{key} = {value!r}: expected a finite number")
-    if positive and value <= 0:
-        raise _err(path, where, f"{key} = {value!r}: must be > 0")
-    return float(value)
+    try:
+        check_number(value)
+    except OutOfRange:
+        raise _err(path, where, f"{key} = {value!r}: expected a finite number") from None
+    try:
+        return check_number(value, lo=0.0 if positive else None, lo_open=True)
+    except OutOfRange:
+        raise _err(path, where, f"{key} = {value!r}: must be > 0") from None
 
 
 def _str(path: Path, where: str, key: str, table: Mapping[str, Any]) -> str:

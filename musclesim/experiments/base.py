@@ -23,7 +23,7 @@ import numpy as np
 from musclesim.muscles import create, simulate
 
 from .config import MAX_BINS, MAX_STEPS, Key, Table
-from .overrides import draw_values, spec_overrides
+from .overrides import draw_values, with_user_values
 from .variants import VARIANTS
 
 __all__ = ["RunSpec", "execute", "Check", "grid", "ramp_profile", "step_excitation", "keep_mask",
@@ -160,7 +160,7 @@ def muscle_overrides(cfg: Mapping[str, Any], variant: str, *, l_ce_opt: float, l
     over["l_se_slack"] = tendon
     over["l_t"] = tendon
     over.update(bin_override(cfg, VARIANTS[variant].kind))
-    over.update(spec_overrides(cfg).get("*", {}))  # musclesim run --set spec.*.PARAM=VALUE
+    over = with_user_values(over, cfg)  # musclesim run --set spec.*.PARAM=VALUE
     over.update(draw_values(cfg, VARIANTS[variant].kind, {**over, **VARIANTS[variant].options}))  # --ensemble
     return over
 

@@ -30,11 +30,11 @@ from dataclasses import dataclass, field
 from typing import Any, Mapping, Sequence
 
 from musclesim.io import UserError
-from musclesim.muscles import create
+from musclesim.muscles import create, kinds
 
 from .variants import VARIANTS
 
-__all__ = ["Overrides", "parse", "check_spec", "spec_overrides", "merge_spec", "SPEC", "DRAW", "draw_values",
+__all__ = ["Overrides", "parse", "check_spec", "spec_overrides", "with_user_values", "merge_spec", "SPEC", "DRAW", "draw_values",
            "kind_parameters"]
 
 #: the prefix of the muscle-parameter keys
@@ -124,36 +124,49 @@ def spec_overrides(cfg: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
     return {k: dict(v) for k, v in cfg.get("muscle_spec", {}).items()}
 
 
+def with_user_values(values: Mapping[str, Any], cfg: Mapping[str, Any], name: str | None = None) -> dict[str, Any]:
+    """The one precedence rule of a muscle's parameters: what the protocol gives it (``values``), then
+    ``--set spec.*.PARAM``, then ``--set spec.<name>.PARAM`` (the later wins). An ensemble draw goes on
+    top of all of them (:func:`draw_values`, given the result as its ``base``); a variant's fixed
+    options on top of that, when the muscle is created. Used by every protocol, one muscle
+    (:func:`.base.muscle_overrides`) or many (:func:`merge_spec`)."""
+    spec = spec_overrides(cfg)
+    out = dict(values)
+    out.update(spec.get("*", {}))
+    if name is not None and name != "*":
+        out.update(spec.get(name, {}))
+    return out
+
+
 def merge_spec(per_muscle: Mapping[str, Mapping[str, Any]], cfg: Mapping[str, Any], *, kind: str | None = None,
                model: str | None = None) -> dict[str, dict[str, Any]]:
-    """Per-muscle overrides of a protocol with the user's ``spec`` parameters on top: ``*`` goes into
-    every muscle the protocol names (and stays as ``*`` for the others), a named muscle's last.
+    """Per-muscle overrides of a protocol with the user's ``spec`` parameters on top
+    (:func:`with_user_values` for each muscle the protocol names); ``*`` stays as ``*`` for the
+    others, and a muscle only the user names gets its own values.
 
     With ``kind`` and ``model`` (the shipped model the muscles belong to), an ensemble draw in ``cfg``
     goes on top for every muscle of the model (:func:`draw_values`; a ``scale`` entry multiplies the
     value the muscle has with everything else applied: its model file's, the rule's F_L width, the
     protocol's and the ``--set`` values)."""
     spec = spec_overrides(cfg)
-    out = {k: dict(v) for k, v in per_muscle.items()}
-    star = spec.pop("*", {})
-    if star:
-        for name in out:
-            out[name].update(star)
-        out.setdefault("*", {}).update(star)
+    out = {name: with_user_values(v, cfg, name) for name, v in per_muscle.items()}
+    if spec.get("*"):
+        out.setdefault("*", dict(spec["*"]))
     for name, params in spec.items():
-        out.setdefault(name, {}).update(params)
+        if name != "*" and name not in per_muscle:
+            out[name] = dict(params)
     if kind is not None and model is not None and cfg.get(DRAW):
         for name, bound in bound_parameters(model, kind).items():
             mine = out.setdefault(name, {})
             mine.update(draw_values(cfg, kind, {**bound, **out.get("*", {}), **mine}))
     return out
 
+
 @functools.lru_cache(maxsize=None)
 def kind_parameters(kind: str) -> dict[str, Any]:
     """Every parameter of muscle kind ``kind`` with its default (resolved derived lengths excluded:
     those are ``None`` here)."""
-    params = create(kind).params
-    return {f.name: getattr(params, f.name) for f in dataclasses.fields(params)}
+    return {f.name: f.default for f in kinds.spec(kind).fields()}
 
 
 def draw_values(cfg: Mapping[str, Any], kind: str, base: Mapping[str, Any] | None = None) -> dict[str, Any]:

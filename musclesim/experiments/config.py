@@ -29,7 +29,7 @@ from ..ranges import OutOfRange, check_number
 from .variants import VARIANTS
 
 __all__ = ["ScenarioError", "MAX_BINS", "MAX_STEPS", "Key", "Table", "TableMap", "ArrayOfTables", "COMMON", "load_config",
-           "validate"]
+           "load_protocol_config", "validate"]
 
 
 #: resource bounds of a scenario's numbers (not physiology: what one run may cost). Huxley bins:
@@ -284,3 +284,12 @@ def load_config(path: Path, protocol_schema: Mapping[str, Any], *, thesis_keys: 
     cfg["full"] = bool(full) and tables["full"] is not None
     cfg["file"] = file
     return cfg
+
+
+def load_protocol_config(path: Path, protocol: Any, **kw: Any) -> dict[str, Any]:
+    """:func:`load_config` of a scenario file against ``protocol``'s schema and its published keys
+    (``SCHEMA``, ``THESIS_KEYS``, ``CLAIM_KEYS`` of the protocol module); ``kw`` as there. The one way a
+    scenario's config is read: the registry's ``load`` and a scenario that reads another's config
+    (``exp1b_dynamic`` reads its operating point's, ``exp1b``) both call it."""
+    return load_config(path, protocol.SCHEMA, thesis_keys=protocol.THESIS_KEYS, claim_keys=protocol.CLAIM_KEYS,
+                       **kw)

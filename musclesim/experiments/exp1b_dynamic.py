@@ -70,11 +70,10 @@ def _history(cfg: Mapping[str, Any]) -> dict[str, Any]:
     from musclesim.resources import scenario_path
 
     from . import exp1b
-    from .config import load_config
+    from .config import load_protocol_config
 
     name = cfg["operating_point"]["scenario"]  # the schema allows exp1b only
-    op = load_config(scenario_path(name), exp1b.SCHEMA, thesis_keys=exp1b.THESIS_KEYS,
-                     claim_keys=exp1b.CLAIM_KEYS, quick=bool(cfg.get("quick", False)))
+    op = load_protocol_config(scenario_path(name), exp1b, quick=bool(cfg.get("quick", False)))
     if cfg.get("muscle_spec"):  # --set spec.*.PARAM: the muscles are built from the operating point's config
         op["muscle_spec"] = cfg["muscle_spec"]
     if cfg.get(DRAW):  # --ensemble: the same for a variant's draw

@@ -14,7 +14,7 @@ from ..io import UserError
 from ..resources import list_scenarios, model_path, scenario_path
 from ..sim import read_spec, spec_path
 from . import exp1a, exp1b, exp1b_dynamic, exp1c, exp2, exp3, wrist, wrist_validation
-from .config import load_config
+from .config import load_protocol_config
 from .overrides import SPEC, Overrides
 from .protocol import Protocol
 
@@ -84,9 +84,8 @@ def load(name: str, *, quick: bool = False, overrides: Overrides | None = None, 
     ``full``: with its ``[quick]`` / ``[full]`` table), with ``overrides`` (``--set``) applied and validated the same way; the muscle-parameter part of
     them is kept as ``cfg["muscle_spec"]`` (:func:`.overrides.merge_spec`)."""
     mod = protocol(name)
-    cfg = load_config(scenario_file(name), mod.SCHEMA, thesis_keys=mod.THESIS_KEYS,
-                      claim_keys=mod.CLAIM_KEYS, quick=quick,
-                      overrides=overrides.scenario if overrides else None, full=full)
+    cfg = load_protocol_config(scenario_file(name), mod, quick=quick,
+                               overrides=overrides.scenario if overrides else None, full=full)
     if overrides and overrides.spec:
         if name not in SPEC_SCENARIOS:
             raise UserError(f"--set {SPEC}.*: scenario {name!r} does not take muscle parameters from the command "

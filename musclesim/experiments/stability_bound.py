@@ -35,6 +35,8 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from musclesim.sim import passive
+
 __all__ = ["Arm", "JointStiffness", "joint_stiffness", "static_torque", "least_activation", "bound_for"]
 
 
@@ -141,13 +143,11 @@ def _passive_stiffness(m, d, ms, joints: Sequence[int]) -> np.ndarray:
     Kp = np.zeros((n, n))
     dof = {int(m.jnt_qposadr[j]): i for i, j in enumerate(joints)}
     for row in ms.joint_passive:
-        aid, rest, t_max, shape, rng, nj = row[:6]
-        adrs = [int(row[6 + k]) for k in range(int(nj))]
-        ang = sum(float(d.qpos[a]) for a in adrs)
-        dev = ang - rest
-        # |dT/d angle| of T = -sign(dev) t_max/(e^shape - 1) (exp(shape/range |dev|) - 1)
-        k = t_max / (math.exp(shape) - 1.0) * shape / rng * math.exp(shape / rng * abs(dev))
-        jt = int(m.actuator_trnid[int(aid), 0])
+        adrs = [int(row[passive.ADR + k]) for k in range(int(row[passive.N_JOINTS]))]
+        dev = passive.angle(row, d.qpos) - row[passive.REST]
+        k = passive.stiffness(dev, passive.scale(row[passive.T_MAX], row[passive.SHAPE]), row[passive.SHAPE],
+                              row[passive.RANGE])
+        jt = int(m.actuator_trnid[int(row[passive.ACT]), 0])
         row_i = dof.get(int(m.jnt_qposadr[jt]))
         if row_i is None:
             continue

@@ -35,6 +35,7 @@ from musclesim.muscles import KINDS, N_OUT, OUT_FORCE, OUTPUT_NAMES, Muscle, cre
 
 from . import callback as CB
 from . import native as N
+from . import passive as P
 from .errors import ModelFileError, MuscleError, SpecError
 from .spec import ModelSpec, read_spec
 
@@ -216,15 +217,16 @@ class MuscleSet:
                 raise SpecError(f"{where}: actuator {jp.actuator!r} is a muscle actuator")
             if model.actuator_trntype[aid] != mujoco.mjtTrn.mjTRN_JOINT or model.actuator_gear[aid, 0] != 1.0:
                 raise SpecError(f"{where}: actuator {jp.actuator!r} must be a <motor joint=... gear=\"1\"/>")
-            row = np.zeros(N.JP_WIDTH)
-            row[:6] = [aid, jp.rest, jp.t_max, jp.shape, jp.range, len(jp.angle_joints)]
+            row = np.zeros(P.WIDTH)
+            row[[P.ACT, P.REST, P.T_MAX, P.SHAPE, P.RANGE, P.N_JOINTS]] = [aid, jp.rest, jp.t_max, jp.shape, jp.range,
+                                                                            len(jp.angle_joints)]
             for k, jn in enumerate(jp.angle_joints):
                 j = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, jn)
                 if j < 0:
                     raise SpecError(f"{where}: angle_joints names joint {jn!r}, which does not exist in {spec.mjcf}")
-                row[6 + k] = model.jnt_qposadr[j]
+                row[P.ADR + k] = model.jnt_qposadr[j]
             rows.append(row)
-        return np.array(rows, dtype=np.float64).reshape(len(rows), N.JP_WIDTH)
+        return np.array(rows, dtype=np.float64).reshape(len(rows), P.WIDTH)
 
     @staticmethod
     def _site(model, name: str, src: Path) -> int:

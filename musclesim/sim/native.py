@@ -36,13 +36,16 @@ from numba import carray, cfunc, njit, types
 from numba.extending import intrinsic
 
 from musclesim.muscles import kernels as K
-from musclesim.muscles.jitcache import drop_stale_beside
+from musclesim.muscles.jitcache import maintain_beside
+
+from . import passive as P
 
 # numba's on-disk cache of this module is keyed on this file only, not on the kernels it compiles
-# in: after an edit of any kernel source the cached dispatcher would keep running the old kernels.
-# musclesim.muscles.jitcache keeps a digest of them beside this module's cache and drops its
-# entries when it changes.
-drop_stale_beside(__file__)
+# in (nor on the row layout of .passive it reads): after an edit of any of them the cached
+# dispatcher would keep running the old code. musclesim.muscles.jitcache keeps a digest of them
+# beside this module's cache and drops its entries when it changes (before numba next compiles or
+# loads anything: maintain_beside only records this module).
+maintain_beside(__file__, extra=(P.__file__,))
 
 __all__ = ["REG", "REG_LOCK", "MAX_SLOTS", "SLOT_WORDS", "Slot", "dispatch", "build_cfunc",
            "model_timestep_offset", "data_time_offset"]
@@ -65,9 +68,11 @@ assert W_DATA == 0  # Slot.bind/release write the other words as the slice W_DAT
 BOOK_WORDS = 16
 ERR_NONFINITE, ERR_MISSED = 1, 3
 
-JP_WIDTH = 10  # joint passive row: act id, rest, t_max, shape, range, n joints, qpos adr x4
-JP_SCALE = JP_WIDTH  # the bound copy adds t_max / (exp(shape) - 1), the same every call
-_JP_ROW = JP_WIDTH + 1
+# passive joint torque rows ([T] eq. 2.45): layout, formula and derivative owned by .passive
+JP_WIDTH = P.WIDTH
+JP_SCALE = P.SCALE
+_JP_ROW = P.ROW
+_JP_ACT, _JP_REST, _JP_SHAPE, _JP_RANGE, _JP_NJ, _JP_ADR = P.ACT, P.REST, P.SHAPE, P.RANGE, P.N_JOINTS, P.ADR
 
 REG = np.zeros((MAX_SLOTS, SLOT_WORDS), dtype=np.int64)
 
@@ -149,8 +154,8 @@ class Slot:
         row[W_NSITE] = site_ids.size
         jp = np.zeros((joint_passive.shape[0], _JP_ROW))
         jp[:, :JP_WIDTH] = joint_passive
-        for j in range(jp.shape[0]):  # math.exp: the libm exp the compiled code calls
-            jp[j, JP_SCALE] = jp[j, 2] / (math.exp(jp[j, 3]) - 1.0)
+        for j in range(jp.shape[0]):
+            jp[j, JP_SCALE] = P.scale(jp[j, P.T_MAX], jp[j, P.SHAPE])
         self._jp = jp
         row[W_JP] = jp.ctypes.data
         row[W_NJP] = jp.shape[0]
@@ -444,18 +449,18 @@ def _handle(slot, m_addr, ts_off):
             r = rows - 1
         for j in range(naux):
             ctrl[auxaid[j]] = sched[r, nm + j]
-    # passive joint torques (thesis eq. 2.45), a function of the current pose: every call
+    # passive joint torques (thesis eq. 2.45, passive.torque inline), a function of the current pose: every call
     njp = slot[W_NJP]
     if njp > 0:
         jp = carray(_f64p(slot[W_JP]), (njp, _JP_ROW))
         qpos = _f(slot[W_QPOS], slot[W_NQ])
         for j in range(njp):
             ang = 0.0
-            for k in range(int(jp[j, 5])):
-                ang += qpos[int(jp[j, 6 + k])]
-            dev = ang - jp[j, 1]
-            mag = jp[j, JP_SCALE] * (math.exp(jp[j, 3] / jp[j, 4] * abs(dev)) - 1.0)
-            ctrl[int(jp[j, 0])] = -mag if dev > 0 else mag
+            for k in range(int(jp[j, _JP_NJ])):
+                ang += qpos[int(jp[j, _JP_ADR + k])]
+            dev = ang - jp[j, _JP_REST]
+            mag = jp[j, JP_SCALE] * (math.exp(jp[j, _JP_SHAPE] / jp[j, _JP_RANGE] * abs(dev)) - 1.0)
+            ctrl[int(jp[j, _JP_ACT])] = -mag if dev > 0 else mag
 
 
 @njit(cache=True)

@@ -22,7 +22,7 @@ def make(out: Path, width: int = 480, height: int = 300) -> Path:
     import gymnasium as gym
     import imageio.v2 as imageio
 
-    import musclesim.envs  # noqa: F401  (registers the ids)
+    import musclesim.envs.gym  # noqa: F401  (registers the ids)
 
     env = gym.make("musclesim/Arm2dofStabilise-v0", muscle="hill_simple", render_mode="rgb_array",
                    render_width=width, render_height=height)

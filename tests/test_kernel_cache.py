@@ -79,7 +79,7 @@ def test_every_numba_function_is_disk_cached():
                 assert not isinstance(obj._cache, NullCache), f"{name}.{attr}: @njit without cache=True"
                 n += 1
         if not name.startswith("musclesim.muscles."):
-            assert "drop_stale_beside(__file__)" in Path(mod.__file__).read_text(encoding="utf-8"), name
+            assert "maintain_beside(__file__" in Path(mod.__file__).read_text(encoding="utf-8"), name
     assert n > 50
 
 

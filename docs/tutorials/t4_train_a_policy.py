@@ -10,7 +10,7 @@ MB, which is out of proportion for a tutorial; the environment loop below is the
 """
 
 # %%
-# Make the environment. Importing ``musclesim.envs`` registers the ids. Observations are a dict
+# Make the environment. Importing ``musclesim.envs.gym`` registers the ids. Observations are a dict
 # (joint angle and velocity, ball position, muscle states); the action is one excitation per muscle
 # in [0, 1]. The Hill_simple muscle is the cheapest to simulate.
 import argparse
@@ -19,7 +19,7 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 
-import musclesim.envs  # noqa: F401  (registers musclesim/... ids)
+import musclesim.envs.gym  # noqa: F401  (registers the musclesim/... ids)
 
 ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
 ap.add_argument("--quick", action="store_true", help="a few short episodes (seconds)")

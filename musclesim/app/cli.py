@@ -197,12 +197,12 @@ def _cmd_list_kinds() -> int:
 
 def _cmd_run(a: argparse.Namespace) -> int:
     from ..experiments import registry  # these import mujoco: after gl.configure() (module docstring)
-    from ..experiments import scenes  # noqa: F401 -- registers the exp2a/exp2b scenes for --video
+    from ..experiments import scenes
     from ..experiments.overrides import parse as parse_overrides
     from . import runner, synthetic
 
     scenario_names = registry.resolve(a.scenario)  # unknown name: fail before anything else
-    render_command.check_video(a, scenario_names)
+    render_command.check_video(a, scenario_names, scenes.render_targets())
     if a.resume is not None and a.out is not None and Path(a.out) != Path(a.resume):
         raise UserError(f"--out {a.out} and --resume {a.resume} name different folders; give one")
     if a.max_sims is not None and a.max_sims < 1:
@@ -236,7 +236,7 @@ def _cmd_run(a: argparse.Namespace) -> int:
     held = sum(bool(c["holds"]) for c in checks)
     print(f"{out}: {s['scenario']} done in {s['wall_seconds']:.1f} s; {held} of {len(checks)} published "
           f"conclusions hold; report: {out / 'report.md'}")
-    for video in render_command.video_after_run(a, out, scenario_names):
+    for video in render_command.video_after_run(a, out, scenario_names, scenes.render_targets()):
         print(f"video: {video}")
     return EXIT_OK
 
@@ -306,11 +306,9 @@ def main(argv: list[str] | None = None) -> int:
             return _cmd_run(args)
         if args.command == "render":
             from .. import envs
-            from ..experiments import scenes  # noqa: F401 -- registers the exp2a/exp2b scenes
-            from ..render import scenes as render_scenes
+            from ..experiments import scenes
 
-            render_scenes.use_environments(envs.ALL_TASKS, envs.load)  # targets DOMAIN-TASK
-            return render_command.run(args)
+            return render_command.run(args, scenes.render_targets(envs.ALL_TASKS, envs.load))  # + DOMAIN-TASK
         if args.command == "fit":
             return _cmd_fit(args)
         return _cmd_report(args)

@@ -15,10 +15,12 @@ is its documentation: a table of every action and observation with its MJCF name
 or, as ``{muscle name: kind}``, per muscle. The returned object is a plain
 ``dm_control.rl.control.Environment``; ``env.physics.render()`` draws the muscles too.
 
-Gymnasium (``pip install "musclesim[gym]"``): importing this package registers the ids
-``musclesim/<Domain><Task>-v0`` (:mod:`.gym`), e.g.
-``gymnasium.make("musclesim/Arm2dofReach-v0", muscle="hill_expanded", render_mode="rgb_array")``;
-``shimmy.DmControlCompatibilityV0(env)`` works as well.
+Gymnasium (``pip install "musclesim[gym]"``): importing the Gymnasium adapter :mod:`.gym` registers
+the ids ``musclesim/<Domain><Task>-v0`` (importing this package does not), e.g.
+``import musclesim.envs.gym`` then
+``gymnasium.make("musclesim/Arm2dofReach-v0", muscle="hill_expanded", render_mode="rgb_array")``, or in
+one call ``gymnasium.make("musclesim.envs.gym:musclesim/Arm2dofReach-v0", ...)`` (Gymnasium imports the
+module before the ``:``); ``shimmy.DmControlCompatibilityV0(env)`` works as well.
 
 Many environments at once (:mod:`.vector`, docs/batch.md): ``envs.load_vector("arm2dof", "reach",
 8, seeds=0)`` steps 8 environments across a thread pool (next-step autoreset);
@@ -30,25 +32,12 @@ from __future__ import annotations
 
 from musclesim.render import gl as _gl
 
-_gl.configure_dm_control()  # headless: EGL for dm_control, no GLFW "DISPLAY missing" warning
-
-from .suite import (ALL_TASKS, BENCHMARKING, DOMAINS, KINDS, TASKS_BY_DOMAIN, MuscleKind,  # noqa: E402
-                    MusclePhysics, MuscleTask, load)
-from .vector import VectorEnv, VectorTimeStep, load_vector  # noqa: E402
+# headless: EGL for dm_control (no GLFW "DISPLAY missing" warning) while it and mujoco pick their
+# backend at their first import; MUJOCO_GL is not left set (render.gl.dm_control_backend)
+with _gl.dm_control_backend():
+    from .suite import (ALL_TASKS, BENCHMARKING, DOMAINS, KINDS, TASKS_BY_DOMAIN, MuscleKind,
+                        MusclePhysics, MuscleTask, load)
+    from .vector import VectorEnv, VectorTimeStep, load_vector
 
 __all__ = ["load", "load_vector", "VectorEnv", "VectorTimeStep", "ALL_TASKS", "BENCHMARKING", "TASKS_BY_DOMAIN",
            "DOMAINS", "MusclePhysics", "MuscleTask", "KINDS"]
-
-
-def _register_gymnasium() -> None:
-    """Gymnasium ids ``musclesim/<Domain><Task>-v0`` (:mod:`.gym`) when Gymnasium is installed;
-    silently nothing otherwise."""
-    try:
-        from . import gym  # imports gymnasium
-    except ImportError:
-        return
-
-    gym.register_all()
-
-
-_register_gymnasium()

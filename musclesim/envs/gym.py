@@ -1,18 +1,19 @@
 """Gymnasium ids for every musclesim environment (``pip install "musclesim[gym]"``).
 
-Importing :mod:`musclesim.envs` registers one id per :data:`musclesim.envs.ALL_TASKS` pair, named
-``musclesim/<Domain><Task>-v0`` (:func:`gym_id`: ``arm2dof`` / ``reach_fh`` ->
-``musclesim/Arm2dofReachFh-v0``); nothing happens, and nothing is printed, when Gymnasium is not
-installed. Registering again is a no-op.
+Importing this module (the Gymnasium adapter; not :mod:`musclesim.envs` itself) registers one id per
+:data:`musclesim.envs.ALL_TASKS` pair, named ``musclesim/<Domain><Task>-v0`` (:func:`gym_id`:
+``arm2dof`` / ``reach_fh`` -> ``musclesim/Arm2dofReachFh-v0``), the way Gymnasium 1.x packages do
+(Gymnasium 1.x has no plugin entry points any more); :func:`register_all` does it explicitly and
+again is a no-op.
 
     import gymnasium as gym
+    import musclesim.envs.gym       # registers the ids (gym.register_envs(musclesim.envs.gym) reads the same)
     env = gym.make("musclesim/Arm2dofReach-v0", muscle="hill_expanded", render_mode="rgb_array")
     obs, info = env.reset(seed=0)
     frame = env.render()            # (240, 320, 3) uint8, muscles drawn
 
-Without importing musclesim first: ``gym.make("musclesim.envs:musclesim/Arm2dofReach-v0")`` (Gymnasium
-imports the module before the ``:``). Gymnasium 1.x has no plugin entry points any more, so that
-prefix is the way to let ``gym.make`` find the ids on its own.
+Without importing musclesim first: ``gym.make("musclesim.envs.gym:musclesim/Arm2dofReach-v0")``
+(Gymnasium imports the module before the ``:``).
 
 :class:`MuscleGymEnv` is a plain ``gymnasium.Env`` around the dm_control environment:
 
@@ -134,3 +135,6 @@ def register_all() -> list[str]:
                            kwargs={"domain": domain, "task": task}, disable_env_checker=False)
         done.append(env_id)
     return done
+
+
+register_all()  # importing the adapter is the request for its ids (module docstring)

@@ -1,8 +1,9 @@
 """Videos of Experiments 2a and 2b: the scenes ``exp2a`` / ``exp2b`` of ``musclesim render``.
 
 They are built here, in the experiments layer, because they are the experiment's own set-up and
-verdict: :mod:`musclesim.render.scenes` (a lower layer) holds the registry and the scenes that need
-no experiment; importing this module registers these two (``musclesim.cli`` does, before it renders).
+verdict: :mod:`musclesim.render.scenes` (a lower layer) holds the scenes that need no experiment;
+:func:`render_targets` puts these two beside them (``musclesim.cli`` hands the result to the render
+command; importing this module registers nothing).
 
 What a scene shows, for one muscle kind:
 
@@ -31,7 +32,8 @@ and grid); the clips are as long either way.
 
 from __future__ import annotations
 
-from typing import Any, Mapping
+import functools
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -41,7 +43,8 @@ from . import exp2, registry
 from .stability import SearchSpec, find_threshold
 from .variants import VARIANTS
 
-__all__ = ["FALL_FRACTIONS", "FALLEN", "CLIP_SECONDS", "exp2_levels", "exp2_recording", "build_exp2"]
+__all__ = ["FALL_FRACTIONS", "FALLEN", "CLIP_SECONDS", "exp2_levels", "exp2_recording", "build_exp2", "MODELS",
+           "render_targets"]
 
 #: the "falls" clip runs at the first of these fractions of the least stable excitation ...
 FALL_FRACTIONS = (0.5, 0.25, 0.0)
@@ -130,5 +133,10 @@ def build_exp2(scenario: str, kind: str, quick: bool) -> render_scenes.Scene:
 #: scene -> the arm of its scenario (``[arm] model``; cameras are checked before anything runs)
 MODELS = {"exp2a": "arm_1dof_ball", "exp2b": "arm_2dof_ball"}
 
-for _name, _model in MODELS.items():
-    render_scenes.register(_name, lambda kind, quick, _s=_name: build_exp2(_s, kind, quick), _model)
+def render_targets(environments: Sequence[tuple[str, str]] = (), load_env: Callable[..., Any] | None = None
+                   ) -> render_scenes.Targets:
+    """What ``musclesim render`` and ``run --video`` look names up in: the render layer's scenes,
+    exp2a and exp2b from here, and the environments ``(domain, task)`` made by ``load_env``
+    (``musclesim.envs.ALL_TASKS`` and ``musclesim.envs.load``, handed over by the command)."""
+    return render_scenes.targets({name: (functools.partial(build_exp2, name), model) for name, model in MODELS.items()},
+                                 environments, load_env)

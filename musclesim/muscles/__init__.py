@@ -22,11 +22,10 @@ output slots are ``OUT_FORCE, OUT_F_CE, OUT_F_PE, OUT_F_SE, OUT_L_CE, OUT_V_CE, 
 OUT_STIFF`` (``N_OUT`` of them), named in ``OUTPUT_NAMES`` (with series columns: ``OUTPUTS``).
 """
 
-from . import compile_notice
-from .jitcache import drop_stale_kernels
+from . import compile_notice, jitcache
 
 compile_notice.install()  # a one-line notice before the first (uncached) kernel compile
-drop_stale_kernels()  # before any kernel is compiled or loaded from numba's cache (jitcache.py)
+jitcache.install()  # stale cache entries go before numba first compiles or loads a kernel, not now (jitcache.py)
 
 from .kernels import (N_OUT, OUT_ACT, OUT_F_CE, OUT_F_PE, OUT_F_SE, OUT_FORCE, OUT_L_CE, OUT_STIFF,
                       OUT_V_CE, OUTPUT_NAMES, OUTPUTS)

@@ -4,22 +4,30 @@ numba keys a cached function on the file that defines it, not on the functions i
 files: after an edit of ``huxley.py``, the cached ``kernels.step_any`` (or the native dispatcher in
 :mod:`musclesim.sim.native`) would keep running the old Huxley code. :func:`drop_stale` keeps a
 digest of every kernel source (:data:`KERNEL_MODULES`) beside a cache folder and deletes the
-folder's cache entries of the named modules when the digest changes. The package
-``musclesim.muscles`` calls it on import, before any kernel can be compiled or loaded; every other
-module with cached functions that call the kernels (the native dispatcher, the wrist model's
-``_run``) calls :func:`drop_stale_beside` for its own cache. :func:`cache_dir` finds the folder the
-way numba does (``NUMBA_CACHE_DIR`` when set). (Best effort: a read-only install simply keeps its
-cache.)
+folder's cache entries of the named modules when the digest changes. :func:`cache_dir` finds the
+folder the way numba does (``NUMBA_CACHE_DIR`` when set). (Best effort: a read-only install simply
+keeps its cache.)
+
+Nothing of this runs at import. The kernels' own cache, and that of every other module with cached
+functions that call the kernels (the native dispatcher, the wrist model's ``_run``; each names
+itself with :func:`maintain_beside` when imported, which only records it), is maintained when numba
+is first about to compile or load a function from its cache: numba takes its compiler lock before
+either, and :func:`install` (called by :mod:`musclesim.muscles`) registers a listener of that event
+that runs what is pending (:func:`run_pending`) and is a list check afterwards.
 """
 
 from __future__ import annotations
 
 import hashlib
 import os
+import threading
 from pathlib import Path
-from typing import Iterable
+from typing import Any, Callable, Iterable
 
-__all__ = ["KERNEL_MODULES", "kernel_digest", "cache_dir", "drop_stale", "drop_stale_beside"]
+from numba.core import event
+
+__all__ = ["KERNEL_MODULES", "kernel_digest", "cache_dir", "drop_stale", "drop_stale_kernels", "drop_stale_beside",
+           "maintain_beside", "run_pending", "install"]
 
 #: every module of musclesim.muscles with numba kernels, callers and callees alike
 KERNEL_MODULES = ("jit", "layout", "elements", "activation", "hill", "huxley_transport", "huxley", "huxley_thesis",
@@ -28,12 +36,16 @@ KERNEL_MODULES = ("jit", "layout", "elements", "activation", "hill", "huxley_tra
 _HERE = Path(__file__).resolve().parent
 
 
-def kernel_digest() -> str:
-    """SHA-256 (20 hex digits) of the kernel sources, in :data:`KERNEL_MODULES` order."""
+def kernel_digest(extra: Iterable[str | Path] = ()) -> str:
+    """SHA-256 (20 hex digits) of the kernel sources, in :data:`KERNEL_MODULES` order, then of the
+    files ``extra`` (other sources a cached function compiles in, e.g. constants it reads)."""
     h = hashlib.sha256()
     for name in KERNEL_MODULES:
         h.update(name.encode() + b"\0")
         h.update((_HERE / f"{name}.py").read_bytes())
+    for path in extra:
+        h.update(Path(path).name.encode() + b"\0")
+        h.update(Path(path).read_bytes())
     return h.hexdigest()[:20]
 
 
@@ -56,10 +68,10 @@ def cache_dir(source: str | Path) -> Path:
     return Path(source).parent / "__pycache__"
 
 
-def drop_stale(cache: Path, modules: Iterable[str], stamp: str) -> bool:
+def drop_stale(cache: Path, modules: Iterable[str], stamp: str, extra: Iterable[str | Path] = ()) -> bool:
     """Delete ``cache/<module>.*.nbi|nbc`` for each of ``modules`` unless ``cache/<stamp>`` holds the
-    current :func:`kernel_digest`, then write it there. Returns whether anything was dropped."""
-    digest = kernel_digest()
+    current :func:`kernel_digest` (with ``extra``), then write it there. Returns whether anything was dropped."""
+    digest = kernel_digest(tuple(extra))
     path = Path(cache) / stamp
     try:
         if path.read_text() == digest:
@@ -82,9 +94,59 @@ def drop_stale_kernels() -> bool:
     return drop_stale(cache_dir(_HERE / "kernels.py"), KERNEL_MODULES, "kernels.sources-digest")
 
 
-def drop_stale_beside(source: str | Path) -> bool:
+def drop_stale_beside(source: str | Path, extra: Iterable[str | Path] = ()) -> bool:
     """:func:`drop_stale` for one module outside :data:`KERNEL_MODULES` (its file ``source``, e.g. a
     module's ``__file__``) whose cached functions call the kernels: its entries go when a kernel
-    source changes (stamp ``<module>.kernels-digest`` in its cache folder)."""
+    source (or one of ``extra``) changes (stamp ``<module>.kernels-digest`` in its cache folder)."""
     stem = Path(source).stem
-    return drop_stale(cache_dir(source), (stem,), f"{stem}.kernels-digest")
+    return drop_stale(cache_dir(source), (stem,), f"{stem}.kernels-digest", extra)
+
+
+#: maintenance still to run: the kernels' own cache first, then every module named by maintain_beside
+_PENDING: list[tuple[Callable[..., bool], tuple[Any, ...]]] = [(drop_stale_kernels, ())]
+_PENDING_LOCK = threading.Lock()
+
+
+def maintain_beside(source: str | Path, extra: Iterable[str | Path] = ()) -> None:
+    """Record that the module of file ``source`` has cached functions that call the kernels (and compile
+    in ``extra``): :func:`drop_stale_beside` runs for it before numba next compiles or loads anything.
+    Touches no file."""
+    with _PENDING_LOCK:
+        _PENDING.append((drop_stale_beside, (str(source), tuple(str(p) for p in extra))))
+
+
+def run_pending() -> int:
+    """Run the recorded maintenance now (idempotent: each entry once); returns how many ran."""
+    with _PENDING_LOCK:  # held throughout: another thread about to load a function waits for the drop
+        todo = list(_PENDING)
+        _PENDING.clear()
+        for fn, args in todo:
+            fn(*args)
+    return len(todo)
+
+
+class _BeforeCompile(event.Listener):
+    """numba's ``numba:compiler_lock`` starts before every compilation and every cache load."""
+
+    def on_start(self, ev: event.Event) -> None:
+        run_pending()  # an uncontended lock and an empty list once done
+
+    def on_end(self, ev: event.Event) -> None:
+        pass
+
+
+_installed = False
+
+
+def install() -> None:
+    """Register the listener that runs :func:`run_pending` before numba compiles or loads a function
+    (idempotent; an in-memory registration: no file is read or written)."""
+    global _installed
+    if not _installed:
+        # numba takes its compiler lock once more, when its CPU target is first set up (by the first
+        # njit decoration, at import): do that first, so the listener hears compiles and loads only
+        from numba.core.registry import cpu_target
+
+        cpu_target.target_context  # noqa: B018 -- the set-up is the point
+        event.register("numba:compiler_lock", _BeforeCompile())
+        _installed = True

@@ -7,7 +7,7 @@
                             [--colour activation|force] [--quality auto|fast|full]
                             [--policy random|zero|U|MODULE:FUNCTION] [--seed N] [--duration S] [--quick] [--force]
 
-TARGET is a scene (:data:`musclesim.render.scenes.SCENES`: exp2a, exp2b, exp3, wrist), an
+TARGET is a scene (a :class:`musclesim.render.scenes.Targets` the caller hands over: exp2a, exp2b, exp3, wrist), an
 environment ``DOMAIN-TASK`` (``musclesim.envs``, e.g. ``arm2dof-reach``) or a recording saved with
 :func:`musclesim.render.save_recording` (``.npz``; nothing is simulated). Every input is checked
 before anything is simulated; mistakes are :class:`~musclesim.io.UserError` s (one line, exit 2).
@@ -19,8 +19,13 @@ import argparse
 import math
 from pathlib import Path
 
+from typing import TYPE_CHECKING
+
 from musclesim.io import UserError
 from musclesim.muscles import KINDS
+
+if TYPE_CHECKING:
+    from .scenes import Targets
 
 __all__ = ["add_parser", "run", "add_video_option", "check_video", "video_after_run"]
 
@@ -93,12 +98,14 @@ def _require_gl() -> None:
     ctx.free()
 
 
-def run(a: argparse.Namespace) -> int:
-    """Execute ``musclesim render``; returns the exit status (0)."""
-    from . import scenes
+def run(a: argparse.Namespace, targets: "Targets | None" = None) -> int:
+    """Execute ``musclesim render`` on ``targets`` (default: :mod:`.scenes`' own scenes, no
+    environments); returns the exit status (0)."""
+    from . import scenes as _scenes
     from .video import check_output, load_recording, write_clips, write_video
 
     _check_numbers(a)
+    scenes = targets if targets is not None else _scenes.targets()
     target = a.target
     out = a.out if a.out is not None else Path(f"{Path(target).stem if target.endswith('.npz') else target}-"
                                                f"{a.muscle}.mp4")
@@ -119,9 +126,9 @@ def run(a: argparse.Namespace) -> int:
     else:
         if a.colour == "force":
             raise UserError("--colour force applies to saved recordings; scenes choose their own colouring")
-        if target in scenes.SCENES:
+        if target in scenes.scenes:
             from musclesim.sim.binding import load_model
-            _check_camera(load_model(scenes.SCENE_MODELS[target])[0], a.camera)
+            _check_camera(load_model(scenes.models[target])[0], a.camera)
             scene = scenes.build(target, kind=a.muscle, quick=a.quick)
         elif target in scenes.env_names():
             scene = scenes.build_env(target, kind=a.muscle, policy=a.policy, seed=a.seed, duration=a.duration,
@@ -129,7 +136,7 @@ def run(a: argparse.Namespace) -> int:
         else:
             envs = scenes.env_names()
             raise UserError(f"nothing to render called {target!r}; scenes: {', '.join(scenes.names())}; "
-                            f"environments: {', '.join(envs) if envs else '(musclesim.envs not installed)'}; "
+                            f"environments: {', '.join(envs) if envs else '(none handed over)'}; "
                             f"or a saved recording FILE.npz")
         from .video import _model_of
         _check_camera(_model_of(scene.clips[0]), a.camera)
@@ -148,26 +155,31 @@ def add_video_option(run_parser: argparse.ArgumentParser) -> None:
                                  "(scenarios with a MuJoCo model: see 'musclesim render')")
 
 
-def check_video(a: argparse.Namespace, scenario_names: list[str]) -> None:
-    """Before a run: refuse ``--video`` for scenarios that have nothing to render."""
+def check_video(a: argparse.Namespace, scenario_names: list[str], targets: "Targets | None" = None) -> None:
+    """Before a run: refuse ``--video`` for scenarios that have nothing to render in ``targets``
+    (default: :mod:`.scenes`' own)."""
     if not getattr(a, "video", False):
         return
-    from . import scenes
+    from . import scenes as _scenes
 
-    missing = [n for n in scenario_names if n not in scenes.SCENES]
+    scenes = targets if targets is not None else _scenes.targets()
+    missing = [n for n in scenario_names if n not in scenes.scenes]
     if missing:
         raise UserError(f"--video: {', '.join(missing)} has no MuJoCo model to render (an isolated muscle); "
                         f"scenarios with videos: {', '.join(scenes.names())}")
     _require_gl()
 
 
-def video_after_run(a: argparse.Namespace, out: Path, scenario_names: list[str]) -> list[Path]:
-    """After a run: render each scenario's representative run into the results folder."""
+def video_after_run(a: argparse.Namespace, out: Path, scenario_names: list[str],
+                    targets: "Targets | None" = None) -> list[Path]:
+    """After a run: render each scenario's representative run (looked up in ``targets``, default
+    :mod:`.scenes`' own) into the results folder."""
     if not getattr(a, "video", False):
         return []
-    from . import scenes
+    from . import scenes as _scenes
     from .video import write_clips
 
+    scenes = targets if targets is not None else _scenes.targets()
     kind = a.muscle if a.muscle in KINDS else "huxley"
     paths = []
     for name in scenario_names:

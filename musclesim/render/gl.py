@@ -24,12 +24,13 @@ Backend order: ``MUJOCO_GL`` if the user set it (only that one); otherwise with 
 
 from __future__ import annotations
 
+import contextlib
 import ctypes.util
 import importlib
 import os
 import sys
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Any, Iterator, Sequence
 
 from musclesim.io import UserError
 
@@ -77,6 +78,28 @@ def configure_dm_control() -> str | None:
             os.environ["MUJOCO_GL"] = backend
             return backend
     return None
+
+
+#: the variables the backend choice sets: ours, and the one dm_control's EGL/OSMesa renderer sets
+#: for PyOpenGL (which reads it once, when OpenGL is first imported)
+_GL_VARIABLES = ("MUJOCO_GL", "PYOPENGL_PLATFORM")
+
+
+@contextlib.contextmanager
+def dm_control_backend() -> Iterator[str | None]:
+    """``with dm_control_backend(): import dm_control...``: :func:`configure_dm_control` for the
+    block only (the import in which dm_control, PyOpenGL and ``mujoco`` pick their backend, each
+    once), then the variables of :data:`_GL_VARIABLES` that were unset before and set in the block
+    are removed again: the caller's environment, and that of the processes it starts, is left as it
+    was. Yields the backend chosen (or None: nothing was changed)."""
+    unset = [k for k in _GL_VARIABLES if k not in os.environ]
+    chosen = configure_dm_control()
+    try:
+        yield chosen
+    finally:
+        if chosen is not None:
+            for k in unset:
+                os.environ.pop(k, None)
 
 
 def candidates(env: dict[str, str] | None = None) -> list[str]:

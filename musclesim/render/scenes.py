@@ -1,7 +1,7 @@
-"""Representative runs to render, and the registry of scenes.
+"""Representative runs to render, and the targets a render command looks them up in.
 
-One explicit registry, :data:`SCENES` (name -> builder ``(kind, quick) -> Scene``), with each scene's
-model in :data:`SCENE_MODELS` (its cameras are checked before anything is simulated). The scenes of
+This module's scenes are :data:`SCENES` (name -> builder ``(kind, quick) -> Scene``), with each
+scene's model in :data:`SCENE_MODELS` (its cameras are checked before anything is simulated). The scenes of
 this module simulate a short run of a shipped model with :mod:`musclesim.sim`; their numbers are
 *illustrations*, stated on each clip, not the experiments' results:
 
@@ -17,8 +17,10 @@ wrist     wrist_perturbator     ramp-and-hold extension of 0.15 rad at 1.30 rad/
 ========  ====================  ==================================================================
 
 ``exp2a`` and ``exp2b`` are the experiments' own set-up and verdict, so they are built in the
-experiments layer (:mod:`musclesim.experiments.scenes`), which adds them here with :func:`register`
-when it is imported (``musclesim.cli`` imports it before rendering).
+experiments layer (:mod:`musclesim.experiments.scenes`), and the environments ``DOMAIN-TASK`` in
+:mod:`musclesim.envs`; both sit beside or above this layer, so nothing is pushed in here: the caller
+hands a :class:`Targets` (this module's scenes plus those, made by
+:func:`musclesim.experiments.scenes.render_targets`) to the render command, which looks names up in it.
 
 ``quick=True`` shortens every run for tests.
 """
@@ -26,7 +28,8 @@ when it is imported (``musclesim.cli`` imports it before rendering).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Callable
+from types import MappingProxyType
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -34,8 +37,8 @@ from musclesim.io import UserError
 
 from .video import Clip, clip_from_recording
 
-__all__ = ["SCENES", "SCENE_MODELS", "Scene", "build", "names", "register", "record_episode", "env_names",
-           "build_env", "use_environments"]
+__all__ = ["SCENES", "SCENE_MODELS", "Scene", "Targets", "targets", "build", "names", "record_episode",
+           "episode_clip", "make_policy", "build_env"]
 
 
 @dataclass(frozen=True)
@@ -94,28 +97,63 @@ SCENES: dict[str, Callable[[str, bool], Scene]] = {"exp3": _exp3, "wrist": _wris
 SCENE_MODELS: dict[str, str] = {"exp3": "arm_2dof_reach", "wrist": "wrist_perturbator"}
 
 
-def register(name: str, builder: Callable[[str, bool], Scene], model: str) -> None:
-    """Add (or replace) scene ``name``: ``builder(kind, quick)`` returns its :class:`Scene`;
-    ``model`` is the shipped model it renders."""
-    SCENES[name] = builder
-    SCENE_MODELS[name] = model
+@dataclass(frozen=True)
+class Targets:
+    """What a render command can render, looked up by name: ``scenes`` (name -> builder ``(kind,
+    quick) -> Scene``) with their shipped ``models``, and the environments ``DOMAIN-TASK`` of
+    ``environments`` (``(domain, task)`` pairs) made by ``load_env(domain, task, muscle=, task_kwargs=)``
+    (``musclesim.envs.load``; none when it is not handed over)."""
+
+    scenes: Mapping[str, Callable[[str, bool], Scene]]
+    models: Mapping[str, str]
+    environments: tuple[tuple[str, str], ...] = ()
+    load_env: Callable[..., Any] | None = None
+
+    def names(self) -> list[str]:
+        """The scene names, sorted."""
+        return sorted(self.scenes)
+
+    def env_names(self) -> list[str]:
+        """``DOMAIN-TASK`` of every environment."""
+        return [f"{d}-{t}" for d, t in self.environments]
+
+    def build(self, name: str, *, kind: str = "huxley", quick: bool = False) -> Scene:
+        """Simulate scene ``name`` with muscles of ``kind``; unknown names list the scenes."""
+        from musclesim.muscles import KINDS
+
+        if name not in self.scenes:
+            raise UserError(f"no representative run to render for {name!r}; scenes: {', '.join(self.scenes)} "
+                            f"(or DOMAIN-TASK of an environment, or a saved .npz recording)")
+        if kind not in KINDS:
+            raise UserError(f"--muscle {kind!r}: use one of {', '.join(KINDS)}")
+        return self.scenes[name](kind, quick)
+
+    def build_env(self, name: str, **kw: Any) -> Scene:
+        """:func:`build_env` of environment ``name`` (``DOMAIN-TASK``) with this ``load_env``."""
+        if self.load_env is None or name not in self.env_names():
+            raise UserError(f"no environment {name!r} to render; environments: "
+                            f"{', '.join(self.env_names()) or '(musclesim.envs not handed over)'}")
+        return build_env(name, self.load_env, **kw)
+
+
+def targets(scenes: Mapping[str, tuple[Callable[[str, bool], Scene], str]] | None = None,
+            environments: Sequence[tuple[str, str]] = (), load_env: Callable[..., Any] | None = None) -> Targets:
+    """:class:`Targets` of this module's scenes plus ``scenes`` (name -> ``(builder, model)``; a name
+    here replaces this module's), and the environments (see :class:`Targets`)."""
+    extra = dict(scenes or {})
+    return Targets(scenes=MappingProxyType({**SCENES, **{k: b for k, (b, _) in extra.items()}}),
+                   models=MappingProxyType({**SCENE_MODELS, **{k: m for k, (_, m) in extra.items()}}),
+                   environments=tuple(environments), load_env=load_env)
 
 
 def names() -> list[str]:
-    """The names of the registered scenes."""
+    """The names of this module's scenes."""
     return sorted(SCENES)
 
 
 def build(name: str, *, kind: str = "huxley", quick: bool = False) -> Scene:
-    """Simulate scene ``name`` with muscles of ``kind``; unknown names list the scenes."""
-    from musclesim.muscles import KINDS
-
-    if name not in SCENES:
-        raise UserError(f"no representative run to render for {name!r}; scenes: {', '.join(SCENES)} "
-                        f"(or DOMAIN-TASK of an environment, or a saved .npz recording)")
-    if kind not in KINDS:
-        raise UserError(f"--muscle {kind!r}: use one of {', '.join(KINDS)}")
-    return SCENES[name](kind, quick)
+    """Simulate this module's scene ``name`` (:data:`SCENES`) with muscles of ``kind``."""
+    return targets().build(name, kind=kind, quick=quick)
 
 
 # ---- environments (musclesim.envs, dm_control) ------------------------------------------------
@@ -173,23 +211,6 @@ def make_policy(policy: Any, spec, seed: int = 0) -> Callable[[Any], np.ndarray]
     return lambda ts: np.full(spec.shape, c)
 
 
-#: ``(ALL_TASKS, load)`` of :mod:`musclesim.envs`, handed over by the command layer through
-#: :func:`use_environments` (render sits below envs in the layers: envs draws with render's drawer)
-_ENVIRONMENTS: tuple[tuple[tuple[str, str], ...], Callable[..., Any]] | None = None
-
-
-def use_environments(all_tasks, load: Callable[..., Any]) -> None:
-    """Make the environments ``(domain, task)`` of ``all_tasks``, made by ``load(domain, task, ...)``,
-    render targets ``DOMAIN-TASK`` (``musclesim render`` calls this with :mod:`musclesim.envs`)."""
-    global _ENVIRONMENTS
-    _ENVIRONMENTS = (tuple(all_tasks), load)
-
-
-def env_names() -> list[str]:
-    """``DOMAIN-TASK`` of every environment handed over by :func:`use_environments` ([] before)."""
-    return [] if _ENVIRONMENTS is None else [f"{d}-{t}" for d, t in _ENVIRONMENTS[0]]
-
-
 def episode_clip(env, policy: Any = "random", *, seed: int = 0, duration: float | None = None,
                  label: str = "") -> Clip:
     """Reset ``env`` (a ``musclesim.envs`` environment) and run ``policy`` (see :func:`make_policy`)
@@ -217,16 +238,14 @@ def episode_clip(env, policy: Any = "random", *, seed: int = 0, duration: float 
                 label=label or f"policy {name}", legend="activation")
 
 
-def build_env(name: str, *, kind: str = "huxley", policy: Any = "random", seed: int = 0,
+def build_env(name: str, load_env: Callable[..., Any], *, kind: str = "huxley", policy: Any = "random", seed: int = 0,
               duration: float | None = None, quick: bool = False) -> Scene:
-    """One episode of environment ``DOMAIN-TASK`` under ``policy`` (:func:`make_policy`); the task's
-    seed is ``seed``. Default duration: the episode, at most 3 s (0.2 s with ``quick``)."""
-    if _ENVIRONMENTS is None:
-        raise UserError(f"{name}: environment targets need musclesim.envs handed over first "
-                        f"(render.scenes.use_environments(envs.ALL_TASKS, envs.load))")
+    """One episode of environment ``DOMAIN-TASK`` (made by ``load_env``, ``musclesim.envs.load``) under
+    ``policy`` (:func:`make_policy`); the task's seed is ``seed``. Default duration: the episode, at
+    most 3 s (0.2 s with ``quick``)."""
     domain, _, task = name.partition("-")
     try:
-        env = _ENVIRONMENTS[1](domain, task, muscle=kind, task_kwargs={"random": seed})
+        env = load_env(domain, task, muscle=kind, task_kwargs={"random": seed})
     except ValueError as exc:
         raise UserError(str(exc)) from None
     make_policy(policy, env.action_spec(), seed)  # a bad policy fails before anything runs

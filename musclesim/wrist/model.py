@@ -41,14 +41,15 @@ from scipy.optimize import brentq
 
 from musclesim.muscles import OUT_F_CE, OUT_F_PE, OUT_F_SE, Muscle, create
 from musclesim.muscles import kernels as K
-from musclesim.muscles.jitcache import drop_stale_beside
+from musclesim.muscles.jitcache import maintain_beside
 from musclesim.sim import MuscleSet, Simulation, load_model, read_spec, rollout, spec_path
 
 from .signal import derivative
 
 # _run is cached on disk; numba keys the cache on this file only, not on the kernels it calls:
-# musclesim.muscles.jitcache drops its entries whenever a kernel source changes.
-drop_stale_beside(__file__)
+# musclesim.muscles.jitcache drops its entries whenever a kernel source changes (before numba next
+# compiles or loads anything: maintain_beside only records this module).
+maintain_beside(__file__)
 
 __all__ = ["HUXLEY_NAMES", "HAND_NAMES", "HandParams", "WristSetup", "load_setup", "mjcf_hand", "activation_for",
            "equilibrium_state", "simulate_reduced", "simulate_mujoco", "ramp_reference"]
@@ -205,7 +206,7 @@ def _hand_propagator(hand: HandParams, dt: float) -> np.ndarray:
     return np.ascontiguousarray(math.exp(sigma * dt) * (c * np.eye(2) + sm * B))
 
 
-@njit(cache=True)  # stale entries dropped above (drop_stale_beside) when the kernels change
+@njit(cache=True)  # stale entries dropped (maintain_beside above) when the kernels change
 def _run(kind, p, s, qh, vh, dt, phi, k, b, mh, r, l_off, q0, tau_out, f_out, q_out):
     n = qh.shape[0]
     out = np.empty(K.N_OUT)

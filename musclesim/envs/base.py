@@ -47,6 +47,7 @@ from dm_control.rl import control
 from musclesim.muscles import N_OUT, OUT_FORCE, OUTPUT_NAMES
 from musclesim.render.paths import MuscleDrawer
 from musclesim.sim import MuscleError, MuscleSet, Simulation, SimState, load_model, read_spec, spec_path
+from musclesim.sim import excitation as excitation_rule
 from musclesim.sim.spec import ModelSpec
 
 from .rewards import effort_term, norm, tolerance  # noqa: F401  (re-exported: the tasks' reward pieces)
@@ -157,21 +158,14 @@ class MusclePhysics(dm_mujoco.Physics):
     def set_excitation(self, excitation: Sequence[float] | np.ndarray) -> None:
         """Excitation in [0, 1] per muscle (shape ``(n_muscles,)``), held for every sub-step.
 
-        Values outside [0, 1] are clipped (like MuJoCo's ``ctrlrange``); NaN raises ``ValueError``.
+        The rule of :mod:`musclesim.sim.excitation`, as for a ``Simulation``: values outside [0, 1]
+        are clipped (like MuJoCo's ``ctrlrange``); NaN raises ``ValueError``.
         """
         u = np.asarray(excitation, dtype=np.float64)
-        if u.shape != self._zeros.shape:
+        if u.shape != self._zeros.shape:  # an action is one value per muscle (no scalar broadcast)
             raise ValueError(f"excitation has shape {u.shape}; expected ({self.n_muscles},), one value per "
                              f"muscle {', '.join(self._muscle_names)}")
-        for x in u.tolist():
-            if not 0.0 < x <= 1.0:
-                break
-        else:  # every value in (0, 1], which np.clip leaves as it is (the common case; no ufunc calls)
-            np.copyto(self._u, u)
-            return
-        if not np.isfinite(u).all():
-            raise ValueError(f"excitation {u.tolist()} is not finite; each value must be in [0, 1]")
-        u.clip(0.0, 1.0, out=self._u)  # the held excitation, in place (what Simulation.set_excitation sets)
+        excitation_rule.hold(u, self._u, self._muscle_names)  # the held excitation, in place
 
     def set_control(self, control: Sequence[float] | np.ndarray) -> None:
         """The action of a musclesim task is excitation: same as :meth:`set_excitation`.

@@ -34,6 +34,7 @@ from musclesim import resources
 from musclesim.muscles import KINDS, N_OUT, OUT_FORCE, OUTPUT_NAMES, Muscle, create
 
 from . import callback as CB
+from . import excitation as excitation_rule
 from . import native as N
 from . import passive as P
 from .errors import ModelFileError, MuscleError, SpecError
@@ -413,11 +414,9 @@ class Simulation:
         return self._native.calls
 
     def set_excitation(self, u: float | Sequence[float]) -> None:
-        """Excitation in [0, 1] per muscle (or one value for all), held until changed."""
-        a = np.broadcast_to(np.asarray(u, dtype=float), (self._nm,))
-        if not np.all((a >= 0) & (a <= 1)):
-            raise ValueError(f"excitation = {u!r}: each value must be in [0, 1] (muscles: {', '.join(self.names)})")
-        self._u[:] = a
+        """Excitation per muscle (or one value for all), held until changed: the rule of
+        :mod:`.excitation` (NaN/inf refused, values outside [0, 1] clipped to it)."""
+        excitation_rule.hold(u, self._u, self.names)
 
     @property
     def excitation(self) -> np.ndarray:

@@ -18,6 +18,7 @@ import numpy as np
 
 from musclesim.muscles import N_OUT, OUTPUT_NAMES
 
+from . import excitation as excitation_rule
 from .binding import Simulation
 
 __all__ = ["Event", "Recording", "rollout"]
@@ -101,9 +102,7 @@ def _schedule(excitation: Any, t: np.ndarray, nm: int, default: np.ndarray) -> n
     if u.shape != (n, nm):
         raise ValueError(f"excitation schedule has shape {u.shape}; expected ({n}, {nm}) = (n_steps, n_muscles), "
                          f"a constant per muscle, or a callable of time")
-    if not np.all(np.isfinite(u)) or u.min() < 0 or u.max() > 1:
-        raise ValueError("excitation schedule values must be finite and in [0, 1]")
-    return np.ascontiguousarray(u)
+    return excitation_rule.schedule(u)  # NaN/inf refused, values outside [0, 1] clipped (sim/excitation.py)
 
 
 def rollout(sim: Simulation, duration: float, *, excitation: Any = None,

@@ -150,7 +150,7 @@ def test_rendering_never_touches_the_simulation():
         qpos = sim.data.qpos.copy()
         with Renderer(sim.model, width=W, height=H) as r:
             for _ in range(3):
-                r.frame(sim.data.qpos, paths=muscle_paths(sim.model, TENDONS_1DOF), values=sim.output("act"))
+                r.frame(sim.data.qpos, paths=muscle_paths(sim.model, TENDONS_1DOF), values=sim.output("activation"))
         after = sim.get_state()
         assert sim.callback_calls == calls and sim.advances == adv
         assert np.array_equal(sim.data.qpos, qpos)

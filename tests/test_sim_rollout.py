@@ -133,7 +133,7 @@ def test_recorded_activation_follows_first_order_dynamics():
     sim = Simulation.load("arm_1dof_ball", kind="hill_expanded")
     rec = rollout(sim, 0.2, excitation=1.0)
     sim.close()
-    assert np.allclose(rec.act[:, 0], 1.0 - np.exp(-rec.t / 0.040), atol=1e-12)
+    assert np.allclose(rec.activation[:, 0], 1.0 - np.exp(-rec.t / 0.040), atol=1e-12)
 
 
 def test_wrist_ramp_and_hold_servo_tracks_reference():

@@ -151,12 +151,12 @@ class Clip:
 
 @dataclass
 class SavedRecording:
-    """What :func:`save_recording` keeps of a rollout: ``t`` (n,) s, ``qpos`` (n, nq), ``act`` and
-    ``force`` (n, M), ``muscle_names`` (M,), ``tendons`` (M,), ``model`` (shipped name or MJCF path)."""
+    """What :func:`save_recording` keeps of a rollout: ``t`` (n,) s, ``qpos`` (n, nq), ``activation``
+    and ``force`` (n, M), ``muscle_names`` (M,), ``tendons`` (M,), ``model`` (shipped name or MJCF path)."""
 
     t: np.ndarray
     qpos: np.ndarray
-    act: np.ndarray
+    activation: np.ndarray
     force: np.ndarray
     muscle_names: tuple[str, ...]
     tendons: tuple[str, ...]
@@ -195,7 +195,7 @@ def save_recording(rec: Any, path: str | Path, *, model: str | Path, tendons: Se
     names = tuple(rec.muscle_names)
     tendons = tuple(tendons) if tendons is not None else muscle_tendons(model, names)
     p = Path(path)
-    np.savez_compressed(p, t=np.asarray(rec.t), qpos=np.asarray(rec.qpos), act=np.asarray(rec.act),
+    np.savez_compressed(p, t=np.asarray(rec.t), qpos=np.asarray(rec.qpos), act=np.asarray(rec.activation),
                         force=np.asarray(rec.force), muscle_names=np.array(names), tendons=np.array(tendons),
                         model=np.array(str(model)))
     return p
@@ -208,7 +208,7 @@ def load_recording(path: str | Path) -> SavedRecording:
         raise UserError(f"saved recording {p} not found")
     try:
         with np.load(p, allow_pickle=False) as z:
-            return SavedRecording(t=z["t"], qpos=z["qpos"], act=z["act"], force=z["force"],
+            return SavedRecording(t=z["t"], qpos=z["qpos"], activation=z["act"], force=z["force"],  # file key "act"
                                   muscle_names=tuple(str(s) for s in z["muscle_names"]),
                                   tendons=tuple(str(s) for s in z["tendons"]), model=str(z["model"]))
     except (KeyError, ValueError, OSError) as exc:
@@ -235,7 +235,7 @@ def clip_from_recording(rec: Any, *, model: Any = None, tendons: Sequence[str] |
             raise UserError("pass tendons= (each muscle's fixed tendon name) when model is an MjModel")
         tendons = muscle_tendons(model, rec.muscle_names)
     if colour_by == "activation":
-        values, legend = np.asarray(rec.act, dtype=float), "activation"
+        values, legend = np.asarray(rec.activation, dtype=float), "activation"
     ends = ("0", "1")
     if colour_by == "force":
         f = np.asarray(rec.force, dtype=float)

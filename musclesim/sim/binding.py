@@ -451,9 +451,10 @@ class Simulation:
         return self._out.copy()
 
     def output(self, name: str) -> np.ndarray:
-        """One output column by name (``OUTPUT_NAMES``), per muscle (``"act"``: deprecated name of
-        ``"activation"``)."""
-        return self._out[:, OUTPUT_NAMES.index("activation" if name == "act" else name)].copy()
+        """One output column by name (``OUTPUT_NAMES``), per muscle."""
+        if name not in OUTPUT_NAMES:
+            raise ValueError(f"no output {name!r}; outputs: {', '.join(OUTPUT_NAMES)}")
+        return self._out[:, OUTPUT_NAMES.index(name)].copy()
 
     def l_mtc(self) -> np.ndarray:
         """Muscle-tendon lengths (m) of the current pose (thesis eq. 2.4)."""

@@ -65,11 +65,6 @@ class Recording:
     joint_qposadr: tuple[int, ...]
     joint_dofadr: tuple[int, ...]
 
-    @property
-    def act(self) -> np.ndarray:
-        """Deprecated name of :attr:`activation` (kept for code written against musclesim 0.1)."""
-        return self.activation
-
     def joint(self, name: str) -> tuple[np.ndarray, np.ndarray]:
         """(angle, velocity) series of a hinge or slide joint by name."""
         i = self.joint_names.index(name)

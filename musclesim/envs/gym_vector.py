@@ -1,7 +1,7 @@
 """A Gymnasium ``VectorEnv`` over :class:`musclesim.envs.vector.VectorEnv` (``pip install "musclesim[gym]"``)::
 
     import gymnasium as gym
-    import musclesim.envs  # registers the ids, with this class as their vector entry point
+    import musclesim.envs.gym  # registers the ids, with this class as their vector entry point
     venv = gym.make_vec("musclesim/Arm2dofReach-v0", num_envs=8, vectorization_mode="vector_entry_point",
                         muscle="hill_expanded", threads=2)
     obs, info = venv.reset(seed=0)          # environment i seeded 0 + i

@@ -1,7 +1,7 @@
 """The environment registry: every domain's tasks and :func:`load` (re-exported by :mod:`musclesim.envs`).
 
-Kept apart from the package's ``__init__`` so that :mod:`.gym` can use it without importing the package
-that registers the Gymnasium ids (no import cycle).
+Kept apart from the package's ``__init__`` so that :mod:`.gym` (which registers the Gymnasium ids)
+can use it without an import cycle.
 """
 
 from __future__ import annotations

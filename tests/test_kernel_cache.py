@@ -74,12 +74,15 @@ def test_every_numba_function_is_disk_cached():
     n = 0
     for name in mods:
         mod = importlib.import_module(name)
+        n_mod = 0
         for attr, obj in vars(mod).items():
             if isinstance(obj, CPUDispatcher) and obj.py_func.__module__ == name:
                 assert not isinstance(obj._cache, NullCache), f"{name}.{attr}: @njit without cache=True"
-                n += 1
-        if not name.startswith("musclesim.muscles."):
-            assert "drop_stale_beside(__file__" in Path(mod.__file__).read_text(encoding="utf-8"), name
+                n_mod += 1
+        n += n_mod
+        # (the engine plugins' callbacks, musclesim.sim.plugin_native, are compiled in memory at import)
+        if n_mod and not name.startswith("musclesim.muscles."):
+            assert "maintain_beside(__file__" in Path(mod.__file__).read_text(encoding="utf-8"), name
     assert n > 50
 
 

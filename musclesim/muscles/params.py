@@ -23,9 +23,10 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import numbers
 from dataclasses import dataclass, field
 from typing import Any
+
+from ..ranges import OutOfRange, check_number
 
 __all__ = ["MuscleParams", "CrossBridgeParams", "HuxleyParams", "HuxleyThesisParams", "HuxleyDMParams", "HillParams",
            "HillSrsParams", "describe"]
@@ -57,24 +58,14 @@ def _check_range(cls_name: str, f: dataclasses.Field, value: Any) -> None:
         if not isinstance(value, str):
             raise ValueError(f"{cls_name}.{f.name} = {value!r}: expected a string")
         return
-    if isinstance(value, bool) or not isinstance(value, numbers.Real) or type(value).__name__ == "bool_":
-        raise ValueError(f"{cls_name}.{f.name} = {value!r}: expected a number in {md.get('unit', '')}")
-    v = float(value)
-    if not math.isfinite(v):
-        raise ValueError(f"{cls_name}.{f.name} = {value!r}: must be finite")
-    lo, hi = md.get("lo"), md.get("hi")
-    bad = False
-    if lo is not None:
-        bad |= (v <= lo) if md.get("lo_open", True) else (v < lo)
-    if hi is not None:
-        bad |= (v >= hi) if md.get("hi_open", False) else (v > hi)
-    if bad:
-        lb = "(" if md.get("lo_open", True) else "["
-        rb = ")" if md.get("hi_open", False) or hi is None else "]"
-        lo_s = "-inf" if lo is None else f"{lo:g}"
-        hi_s = "inf" if hi is None else f"{hi:g}"
-        raise ValueError(f"{cls_name}.{f.name} = {value!r} {md.get('unit', '')}: allowed range is "
-                         f"{lb}{lo_s}, {hi_s}{rb}")
+    unit = md.get("unit", "")
+    try:
+        check_number(value, lo=md.get("lo"), hi=md.get("hi"), lo_open=md.get("lo_open", True),
+                     hi_open=md.get("hi_open", False), unit=unit)
+    except OutOfRange as exc:
+        if exc.reason == "range":  # the unit beside the value: "f_max = 0.0 N: allowed range is (0, inf)"
+            raise ValueError(f"{cls_name}.{f.name} = {value!r} {unit}: allowed range is {exc.allowed}") from None
+        raise ValueError(f"{cls_name}.{f.name} = {value!r}: {exc}") from None
 
 
 _TENDON = ("compliant", "rigid")
@@ -110,8 +101,6 @@ class MuscleParams:
     # activation dynamics  da/dt = (u - a) / tau,  tau = t_act if u > a else t_deact
     t_act: float = _f(0.040, "s", "[S] via [T] 2.2.2 (theta_act = 40 ms)", lo=0.0)
     t_deact: float = _f(0.070, "s", "[S] via [T] 2.2.2 (theta_deact = 70 ms)", lo=0.0)
-
-    kind = "base"
 
     def __post_init__(self) -> None:
         name = type(self).__name__
@@ -155,8 +144,6 @@ class CrossBridgeParams(MuscleParams):
     h: float = _f(2.8418e-8, "m", "[V], [T] table A.1 (maximum bond length)", lo=0.0)
     s: float = _f(2.6e-6, "m", "[V], [T] table A.1 (sarcomere length; lambda = 2 l_ce_opt / s)", lo=0.0)
 
-    kind = "cross_bridge"
-
     @property
     def lam(self) -> float:
         """lambda = 2 l_ce_opt / s: CE velocity per unit cross-bridge velocity ([T] eq. 2.25)."""
@@ -170,8 +157,6 @@ class HuxleyParams(CrossBridgeParams):
     n_bins: int = _f(600, "-", "this project: accuracy-driven default (docs/models.md, bench/bench_muscles.py); "
                      "must be a multiple of 6 and >= 60", lo=59)
 
-    kind = "huxley"
-
     def __post_init__(self) -> None:
         super().__post_init__()
         if int(self.n_bins) != self.n_bins or self.n_bins % 6:
@@ -184,8 +169,6 @@ class HuxleyDMParams(CrossBridgeParams):
     """Zahalak's distribution-moment approximation of the Huxley model (Zahalak 1981; [T] ref. 39):
     the rates and geometry of :class:`CrossBridgeParams`, no grid (:mod:`musclesim.muscles.huxley_dm`)."""
 
-    kind = "huxley_dm"
-
 
 @dataclass(frozen=True)
 class HuxleyThesisParams(HuxleyParams):
@@ -195,8 +178,6 @@ class HuxleyThesisParams(HuxleyParams):
     n_bins: int = _f(15000, "-", "[T] 2.1.2 / Exp 1: 15 000 cross-bridge positions", lo=59)
     seed: int = _f(0, "-", "this project: seed of the uniform draw of the positions on [-2h, 4h] "
                    "([T] 2.1.2 draws them at random without a seed)", lo=0, lo_open=False)
-
-    kind = "huxley_thesis"
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -218,8 +199,6 @@ class HillParams(MuscleParams):
                       "inverse exists at zero activation (cf. OpenSim Thelen2003 min activation 0.01)",
                       lo=0.0, hi=1.0)
 
-    kind = "hill_expanded"
-
     @property
     def resolved_v_vm(self) -> float:
         """Maximum shortening velocity (m/s): ``v_vm``, or 6 ``l_ce_opt`` per second when unset."""
@@ -238,8 +217,6 @@ class HillSrsParams(HillParams):
     srs_tau: float = _f(0.035, "s", "this project: turnover (relaxation and recovery) of the SRS element; the "
                         "middle of the 25-45 ms experimental SRS duration [T] 3.1.2 compares Huxley with "
                         "(Franzen 2019); [DG] need no reset (they simulate <= 100 ms)", lo=0.0)
-
-    kind = "hill_srs"
 
 
 def describe(params: MuscleParams) -> list[dict[str, Any]]:

@@ -34,7 +34,9 @@ from musclesim import resources
 from musclesim.muscles import KINDS, N_OUT, OUT_FORCE, OUTPUT_NAMES, Muscle, create
 
 from . import callback as CB
+from . import excitation as excitation_rule
 from . import native as N
+from . import passive as P
 from .errors import ModelFileError, MuscleError, SpecError
 from .spec import ModelSpec, read_spec
 
@@ -216,15 +218,16 @@ class MuscleSet:
                 raise SpecError(f"{where}: actuator {jp.actuator!r} is a muscle actuator")
             if model.actuator_trntype[aid] != mujoco.mjtTrn.mjTRN_JOINT or model.actuator_gear[aid, 0] != 1.0:
                 raise SpecError(f"{where}: actuator {jp.actuator!r} must be a <motor joint=... gear=\"1\"/>")
-            row = np.zeros(N.JP_WIDTH)
-            row[:6] = [aid, jp.rest, jp.t_max, jp.shape, jp.range, len(jp.angle_joints)]
+            row = np.zeros(P.WIDTH)
+            row[[P.ACT, P.REST, P.T_MAX, P.SHAPE, P.RANGE, P.N_JOINTS]] = [aid, jp.rest, jp.t_max, jp.shape, jp.range,
+                                                                            len(jp.angle_joints)]
             for k, jn in enumerate(jp.angle_joints):
                 j = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, jn)
                 if j < 0:
                     raise SpecError(f"{where}: angle_joints names joint {jn!r}, which does not exist in {spec.mjcf}")
-                row[6 + k] = model.jnt_qposadr[j]
+                row[P.ADR + k] = model.jnt_qposadr[j]
             rows.append(row)
-        return np.array(rows, dtype=np.float64).reshape(len(rows), N.JP_WIDTH)
+        return np.array(rows, dtype=np.float64).reshape(len(rows), P.WIDTH)
 
     @staticmethod
     def _site(model, name: str, src: Path) -> int:
@@ -411,11 +414,9 @@ class Simulation:
         return self._native.calls
 
     def set_excitation(self, u: float | Sequence[float]) -> None:
-        """Excitation in [0, 1] per muscle (or one value for all), held until changed."""
-        a = np.broadcast_to(np.asarray(u, dtype=float), (self._nm,))
-        if not np.all((a >= 0) & (a <= 1)):
-            raise ValueError(f"excitation = {u!r}: each value must be in [0, 1] (muscles: {', '.join(self.names)})")
-        self._u[:] = a
+        """Excitation per muscle (or one value for all), held until changed: the rule of
+        :mod:`.excitation` (NaN/inf refused, values outside [0, 1] clipped to it)."""
+        excitation_rule.hold(u, self._u, self.names)
 
     @property
     def excitation(self) -> np.ndarray:
@@ -450,9 +451,10 @@ class Simulation:
         return self._out.copy()
 
     def output(self, name: str) -> np.ndarray:
-        """One output column by name (``OUTPUT_NAMES``), per muscle (``"act"``: deprecated name of
-        ``"activation"``)."""
-        return self._out[:, OUTPUT_NAMES.index("activation" if name == "act" else name)].copy()
+        """One output column by name (``OUTPUT_NAMES``), per muscle."""
+        if name not in OUTPUT_NAMES:
+            raise ValueError(f"no output {name!r}; outputs: {', '.join(OUTPUT_NAMES)}")
+        return self._out[:, OUTPUT_NAMES.index(name)].copy()
 
     def l_mtc(self) -> np.ndarray:
         """Muscle-tendon lengths (m) of the current pose (thesis eq. 2.4)."""

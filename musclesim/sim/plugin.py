@@ -41,7 +41,7 @@ from typing import Any
 
 import numpy as np
 
-from musclesim.muscles import KINDS, create, params_class
+from musclesim.muscles import KINDS, create, kinds, params_class
 
 from . import plugin_abi as abi
 from . import plugin_native as P
@@ -51,9 +51,9 @@ __all__ = ["register", "registered", "plugin_name", "MAX_DT", "CONFIG_EXTRA", "M
            "config_keys"]
 
 #: largest muscle step (s) per kind at which a muscle stays within 1e-3 F_max of a 0.25 ms reference on the
-#: protocol of ``bench/bench_substeps.py`` (stretch, 4 Hz sine, release); ``substeps="auto"`` honours it
-MAX_DT = {"huxley": 0.5e-3, "huxley_thesis": 0.25e-3, "huxley_dm": 1e-3, "hill_expanded": 0.25e-3,
-          "hill_simple": 2e-3, "hill_srs": 0.25e-3}
+#: protocol of ``bench/bench_substeps.py`` (stretch, 4 Hz sine, release); ``substeps="auto"`` honours it.
+#: Read from the kinds table (:attr:`musclesim.muscles.kinds.KindSpec.max_dt`)
+MAX_DT = {s.name: s.max_dt for s in kinds.TABLE}
 #: the plugin's own config keys beside the parameter fields: (name, unit, default)
 CONFIG_EXTRA = (("length_offset", "m", "0"), ("initial_activation", "-", "0"), ("substeps", "-", "auto"))
 _TRN_OK = {3: "tendon", 0: "joint", 1: "joint"}  # mjTRN_TENDON, mjTRN_JOINT, mjTRN_JOINTINPARENT

@@ -28,14 +28,11 @@ from __future__ import annotations
 
 from numba import carray, cfunc, types
 
-from musclesim.muscles.jitcache import drop_stale_beside
+from musclesim.muscles.jitcache import in_memory
 
 from . import cptr
 from .cptr import (addr, c_free, c_malloc, c_memcpy, call_i32_pi, call_i32_ppi, call_v_p, call_v_ppi, call_v_ppii,
                    external_consts, f64p, i64p)
-
-# numba keys this module's cache on this file only: drop it when the intrinsics it compiles in change
-drop_stale_beside(__file__, also=(cptr.__file__,))
 
 __all__ = ["CONSTS", "C_NAMES", "I_N", "R_N", "F_N", "Q_S", "N_Q", "callbacks"]
 
@@ -140,10 +137,12 @@ _BUILT: dict = {}
 
 
 def callbacks() -> dict[str, int]:
-    """The callbacks' machine-code addresses (compiled once per machine, then loaded from numba's
-    cache); :data:`CONSTS` must be filled first."""
+    """The callbacks' machine-code addresses; :data:`CONSTS` must be filled first. Compiled once per
+    process in memory (~0.4 s, at ``import musclesim``, which registers the plugins): a disk cache
+    would write files at import."""
     if not _BUILT:
-        for name, (sig, fn) in _SIGS.items():
-            _BUILT[name] = cfunc(sig, cache=True)(fn)
+        with in_memory():
+            for name, (sig, fn) in _SIGS.items():
+                _BUILT[name] = cfunc(sig, cache=False)(fn)
     return {name: f.address for name, f in _BUILT.items()}
 

@@ -1,8 +1,9 @@
-"""Locate the data files shipped with musclesim: MJCF models, scenario files and the model card.
+"""Locate the data files shipped with musclesim: MJCF models, scenario files, the model card and
+measured data sets (``data/``: the cat soleus measurements of the validation scenarios).
 
 In a source checkout they live at the top of the tree (``models/``, ``scenarios/``, ``docs/``); an
 installed musclesim (wheel, ``pip install .`` or editable) carries them as the package data
-``musclesim.models``, ``musclesim.scenarios`` and ``musclesim.docs``. Everything that needs one of
+``musclesim.models``, ``musclesim.scenarios``, ``musclesim.docs`` and ``musclesim.data``. Everything that needs one of
 these files goes through this module; nothing builds ``../`` paths.
 
 The data packages have no ``__init__.py`` (they are data, not code), so Python treats them as
@@ -18,7 +19,7 @@ import importlib.util
 from pathlib import Path
 
 __all__ = ["model_path", "scenario_path", "doc_path", "models_dir", "scenarios_dir", "docs_dir",
-           "list_models", "list_scenarios", "ensemble_path", "ENSEMBLE"]
+           "list_models", "list_scenarios", "ensemble_path", "ENSEMBLE", "data_dir", "data_path"]
 
 #: the table of uncertain parameters that model ensembles draw from (``scenarios/ensemble.toml``):
 #: it sits beside the scenarios but is not one
@@ -104,3 +105,20 @@ def list_scenarios() -> list[str]:
 def ensemble_path() -> Path:
     """Path of the shipped ensemble parameter table (``scenarios/ensemble.toml``)."""
     return _find(scenarios_dir(), ENSEMBLE, ".toml", "ensemble table")
+
+
+def data_dir() -> Path:
+    """Folder that holds the shipped measured data sets (one sub-folder each, with its README.md)."""
+    return _data_dir("data", "*/README.md")
+
+
+def data_path(*parts: str) -> Path:
+    """Path of a shipped data file, e.g. ``data_path("cat_soleus", "kirsch1994", "fig12_k.csv")``
+    (a ``FileNotFoundError`` naming what is there when it is missing)."""
+    path = data_dir().joinpath(*parts)
+    if not path.is_file():
+        parent = path.parent
+        have = sorted(p.name for p in parent.iterdir()) if parent.is_dir() else []
+        raise FileNotFoundError(f"no data file {'/'.join(parts)} in {data_dir()}; "
+                                f"{parent} holds: {', '.join(have) or 'nothing'}")
+    return path

@@ -13,7 +13,7 @@ from typing import Any, Mapping
 from ..io import UserError
 from ..resources import list_scenarios, model_path, scenario_path
 from ..sim import read_spec, spec_path
-from . import exp1a, exp1b, exp1b_dynamic, exp1c, exp2, exp3, kirsch1994, wrist, wrist_validation
+from . import exp1a, exp1b, exp1b_dynamic, exp1c, exp2, exp3, herzog_leonard2002, kirsch1994, wrist, wrist_validation
 from .config import load_config
 from .overrides import SPEC, Overrides
 from .protocol import Protocol
@@ -31,6 +31,7 @@ PROTOCOLS: dict[str, Protocol] = {
     "wrist": wrist,  # Vardy et al. (seed 000): wrist perturbations and the Huxley fit
     "wrist_validation": wrist_validation,  # the wrist fit on data from another model (minutes; not in thesis)
     "kirsch1994": kirsch1994,  # cat soleus impedance vs real muscle (suite validation; not in thesis)
+    "herzog_leonard2002": herzog_leonard2002,  # cat soleus force enhancement vs real muscle (suite validation)
 }
 
 SUITES: dict[str, tuple[str, ...]] = {

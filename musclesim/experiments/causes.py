@@ -25,6 +25,8 @@ from __future__ import annotations
 import math
 from typing import Any, Callable, Mapping
 
+from . import validation_causes
+
 __all__ = ["CAUSES", "annotate", "unexplained", "implied_percentages", "RULES"]
 
 CAUSES = ("physics", "seed_gap", "seed_inconsistent", "protocol_reading", "numerics", "tolerance")
@@ -369,6 +371,7 @@ def _exp3(cid: str, s: Mapping[str, Any], check: Mapping[str, Any], _all: Mappin
 
 RULES: dict[str, Callable[..., dict[str, Any]]] = {"exp2a": _exp2, "exp2b": _exp2, "exp1b": _exp1b,
                                                    "exp1a": _exp1a, "exp1c": _exp1c, "exp3": _exp3}
+RULES.update(kirsch1994=validation_causes.kirsch1994, herzog_leonard2002=validation_causes.herzog_leonard2002)
 
 
 def annotate(summaries: Mapping[str, Mapping[str, Any]]) -> None:

@@ -210,6 +210,7 @@ def _decay_s(run: Mapping[str, Any], t: np.ndarray, f: np.ndarray, iso: float) -
 
 
 def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    """``(results, checks)``: every model's numbers beside Herzog & Leonard's, and one check per claim and model."""
     models = outcome.context["variants"]
     win = cfg["windows"]
     crit = cfg["criteria"]
@@ -305,6 +306,7 @@ def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], l
 
 # ---- figures and notes -----------------------------------------------------------------------------------
 def figures(folder: Path, summary: Mapping[str, Any], series: Mapping[str, Any]) -> list[str]:
+    """Every model beside the measurements, from the saved results."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -353,6 +355,7 @@ def figures(folder: Path, summary: Mapping[str, Any], series: Mapping[str, Any])
 
 
 def notes(summary: Mapping[str, Any]) -> str:
+    """The table model x (the compared numbers), measured values first."""
     res = summary["results"]
     models = summary["models"]
     names = sorted(res["rfe_N"]["measured"], key=lambda n: float(n.split("to")[1][:-2]) - float(n.split("to")[0]))

@@ -242,6 +242,7 @@ def _fig3_error(resp: Mapping[str, Any], data: Mapping[str, Any], band: tuple[fl
 
 
 def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    """``(results, checks)``: every model's numbers beside Kirsch's, and one check per claim and model."""
     from .cat_soleus_data import kirsch1994 as kirsch_data
 
     done, models = outcome.context["tasks"], outcome.context["variants"]
@@ -311,6 +312,7 @@ def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], l
 
 # ---- figures and notes ---------------------------------------------------------------------------------
 def figures(folder: Path, summary: Mapping[str, Any], series: Mapping[str, Any]) -> list[str]:
+    """Every model beside the measurements, from the saved results."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -362,6 +364,7 @@ def figures(folder: Path, summary: Mapping[str, Any], series: Mapping[str, Any])
 
 
 def notes(summary: Mapping[str, Any]) -> str:
+    """The table model x (the compared numbers), measured values first."""
     res = summary["results"]
     ref = res["kirsch_soleus"]
     lines = [f"Cat soleus impedance vs Kirsch et al. 1994 (spring-damper fitted over "

@@ -35,9 +35,12 @@ PROTOCOLS: dict[str, Protocol] = {
 }
 
 SUITES: dict[str, tuple[str, ...]] = {
+    "validation": ("kirsch1994", "herzog_leonard2002"),
     "thesis": ("exp1a", "exp1b", "exp1c", "exp1b_dynamic", "exp2a", "exp2b", "exp3", "wrist"),
 }
 SUITE_DESCRIPTIONS: dict[str, str] = {
+    "validation": "every muscle kind against real cat soleus measurements (Kirsch 1994 impedance, Herzog & "
+                  "Leonard 2002 force enhancement), then one report.md",
     "thesis": "every implemented thesis experiment at default fidelity, then one report.md "
               "(quantity | thesis | ours | agrees?)",
 }

@@ -323,8 +323,8 @@ def figures(folder: Path, summary: Mapping[str, Any], series: Mapping[str, Any])
             for m in models:
                 a.plot(s["t_s"], s[f"force_{m}_N"], "-", color=VARIANTS[m].color, lw=0.9, label=VARIANTS[m].label)
             a2 = a.twinx()
-            a2.plot(s["t_s"], s["length_mm"], ":", color="0.5", lw=0.8)
-            a2.set_ylabel("length (mm)", color="0.5", fontsize=8)
+            a2.plot(s["t_s"], s["length_filtered_mm"], ":", color="0.5", lw=0.8)
+            a2.set_ylabel("length (mm, filtered)", color="0.5", fontsize=8)
             a.set_ylabel("force (N)")
             a.set_title(f"trial {r['trial']}: {r['kind'].replace('_', ' ')}, {r['start_mm']:.0f} -> {r['end_mm']:.0f} mm",
                         fontsize=9)

@@ -13,7 +13,7 @@ from .base import check
 from .protocol import RunOptions
 from .variants import VARIANTS
 
-__all__ = ["run_tasks", "make_muscle", "activation_for_force", "model_check"]
+__all__ = ["run_tasks", "make_muscle", "activation_for_force", "model_check", "kind_table"]
 
 
 def make_muscle(variant: str, extra: Mapping[str, Any] | None = None):
@@ -73,3 +73,36 @@ def model_check(cfg: Mapping[str, Any], key: str, model: str, holds: bool, crite
     c["claim"] = f"{VARIANTS[model].label}: {c['claim']}"
     c["model"] = model
     return c
+
+
+def kind_table(kirsch: Mapping[str, Any], herzog: Mapping[str, Any], models: list[str]) -> str:
+    """The Markdown table model x (K/F slope, B/F slope, gain and phase error at 5 N, RMS force error,
+    residual force enhancement) beside the measured values, from the ``results`` of a ``kirsch1994``
+    and a ``herzog_leonard2002`` run."""
+    import numpy as np
+
+    ref = kirsch["kirsch_soleus"]
+    labels = list(next(iter(kirsch["fig3_error"].values()), {}))
+    rfe = herzog["rfe_N"]
+    big = max(rfe["measured"], key=lambda n: float(n.split("to")[1][:-2]) - float(n.split("to")[0]))
+
+    def rfe_cell(w: str) -> str:
+        return ", ".join(f"{v:.2f}" for v in rfe[w][big].values())
+
+    speeds = ", ".join(k.replace("mm_per_s", "") for k in rfe["measured"][big])
+    head = (["model", "K/F slope (1/mm)", "B/F slope (ms/mm)"]
+            + [f"5 N, {lab}: gain error (RMS %), phase error (RMS deg)" for lab in labels]
+            + ["RMS force error, median (max) over trials (N)", f"RFE after {big.replace('to', ' -> ')} at {speeds} mm/s (N)"])
+    rows = [["**measured** (Kirsch 1994; Herzog & Leonard 2002)", f"{ref['K']['slope']:.3f}",
+             f"{1e3 * ref['B']['slope']:.2f}"] + ["-" for _ in labels] + ["-", rfe_cell("measured")]]
+    for m in models:
+        if m not in kirsch["slopes"] or m not in herzog["rms_error_N"]:
+            continue
+        e = kirsch["fig3_error"][m]
+        rms = list(herzog["rms_error_N"][m].values())
+        rows.append([m, f"{kirsch['slopes'][m]['K']['slope']:.3f}", f"{1e3 * kirsch['slopes'][m]['B']['slope']:.2f}"]
+                    + [f"{100 * e[lab]['gain_rms_rel']:.0f}, {e[lab]['phase_rms_deg']:.0f}" for lab in labels]
+                    + [f"{np.median(rms):.2f} ({max(rms):.2f})", rfe_cell(m)])
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    lines += ["| " + " | ".join(r) + " |" for r in rows]
+    return "\n".join(lines)

@@ -70,3 +70,17 @@ def test_kinds_without_history_have_no_lasting_enhancement(quick):
     # the full-activation isometric force at 9 mm is predicted, not fitted (measured 23.3 N)
     assert res["isometric_force_N"]["huxley"]["9mm"]["27mm_per_s"] == pytest.approx(
         res["isometric_force_N"]["measured"]["9mm"]["27mm_per_s"], rel=0.1)
+
+
+def test_bad_settings_are_clear_errors(tmp_path):
+    from musclesim.app import runner
+    from musclesim.experiments.overrides import parse
+    from musclesim.io import UserError
+
+    for sets, words in ((['trials.exclude=["99"]'], ["no trial '99'", "43"]),
+                        (["trials.speeds_mm_per_s=[5.0]"], ["5 mm/s has no data", "3, 9, 27"])):
+        with pytest.raises(UserError) as e:
+            runner.run("herzog_leonard2002", out=tmp_path / "r", quick=True, progress=False, overrides=parse(sets))
+        for w in words:
+            assert w in str(e.value)
+        assert not (tmp_path / "r").exists()

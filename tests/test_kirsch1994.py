@@ -92,3 +92,23 @@ def test_set_changes_the_perturbation():
     cfg = load("kirsch1994", quick=True, overrides=parse(["perturbation.amplitude_mm=0.4",
                                                                "perturbation.bandwidth_Hz=90"]))
     assert cfg["perturbation"]["amplitude_mm"] == 0.4 and cfg["perturbation"]["bandwidth_Hz"] == 90.0
+
+
+@pytest.mark.parametrize("sets,words", [
+    (["identification.segment_s=100"], ["identification.segment_s = 100 s", "record_s"]),
+    (["perturbation.bandwidth_Hz=2"], ["fit_low_Hz = 4 Hz", "bandwidth 2 Hz"]),
+    (["perturbation.bandwidth_Hz=4.5", "identification.segment_s=0.5"], ["fewer than 2 frequencies"]),
+    (["simulation.dt=0.002", "perturbation.bandwidth_Hz=300"], ["Nyquist"]),
+])
+def test_bad_settings_are_clear_errors(tmp_path, sets, words):
+    from musclesim.app import runner
+    from musclesim.experiments.overrides import parse
+    from musclesim.io import UserError
+
+    out = tmp_path / "r"
+    with pytest.raises(UserError) as e:
+        runner.run("kirsch1994", out=out, quick=True, progress=False, overrides=parse(sets))
+    for w in words:
+        assert w in str(e.value)
+    assert "kirsch1994.toml" in str(e.value)
+    assert not out.exists()

@@ -107,6 +107,9 @@ def trials(cfg: Mapping[str, Any]) -> list[dict[str, Any]]:
 
     data = herzog_leonard2002()
     excl = set(cfg["trials"].get("exclude", []))
+    known = {tid for per in data.values() for tid in per}
+    if excl - known:
+        raise ValueError(f"trials.exclude: no trial {sorted(excl - known)[0]!r}; trials: {', '.join(sorted(known, key=int))}")
     out = []
     for v in cfg["trials"]["speeds_mm_per_s"]:
         if v not in HERZOG_FILES:

@@ -194,6 +194,12 @@ def _tasks(cfg: Mapping[str, Any], variants: list[str]) -> dict[str, dict[str, A
                              f"simulation.dt = {sim['dt']:g} s")
         if idf["fit_low_Hz"] >= bw:
             raise ValueError(f"identification.fit_low_Hz = {idf['fit_low_Hz']:g} Hz must lie below the bandwidth {bw:g} Hz")
+        if (bw - idf["fit_low_Hz"]) * idf["segment_s"] < 2.0:
+            raise ValueError(f"identification.segment_s = {idf['segment_s']:g} s gives a {1 / idf['segment_s']:g} Hz grid, "
+                             f"fewer than 2 frequencies in the fit band {idf['fit_low_Hz']:g}-{bw:g} Hz; lengthen it")
+    if not 8 * sim["dt"] <= idf["segment_s"] <= p["record_s"]:
+        raise ValueError(f"identification.segment_s = {idf['segment_s']:g} s must lie between 8 time steps "
+                         f"({8 * sim['dt']:g} s) and perturbation.record_s = {p['record_s']:g} s")
     tasks = {}
     for v in variants:
         for i, (name, F, amp, bw) in enumerate(conds):

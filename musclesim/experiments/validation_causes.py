@@ -102,9 +102,10 @@ def herzog_leonard2002(cid: str, s: Mapping[str, Any], c: Mapping[str, Any], _al
               "decay_s": res["enhancement_decay_s"][m].get(big)}
         if kind == "huxley_thesis":
             return _out("numerics",
-                        "the thesis's numerics (random bins, forward Euler, no drift correction) leave a small force "
+                        "the thesis's numerics (forward Euler, random bins, no drift correction) leave a small force "
                         "after the stretch and after deactivation that the same model with exact transport (huxley) "
-                        "does not have; it is an artefact, not history dependence",
+                        "does not have; it shrinks with the time step, not with the bin count (docs/models.md, Cat "
+                        "soleus): a step error, not history dependence",
                         also=["physics"], huxley_rfe_N=res["rfe_N"].get("huxley", {}).get(big),
                         huxley_pfe_N=res["pfe_N"].get("huxley", {}).get(big), **ev)
         if kind in _HUXLEY:

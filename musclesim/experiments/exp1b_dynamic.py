@@ -30,7 +30,7 @@ import numpy as np
 
 from .base import grid, ramp_profile, save_figure, step_excitation
 from .config import Key, ScenarioError, Table
-from .protocol import Outcome, RunOptions
+from .protocol import Outcome, RunOptions, run_recorded
 from .overrides import DRAW
 from .variants import VARIANTS
 
@@ -220,39 +220,22 @@ def run(cfg: Mapping[str, Any], variants: list[str], opts: RunOptions) -> Outcom
     (resumable); the outcome has no series (the results are in the summary)."""
     import dataclasses
 
-    from musclesim.executor import TaskRecord, config_fingerprint, get_executor
     from musclesim.muscles import create
-    from musclesim.progress import bar
 
-    workers, progress, executor, address = opts.workers, opts.progress, opts.executor, opts.address
     try:
         op = _history(cfg)
     except ScenarioError as exc:
         raise ScenarioError(f"{cfg['file']}: operating_point.scenario: {exc}") from None
     tasks = {f"{m}/{part}": task_args(cfg, op, m, part) for m in variants for part in ("sine", "ramp")}
-    work = Path(opts.work)
-    work.mkdir(parents=True, exist_ok=True)
-    t0 = time.perf_counter()
-    record = TaskRecord(work / "tasks.jsonl")
-    try:
-        record.bind_config(config_fingerprint(tasks), f"configuration of {Path(cfg['file']).name}")
-        todo = {k: a for k, a in tasks.items() if k not in record}
-        with bar(total=len(todo), desc=Path(cfg["file"]).stem, unit="task", enabled=progress) as pbar:
-            with get_executor(executor, workers=min(workers, max(len(todo), 1)), address=address) as ex:
-                for key, res in ex.map(task, todo):
-                    record.add(key, res)
-                    pbar.update(1)
-        done = {k: record.done[k] for k in tasks}
-    finally:
-        record.close()
+    done, record, wall = run_recorded(cfg, tasks, task, opts)
     muscles = {}
     for m in variants:
         mus = create(VARIANTS[m].kind, **tasks[f"{m}/sine"]["overrides"])
         muscles[m] = {"kind": mus.kind, **dataclasses.asdict(mus.params)}
     context = {"tasks": done, "variants": list(variants), "muscles": muscles,
-               "wall_seconds": time.perf_counter() - t0,
+               "wall_seconds": wall,
                "operating_point_scenario": cfg["operating_point"]["scenario"]}
-    return Outcome(runs=[], series={}, muscles=muscles, context=context, record=work / "tasks.jsonl")
+    return Outcome(runs=[], series={}, muscles=muscles, context=context, record=record)
 
 
 # ---- analysis ---------------------------------------------------------------------------------------

@@ -23,8 +23,8 @@ import numpy as np
 from . import cat_soleus
 from .base import N_BINS, N_BINS_THESIS, bin_override, save_figure
 from .config import Key, Table
-from .protocol import Outcome, RunOptions
-from .validation_common import make_muscle, model_check, run_tasks
+from .protocol import Outcome, RunOptions, run_recorded
+from .validation_common import make_muscle, model_check
 from .variants import VARIANTS
 
 __all__ = ["SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "run", "analyse", "figures", "notes", "stimulation", "task",
@@ -171,7 +171,7 @@ def run(cfg: Mapping[str, Any], variants: list[str], opts: RunOptions) -> Outcom
         "variant": v, "extra": _extra(cfg, v), "t": tr["t"].tolist(), "length_mm": tr["length"].tolist(),
         "t_on_s": tr["t_on_s"], "t_off_s": tr["t_off_s"], "dt": cfg["simulation"]["dt"],
         "cutoff_Hz": cfg["length"]["cutoff_Hz"]} for v in variants for tr in trs}
-    done, record, wall = run_tasks(cfg, tasks, task, opts)
+    done, record, wall = run_recorded(cfg, tasks, task, opts)
     runs, series = [], {}
     for tr in trs:
         sid = f"trial{tr['id']}_{tr['speed_mm_per_s']:g}mm_per_s"

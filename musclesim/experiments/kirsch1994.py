@@ -25,8 +25,8 @@ import numpy as np
 from . import cat_soleus
 from .base import N_BINS, N_BINS_THESIS, save_figure
 from .config import Key, Table
-from .protocol import Outcome, RunOptions
-from .validation_common import activation_for_force, make_muscle, model_check, run_tasks
+from .protocol import Outcome, RunOptions, run_recorded
+from .validation_common import activation_for_force, make_muscle, model_check
 from .variants import VARIANTS
 
 __all__ = ["SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "run", "analyse", "figures", "notes", "perturbation",
@@ -220,7 +220,7 @@ def run(cfg: Mapping[str, Any], variants: list[str], opts: RunOptions) -> Outcom
         tasks = _tasks(cfg, variants)
     except ValueError as exc:
         raise ScenarioError(f"{cfg['file']}: {exc}") from None
-    done, record, wall = run_tasks(cfg, tasks, task, opts)
+    done, record, wall = run_recorded(cfg, tasks, task, opts)
     muscles = {}
     for v in variants:
         m = make_muscle(v, _extra(cfg, v))

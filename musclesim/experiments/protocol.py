@@ -30,7 +30,7 @@ from musclesim.progress import bar
 
 from .base import RunSpec, execute, muscle_params
 
-__all__ = ["RunOptions", "Outcome", "Protocol", "run_planned"]
+__all__ = ["RunOptions", "Outcome", "Protocol", "run_planned", "run_recorded"]
 
 Series = dict[str, dict[str, np.ndarray]]
 Results = tuple[dict[str, Any], list[dict[str, Any]]]
@@ -126,3 +126,32 @@ def run_planned(plan: Callable[[Mapping[str, Any], list[str]], list[RunSpec]], c
         first.setdefault(spec.variant, spec)
     return Outcome(runs=[spec.describe() for spec in specs], series=series,
                    muscles={v: muscle_params(s) for v, s in first.items()})
+
+
+def run_recorded(cfg: Mapping[str, Any], tasks: dict[str, dict[str, Any]], fn: Callable[[Mapping[str, Any]], Any],
+                 opts: RunOptions) -> tuple[dict[str, Any], Path, float]:
+    """``run`` of a protocol of independent recorded tasks: every ``fn(args)`` of ``tasks`` (key ->
+    plain, picklable arguments) not yet in ``opts.work/tasks.jsonl``, on the executor ``opts`` names,
+    each result recorded as it arrives (a stopped run resumes; a record made with other tasks is
+    refused). Returns ``({key: result} in the order of tasks, record path, wall seconds)``."""
+    import time
+
+    from musclesim.executor import TaskRecord, config_fingerprint
+
+    work = Path(opts.work)
+    work.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    record = TaskRecord(work / "tasks.jsonl")
+    try:
+        record.bind_config(config_fingerprint(tasks), f"configuration of {Path(cfg['file']).name}")
+        todo = {k: a for k, a in tasks.items() if k not in record}
+        with bar(total=len(todo), desc=Path(cfg["file"]).stem, unit="task", enabled=opts.progress) as pbar:
+            with get_executor(opts.executor, workers=min(opts.workers, max(len(todo), 1)),
+                              address=opts.address) as ex:
+                for key, res in ex.map(fn, todo):
+                    record.add(key, res)
+                    pbar.update(1)
+        done = {k: record.done[k] for k in tasks}
+    finally:
+        record.close()
+    return done, work / "tasks.jsonl", time.perf_counter() - t0

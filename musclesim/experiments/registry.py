@@ -13,7 +13,7 @@ from typing import Any, Mapping
 from ..io import UserError
 from ..resources import list_scenarios, model_path, scenario_path
 from ..sim import read_spec, spec_path
-from . import exp1a, exp1b, exp1b_dynamic, exp1c, exp2, exp3, wrist, wrist_validation
+from . import exp1a, exp1b, exp1b_dynamic, exp1c, exp2, exp3, herzog_leonard2002, kirsch1994, wrist, wrist_validation
 from .config import load_protocol_config
 from .overrides import SPEC, Overrides
 from .protocol import Protocol
@@ -30,12 +30,17 @@ PROTOCOLS: dict[str, Protocol] = {
     "exp3": exp3,
     "wrist": wrist,  # Vardy et al. (seed 000): wrist perturbations and the Huxley fit
     "wrist_validation": wrist_validation,  # the wrist fit on data from another model (minutes; not in thesis)
+    "kirsch1994": kirsch1994,  # cat soleus impedance vs real muscle (suite validation; not in thesis)
+    "herzog_leonard2002": herzog_leonard2002,  # cat soleus force enhancement vs real muscle (suite validation)
 }
 
 SUITES: dict[str, tuple[str, ...]] = {
+    "validation": ("kirsch1994", "herzog_leonard2002"),
     "thesis": ("exp1a", "exp1b", "exp1c", "exp1b_dynamic", "exp2a", "exp2b", "exp3", "wrist"),
 }
 SUITE_DESCRIPTIONS: dict[str, str] = {
+    "validation": "every muscle kind against real cat soleus measurements (Kirsch 1994 impedance, Herzog & "
+                  "Leonard 2002 force enhancement), then one report.md",
     "thesis": "every implemented thesis experiment at default fidelity, then one report.md "
               "(quantity | thesis | ours | agrees?)",
 }

@@ -17,6 +17,7 @@ from __future__ import annotations
 import json
 import os
 import re
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -55,7 +56,12 @@ def installed(tmp_path_factory) -> tuple[Path, dict[str, str], Path]:
     env["MUJOCO_GL"] = "egl"
     env["MUSCLESIM_NO_PROGRESS"] = "1"
     dist = base / "dist"
-    _run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(dist), str(ROOT)], cwd=base, env=env)
+    # built from a copy of the tracked sources: the build writes build/ and *.egg-info beside them, which
+    # must not land in the checkout that the other test workers are importing from
+    src = base / "src"
+    shutil.copytree(ROOT, src, ignore=shutil.ignore_patterns(".git", ".venv", "__pycache__", "*.egg-info", "build",
+                                                             "dist", "_build", "_generated", "results", ".pytest_cache"))
+    _run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(dist), str(src)], cwd=base, env=env)
     wheels = sorted(dist.glob("musclesim-*.whl"))
     assert len(wheels) == 1, wheels
     venv = base / "venv"

@@ -15,10 +15,12 @@ alike (and for setuptools' editable finder).
 from __future__ import annotations
 
 import importlib.util
+import platform
+from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
 __all__ = ["model_path", "scenario_path", "doc_path", "models_dir", "scenarios_dir", "docs_dir",
-           "list_models", "list_scenarios", "ensemble_path", "ENSEMBLE"]
+           "list_models", "list_scenarios", "ensemble_path", "ENSEMBLE", "package_versions", "VERSIONED"]
 
 #: the table of uncertain parameters that model ensembles draw from (``scenarios/ensemble.toml``):
 #: it sits beside the scenarios but is not one
@@ -104,3 +106,21 @@ def list_scenarios() -> list[str]:
 def ensemble_path() -> Path:
     """Path of the shipped ensemble parameter table (``scenarios/ensemble.toml``)."""
     return _find(scenarios_dir(), ENSEMBLE, ".toml", "ensemble table")
+
+
+#: the installed packages whose versions decide a run's numbers (recorded in every summary.json)
+VERSIONED = ("musclesim", "mujoco", "dm_control", "numba", "llvmlite", "numpy", "scipy")
+
+
+def package_versions(names: tuple[str, ...] = VERSIONED, *, python: bool = True) -> dict[str, str]:
+    """``{name: installed version}`` of ``names`` ("not installed" for a missing one), then
+    ``python`` (unless ``python=False``): what made a result (the tested lock, ``constraints.txt``, pins them for the main job)."""
+    out = {}
+    for name in names:
+        try:
+            out[name] = version(name)
+        except PackageNotFoundError:
+            out[name] = "not installed"
+    if python:
+        out["python"] = platform.python_version()
+    return out

@@ -1,18 +1,21 @@
 # Sourced by the scripts in this folder: makes (or refreshes) ./.venv with musclesim
-# and its test extra installed, then puts it first on PATH. Needs only python3 >= 3.11 and pip.
+# and its extras installed, then puts it first on PATH. Needs only python3 >= 3.11 and pip.
+# Every dependency is installed at the version of the tested lock, constraints.txt (updated
+# deliberately: scripts/constraints.sh), so the main job and the tests run on the versions that passed.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 venv="${MUSCLESIM_VENV:-$root/.venv}"
 py="${PYTHON:-python3}"
 stamp="$venv/.musclesim-installed"
+lock="$root/constraints.txt"
 if [ ! -x "$venv/bin/python" ]; then
     echo "musclesim: creating $venv" >&2
     "$py" -m venv "$venv"
 fi
-if [ ! -f "$stamp" ] || [ "$root/pyproject.toml" -nt "$stamp" ] || [ "$0" -nt "$stamp" ] || [ "${BASH_SOURCE[0]}" -nt "$stamp" ]; then
-    echo "musclesim: installing the package and its dependencies into $venv" >&2
+if [ ! -f "$stamp" ] || [ "$root/pyproject.toml" -nt "$stamp" ] || [ "$lock" -nt "$stamp" ] || [ "$0" -nt "$stamp" ] || [ "${BASH_SOURCE[0]}" -nt "$stamp" ]; then
+    echo "musclesim: installing the package and its dependencies into $venv (versions: $lock)" >&2
     "$venv/bin/python" -m pip install -q --upgrade pip >&2
-    "$venv/bin/python" -m pip install -q -e "$root[test,dask,parquet,gym,docs]" >&2
+    "$venv/bin/python" -m pip install -q -c "$lock" -e "$root[test,dask,parquet,gym,docs]" >&2
     touch "$stamp"
 fi
 export PATH="$venv/bin:$PATH"

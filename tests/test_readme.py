@@ -50,8 +50,9 @@ PROGRAMS = ("musclesim", "bash", "pip", "dask", "sbatch", "python")
 #: commands not run here, each with why; a pattern must match a README line (kept honest below)
 NOT_RUN: dict[str, str] = {
     r"^bash scripts/test\.sh\b": "the test command itself (CI runs it: .ci/run)",
-    r"^pip install\b": "installs from the package index; the test command installs every extra, and "
-                       "tests/test_wheel.py installs the built wheel into a clean venv",
+    r"^pip install\b": "installs into the reader's own environment; the test command installs this checkout "
+                       "with every extra, and tests/test_wheel.py installs the built wheel into a clean venv",
+    r"^pip wheel\b": "builds the wheel: tests/test_wheel.py builds it the same way and tests it in a clean venv",
     r"HEAD-NODE|\$HOME": "a placeholder for the user's cluster; the same commands run against a local "
                          "scheduler in the README's one-machine block (run here)",
     r"^sbatch\b": "needs a SLURM cluster",

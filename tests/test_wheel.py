@@ -1,8 +1,8 @@
 """The installed wheel works where a pip user runs it: a clean virtual environment, run from a folder
 outside the source tree.
 
-The test builds the wheel from this checkout, installs it (with its dependencies, pinned to the
-versions of the environment running the tests, so that pip takes them from its cache) into a fresh
+The test builds the wheel from this checkout, installs it (with its dependencies, pinned by the
+tested lock ``constraints.txt`` that the test command installed, so that pip takes them from its cache) into a fresh
 ``venv`` without system site-packages, and then, from an empty folder with no ``PYTHONPATH``:
 ``musclesim --version``, ``musclesim list``, ``musclesim run exp1a --quick``, one environment
 episode and the README's Python quick start. An editable install cannot see a missing package-data
@@ -67,10 +67,8 @@ def installed(tmp_path_factory) -> tuple[Path, dict[str, str], Path]:
     venv = base / "venv"
     _run([sys.executable, "-m", "venv", str(venv)], cwd=base, env=env)
     py = venv / "bin" / "python"
-    frozen = _run([sys.executable, "-m", "pip", "freeze", "--exclude-editable"], cwd=base, env=env).stdout
-    pins = base / "constraints.txt"
-    pins.write_text("\n".join(line for line in frozen.splitlines()
-                              if line and not line.startswith(("-e", "musclesim")) and " @ " not in line) + "\n")
+    # the tested lock the test command installed (scripts/_env.sh): pip takes every pin from its cache
+    pins = ROOT / "constraints.txt"
     _run([str(py), "-m", "pip", "install", "-q", "-c", str(pins), str(wheels[0])], cwd=base, env=env, timeout=900)
     env["PATH"] = f"{venv / 'bin'}{os.pathsep}{env.get('PATH', '')}"
     work = base / "elsewhere"

@@ -17,6 +17,7 @@ import musclesim
 
 from . import options as opt
 from . import report
+from .. import resources
 from ..experiments import ensemble as ens
 from ..experiments import registry
 from ..experiments.causes import annotate as annotate_causes
@@ -108,6 +109,7 @@ def run_scenario_into(folder: Path, name: str, *, muscle: str = "all", quick: bo
         "checks": checks,
         "checks_skipped": skipped,
         "version": musclesim.__version__,
+        "versions": resources.package_versions(),
         "seed": seed,
         "wall_seconds": time.perf_counter() - t0,
         "runs": runs,
@@ -252,6 +254,7 @@ def _run_into(name: str, parts: list[str], target: Path, work: Path, *, muscle: 
                 "thesis": {p: s["thesis"] for p, s in summaries.items()},
                 "checks": [{**c, "scenario": p} for p, s in summaries.items() for c in s["checks"]],
                 "version": musclesim.__version__,
+                "versions": resources.package_versions(),
                 "seed": seed,
                 "wall_seconds": time.perf_counter() - t0,
                 "parts": {p: {"folder": p, "wall_seconds": s["wall_seconds"]} for p, s in summaries.items()},

@@ -22,7 +22,6 @@ import hashlib
 import logging
 import threading
 import uuid
-from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import Any, Callable, Iterator, Mapping
 
@@ -97,12 +96,7 @@ def package_fingerprint() -> str:
 def worker_versions() -> dict[str, str]:
     """Versions of :data:`_VERSIONED` and the musclesim :func:`package_fingerprint` in this process
     (run on every worker at connect)."""
-    out = {}
-    for name in _VERSIONED:
-        try:
-            out[name] = version(name)
-        except PackageNotFoundError:
-            out[name] = "not installed"
+    out = resources.package_versions(_VERSIONED, python=False)
     out["musclesim files"] = package_fingerprint()
     return out
 

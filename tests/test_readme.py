@@ -195,3 +195,12 @@ def test_readme_runs_as_written(tmp_path, monkeypatch):
         bg.stop()
     assert not failures, "\n".join(failures)
     assert any(c.startswith("musclesim run thesis") for c in ran), ran
+    # the main job's report reads in minutes: no table row over 600 characters (musclesim/app/report.py)
+    from musclesim.app.report import MAX_ROW
+    reports = sorted(tmp_path.glob("results/thesis-*/report.md"))
+    assert reports, sorted(p.name for p in (tmp_path / "results").iterdir())
+    text = reports[-1].read_text()
+    rows = [ln for ln in text.splitlines() if ln.startswith("|")]
+    longest = max(rows, key=len)
+    assert len(longest) <= MAX_ROW == 600, (len(longest), longest)
+    assert text.index("published conclusions tested hold") < text.index("\n## ")   # the headline comes first

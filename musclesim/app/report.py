@@ -1,16 +1,21 @@
 """Figures and the Markdown report, made only from saved results (summary.json + series CSVs).
 
 ``build([folder, ...], md_path)`` regenerates every figure of every scenario folder (a suite folder
-stands for its parts) and writes one report with, per scenario, the table
-``quantity | thesis | ours | agrees?``: one row per published value in ``summary['thesis']`` and one
-per published conclusion in ``summary['checks']``. A protocol module adds its figures through its
-``figures()`` function and prose through ``notes(summary) -> str`` (:mod:`musclesim.experiments.protocol`).
+stands for its parts) and writes one report a researcher reads in minutes: first the headline (how
+many published conclusions hold, do not hold or are inconclusive, per experiment, and their causes);
+then per scenario one line per published conclusion (``claim | thesis | ours | verdict | cause``),
+the table ``quantity | thesis | ours | agrees?`` of its published values, and its evidence once (the
+criteria, the numbers and the causes' reasoning, collapsed). No table row is longer than
+:data:`MAX_ROW` characters. A check's verdict is its ``verdict`` field where present, else read from
+``holds`` (:func:`verdict`). A protocol module adds its figures through its ``figures()`` function
+and prose through ``notes(summary) -> str`` (:mod:`musclesim.experiments.protocol`).
 """
 
 from __future__ import annotations
 
 import math
 import os
+import re
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -19,7 +24,8 @@ from ..experiments import registry, srs_compare
 from ..experiments.base import agrees
 from ..io import UserError, atomic_write_text, read_series, read_summary
 
-__all__ = ["build", "expand", "comparison_rows", "agrees", "fmt", "ensemble_cell", "ensemble_note"]
+__all__ = ["build", "expand", "comparison_rows", "claim_rows", "value_rows", "evidence_block", "headline", "verdict",
+           "cause_phrase", "agrees", "fmt", "ensemble_cell", "ensemble_note", "VERDICTS", "CAUSE_PHRASES", "MAX_ROW"]
 
 
 def fmt(v: Any, unit: str = "") -> str:
@@ -46,37 +52,122 @@ def _yes_no(v: bool | None) -> str:
     return "n/a" if v is None else ("yes" if v else "**no**")
 
 
+#: the three verdicts a published conclusion gets, in headline order, and how the report writes them
+VERDICTS = {"holds": "holds", "does_not_hold": "does not hold", "inconclusive": "inconclusive"}
+
+#: each cause of experiments/causes.py in a phrase (the report's "cause" column)
+CAUSE_PHRASES = {
+    "physics": "the models as the thesis states them cannot do it",
+    "seed_gap": "hinges on a value the sources do not give",
+    "seed_inconsistent": "the thesis's own numbers disagree",
+    "protocol_reading": "depends on how an ambiguous protocol is read",
+    "numerics": "discretisation or solver",
+    "tolerance": "within reach of the agreement band",
+}
+
+#: no table row of the report is longer than this (characters); a longer cell is cut, and what it
+#: held is in the experiment's evidence block
+MAX_ROW = 600
+_CLAIM_CHARS, _OURS_CHARS, _CAUSE_CHARS = 200, 150, 100
+
+
+def verdict(check: Mapping[str, Any]) -> str:
+    """The check's verdict, one of :data:`VERDICTS`: its ``verdict`` where the summary has one, else
+    from ``holds`` (True: holds, False: does not hold, None: inconclusive)."""
+    v = check.get("verdict")
+    if v in VERDICTS:
+        return v
+    h = check.get("holds")
+    return "inconclusive" if h is None else ("holds" if h else "does_not_hold")
+
+
 def _numbers(nums: Mapping[str, Any]) -> str:
-    parts = []
-    for k, v in nums.items():
-        parts.append(f"{k} = {fmt(v)}")
-    return "; ".join(parts)
+    return "; ".join(f"{k} = {fmt(v)}" for k, v in nums.items())
 
 
-def comparison_rows(summary: Mapping[str, Any]) -> list[tuple[str, str, str, str]]:
-    """Rows ``(quantity, thesis, ours, agrees?)`` of one scenario's summary."""
+def _cut(text: str, n: int) -> str:
+    """``text`` in at most ``n`` characters (cut at a word, with an ellipsis)."""
+    text = " ".join(str(text).split())
+    if len(text) <= n:
+        return text
+    return text[: n - 1].rsplit(" ", 1)[0].rstrip(";,:") + "…"
+
+
+def cause_phrase(check: Mapping[str, Any]) -> str:
+    """The cause of a conclusion that does not hold, in a phrase ("" for one that holds)."""
+    if verdict(check) == "holds" or "cause" not in check:
+        return ""
+    cause = check.get("cause")
+    if not cause:
+        return "not analysed"
+    also = f" (also {', '.join(check['also'])})" if check.get("also") else ""
+    return f"{cause}: {CAUSE_PHRASES.get(cause, cause)}{also}"
+
+
+def value_rows(summary: Mapping[str, Any]) -> list[tuple[str, str, str, str]]:
+    """Rows ``(quantity, thesis, ours, agrees?)``: one per published value in ``summary['thesis']``."""
     rows = []
     results = summary["results"]
     for key, entry in summary["thesis"].items():
         ours = results.get(key)
         note = f" ({entry['note']})" if entry.get("note") else ""
         tol = f", tolerance {100 * entry['rel_tol']:g} %" if entry["compare"] == "rel" and "rel_tol" in entry else ""
-        rows.append((f"{entry['quantity']} [{entry['source']}]{note}",
-                     fmt(entry["value"], entry["unit"]),
-                     fmt(ours, entry["unit"]),
+        rows.append((_cut(f"{entry['quantity']} [{entry['source']}]{note}", _CLAIM_CHARS),
+                     _cut(fmt(entry["value"], entry["unit"]), _OURS_CHARS),
+                     _cut(fmt(ours, entry["unit"]), _OURS_CHARS),
                      _yes_no(agrees(entry, ours)) + (f" ({entry['compare']}{tol})" if entry["compare"] != "none" else "")))
-    for c in summary["checks"]:
-        why = ""
-        if not c["holds"] and "cause" in c:  # experiments/causes.py
-            also = f" (also {', '.join(c['also'])})" if c.get("also") else ""
-            why = (f". **Cause: {c['cause'] or 'not analysed'}**{also}: {c.get('why', '')}; "
-                   f"evidence: {_numbers(c.get('evidence', {}))}")
-        rows.append((f"{c['claim']} [{c['source']}]",
-                     "holds",
-                     ("holds" if c["holds"] else "does not hold") + f": {c['criterion']}; {_numbers(c['numbers'])}"
-                     + why,
-                     _yes_no(bool(c["holds"]))))
     return rows
+
+
+def claim_rows(summary: Mapping[str, Any]) -> list[tuple[str, str, str, str, str]]:
+    """Rows ``(claim, thesis, ours, verdict, cause)``: one line per published conclusion in
+    ``summary['checks']``. The criterion, the full numbers and the causes' reasoning are not
+    repeated here: they are in the experiment's evidence block (:func:`evidence_block`)."""
+    rows = []
+    for c in summary["checks"]:
+        v = verdict(c)
+        rows.append((_cut(c["claim"], _CLAIM_CHARS),
+                     f"holds [{c['source']}]",
+                     _cut(_numbers(c.get("numbers", {})), _OURS_CHARS),
+                     VERDICTS[v] if v == "holds" else f"**{VERDICTS[v]}**",
+                     _cut(cause_phrase(c), _CAUSE_CHARS)))
+    return rows
+
+
+def comparison_rows(summary: Mapping[str, Any]) -> list[tuple[str, ...]]:
+    """Every table row of one scenario: :func:`value_rows`, then :func:`claim_rows`."""
+    return [*value_rows(summary), *claim_rows(summary)]
+
+
+def evidence_block(summary: Mapping[str, Any]) -> str:
+    """The evidence of one experiment, once: per conclusion its criterion, our numbers and (where it
+    does not hold) the cause's reasoning, then one table of every number the causes cite (a number
+    several conclusions cite is listed once), in a collapsed ``<details>`` block ("" without checks)."""
+    checks = summary["checks"]
+    if not checks:
+        return ""
+    items, cited, seen = [], {}, set()
+    for c in checks:
+        why = ""
+        if verdict(c) != "holds" and c.get("why"):
+            why = f" Why ({c.get('cause') or 'not analysed'}): {' '.join(str(c['why']).split())}"
+        items.append(f"- *{c['claim']}* [{c['source']}] — {VERDICTS[verdict(c)]}. Criterion: {c['criterion']}; "
+                     f"ours: {_numbers(c.get('numbers', {})) or 'n/a'}.{why}")
+        for k, x in (c.get("evidence") or {}).items():
+            text = fmt(x)
+            if (k, text) in seen:
+                continue
+            seen.add((k, text))
+            cited.setdefault(k, []).append((c.get("id", c["claim"]), text))
+    table = []
+    if cited:
+        table = ["", "| number the causes cite | value |", "|---|---|"]
+        for k, vals in cited.items():
+            for cid, text in vals:
+                name = k if len(vals) == 1 else f"{k} ({cid})"
+                table.append(_row([_cut(name, 120), text]))
+    return "\n".join(["<details>", "<summary>Evidence: the criterion and our numbers behind each verdict, "
+                       "and the reasoning of each cause</summary>", "", *items, *table, "", "</details>"])
 
 
 def ensemble_cell(check: Mapping[str, Any]) -> str:
@@ -108,6 +199,30 @@ def ensemble_note(s: Mapping[str, Any]) -> str:
 
 def _cell(s: str) -> str:
     return s.replace("|", "\\|").replace("\n", " ")
+
+
+def _row(cells: tuple[str, ...] | list[str]) -> str:
+    """One Markdown table row of ``cells``, at most :data:`MAX_ROW` characters (the longest cell is
+    cut until it fits; the cells are already short, this is the guarantee)."""
+    cells = [_cell(" ".join(str(c).split())) for c in cells]
+    while True:
+        row = f"| {' | '.join(cells)} |"
+        over = len(row) - MAX_ROW
+        if over <= 0:
+            return row
+        i = max(range(len(cells)), key=lambda j: len(cells[j]))
+        cells[i] = _cell(_cut(cells[i].replace("\\|", "|"), max(1, len(cells[i]) - over - 2)))
+
+
+def _fit_rows(text: str) -> str:
+    """Every Markdown table row of ``text`` (the protocols' notes included) cut to :data:`MAX_ROW`."""
+    out = []
+    for line in text.split("\n"):
+        if line.startswith("|") and len(line) > MAX_ROW:
+            cells = re.split(r"(?<!\\)\|", line.strip())[1:-1]
+            line = _row([c.strip().replace("\\|", "|") for c in cells])
+        out.append(line)
+    return "\n".join(out)
 
 
 def expand(folders: list[Path]) -> list[tuple[Path, dict[str, Any]]]:
@@ -163,9 +278,43 @@ def _model_card_link(md_path: Path) -> str:
 _LAYOUT_ERRORS = (KeyError, TypeError, ValueError, IndexError, AttributeError)
 
 
+def headline(entries: list[tuple[Path, Mapping[str, Any]]]) -> list[str]:
+    """The report's first lines: the count of each verdict over every published conclusion, a table
+    with one row per experiment, and the causes of those that do not hold."""
+    counts = {v: 0 for v in VERDICTS}
+    causes: dict[str, int] = {}
+    rows = []
+    for _, s in entries:
+        per = {v: 0 for v in VERDICTS}
+        for c in s["checks"]:
+            v = verdict(c)
+            per[v] += 1
+            if v == "does_not_hold":
+                causes[str(c.get("cause"))] = causes.get(str(c.get("cause")), 0) + 1
+        for v in VERDICTS:
+            counts[v] += per[v]
+        judged = [agrees(e, s["results"].get(k)) for k, e in s["thesis"].items()]
+        judged = [a for a in judged if a is not None]
+        values = f"{sum(judged)} of {len(judged)}" if judged else "none compared"
+        rows.append(_row([f"{s['scenario']}: {_cut(s.get('description', ''), 200)}",
+                          *(str(per[v]) if s["checks"] else "-" for v in VERDICTS), values]))
+    n = sum(counts.values())
+    lines = [f"**{counts['holds']} of {n} published conclusions tested hold in our data.** "
+             f"{counts['does_not_hold']} do not hold, {counts['inconclusive']} are inconclusive.", "",
+             "| experiment | holds | does not hold | inconclusive | published values that agree |",
+             "|---|---|---|---|---|", *rows, ""]
+    if causes:
+        lines += ["Causes of the conclusions that do not hold (musclesim/experiments/causes.py): "
+                  + "; ".join(f"{k} {v} ({CAUSE_PHRASES.get(k, 'not analysed')})" for k, v in sorted(causes.items()))
+                  + ".", ""]
+    return lines
+
+
 def build(folders: list[Path], md_path: Path, *, display_root: Path | None = None,
           saved: bool = False) -> Path:
-    """Rebuild figures in every scenario folder of ``folders`` and write the report to ``md_path``.
+    """Rebuild figures in every scenario folder of ``folders`` and write the report to ``md_path``:
+    the headline (:func:`headline`), then one section per scenario (its conclusions, one line each;
+    its published values; its evidence once, collapsed; notes and figures).
 
     ``saved``: the folders are saved results that may have been edited since (``musclesim report``):
     a summary.json that does not have the layout musclesim writes is a :class:`UserError` naming
@@ -179,53 +328,60 @@ def build(folders: list[Path], md_path: Path, *, display_root: Path | None = Non
     md_path = Path(md_path)
     base = md_path.parent
     sections = []
-    n_checks = n_hold = 0
     total_wall = 0.0
     for folder, s in entries:
         try:
-            n_checks += len(s["checks"])
-            n_hold += sum(bool(c["holds"]) for c in s["checks"])
             total_wall += float(s["wall_seconds"])
             sections.append(_section(folder, s, base))
         except catch as exc:
             raise UserError(f"{folder / 'summary.json'}: does not have the layout musclesim writes "
                             f"({type(exc).__name__}: {exc}); rerun the scenario or restore the file") from None
-    causes: dict[str, int] = {}
-    for _, s in entries:
-        for c in s["checks"]:
-            if not c["holds"]:
-                causes[str(c.get("cause"))] = causes.get(str(c.get("cause")), 0) + 1
-    cause_line = ("Causes of the conclusions that do not hold (each row's **Cause**; musclesim/experiments/causes.py): "
-                  + ", ".join(f"{k} {v}" for k, v in sorted(causes.items())) + ".") if causes else ""
-    head = ["# musclesim report", "",
-            f"Results: {', '.join(str(display_root or f) for f in folders)}. Figures and this file are made "
-            f"from summary.json and the series CSVs; `musclesim report` rebuilds them without re-simulating.",
-            "",
-            f"**{n_hold} of {n_checks} published conclusions tested hold in our data.** "
-            f"Total simulation wall time {total_wall:.1f} s. Where our numbers differ from the thesis, "
-            f"the model card ({_model_card_link(md_path)}) says why.", ""] + ([cause_line, ""] if cause_line else [])
-    atomic_write_text(md_path, "\n".join(head + sections) + "\n")
+    try:
+        top = headline(entries)
+    except catch as exc:
+        raise UserError(f"{', '.join(map(str, folders))}: a summary.json does not have the layout musclesim "
+                        f"writes ({type(exc).__name__}: {exc}); rerun the scenario or restore the file") from None
+    head = ["# musclesim report", "", *top,
+            f"Results: {', '.join(str(display_root or f) for f in folders)}; total simulation wall time "
+            f"{total_wall:.1f} s. Figures and this file are made from summary.json and the series CSVs; "
+            f"`musclesim report` rebuilds them without re-simulating. Where our numbers differ from the "
+            f"thesis, the model card ({_model_card_link(md_path)}) says why.", ""]
+    atomic_write_text(md_path, _fit_rows("\n".join(head + sections)) + "\n")
     return md_path
+
+
+def _versions(s: Mapping[str, Any]) -> str:
+    """`` (mujoco 4.2.0, numba 0.68.1, ...)``: the versions summary.json records ("" in older ones)."""
+    v = {k: x for k, x in (s.get("versions") or {}).items() if k != "musclesim"}
+    return f" ({', '.join(f'{k} {x}' for k, x in v.items())})" if v else ""
 
 
 def _section(folder: Path, s: Mapping[str, Any], base: Path) -> str:
     """One scenario's part of the report (its figures are rebuilt last, once the text is made)."""
     mod = registry.PROTOCOLS.get(s["scenario"])
-    rows = comparison_rows(s)
     quick = s["parameters"].get("quick", False)
     lines = [f"## {s['scenario']}: {s.get('description', '')}", "",
              f"Source: {s['parameters']['config'].get('source', '')}. Models: {', '.join(s['models'])}. "
-             f"Wall time {s['wall_seconds']:.1f} s, seed {s['seed']}, musclesim {s['version']}"
+             f"Wall time {s['wall_seconds']:.1f} s, seed {s['seed']}, musclesim {s['version']}{_versions(s)}"
              f"{', **--quick (reduced fidelity)**' if quick else ''}.", ""]
+    claims = claim_rows(s)
+    if claims:
+        head = ["claim", "thesis", "ours", "verdict", "cause"]
+        if s.get("ensemble", {}).get("checks"):  # a column: how often each conclusion holds in the ensemble
+            head.append("holds in the ensemble")
+            claims = [r + (ensemble_cell(c),) for r, c in zip(claims, s["checks"])]
+        lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+        lines += [_row(r) for r in claims]
+        lines.append("")
+    values = value_rows(s)
+    if values:
+        lines += ["Published values:", "", "| quantity | thesis | ours | agrees? |", "|---|---|---|---|"]
+        lines += [_row(r) for r in values]
+        lines.append("")
+    evidence = evidence_block(s)
+    if evidence:
+        lines += [evidence, ""]
     ens = ensemble_note(s)
-    if s.get("ensemble", {}).get("checks"):  # a column: how often each conclusion holds in the ensemble
-        extra = [""] * len(s["thesis"]) + [ensemble_cell(c) for c in s["checks"]]
-        rows = [r + (x,) for r, x in zip(rows, extra)]
-        lines += ["| quantity | thesis | ours | agrees? | holds in the ensemble |", "|---|---|---|---|---|"]
-    else:
-        lines += ["| quantity | thesis | ours | agrees? |", "|---|---|---|---|"]
-    lines += [f"| {' | '.join(_cell(x) for x in r)} |" for r in rows]
-    lines.append("")
     if ens:
         lines += [ens, ""]
     skipped = s.get("checks_skipped", [])

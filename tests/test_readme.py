@@ -204,3 +204,21 @@ def test_readme_runs_as_written(tmp_path, monkeypatch):
     longest = max(rows, key=len)
     assert len(longest) <= MAX_ROW == 600, (len(longest), longest)
     assert text.index("published conclusions tested hold") < text.index("\n## ")   # the headline comes first
+
+
+def test_readme_ten_lines_print_what_the_readme_says():
+    """The "Ten lines of Python" print exactly the block shown under them, and that block tells the
+    Exp 1b report's story: over the fast small stretch Hill_expanded's force rises more than Huxley's,
+    while Huxley's CE stiffness at the onset (its short-range stiffness) is hundreds of times Hill's."""
+    blocks = _blocks(README.read_text())
+    i = next(k for k, b in enumerate(blocks) if b[0] == "python")
+    code, (lang, _, shown) = blocks[i][2], blocks[i + 1]
+    assert lang == "text", "the README's first python block must be followed by the ```text block of its output"
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        exec(compile(code, "README.md", "exec"), {"__name__": "__readme__"})
+    assert out.getvalue().split() == shown.split()
+    rise = {ln.split()[0]: float(ln.split()[3]) for ln in shown.splitlines() if ln.strip()}
+    k0 = {ln.split()[0]: float(ln.split()[-2]) for ln in shown.splitlines() if ln.strip()}
+    assert rise["huxley"] < rise["hill_expanded"]
+    assert k0["huxley"] > 100 * k0["hill_expanded"]

@@ -89,6 +89,12 @@ def test_wheel_imports_from_the_venv_not_the_tree(installed):
     assert got["version"] == musclesim.__version__
     assert got["n_models"] == len(resources.list_models())
     assert got["n_scenarios"] == len(resources.list_scenarios())
+    # the shipped docs are self-contained: every page docs/index.md lists is in the wheel (the two
+    # references the site generates, CLI and API, are named as such on that page)
+    docs = Path(got["card"]).parent
+    index = (docs / "index.md").read_text(encoding="utf-8")
+    listed = [ln.strip() for ln in index.splitlines() if re.fullmatch(r"guide/[\w-]+", ln.strip())]
+    assert listed and all((docs / f"{page}.md").is_file() for page in listed), listed
     typed = _run([str(py), "-c", "import musclesim, pathlib; print((pathlib.Path(musclesim.__file__).parent "
                   "/ 'py.typed').is_file())"], cwd=work, env=env).stdout.strip()
     assert typed == "True"

@@ -74,9 +74,14 @@ nitpick_ignore_regex = [(r"py:.*", _THIRD_PARTY),
                         (r"py:class", r"(.*\.)?[A-Z]"),
                         (r"py:class", r"(m|m/s|s|N|N/m|N m|rad|rad/s|Hz|1|-|kg|.*\s.*|.*[\[\]'].*)")]
 
+# "--executor" stays two hyphens and quotes stay straight: a reader copies commands off these pages
+smartquotes = False
+
 html_theme = "furo"
 html_title = f"musclesim {release}"
-html_static_path: list[str] = []
+# responsive tables and code: long cells wrap, wide tables and code blocks scroll inside the page
+html_static_path = ["_static"]
+html_css_files = ["musclesim.css"]
 
 # musclesim_docs: tutorials at reduced fidelity when MUSCLESIM_DOCS_QUICK=1 (the test's build)
 musclesim_docs_quick = os.environ.get("MUSCLESIM_DOCS_QUICK", "") not in ("", "0")

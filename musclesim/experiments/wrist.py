@@ -1,4 +1,4 @@
-"""The Vardy wrist scenario (seed 000): ramp-and-hold extensions on the MuJoCo perturbator model, and
+"""The Vardy et al. wrist scenario: ramp-and-hold extensions on the MuJoCo perturbator model, and
 a demonstration of the Huxley parameter fit on synthetic recordings with known truth.
 
 ``musclesim run wrist`` (:func:`run`, the contract of :mod:`.protocol`):

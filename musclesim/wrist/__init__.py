@@ -1,5 +1,5 @@
 """Wrist perturbation experiments and Huxley parameter estimation (Vardy, de Vlugt & van der Helm,
-seed 000).
+*Parameter estimation of the Huxley cross-bridge muscle model in humans*, IEEE EMBS).
 
 * :mod:`.recordings` -- the recording format (CSV / Parquet), reading with validation, writing.
 * :mod:`.signal` -- Savitzky-Golay smoothing and perturbation-onset detection.

@@ -126,3 +126,45 @@ def test_forked_workers_inherit_the_loaded_kernels():
     assert set(per_worker) == {"a", "b"}
     for counts in per_worker.values():
         assert all(n >= 1 for n in counts.values()), counts
+
+
+_DECLARED_PATHS = """
+from musclesim.executor import LocalExecutor
+def loaded(_):
+    from musclesim.muscles import kernels as K
+    from musclesim.sim import native as N
+    return {"run": len(K.run.signatures), "native callback": len(N._CFUNC)}
+loaded.warm = ("simulate",)
+with LocalExecutor(2) as ex:
+    print("LOADED", sorted(dict(ex.map(loaded, {"a": 0, "b": 1})).items()))
+"""
+
+
+def test_a_task_that_declares_its_paths_gets_only_those_loaded():
+    """A task function that says it only runs prescribed-length simulations (``warm = ("simulate",)``,
+    as Exp 1's ``execute`` does) gets the simulate kernel loaded before the fork and not the MuJoCo
+    callback: a first ``musclesim run exp1b`` does not compile what it never calls."""
+    import ast
+    import subprocess
+
+    out = subprocess.run([sys.executable, "-c", _DECLARED_PATHS], capture_output=True, text=True, timeout=900)
+    assert out.returncode == 0, out.stderr[-3000:]
+    line = [ln for ln in out.stdout.splitlines() if ln.startswith("LOADED ")][-1]
+    for counts in dict(ast.literal_eval(line[len("LOADED "):])).values():
+        assert counts == {"run": 1, "native callback": 0}, counts
+
+
+def test_warm_plan_and_paths_refuse_unknown_names():
+    from musclesim.experiments.base import execute
+    from musclesim.sim import warm
+
+    assert warm.paths_of(execute) == ("simulate",)
+    assert warm.paths_of(lambda x: x) == warm.PATHS
+    with pytest.raises(ValueError, match="unknown muscle kind"):
+        warm.plan(["huxley", "hux"])
+    def bad(x):
+        return x
+    bad.warm = ("simulate", "gpu")
+    with pytest.raises(ValueError, match="unknown path"):
+        warm.paths_of(bad)
+    warm.plan(None)

@@ -23,8 +23,9 @@ from ..experiments import registry
 from ..experiments.causes import annotate as annotate_causes
 from ..experiments.overrides import Overrides, check_spec
 from ..experiments.protocol import RunOptions
-from ..experiments.variants import MUSCLE_CHOICES, select_variants
+from ..experiments.variants import MUSCLE_CHOICES, VARIANTS, select_variants
 from ..executor import EXECUTORS, ClusterLost
+from ..sim import warm
 from ..io import ResultsDir, UserError, results_lock, write_json, write_series
 
 __all__ = ["run", "default_out", "ENSEMBLE_MAX"]
@@ -67,6 +68,7 @@ def run_scenario_into(folder: Path, name: str, *, muscle: str = "all", quick: bo
         raise UserError(f"scenario {name!r} has no model of kind {muscle!r}; its models: {', '.join(cfg['models'])}")
     if overrides and overrides.spec:
         check_spec(overrides.spec, variants)
+    warm.plan(VARIANTS[v].kind for v in variants)  # the kernels are loaded for these kinds only
     work = Path(work) if work is not None else folder / ".work"
     opts = RunOptions(scenario=name, work=work / name, workers=workers, max_sims=max_sims, progress=progress,
                       executor=executor, address=address)

@@ -147,21 +147,23 @@ def _signals_deferred() -> Iterator[None]:
             signal.raise_signal(s)
 
 
-def _warm_kernels() -> None:
-    """Load (on a cold cache: compile) the numba kernels in this process before it forks workers,
-    so that they inherit them instead of each compiling the same kernels at the same time
-    (:func:`musclesim.sim.warm.warm_up`; once per process). Imported here, not at the top: the
-    executor itself needs no simulator."""
-    from ..sim.warm import warm_up
+def _warm_kernels(fn: Callable[[Any], Any]) -> None:
+    """Load (on a cold cache: compile) the numba kernels that ``fn`` calls in this process before its
+    workers run it, so that they inherit them (or find them in the disk cache) instead of each
+    compiling the same kernels at the same time (:func:`musclesim.sim.warm.warm_up`: the paths ``fn``
+    declares, each once per process). Imported here, not at the top: the executor itself needs no
+    simulator."""
+    from ..sim.warm import paths_of, warm_up
 
-    warm_up()
+    warm_up(paths_of(fn))
 
 
 class LocalExecutor(Executor):
     """Worker processes on this machine. Results are yielded as they complete.
 
-    Before the first fork in a process the numba kernels are loaded (on a cold cache: compiled)
-    once, here (:func:`musclesim.sim.warm.warm_up`): forked workers inherit them.
+    Before a batch is handed out, the numba kernels its task function calls are loaded (on a cold
+    cache: compiled) in this process, each once (:func:`musclesim.sim.warm.warm_up`): forked workers
+    inherit them, and workers already running find them in the disk cache.
 
     At most ``workers`` processes, and never more than a batch has tasks: the pool is made (or
     enlarged) by :meth:`map` for the batch it runs. Workers die with the parent process, and when
@@ -175,13 +177,12 @@ class LocalExecutor(Executor):
         self._pool: cf.ProcessPoolExecutor | None = None
         self._size = 0
 
-    def _pool_for(self, n_tasks: int) -> cf.ProcessPoolExecutor:
+    def _pool_for(self, n_tasks: int, fn: Callable[[Any], Any]) -> cf.ProcessPoolExecutor:
         size = max(1, min(self.workers, n_tasks))
+        _warm_kernels(fn)  # before the fork; with workers already running: they load it from the disk cache
         if self._pool is None or size > self._size:
             if self._pool is not None:
                 self._pool.shutdown(wait=True)
-            if self._method == "fork":
-                _warm_kernels()
             self._pool = cf.ProcessPoolExecutor(max_workers=size, mp_context=multiprocessing.get_context(self._method),
                                                 initializer=_worker_init, initargs=(os.getpid(),))
             self._size = size
@@ -192,7 +193,7 @@ class LocalExecutor(Executor):
         if not tasks:
             return
         with _signals_deferred():  # the first submit forks the workers
-            pool = self._pool_for(len(tasks))
+            pool = self._pool_for(len(tasks), fn)
             futures = {pool.submit(fn, args): key for key, args in tasks.items()}
         done = False
         try:

@@ -66,6 +66,9 @@ def execute(spec: RunSpec) -> dict[str, np.ndarray]:
     return {name: np.asarray(v, dtype=float)[k] for name, v in cols.items()}
 
 
+execute.warm = ("simulate",)  # the kernels it calls: musclesim.sim.warm loads only these before the workers fork
+
+
 def muscle_params(spec: RunSpec) -> dict[str, Any]:
     """The full parameter set a run used (every field of the muscle's dataclass)."""
 

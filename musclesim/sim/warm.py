@@ -1,4 +1,4 @@
-"""Load (on a cold cache: compile) musclesim's numba code in this process, once, before it forks.
+"""Load (on a cold cache: compile) the numba code a run needs in this process, once, before it forks.
 
 numba compiles a kernel at its first call for the argument types of that call and caches it on
 disk. A worker process forked after the kernels are loaded inherits them; one forked before loads
@@ -7,56 +7,170 @@ worker *compiles* the same kernels at the same time as the others: on 2 cores, t
 main process each paid the ~1 min compile concurrently. :func:`warm_up` makes one process do it,
 and :class:`musclesim.executor.LocalExecutor` calls it before it forks its workers.
 
-It calls every entry point the simulations use, with the argument types they use, for every muscle
-kind: a muscle's initial state, outputs and step (:class:`~musclesim.muscles.model.Muscle`),
-:func:`musclesim.muscles.simulate` (the prescribed-length runs), and a few steps of a
-:class:`~musclesim.sim.binding.Simulation` with the native MuJoCo callback and the recorder
-(:func:`~musclesim.sim.rollout.rollout`). A kernel a
-task calls with other argument types is still compiled (and then cached) where it is first called.
+Only what the run needs is loaded. The entry points come in :data:`PATHS`:
+
+* ``"simulate"``: :func:`musclesim.muscles.simulate` (the prescribed-length runs of Exp 1);
+* ``"muscle"``: a muscle's initial state, outputs and step (:class:`~musclesim.muscles.model.Muscle`);
+* ``"mujoco"``: a few steps of a :class:`~musclesim.sim.binding.Simulation` with the native MuJoCo
+  callback and the recorder (:func:`~musclesim.sim.rollout.rollout`): the arms, the wrist, the
+  environments.
+
+A task function says which it calls with an attribute ``warm`` (a tuple of path names, e.g.
+``execute.warm = ("simulate",)`` in :mod:`musclesim.experiments.base`); a task function without one
+gets every path. The muscle kinds are those :func:`plan` named for this process's run (``musclesim
+run`` names the kinds of the scenario's models), else every kind. Each (path, kind) is loaded once
+per process. While a path compiles, a line on stderr says what and how far (``musclesim: compiling
+the numba kernels 1/2: simulate (hill_simple): 40 functions in 31 s``, and every 15 s while it
+compiles, which function it has reached); a path found in the cache prints nothing.
+A kernel a task calls with other argument types is still compiled (and then cached) where it is
+first called.
 """
 
 from __future__ import annotations
 
-import numpy as np
+import os
+import sys
+import time
+from typing import Iterable
 
-from musclesim.muscles import KINDS, simulate
+import numpy as np
+from numba.core import event
+
+from musclesim.muscles import KINDS, create, simulate
 
 from .binding import Simulation
 from .rollout import rollout
 
-__all__ = ["warm_up", "WARM_MODEL"]
+__all__ = ["warm_up", "plan", "paths_of", "WARM_MODEL", "PATHS"]
 
-#: the (smallest) bundled model whose muscles the warm-up simulates
+#: the (smallest) bundled model whose muscles the ``"mujoco"`` path simulates
 WARM_MODEL = "arm_1dof_ball"
 
-_done = False
+#: the groups of entry points :func:`warm_up` loads (module docstring)
+PATHS = ("simulate", "muscle", "mujoco")
+
+_done: set[tuple[str, str]] = set()
+_kinds: tuple[str, ...] | None = None
 
 
-def _muscle_paths(sim: Simulation) -> None:
-    """The muscle-level entry points, on the first muscle of ``sim`` at its current length."""
-    b = sim.muscles.muscles[0]
-    m = b.muscle
-    l0 = float(sim.muscles.l_mtc(sim.data)[0])
-    s = m.initial_state(l0, 0.1)
-    m.evaluate(s, l0)
-    m.step(s, l0, 0.0, 0.1, 1e-4)
-    m.step(s, l0, 0.0, 0.1, 1e-4, u_is_activation=True)
+def plan(kinds: Iterable[str] | None) -> None:
+    """Name the muscle kinds this process's run uses (``None``: every kind): :func:`warm_up` loads
+    only theirs. Unknown names are refused."""
+    global _kinds
+    if kinds is None:
+        _kinds = None
+        return
+    kinds = tuple(dict.fromkeys(kinds))
+    bad = [k for k in kinds if k not in KINDS]
+    if bad:
+        raise ValueError(f"unknown muscle kind(s) {', '.join(bad)}; known: {', '.join(KINDS)}")
+    _kinds = kinds
+
+
+def paths_of(fn: object) -> tuple[str, ...]:
+    """The paths the task function ``fn`` declares (its ``warm`` attribute), else all of :data:`PATHS`."""
+    got = getattr(fn, "warm", None)
+    if got is None:
+        return PATHS
+    got = tuple(got)
+    bad = [p for p in got if p not in PATHS]
+    if bad:
+        raise ValueError(f"{getattr(fn, '__qualname__', fn)}.warm: unknown path(s) {', '.join(bad)}; known: {', '.join(PATHS)}")
+    return got
+
+
+def _length(m) -> float:
+    """An MTC length with the CE at its optimum (the tendon slack, or the rigid tendon, plus l_CE,opt)."""
+    return float(m.min_l_mtc + m.params.l_ce_opt)
+
+
+def _simulate(kind: str) -> None:
+    m = create(kind)
+    l0 = _length(m)
     t = np.array([0.0, 1e-4, 2e-4])
     simulate(m, t, np.full(3, l0), excitation=np.full(3, 0.1))
 
 
-def warm_up() -> bool:
-    """Run every kernel entry point once for every muscle kind in this process (module docstring);
-    later calls do nothing. Returns whether this call did the work."""
-    global _done
-    if _done:
+def _muscle(kind: str) -> None:
+    m = create(kind)
+    l0 = _length(m)
+    s = m.initial_state(l0, 0.1)
+    m.evaluate(s, l0)
+    m.step(s, l0, 0.0, 0.1, 1e-4)
+    m.step(s, l0, 0.0, 0.1, 1e-4, u_is_activation=True)
+
+
+def _mujoco(kind: str) -> None:
+    sim = Simulation.load(WARM_MODEL, kind=kind)
+    try:
+        rollout(sim, 4 * float(sim.model.opt.timestep), excitation=0.1, record=True)
+    finally:
+        sim.close()
+
+
+_STEPS = {"simulate": _simulate, "muscle": _muscle, "mujoco": _mujoco}
+
+#: seconds between two "still compiling" lines
+_EVERY = 15.0
+
+
+class _Compiles(event.Listener):
+    """Counts numba compilations of musclesim functions (cache misses; hits raise no event) and, at
+    most every :data:`_EVERY` seconds, says on stderr how far the current path has come."""
+
+    def __init__(self) -> None:
+        self.n = 0
+        self.what = ""
+        self.t0 = self.said = time.perf_counter()
+
+    def start(self, what: str) -> None:
+        self.what, self.t0 = what, time.perf_counter()
+        self.said = self.t0
+
+    def on_start(self, ev: event.Event) -> None:
+        fn = getattr((ev.data or {}).get("dispatcher"), "py_func", None)
+        if (getattr(fn, "__module__", "") or "").startswith("musclesim."):
+            self.n += 1
+            now = time.perf_counter()
+            if now - self.said >= _EVERY:
+                self.said = now
+                _say(f"musclesim: still compiling {self.what}: {getattr(fn, '__qualname__', '?')} "
+                     f"({now - self.t0:.0f} s so far)")
+
+    def on_end(self, ev: event.Event) -> None:
+        pass
+
+
+def _say(text: str) -> None:
+    if os.environ.get("MUSCLESIM_NO_PROGRESS", "") not in ("", "0"):
+        return
+    try:  # tqdm.write keeps an active progress bar intact
+        from tqdm import tqdm
+        tqdm.write(text, file=sys.stderr)
+    except ImportError:  # pragma: no cover - tqdm is a dependency
+        print(text, file=sys.stderr, flush=True)
+
+
+def warm_up(paths: Iterable[str] | None = None, kinds: Iterable[str] | None = None) -> bool:
+    """Load the entry points of ``paths`` (default: all of :data:`PATHS`) for ``kinds`` (default: the
+    kinds :func:`plan` named, else every kind) in this process; what was loaded before is skipped.
+    Returns whether this call did any work."""
+    paths = PATHS if paths is None else tuple(paths)
+    kinds = tuple(kinds) if kinds is not None else (_kinds if _kinds is not None else KINDS)
+    todo = [(p, k) for p in PATHS if p in paths for k in kinds if (p, k) not in _done]
+    if not todo:
         return False
-    for kind in KINDS:
-        sim = Simulation.load(WARM_MODEL, kind=kind)
-        try:
-            _muscle_paths(sim)
-            rollout(sim, 4 * float(sim.model.opt.timestep), excitation=0.1, record=True)
-        finally:
-            sim.close()
-    _done = True
+    counter = _Compiles()
+    event.register("numba:compile", counter)
+    try:
+        for i, (p, k) in enumerate(todo, 1):
+            before, t0 = counter.n, time.perf_counter()
+            counter.start(f"{i}/{len(todo)} {p} ({k})")
+            _STEPS[p](k)
+            _done.add((p, k))
+            if counter.n > before:
+                _say(f"musclesim: compiling the numba kernels {i}/{len(todo)}: {p} ({k}): "
+                     f"{counter.n - before} functions in {time.perf_counter() - t0:.0f} s")
+    finally:
+        event.unregister("numba:compile", counter)
     return True

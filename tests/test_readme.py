@@ -50,8 +50,9 @@ PROGRAMS = ("musclesim", "bash", "pip", "dask", "sbatch", "python")
 #: commands not run here, each with why; a pattern must match a README line (kept honest below)
 NOT_RUN: dict[str, str] = {
     r"^bash scripts/test\.sh\b": "the test command itself (CI runs it: .ci/run)",
-    r"^pip install\b": "installs from the package index; the test command installs every extra, and "
-                       "tests/test_wheel.py installs the built wheel into a clean venv",
+    r"^pip install\b": "installs into the reader's own environment; the test command installs this checkout "
+                       "with every extra, and tests/test_wheel.py installs the built wheel into a clean venv",
+    r"^pip wheel\b": "builds the wheel: tests/test_wheel.py builds it the same way and tests it in a clean venv",
     r"HEAD-NODE|\$HOME": "a placeholder for the user's cluster; the same commands run against a local "
                          "scheduler in the README's one-machine block (run here)",
     r"^sbatch\b": "needs a SLURM cluster",
@@ -194,3 +195,30 @@ def test_readme_runs_as_written(tmp_path, monkeypatch):
         bg.stop()
     assert not failures, "\n".join(failures)
     assert any(c.startswith("musclesim run thesis") for c in ran), ran
+    # the main job's report reads in minutes: no table row over 600 characters (musclesim/app/report.py)
+    from musclesim.app.report import MAX_ROW
+    reports = sorted(tmp_path.glob("results/thesis-*/report.md"))
+    assert reports, sorted(p.name for p in (tmp_path / "results").iterdir())
+    text = reports[-1].read_text()
+    rows = [ln for ln in text.splitlines() if ln.startswith("|")]
+    longest = max(rows, key=len)
+    assert len(longest) <= MAX_ROW == 600, (len(longest), longest)
+    assert text.index("published conclusions tested hold") < text.index("\n## ")   # the headline comes first
+
+
+def test_readme_ten_lines_print_what_the_readme_says():
+    """The "Ten lines of Python" print exactly the block shown under them, and that block tells the
+    Exp 1b report's story: over the fast small stretch Hill_expanded's force rises more than Huxley's,
+    while Huxley's CE stiffness at the onset (its short-range stiffness) is hundreds of times Hill's."""
+    blocks = _blocks(README.read_text())
+    i = next(k for k, b in enumerate(blocks) if b[0] == "python")
+    code, (lang, _, shown) = blocks[i][2], blocks[i + 1]
+    assert lang == "text", "the README's first python block must be followed by the ```text block of its output"
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        exec(compile(code, "README.md", "exec"), {"__name__": "__readme__"})
+    assert out.getvalue().split() == shown.split()
+    rise = {ln.split()[0]: float(ln.split()[3]) for ln in shown.splitlines() if ln.strip()}
+    k0 = {ln.split()[0]: float(ln.split()[-2]) for ln in shown.splitlines() if ln.strip()}
+    assert rise["huxley"] < rise["hill_expanded"]
+    assert k0["huxley"] > 100 * k0["hill_expanded"]

@@ -1,8 +1,8 @@
 """The installed wheel works where a pip user runs it: a clean virtual environment, run from a folder
 outside the source tree.
 
-The test builds the wheel from this checkout, installs it (with its dependencies, pinned to the
-versions of the environment running the tests, so that pip takes them from its cache) into a fresh
+The test builds the wheel from this checkout, installs it (with its dependencies, pinned by the
+tested lock ``constraints.txt`` that the test command installed, so that pip takes them from its cache) into a fresh
 ``venv`` without system site-packages, and then, from an empty folder with no ``PYTHONPATH``:
 ``musclesim --version``, ``musclesim list``, ``musclesim run exp1a --quick``, one environment
 episode and the README's Python quick start. An editable install cannot see a missing package-data
@@ -17,6 +17,7 @@ from __future__ import annotations
 import json
 import os
 import re
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -55,16 +56,19 @@ def installed(tmp_path_factory) -> tuple[Path, dict[str, str], Path]:
     env["MUJOCO_GL"] = "egl"
     env["MUSCLESIM_NO_PROGRESS"] = "1"
     dist = base / "dist"
-    _run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(dist), str(ROOT)], cwd=base, env=env)
+    # built from a copy of the tracked sources: the build writes build/ and *.egg-info beside them, which
+    # must not land in the checkout that the other test workers are importing from
+    src = base / "src"
+    shutil.copytree(ROOT, src, ignore=shutil.ignore_patterns(".git", ".venv", "__pycache__", "*.egg-info", "build",
+                                                             "dist", "_build", "_generated", "results", ".pytest_cache"))
+    _run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(dist), str(src)], cwd=base, env=env)
     wheels = sorted(dist.glob("musclesim-*.whl"))
     assert len(wheels) == 1, wheels
     venv = base / "venv"
     _run([sys.executable, "-m", "venv", str(venv)], cwd=base, env=env)
     py = venv / "bin" / "python"
-    frozen = _run([sys.executable, "-m", "pip", "freeze", "--exclude-editable"], cwd=base, env=env).stdout
-    pins = base / "constraints.txt"
-    pins.write_text("\n".join(line for line in frozen.splitlines()
-                              if line and not line.startswith(("-e", "musclesim")) and " @ " not in line) + "\n")
+    # the tested lock the test command installed (scripts/_env.sh): pip takes every pin from its cache
+    pins = ROOT / "constraints.txt"
     _run([str(py), "-m", "pip", "install", "-q", "-c", str(pins), str(wheels[0])], cwd=base, env=env, timeout=900)
     env["PATH"] = f"{venv / 'bin'}{os.pathsep}{env.get('PATH', '')}"
     work = base / "elsewhere"
@@ -85,6 +89,12 @@ def test_wheel_imports_from_the_venv_not_the_tree(installed):
     assert got["version"] == musclesim.__version__
     assert got["n_models"] == len(resources.list_models())
     assert got["n_scenarios"] == len(resources.list_scenarios())
+    # the shipped docs are self-contained: every page docs/index.md lists is in the wheel (the two
+    # references the site generates, CLI and API, are named as such on that page)
+    docs = Path(got["card"]).parent
+    index = (docs / "index.md").read_text(encoding="utf-8")
+    listed = [ln.strip() for ln in index.splitlines() if re.fullmatch(r"guide/[\w-]+", ln.strip())]
+    assert listed and all((docs / f"{page}.md").is_file() for page in listed), listed
     typed = _run([str(py), "-c", "import musclesim, pathlib; print((pathlib.Path(musclesim.__file__).parent "
                   "/ 'py.typed').is_file())"], cwd=work, env=env).stdout.strip()
     assert typed == "True"

@@ -57,6 +57,8 @@ NOT_RUN: dict[str, str] = {
                          "scheduler in the README's one-machine block (run here)",
     r"^sbatch\b": "needs a SLURM cluster",
     r"^bash scripts/docs\.sh\b": "builds the documentation site: tests/test_docs.py runs that build",
+    r"^python scripts/compare_results\.py\b": "compares two results folders the reader made: "
+                                                "tests/test_compare_results.py runs it on two small ones",
 }
 
 #: the one liberty taken: reduced fidelity

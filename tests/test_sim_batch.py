@@ -169,7 +169,7 @@ def test_thread_executor_gives_the_serial_executors_results():
         got = dict(te.map(_short_run, tasks))
         assert got == ref
         with pytest.raises(ValueError):
-            dict(te.map(_short_run, {"bad": 2.0}))  # excitation outside [0, 1]: the task's error
+            dict(te.map(_short_run, {"bad": float("nan")}))  # a non-finite excitation: the task's error
     with pytest.raises(ValueError, match="workers"):
         ThreadExecutor(0)
 

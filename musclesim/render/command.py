@@ -99,7 +99,7 @@ def _require_gl() -> None:
 
 
 def run(a: argparse.Namespace, targets: "Targets | None" = None) -> int:
-    """Execute ``musclesim render`` on ``targets`` (default: :mod:`.scenes`' own scenes, no
+    """Execute ``musclesim render`` on ``targets`` (default: :mod:`musclesim.render.scenes`' own scenes, no
     environments); returns the exit status (0)."""
     from . import scenes as _scenes
     from .video import check_output, load_recording, write_clips, write_video
@@ -157,7 +157,7 @@ def add_video_option(run_parser: argparse.ArgumentParser) -> None:
 
 def check_video(a: argparse.Namespace, scenario_names: list[str], targets: "Targets | None" = None) -> None:
     """Before a run: refuse ``--video`` for scenarios that have nothing to render in ``targets``
-    (default: :mod:`.scenes`' own)."""
+    (default: :mod:`musclesim.render.scenes`' own)."""
     if not getattr(a, "video", False):
         return
     from . import scenes as _scenes
@@ -173,7 +173,7 @@ def check_video(a: argparse.Namespace, scenario_names: list[str], targets: "Targ
 def video_after_run(a: argparse.Namespace, out: Path, scenario_names: list[str],
                     targets: "Targets | None" = None) -> list[Path]:
     """After a run: render each scenario's representative run (looked up in ``targets``, default
-    :mod:`.scenes`' own) into the results folder."""
+    :mod:`musclesim.render.scenes`' own) into the results folder."""
     if not getattr(a, "video", False):
         return []
     from . import scenes as _scenes

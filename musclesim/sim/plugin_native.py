@@ -18,7 +18,7 @@ do nothing add ~6 % to a step, one shared instance ~1 %).
 
 The callbacks here are small and independent of the muscle kernels, so registering the plugins
 (``import musclesim``) loads no kernel; ``compute`` and ``advance`` jump to the kernels' entry
-points in :mod:`.plugin_step`, whose addresses :mod:`.plugin` writes into :data:`CONSTS` when the
+points in :mod:`.plugin_step`, whose addresses :mod:`.plugin` writes into ``CONSTS`` when the
 first musclesim plugin instance is initialised. Error paths: a Python callback (``py_nstate``,
 ``py_init``) that returns -1 has written a message; the callback then calls ``mju_error`` with it,
 so the model's compilation (or ``MjData``) fails with that one line.
@@ -137,7 +137,7 @@ _BUILT: dict = {}
 
 
 def callbacks() -> dict[str, int]:
-    """The callbacks' machine-code addresses; :data:`CONSTS` must be filled first. Compiled once per
+    """The callbacks' machine-code addresses; ``CONSTS`` must be filled first. Compiled once per
     process in memory (~0.4 s, at ``import musclesim``, which registers the plugins): a disk cache
     would write files at import."""
     if not _BUILT:

@@ -52,7 +52,7 @@ def forces(kind: str, dt: float, *, substeps: str | int = "auto", f_max: float =
 
 
 def force_error(kind: str, dt: float, *, substeps: str | int = "auto", f_max: float = 600.0) -> tuple[float, int]:
-    """Largest |F(dt, substeps) - F(0.25 ms)| (N) on the coarse times, and the sub-step count."""
+    """Largest ``|F(dt, substeps) - F(0.25 ms)|`` (N) on the coarse times, and the sub-step count."""
     coarse, n = forces(kind, dt, substeps=substeps, f_max=f_max)
     fine, _ = forces(kind, REFERENCE_DT, substeps=1, f_max=f_max)
     stride = int(round(dt / REFERENCE_DT))

@@ -80,7 +80,7 @@ def _huxley(results: dict) -> dict:
 
 def _n_huxley_sims(folder: Path) -> int:
     keys = [json.loads(line)["key"] for line in (folder / "tasks" / "exp2a.jsonl").read_text().splitlines()]
-    return sum(k.startswith(("huxley/", "example/huxley/")) for k in keys)
+    return sum(k.startswith(("huxley/", "example/huxley/", "linear/huxley/")) for k in keys)
 
 
 # Searches are independent per (model, region): the runs below use --muscle huxley (the model whose
@@ -90,6 +90,7 @@ def test_one_and_two_workers_give_identical_searches(runs):
     a, b = _summary(runs / "w1")["results"], _summary(runs / "w2")["results"]
     assert _huxley(a) == _huxley(b)
     assert b["simulations_run"] == _n_huxley_sims(runs / "w1")
+    assert a["stable_threshold"]["huxley"] == b["stable_threshold"]["huxley"]
 
 
 def test_stopped_run_resumes_to_the_same_summary(runs, capsys):

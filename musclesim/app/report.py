@@ -16,7 +16,7 @@ from typing import Any, Mapping
 
 from .. import resources
 from ..experiments import registry, srs_compare
-from ..experiments.base import agrees
+from ..experiments.base import VERDICTS, agrees, verdict_counts, verdict_of
 from ..io import UserError, atomic_write_text, read_series, read_summary
 
 __all__ = ["build", "expand", "comparison_rows", "agrees", "fmt", "ensemble_cell", "ensemble_note"]
@@ -73,9 +73,9 @@ def comparison_rows(summary: Mapping[str, Any]) -> list[tuple[str, str, str, str
                    f"evidence: {_numbers(c.get('evidence', {}))}")
         rows.append((f"{c['claim']} [{c['source']}]",
                      "holds",
-                     ("holds" if c["holds"] else "does not hold") + f": {c['criterion']}; {_numbers(c['numbers'])}"
+                     verdict_of(c).replace("_", " ") + f": {c['criterion']}; {_numbers(c['numbers'])}"
                      + why,
-                     _yes_no(bool(c["holds"]))))
+                     _yes_no(c["holds"])))
     return rows
 
 
@@ -180,11 +180,14 @@ def build(folders: list[Path], md_path: Path, *, display_root: Path | None = Non
     base = md_path.parent
     sections = []
     n_checks = n_hold = 0
+    n_verdict = {v: 0 for v in VERDICTS}
     total_wall = 0.0
     for folder, s in entries:
         try:
             n_checks += len(s["checks"])
             n_hold += sum(bool(c["holds"]) for c in s["checks"])
+            for v, k in verdict_counts(s["checks"]).items():
+                n_verdict[v] += k
             total_wall += float(s["wall_seconds"])
             sections.append(_section(folder, s, base))
         except catch as exc:
@@ -201,7 +204,8 @@ def build(folders: list[Path], md_path: Path, *, display_root: Path | None = Non
             f"Results: {', '.join(str(display_root or f) for f in folders)}. Figures and this file are made "
             f"from summary.json and the series CSVs; `musclesim report` rebuilds them without re-simulating.",
             "",
-            f"**{n_hold} of {n_checks} published conclusions tested hold in our data.** "
+            f"**{n_hold} of {n_checks} published conclusions tested hold in our data: {n_verdict['holds']} hold, "
+            f"{n_verdict['does_not_hold']} do not hold, {n_verdict['inconclusive']} are inconclusive.** "
             f"Total simulation wall time {total_wall:.1f} s. Where our numbers differ from the thesis, "
             f"the model card ({_model_card_link(md_path)}) says why.", ""] + ([cause_line, ""] if cause_line else [])
     atomic_write_text(md_path, "\n".join(head + sections) + "\n")

@@ -28,7 +28,8 @@ from .variants import VARIANTS
 
 __all__ = ["RunSpec", "execute", "Check", "grid", "ramp_profile", "step_excitation", "keep_mask",
            "passive_start", "muscle_overrides", "bin_override", "N_BINS", "N_BINS_THESIS", "SIM_SCHEMA", "MUSCLE_SCHEMA", "INITIAL_SCHEMA", "EXCITATION_SCHEMA",
-           "OUTPUT_SCHEMA", "RAMP_ENTRY", "check", "agrees", "save_figure"]
+           "OUTPUT_SCHEMA", "RAMP_ENTRY", "check", "agrees", "save_figure", "VERDICTS", "verdict_of",
+           "verdict_counts"]
 
 
 @dataclass
@@ -251,12 +252,44 @@ def agrees(entry: Mapping[str, Any], ours: Any) -> bool | None:
     return ok_lo and ok_hi
 
 
-def check(cfg: Mapping[str, Any], key: str, holds: bool, criterion: str, **numbers: Any) -> Check:
+#: the values of a check's ``verdict``; ``holds`` is True / False / None for them
+VERDICTS = ("holds", "does_not_hold", "inconclusive")
+
+
+def check(cfg: Mapping[str, Any], key: str, holds: bool | None, criterion: str, *,
+          inconclusive: str | None = None, **numbers: Any) -> Check:
     """One entry of summary['checks']: the published claim (from the TOML), whether it holds in our
-    data, the criterion used and the numbers behind it."""
+    data (``verdict`` in :data:`VERDICTS`, ``holds`` True / False / None), the criterion used and the
+    numbers behind it. ``inconclusive`` (a sentence with numbers, e.g. the optimisations did not
+    converge) or ``holds=None`` makes the verdict ``inconclusive`` whatever ``holds`` says; the
+    numbers keep what it would have been (``numbers['holds_if_conclusive']``)."""
     c = cfg["claims"][key]
+    if inconclusive is not None or holds is None:
+        if holds is not None:
+            numbers["holds_if_conclusive"] = bool(holds)
+        out = {"id": key, "claim": c["claim"], "source": c["source"], "holds": None, "verdict": "inconclusive",
+               "criterion": criterion, "numbers": numbers}
+        if inconclusive is not None:
+            out["inconclusive_because"] = inconclusive
+        return out
     return {"id": key, "claim": c["claim"], "source": c["source"], "holds": bool(holds),
-            "criterion": criterion, "numbers": numbers}
+            "verdict": "holds" if holds else "does_not_hold", "criterion": criterion, "numbers": numbers}
+
+
+def verdict_of(c: Mapping[str, Any]) -> str:
+    """A check's verdict (older summaries without ``verdict``: from ``holds``)."""
+    v = c.get("verdict")
+    if v in VERDICTS:
+        return v
+    return "inconclusive" if c.get("holds") is None else ("holds" if c["holds"] else "does_not_hold")
+
+
+def verdict_counts(checks: Any) -> dict[str, int]:
+    """``{verdict: count}`` over ``checks`` (every value of :data:`VERDICTS`, zeros included)."""
+    n = {v: 0 for v in VERDICTS}
+    for c in checks:
+        n[verdict_of(c)] += 1
+    return n
 
 
 def save_figure(fig: Any, folder: Path | str, name: str) -> str:

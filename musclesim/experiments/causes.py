@@ -25,7 +25,7 @@ from __future__ import annotations
 import math
 from typing import Any, Callable, Mapping
 
-__all__ = ["CAUSES", "annotate", "unexplained", "implied_percentages", "RULES"]
+__all__ = ["CAUSES", "annotate", "unexplained", "implied_percentages", "RULES", "on_bound"]
 
 CAUSES = ("physics", "seed_gap", "seed_inconsistent", "protocol_reading", "numerics", "tolerance")
 
@@ -78,19 +78,73 @@ def _bound_evidence(res: Mapping[str, Any]) -> dict[str, Any]:
             "on_bound_within_tolerance": res.get("stability_bound_agrees")}
 
 
+def on_bound(res: Mapping[str, Any], models: list[str]) -> dict[str, Any]:
+    """How many thresholds sit on their static bound (within the search tolerance), counting only
+    (model, region) pairs that have a threshold: ``simulation`` (``min_excitation``) and ``stable``
+    (``stable_threshold``), each ``{"on", "n"}``; ``none_both``: pairs where neither the
+    simulation's threshold nor the bound exists (not counted as agreeing)."""
+    tol = float(res.get("tolerance") or 0.0)
+    bound = res.get("stability_bound", {})
+    out: dict[str, Any] = {}
+    for name, key in (("simulation", "min_excitation"), ("stable", "stable_threshold")):
+        thr = res.get(key, {})
+        n = on = 0
+        for m in models:
+            for r, t in thr.get(m, {}).items():
+                if t is None:
+                    continue
+                n += 1
+                b = bound.get(m, {}).get(r)
+                on += b is not None and abs(t - b) <= tol + 1e-12
+        out[name] = {"on": on, "n": n}
+    out["none_both"] = sum(res["min_excitation"][m][r] is None and bound.get(m, {}).get(r) is None
+                           for m in models for r in res["min_excitation"].get(m, {}))
+    return out
+
+
+def below_bound(res: Mapping[str, Any], models: list[str]) -> dict[str, dict[str, list[float]]]:
+    """``{model: {region: [threshold, bound]}}`` of the published thresholds (``stable_threshold``
+    where the linear verdict ran) more than the search tolerance below their static bound, or
+    reached where the bound is none <= 1."""
+    tol = float(res.get("tolerance") or 0.0)
+    thr = res.get(res.get("published_threshold", "min_excitation")) or res["min_excitation"]
+    bound = res.get("stability_bound", {})
+    out: dict[str, dict[str, list[float]]] = {}
+    for m in models:
+        for r, t in thr.get(m, {}).items():
+            b = bound.get(m, {}).get(r, math.nan)
+            if t is not None and (b is None or t < b - tol - 1e-12):
+                out.setdefault(m, {})[r] = [t, b]
+    return out
+
+
+def _below_text(below: Mapping[str, Mapping[str, list[Any]]], tol: Any) -> str:
+    if not below:
+        return (f"no published threshold lies more than the tolerance {tol} below its static bound: no model "
+                f"needs less co-contraction than the bound")
+    return ("these published thresholds lie below their static bound (the linearised arm diverges there): "
+            + "; ".join(f"{m} {r} {t:.4g} vs bound {'none' if b is None else f'{b:.4g}'}"
+                        for m, row in below.items() for r, (t, b) in row.items()))
+
+
 def _exp2(cid: str, s: Mapping[str, Any], check: Mapping[str, Any], _all: Mapping[str, Any]) -> dict[str, Any]:
     res = s["results"]
     det = res.get("stability_bound_detail", {})
-    mx = res["min_excitation"]
+    # the thresholds the published checks use: stable_threshold where the linear verdict ran
+    mx = res.get(res.get("published_threshold", "min_excitation")) or res["min_excitation"]
     models = list(mx)
     tol = res.get("tolerance")
     # (the published checks are about the thesis's models; a control such as huxley_thesis runs beside)
     from .variants import published
 
-    agree = {m: row for m, row in res.get("stability_bound_agrees", {}).items() if m in published(list(mx))}
-    n_on = sum(bool(v) for row in agree.values() for v in row.values())
-    n_all = sum(len(row) for row in agree.values())
-    on_txt = f"{n_on} of {n_all} thresholds sit on their static bound within the search tolerance {tol}"
+    below = below_bound(res, published(models))
+
+    on = on_bound(res, published(list(mx)))
+    on_txt = (f"{on['simulation']['on']} of the {on['simulation']['n']} simulation thresholds (regions with a "
+              f"threshold <= 1) sit on their static bound within the search tolerance {tol}")
+    if "stable_threshold" in res:
+        on_txt += (f", {on['stable']['on']} of the {on['stable']['n']} linear-and-simulation stable_thresholds do, "
+                   f"and in {on['none_both']} regions neither the bound nor a threshold is reached")
     if cid == "huxley_lower_than_hill":
         pairs = {m: {r: [res["stability_bound"]["huxley"][r], res["stability_bound"][m][r]]
                      for r in mx[m] if res["stability_bound"][m][r] is not None}
@@ -100,9 +154,8 @@ def _exp2(cid: str, s: Mapping[str, Any], check: Mapping[str, Any], _all: Mappin
                     "the static force of every model is a F_L F_max, so Huxley and the Hill models share one static "
                     "stiffness bound per region (largest bound difference from Huxley's: "
                     + ", ".join(f"{m} {v:.4f}" for m, v in diff.items() if v is not None)
-                    + f"; Hill_simple's rigid tendon makes its own), and {on_txt}: no model needs less "
-                    "co-contraction than the bound",
-                    **_bound_evidence(res), huxley_vs_hill_bound=pairs, tolerance=tol)
+                    + f"; Hill_simple's rigid tendon makes its own), and {on_txt}: " + _below_text(below, tol),
+                    **_bound_evidence(res), huxley_vs_hill_bound=pairs, tolerance=tol, below_bound=below)
     dyn = _all.get("exp1b_dynamic", {}).get("results", {})
     turnover, dyn_ev = "", {}
     if dyn.get("dynamic_stiffness", {}).get("huxley"):
@@ -172,14 +225,18 @@ def _exp2(cid: str, s: Mapping[str, Any], check: Mapping[str, Any], _all: Mappin
         less = [k for k in rows if k.startswith("huxley_less_than_")]
         ours_less = [rows[k]["ours"] for k in less if rows[k].get("ours") is not None] or [math.nan]
         th_less = [rows[k]["thesis"] for k in less] or [math.nan]
+        gaps = {f"{m}/{r}": abs(mx["huxley"][r] - mx[m][r]) for m in published(models) if m != "huxley"
+                for r in mx.get("huxley", {}) if mx["huxley"][r] is not None and mx[m].get(r) is not None}
+        gap = max(gaps.values(), default=math.nan)
         return _out("physics",
-                    "our Huxley and Hill thresholds coincide (both on the static bound), so 'x % less' is "
+                    f"our published Huxley and Hill thresholds differ by at most {gap:.3g} in excitation "
+                    f"({on_txt}), so 'x % less' is "
                     f"{min(ours_less):.3g} to {max(ours_less):.3g} % where the thesis prints {min(th_less):.4g} to "
                     f"{max(th_less):.4g} %; besides, the printed percentages contradict each other: "
                     + "; ".join(f"{k} printed {v['printed']:g} % but the other printed values imply "
                                 f"{v['implied']:.1f} %" for k, v in bad.items()),
                     also=["seed_inconsistent"] if bad else [], thesis_implied=imp,
-                    ours={k: v.get("ours") for k, v in rows.items()})
+                    ours={k: v.get("ours") for k, v in rows.items()}, huxley_hill_threshold_gap=gaps)
     return {}
 
 

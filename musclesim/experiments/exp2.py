@@ -89,6 +89,14 @@ SCHEMA: dict[str, Any] = {
         "probes_above": Key("floats", "-", lo=0.0, lo_open=True, required=False),
         "probes_below": Key("floats", "-", lo=0.0, lo_open=True, required=False),
     }),
+    "linear": Table({
+        "horizon": Key("float", "s", lo=0.0, lo_open=True, hi=30.0, doc="length of each kicked run"),
+        "sample": Key("float", "s", lo=0.0, lo_open=True, doc="interval of the response samples"),
+        "kick": Key("float", "rad/s", lo=0.0, lo_open=True, doc="angular-velocity kick of the impulse response"),
+        "max_order": Key("int", "-", lo=2, hi=64, required=False, doc="most modes ERA keeps"),
+        "growth_tol": Key("float", "1/s", lo=0.0, required=False,
+                          doc="a slowest mode with real part above -growth_tol is not stable"),
+    }, required=False, doc="linear stability of the upright equilibrium (linear_stability.py)"),
     "regions": ArrayOfTables(Table({
         "id": Key("str", choices=REGION_IDS),
         "label": Key("str"),
@@ -250,8 +258,8 @@ def simulate_series(args: Mapping[str, Any]) -> dict[str, Any]:
 def fingerprint(cfg: Mapping[str, Any]) -> str:
     """Hash of everything that decides a simulation's verdict (not models, thesis values, claims)."""
 
-    keys = ("arm", "muscles", "simulation", "excitation", "perturbation", "stability", "search", "regions")
-    return config_fingerprint({k: cfg[k] for k in keys})
+    keys = ("arm", "muscles", "simulation", "excitation", "perturbation", "stability", "search", "regions", "linear")
+    return config_fingerprint({k: cfg[k] for k in keys if k in cfg})
 
 
 def _region_ids(cfg: Mapping[str, Any]) -> list[str]:
@@ -330,6 +338,7 @@ def run(cfg: Mapping[str, Any], variants: list[str], opts: RunOptions) -> Outcom
                     if max_sims is not None and stats["sims"] >= max_sims and \
                             not all(k in record for k in ex_tasks):
                         raise limit
+                linear = _linear_searches(cfg, outcomes, ex, record, stats, max_sims, pbar)
         runs, series = [], {}
         for key, (sk, rid) in ex_ids.items():
             m, r = sk.split("/")
@@ -349,7 +358,7 @@ def run(cfg: Mapping[str, Any], variants: list[str], opts: RunOptions) -> Outcom
                                   "(f_max, fl_width, lengths) come from the model's .muscles.toml and the region"}
         verdicts = {sk: {exc_key(e): record.done[f"{sk}/{exc_key(e)}"] for e, _ in res["evaluated"]
                          if f"{sk}/{exc_key(e)}" in record.done} for sk, res in outcomes.items()}
-        context = {"searches": outcomes, "verdicts": verdicts, "variants": list(variants), "regions": ids,
+        context = {"searches": outcomes, "verdicts": verdicts, "linear": linear, "variants": list(variants), "regions": ids,
                    "simulations_run": stats["sims"], "simulations_reused": stats["reused"],
                    "simulated_seconds": stats["simulated_s"], "worker_wall_seconds": stats["wall_s"],
                    "wall_seconds": time.perf_counter() - t0, "workers": workers, "fingerprint": fp,
@@ -357,6 +366,121 @@ def run(cfg: Mapping[str, Any], variants: list[str], opts: RunOptions) -> Outcom
         return Outcome(runs=runs, series=series, muscles=muscles, context=context, record=record.path)
     finally:
         record.close()
+
+
+def linear_spec(cfg: Mapping[str, Any]) -> dict[str, Any] | None:
+    """The ``[linear]`` table as :class:`.linear_stability.LinearSpec` fields (None: not run)."""
+    if "linear" not in cfg:
+        return None
+    from .linear_stability import LinearSpec
+    try:
+        return dataclasses.asdict(LinearSpec(**cfg["linear"]))
+    except ValueError as exc:
+        raise ScenarioError(f"{cfg['file']}: {exc}") from None
+
+
+def _linear_searches(cfg: Mapping[str, Any], outcomes: Mapping[str, Mapping[str, Any]], ex: Any, record: Any,
+                     stats: dict[str, Any], max_sims: int | None, pbar: Any) -> dict[str, Any] | None:
+    """Per (model, region) the least linearly stable excitation (:class:`.linear_stability.LinearSearch`
+    from the simulation's threshold, or 1 where there is none; first guess the static bound), every
+    evaluation recorded as ``linear/<model>/<region>/<e>`` (resumable)."""
+    spec = linear_spec(cfg)
+    if spec is None:
+        return None
+    from .linear_stability import LinearSearch, evaluate
+    from .stability_bound import Arm, least_activation
+
+    tol = float(cfg["search"]["tolerance"])
+    searches, bounds = {}, {}
+    for sk, res in outcomes.items():
+        m, r = sk.split("/")
+        a = task_args(cfg, m, r, 0.0)
+        js = Arm(a["model"], a["kind"], a["overrides"]).stiffness
+        b = least_activation(lambda e: js(e)["lambda_min"])
+        bounds[sk] = b
+        start = res["min_excitation"] if res["min_excitation"] is not None else 1.0
+        searches[sk] = LinearSearch(start, tol, guess=None if b is None else min(1.0, b + 0.5 * tol))
+
+    def make(sk: str, e: float) -> dict[str, Any]:
+        a = task_args(cfg, *sk.split("/"), e)
+        a.update(linear=spec, kick_joints=[cfg["perturbation"]["joint"]])
+        return a
+
+    while True:
+        batch, where = {}, {}
+        for sk, s in searches.items():
+            for e in s.pending():
+                key = f"linear/{sk}/{exc_key(e)}"
+                if key in record:
+                    s.tell(e, record.done[key])
+                    continue
+                batch[key], where[key] = make(sk, e), (sk, e)
+        if not batch:
+            if all(s.done for s in searches.values()):
+                break
+            continue
+        for key, res in ex.map(evaluate, batch):
+            record.add(key, res)
+            stats["sims"] += 1
+            stats["simulated_s"] += res["simulated_s"]
+            stats["wall_s"] += res["wall_s"]
+            pbar.update(1)
+            searches[where[key][0]].tell(where[key][1], res)
+            if max_sims is not None and stats["sims"] >= max_sims:
+                raise SimulationLimit(f"stopped after {stats['sims']} new simulations (limit {max_sims}); "
+                                      f"every finished one is recorded, resume with --resume")
+    return {sk: {**s.result(), "static_bound": bounds[sk]} for sk, s in searches.items()}
+
+
+def stable_thresholds(mx: Mapping[str, Mapping[str, float | None]], linear: Mapping[str, Any], t_end: float
+                      ) -> tuple[dict[str, dict[str, float | None]], dict[str, dict[str, dict[str, Any]]]]:
+    """The published threshold per (model, region) and why: the least excitation at which the
+    linearised system is stable *and* the simulation passes the criterion (the simulation's searches
+    are monotone above their threshold, checked by their probes): ``max(simulation, linear)``, None
+    where either is none <= 1. Returns ``(stable_threshold, verdict)``; ``verdict[m][r]`` has
+    ``agreement`` (``agree`` | ``false_positive``: the simulation passes where the linear system
+    diverges, a horizon effect | ``slow_decay``: the linear system is stable below the simulation's
+    threshold, which the criterion does not see settle in time | ``none``), the linear verdict at the
+    simulation's threshold (or at 1) and ``text``."""
+    from .linear_stability import describe
+
+    st: dict[str, dict[str, float | None]] = {}
+    ver: dict[str, dict[str, dict[str, Any]]] = {}
+    for m, row in mx.items():
+        st[m], ver[m] = {}, {}
+        for r, e_sim in row.items():
+            lin = linear[f"{m}/{r}"]
+            ev = dict(lin["evaluated"])
+            e_lin = lin["linear_threshold"]
+            at = ev.get(round(e_sim, 9)) if e_sim is not None else ev.get(1.0)
+            if e_sim is None:
+                thr = None
+                kind = "none" if e_lin is None else "slow_decay"
+            elif e_lin is None:
+                thr, kind = None, "false_positive"
+            elif e_lin > e_sim:
+                thr, kind = e_lin, "false_positive"
+            else:
+                thr, kind = e_sim, "agree"
+            where = "1" if e_sim is None else f"{e_sim:.4g}"
+            phrase = describe(at) if at else "not evaluated"
+            if kind == "false_positive":
+                efold = at.get("efold_s") if at else None
+                text = (f"the simulation's threshold {e_sim:.4g} is a false positive: at u = {e_sim:.4g} the linearised "
+                        f"system is {phrase}" + (f": the {t_end:g} s criterion cannot see it" if efold else "")
+                        + ("; no excitation <= 1 is linearly stable" if e_lin is None else
+                           f"; linearly stable from {e_lin:.4g}, which the published comparisons use"))
+            elif kind == "slow_decay":
+                text = (f"linearly stable from {e_lin:.4g} but the simulation passes nowhere <= 1 (at u = 1 "
+                        f"{phrase}): too slow to settle within the criterion's horizon")
+            elif kind == "agree":
+                text = f"the simulation and the linearised system agree (at u = {where}: {phrase})"
+            else:
+                text = f"neither the simulation nor the linearised system is stable at u <= 1 (at u = 1: {phrase})"
+            st[m][r] = thr
+            ver[m][r] = {"agreement": kind, "simulation": e_sim, "linear": e_lin, "at": where,
+                         "linear_at": at, "text": text}
+    return st, ver
 
 
 # ---- analysis ---------------------------------------------------------------------------------------
@@ -394,6 +518,17 @@ def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], l
         "search_wall_seconds": context["wall_seconds"],
         "workers": context["workers"],
     }
+    # the horizon-independent verdict (linear_stability.py): the threshold the published checks use
+    pub = mx
+    if context.get("linear"):
+        st, ver = stable_thresholds(mx, context["linear"], float(cfg["stability"]["t_end"]))
+        res["stable_threshold"] = st
+        res["stability_verdict"] = ver
+        res["linear_stability"] = context["linear"]
+        res["linear_spec"] = linear_spec(cfg)
+        pub = st
+    res["published_threshold"] = "stable_threshold" if pub is not mx else "min_excitation"
+    res["t_end_s"] = float(cfg["stability"]["t_end"])
     # the static-stiffness bound beside each threshold (stability_bound.py)
     from .stability_bound import compare
     res.update(compare(cfg, models, regions, out, context.get("verdicts", {}), task_args=task_args))
@@ -407,32 +542,34 @@ def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], l
         for m in HILL:
             for hx in ("huxley", "huxley_thesis"):
                 if hx in models and m in models:
-                    res[f"{hx}_less_than_{m}_{r}_pct"] = _pct_less(mx[hx][r], mx[m][r])
+                    res[f"{hx}_less_than_{m}_{r}_pct"] = _pct_less(pub[hx][r], pub[m][r])
     res["augmented_vs_intrinsic"] = srs_compare.exp2(res)  # hill_srs beside Huxley (None without it)
     models = published(models)  # the checks: the thesis's models only (a control runs beside them)
     if "high_positive" in regions:
         for m in models:
             for r in regions:
                 if r != "high_positive":
-                    res[f"{m}_more_{r}_vs_high_positive_pct"] = _pct_more(mx[m][r], mx[m]["high_positive"])
+                    res[f"{m}_more_{r}_vs_high_positive_pct"] = _pct_more(pub[m][r], pub[m]["high_positive"])
 
     checks = []
     claims = cfg["claims"]
+    thr_name = ("thresholds: the linear-and-simulation stable_threshold (the simulation's min_excitation where "
+                "it is not a false positive)" if pub is not mx else "thresholds: the simulation's min_excitation")
     hills = [m for m in models if m in HILL]
     if "huxley_lower_than_hill" in claims and "huxley" in models and hills:
-        pairs = {f"{m}/{r}": [mx["huxley"][r], mx[m][r]] for m in hills for r in regions if mx[m][r] is not None}
+        pairs = {f"{m}/{r}": [pub["huxley"][r], pub[m][r]] for m in hills for r in regions if pub[m][r] is not None}
         holds = bool(pairs) and all(h is not None and h < x for h, x in pairs.values())
         checks.append(check(cfg, "huxley_lower_than_hill", holds,
                             "in every region where a Hill model stabilises, Huxley's min excitation is lower "
                             "(both found to the search tolerance)", huxley_vs_hill=pairs))
     if "huxley_stabilises_all" in claims and "huxley" in models:
-        checks.append(check(cfg, "huxley_stabilises_all", all(mx["huxley"][r] is not None for r in regions),
-                            "Huxley has a min excitation <= 1 in every region", huxley=mx["huxley"]))
+        checks.append(check(cfg, "huxley_stabilises_all", all(pub["huxley"][r] is not None for r in regions),
+                            "Huxley has a min excitation <= 1 in every region", huxley=pub["huxley"]))
     for m in ("hill_expanded", "hill_simple"):
         key = f"{m}_stable_regions"
         if key in claims and m in models:
             want = sorted(cfg["analysis"]["expected_stable"].get(m, []))
-            got = sorted(r for r in regions if mx[m][r] is not None)
+            got = sorted(r for r in regions if pub[m][r] is not None)
             checks.append(check(cfg, key, got == want, f"{m} stabilises exactly in the thesis's regions",
                                 ours=got, thesis=want))
     if "more_positive_needs_less" in claims:
@@ -440,7 +577,7 @@ def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], l
         per = {}
         ok = True
         for m in models:
-            vals = [mx[m][r] for r in regions if mx[m][r] is not None]
+            vals = [pub[m][r] for r in regions if pub[m][r] is not None]
             per[m] = vals
             if len(vals) >= 2:
                 good = all((b > a) if strict else (b >= a) for a, b in zip(vals, vals[1:]))
@@ -454,6 +591,8 @@ def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], l
                 for k, e in cfg["thesis"].items()}
         checks.append(check(cfg, "published_percentages", all(v["agrees"] for v in rows.values()),
                             "every published percentage agrees within its rel_tol", **rows))
+    for c in checks:
+        c["criterion"] += f" ({thr_name})"
     return res, checks
 
 
@@ -526,13 +665,45 @@ def figures(folder: Path, summary: Mapping[str, Any], series: Mapping[str, Mappi
     return out
 
 
+def linear_table(res: Mapping[str, Any], regions: list[str]) -> str:
+    """The report's table of the horizon-independent verdict: per (model, region) the simulation's
+    threshold, the published ``stable_threshold``, the linear verdict and where they disagree, why."""
+    ver = res.get("stability_verdict")
+    if not ver:
+        return ""
+    sp = res.get("linear_spec") or {}
+    n_fp = sum(v["agreement"] == "false_positive" for row in ver.values() for v in row.values())
+    lines = [f"**Linear stability of the upright equilibrium** (horizon-independent; impulse response of the full "
+             f"model, muscle states included, to a +-{sp.get('kick', 0):g} rad/s kick over {sp.get('horizon', 0):g} s, "
+             f"eigenvalues by ERA: docs/models.md, 'Experiment 2: linear stability'). The published comparisons use "
+             f"`stable_threshold`, the least excitation at which the linearised system is stable and the simulation "
+             f"passes; {n_fp} simulation threshold(s) are false positives of the {res.get('t_end_s', 10):g} s criterion "
+             f"and are replaced by the linear one.", "",
+             "| model | region | simulation threshold | stable_threshold | slowest mode at the simulation's threshold "
+             "(or at u = 1) | verdict |", "|---|---|---|---|---|---|"]
+    f = lambda v: "none <= 1" if v is None else f"{v:.4f}"  # noqa: E731
+    for m, row in ver.items():
+        for r in regions:
+            v = row[r]
+            at = v.get("linear_at") or {}
+            g = at.get("growth_rate_per_s")
+            mode = "n/a" if g is None else (f"growth {g:+.3g} 1/s" + (f", period {at['period_s']:.3g} s"
+                                                                        if at.get("period_s") else ""))
+            lines.append(f"| {m} | {r} | {f(v['simulation'])} | {f(res['stable_threshold'][m][r])} | {mode} | "
+                         + ("**" + v["text"] + "**" if v["agreement"] == "false_positive" else v["text"]) + " |")
+    return "\n".join(lines)
+
+
 def notes(summary: Mapping[str, Any]) -> str:
     res, cfg = summary["results"], summary["parameters"]["config"]
     regions = [r["id"] for r in cfg["regions"]]
     head = "| model | " + " | ".join(r.replace("_", " ") for r in regions) + " |"
-    lines = ["Least stabilising excitation (ours; thesis: x = no stabilisation reported, s = stabilised, "
-             "exact values only as the percentages above):", "", head, "|---" * (len(regions) + 1) + "|"]
+    lines = ["Least stabilising excitation (ours, the simulation's threshold; where the linearised system "
+             "diverges there, the published `stable_threshold` after the arrow, as 'sim -> linear'; thesis: x = no "
+             "stabilisation reported, s = stabilised, exact values only as the percentages above):", "", head,
+             "|---" * (len(regions) + 1) + "|"]
     th = res.get("thesis_stabilises", {})
+    st = res.get("stable_threshold", {})
     for m, row in res["min_excitation"].items():
         cells = []
         for r in regions:
@@ -540,7 +711,10 @@ def notes(summary: Mapping[str, Any]) -> str:
             t = th.get(m, {}).get(r)
             mark = "" if t is None else (" (thesis s)" if t else " (thesis x)")
             mono = "" if res["monotone"][m][r] else " non-monotone"
-            cells.append(("none" if v is None else f"{v:.4f}") + mark + mono)
+            txt = "none" if v is None else f"{v:.4f}"
+            if m in st and st[m][r] != v:
+                txt += " -> " + ("none" if st[m][r] is None else f"{st[m][r]:.4f}")
+            cells.append(txt + mark + mono)
         lines.append(f"| {m} | " + " | ".join(cells) + " |")
     lines += ["", f"{res['simulations_run']} simulations run ({res['simulations_reused']} reused from the record), "
               f"{res['simulated_seconds']:.0f} simulated s, {res['sim_seconds_per_wall_second_per_worker'] or 0:.1f} "
@@ -563,6 +737,9 @@ def notes(summary: Mapping[str, Any]) -> str:
         elif "huxley" in res["min_excitation"]:
             lines.append(f"With the thesis's numerics ({bins} random bins) Huxley stabilises no region that `huxley` "
                          f"does not: here the thesis's numbers do not come from its numerics.")
+    lt = linear_table(res, regions)
+    if lt:
+        lines += ["", lt]
     from .stability_bound import notes as bound_notes
     bn = bound_notes(summary)
     if bn:

@@ -41,3 +41,45 @@ def test_annotate_gives_every_failing_check_a_cause_or_none_and_clears_holding_o
     assert causes.unexplained(sums) == ["exp1a/made_up"]
     assert set(causes.CAUSES) == {"physics", "seed_gap", "seed_inconsistent", "protocol_reading", "numerics",
                                   "tolerance"}
+
+
+def _exp2_summary(thr, bound, tol=0.005):
+    mx = {m: dict(row) for m, row in thr.items()}
+    res = {"min_excitation": mx, "stable_threshold": mx, "published_threshold": "stable_threshold",
+           "stability_bound": bound, "tolerance": tol,
+           "stability_bound_agrees": {m: {r: False for r in row} for m, row in thr.items()}}
+    return _summary([{"id": "huxley_lower_than_hill", "holds": False, "numbers": {}}], results=res)
+
+
+@pytest.mark.parametrize("hill_low", [0.449, 0.4866])
+def test_a_bound_sentence_agrees_with_the_thresholds(hill_low):
+    # the text must not say "no model needs less than the bound" beside a threshold below it
+    bound = {"huxley": {"low_positive": 0.4843, "low_negative": None},
+             "hill_expanded": {"low_positive": 0.4843, "low_negative": None}}
+    thr = {"huxley": {"low_positive": 0.4866, "low_negative": None},
+           "hill_expanded": {"low_positive": hill_low, "low_negative": None}}
+    s = _exp2_summary(thr, bound)
+    causes.annotate({"exp2b": s})
+    c = s["checks"][0]
+    below = hill_low < 0.4843 - 0.005
+    assert ("no model needs less co-contraction than the bound" in c["why"]) == (not below)
+    assert bool(c["evidence"]["below_bound"]) == below
+    if below:
+        assert "hill_expanded low_positive 0.449 vs bound 0.4843" in c["why"]
+    # the on-bound count counts regions with a threshold only (not the two 'none' regions)
+    assert f"{1 + (not below)} of the 2 simulation thresholds" in c["why"]
+    assert "in 2 regions neither the bound nor a threshold is reached" in c["why"]
+
+
+def test_checks_carry_a_verdict_and_inconclusive_keeps_holds_null():
+    from musclesim.experiments.base import check, verdict_counts
+
+    cfg = {"claims": {"k": {"claim": "c", "source": "s"}}}
+    a = check(cfg, "k", True, "crit")
+    b = check(cfg, "k", False, "crit")
+    c = check(cfg, "k", True, "crit", inconclusive="did not converge (13 %)")
+    assert (a["verdict"], a["holds"]) == ("holds", True)
+    assert (b["verdict"], b["holds"]) == ("does_not_hold", False)
+    assert (c["verdict"], c["holds"], c["numbers"]["holds_if_conclusive"]) == ("inconclusive", None, True)
+    assert c["inconclusive_because"] == "did not converge (13 %)"
+    assert verdict_counts([a, b, c, c]) == {"holds": 1, "does_not_hold": 1, "inconclusive": 2}

@@ -397,8 +397,13 @@ def _exp3(cid: str, s: Mapping[str, Any], check: Mapping[str, Any], _all: Mappin
                         f"optimised Huxley reaches cost {n.get('median_ratio', float('nan')) ** -1:.3g} x Hill_expanded's "
                         "(median over paired reaches x restarts); --set controller.delay=0 is the thesis's law "
                         "(docs/models.md, Experiment 3)", also=["numerics"], **ev)
+        ds = n.get("delay_sensitivity") or {}
+        dtxt = (f"; with the {1e3 * ds['delay_s']:g} ms reflex delay (our sensitivity: the same optima re-simulated) "
+                f"Huxley is lower in {ds['huxley_lower']} of {ds['n']} pairs (median costs {ds['median_cost_huxley_m2s']:.3g} "
+                f"vs {ds['median_cost_hill_expanded_m2s']:.3g} m^2 s)") if ds.get("n") else ""
         return _out("numerics", "the optimisers stopped at their budget (converged: "
-                    + ", ".join(f"{m} {100 * v:.0f} %" for m, v in converged.items()) + ")", also=["physics"], **ev)
+                    + ", ".join(f"{m} {100 * v:.0f} %" for m, v in converged.items()) + ")" + dtxt,
+                    also=["physics", "protocol_reading"] if dtxt else ["physics"], **ev)
     if "_more_robust_" in cid:
         ev = {"converged_fraction": converged,
               "a_upper_fraction": {m: v["a_upper_fraction"] for m, v in ms.items()},

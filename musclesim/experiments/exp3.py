@@ -83,6 +83,9 @@ SCHEMA: dict[str, Any] = {
         "delay": Key("float", "s", lo=0.0, hi=0.2,
                      doc="feedback delay of the length/velocity errors; a whole number of control intervals "
                          "(0: the thesis's undelayed law)"),
+        "sensitivity_delay": Key("float", "s", lo=0.0, hi=0.2, required=False,
+                                 doc="a second feedback delay at which every optimum is re-simulated (not "
+                                     "re-optimised): the sensitivity of the cost verdict to a reflex delay"),
         "u_min": Key("float", "-", lo=0.0, hi=1.0, doc="lower clip of eq. 2.48"),
         "u_max": Key("float", "-", lo=0.0, hi=1.0, doc="upper clip of eq. 2.48"),
         "u_initial": Key("float", "-", lo=0.0, hi=1.0, doc="excitation and activation at t = 0"),
@@ -222,8 +225,14 @@ def run(cfg: Mapping[str, Any], variants: list[str], opts: RunOptions) -> Outcom
     try:
         reaches = reach_targets(cfg)
         problems = {(v, r["id"]): problem_for(cfg, v, end=r["end_m"]) for v in variants for r in reaches}
+        # the delay sensitivity: the same reaches under controller.sensitivity_delay
+        sdelay = cfg["controller"].get("sensitivity_delay")
+        delayed = {}
+        if sdelay is not None and sdelay != cfg["controller"]["delay"]:
+            cfg_d = {**cfg, "controller": {**cfg["controller"], "delay": float(sdelay)}}
+            delayed = {(v, r["id"]): problem_for(cfg_d, v, end=r["end_m"]) for v in variants for r in reaches}
         bounds = _bounds(cfg)
-        for p in problems.values():
+        for p in (*problems.values(), *delayed.values()):
             built(p)  # build (and validate) here: forked workers inherit the built simulations
     except ValueError as exc:
         raise ScenarioError(f"{cfg['file']}: {exc}") from None
@@ -254,6 +263,10 @@ def run(cfg: Mapping[str, Any], variants: list[str], opts: RunOptions) -> Outcom
                         pts = sweep_points(name, p, des[f"de/{name}"]["x"], scales)
                         points.update(pts)
                         where.update({key: ("sweep", v, r["id"], k) for key in pts})
+                    for k in range(int(opt["restarts"]) if delayed else 0):
+                        key = f"delay/{v}/{r['id']}/{k}"
+                        points[key] = (delayed[v, r["id"]], tuple(float(c) for c in des[f"de/{v}/{r['id']}/{k}"]["x"]))
+                        where[key] = ("delay", v, r["id"], k)
                     for a in a_values:
                         x = (a, *best["x"][1:])
                         key = f"profile/{v}/{r['id']}/{best_k}/{a:g}"
@@ -268,8 +281,9 @@ def run(cfg: Mapping[str, Any], variants: list[str], opts: RunOptions) -> Outcom
     runs: list[dict[str, Any]] = []
     series: dict[str, dict[str, np.ndarray]] = {}
     thesis_vectors = _thesis_vectors(cfg)
+    delay_out: dict[str, list[dict[str, Any]]] = {}
     for v in variants:
-        rob_rows, prof_rows = [], []
+        rob_rows, prof_rows, delay_rows = [], [], []
         for ri, r in enumerate(reaches):
             p = problems[v, r["id"]]
             restarts = [des[f"de/{v}/{r['id']}/{k}"] for k in range(int(opt["restarts"]))]
@@ -290,7 +304,10 @@ def run(cfg: Mapping[str, Any], variants: list[str], opts: RunOptions) -> Outcom
             ri = next(i for i, r in enumerate(reaches) if r["id"] == reach_id)
             c = costs[key]
             base = [float(ri), float(k)]
-            if what == "sweep":
+            if what == "delay":
+                delay_rows.append({"reach": reach_id, "restart": k, "cost_radial": c["cost_radial"],
+                                   "cost_euclidean": c["cost_euclidean"], "failed": bool(c["failed"])})
+            elif what == "sweep":
                 _, _, _, _, pname, s, _ = key.split("/")
                 j = PARAM_NAMES.index(pname)
                 rob_rows.append(base + [float(j), float(s), points[key][1][j], c["cost_radial"], c["cost_euclidean"],
@@ -311,9 +328,12 @@ def run(cfg: Mapping[str, Any], variants: list[str], opts: RunOptions) -> Outcom
             del series[f"{v}_robustness"]
         runs.append({"id": f"{v}_profile", "model": v, "file": f"series/{v}_profile.csv",
                      "what": "profile along a", "evaluations": len(prof_rows), "n_samples": len(prof_rows)})
+        if delay_rows:
+            delay_out[v] = delay_rows
     context = {"simulations_run": budget.new, "simulations_reused": budget.reused, "de_wall_seconds": de_wall,
                "sweep_wall_seconds": sweep_wall, "wall_seconds": time.perf_counter() - t_all, "workers": workers,
-               "fingerprint": fp, "reaches": reaches}
+               "fingerprint": fp, "reaches": reaches,
+               "delay_sensitivity": {"delay_s": float(sdelay), "rows": delay_out} if delay_out else None}
     muscles = {v: _muscle_params(problems[v, reaches[0]["id"]]) for v in variants}
     return Outcome(runs=runs, series=series, muscles=muscles, context=context, record=work / "tasks.jsonl")
 
@@ -471,15 +491,37 @@ def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], l
                 ms["thesis_cost"] = cfg["thesis"][f"cost_{m}"]["value"]
     n_rep = f"{len(rids)} reaches x {res['restarts']} restarts"
 
-    def _check(key: str, flags: Mapping[str, list[bool]], criterion: str, **nums: Any) -> None:
+    # a verdict that compares optima is inconclusive where most optimisations did not converge
+    conv = {m: res["model_summary"][m]["converged_fraction"] for m in (H, E) if m in res["model_summary"]}
+    unconverged = None
+    if conv and min(conv.values()) < 0.5:
+        unconverged = ("most optimisations stopped at their generation budget before converging (converged: "
+                       + ", ".join(f"{m} {100 * v:.0f} %" for m, v in conv.items())
+                       + f" of {n_rep}; popsize {cfg['optimiser']['popsize']}, maxiter {cfg['optimiser']['maxiter']}"
+                       "): the compared points are not optima (musclesim run exp3 --full raises the budget)")
+
+    def _check(key: str, flags: Mapping[str, list[bool]], criterion: str, *, optima: bool = False,
+               extra: str = "", **nums: Any) -> None:
         f = _fraction(flags)
+        why = None if not (optima and unconverged) else unconverged + extra
         c = check(cfg, key, f["fraction"] is not None and f["fraction"] > 0.5,
                   f"{criterion}; holds in {f['held']} of {f['n']} ({n_rep}, {100 * f['fraction']:.0f} %); the claim "
-                  f"counts as holding when it holds in more than half", fraction=f["fraction"], n=f["n"],
-                  per_reach=f["per_reach"], **nums)
+                  f"counts as holding when it holds in more than half", inconclusive=why, fraction=f["fraction"],
+                  n=f["n"], per_reach=f["per_reach"], converged_fraction=conv if optima else None, **nums)
         c["replicates"] = f
         checks.append(c)
 
+    ds = None
+    dctx = ctx.get("delay_sensitivity")
+    if dctx and H in dctx["rows"] and E in dctx["rows"]:
+        ch = {(x["reach"], x["restart"]): x[okey] for x in dctx["rows"][H]}
+        ce = {(x["reach"], x["restart"]): x[okey] for x in dctx["rows"][E]}
+        both = [k for k in ch if k in ce]
+        ds = {"delay_s": dctx["delay_s"], "n": len(both), "huxley_lower": sum(ch[k] < ce[k] for k in both),
+              "median_cost_huxley_m2s": float(np.median([ch[k] for k in both])) if both else None,
+              "median_cost_hill_expanded_m2s": float(np.median([ce[k] for k in both])) if both else None,
+              "note": "the optima of the default (undelayed) law re-simulated with the delay, not re-optimised"}
+        res["delay_sensitivity"] = ds
     if H in opt and E in opt:
         ratios = [e["cost"] / h["cost"] for rid in rids
                   for h, e in zip(opt[H][rid]["restarts"], opt[E][rid]["restarts"]) if h["cost"] > 0]
@@ -488,9 +530,11 @@ def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], l
         _check("huxley_lower_cost", {rid: [h["cost"] < e["cost"] for h, e in zip(opt[H][rid]["restarts"],
                                                                                  opt[E][rid]["restarts"])]
                                      for rid in rids},
-               f"optimised cost ({res['objective']}) per reach and restart (paired seeds): Huxley < Hill_expanded",
-               median_huxley_m2s=res["cost_huxley"], median_hill_expanded_m2s=res["cost_hill_expanded"],
-               median_ratio=res["cost_ratio"])
+               f"optimised cost ({res['objective']}) per reach and restart (paired seeds): Huxley < Hill_expanded"
+               + (f" (feedback delay {res['delay_s'] * 1e3:g} ms; with {ds['delay_s'] * 1e3:g} ms, the same optima "
+                  f"re-simulated: Huxley lower in {ds['huxley_lower']} of {ds['n']})" if ds else ""),
+               optima=True, median_huxley_m2s=res["cost_huxley"], median_hill_expanded_m2s=res["cost_hill_expanded"],
+               median_ratio=res["cost_ratio"], delay_sensitivity=ds)
         if H in res["robustness"] and E in res["robustness"]:
             rh_all, re_all = res["robustness"][H], res["robustness"][E]
             for name, winner in (("a", H), ("b", H), ("c", E), ("d", E)):
@@ -506,7 +550,8 @@ def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], l
                 n_scales = sum(abs(float(x)) > 1e-12 for x in cfg["robustness"]["scales_percent"])
                 _check(f"{winner}_more_robust_{name}", flags,
                        f"per reach and restart, mean over the sweep ({n_scales} scales != 0) of (C - C_opt)/C_opt "
-                       f"for {name}: {winner} < {loser}", sweeps_below_optimum=below)
+                       f"for {name}: {winner} < {loser}", optima=True,
+                       extra=f"; {below} sweep points cost less than their 'optimum'", sweeps_below_optimum=below)
     if "hill_simple" in opt:
         flags = {rid: [not x["found"] for x in opt["hill_simple"][rid]["restarts"]] for rid in rids}
         ms = res["model_summary"]["hill_simple"]

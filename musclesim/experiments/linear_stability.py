@@ -66,11 +66,16 @@ class LinearSpec:
 
 
 # ---- ERA -----------------------------------------------------------------------------------------
-def era(h: np.ndarray, dt: float, *, max_order: int = 12, rel_sv: float = 1e-7,
-        min_share: float = 1e-6) -> dict[str, Any]:
+#: a further gap in the Hankel singular values must be at least this ratio to raise the order
+GAP_MIN = 10.0
+
+
+def era(h: np.ndarray, dt: float, *, max_order: int = 12, rel_sv: float = 1e-7, min_share: float = 1e-6,
+        min_order: int = 2) -> dict[str, Any]:
     """Eigenvalues of the system whose impulse response is ``h`` (``(K, n_out, n_in)``, sampled every
     ``dt`` s: ``h[k] = C A^k B``). Returns ``lambda`` (continuous eigenvalues, 1/s, complex, sorted
-    by decreasing real part), ``mu`` (those of the one-sample map ``A``), ``order`` and the
+    by decreasing real part), ``mu`` (those of the one-sample map ``A``), ``order`` (at the largest
+    gap of the singular values, at most ``max_order``) and the
     normalised singular values ``sv`` of the Hankel matrix. A mode whose largest contribution to
     the (channel-normalised) response over the samples is below ``min_share`` of the response's
     largest value is noise and dropped (``dropped`` counts them)."""
@@ -94,8 +99,22 @@ def era(h: np.ndarray, dt: float, *, max_order: int = 12, rel_sv: float = 1e-7,
     if s[0] == 0:
         raise ValueError("era: the impulse response is zero")
     sv = s / s[0]
-    r = int(min(max_order, np.sum(sv > rel_sv)))
-    r = max(r, 1)
+    # the order: the largest drop between consecutive singular values (on a log scale) among the
+    # first max_order + 1 above rel_sv -- the signal/noise gap. A Huxley response carries a
+    # discretisation noise of ~0.1-1 % (the bins' granularity); a fixed threshold below it would fit
+    # that noise with spurious, growing modes
+    # that noise with spurious, growing modes. At least min_order (the mechanical states: qpos and
+    # qvel of every hinge observed) where the response has that many singular values above 1e-13;
+    # more only where a further gap of at least GAP_MIN follows.
+    lo = max(1, int(min(min_order, max_order, np.sum(sv > 1e-13))))
+    r = lo
+    n_sig = int(min(max_order, np.sum(sv > rel_sv)))  # orders whose last singular value is above rel_sv
+    if n_sig > lo:
+        cand = np.maximum(sv[:n_sig + 1], 1e-300)
+        ratios = cand[:-1] / cand[1:] if cand.size > n_sig else np.append(cand[:-1] / cand[1:], np.inf)
+        i = lo - 1 + int(np.argmax(ratios[lo - 1:n_sig]))
+        if i + 1 > lo and ratios[i] >= GAP_MIN:
+            r = i + 1
     Si = np.diag(1.0 / np.sqrt(s[:r]))
     A = Si @ U[:, :r].T @ H1 @ Vt[:r].T @ Si
     Sq = np.diag(np.sqrt(s[:r]))
@@ -186,7 +205,7 @@ def identify(sim: Any, dofs: Sequence[int], kick_dofs: Sequence[int], spec: Line
     if not np.all(np.isfinite(h)):
         return {"stable": False, "growth_rate_per_s": None, "efold_s": None, "decay_time_s": None,
                 "period_s": None, "eigenvalues": [], "order": 0, "note": "non-finite response"}
-    e = era(h, every * dt, max_order=spec.max_order, rel_sv=spec.rel_sv)
+    e = era(h, every * dt, max_order=spec.max_order, rel_sv=spec.rel_sv, min_order=2 * len(dofs))
     return {**modes(e["lambda"], spec.growth_tol), "order": e["order"], "sv": e["sv"]}
 
 

@@ -192,9 +192,11 @@ def recovery(fit: Mapping[str, Any], truth: list[Mapping[str, Any]]) -> dict[str
     }
 
 
-def fit_results(cfg: Mapping[str, Any], fit: Mapping[str, Any], truth: list | None = None
-                ) -> tuple[dict[str, Any], list[dict[str, Any]]]:
-    """Results and checks of a fit (``musclesim fit`` and the demo)."""
+def fit_results(cfg: Mapping[str, Any], fit: Mapping[str, Any], truth: list | None = None, *,
+                circular: str | None = None) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    """Results and checks of a fit (``musclesim fit`` and the demo). ``circular``: why the recordings
+    cannot test the claim (the demo's are made by the fitted model itself): the VAF check is then
+    ``inconclusive`` with that reason."""
     g = fit["group"]
     conds = [c for r in fit["subjects"].values() for c in r["conditions"]]
     vafs = [c["vaf"] for c in conds]
@@ -214,7 +216,8 @@ def fit_results(cfg: Mapping[str, Any], fit: Mapping[str, Any], truth: list | No
     if truth is not None:
         res["recovery"] = recovery(fit, truth)
     checks = [check(cfg, "vaf_above_95", min(vafs) >= 95.0, "VAF >= 95 % in every subject x condition (mean over "
-                    "repetitions)", vaf_min_pct=min(vafs), vaf_mean_pct=g["vaf_pct"]["mean"])]
+                    "repetitions)", inconclusive=circular, circular=circular is not None, vaf_min_pct=min(vafs),
+                    vaf_mean_pct=g["vaf_pct"]["mean"])]
     return res, checks
 
 
@@ -240,7 +243,12 @@ def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], l
                     "before the onset the simulated torque stays within 1e-6 N m of the initial torque in every "
                     "condition, with the activation a = tau0 / (r F_max)", max_error_Nm=max(drift))]
     if context.get("fit") is not None:
-        fr, fc = fit_results(cfg, context["fit"], context["truth"])
+        fr, fc = fit_results(cfg, context["fit"], context["truth"], circular=(
+            "circular: the demo's recordings are made by the fitted model itself (600-bin huxley, the fitted moment "
+            "arm, white noise), so a high VAF tests the optimiser, not the model; the test on data from another "
+            "model (huxley_thesis with 3000 random bins, a 5 % moment-arm error, sensor bandwidth, pink noise) is "
+            "musclesim run wrist_validation (28 min; docs/models.md, its run at [V]'s noise: VAF 97.77 +- 0.61 %, "
+            "min 96.87 %)"))
         res.update(fr)
         checks += fc
         res["demo"] = {"subjects": cfg["demo"]["subjects"], "repetitions": cfg["demo"]["repetitions"],

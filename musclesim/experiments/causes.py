@@ -175,9 +175,16 @@ def _exp2(cid: str, s: Mapping[str, Any], check: Mapping[str, Any], _all: Mappin
         if extra:
             also = ["numerics"]
             ctl_ev = {"huxley_thesis_min_excitation": ctl}
+            saw = res.get("huxley_thesis_sawtooth")
+            if saw:
+                from .sawtooth import describe as saw_text
+                mech = ": " + saw_text(saw) + " -- a spurious position stiffness that traps the ball statically"
+                ctl_ev["huxley_thesis_sawtooth"] = {"region": saw.get("region"), "summary": saw["summary"],
+                                                    "continuum": saw["continuum"]}
+            else:
+                mech = " (its static force vs length was not measured in this run: analysis.sawtooth)"
             ctl_txt = ("; the thesis's result is reproduced by its numerics: the huxley_thesis control (random bins, "
-                       "forward Euler, no drift correction) passes the criterion in " + ", ".join(extra)
-                       + " (docs/models.md 2.5: it depends on the draw of the bins and shrinks with their number)")
+                       "forward Euler, no drift correction) passes the criterion in " + ", ".join(extra) + mech)
         return _out("physics",
                     "in the regions Huxley does not stabilise the net joint stiffness is negative even at full "
                     "activation (lambda_min at a = 1: " + ", ".join(f"{r} {v:.3g} N m/rad" for r, v in neg.items())

@@ -109,6 +109,10 @@ SCHEMA: dict[str, Any] = {
         "more_positive_strict": Key("bool", doc="true: 'lower' excitation in more positive regions; false: "
                                                 "'equal or lower'"),
         "example_region": Key("str", choices=REGION_IDS, doc="region of the example time-series figure"),
+        "sawtooth": Table({
+            "bins": Key("floats", "-", lo=60, hi=60000, min_len=1, doc="huxley_thesis bin counts of the staircase"),
+            "seeds": Key("floats", "-", lo=0, min_len=1, doc="seeds of their random positions"),
+        }, required=False, doc="huxley_thesis's static force vs length at its operating point (sawtooth.py)"),
     }),
     "output": Table({"stride": Key("int", "-", lo=1, doc="example series: every stride-th step")}),
 }
@@ -544,6 +548,14 @@ def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], l
                 if hx in models and m in models:
                     res[f"{hx}_less_than_{m}_{r}_pct"] = _pct_less(pub[hx][r], pub[m][r])
     res["augmented_vs_intrinsic"] = srs_compare.exp2(res)  # hill_srs beside Huxley (None without it)
+    res["huxley_thesis_sawtooth"] = _sawtooth(cfg, res, regions) if "huxley_thesis" in models else None
+    if "huxley_thesis" in models:  # how long its runs survived (2b: the excitation onset is what they fail)
+        stops = [v.get("t_stop_s") for k, per in context.get("verdicts", {}).items() if k.startswith("huxley_thesis/")
+                 for v in per.values() if v.get("reason") == "fell"]
+        n_all = sum(len(per) for k, per in context.get("verdicts", {}).items() if k.startswith("huxley_thesis/"))
+        res["huxley_thesis_falls"] = {"fell": len(stops), "runs": n_all,
+                                      "latest_fall_s": max(stops) if stops else None,
+                                      "excitation_onset_s": float(cfg["excitation"]["t_on"])}
     models = published(models)  # the checks: the thesis's models only (a control runs beside them)
     if "high_positive" in regions:
         for m in models:
@@ -665,6 +677,26 @@ def figures(folder: Path, summary: Mapping[str, Any], series: Mapping[str, Mappi
     return out
 
 
+def _sawtooth(cfg: Mapping[str, Any], res: Mapping[str, Any], regions: list[str]) -> dict[str, Any] | None:
+    """:func:`.sawtooth.measure` at huxley_thesis's operating point in the first region where it has a
+    threshold and the static bound is none <= 1 (else where it has one at all): its first muscle at
+    that threshold's activation, for ``analysis.sawtooth`` bins and seeds."""
+    spec = cfg["analysis"].get("sawtooth")
+    thr = res["min_excitation"].get("huxley_thesis", {})
+    if not spec or not any(v is not None for v in thr.values()):
+        return None
+    bound = res.get("stability_bound", {}).get("huxley_thesis", {})
+    cand = [r for r in regions if thr.get(r) is not None and bound.get(r) is None] or \
+           [r for r in regions if thr.get(r) is not None]
+    r = cand[0]
+    from .sawtooth import measure
+    region = next(x for x in cfg["regions"] if x["id"] == r)
+    out = measure(cfg["arm"]["model"], region_overrides(cfg, region, "huxley_thesis"), float(thr[r]),
+                  bins=tuple(int(b) for b in spec["bins"]), seeds=tuple(int(x) for x in spec["seeds"]))
+    out["region"] = r
+    return out
+
+
 def linear_table(res: Mapping[str, Any], regions: list[str]) -> str:
     """The report's table of the horizon-independent verdict: per (model, region) the simulation's
     threshold, the published ``stable_threshold``, the linear verdict and where they disagree, why."""
@@ -692,6 +724,11 @@ def linear_table(res: Mapping[str, Any], regions: list[str]) -> str:
             lines.append(f"| {m} | {r} | {f(v['simulation'])} | {f(res['stable_threshold'][m][r])} | {mode} | "
                          + ("**" + v["text"] + "**" if v["agreement"] == "false_positive" else v["text"]) + " |")
     return "\n".join(lines)
+
+
+def _saw_text(st: Mapping[str, Any]) -> str:
+    from .sawtooth import describe
+    return describe(st)
 
 
 def notes(summary: Mapping[str, Any]) -> str:
@@ -731,12 +768,23 @@ def notes(summary: Mapping[str, Any]) -> str:
             lines.append(f"**With the thesis's numerics ({bins} random bins) Huxley passes the criterion in "
                          f"{', '.join(r.replace('_', ' ') for r in extra)}, where the same model with converged "
                          f"numerics (`huxley`) does not and the static bound says no model can**: the thesis's "
-                         f"stabilisation claims are reproduced by its discretisation, not by the model "
-                         f"(docs/models.md 2.5: the effect changes with the draw of the bins and shrinks with "
-                         f"their number; at 15 000 bins the negative regions are no longer stabilised).")
+                         f"stabilisation claims are reproduced by its discretisation, not by the model"
+                         + (": " + _saw_text(res["huxley_thesis_sawtooth"]) + "." if res.get("huxley_thesis_sawtooth")
+                            else "."))
         elif "huxley" in res["min_excitation"]:
-            lines.append(f"With the thesis's numerics ({bins} random bins) Huxley stabilises no region that `huxley` "
-                         f"does not: here the thesis's numbers do not come from its numerics.")
+            hf = res.get("huxley_thesis_falls") or {}
+            if hf.get("runs") and hf["fell"] == hf["runs"]:
+                soon = hf["latest_fall_s"] <= hf["excitation_onset_s"] + 0.5
+                lines.append(f"With the thesis's numerics ({bins} random bins) every one of its {hf['runs']} runs fell, "
+                             f"the last at t = {hf['latest_fall_s']:.3g} s"
+                             + (f", within {hf['latest_fall_s'] - hf['excitation_onset_s']:.3g} s of the excitation step "
+                                f"at {hf['excitation_onset_s']:g} s: the explicit scheme does not survive the onset on "
+                                f"this arm" if soon else "")
+                             + "; it stabilises nothing here (its linear verdict, from the equilibrium at the "
+                               "activation, is in the linear-stability table).")
+            else:
+                lines.append(f"With the thesis's numerics ({bins} random bins) Huxley stabilises no region that `huxley` "
+                             f"does not: here the thesis's numbers do not come from its numerics.")
     lt = linear_table(res, regions)
     if lt:
         lines += ["", lt]

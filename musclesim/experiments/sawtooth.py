@@ -13,8 +13,8 @@ held ``hold`` s at constant activation) and reads the steady MTC force at the en
 Per (bin count, seed): the fraction of steps with a force *rise* (a positive local stiffness), the
 median local stiffness dF/dl over those steps (N/m), the mean tooth width (staircase length / number
 of drops, m), the net slope over the whole staircase (N/m; the continuum's is the F_L slope in series
-with the tendon) and the largest offset (m, and rad at the muscle's moment arm) over which the force
-rises monotonically from the start: the "trapped" range.
+with the tendon) and the mean length of the runs of rising steps (m, and rad at the muscle's moment
+arm): the offset over which the force keeps restoring, the "trapped" range.
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-__all__ = ["measure", "staircase"]
+__all__ = ["measure", "staircase", "describe"]
 
 
 def staircase(muscle: Any, l0: float, activation: float, *, step: float, n_steps: int, hold: float,
@@ -47,9 +47,16 @@ def staircase(muscle: Any, l0: float, activation: float, *, step: float, n_steps
 def _teeth(f: np.ndarray, step: float) -> dict[str, Any]:
     df = np.diff(f)
     rise = df > 0
-    mono = 0
-    while mono < df.size and df[mono] > 0:
-        mono += 1
+    runs, cur = [], 0
+    for r in rise:
+        if r:
+            cur += 1
+        elif cur:
+            runs.append(cur)
+            cur = 0
+    if cur:
+        runs.append(cur)
+    mono = float(np.mean(runs)) if runs else 0.0
     drops = int(np.sum(~rise))
     return {"rise_fraction": float(np.mean(rise)),
             "median_local_stiffness_N_per_m": float(np.median(df[rise]) / step) if rise.any() else None,
@@ -112,3 +119,29 @@ def measure(model: str, overrides: Mapping[str, Mapping[str, Any]], activation: 
             summ[nb]["trapped_offset_rad"] = summ[nb]["trapped_offset_m"] / arm
     out["summary"] = summ
     return out
+
+
+def describe(st: Mapping[str, Any]) -> str:
+    """The sentence the report and the cause give, from :func:`measure`'s numbers only."""
+    summ, cont = st["summary"], st["continuum"]
+    first = next(iter(summ))
+    s0 = summ[first]
+    k = s0["median_local_stiffness_N_per_m"]
+    parts = [f"at its operating point ({st.get('region', '?')}, u = {st['activation']:.3g}, muscle {st['muscle']}) "
+             f"huxley_thesis's steady MTC force is a sawtooth in length: with {first} random bins it rises in "
+             f"{100 * s0['rise_fraction']:.0f} % of {1e6 * st['step_m']:g} um steps"
+             + (f" with a local stiffness of {k / 1e3:.3g} kN/m (the short-range stiffness of the attached bridges "
+                f"in series with the tendon)" if k is not None else "")
+             + (f", drops every {1e6 * s0['tooth_width_m']:.3g} um on average" if s0["tooth_width_m"] else "")
+             + f", and restores over runs of {1e6 * s0['trapped_offset_m']:.3g} um"
+             + (f" ({1e3 * s0['trapped_offset_rad']:.3g} mrad at its moment arm)" if s0.get("trapped_offset_rad") else "")
+             + f"; its net slope over {1e6 * st['step_m'] * st['n_steps']:.3g} um is {s0['net_slope_N_per_m']:+.3g} N/m "
+             f"where the continuum huxley's is {cont['net_slope_N_per_m']:+.3g} N/m (it rises in "
+             f"{100 * cont['rise_fraction']:.0f} % of the steps)"]
+    rest = [f"{nb} bins: rises in {100 * v['rise_fraction']:.0f} %, net slope {v['net_slope_N_per_m']:+.3g} N/m"
+            for nb, v in list(summ.items())[1:]]
+    if rest:
+        parts.append("with more bins: " + "; ".join(rest))
+    n_seeds = len(next(iter(st["by_bins"].values())))
+    parts.append(f"(means over {n_seeds} seed(s) of the bin positions)")
+    return "; ".join(parts[:-1]) + " " + parts[-1]

@@ -83,3 +83,16 @@ def test_checks_carry_a_verdict_and_inconclusive_keeps_holds_null():
     assert (c["verdict"], c["holds"], c["numbers"]["holds_if_conclusive"]) == ("inconclusive", None, True)
     assert c["inconclusive_because"] == "did not converge (13 %)"
     assert verdict_counts([a, b, c, c]) == {"holds": 1, "does_not_hold": 1, "inconclusive": 2}
+
+
+def test_a_check_that_flips_inside_the_hill_range_is_a_seed_gap():
+    c = {"id": "huxley_top_peak_higher", "holds": False, "numbers": {},
+         "hill_controls": {"verdicts": {"v_vm=0.5": False, "v_vm=2": True}, "fraction": 0.5, "ci95": [0.1, 0.9],
+                           "n": 2, "flips": ["v_vm=2"]}}
+    s = _summary([c], results={"hill_controls": {}})
+    causes._hill_gap(c)
+    assert c["cause"] == "seed_gap" and "flips inside the plausible range" in c["why"] and "v_vm=2" in c["why"]
+    steady = {"id": "x", "holds": False, "numbers": {}, "cause": "physics", "why": "w",
+              "hill_controls": {"verdicts": {"v_vm=2": False}, "fraction": 0.0, "ci95": [0, 0.8], "n": 1, "flips": []}}
+    causes._hill_gap(steady)
+    assert steady["cause"] == "physics" and s

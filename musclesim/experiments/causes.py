@@ -440,6 +440,22 @@ RULES: dict[str, Callable[..., dict[str, Any]]] = {"exp2a": _exp2, "exp2b": _exp
                                                    "exp1a": _exp1a, "exp1c": _exp1c, "exp3": _exp3}
 
 
+def _hill_gap(c: dict[str, Any]) -> None:
+    """A check whose verdict flips inside the plausible range of the reconstructed Hill constants
+    (:mod:`.hill_controls`) is decided by a gap of the seeds: ``seed_gap``, the rule's cause kept in
+    ``also``."""
+    h = c.get("hill_controls")
+    if not h or not h.get("flips"):
+        return
+    from .hill_controls import text
+
+    prev = c.get("cause")
+    c["also"] = [x for x in [prev, *c.get("also", [])] if x and x != "seed_gap"]
+    c["cause"] = "seed_gap"
+    c["why"] = text(c) + ("; " + c["why"] if c.get("why") else "")
+    c.setdefault("evidence", {})["hill_controls"] = {k: h[k] for k in ("verdicts", "fraction", "ci95", "n", "flips")}
+
+
 def annotate(summaries: Mapping[str, Mapping[str, Any]]) -> None:
     """Add ``cause``, ``also``, ``evidence``, ``why`` to every check that does not hold, in place
     (``summaries``: scenario name -> summary)."""
@@ -452,6 +468,7 @@ def annotate(summaries: Mapping[str, Mapping[str, Any]]) -> None:
                 continue
             got = rule(c["id"], s, c, summaries) if rule else {}
             c.update(got or {"cause": None, "also": [], "evidence": {}, "why": "no analysis of this check yet"})
+            _hill_gap(c)
 
 
 def unexplained(summaries: Mapping[str, Mapping[str, Any]]) -> list[str]:

@@ -12,6 +12,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from .hill_controls import SCHEMA as HILL_CONTROLS
 from .base import (EXCITATION_SCHEMA, INITIAL_SCHEMA, MUSCLE_SCHEMA, OUTPUT_SCHEMA, RAMP_ENTRY, SIM_SCHEMA,
                    RunSpec, check, detail_windows, grid, keep_mask, muscle_overrides, ramp_profile, steps,
                    save_figure, step_excitation)
@@ -43,6 +44,7 @@ SCHEMA: dict[str, Any] = {
                                    doc="[low, high] experimental SRS duration the thesis compares with"),
     }),
     "output": OUTPUT_SCHEMA,
+    "hill_controls": HILL_CONTROLS,
 }
 THESIS_KEYS = ("peak_stiffness_huxley", "peak_stiffness_hill_expanded", "stiffness_ratio", "peak_damping_huxley",
                "peak_damping_hill_expanded", "damping_ratio", "srs_segments", "srs_duration_ms")
@@ -107,6 +109,16 @@ def run(cfg: Mapping[str, Any], variants: list[str], opts: RunOptions) -> Outcom
 
 
 def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    """Results and checks, with the Hill-side controls of ``[hill_controls]`` (:mod:`.hill_controls`)."""
+    res, checks = _analyse(cfg, outcome)
+    from .hill_controls import attach
+    hc = attach(cfg, outcome, checks, run=run, analyse=_analyse)
+    if hc is not None:
+        res["hill_controls"] = hc
+    return res, checks
+
+
+def _analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     runs, series = outcome.runs, outcome.series
     nseg = cfg["analysis"]["n_segments"]
     models = list(dict.fromkeys(r["model"] for r in runs))

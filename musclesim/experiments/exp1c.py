@@ -12,6 +12,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from .hill_controls import SCHEMA as HILL_CONTROLS
 from .base import (EXCITATION_SCHEMA, INITIAL_SCHEMA, MUSCLE_SCHEMA, OUTPUT_SCHEMA, SIM_SCHEMA, RunSpec, check,
                    detail_windows, grid, keep_mask, muscle_overrides, ramp_profile, save_figure, steps,
                    step_excitation)
@@ -40,6 +41,7 @@ SCHEMA: dict[str, Any] = {
                             doc="last part of the first stretch (the longest lengths) where the top force is taken"),
     }),
     "output": OUTPUT_SCHEMA,
+    "hill_controls": HILL_CONTROLS,
 }
 THESIS_KEYS: tuple[str, ...] = ()
 CLAIM_KEYS = ("huxley_higher_concentric_force", "huxley_excess_grows_with_speed", "hill_force_drops_with_speed",
@@ -92,6 +94,16 @@ def run(cfg: Mapping[str, Any], variants: list[str], opts: RunOptions) -> Outcom
 
 
 def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    """Results and checks, with the Hill-side controls of ``[hill_controls]`` (:mod:`.hill_controls`)."""
+    res, checks = _analyse(cfg, outcome)
+    from .hill_controls import attach
+    hc = attach(cfg, outcome, checks, run=run, analyse=_analyse)
+    if hc is not None:
+        res["hill_controls"] = hc
+    return res, checks
+
+
+def _analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     runs, series = outcome.runs, outcome.series
     dt = cfg["simulation"]["dt"]
     l_opt = cfg["initial"]["l_ce_opt"]

@@ -173,6 +173,9 @@ def draw_values(cfg: Mapping[str, Any], kind: str, base: Mapping[str, Any] | Non
             continue
         if draw["apply"][name] == "scale":
             b = base.get(name, own[name])
+            if b is None:  # a derived default (Hill's V_vm = 6 l_ce_opt/s): the value the muscle resolves to
+                prm = create(kind, **{k: v for k, v in base.items() if k in own}).params
+                b = getattr(prm, f"resolved_{name}", None)
             if b is None:  # pragma: no cover - the table's validation refuses derived lengths
                 raise ValueError(f"ensemble draw: {name} has no value of its own for kind {kind!r} to scale")
             out[name] = float(b) * float(x)

@@ -125,8 +125,9 @@ def test_run_thesis_quick_writes_one_report(tmp_path, capsys):
     assert s["scenario"] == "thesis" and list(s["parts"]) == parts
     assert {c["scenario"] for c in s["checks"]} == {p for p in parts if registry.load(p)["claims"]}
     from musclesim.experiments.causes import CAUSES
-    failing = [c for c in s["checks"] if not c["holds"]]
+    failing = [c for c in s["checks"] if c["verdict"] == "does_not_hold"]
     assert failing and all(c["cause"] in CAUSES and c["evidence"] and c["why"] for c in failing)
+    assert all(c["why"] for c in s["checks"] if c["verdict"] == "inconclusive")
     assert s["thesis"]["exp1b"]["peak_stiffness_huxley"]["value"] == 0.414
     md = (out / "report.md").read_text()
     for part in parts:
@@ -134,8 +135,10 @@ def test_run_thesis_quick_writes_one_report(tmp_path, capsys):
         assert (out / part / "summary.json").is_file()
     assert "exp1b/figures/exp1b_fig3_2.png" in md
     n = len(s["checks"])
-    held = sum(c["holds"] for c in s["checks"])
-    assert f"**{held} of {n} published conclusions tested hold in our data.**" in md
+    held = sum(bool(c["holds"]) for c in s["checks"])
+    no = sum(c["verdict"] == "does_not_hold" for c in s["checks"])
+    assert (f"**{held} of {n} published conclusions tested hold in our data: {held} hold, {no} do not hold, "
+            f"{n - held - no} are inconclusive.**") in md
 
 
 # ---- report --------------------------------------------------------------------------------------

@@ -425,7 +425,13 @@ def test_quick_run_writes_optima_fractions_profiles_and_figures(tmp_path):
     lower = [h["cost"] < e["cost"] for rid in rids for h, e in zip(H[rid]["restarts"], E[rid]["restarts"])]
     rep = checks["huxley_lower_cost"]["replicates"]
     assert rep["n"] == len(rids) * n_rest and rep["held"] == sum(lower) and rep["fraction"] == sum(lower) / rep["n"]
-    assert checks["huxley_lower_cost"]["holds"] == (rep["fraction"] > 0.5)
+    c = checks["huxley_lower_cost"]
+    assert c["numbers"].get("holds_if_conclusive", c["holds"]) == (rep["fraction"] > 0.5)
+    # optima that mostly did not converge make the verdict inconclusive, with the convergence numbers
+    conv = min(res["model_summary"][m]["converged_fraction"] for m in ("huxley", "hill_expanded"))
+    assert (c["verdict"] == "inconclusive") == (conv < 0.5)
+    if conv < 0.5:
+        assert c["holds"] is None and "converged:" in c["inconclusive_because"]
     rob = res["robustness"]
     more_a = [rob["huxley"][rid][k]["a"]["mean_normalised_change"] < rob["hill_expanded"][rid][k]["a"][
         "mean_normalised_change"] for rid in rids for k in range(n_rest)]
@@ -498,7 +504,8 @@ def test_full_fidelity_table_and_quick_full_exclusive():
     assert len(exp3.reach_targets(cfg)) > len(exp3.reach_targets(base)) >= 6
     assert base["optimiser"]["restarts"] >= 5 and cfg["optimiser"]["restarts"] >= 5
     assert cfg["optimiser"]["popsize"] > base["optimiser"]["popsize"]
-    assert base["controller"]["delay"] == 0.025 and exp3.fingerprint(cfg) != exp3.fingerprint(base)
+    assert base["controller"]["delay"] == 0.0 and base["controller"]["sensitivity_delay"] == 0.025
+    assert exp3.fingerprint(cfg) != exp3.fingerprint(base)
     with pytest.raises(UserError, match="--quick and --full exclude each other"):
         registry.load("exp3", quick=True, full=True)
     assert registry.load("exp1a", full=True)["full"] is False   # no [full] table: default fidelity

@@ -81,6 +81,7 @@ def test_report_is_made_from_the_files(tmp_path):
     # change summary.json: the table follows it
     s = json.loads((folder / "summary.json").read_text())
     s["checks"][0]["holds"] = not s["checks"][0]["holds"]
+    s["checks"][0]["verdict"] = "holds" if s["checks"][0]["holds"] else "does_not_hold"
     (folder / "summary.json").write_text(json.dumps(s))
     text = report.build([folder], folder / "report.md").read_text()
     verdict = "does not hold" if not s["checks"][0]["holds"] else "holds:"

@@ -71,6 +71,8 @@ def comparison_rows(summary: Mapping[str, Any]) -> list[tuple[str, str, str, str
             also = f" (also {', '.join(c['also'])})" if c.get("also") else ""
             why = (f". **Cause: {c['cause'] or 'not analysed'}**{also}: {c.get('why', '')}; "
                    f"evidence: {_numbers(c.get('evidence', {}))}")
+        if verdict_of(c) == "inconclusive" and c.get("inconclusive_because"):
+            why = f". **Inconclusive: {c['inconclusive_because']}**" + (why if c.get("cause") else "")
         rows.append((f"{c['claim']} [{c['source']}]",
                      "holds",
                      verdict_of(c).replace("_", " ") + f": {c['criterion']}; {_numbers(c['numbers'])}"

@@ -25,7 +25,7 @@ from __future__ import annotations
 import math
 from typing import Any, Callable, Mapping
 
-__all__ = ["CAUSES", "annotate", "unexplained", "implied_percentages", "RULES", "on_bound"]
+__all__ = ["CAUSES", "annotate", "unexplained", "implied_percentages", "RULES", "on_bound", "below_bound"]
 
 CAUSES = ("physics", "seed_gap", "seed_inconsistent", "protocol_reading", "numerics", "tolerance")
 
@@ -467,6 +467,8 @@ def annotate(summaries: Mapping[str, Mapping[str, Any]]) -> None:
             if c["holds"]:
                 continue
             got = rule(c["id"], s, c, summaries) if rule else {}
+            if not got and c.get("inconclusive_because"):  # the verdict says itself why it is not decided
+                got = {"cause": None, "also": [], "evidence": {}, "why": c["inconclusive_because"]}
             c.update(got or {"cause": None, "also": [], "evidence": {}, "why": "no analysis of this check yet"})
             _hill_gap(c)
 
@@ -474,4 +476,4 @@ def annotate(summaries: Mapping[str, Mapping[str, Any]]) -> None:
 def unexplained(summaries: Mapping[str, Mapping[str, Any]]) -> list[str]:
     """``scenario/check`` of every failing check without a cause."""
     return [f"{n}/{c['id']}" for n, s in summaries.items() for c in s.get("checks", [])
-            if not c["holds"] and c.get("cause") is None]
+            if not c["holds"] and c.get("cause") is None and not c.get("inconclusive_because")]

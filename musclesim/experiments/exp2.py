@@ -536,6 +536,12 @@ def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], l
     # the static-stiffness bound beside each threshold (stability_bound.py)
     from .stability_bound import compare
     res.update(compare(cfg, models, regions, out, context.get("verdicts", {}), task_args=task_args))
+    # the bound's "stable below the bound" explanations, with the linear verdict's number
+    for m, row in res.get("stability_verdict", {}).items():
+        for r, v in row.items():
+            d = res["stability_bound_detail"].get(m, {}).get(r)
+            if d is not None and v["agreement"] == "false_positive" and d.get("why"):
+                d["why"] += f"; linear verdict: {v['text']}"
     # how the seeds' gap choices move that bound (gap_sensitivity.py)
     from .gap_sensitivity import sensitivity
     res["gap_sensitivity"] = sensitivity(cfg, models, regions, task_args=task_args)

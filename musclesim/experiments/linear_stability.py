@@ -38,7 +38,8 @@ from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
-__all__ = ["LinearSpec", "era", "impulse_response", "modes", "equilibrium", "evaluate", "linear_threshold",
+__all__ = ["LinearSpec", "era", "impulse_response", "identify", "modes", "PlainMujoco", "LinearSearch", "equilibrium",
+           "evaluate", "linear_threshold",
            "describe"]
 
 

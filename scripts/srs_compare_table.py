@@ -25,6 +25,8 @@ from _record import markdown_table, save  # noqa: E402
 from musclesim.experiments import srs_compare  # noqa: E402
 
 MODELS = ("huxley", "hill_expanded", "hill_srs")
+#: shown too where the folder ran it: the turnover variant (tau = 35 ms, our choice)
+EXTRA = ("hill_srs_turnover",)
 
 
 def _summaries(folders: list[Path]) -> dict[str, dict]:
@@ -55,9 +57,10 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{sc}: skipped (needs {', '.join(MODELS)}; ran {', '.join(s['models'])})", file=sys.stderr)
             continue
         results[sc] = {"comparison": c, "quick": s["parameters"].get("quick", False), "models": s["models"]}
+        models = MODELS + tuple(m for m in EXTRA if m in s["models"])
         if sc == "exp1b":
             rows = []
-            for m in MODELS:
+            for m in models:
                 k = res["stiffness_N_per_m"][m]
                 row = c.get(m, {})
                 rows.append([m, _g(max(k)), int(k.index(max(k))), row.get("segments_above_hill_expanded", "-"),
@@ -66,17 +69,20 @@ def main(argv: list[str] | None = None) -> int:
             tables["exp1b"] = markdown_table(["model", "peak k (N/m)", "peak segment", "segments k > Hill_expanded's",
                                               "their duration (ms)", "peak b (N s/m)"], rows)
         elif sc in ("exp2a", "exp2b"):
-            mx = res["min_excitation"]
+            # the published stable_threshold (linear verdict and simulation), the simulation's after a slash
+            # where it differs (a horizon false positive)
+            mx, st = res["min_excitation"], res.get("stable_threshold") or res["min_excitation"]
             regions = list(mx["huxley"])
+            cell = lambda m, r: _g(st[m][r], ".4f") + ("" if st[m][r] == mx[m][r] else f" (sim {_g(mx[m][r], '.4f')})")  # noqa: E731
             tables[sc] = markdown_table(["model"] + [r.replace("_", " ") for r in regions],
-                                        [[m] + [_g(mx[m][r], ".4f") for r in regions] for m in MODELS])
+                                        [[m] + [cell(m, r) for r in regions] for m in models])
         else:
             cost = c["cost"]
             rob = c.get("robustness_mean_normalised_change", {})
             params = list(rob.get("huxley", {}))
             tables["exp3"] = markdown_table(["model", "minimal cost (m^2 s)"] + [f"robustness {p}" for p in params],
-                                            [[m, _g(cost[m])] + [_g(rob.get(m, {}).get(p)) for p in params]
-                                             for m in MODELS])
+                                            [[m, _g(cost.get(m))] + [_g(rob.get(m, {}).get(p)) for p in params]
+                                             for m in models if m in cost])
     if not tables:
         print("no results folder ran huxley, hill_expanded and hill_srs together", file=sys.stderr)
         return 1

@@ -162,19 +162,29 @@ def test_exp1b_summary_has_the_thesis_numbers_beside_ours(exp1b_quick):
 
 
 def test_exp1b_hill_srs_adds_short_range_stiffness_within_the_series_limit(exp1b_quick):
-    """hill_srs (a control): its segment-0 stiffness exceeds Hill_expanded's and is at most its CE
-    stiffness (Hill + SRS) in series with the tendon; the comparison with Huxley is in the results."""
+    """hill_srs_turnover (a control, our 35 ms turnover): its segment-0 stiffness exceeds Hill_expanded's
+    and is at most its CE stiffness (Hill + SRS) in series with the tendon. hill_srs (De Groote's
+    formulation, the reference fixed at the first stretch's onset, no turnover): the 80 mm/s stretch
+    left its element at the plateau, so at the small stretch it adds no stiffness. The comparison with
+    Huxley is in the results."""
     from musclesim.muscles import thelen_toe
     r = exp1b_quick["results"]
-    mp = exp1b_quick["parameters"]["muscles"]["hill_srs"]
-    k_ce = r["ce_stiffness_at_onset_N_per_m"]["hill_srs"]
+    mp = exp1b_quick["parameters"]["muscles"]["hill_srs_turnover"]
+    assert mp["srs_reference"] == "turnover" and exp1b_quick["parameters"]["muscles"]["hill_srs"]["srs_reference"] == "onset"
+    k_srs = mp["srs_gamma"] * mp["f_max"] / mp["l_ce_opt"]
+    k_ce = r["ce_stiffness_at_onset_N_per_m"]["hill_srs_turnover"]
     # the SRS element adds gamma F_max a F_L / l_ce_opt (a ~ 1, F_L ~ 1 at the onset) to Hill's CE stiffness
     dk = k_ce - r["ce_stiffness_at_onset_N_per_m"]["hill_expanded"]
-    assert 0.9 * mp["srs_gamma"] * mp["f_max"] / mp["l_ce_opt"] < dk <= mp["srs_gamma"] * mp["f_max"] / mp["l_ce_opt"]
+    assert 0.9 * k_srs < dk <= k_srs
+    # De Groote's: at the plateau the element's stiffness is only gamma delta a F_max F_L' (well under 1 %)
+    dk_dg = r["ce_stiffness_at_onset_N_per_m"]["hill_srs"] - r["ce_stiffness_at_onset_N_per_m"]["hill_expanded"]
+    assert abs(dk_dg) < 0.01 * k_srs
     _, k_lin = thelen_toe(mp["se_f_toe"], mp["se_shape"], mp["se_strain"])
     k_se = mp["f_max"] * k_lin / mp["l_se_slack"]
-    k0 = r["stiffness_N_per_m"]["hill_srs"][0]
+    k0 = r["stiffness_N_per_m"]["hill_srs_turnover"][0]
     assert r["stiffness_N_per_m"]["hill_expanded"][0] < k0 <= 1.001 / (1.0 / k_ce + 1.0 / k_se)
     av = r["augmented_vs_intrinsic"]
+    for m in ("hill_srs", "hill_srs_turnover"):
+        assert av[m]["peak_stiffness_N_per_m"] == pytest.approx(max(r["stiffness_N_per_m"][m]))
     assert av["peak_stiffness_hill_srs_over_huxley"] == pytest.approx(
         max(r["stiffness_N_per_m"]["hill_srs"]) / max(r["stiffness_N_per_m"]["huxley"]))

@@ -37,7 +37,7 @@ def test_quick_exp2a_writes_thresholds_checks_figures_and_record(runs):
     s = _summary(d)
     r = s["results"]
     assert s["scenario"] == "exp2a" and s["models"] == ["huxley", "hill_expanded", "hill_simple", "huxley_thesis",
-                                                   "hill_srs"]
+                                                   "hill_srs", "hill_srs_turnover"]
     assert set(r["min_excitation"]["huxley"]) == {"high_positive", "high_negative"}
     for m, row in r["min_excitation"].items():
         for reg, v in row.items():
@@ -70,7 +70,9 @@ def test_quick_exp2a_writes_thresholds_checks_figures_and_record(runs):
     assert "Static-stiffness bound" in (d / "report.md").read_text()
     # hill_srs (a control) beside Huxley: the comparison in summary.json and in the report
     av = r["augmented_vs_intrinsic"]
-    assert av["stable_regions"]["hill_srs"] == [k for k, v in r["min_excitation"]["hill_srs"].items() if v is not None]
+    for m in ("hill_srs", "hill_srs_turnover"):  # De Groote's formulation and the turnover variant, re-judged
+        assert av["stable_regions"][m] == [k for k, v in r["stable_threshold"][m].items() if v is not None]
+        assert av["thresholds"][m] == r["stable_threshold"][m] and av["simulation_thresholds"][m] == r["min_excitation"][m]
     assert "Augmented vs intrinsic stiffness" in (d / "report.md").read_text()
 
 

@@ -30,7 +30,8 @@ CASES = [
     ("huxley_dm", {}),
     ("huxley_dm", dict(tendon="rigid", se_curve="exponential")),
     ("hill_srs", {}),
-    ("hill_srs", dict(tendon="rigid", parallel_element=False, srs_tau=0.005)),
+    ("hill_srs", dict(tendon="rigid", parallel_element=False, srs_tau=0.005, srs_reference="turnover")),
+    ("hill_srs", dict(srs_reference="turnover")),
     ("hill_srs", dict(force_velocity=False, srs_range=0.02)),
 ]
 
@@ -49,3 +50,15 @@ def test_fast_equals_reference(kind, kw):
     scale = np.max(np.abs(b.v_ce))
     assert np.max(np.abs(a.v_ce - b.v_ce)) <= 1e-8 * scale
     assert np.abs(a.force).max() > 0.1  # the protocol does load the muscle
+
+
+@pytest.mark.parametrize("ref", ["onset", "turnover"])
+def test_hill_srs_onset_set_mid_run_equals_reference(ref):
+    """``simulate(srs_onset=...)`` against the reference's anchor reset at the same sample."""
+    t, l, u = random_protocol(11)
+    m = create("hill_srs", srs_reference=ref)
+    a = simulate(m, t, l, excitation=u, srs_onset=0.1234)
+    b = simulate_reference(m, t, l, excitation=u, srs_onset=0.1234)
+    for name in ["force", "f_ce", "l_ce"]:
+        x, y = getattr(a, name), getattr(b, name)
+        assert np.max(np.abs(x - y)) <= 1e-10 * max(np.max(np.abs(y)), 1e-12), name

@@ -48,6 +48,7 @@ class RunSpec:
     excitation: np.ndarray
     keep: np.ndarray
     meta: dict[str, Any] = field(default_factory=dict)
+    srs_onset: float | None = None  # s: stretch onset of a hill_srs element (None: the start)
 
     def describe(self) -> dict[str, Any]:
         """JSON-able description stored in summary.json (no arrays)."""
@@ -60,7 +61,7 @@ def execute(spec: RunSpec) -> dict[str, np.ndarray]:
 
     var = VARIANTS[spec.variant]
     muscle = create(var.kind, **{**spec.overrides, **var.options})
-    r = simulate(muscle, spec.t, spec.l_mtc, excitation=spec.excitation)
+    r = simulate(muscle, spec.t, spec.l_mtc, excitation=spec.excitation, srs_onset=spec.srs_onset)
     cols = r.as_dict()
     cols["v_mtc_m_per_s"] = spec.v_mtc
     k = spec.keep

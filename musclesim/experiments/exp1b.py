@@ -80,10 +80,19 @@ def plan(cfg: Mapping[str, Any], variants: list[str]) -> list[RunSpec]:
                                            "duration": n * dt}]
             l, vel = ramp_profile(t.shape[0], dt, ini["l_mtc"], ramps)
             runs.append(RunSpec(id=_run_id(name, v), variant=name, overrides=over, t=t, l_mtc=l, v_mtc=vel,
-                                excitation=u, keep=keep,
+                                excitation=u, keep=keep, srs_onset=_srs_onset(cfg),
                                 meta={"velocity_m_per_s": v, "stretch_steps": n,
                                       "stretch_length_m": v * n * dt}))
     return runs
+
+
+def _srs_onset(cfg: Mapping[str, Any]) -> float:
+    """Stretch onset (s) of a hill_srs element (De Groote's fixed reference, docs/models.md "hill_srs"):
+    the protocol's first stretch out of the activated isometric state (the 80 mm/s ramp), else the small
+    stretch. Marking the small stretch instead would release an element held at its plateau since that
+    ramp -- a force step of ~1.6 a F_L F_max the model has no physics for."""
+    first = [r["t_start"] for r in cfg["ramps"] if r["velocity"] > 0]
+    return float(min(first)) if first else float(cfg["small_stretch"]["t_start"])
 
 
 def _stretch(cfg: Mapping[str, Any], run: Mapping[str, Any], s: Mapping[str, np.ndarray]

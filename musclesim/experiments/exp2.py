@@ -204,7 +204,8 @@ def _simulate(args: Mapping[str, Any], keep: bool) -> tuple[dict[str, Any], dict
         chunks: list[Any] = []
         neutral = None
         for i in range(1, len(bounds)):
-            ev = [Event(pert["time"], dqvel={pert["joint"]: float(pert["dqvel"])})] if i == 1 else []
+            # the kick is the stretch onset of a hill_srs element (De Groote's reference, docs/models.md)
+            ev = [Event(pert["time"], dqvel={pert["joint"]: float(pert["dqvel"])}, srs_onset=True)] if i == 1 else []
             rec = rollout(sim, bounds[i] - bounds[i - 1], excitation=sched, events=ev)
             ball = rec.sites[args["ball_site"]]
             limb = sum(rec.joint(j)[0] for j in args["limb_joints"])

@@ -18,6 +18,8 @@ import numpy as np
 __all__ = ["results", "notes", "exp1b", "exp2", "exp3"]
 
 H, E, S = "huxley", "hill_expanded", "hill_srs"
+#: the turnover variant (our choice of tau), shown beside De Groote's formulation where it ran
+T = "hill_srs_turnover"
 
 
 def exp1b(cfg: Mapping[str, Any], res: Mapping[str, Any]) -> dict[str, Any] | None:
@@ -31,7 +33,7 @@ def exp1b(cfg: Mapping[str, Any], res: Mapping[str, Any]) -> dict[str, Any] | No
     ke = np.asarray(k[E], float)
     lo, hi = cfg["analysis"]["srs_experimental_ms"][:2]
     out: dict[str, Any] = {"experimental_srs_ms": [lo, hi]}
-    for m in (H, S):
+    for m in (H, S) + ((T,) if T in k else ()):
         km = np.asarray(k[m], float)
         higher = km > ke
         n = int(np.argmin(higher)) if not higher.all() else nseg
@@ -42,6 +44,9 @@ def exp1b(cfg: Mapping[str, Any], res: Mapping[str, Any]) -> dict[str, Any] | No
                   "duration_overlaps_experiment": bool(n > 0 and dur[0] <= hi and lo <= dur[1]),
                   "peak_damping_Ns_per_m": float(np.max(res["damping_Ns_per_m"][m]))}
     out["peak_stiffness_hill_srs_over_huxley"] = out[S]["peak_stiffness_N_per_m"] / out[H]["peak_stiffness_N_per_m"]
+    if T in out:
+        out["peak_stiffness_hill_srs_turnover_over_huxley"] = (out[T]["peak_stiffness_N_per_m"]
+                                                              / out[H]["peak_stiffness_N_per_m"])
     # the Huxley signature of [T] 3.1.2: stiffness above Hill_expanded's in the first segments, for an
     # experimental SRS duration; "same" = hill_srs shows it exactly where Huxley does
     out["same_signature"] = bool((out[S]["segments_above_hill_expanded"] > 0) == (out[H]["segments_above_hill_expanded"] > 0)
@@ -50,19 +55,31 @@ def exp1b(cfg: Mapping[str, Any], res: Mapping[str, Any]) -> dict[str, Any] | No
 
 
 def exp2(res: Mapping[str, Any]) -> dict[str, Any] | None:
-    """Exp 2: regions stabilised and least excitations of hill_srs, Huxley and Hill_expanded (None if one is missing)."""
-    mx = res.get("min_excitation", {})
+    """Exp 2: regions stabilised and least excitations of hill_srs (and its turnover variant, where it
+    ran), Huxley and Hill_expanded (None if one is missing). The thresholds are the published ones,
+    ``stable_threshold`` (the linear verdict re-judges the simulation's, exp2.stable_thresholds) where
+    the results have it, else ``min_excitation``; the simulation's are kept beside them."""
+    sim = res.get("min_excitation", {})
+    mx = res.get("stable_threshold") or sim
     if not all(m in mx for m in (H, E, S)):
         return None
+    ms = (H, E, S) + ((T,) if T in mx else ())
     regions = list(mx[H])
-    stab = {m: [r for r in regions if mx[m][r] is not None] for m in (H, E, S)}
+    stab = {m: [r for r in regions if mx[m][r] is not None] for m in ms}
     rel = {r: (mx[S][r] / mx[H][r] if mx[S][r] is not None and mx[H][r] else None) for r in regions}
     less = {m: {r: (100.0 * (1.0 - mx[m][r] / mx[E][r]) if mx[m][r] is not None and mx[E][r] else None)
-                for r in regions} for m in (H, S)}
+                for r in regions} for m in ms if m != E}
     both = [v for v in rel.values() if v is not None]
-    return {"stable_regions": stab, "hill_srs_over_huxley": rel, "pct_less_than_hill_expanded": less,
-            "same_regions_as_huxley": stab[S] == stab[H],
-            "max_rel_difference_to_huxley": float(max(abs(v - 1.0) for v in both)) if both else None}
+    out = {"threshold": "stable_threshold" if mx is not sim else "min_excitation",
+           "thresholds": {m: dict(mx[m]) for m in ms},
+           "simulation_thresholds": {m: dict(sim[m]) for m in ms if m in sim},
+           "stable_regions": stab, "hill_srs_over_huxley": rel, "pct_less_than_hill_expanded": less,
+           "same_regions_as_huxley": stab[S] == stab[H],
+           "max_rel_difference_to_huxley": float(max(abs(v - 1.0) for v in both)) if both else None}
+    if T in mx:
+        out["hill_srs_turnover_over_huxley"] = {
+            r: (mx[T][r] / mx[H][r] if mx[T][r] is not None and mx[H][r] else None) for r in regions}
+    return out
 
 
 def exp3(res: Mapping[str, Any]) -> dict[str, Any] | None:
@@ -102,6 +119,31 @@ def _f(x: Any, fmt: str = ".3g") -> str:
     return "n/a" if x is None else format(x, fmt)
 
 
+def _which(c: Mapping[str, Any]) -> str:
+    if c.get("threshold") == "stable_threshold":
+        return "the published stable_threshold (linearised system stable and the simulation passes)"
+    return "the simulation's min_excitation"
+
+
+def _turnover_1b(c: Mapping[str, Any]) -> str:
+    t = c.get(T)
+    if not t:
+        return ""
+    return (f" The turnover variant (tau = 35 ms, our choice): peak {t['peak_stiffness_N_per_m']:.3g} N/m "
+            f"(segment {t['peak_segment']}), {_f(t['peak_over_hill_expanded'])}x Hill_expanded's, above it in the "
+            f"first {t['segments_above_hill_expanded']} segments ({t['duration_ms'][0]:.0f}-{t['duration_ms'][1]:.0f} ms).")
+
+
+def _turnover_2(c: Mapping[str, Any]) -> str:
+    if T not in c.get("stable_regions", {}):
+        return ""
+    f = lambda v: "none" if v is None else f"{v:.4f}"  # noqa: E731
+    rows = "; ".join(f"{r.replace('_', ' ')} {f(c['thresholds'][S][r])} vs {f(c['thresholds'][T][r])}"
+                     for r in c["thresholds"][S])
+    return (f" De Groote's formulation vs the turnover variant (tau = 35 ms, our choice), threshold per region: "
+            f"{rows}; turnover stabilises {', '.join(c['stable_regions'][T]) or 'none'}.")
+
+
 def notes(summary: Mapping[str, Any]) -> str:
     """Report lines for one scenario's summary ("" where there is nothing to compare)."""
     sc = summary.get("scenario", "")
@@ -110,7 +152,8 @@ def notes(summary: Mapping[str, Any]) -> str:
     if not c:
         return ""
     head = ("**Augmented vs intrinsic stiffness** (`hill_srs` = Hill_expanded + De Groote et al. 2017's SRS "
-            "element, a control beside the thesis's models; docs/models.md, 'hill_srs'): ")
+            "element in their formulation, the reference fixed at the stretch onset; `hill_srs_turnover`: our variant "
+            "with a 35 ms turnover; controls beside the thesis's models; docs/models.md, 'hill_srs'): ")
     if sc == "exp1b":
         h, s = c[H], c[S]
         lo, hi = c["experimental_srs_ms"]
@@ -124,7 +167,7 @@ def notes(summary: Mapping[str, Any]) -> str:
             f"{h['duration_ms'][0]:.0f}-{h['duration_ms'][1]:.0f} ms over the velocities (experimental SRS "
             f"{lo:g}-{hi:g} ms: overlap {'yes' if s['duration_overlaps_experiment'] else 'no'} / "
             f"{'yes' if h['duration_overlaps_experiment'] else 'no'}). Same early-stiffness signature as Huxley: "
-            f"{'yes' if c['same_signature'] else 'no'}.")
+            f"{'yes' if c['same_signature'] else 'no'}." + _turnover_1b(c))
     if sc in ("exp2a", "exp2b"):
         st = c["stable_regions"]
         # only the regions where hill_srs or Huxley stabilises (the rest: "n/a" on both sides)
@@ -138,7 +181,7 @@ def notes(summary: Mapping[str, Any]) -> str:
             f"Hill_expanded {', '.join(st[E]) or 'none'} (same as Huxley: "
             f"{'yes' if c['same_regions_as_huxley'] else 'no'}). Min excitation hill_srs / Huxley: {rel} "
             f"(largest relative difference {_f(c['max_rel_difference_to_huxley'], '.1%')}). Less excitation "
-            f"than Hill_expanded: {pct}.")
+            f"than Hill_expanded: {pct}. Thresholds: {_which(c)}." + _turnover_2(c))
     if sc == "exp3":
         cost = c["cost"]
         txt = (f"minimal cost hill_srs {_f(cost[S])}, Huxley {_f(cost[H])}, Hill_expanded {_f(cost[E])} m^2 s "

@@ -7,9 +7,11 @@ correction): a control experiment, not one of the thesis's models, so the publis
 ``huxley`` with the Hill models and ``huxley_thesis`` sits beside ``huxley`` in the results.
 ``huxley_dm`` (Zahalak's distribution-moment approximation of the same Huxley model) is a control
 too: a scenario can list it in ``models`` to run it beside ``huxley``.
-``hill_srs`` (Hill_expanded plus De Groote et al. 2017's short-range stiffness) is a control that asks
-the thesis's question "is *augmented* stiffness as good as *intrinsic* stiffness?" (§5.2), answered
-beside the published checks by :mod:`.srs_compare`.
+``hill_srs`` (Hill_expanded plus De Groote et al. 2017's short-range stiffness, their formulation: the
+reference fixed at the stretch onset) is a control that asks the thesis's question "is *augmented*
+stiffness as good as *intrinsic* stiffness?" (§5.2), answered beside the published checks by
+:mod:`.srs_compare`; ``hill_srs_turnover`` is the same kind with this project's turnover variant
+(``srs_reference = "turnover"``, tau = 35 ms, our choice), shown beside it.
 """
 
 from __future__ import annotations
@@ -36,13 +38,15 @@ VARIANTS: dict[str, Variant] = {
     "hill_simple": Variant("hill_simple", "hill_simple", {}, "Hill_simple", "tab:green"),
     "huxley_thesis": Variant("huxley_thesis", "huxley_thesis", {}, "Huxley, thesis numerics", "tab:orange"),
     "huxley_dm": Variant("huxley_dm", "huxley_dm", {}, "Huxley, distribution moments", "tab:brown"),
-    "hill_srs": Variant("hill_srs", "hill_srs", {}, "Hill_expanded + SRS", "tab:cyan"),
+    "hill_srs": Variant("hill_srs", "hill_srs", {}, "Hill_expanded + SRS (De Groote)", "tab:cyan"),
+    "hill_srs_turnover": Variant("hill_srs_turnover", "hill_srs", {"srs_reference": "turnover"},
+                                 "Hill_expanded + SRS, turnover (ours)", "tab:olive"),
     "hill_expanded_nofv": Variant("hill_expanded_nofv", "hill_expanded", {"force_velocity": False},
                                   "Hill_expanded without F_V", "tab:purple"),
 }
 
 #: control variants: they run beside the thesis's models but no published check counts them
-CONTROLS = ("huxley_thesis", "huxley_dm", "hill_srs")
+CONTROLS = ("huxley_thesis", "huxley_dm", "hill_srs", "hill_srs_turnover")
 
 #: values of ``musclesim run --muscle``
 MUSCLE_CHOICES = ("huxley", "hill_expanded", "hill_simple", "huxley_thesis", "huxley_dm", "hill_srs", "all")

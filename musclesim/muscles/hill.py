@@ -101,7 +101,7 @@ def _hill_residual(p, a, l, l_mtc, l_old, dt, quasi_static, x_old, keep):
     if not quasi_static:
         dr -= dfv / dt
     if keep >= 0.0:
-        x, dx = srs_strain(p, l, l_old, x_old, keep)
+        _r, x, dx = srs_strain(p, l, l_old, x_old, keep)
         fs, ks = srs_force(p, a, l, x, dx)
         r -= fs
         dr -= ks
@@ -243,7 +243,7 @@ def hill_srs_evaluate(p, s, l_mtc, out):
 
 @kernel
 def hill_srs_init(p, s, l_mtc, a):
-    hill_init(p, s, l_mtc, a)  # isometric equilibrium: the element is unstrained
+    hill_init(p, s, l_mtc, a)  # isometric equilibrium: the element is unstrained (the onset)
     s[S_SRS_X] = 0.0
 
 
@@ -252,5 +252,5 @@ def hill_srs_step(p, s, l_mtc_next, v_mtc, u, u_is_act, dt, out):
     keep = srs_keep(p, dt)
     l_old = s[S_LCE]
     _hill_advance(p, s, l_mtc_next, v_mtc, u, u_is_act, dt, keep)
-    s[S_SRS_X], _dx = srs_strain(p, s[S_LCE], l_old, s[S_SRS_X], keep)
+    s[S_SRS_X], _x, _dx = srs_strain(p, s[S_LCE], l_old, s[S_SRS_X], keep)
     hill_srs_evaluate(p, s, l_mtc_next, out)

@@ -24,7 +24,7 @@ Huxley adds::
           exp(-dt (f1 + g1) / 2), exp(-dt g1 / 2) (x < 0; x = h from below; x = h from above)
     s[39:39+N] n (mean bound fraction in each bin); s[39+N:39+3N] power tables (cache)
 
-hill_srs adds ``s[3]``: the strain of its short-range stiffness element (in units of l_ce_opt, :mod:`.srs`).
+hill_srs adds ``s[3]``: the state of its short-range stiffness element (in units of l_ce_opt, :mod:`.srs`).
 
 The Huxley transport (the grid moving with the cross-bridges) is described in
 :mod:`.huxley_transport`.
@@ -56,8 +56,9 @@ N_P_HUXLEY = N_SHARED + 10
 P_USE_FV, P_VVM, P_VER, P_VML, P_VSH, P_VSHL, P_AMIN = range(N_SHARED, N_SHARED + 7)
 N_P_HILL = N_SHARED + 7
 # hill_srs (:mod:`.srs`): the Hill slots, then the short-range stiffness element
-P_SRS_GAMMA, P_SRS_RANGE, P_SRS_TAU = range(N_P_HILL, N_P_HILL + 3)
-N_P_HILL_SRS = N_P_HILL + 3
+# (P_SRS_ONSET: 1 = De Groote's reference fixed at the stretch onset, 0 = this project's turnover variant)
+P_SRS_GAMMA, P_SRS_RANGE, P_SRS_TAU, P_SRS_ONSET = range(N_P_HILL, N_P_HILL + 4)
+N_P_HILL_SRS = N_P_HILL + 4
 
 S_ACT, S_LCE, S_VCE = 0, 1, 2
 S_X0, S_LO, S_HI, S_X, S_N0, S_IF, S_IH = 3, 4, 5, 6, 7, 8, 9
@@ -77,7 +78,8 @@ S_N = 39
 T_ACT, T_LCE, T_VCE, T_HEAD, T_X_INT, T_N_INT, T_IF, T_IH = range(8)
 T_X = 8
 
-# hill_srs: the Hill state, then the strain of its short-range stiffness element (-, in l_ce_opt)
+# hill_srs: the Hill state, then the state of its short-range stiffness element (-, in l_ce_opt): the
+# strain x (turnover variant) or the CE stretch since the onset, unclipped (onset variant; :mod:`.srs`)
 S_SRS_X = 3
 
 KIND_HUXLEY = 0

@@ -134,6 +134,7 @@ def pack(prm: MuscleParams) -> np.ndarray:
         hill = pack(HillParams(**{f.name: getattr(prm, f.name) for f in dataclasses.fields(HillParams)}))
         p = np.concatenate([hill, np.zeros(K.N_P_HILL_SRS - hill.size)])
         p[K.P_SRS_GAMMA], p[K.P_SRS_RANGE], p[K.P_SRS_TAU] = prm.srs_gamma, prm.srs_range, prm.srs_tau
+        p[K.P_SRS_ONSET] = float(prm.srs_reference == "onset")
         return p
     if isinstance(prm, HillParams):
         p = _pack_shared(prm, K.N_P_HILL)
@@ -196,6 +197,14 @@ class Muscle:
         s = np.zeros(self.state_size)
         K.init_any(self.kind_id, self.p, s, l_mtc, a)
         return s
+
+    def srs_onset(self, state: np.ndarray) -> None:
+        """Mark now as the stretch onset of a ``hill_srs`` muscle's short-range stiffness element: its
+        reference becomes the current CE length (``state`` is changed in place; the element is unstrained
+        after it, :mod:`.srs`). The turnover variant has no fixed reference and other kinds no element:
+        nothing changes."""
+        if self.kind_id == K.KIND_HILL_SRS and self.p[K.P_SRS_ONSET] != 0.0:
+            state[K.S_SRS_X] = 0.0
 
     def step(self, state: np.ndarray, l_mtc_next: float, v_mtc: float, u: float, dt: float, *,
              u_is_activation: bool = False) -> np.ndarray:
@@ -299,13 +308,16 @@ def _as_series(name: str, value: Any, n: int, lo: float | None = None, hi: float
     return np.ascontiguousarray(arr)
 
 
-def simulate(muscle: Muscle, t: Any, l_mtc: Any, *, excitation: Any = None, activation: Any = None) -> SimResult:
+def simulate(muscle: Muscle, t: Any, l_mtc: Any, *, excitation: Any = None, activation: Any = None,
+             srs_onset: float | None = None) -> SimResult:
     """Drive ``muscle`` with prescribed MTC length ``l_mtc(t)`` (m) and excitation or activation.
 
     ``t`` (s) must be strictly increasing; the MTC velocity over each interval is the finite
     difference of ``l_mtc``, i.e. ``l_mtc`` is taken piecewise linear. An excitation is held
     constant over ``[t_k, t_k+1)``. The run starts from the isometric equilibrium at ``l_mtc[0]``
-    with activation ``activation[0]`` (or ``excitation[0]``). Returns a :class:`SimResult`.
+    with activation ``activation[0]`` (or ``excitation[0]``). ``srs_onset`` (s): the stretch onset
+    of a ``hill_srs`` element (:meth:`Muscle.srs_onset` at the first ``t_k >= srs_onset``; default:
+    the start). Returns a :class:`SimResult`.
     """
     if not isinstance(muscle, Muscle):
         raise TypeError(f"muscle must be a Muscle from musclesim.muscles.create(), got {type(muscle).__name__}")
@@ -329,7 +341,15 @@ def simulate(muscle: Muscle, t: Any, l_mtc: Any, *, excitation: Any = None, acti
     u = _as_series("activation" if is_act else "excitation", activation if is_act else excitation, n, 0.0, 1.0)
     s = muscle.initial_state(l[0], u[0])
     out = np.empty((n, K.N_OUT))
-    bad = K.run(muscle.kind_id, muscle.p, s, t, l, u, is_act, out)
+    k0 = 0 if srs_onset is None else int(np.searchsorted(t, float(srs_onset) - 1e-12 * max(1.0, abs(t[-1]))))
+    if 0 < k0 < n:  # to the onset, mark it, then on (the sample at the onset shows the marked state)
+        bad = K.run(muscle.kind_id, muscle.p, s, t[:k0 + 1], l[:k0 + 1], u[:k0 + 1], is_act, out[:k0 + 1])
+        if bad < 0:
+            muscle.srs_onset(s)
+            bad = K.run(muscle.kind_id, muscle.p, s, t[k0:], l[k0:], u[k0:], is_act, out[k0:])
+            bad = bad + k0 if bad >= 0 else bad
+    else:
+        bad = K.run(muscle.kind_id, muscle.p, s, t, l, u, is_act, out)
     if bad >= 0:
         raise FloatingPointError(f"{muscle.kind} muscle produced a non-finite force at t = {t[bad]:.6g} s "
                                  f"(step {bad}); check the time step and the inputs")

@@ -226,6 +226,10 @@ class HillParams(MuscleParams):
         return 6.0 * self.l_ce_opt if self.v_vm is None else float(self.v_vm)
 
 
+#: values of ``HillSrsParams.srs_reference``
+_SRS_REFERENCES = ("onset", "turnover")
+
+
 @dataclass(frozen=True)
 class HillSrsParams(HillParams):
     """Hill_expanded plus a short-range stiffness element in parallel with the CE ([DG];
@@ -235,9 +239,18 @@ class HillSrsParams(HillParams):
                           "(fibre-level; about 10x Cui et al. 2008's whole-muscle 23.4)", lo=0.0, lo_open=False)
     srs_range: float = _f(5.7e-3, "-", "[DG]: critical stretch 5.7e-3 l_ce_opt (Getz et al. 1998's 7.7 nm per "
                           "half-sarcomere) beyond which the SRS force no longer rises", lo=0.0)
-    srs_tau: float = _f(0.035, "s", "this project: turnover (relaxation and recovery) of the SRS element; the "
-                        "middle of the 25-45 ms experimental SRS duration [T] 3.1.2 compares Huxley with "
-                        "(Franzen 2019); [DG] need no reset (they simulate <= 100 ms)", lo=0.0)
+    srs_reference: str = _f("onset", "-", "[DG]: onset -- the strain is the CE stretch since the stretch onset "
+                            "(the reference fixed there; no turnover); turnover -- this project's variant: the "
+                            "reference follows slip and shortening and the strain relaxes with srs_tau")
+    srs_tau: float = _f(0.035, "s", "this project (turnover variant only): turnover (relaxation and recovery) of "
+                        "the SRS element; our choice, the middle of the 25-45 ms experimental SRS duration [T] 3.1.2 "
+                        "compares Huxley with (Franzen 2019); [DG] have none (they simulate <= 100 ms)", lo=0.0)
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.srs_reference not in _SRS_REFERENCES:
+            raise ValueError(f"{type(self).__name__}.srs_reference = {self.srs_reference!r}: allowed values are "
+                             f"{', '.join(_SRS_REFERENCES)}")
 
     kind = "hill_srs"
 

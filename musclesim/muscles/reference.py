@@ -443,8 +443,10 @@ class _ELEMENTS:
 
 class _HillSrs(_Hill):
     """Hill_expanded plus De Groote's SRS spring, written with the spring's anchor (the CE length
-    at which it is unstrained) instead of the kernel's strain: over a step the anchor relaxes
-    toward the new CE length by exp(-dt/tau) and is then held within [l - delta l_ce_opt, l]."""
+    at which it is unstrained) instead of the kernel's state. Onset variant: the anchor stays at the
+    onset's CE length and the stretch beyond it is clipped to [0, delta l_ce_opt]; turnover variant:
+    over a step the anchor relaxes toward the new CE length by exp(-dt/tau) and is then held within
+    [l - delta l_ce_opt, l]."""
 
     def __init__(self, prm: HillSrsParams, l_mtc: float, a: float):
         super().__init__(prm, l_mtc, a)
@@ -452,12 +454,15 @@ class _HillSrs(_Hill):
 
     def _anchor_at(self, l, dt):
         p = self.prm
+        if p.srs_reference == "onset":  # De Groote's: the anchor stays at the onset length
+            return self.anchor
         c = math.exp(-dt / p.srs_tau)
         return min(max(c * self.anchor + (1.0 - c) * l, l - p.srs_range * p.l_ce_opt), l)
 
     def f_srs(self, a, l, anchor):
         p = self.prm
-        return p.srs_gamma * p.f_max * a * _fl(p, l)[0] * (l - anchor) / p.l_ce_opt
+        stretch = min(max(l - anchor, 0.0), p.srs_range * p.l_ce_opt)
+        return p.srs_gamma * p.f_max * a * _fl(p, l)[0] * stretch / p.l_ce_opt
 
     def step(self, l_next, v_mtc, u, is_act, dt):
         p = self.prm
@@ -483,7 +488,8 @@ class _HillSrs(_Hill):
         return fse, fce, fpe, fse, self.l, self.v, self.a, float("nan")
 
 
-def simulate_reference(muscle: Muscle, t, l_mtc, *, excitation=None, activation=None) -> SimResult:
+def simulate_reference(muscle: Muscle, t, l_mtc, *, excitation=None, activation=None,
+                       srs_onset=None) -> SimResult:
     """Same contract as :func:`musclesim.muscles.simulate`; slow. ``stiffness`` is NaN for Hill."""
     t = np.asarray(t, float)
     l = np.asarray(l_mtc, float)
@@ -499,7 +505,12 @@ def simulate_reference(muscle: Muscle, t, l_mtc, *, excitation=None, activation=
     else:
         m = _Hux(prm, l[0], u[0]) if isinstance(prm, HuxleyParams) else _Hill(prm, l[0], u[0])
     rows = [m.outputs(l[0])]
+    onset = (float(srs_onset) if srs_onset is not None and isinstance(m, _HillSrs) and prm.srs_reference == "onset"
+             else None)  # the turnover variant has no reference to fix
     for k in range(len(t) - 1):
+        if onset is not None and t[k] >= onset - 1e-12 * max(1.0, abs(t[-1])):
+            m.anchor, onset = m.l, None  # the stretch onset: the spring is unstrained now
+            rows[k] = m.outputs(l[k])
         dt = t[k + 1] - t[k]
         m.step(l[k + 1], (l[k + 1] - l[k]) / dt, u[k + 1] if is_act else u[k], is_act, dt)
         rows.append(m.outputs(l[k + 1]))

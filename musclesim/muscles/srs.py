@@ -7,16 +7,25 @@ only (docs/models.md, "hill_srs: a Hill model with explicit short-range stiffnes
     F_SRS = gamma * F_max * a * F_L(l_ce) * x          0 <= x <= delta
     k_SRS = gamma * F_max * a * F_L(l_ce) / l_ce_opt    (isometric, for a stretch)
 
-``x`` is the element's strain in units of ``l_ce_opt``: the stretch of the CE since its bonds
-last attached. Beyond ``delta`` the bonds slip (x stays at delta: the force no longer rises), in
-shortening they re-attach at the shorter length (x stays at 0: the element never pushes), and at
-any length they turn over with time constant ``tau`` (x relaxes to 0: the force of a held stretch
-fades and the full range recovers). The last is this project's addition (De Groote simulate only
-the first 50-100 ms after a perturbation's onset and need no reset).
+``x`` is the element's strain in units of ``l_ce_opt``. Two variants (``srs_reference``):
 
-Discretisation, per step of length dt from CE length l_old with strain x_old to l::
+* ``"onset"`` (De Groote's, the default): ``x = clip((l_ce - l_onset) / l_ce_opt, 0, delta)`` with
+  the reference ``l_onset`` fixed at the stretch onset -- the state's initialisation, or the moment
+  the protocol names as the perturbation's onset (``Muscle.srs_onset``, ``Simulation.srs_onset``,
+  ``Event(srs_onset=True)``). The force is a function of the stretch since the onset alone: no
+  turnover, no slip of the reference, none in shortening. The state ``s[3]`` holds the unclipped
+  stretch ``(l_ce - l_onset) / l_ce_opt``.
+* ``"turnover"`` (this project's variant): ``x`` is the stretch since the bonds last attached. Beyond
+  ``delta`` they slip (x stays at delta), in shortening they re-attach at the shorter length (x stays
+  at 0: the reference ratchets), and at any length they turn over with time constant ``tau`` (x
+  relaxes to 0: a held stretch's force fades and the range recovers). ``tau`` is our choice (De
+  Groote simulate only the first 50-100 ms after an onset and need no reset). ``s[3]`` holds x; an
+  onset changes nothing.
 
-    x(l) = clip(c * (x_old + (l - l_old) / l_ce_opt), 0, delta),   c = exp(-dt / tau)
+Discretisation, per step of length dt from CE length l_old with state r_old to l::
+
+    r(l) = c * (r_old + (l - l_old) / l_ce_opt),   x = clip(r, 0, delta)
+    c = exp(-dt / tau) (turnover; the state becomes x)    c = 1 (onset; the state stays r)
 
 exact for a length step followed by a hold; linear in l, so the Hill CE-length solve
 (:mod:`.hill`) stays a scalar monotone equation.
@@ -28,7 +37,7 @@ import math
 
 from .elements import force_length
 from .jit import kernel
-from .layout import P_FMAX, P_LOPT, P_SRS_GAMMA, P_SRS_RANGE, P_SRS_TAU, S_LCE, S_SRS_X
+from .layout import P_FMAX, P_LOPT, P_SRS_GAMMA, P_SRS_ONSET, P_SRS_RANGE, P_SRS_TAU, S_LCE, S_SRS_X
 
 #: ``keep`` argument meaning "no SRS element" (the plain Hill kinds)
 NO_SRS = -1.0
@@ -36,21 +45,27 @@ NO_SRS = -1.0
 
 @kernel
 def srs_keep(p, dt):
-    """Fraction c = exp(-dt / tau) of the element's strain kept over a step of dt."""
+    """Fraction c of the element's state kept over a step of dt: exp(-dt / tau) (turnover), 1 (onset)."""
+    if p[P_SRS_ONSET] != 0.0:
+        return 1.0
     return math.exp(-dt / p[P_SRS_TAU])
 
 
 @kernel
-def srs_strain(p, l_ce, l_old, x_old, keep):
-    """Strain x at CE length ``l_ce`` at the end of a step from (``l_old``, ``x_old``), and dx/dl
-    (1/m; the lengthening-side slope: at x = 0 the element is in range)."""
+def srs_strain(p, l_ce, l_old, r_old, keep):
+    """State r, strain x and dx/dl (1/m; the lengthening-side slope: at x = 0 the element is in range)
+    at CE length ``l_ce`` at the end of a step from (``l_old``, state ``r_old``)."""
     lopt = p[P_LOPT]
-    x = keep * (x_old + (l_ce - l_old) / lopt)
-    if x < 0.0:
-        return 0.0, 0.0
-    if x >= p[P_SRS_RANGE]:
-        return p[P_SRS_RANGE], 0.0
-    return x, keep / lopt
+    r = keep * (r_old + (l_ce - l_old) / lopt)
+    if r < 0.0:
+        x, dx = 0.0, 0.0
+    elif r >= p[P_SRS_RANGE]:
+        x, dx = p[P_SRS_RANGE], 0.0
+    else:
+        x, dx = r, keep / lopt
+    if p[P_SRS_ONSET] == 0.0:
+        r = x  # turnover: the reference follows a slip or a shortening
+    return r, x, dx
 
 
 @kernel
@@ -64,7 +79,13 @@ def srs_force(p, a, l_ce, x, dx):
 
 @kernel
 def srs_of_state(p, s, a):
-    """F_SRS and its stiffness for the state ``s`` (strain ``s[S_SRS_X]`` at ``s[S_LCE]``)."""
-    x = s[S_SRS_X]
-    dx = 1.0 / p[P_LOPT] if x < p[P_SRS_RANGE] else 0.0
+    """F_SRS and its stiffness for the state ``s`` (element state ``s[S_SRS_X]`` at ``s[S_LCE]``)."""
+    r = s[S_SRS_X]
+    rng = p[P_SRS_RANGE]
+    if r < 0.0:
+        x, dx = 0.0, 0.0
+    elif r >= rng:
+        x, dx = rng, 0.0
+    else:
+        x, dx = r, 1.0 / p[P_LOPT]
     return srs_force(p, a, s[S_LCE], x, dx)

@@ -482,6 +482,21 @@ class Simulation:
         self._set_initial(self._initial_activation if activation is None else activation)
         mujoco.mj_forward(m, d)
 
+    def srs_onset(self) -> None:
+        """Mark now as the stretch onset of every ``hill_srs`` muscle's short-range stiffness element
+        (:meth:`musclesim.muscles.Muscle.srs_onset`; the muscle state starts there, too): each
+        reference becomes the current CE length, and the outputs and held tensions follow. Call
+        after :meth:`sync`; the turnover variant and other kinds are untouched."""
+        lm = self.muscles.l_mtc(self.data)
+        for i, b in enumerate(self.muscles.muscles):
+            if b.muscle.kind != "hill_srs":
+                continue
+            lo, hi = self.muscles.s_off[i], self.muscles.s_off[i + 1]
+            s = self._s[lo:hi]
+            b.muscle.srs_onset(s)
+            self._out[i] = b.muscle.evaluate(s, float(lm[i]))
+            self._held[i] = self._out[i, OUT_FORCE]
+
     def get_state(self) -> SimState:
         """Checkpoint of MuJoCo's full physics state and the muscle state (after :meth:`sync`)."""
         spec = mujoco.mjtState.mjSTATE_FULLPHYSICS

@@ -26,12 +26,15 @@ __all__ = ["Event", "Recording", "rollout"]
 @dataclass(frozen=True)
 class Event:
     """Something done to the simulation at ``time`` (s): add ``dqvel`` ({joint name: rad/s or m/s}),
-    set ``qpos`` ({joint name: value}), or set ``ctrl`` ({actuator name: value}, non-muscle actuators)."""
+    set ``qpos`` ({joint name: value}), or set ``ctrl`` ({actuator name: value}, non-muscle actuators);
+    ``srs_onset``: mark the stretch onset of the ``hill_srs`` muscles (:meth:`Simulation.srs_onset`),
+    before the rest."""
 
     time: float
     dqvel: Mapping[str, float] = field(default_factory=dict)
     qpos: Mapping[str, float] = field(default_factory=dict)
     ctrl: Mapping[str, float] = field(default_factory=dict)
+    srs_onset: bool = False
 
 
 @dataclass
@@ -182,6 +185,8 @@ def rollout(sim: Simulation, duration: float, *, excitation: Any = None,
 
 def _apply(sim: Simulation, ev: Event) -> None:
     m, d = sim.model, sim.data
+    if ev.srs_onset:
+        sim.srs_onset()
     for name, dv in ev.dqvel.items():
         j = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)
         if j < 0:

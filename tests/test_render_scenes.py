@@ -35,7 +35,7 @@ def test_exp2a_scene_holds_and_falls_for_every_kind(exp2a_quick, kind):
     hold, fall = sc.clips
     u = sc.info["min_excitation"]
     assert u is not None and 0 < u <= 1 and sc.info["region"] == "high_positive"
-    # hill_srs's SRS (a Maxwell element: damping at the fall's time scale) slows the fall at 0.5 u
+    # hill_srs's SRS (De Groote's spring about the kick's posture) holds the arm at 0.5 u
     # below the clip's threshold; the scene then goes on to a lower level
     ff = sc.info["fall_fraction"]
     assert (ff == 0.5 or kind == "hill_srs" and ff in exp_scenes.FALL_FRACTIONS)

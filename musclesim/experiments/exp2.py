@@ -189,6 +189,12 @@ def task_args(cfg: Mapping[str, Any], variant: str, region_id: str, e: float) ->
 
 
 # ---- one simulation ---------------------------------------------------------------------------------
+def kick_event(pert: Mapping[str, Any]) -> Event:
+    """The protocol's kick (``[perturbation]``: ``dqvel`` on ``joint`` at ``time``), which is also the
+    stretch onset of a hill_srs element (De Groote's fixed reference; docs/models.md, "hill_srs")."""
+    return Event(float(pert["time"]), dqvel={pert["joint"]: float(pert["dqvel"])}, srs_onset=True)
+
+
 def _simulate(args: Mapping[str, Any], keep: bool) -> tuple[dict[str, Any], dict[str, np.ndarray] | None]:
     wall0 = time.perf_counter()
     crit = Criterion(**args["criterion"])
@@ -204,8 +210,7 @@ def _simulate(args: Mapping[str, Any], keep: bool) -> tuple[dict[str, Any], dict
         chunks: list[Any] = []
         neutral = None
         for i in range(1, len(bounds)):
-            # the kick is the stretch onset of a hill_srs element (De Groote's reference, docs/models.md)
-            ev = [Event(pert["time"], dqvel={pert["joint"]: float(pert["dqvel"])}, srs_onset=True)] if i == 1 else []
+            ev = [kick_event(pert)] if i == 1 else []
             rec = rollout(sim, bounds[i] - bounds[i - 1], excitation=sched, events=ev)
             ball = rec.sites[args["ball_site"]]
             limb = sum(rec.joint(j)[0] for j in args["limb_joints"])

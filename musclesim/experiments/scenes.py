@@ -74,7 +74,7 @@ def exp2_levels(cfg: Mapping[str, Any], variant: str) -> dict[str, Any]:
 
 def exp2_recording(cfg: Mapping[str, Any], variant: str, region: str, e: float, duration: float):
     """A :class:`musclesim.sim.Recording` of one Exp 2 run (the set-up of :func:`.exp2.simulate_task`)."""
-    from musclesim.sim import Event, Simulation, rollout
+    from musclesim.sim import Simulation, rollout
 
     args = exp2.task_args(cfg, variant, region, e)
     pert = args["perturbation"]
@@ -82,7 +82,7 @@ def exp2_recording(cfg: Mapping[str, Any], variant: str, region: str, e: float, 
         dt = float(sim.model.opt.timestep)
         t_on = float(args["t_on"])
         rec = rollout(sim, duration, excitation=lambda t: e * (np.asarray(t) >= t_on - 0.5 * dt),
-                      events=[Event(pert["time"], dqvel={pert["joint"]: float(pert["dqvel"])})])
+                      events=[exp2.kick_event(pert)])
         tendons = tuple(b.tendon for b in sim.muscles.muscles)
     return rec, tendons
 

@@ -62,13 +62,29 @@ def test_a_bound_sentence_agrees_with_the_thresholds(hill_low):
     causes.annotate({"exp2b": s})
     c = s["checks"][0]
     below = hill_low < 0.4843 - 0.005
-    assert ("no model needs less co-contraction than the bound" in c["why"]) == (not below)
+    assert ("none of them needs less co-contraction than the bound" in c["why"]) == (not below)
+    assert "no model needs less" not in c["why"] and "of the controls" not in c["why"]
     assert bool(c["evidence"]["below_bound"]) == below
     if below:
         assert "hill_expanded low_positive 0.449 vs bound 0.4843" in c["why"]
     # the on-bound count counts regions with a threshold only (not the two 'none' regions)
     assert f"{1 + (not below)} of the 2 simulation thresholds" in c["why"]
     assert "in 2 regions neither the bound nor a threshold is reached" in c["why"]
+
+
+def test_a_control_below_its_bound_is_named_and_no_sentence_says_no_model():
+    # hill_srs (De Groote's element: a stiffness the bound leaves out) far below the bound; the thesis's
+    # models on it: the text says the thesis's models need no less, and names the control apart
+    bound = {m: {"high_positive": 0.2255} for m in ("huxley", "hill_expanded", "hill_srs")}
+    thr = {"huxley": {"high_positive": 0.2283}, "hill_expanded": {"high_positive": 0.2280},
+           "hill_srs": {"high_positive": 0.0078}}
+    s = _exp2_summary(thr, bound)
+    causes.annotate({"exp2b": s})
+    c = s["checks"][0]
+    assert "none of them needs less co-contraction than the bound" in c["why"]
+    assert "of the controls, hill_srs high_positive 0.0078 vs bound 0.2255 lie below it" in c["why"]
+    assert c["evidence"]["below_bound"] == {} and c["evidence"]["controls_below_bound"] == {
+        "hill_srs": {"high_positive": [0.0078, 0.2255]}}
 
 
 def test_checks_carry_a_verdict_and_inconclusive_keeps_holds_null():
@@ -96,3 +112,32 @@ def test_a_check_that_flips_inside_the_hill_range_is_a_seed_gap():
               "hill_controls": {"verdicts": {"v_vm=2": False}, "fraction": 0.0, "ci95": [0, 0.8], "n": 1, "flips": []}}
     causes._hill_gap(steady)
     assert steady["cause"] == "physics" and s
+
+
+def _bound_row(lam_srs=None, k_srs=None):
+    run = {"excitation": 0.0078, "stable": True, "lambda_min": -12.6, "lambda_min_srs": lam_srs,
+           "k_srs_N_per_m": k_srs or [0.0, 0.0], "k_ce_N_per_m": [50.0, 60.0], "efold_s": 0.085,
+           "damping_for_efold_t_end_N_m_s_per_rad": 126.0, "max_dev_window_m": 1.5e-5,
+           "outward_velocity_rad_per_s": -5.5e-6, "reason": None, "t_stop_s": None}
+    return {"contradicting_runs": [run], "kind": "hill_srs"}
+
+
+CRIT = {"band": 1e-3, "outward_velocity_tol": 3.125e-5, "t_end": 10.0}
+
+
+@pytest.mark.parametrize("agreement", ["agree", "false_positive", None])
+def test_the_bound_sentence_follows_the_linear_verdict(agreement):
+    """'Too slow to show within 10 s' only where no linear verdict says stable: beside a stable linear
+    verdict the sentence says it is not a horizon effect, with the growth rate and what the bound omits."""
+    from musclesim.experiments.stability_bound import why
+
+    lin = None if agreement is None else {"agreement": agreement, "at": "0.0078",
+                                          "linear_at": {"growth_rate_per_s": -0.504 if agreement == "agree" else 0.03}}
+    txt = why(_bound_row(lam_srs=3.2, k_srs=[812.0, 1630.0]), CRIT, linear=lin)
+    slow = "too slow to show within 10 s" in txt
+    assert slow == (agreement != "agree")
+    if agreement == "agree":
+        assert "not a horizon effect" in txt and "growth rate -0.504 1/s" in txt
+        assert "k_SRS = 812-1.63e+03 N/m per muscle" in txt and "lambda_min = 3.2 N m/rad > 0" in txt
+    # without the element's numbers (another model) the sentence names no SRS
+    assert "SRS" not in why(_bound_row(), CRIT, linear=lin)

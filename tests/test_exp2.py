@@ -73,6 +73,11 @@ def test_quick_exp2a_writes_thresholds_checks_figures_and_record(runs):
     for m in ("hill_srs", "hill_srs_turnover"):  # De Groote's formulation and the turnover variant, re-judged
         assert av["stable_regions"][m] == [k for k, v in r["stable_threshold"][m].items() if v is not None]
         assert av["thresholds"][m] == r["stable_threshold"][m] and av["simulation_thresholds"][m] == r["min_excitation"][m]
+    # every bound sentence agrees with the linear verdict: "too slow to show" never beside a stable one
+    for m, row in r["stability_bound_detail"].items():
+        for reg, det in row.items():
+            if "too slow to show" in (det.get("why") or ""):
+                assert r["stability_verdict"][m][reg]["agreement"] != "agree", (m, reg)
     assert "Augmented vs intrinsic stiffness" in (d / "report.md").read_text()
 
 

@@ -85,3 +85,27 @@ def test_compare_explains_a_threshold_below_the_bound():
     (run,) = d["contradicting_runs"]
     assert run["excitation"] == 0.3 and run["lambda_min"] < 0 and run["efold_s"] > 0
     assert "stable below the static bound" in d["why"] and "0.4 mm" in d["why"]
+
+
+def test_the_srs_stiffness_the_bound_leaves_out_is_de_grootes_k_srs():
+    """hill_srs (De Groote's onset reference): k_SRS = gamma F_max a F_L(l_ce) / l_ce_opt per muscle,
+    reported beside the bound (not in it); the turnover variant and Hill_expanded have none."""
+    from musclesim.experiments.variants import VARIANTS
+
+    act = 0.05
+    _, a = _args("exp2a", "hill_srs", "high_negative")
+    arm = SB.Arm(a["model"], a["kind"], a["overrides"])
+    js = arm.stiffness(act)
+    for b, k, l_ce in zip(arm.ms.muscles, js["k_srs"], js["l_ce"]):
+        p = b.muscle.params
+        fl = math.exp(-((l_ce - p.l_ce_opt) / p.fl_width) ** 2)
+        assert k == pytest.approx(280.0 * p.f_max * act * fl / p.l_ce_opt, rel=1e-12)
+    assert js["lambda_min_srs"] > js["lambda_min"]
+    # the bound itself is Hill_expanded's (the element is left out of K)
+    _, e = _args("exp2a", "hill_expanded", "high_negative")
+    assert SB.Arm(e["model"], e["kind"], e["overrides"]).stiffness(act)["K"] == js["K"]
+    for v in ("hill_expanded", "hill_srs_turnover"):
+        _, t = _args("exp2a", v, "high_negative")
+        jt = SB.Arm(t["model"], t["kind"], t["overrides"]).stiffness(act)
+        assert not any(jt["k_srs"]) and jt["lambda_min_srs"] is None
+    assert VARIANTS["hill_srs_turnover"].options == {"srs_reference": "turnover"}

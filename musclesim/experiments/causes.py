@@ -118,13 +118,24 @@ def below_bound(res: Mapping[str, Any], models: list[str]) -> dict[str, dict[str
     return out
 
 
-def _below_text(below: Mapping[str, Mapping[str, list[Any]]], tol: Any) -> str:
+def _below_text(below: Mapping[str, Mapping[str, list[Any]]], tol: Any,
+                controls: Mapping[str, Mapping[str, list[Any]]] | None = None, linear: bool = False) -> str:
+    """The sentence on thresholds below their static bound: ``below`` of the thesis's models, and
+    ``controls`` (the control variants' own, :func:`below_bound`) named apart, so that "no model"
+    is never said beside a control below its bound."""
+    pairs = lambda d: "; ".join(f"{m} {r} {t:.4g} vs bound {'none' if b is None else f'{b:.4g}'}"  # noqa: E731
+                                for m, row in d.items() for r, (t, b) in row.items())
     if not below:
-        return (f"no published threshold lies more than the tolerance {tol} below its static bound: no model "
-                f"needs less co-contraction than the bound")
-    return ("these published thresholds lie below their static bound (the linearised arm diverges there): "
-            + "; ".join(f"{m} {r} {t:.4g} vs bound {'none' if b is None else f'{b:.4g}'}"
-                        for m, row in below.items() for r, (t, b) in row.items()))
+        txt = (f"no published threshold of the thesis's models lies more than the tolerance {tol} below its static "
+               f"bound: none of them needs less co-contraction than the bound")
+    else:
+        txt = ("these published thresholds lie below their static bound (the static stiffness is negative there"
+               + ("; the linear verdict with the muscle states is stable" if linear else
+                  "; no linear verdict ran: the simulation's threshold may be a horizon effect") + "): " + pairs(below))
+    if controls:
+        txt += ("; of the controls, " + pairs(controls) + " lie below it (their bound rows say why: a stiffness the "
+                "bound leaves out, or a horizon effect)")
+    return txt
 
 
 def _exp2(cid: str, s: Mapping[str, Any], check: Mapping[str, Any], _all: Mapping[str, Any]) -> dict[str, Any]:
@@ -138,6 +149,7 @@ def _exp2(cid: str, s: Mapping[str, Any], check: Mapping[str, Any], _all: Mappin
     from .variants import published
 
     below = below_bound(res, published(models))
+    below_ctl = below_bound(res, [m for m in models if m not in published(models)])
 
     on = on_bound(res, published(list(mx)))
     on_txt = (f"{on['simulation']['on']} of the {on['simulation']['n']} simulation thresholds (regions with a "
@@ -154,8 +166,9 @@ def _exp2(cid: str, s: Mapping[str, Any], check: Mapping[str, Any], _all: Mappin
                     "the static force of every model is a F_L F_max, so Huxley and the Hill models share one static "
                     "stiffness bound per region (largest bound difference from Huxley's: "
                     + ", ".join(f"{m} {v:.4f}" for m, v in diff.items() if v is not None)
-                    + f"; Hill_simple's rigid tendon makes its own), and {on_txt}: " + _below_text(below, tol),
-                    **_bound_evidence(res), huxley_vs_hill_bound=pairs, tolerance=tol, below_bound=below)
+                    + f"; Hill_simple's rigid tendon makes its own), and {on_txt}: " + _below_text(below, tol, below_ctl, "stable_threshold" in res),
+                    **_bound_evidence(res), huxley_vs_hill_bound=pairs, tolerance=tol, below_bound=below,
+                    controls_below_bound=below_ctl)
     dyn = _all.get("exp1b_dynamic", {}).get("results", {})
     turnover, dyn_ev = "", {}
     if dyn.get("dynamic_stiffness", {}).get("huxley"):

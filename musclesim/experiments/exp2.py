@@ -542,12 +542,18 @@ def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], l
     # the static-stiffness bound beside each threshold (stability_bound.py)
     from .stability_bound import compare
     res.update(compare(cfg, models, regions, out, context.get("verdicts", {}), task_args=task_args))
-    # the bound's "stable below the bound" explanations, with the linear verdict's number
+    # the bound's "stable below the bound" explanations, with the linear verdict's number: a horizon
+    # effect where it is a false positive, else (linearly stable too) what the bound leaves out
+    from .stability_bound import why as bound_why
     for m, row in res.get("stability_verdict", {}).items():
         for r, v in row.items():
             d = res["stability_bound_detail"].get(m, {}).get(r)
-            if d is not None and v["agreement"] == "false_positive" and d.get("why"):
+            if d is None or not d.get("why"):
+                continue
+            if v["agreement"] == "false_positive":
                 d["why"] += f"; linear verdict: {v['text']}"
+            elif v["agreement"] == "agree" and any(x["stable"] for x in d.get("contradicting_runs", [])):
+                d["why"] = bound_why(d, cfg["stability"], linear=v)
     # how the seeds' gap choices move that bound (gap_sensitivity.py)
     from .gap_sensitivity import sensitivity
     res["gap_sensitivity"] = sensitivity(cfg, models, regions, task_args=task_args)

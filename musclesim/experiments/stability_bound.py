@@ -42,7 +42,10 @@ class JointStiffness(dict):
     """``K`` (net), ``K_muscle``, ``K_passive``, ``K_gravity`` (``(n, n)`` lists, N m/rad), ``joints``
     (names), ``lambda_min`` (smallest eigenvalue of the symmetric part of K), ``k_mtc`` (N/m per
     muscle), ``k_ce`` (static CE slope, N/m), ``k_se`` (tendon stiffness, N/m; None for a rigid
-    tendon), ``l_ce`` (m), ``force`` (N), ``activation``."""
+    tendon), ``l_ce`` (m), ``force`` (N), ``activation``; ``k_srs`` (N/m per muscle: the stretched-side
+    stiffness of De Groote's SRS element, which the bound leaves out: hill_srs with
+    ``srs_reference = "onset"``, else 0) and ``lambda_min_srs`` (lambda_min with half of it added to
+    each CE, the two-sided average a +-kick linearisation sees; None where every k_srs is 0)."""
 
 
 def _load(model: str, kind: str, overrides: Mapping[str, Mapping[str, Any]] | None):
@@ -95,7 +98,21 @@ def _static_mtc(muscle, l_mtc: float, a: float) -> dict[str, Any]:
             k = 0.0  # a slack tendon or an unloaded CE transmits no stiffness
         else:
             k = k_ce * k_se / den if den != 0.0 else math.inf
-    return {"l_ce": l_ce, "force": float(out[K.OUT_FORCE]), "k_ce": k_ce, "k_se": k_se, "k_mtc": k}
+    k_srs = 0.0  # De Groote's element (onset reference): a spring on the stretched side, not in the bound
+    if muscle.kind_id == K.KIND_HILL_SRS and p[K.P_SRS_ONSET] != 0.0:
+        k_srs = float(p[K.P_SRS_GAMMA] * p[K.P_FMAX] * a * fl / p[K.P_LOPT])
+    return {"l_ce": l_ce, "force": float(out[K.OUT_FORCE]), "k_ce": k_ce, "k_se": k_se, "k_mtc": k,
+            "k_srs": k_srs}
+
+
+def _series(k_ce: float, k_se: float | None) -> float:
+    """Stiffness (N/m) of a CE of stiffness ``k_ce`` in series with a tendon ``k_se`` (None: rigid)."""
+    if k_se is None:
+        return k_ce
+    if k_ce == 0.0 or k_se == 0.0:
+        return 0.0
+    den = k_ce + k_se
+    return k_ce * k_se / den if den != 0.0 else math.inf
 
 
 def _gravity_hessian(m, d, joints: Sequence[int]) -> np.ndarray:
@@ -189,17 +206,24 @@ class Arm:
     def _compute(self, activation: float) -> JointStiffness:
         n = len(self.joints)
         Km = np.zeros((n, n))
-        per: dict[str, list[Any]] = {"k_mtc": [], "k_ce": [], "k_se": [], "l_ce": [], "force": []}
+        Ks = np.zeros((n, n))
+        per: dict[str, list[Any]] = {"k_mtc": [], "k_ce": [], "k_se": [], "l_ce": [], "force": [], "k_srs": []}
         for i, b in enumerate(self.ms.muscles):
             st = _static_mtc(b.muscle, float(self.l_mtc[i]), float(activation))
             Km += np.outer(self.arms[i], self.arms[i]) * st["k_mtc"]
+            Ks += np.outer(self.arms[i], self.arms[i]) * _series(st["k_ce"] + 0.5 * st["k_srs"], st["k_se"])
             for key in per:
                 per[key].append(st[key])
         K = Km + self.K_passive + self.K_gravity
         lam = float(np.min(np.linalg.eigvalsh(0.5 * (K + K.T))))
+        lam_srs = None
+        if any(per["k_srs"]):
+            K2 = Ks + self.K_passive + self.K_gravity
+            lam_srs = float(np.min(np.linalg.eigvalsh(0.5 * (K2 + K2.T))))
         return JointStiffness(K=K.tolist(), K_muscle=Km.tolist(), K_passive=self.K_passive.tolist(),
                               K_gravity=self.K_gravity.tolist(), joints=list(self.joints), lambda_min=lam,
-                              activation=float(activation), muscles=list(self.ms.names), **per)
+                              lambda_min_srs=lam_srs, activation=float(activation), muscles=list(self.ms.names),
+                              **per)
 
 
 def joint_stiffness(model: str, kind: str, overrides: Mapping[str, Mapping[str, Any]] | None,
@@ -348,26 +372,27 @@ def compare(cfg: Mapping[str, Any], variants: Sequence[str], regions: Sequence[s
                         # damping a 1-DoF I s^2 + B s + lambda = 0 needs for its root to be 1 / t_end
                         b_need = (-lam[0] - inertia / t_end ** 2) * t_end if lam[0] < 0 else None
                         ev.append({"excitation": e, "stable": bool(stable), "lambda_min": js(e)["lambda_min"],
+                                   "lambda_min_srs": js(e)["lambda_min_srs"], "k_srs_N_per_m": list(js(e)["k_srs"]),
+                                   "k_ce_N_per_m": list(js(e)["k_ce"]),
                                    **time_scale(K, M), "inertia_kg_m2": inertia,
                                    "damping_for_efold_t_end_N_m_s_per_rad": b_need, "reason": v.get("reason"),
                                    "max_dev_window_m": v.get("max_dev_window_m"),
                                    "outward_velocity_rad_per_s": v.get("outward_velocity_rad_per_s"),
                                    "t_stop_s": v.get("t_stop_s")})
                 row["contradicting_runs"] = ev
-                row["why"] = _why(row, crit)
-                if a["kind"] == "huxley_thesis":
-                    row["why"] = ("the bound assumes the continuum equilibrium F_SE = F_CE + F_PE with a static CE "
-                                  "force a F_L F_max; huxley_thesis integrates the CE velocity without drift "
-                                  "correction ([T] 2.1.2), so its static force need not follow it (exp1b: its "
-                                  "equilibrium residual) -- " + row["why"])
+                row["kind"] = a["kind"]
+                row["why"] = why(row, crit)
             bound[m][r] = b
             detail[m][r] = row
     return {"stability_bound": bound, "stability_bound_detail": detail,
             "stability_bound_agrees": {m: {r: detail[m][r]["agrees"] for r in regions} for m in variants}}
 
 
-def _why(row: Mapping[str, Any], crit: Mapping[str, Any]) -> str:
-    """One sentence with numbers for a threshold off the bound."""
+def why(row: Mapping[str, Any], crit: Mapping[str, Any], linear: Mapping[str, Any] | None = None) -> str:
+    """One sentence with numbers for a threshold off the bound. ``linear``: the linear verdict at the
+    threshold (``exp2.stable_thresholds``' ``stability_verdict`` entry); where it says stable
+    (``agreement == "agree"``), a run stable below the bound is not a horizon effect and the sentence
+    says what the bound leaves out instead of "too slow to show"."""
     runs = row["contradicting_runs"]
     band, vtol, t_end = crit["band"], crit["outward_velocity_tol"], crit["t_end"]
     parts = []
@@ -375,14 +400,30 @@ def _why(row: Mapping[str, Any], crit: Mapping[str, Any]) -> str:
     above = [x for x in runs if not x["stable"]]
     if below:
         x = min(below, key=lambda r: r["excitation"])
-        parts.append(
-            f"stable below the static bound: at u = {x['excitation']:.4g} the net stiffness is negative "
-            f"(lambda_min = {x['lambda_min']:.3g} N m/rad; undamped e-folding time >= {x.get('efold_s', math.nan):.3g} s; "
-            f"an e-folding time of {t_end:g} s needs a joint damping of "
-            f"{x.get('damping_for_efold_t_end_N_m_s_per_rad') or math.nan:.3g} N m s/rad along the softest direction) "
-            f"and the divergence is too slow to show within {t_end:g} s: the ball stayed within "
-            f"{1e3 * (x['max_dev_window_m'] or 0):.3g} mm (band {1e3 * band:g} mm) and drifted outward at "
-            f"{x['outward_velocity_rad_per_s'] or 0:.2g} rad/s (tolerance {vtol:.3g})")
+        static = (f"stable below the static bound: at u = {x['excitation']:.4g} the net stiffness is negative "
+                  f"(lambda_min = {x['lambda_min']:.3g} N m/rad; undamped e-folding time >= "
+                  f"{x.get('efold_s', math.nan):.3g} s; an e-folding time of {t_end:g} s needs a joint damping of "
+                  f"{x.get('damping_for_efold_t_end_N_m_s_per_rad') or math.nan:.3g} N m s/rad along the softest "
+                  f"direction)")
+        if linear is not None and linear.get("agreement") == "agree":
+            at = linear.get("linear_at") or {}
+            txt = (f"{static}, yet not a horizon effect: the linearised system with the muscle states is stable "
+                   f"at the threshold u = {linear['at']} (growth rate {at.get('growth_rate_per_s', math.nan):+.3g} 1/s), "
+                   f"so the model has a restoring stiffness the static bound leaves out")
+            ks = [k for k in x.get("k_srs_N_per_m") or [] if k]
+            if ks:
+                kc = [abs(k) for k in x.get("k_ce_N_per_m") or []]
+                txt += (f": De Groote's SRS element (reference fixed at the onset, no turnover), k_SRS = "
+                        f"{min(ks):.3g}-{max(ks):.3g} N/m per muscle at u = {x['excitation']:.4g}"
+                        + (f" against a static CE slope of at most {max(kc):.3g} N/m" if kc else "")
+                        + f"; with half of it in each CE (the +-kick average) lambda_min = "
+                        f"{x['lambda_min_srs']:.3g} N m/rad" + (" > 0" if (x.get("lambda_min_srs") or 0) > 0 else ""))
+            parts.append(txt)
+        else:
+            parts.append(
+                f"{static} and the divergence is too slow to show within {t_end:g} s: the ball stayed within "
+                f"{1e3 * (x['max_dev_window_m'] or 0):.3g} mm (band {1e3 * band:g} mm) and drifted outward at "
+                f"{x['outward_velocity_rad_per_s'] or 0:.2g} rad/s (tolerance {vtol:.3g})")
     if above:
         x = max(above, key=lambda r: r["excitation"])
         if x["reason"] is None:
@@ -402,7 +443,12 @@ def _why(row: Mapping[str, Any], crit: Mapping[str, Any]) -> str:
             f"stiffness to bring the ball back within {t_end:g} s, not a static instability")
     if not runs:
         parts.append("no evaluated run contradicts the bound; the threshold differs only by the search grid")
-    return "; ".join(parts)
+    out = "; ".join(parts)
+    if row.get("kind") == "huxley_thesis":
+        out = ("the bound assumes the continuum equilibrium F_SE = F_CE + F_PE with a static CE force a F_L F_max; "
+               "huxley_thesis integrates the CE velocity without drift correction ([T] 2.1.2), so its static force "
+               "need not follow it (exp1b: its equilibrium residual) -- " + out)
+    return out
 
 
 def figure(folder: Any, summary: Mapping[str, Any]) -> str | None:

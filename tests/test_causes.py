@@ -141,3 +141,12 @@ def test_the_bound_sentence_follows_the_linear_verdict(agreement):
         assert "k_SRS = 812-1.63e+03 N/m per muscle" in txt and "lambda_min = 3.2 N m/rad > 0" in txt
     # without the element's numbers (another model) the sentence names no SRS
     assert "SRS" not in why(_bound_row(), CRIT, linear=lin)
+
+
+def test_a_stable_verdict_slower_than_the_horizon_is_marginal_not_a_stiffness():
+    from musclesim.experiments.stability_bound import why
+
+    lin = {"agreement": "agree", "at": "0.4609", "linear_at": {"growth_rate_per_s": -0.0125}}
+    txt = why(_bound_row(), CRIT, linear=lin)
+    assert "marginally stable" in txt and "decay time 80 s, longer than the 10 s horizon" in txt
+    assert "not a horizon effect" not in txt and "too slow to show" not in txt

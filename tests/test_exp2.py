@@ -78,6 +78,9 @@ def test_quick_exp2a_writes_thresholds_checks_figures_and_record(runs):
         for reg, det in row.items():
             if "too slow to show" in (det.get("why") or ""):
                 assert r["stability_verdict"][m][reg]["agreement"] != "agree", (m, reg)
+            if "not a horizon effect" in (det.get("why") or ""):  # stable, and faster than the horizon
+                at = r["stability_verdict"][m][reg]["linear_at"]
+                assert r["stability_verdict"][m][reg]["agreement"] == "agree" and -1 / at["growth_rate_per_s"] <= r["t_end_s"]
     assert "Augmented vs intrinsic stiffness" in (d / "report.md").read_text()
 
 

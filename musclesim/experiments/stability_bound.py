@@ -405,8 +405,15 @@ def why(row: Mapping[str, Any], crit: Mapping[str, Any], linear: Mapping[str, An
                   f"{x.get('efold_s', math.nan):.3g} s; an e-folding time of {t_end:g} s needs a joint damping of "
                   f"{x.get('damping_for_efold_t_end_N_m_s_per_rad') or math.nan:.3g} N m s/rad along the softest "
                   f"direction)")
-        if linear is not None and linear.get("agreement") == "agree":
-            at = linear.get("linear_at") or {}
+        at = (linear or {}).get("linear_at") or {}
+        g = at.get("growth_rate_per_s")
+        if linear is not None and linear.get("agreement") == "agree" and g is not None and -1.0 / g > t_end:
+            # stable, but slower than the horizon, against a negative static stiffness: not settled
+            parts.append(f"{static}; the linearised system is only marginally stable at the threshold u = "
+                         f"{linear['at']} (growth rate {g:+.3g} 1/s: decay time {-1.0 / g:.3g} s, longer than the "
+                         f"{t_end:g} s horizon), which a negative static stiffness contradicts unless the model has "
+                         f"one the bound leaves out: marginal, not settled by either")
+        elif linear is not None and linear.get("agreement") == "agree":
             txt = (f"{static}, yet not a horizon effect: the linearised system with the muscle states is stable "
                    f"at the threshold u = {linear['at']} (growth rate {at.get('growth_rate_per_s', math.nan):+.3g} 1/s), "
                    f"so the model has a restoring stiffness the static bound leaves out")

@@ -37,7 +37,7 @@ def test_quick_exp2a_writes_thresholds_checks_figures_and_record(runs):
     s = _summary(d)
     r = s["results"]
     assert s["scenario"] == "exp2a" and s["models"] == ["huxley", "hill_expanded", "hill_simple", "huxley_thesis",
-                                                   "hill_srs"]
+                                                   "hill_srs", "hill_srs_turnover"]
     assert set(r["min_excitation"]["huxley"]) == {"high_positive", "high_negative"}
     for m, row in r["min_excitation"].items():
         for reg, v in row.items():
@@ -70,7 +70,17 @@ def test_quick_exp2a_writes_thresholds_checks_figures_and_record(runs):
     assert "Static-stiffness bound" in (d / "report.md").read_text()
     # hill_srs (a control) beside Huxley: the comparison in summary.json and in the report
     av = r["augmented_vs_intrinsic"]
-    assert av["stable_regions"]["hill_srs"] == [k for k, v in r["min_excitation"]["hill_srs"].items() if v is not None]
+    for m in ("hill_srs", "hill_srs_turnover"):  # De Groote's formulation and the turnover variant, re-judged
+        assert av["stable_regions"][m] == [k for k, v in r["stable_threshold"][m].items() if v is not None]
+        assert av["thresholds"][m] == r["stable_threshold"][m] and av["simulation_thresholds"][m] == r["min_excitation"][m]
+    # every bound sentence agrees with the linear verdict: "too slow to show" never beside a stable one
+    for m, row in r["stability_bound_detail"].items():
+        for reg, det in row.items():
+            if "too slow to show" in (det.get("why") or ""):
+                assert r["stability_verdict"][m][reg]["agreement"] != "agree", (m, reg)
+            if "not a horizon effect" in (det.get("why") or ""):  # stable, and faster than the horizon
+                at = r["stability_verdict"][m][reg]["linear_at"]
+                assert r["stability_verdict"][m][reg]["agreement"] == "agree" and -1 / at["growth_rate_per_s"] <= r["t_end_s"]
     assert "Augmented vs intrinsic stiffness" in (d / "report.md").read_text()
 
 
@@ -80,7 +90,7 @@ def _huxley(results: dict) -> dict:
 
 def _n_huxley_sims(folder: Path) -> int:
     keys = [json.loads(line)["key"] for line in (folder / "tasks" / "exp2a.jsonl").read_text().splitlines()]
-    return sum(k.startswith(("huxley/", "example/huxley/")) for k in keys)
+    return sum(k.startswith(("huxley/", "example/huxley/", "linear/huxley/")) for k in keys)
 
 
 # Searches are independent per (model, region): the runs below use --muscle huxley (the model whose
@@ -90,6 +100,7 @@ def test_one_and_two_workers_give_identical_searches(runs):
     a, b = _summary(runs / "w1")["results"], _summary(runs / "w2")["results"]
     assert _huxley(a) == _huxley(b)
     assert b["simulations_run"] == _n_huxley_sims(runs / "w1")
+    assert a["stable_threshold"]["huxley"] == b["stable_threshold"]["huxley"]
 
 
 def test_stopped_run_resumes_to_the_same_summary(runs, capsys):

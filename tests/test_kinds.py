@@ -112,7 +112,9 @@ def test_variants_and_cli_choices_follow_the_table():
     from musclesim.experiments.variants import CONTROLS, MUSCLE_CHOICES, VARIANTS
 
     assert MUSCLE_CHOICES == (*KINDS, "all")
-    assert CONTROLS == ("huxley_thesis", "huxley_dm", "hill_srs")
+    # the table's controls, then hill_srs's turnover formulation (a variant of that kind, not a kind)
+    assert CONTROLS == ("huxley_thesis", "huxley_dm", "hill_srs", "hill_srs_turnover")
+    assert VARIANTS["hill_srs_turnover"].kind == "hill_srs"
     for s in kinds.TABLE:
         v = VARIANTS[s.name]
         assert (v.kind, v.label, v.color, v.options) == (s.name, s.label, s.color, {})

@@ -90,7 +90,8 @@ def test_the_plugin_form_of_a_bundled_model_equals_the_callback_path_bit_for_bit
             assert views[b.actuator].force == f
 
 
-@pytest.mark.parametrize("name, kind", [("arm_2dof_ball", "huxley"), ("wrist_perturbator", "hill_expanded")])
+@pytest.mark.parametrize("name, kind", [("arm_2dof_ball", "huxley"), ("wrist_perturbator", "hill_expanded"),
+                                        ("arm_1dof_ball", "hill_srs")])
 def test_a_rollout_of_the_plugin_form_equals_the_callback_rollout_bit_for_bit(name, kind):
     from musclesim.sim import Event, PluginSimulation, rollout
 
@@ -98,7 +99,9 @@ def test_a_rollout_of_the_plugin_form_equals_the_callback_rollout_bit_for_bit(na
     psim = PluginSimulation(load_plugin_model(name, kind=kind, activation=0.2))
     assert psim.names == tuple(b.actuator for b in sim.muscles.muscles)
     joint = mujoco.mj_id2name(sim.model, mujoco.mjtObj.mjOBJ_JOINT, 0)
-    kw = dict(excitation=lambda t: 0.4 * (t >= 0.01) + 0.1, events=[Event(0.05, dqvel={joint: 0.3})])
+    # hill_srs (De Groote's onset reference): the kick is the stretch onset, marked on both paths
+    kw = dict(excitation=lambda t: 0.4 * (t >= 0.01) + 0.1,
+              events=[Event(0.05, dqvel={joint: 0.3}, srs_onset=kind == "hill_srs")])
     if name == "wrist_perturbator":
         kw["controls"] = {"perturbator": lambda t: 0.5 * (t >= 0.02)}
     a = rollout(sim, 0.1, **kw)

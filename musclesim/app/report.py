@@ -21,11 +21,11 @@ from typing import Any, Mapping
 
 from .. import resources
 from ..experiments import registry, srs_compare
-from ..experiments.base import agrees
+from ..experiments.base import VERDICTS, agrees, verdict_of
 from ..io import UserError, atomic_write_text, read_series, read_summary
 
 __all__ = ["build", "expand", "comparison_rows", "claim_rows", "value_rows", "evidence_block", "headline", "verdict",
-           "cause_phrase", "agrees", "fmt", "ensemble_cell", "ensemble_note", "VERDICTS", "CAUSE_PHRASES", "MAX_ROW"]
+           "cause_phrase", "agrees", "fmt", "ensemble_cell", "ensemble_note", "VERDICT_TEXT", "CAUSE_PHRASES", "MAX_ROW"]
 
 
 def fmt(v: Any, unit: str = "") -> str:
@@ -52,8 +52,9 @@ def _yes_no(v: bool | None) -> str:
     return "n/a" if v is None else ("yes" if v else "**no**")
 
 
-#: the three verdicts a published conclusion gets, in headline order, and how the report writes them
-VERDICTS = {"holds": "holds", "does_not_hold": "does not hold", "inconclusive": "inconclusive"}
+#: how the report writes the three verdicts (:data:`musclesim.experiments.base.VERDICTS`, headline order)
+VERDICT_TEXT = {"holds": "holds", "does_not_hold": "does not hold", "inconclusive": "inconclusive"}
+assert tuple(VERDICT_TEXT) == VERDICTS
 
 #: each cause of experiments/causes.py in a phrase (the report's "cause" column)
 CAUSE_PHRASES = {
@@ -72,13 +73,10 @@ _CLAIM_CHARS, _OURS_CHARS, _CAUSE_CHARS = 200, 150, 100
 
 
 def verdict(check: Mapping[str, Any]) -> str:
-    """The check's verdict, one of :data:`VERDICTS`: its ``verdict`` where the summary has one, else
-    from ``holds`` (True: holds, False: does not hold, None: inconclusive)."""
-    v = check.get("verdict")
-    if v in VERDICTS:
-        return v
-    h = check.get("holds")
-    return "inconclusive" if h is None else ("holds" if h else "does_not_hold")
+    """The check's verdict, one of :data:`VERDICT_TEXT`'s keys: its ``verdict`` where the summary has one,
+    else from ``holds`` (True: holds, False: does not hold, None: inconclusive); the rule is
+    :func:`musclesim.experiments.base.verdict_of`."""
+    return verdict_of(check)
 
 
 def _numbers(nums: Mapping[str, Any]) -> str:
@@ -94,7 +92,10 @@ def _cut(text: str, n: int) -> str:
 
 
 def cause_phrase(check: Mapping[str, Any]) -> str:
-    """The cause of a conclusion that does not hold, in a phrase ("" for one that holds)."""
+    """The cause of a conclusion that does not hold, in a phrase ("" for one that holds); an
+    inconclusive one gives its reason."""
+    if verdict(check) == "inconclusive" and check.get("inconclusive_because"):
+        return f"inconclusive: {check['inconclusive_because']}"
     if verdict(check) == "holds" or "cause" not in check:
         return ""
     cause = check.get("cause")
@@ -129,7 +130,7 @@ def claim_rows(summary: Mapping[str, Any]) -> list[tuple[str, str, str, str, str
         rows.append((_cut(c["claim"], _CLAIM_CHARS),
                      f"holds [{c['source']}]",
                      _cut(_numbers(c.get("numbers", {})), _OURS_CHARS),
-                     VERDICTS[v] if v == "holds" else f"**{VERDICTS[v]}**",
+                     VERDICT_TEXT[v] if v == "holds" else f"**{VERDICT_TEXT[v]}**",
                      _cut(cause_phrase(c), _CAUSE_CHARS)))
     return rows
 
@@ -149,9 +150,11 @@ def evidence_block(summary: Mapping[str, Any]) -> str:
     items, cited, seen = [], {}, set()
     for c in checks:
         why = ""
+        if verdict(c) == "inconclusive" and c.get("inconclusive_because"):
+            why = f" Inconclusive: {' '.join(str(c['inconclusive_because']).split())}."
         if verdict(c) != "holds" and c.get("why"):
-            why = f" Why ({c.get('cause') or 'not analysed'}): {' '.join(str(c['why']).split())}"
-        items.append(f"- *{c['claim']}* [{c['source']}] — {VERDICTS[verdict(c)]}. Criterion: {c['criterion']}; "
+            why += f" Why ({c.get('cause') or 'not analysed'}): {' '.join(str(c['why']).split())}"
+        items.append(f"- *{c['claim']}* [{c['source']}] — {VERDICT_TEXT[verdict(c)]}. Criterion: {c['criterion']}; "
                      f"ours: {_numbers(c.get('numbers', {})) or 'n/a'}.{why}")
         for k, x in (c.get("evidence") or {}).items():
             text = fmt(x)

@@ -27,7 +27,7 @@ from typing import Any, Callable, Mapping
 
 from . import validation_causes
 
-__all__ = ["CAUSES", "annotate", "unexplained", "implied_percentages", "RULES"]
+__all__ = ["CAUSES", "annotate", "unexplained", "implied_percentages", "RULES", "on_bound", "below_bound"]
 
 CAUSES = ("physics", "seed_gap", "seed_inconsistent", "protocol_reading", "numerics", "tolerance")
 
@@ -80,19 +80,85 @@ def _bound_evidence(res: Mapping[str, Any]) -> dict[str, Any]:
             "on_bound_within_tolerance": res.get("stability_bound_agrees")}
 
 
+def on_bound(res: Mapping[str, Any], models: list[str]) -> dict[str, Any]:
+    """How many thresholds sit on their static bound (within the search tolerance), counting only
+    (model, region) pairs that have a threshold: ``simulation`` (``min_excitation``) and ``stable``
+    (``stable_threshold``), each ``{"on", "n"}``; ``none_both``: pairs where neither the
+    simulation's threshold nor the bound exists (not counted as agreeing)."""
+    tol = float(res.get("tolerance") or 0.0)
+    bound = res.get("stability_bound", {})
+    out: dict[str, Any] = {}
+    for name, key in (("simulation", "min_excitation"), ("stable", "stable_threshold")):
+        thr = res.get(key, {})
+        n = on = 0
+        for m in models:
+            for r, t in thr.get(m, {}).items():
+                if t is None:
+                    continue
+                n += 1
+                b = bound.get(m, {}).get(r)
+                on += b is not None and abs(t - b) <= tol + 1e-12
+        out[name] = {"on": on, "n": n}
+    out["none_both"] = sum(res["min_excitation"][m][r] is None and bound.get(m, {}).get(r) is None
+                           for m in models for r in res["min_excitation"].get(m, {}))
+    return out
+
+
+def below_bound(res: Mapping[str, Any], models: list[str]) -> dict[str, dict[str, list[float]]]:
+    """``{model: {region: [threshold, bound]}}`` of the published thresholds (``stable_threshold``
+    where the linear verdict ran) more than the search tolerance below their static bound, or
+    reached where the bound is none <= 1."""
+    tol = float(res.get("tolerance") or 0.0)
+    thr = res.get(res.get("published_threshold", "min_excitation")) or res["min_excitation"]
+    bound = res.get("stability_bound", {})
+    out: dict[str, dict[str, list[float]]] = {}
+    for m in models:
+        for r, t in thr.get(m, {}).items():
+            b = bound.get(m, {}).get(r, math.nan)
+            if t is not None and (b is None or t < b - tol - 1e-12):
+                out.setdefault(m, {})[r] = [t, b]
+    return out
+
+
+def _below_text(below: Mapping[str, Mapping[str, list[Any]]], tol: Any,
+                controls: Mapping[str, Mapping[str, list[Any]]] | None = None, linear: bool = False) -> str:
+    """The sentence on thresholds below their static bound: ``below`` of the thesis's models, and
+    ``controls`` (the control variants' own, :func:`below_bound`) named apart, so that "no model"
+    is never said beside a control below its bound."""
+    pairs = lambda d: "; ".join(f"{m} {r} {t:.4g} vs bound {'none' if b is None else f'{b:.4g}'}"  # noqa: E731
+                                for m, row in d.items() for r, (t, b) in row.items())
+    if not below:
+        txt = (f"no published threshold of the thesis's models lies more than the tolerance {tol} below its static "
+               f"bound: none of them needs less co-contraction than the bound")
+    else:
+        txt = ("these published thresholds lie below their static bound (the static stiffness is negative there"
+               + ("; the linear verdict with the muscle states is stable" if linear else
+                  "; no linear verdict ran: the simulation's threshold may be a horizon effect") + "): " + pairs(below))
+    if controls:
+        txt += ("; of the controls, " + pairs(controls) + " lie below it (their bound rows say why: a stiffness the "
+                "bound leaves out, or a horizon effect)")
+    return txt
+
+
 def _exp2(cid: str, s: Mapping[str, Any], check: Mapping[str, Any], _all: Mapping[str, Any]) -> dict[str, Any]:
     res = s["results"]
     det = res.get("stability_bound_detail", {})
-    mx = res["min_excitation"]
+    # the thresholds the published checks use: stable_threshold where the linear verdict ran
+    mx = res.get(res.get("published_threshold", "min_excitation")) or res["min_excitation"]
     models = list(mx)
     tol = res.get("tolerance")
     # (the published checks are about the thesis's models; a control such as huxley_thesis runs beside)
     from .variants import published
 
-    agree = {m: row for m, row in res.get("stability_bound_agrees", {}).items() if m in published(list(mx))}
-    n_on = sum(bool(v) for row in agree.values() for v in row.values())
-    n_all = sum(len(row) for row in agree.values())
-    on_txt = f"{n_on} of {n_all} thresholds sit on their static bound within the search tolerance {tol}"
+    below = below_bound(res, published(models))
+    below_ctl = below_bound(res, [m for m in models if m not in published(models)])
+
+    on = on_bound(res, published(list(mx)))
+    on_txt = (f"{on['simulation']['on']} of the {on['simulation']['n']} simulation thresholds (regions with a "
+              f"threshold <= 1) sit on their static bound within the search tolerance {tol}")
+    if "stable_threshold" in res:
+        on_txt += (f", {on['stable']['on']} of the {on['stable']['n']} linear-and-simulation stable_thresholds do, "
+                   f"and in {on['none_both']} regions neither the bound nor a threshold is reached")
     if cid == "huxley_lower_than_hill":
         pairs = {m: {r: [res["stability_bound"]["huxley"][r], res["stability_bound"][m][r]]
                      for r in mx[m] if res["stability_bound"][m][r] is not None}
@@ -102,9 +168,9 @@ def _exp2(cid: str, s: Mapping[str, Any], check: Mapping[str, Any], _all: Mappin
                     "the static force of every model is a F_L F_max, so Huxley and the Hill models share one static "
                     "stiffness bound per region (largest bound difference from Huxley's: "
                     + ", ".join(f"{m} {v:.4f}" for m, v in diff.items() if v is not None)
-                    + f"; Hill_simple's rigid tendon makes its own), and {on_txt}: no model needs less "
-                    "co-contraction than the bound",
-                    **_bound_evidence(res), huxley_vs_hill_bound=pairs, tolerance=tol)
+                    + f"; Hill_simple's rigid tendon makes its own), and {on_txt}: " + _below_text(below, tol, below_ctl, "stable_threshold" in res),
+                    **_bound_evidence(res), huxley_vs_hill_bound=pairs, tolerance=tol, below_bound=below,
+                    controls_below_bound=below_ctl)
     dyn = _all.get("exp1b_dynamic", {}).get("results", {})
     turnover, dyn_ev = "", {}
     if dyn.get("dynamic_stiffness", {}).get("huxley"):
@@ -124,9 +190,16 @@ def _exp2(cid: str, s: Mapping[str, Any], check: Mapping[str, Any], _all: Mappin
         if extra:
             also = ["numerics"]
             ctl_ev = {"huxley_thesis_min_excitation": ctl}
+            saw = res.get("huxley_thesis_sawtooth")
+            if saw:
+                from .sawtooth import describe as saw_text
+                mech = ": " + saw_text(saw) + " -- a spurious position stiffness that traps the ball statically"
+                ctl_ev["huxley_thesis_sawtooth"] = {"region": saw.get("region"), "summary": saw["summary"],
+                                                    "continuum": saw["continuum"]}
+            else:
+                mech = " (its static force vs length was not measured in this run: analysis.sawtooth)"
             ctl_txt = ("; the thesis's result is reproduced by its numerics: the huxley_thesis control (random bins, "
-                       "forward Euler, no drift correction) passes the criterion in " + ", ".join(extra)
-                       + " (docs/models.md 2.5: it depends on the draw of the bins and shrinks with their number)")
+                       "forward Euler, no drift correction) passes the criterion in " + ", ".join(extra) + mech)
         return _out("physics",
                     "in the regions Huxley does not stabilise the net joint stiffness is negative even at full "
                     "activation (lambda_min at a = 1: " + ", ".join(f"{r} {v:.3g} N m/rad" for r, v in neg.items())
@@ -174,14 +247,18 @@ def _exp2(cid: str, s: Mapping[str, Any], check: Mapping[str, Any], _all: Mappin
         less = [k for k in rows if k.startswith("huxley_less_than_")]
         ours_less = [rows[k]["ours"] for k in less if rows[k].get("ours") is not None] or [math.nan]
         th_less = [rows[k]["thesis"] for k in less] or [math.nan]
+        gaps = {f"{m}/{r}": abs(mx["huxley"][r] - mx[m][r]) for m in published(models) if m != "huxley"
+                for r in mx.get("huxley", {}) if mx["huxley"][r] is not None and mx[m].get(r) is not None}
+        gap = max(gaps.values(), default=math.nan)
         return _out("physics",
-                    "our Huxley and Hill thresholds coincide (both on the static bound), so 'x % less' is "
+                    f"our published Huxley and Hill thresholds differ by at most {gap:.3g} in excitation "
+                    f"({on_txt}), so 'x % less' is "
                     f"{min(ours_less):.3g} to {max(ours_less):.3g} % where the thesis prints {min(th_less):.4g} to "
                     f"{max(th_less):.4g} %; besides, the printed percentages contradict each other: "
                     + "; ".join(f"{k} printed {v['printed']:g} % but the other printed values imply "
                                 f"{v['implied']:.1f} %" for k, v in bad.items()),
                     also=["seed_inconsistent"] if bad else [], thesis_implied=imp,
-                    ours={k: v.get("ours") for k, v in rows.items()})
+                    ours={k: v.get("ours") for k, v in rows.items()}, huxley_hill_threshold_gap=gaps)
     return {}
 
 
@@ -342,8 +419,13 @@ def _exp3(cid: str, s: Mapping[str, Any], check: Mapping[str, Any], _all: Mappin
                         f"optimised Huxley reaches cost {n.get('median_ratio', float('nan')) ** -1:.3g} x Hill_expanded's "
                         "(median over paired reaches x restarts); --set controller.delay=0 is the thesis's law "
                         "(docs/models.md, Experiment 3)", also=["numerics"], **ev)
+        ds = n.get("delay_sensitivity") or {}
+        dtxt = (f"; with the {1e3 * ds['delay_s']:g} ms reflex delay (our sensitivity: the same optima re-simulated) "
+                f"Huxley is lower in {ds['huxley_lower']} of {ds['n']} pairs (median costs {ds['median_cost_huxley_m2s']:.3g} "
+                f"vs {ds['median_cost_hill_expanded_m2s']:.3g} m^2 s)") if ds.get("n") else ""
         return _out("numerics", "the optimisers stopped at their budget (converged: "
-                    + ", ".join(f"{m} {100 * v:.0f} %" for m, v in converged.items()) + ")", also=["physics"], **ev)
+                    + ", ".join(f"{m} {100 * v:.0f} %" for m, v in converged.items()) + ")" + dtxt,
+                    also=["physics", "protocol_reading"] if dtxt else ["physics"], **ev)
     if "_more_robust_" in cid:
         ev = {"converged_fraction": converged,
               "a_upper_fraction": {m: v["a_upper_fraction"] for m, v in ms.items()},
@@ -374,6 +456,22 @@ RULES: dict[str, Callable[..., dict[str, Any]]] = {"exp2a": _exp2, "exp2b": _exp
 RULES.update(kirsch1994=validation_causes.kirsch1994, herzog_leonard2002=validation_causes.herzog_leonard2002)
 
 
+def _hill_gap(c: dict[str, Any]) -> None:
+    """A check whose verdict flips inside the plausible range of the reconstructed Hill constants
+    (:mod:`.hill_controls`) is decided by a gap of the seeds: ``seed_gap``, the rule's cause kept in
+    ``also``."""
+    h = c.get("hill_controls")
+    if not h or not h.get("flips"):
+        return
+    from .hill_controls import text
+
+    prev = c.get("cause")
+    c["also"] = [x for x in [prev, *c.get("also", [])] if x and x != "seed_gap"]
+    c["cause"] = "seed_gap"
+    c["why"] = text(c) + ("; " + c["why"] if c.get("why") else "")
+    c.setdefault("evidence", {})["hill_controls"] = {k: h[k] for k in ("verdicts", "fraction", "ci95", "n", "flips")}
+
+
 def annotate(summaries: Mapping[str, Mapping[str, Any]]) -> None:
     """Add ``cause``, ``also``, ``evidence``, ``why`` to every check that does not hold, in place
     (``summaries``: scenario name -> summary)."""
@@ -385,10 +483,13 @@ def annotate(summaries: Mapping[str, Mapping[str, Any]]) -> None:
             if c["holds"]:
                 continue
             got = rule(c["id"], s, c, summaries) if rule else {}
+            if not got and c.get("inconclusive_because"):  # the verdict says itself why it is not decided
+                got = {"cause": None, "also": [], "evidence": {}, "why": c["inconclusive_because"]}
             c.update(got or {"cause": None, "also": [], "evidence": {}, "why": "no analysis of this check yet"})
+            _hill_gap(c)
 
 
 def unexplained(summaries: Mapping[str, Mapping[str, Any]]) -> list[str]:
     """``scenario/check`` of every failing check without a cause."""
     return [f"{n}/{c['id']}" for n, s in summaries.items() for c in s.get("checks", [])
-            if not c["holds"] and c.get("cause") is None]
+            if not c["holds"] and c.get("cause") is None and not c.get("inconclusive_because")]

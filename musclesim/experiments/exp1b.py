@@ -12,6 +12,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from .hill_controls import SCHEMA as HILL_CONTROLS
 from .base import (EXCITATION_SCHEMA, INITIAL_SCHEMA, MUSCLE_SCHEMA, OUTPUT_SCHEMA, RAMP_ENTRY, SIM_SCHEMA,
                    RunSpec, check, detail_windows, grid, keep_mask, muscle_overrides, ramp_profile, steps,
                    save_figure, step_excitation)
@@ -43,6 +44,7 @@ SCHEMA: dict[str, Any] = {
                                    doc="[low, high] experimental SRS duration the thesis compares with"),
     }),
     "output": OUTPUT_SCHEMA,
+    "hill_controls": HILL_CONTROLS,
 }
 THESIS_KEYS = ("peak_stiffness_huxley", "peak_stiffness_hill_expanded", "stiffness_ratio", "peak_damping_huxley",
                "peak_damping_hill_expanded", "damping_ratio", "srs_segments", "srs_duration_ms")
@@ -78,10 +80,19 @@ def plan(cfg: Mapping[str, Any], variants: list[str]) -> list[RunSpec]:
                                            "duration": n * dt}]
             l, vel = ramp_profile(t.shape[0], dt, ini["l_mtc"], ramps)
             runs.append(RunSpec(id=_run_id(name, v), variant=name, overrides=over, t=t, l_mtc=l, v_mtc=vel,
-                                excitation=u, keep=keep,
+                                excitation=u, keep=keep, srs_onset=_srs_onset(cfg),
                                 meta={"velocity_m_per_s": v, "stretch_steps": n,
                                       "stretch_length_m": v * n * dt}))
     return runs
+
+
+def _srs_onset(cfg: Mapping[str, Any]) -> float:
+    """Stretch onset (s) of a hill_srs element (De Groote's fixed reference, docs/models.md "hill_srs"):
+    the protocol's first stretch out of the activated isometric state (the 80 mm/s ramp), else the small
+    stretch. Marking the small stretch instead would release an element held at its plateau since that
+    ramp -- a force step of ~1.6 a F_L F_max the model has no physics for."""
+    first = [r["t_start"] for r in cfg["ramps"] if r["velocity"] > 0]
+    return float(min(first)) if first else float(cfg["small_stretch"]["t_start"])
 
 
 def _stretch(cfg: Mapping[str, Any], run: Mapping[str, Any], s: Mapping[str, np.ndarray]
@@ -107,6 +118,16 @@ def run(cfg: Mapping[str, Any], variants: list[str], opts: RunOptions) -> Outcom
 
 
 def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    """Results and checks, with the Hill-side controls of ``[hill_controls]`` (:mod:`.hill_controls`)."""
+    res, checks = _analyse(cfg, outcome)
+    from .hill_controls import attach
+    hc = attach(cfg, outcome, checks, run=run, analyse=_analyse)
+    if hc is not None:
+        res["hill_controls"] = hc
+    return res, checks
+
+
+def _analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     runs, series = outcome.runs, outcome.series
     nseg = cfg["analysis"]["n_segments"]
     models = list(dict.fromkeys(r["model"] for r in runs))

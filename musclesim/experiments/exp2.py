@@ -89,6 +89,14 @@ SCHEMA: dict[str, Any] = {
         "probes_above": Key("floats", "-", lo=0.0, lo_open=True, required=False),
         "probes_below": Key("floats", "-", lo=0.0, lo_open=True, required=False),
     }),
+    "linear": Table({
+        "horizon": Key("float", "s", lo=0.0, lo_open=True, hi=30.0, doc="length of each kicked run"),
+        "sample": Key("float", "s", lo=0.0, lo_open=True, doc="interval of the response samples"),
+        "kick": Key("float", "rad/s", lo=0.0, lo_open=True, doc="angular-velocity kick of the impulse response"),
+        "max_order": Key("int", "-", lo=2, hi=64, required=False, doc="most modes ERA keeps"),
+        "growth_tol": Key("float", "1/s", lo=0.0, required=False,
+                          doc="a slowest mode with real part above -growth_tol is not stable"),
+    }, required=False, doc="linear stability of the upright equilibrium (linear_stability.py)"),
     "regions": ArrayOfTables(Table({
         "id": Key("str", choices=REGION_IDS),
         "label": Key("str"),
@@ -101,6 +109,10 @@ SCHEMA: dict[str, Any] = {
         "more_positive_strict": Key("bool", doc="true: 'lower' excitation in more positive regions; false: "
                                                 "'equal or lower'"),
         "example_region": Key("str", choices=REGION_IDS, doc="region of the example time-series figure"),
+        "sawtooth": Table({
+            "bins": Key("floats", "-", lo=60, hi=60000, min_len=1, doc="huxley_thesis bin counts of the staircase"),
+            "seeds": Key("floats", "-", lo=0, min_len=1, doc="seeds of their random positions"),
+        }, required=False, doc="huxley_thesis's static force vs length at its operating point (sawtooth.py)"),
     }),
     "output": Table({"stride": Key("int", "-", lo=1, doc="example series: every stride-th step")}),
 }
@@ -177,6 +189,12 @@ def task_args(cfg: Mapping[str, Any], variant: str, region_id: str, e: float) ->
 
 
 # ---- one simulation ---------------------------------------------------------------------------------
+def kick_event(pert: Mapping[str, Any]) -> Event:
+    """The protocol's kick (``[perturbation]``: ``dqvel`` on ``joint`` at ``time``), which is also the
+    stretch onset of a hill_srs element (De Groote's fixed reference; docs/models.md, "hill_srs")."""
+    return Event(float(pert["time"]), dqvel={pert["joint"]: float(pert["dqvel"])}, srs_onset=True)
+
+
 def _simulate(args: Mapping[str, Any], keep: bool) -> tuple[dict[str, Any], dict[str, np.ndarray] | None]:
     wall0 = time.perf_counter()
     crit = Criterion(**args["criterion"])
@@ -192,7 +210,7 @@ def _simulate(args: Mapping[str, Any], keep: bool) -> tuple[dict[str, Any], dict
         chunks: list[Any] = []
         neutral = None
         for i in range(1, len(bounds)):
-            ev = [Event(pert["time"], dqvel={pert["joint"]: float(pert["dqvel"])})] if i == 1 else []
+            ev = [kick_event(pert)] if i == 1 else []
             rec = rollout(sim, bounds[i] - bounds[i - 1], excitation=sched, events=ev)
             ball = rec.sites[args["ball_site"]]
             limb = sum(rec.joint(j)[0] for j in args["limb_joints"])
@@ -250,8 +268,8 @@ def simulate_series(args: Mapping[str, Any]) -> dict[str, Any]:
 def fingerprint(cfg: Mapping[str, Any]) -> str:
     """Hash of everything that decides a simulation's verdict (not models, thesis values, claims)."""
 
-    keys = ("arm", "muscles", "simulation", "excitation", "perturbation", "stability", "search", "regions")
-    return config_fingerprint({k: cfg[k] for k in keys})
+    keys = ("arm", "muscles", "simulation", "excitation", "perturbation", "stability", "search", "regions", "linear")
+    return config_fingerprint({k: cfg[k] for k in keys if k in cfg})
 
 
 def _region_ids(cfg: Mapping[str, Any]) -> list[str]:
@@ -330,6 +348,7 @@ def run(cfg: Mapping[str, Any], variants: list[str], opts: RunOptions) -> Outcom
                     if max_sims is not None and stats["sims"] >= max_sims and \
                             not all(k in record for k in ex_tasks):
                         raise limit
+                linear = _linear_searches(cfg, outcomes, ex, record, stats, max_sims, pbar)
         runs, series = [], {}
         for key, (sk, rid) in ex_ids.items():
             m, r = sk.split("/")
@@ -349,7 +368,7 @@ def run(cfg: Mapping[str, Any], variants: list[str], opts: RunOptions) -> Outcom
                                   "(f_max, fl_width, lengths) come from the model's .muscles.toml and the region"}
         verdicts = {sk: {exc_key(e): record.done[f"{sk}/{exc_key(e)}"] for e, _ in res["evaluated"]
                          if f"{sk}/{exc_key(e)}" in record.done} for sk, res in outcomes.items()}
-        context = {"searches": outcomes, "verdicts": verdicts, "variants": list(variants), "regions": ids,
+        context = {"searches": outcomes, "verdicts": verdicts, "linear": linear, "variants": list(variants), "regions": ids,
                    "simulations_run": stats["sims"], "simulations_reused": stats["reused"],
                    "simulated_seconds": stats["simulated_s"], "worker_wall_seconds": stats["wall_s"],
                    "wall_seconds": time.perf_counter() - t0, "workers": workers, "fingerprint": fp,
@@ -357,6 +376,121 @@ def run(cfg: Mapping[str, Any], variants: list[str], opts: RunOptions) -> Outcom
         return Outcome(runs=runs, series=series, muscles=muscles, context=context, record=record.path)
     finally:
         record.close()
+
+
+def linear_spec(cfg: Mapping[str, Any]) -> dict[str, Any] | None:
+    """The ``[linear]`` table as :class:`.linear_stability.LinearSpec` fields (None: not run)."""
+    if "linear" not in cfg:
+        return None
+    from .linear_stability import LinearSpec
+    try:
+        return dataclasses.asdict(LinearSpec(**cfg["linear"]))
+    except ValueError as exc:
+        raise ScenarioError(f"{cfg['file']}: {exc}") from None
+
+
+def _linear_searches(cfg: Mapping[str, Any], outcomes: Mapping[str, Mapping[str, Any]], ex: Any, record: Any,
+                     stats: dict[str, Any], max_sims: int | None, pbar: Any) -> dict[str, Any] | None:
+    """Per (model, region) the least linearly stable excitation (:class:`.linear_stability.LinearSearch`
+    from the simulation's threshold, or 1 where there is none; first guess the static bound), every
+    evaluation recorded as ``linear/<model>/<region>/<e>`` (resumable)."""
+    spec = linear_spec(cfg)
+    if spec is None:
+        return None
+    from .linear_stability import LinearSearch, evaluate
+    from .stability_bound import Arm, least_activation
+
+    tol = float(cfg["search"]["tolerance"])
+    searches, bounds = {}, {}
+    for sk, res in outcomes.items():
+        m, r = sk.split("/")
+        a = task_args(cfg, m, r, 0.0)
+        js = Arm(a["model"], a["kind"], a["overrides"]).stiffness
+        b = least_activation(lambda e: js(e)["lambda_min"])
+        bounds[sk] = b
+        start = res["min_excitation"] if res["min_excitation"] is not None else 1.0
+        searches[sk] = LinearSearch(start, tol, guess=None if b is None else min(1.0, b + 0.5 * tol))
+
+    def make(sk: str, e: float) -> dict[str, Any]:
+        a = task_args(cfg, *sk.split("/"), e)
+        a.update(linear=spec, kick_joints=[cfg["perturbation"]["joint"]])
+        return a
+
+    while True:
+        batch, where = {}, {}
+        for sk, s in searches.items():
+            for e in s.pending():
+                key = f"linear/{sk}/{exc_key(e)}"
+                if key in record:
+                    s.tell(e, record.done[key])
+                    continue
+                batch[key], where[key] = make(sk, e), (sk, e)
+        if not batch:
+            if all(s.done for s in searches.values()):
+                break
+            continue
+        for key, res in ex.map(evaluate, batch):
+            record.add(key, res)
+            stats["sims"] += 1
+            stats["simulated_s"] += res["simulated_s"]
+            stats["wall_s"] += res["wall_s"]
+            pbar.update(1)
+            searches[where[key][0]].tell(where[key][1], res)
+            if max_sims is not None and stats["sims"] >= max_sims:
+                raise SimulationLimit(f"stopped after {stats['sims']} new simulations (limit {max_sims}); "
+                                      f"every finished one is recorded, resume with --resume")
+    return {sk: {**s.result(), "static_bound": bounds[sk]} for sk, s in searches.items()}
+
+
+def stable_thresholds(mx: Mapping[str, Mapping[str, float | None]], linear: Mapping[str, Any], t_end: float
+                      ) -> tuple[dict[str, dict[str, float | None]], dict[str, dict[str, dict[str, Any]]]]:
+    """The published threshold per (model, region) and why: the least excitation at which the
+    linearised system is stable *and* the simulation passes the criterion (the simulation's searches
+    are monotone above their threshold, checked by their probes): ``max(simulation, linear)``, None
+    where either is none <= 1. Returns ``(stable_threshold, verdict)``; ``verdict[m][r]`` has
+    ``agreement`` (``agree`` | ``false_positive``: the simulation passes where the linear system
+    diverges, a horizon effect | ``slow_decay``: the linear system is stable below the simulation's
+    threshold, which the criterion does not see settle in time | ``none``), the linear verdict at the
+    simulation's threshold (or at 1) and ``text``."""
+    from .linear_stability import describe
+
+    st: dict[str, dict[str, float | None]] = {}
+    ver: dict[str, dict[str, dict[str, Any]]] = {}
+    for m, row in mx.items():
+        st[m], ver[m] = {}, {}
+        for r, e_sim in row.items():
+            lin = linear[f"{m}/{r}"]
+            ev = dict(lin["evaluated"])
+            e_lin = lin["linear_threshold"]
+            at = ev.get(round(e_sim, 9)) if e_sim is not None else ev.get(1.0)
+            if e_sim is None:
+                thr = None
+                kind = "none" if e_lin is None else "slow_decay"
+            elif e_lin is None:
+                thr, kind = None, "false_positive"
+            elif e_lin > e_sim:
+                thr, kind = e_lin, "false_positive"
+            else:
+                thr, kind = e_sim, "agree"
+            where = "1" if e_sim is None else f"{e_sim:.4g}"
+            phrase = describe(at) if at else "not evaluated"
+            if kind == "false_positive":
+                efold = at.get("efold_s") if at else None
+                text = (f"the simulation's threshold {e_sim:.4g} is a false positive: at u = {e_sim:.4g} the linearised "
+                        f"system is {phrase}" + (f": the {t_end:g} s criterion cannot see it" if efold else "")
+                        + ("; no excitation <= 1 is linearly stable" if e_lin is None else
+                           f"; linearly stable from {e_lin:.4g}, which the published comparisons use"))
+            elif kind == "slow_decay":
+                text = (f"linearly stable from {e_lin:.4g} but the simulation passes nowhere <= 1 (at u = 1 "
+                        f"{phrase}): too slow to settle within the criterion's horizon")
+            elif kind == "agree":
+                text = f"the simulation and the linearised system agree (at u = {where}: {phrase})"
+            else:
+                text = f"neither the simulation nor the linearised system is stable at u <= 1 (at u = 1: {phrase})"
+            st[m][r] = thr
+            ver[m][r] = {"agreement": kind, "simulation": e_sim, "linear": e_lin, "at": where,
+                         "linear_at": at, "text": text}
+    return st, ver
 
 
 # ---- analysis ---------------------------------------------------------------------------------------
@@ -394,9 +528,32 @@ def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], l
         "search_wall_seconds": context["wall_seconds"],
         "workers": context["workers"],
     }
+    # the horizon-independent verdict (linear_stability.py): the threshold the published checks use
+    pub = mx
+    if context.get("linear"):
+        st, ver = stable_thresholds(mx, context["linear"], float(cfg["stability"]["t_end"]))
+        res["stable_threshold"] = st
+        res["stability_verdict"] = ver
+        res["linear_stability"] = context["linear"]
+        res["linear_spec"] = linear_spec(cfg)
+        pub = st
+    res["published_threshold"] = "stable_threshold" if pub is not mx else "min_excitation"
+    res["t_end_s"] = float(cfg["stability"]["t_end"])
     # the static-stiffness bound beside each threshold (stability_bound.py)
     from .stability_bound import compare
     res.update(compare(cfg, models, regions, out, context.get("verdicts", {}), task_args=task_args))
+    # the bound's "stable below the bound" explanations, with the linear verdict's number: a horizon
+    # effect where it is a false positive, else (linearly stable too) what the bound leaves out
+    from .stability_bound import why as bound_why
+    for m, row in res.get("stability_verdict", {}).items():
+        for r, v in row.items():
+            d = res["stability_bound_detail"].get(m, {}).get(r)
+            if d is None or not d.get("why"):
+                continue
+            if v["agreement"] == "false_positive":
+                d["why"] += f"; linear verdict: {v['text']}"
+            elif v["agreement"] == "agree" and any(x["stable"] for x in d.get("contradicting_runs", [])):
+                d["why"] = bound_why(d, cfg["stability"], linear=v)
     # how the seeds' gap choices move that bound (gap_sensitivity.py)
     from .gap_sensitivity import sensitivity
     res["gap_sensitivity"] = sensitivity(cfg, models, regions, task_args=task_args)
@@ -407,32 +564,42 @@ def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], l
         for m in HILL:
             for hx in ("huxley", "huxley_thesis"):
                 if hx in models and m in models:
-                    res[f"{hx}_less_than_{m}_{r}_pct"] = _pct_less(mx[hx][r], mx[m][r])
+                    res[f"{hx}_less_than_{m}_{r}_pct"] = _pct_less(pub[hx][r], pub[m][r])
     res["augmented_vs_intrinsic"] = srs_compare.exp2(res)  # hill_srs beside Huxley (None without it)
+    res["huxley_thesis_sawtooth"] = _sawtooth(cfg, res, regions) if "huxley_thesis" in models else None
+    if "huxley_thesis" in models:  # how long its runs survived (2b: the excitation onset is what they fail)
+        stops = [v.get("t_stop_s") for k, per in context.get("verdicts", {}).items() if k.startswith("huxley_thesis/")
+                 for v in per.values() if v.get("reason") == "fell"]
+        n_all = sum(len(per) for k, per in context.get("verdicts", {}).items() if k.startswith("huxley_thesis/"))
+        res["huxley_thesis_falls"] = {"fell": len(stops), "runs": n_all,
+                                      "latest_fall_s": max(stops) if stops else None,
+                                      "excitation_onset_s": float(cfg["excitation"]["t_on"])}
     models = published(models)  # the checks: the thesis's models only (a control runs beside them)
     if "high_positive" in regions:
         for m in models:
             for r in regions:
                 if r != "high_positive":
-                    res[f"{m}_more_{r}_vs_high_positive_pct"] = _pct_more(mx[m][r], mx[m]["high_positive"])
+                    res[f"{m}_more_{r}_vs_high_positive_pct"] = _pct_more(pub[m][r], pub[m]["high_positive"])
 
     checks = []
     claims = cfg["claims"]
+    thr_name = ("thresholds: the linear-and-simulation stable_threshold (the simulation's min_excitation where "
+                "it is not a false positive)" if pub is not mx else "thresholds: the simulation's min_excitation")
     hills = [m for m in models if m in HILL]
     if "huxley_lower_than_hill" in claims and "huxley" in models and hills:
-        pairs = {f"{m}/{r}": [mx["huxley"][r], mx[m][r]] for m in hills for r in regions if mx[m][r] is not None}
+        pairs = {f"{m}/{r}": [pub["huxley"][r], pub[m][r]] for m in hills for r in regions if pub[m][r] is not None}
         holds = bool(pairs) and all(h is not None and h < x for h, x in pairs.values())
         checks.append(check(cfg, "huxley_lower_than_hill", holds,
                             "in every region where a Hill model stabilises, Huxley's min excitation is lower "
                             "(both found to the search tolerance)", huxley_vs_hill=pairs))
     if "huxley_stabilises_all" in claims and "huxley" in models:
-        checks.append(check(cfg, "huxley_stabilises_all", all(mx["huxley"][r] is not None for r in regions),
-                            "Huxley has a min excitation <= 1 in every region", huxley=mx["huxley"]))
+        checks.append(check(cfg, "huxley_stabilises_all", all(pub["huxley"][r] is not None for r in regions),
+                            "Huxley has a min excitation <= 1 in every region", huxley=pub["huxley"]))
     for m in ("hill_expanded", "hill_simple"):
         key = f"{m}_stable_regions"
         if key in claims and m in models:
             want = sorted(cfg["analysis"]["expected_stable"].get(m, []))
-            got = sorted(r for r in regions if mx[m][r] is not None)
+            got = sorted(r for r in regions if pub[m][r] is not None)
             checks.append(check(cfg, key, got == want, f"{m} stabilises exactly in the thesis's regions",
                                 ours=got, thesis=want))
     if "more_positive_needs_less" in claims:
@@ -440,7 +607,7 @@ def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], l
         per = {}
         ok = True
         for m in models:
-            vals = [mx[m][r] for r in regions if mx[m][r] is not None]
+            vals = [pub[m][r] for r in regions if pub[m][r] is not None]
             per[m] = vals
             if len(vals) >= 2:
                 good = all((b > a) if strict else (b >= a) for a, b in zip(vals, vals[1:]))
@@ -454,6 +621,8 @@ def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], l
                 for k, e in cfg["thesis"].items()}
         checks.append(check(cfg, "published_percentages", all(v["agrees"] for v in rows.values()),
                             "every published percentage agrees within its rel_tol", **rows))
+    for c in checks:
+        c["criterion"] += f" ({thr_name})"
     return res, checks
 
 
@@ -526,13 +695,70 @@ def figures(folder: Path, summary: Mapping[str, Any], series: Mapping[str, Mappi
     return out
 
 
+def _sawtooth(cfg: Mapping[str, Any], res: Mapping[str, Any], regions: list[str]) -> dict[str, Any] | None:
+    """:func:`.sawtooth.measure` at huxley_thesis's operating point in the first region where it has a
+    threshold and the static bound is none <= 1 (else where it has one at all): its first muscle at
+    that threshold's activation, for ``analysis.sawtooth`` bins and seeds."""
+    spec = cfg["analysis"].get("sawtooth")
+    thr = res["min_excitation"].get("huxley_thesis", {})
+    if not spec or not any(v is not None for v in thr.values()):
+        return None
+    bound = res.get("stability_bound", {}).get("huxley_thesis", {})
+    cand = [r for r in regions if thr.get(r) is not None and bound.get(r) is None] or \
+           [r for r in regions if thr.get(r) is not None]
+    r = cand[0]
+    from .sawtooth import measure
+    region = next(x for x in cfg["regions"] if x["id"] == r)
+    out = measure(cfg["arm"]["model"], region_overrides(cfg, region, "huxley_thesis"), float(thr[r]),
+                  bins=tuple(int(b) for b in spec["bins"]), seeds=tuple(int(x) for x in spec["seeds"]))
+    out["region"] = r
+    return out
+
+
+def linear_table(res: Mapping[str, Any], regions: list[str]) -> str:
+    """The report's table of the horizon-independent verdict: per (model, region) the simulation's
+    threshold, the published ``stable_threshold``, the linear verdict and where they disagree, why."""
+    ver = res.get("stability_verdict")
+    if not ver:
+        return ""
+    sp = res.get("linear_spec") or {}
+    n_fp = sum(v["agreement"] == "false_positive" for row in ver.values() for v in row.values())
+    lines = [f"**Linear stability of the upright equilibrium** (horizon-independent; impulse response of the full "
+             f"model, muscle states included, to a +-{sp.get('kick', 0):g} rad/s kick over {sp.get('horizon', 0):g} s, "
+             f"eigenvalues by ERA: docs/models.md, 'Experiment 2: linear stability'). The published comparisons use "
+             f"`stable_threshold`, the least excitation at which the linearised system is stable and the simulation "
+             f"passes; {n_fp} simulation threshold(s) are false positives of the {res.get('t_end_s', 10):g} s criterion "
+             f"and are replaced by the linear one.", "",
+             "| model | region | simulation threshold | stable_threshold | slowest mode at the simulation's threshold "
+             "(or at u = 1) | verdict |", "|---|---|---|---|---|---|"]
+    f = lambda v: "none <= 1" if v is None else f"{v:.4f}"  # noqa: E731
+    for m, row in ver.items():
+        for r in regions:
+            v = row[r]
+            at = v.get("linear_at") or {}
+            g = at.get("growth_rate_per_s")
+            mode = "n/a" if g is None else (f"growth {g:+.3g} 1/s" + (f", period {at['period_s']:.3g} s"
+                                                                        if at.get("period_s") else ""))
+            lines.append(f"| {m} | {r} | {f(v['simulation'])} | {f(res['stable_threshold'][m][r])} | {mode} | "
+                         + ("**" + v["text"] + "**" if v["agreement"] == "false_positive" else v["text"]) + " |")
+    return "\n".join(lines)
+
+
+def _saw_text(st: Mapping[str, Any]) -> str:
+    from .sawtooth import describe
+    return describe(st)
+
+
 def notes(summary: Mapping[str, Any]) -> str:
     res, cfg = summary["results"], summary["parameters"]["config"]
     regions = [r["id"] for r in cfg["regions"]]
     head = "| model | " + " | ".join(r.replace("_", " ") for r in regions) + " |"
-    lines = ["Least stabilising excitation (ours; thesis: x = no stabilisation reported, s = stabilised, "
-             "exact values only as the percentages above):", "", head, "|---" * (len(regions) + 1) + "|"]
+    lines = ["Least stabilising excitation (ours, the simulation's threshold; where the linearised system "
+             "diverges there, the published `stable_threshold` after the arrow, as 'sim -> linear'; thesis: x = no "
+             "stabilisation reported, s = stabilised, exact values only as the percentages above):", "", head,
+             "|---" * (len(regions) + 1) + "|"]
     th = res.get("thesis_stabilises", {})
+    st = res.get("stable_threshold", {})
     for m, row in res["min_excitation"].items():
         cells = []
         for r in regions:
@@ -540,7 +766,10 @@ def notes(summary: Mapping[str, Any]) -> str:
             t = th.get(m, {}).get(r)
             mark = "" if t is None else (" (thesis s)" if t else " (thesis x)")
             mono = "" if res["monotone"][m][r] else " non-monotone"
-            cells.append(("none" if v is None else f"{v:.4f}") + mark + mono)
+            txt = "none" if v is None else f"{v:.4f}"
+            if m in st and st[m][r] != v:
+                txt += " -> " + ("none" if st[m][r] is None else f"{st[m][r]:.4f}")
+            cells.append(txt + mark + mono)
         lines.append(f"| {m} | " + " | ".join(cells) + " |")
     lines += ["", f"{res['simulations_run']} simulations run ({res['simulations_reused']} reused from the record), "
               f"{res['simulated_seconds']:.0f} simulated s, {res['sim_seconds_per_wall_second_per_worker'] or 0:.1f} "
@@ -557,12 +786,26 @@ def notes(summary: Mapping[str, Any]) -> str:
             lines.append(f"**With the thesis's numerics ({bins} random bins) Huxley passes the criterion in "
                          f"{', '.join(r.replace('_', ' ') for r in extra)}, where the same model with converged "
                          f"numerics (`huxley`) does not and the static bound says no model can**: the thesis's "
-                         f"stabilisation claims are reproduced by its discretisation, not by the model "
-                         f"(docs/models.md 2.5: the effect changes with the draw of the bins and shrinks with "
-                         f"their number; at 15 000 bins the negative regions are no longer stabilised).")
+                         f"stabilisation claims are reproduced by its discretisation, not by the model"
+                         + (": " + _saw_text(res["huxley_thesis_sawtooth"]) + "." if res.get("huxley_thesis_sawtooth")
+                            else "."))
         elif "huxley" in res["min_excitation"]:
-            lines.append(f"With the thesis's numerics ({bins} random bins) Huxley stabilises no region that `huxley` "
-                         f"does not: here the thesis's numbers do not come from its numerics.")
+            hf = res.get("huxley_thesis_falls") or {}
+            if hf.get("runs") and hf["fell"] == hf["runs"]:
+                soon = hf["latest_fall_s"] <= hf["excitation_onset_s"] + 0.5
+                lines.append(f"With the thesis's numerics ({bins} random bins) every one of its {hf['runs']} runs fell, "
+                             f"the last at t = {hf['latest_fall_s']:.3g} s"
+                             + (f", within {hf['latest_fall_s'] - hf['excitation_onset_s']:.3g} s of the excitation step "
+                                f"at {hf['excitation_onset_s']:g} s: the explicit scheme does not survive the onset on "
+                                f"this arm" if soon else "")
+                             + "; it stabilises nothing here (its linear verdict, from the equilibrium at the "
+                               "activation, is in the linear-stability table).")
+            else:
+                lines.append(f"With the thesis's numerics ({bins} random bins) Huxley stabilises no region that `huxley` "
+                             f"does not: here the thesis's numbers do not come from its numerics.")
+    lt = linear_table(res, regions)
+    if lt:
+        lines += ["", lt]
     from .stability_bound import notes as bound_notes
     bn = bound_notes(summary)
     if bn:

@@ -7,9 +7,11 @@ correction): a control experiment, not one of the thesis's models, so the publis
 ``huxley`` with the Hill models and ``huxley_thesis`` sits beside ``huxley`` in the results.
 ``huxley_dm`` (Zahalak's distribution-moment approximation of the same Huxley model) is a control
 too: a scenario can list it in ``models`` to run it beside ``huxley``.
-``hill_srs`` (Hill_expanded plus De Groote et al. 2017's short-range stiffness) is a control that asks
-the thesis's question "is *augmented* stiffness as good as *intrinsic* stiffness?" (§5.2), answered
-beside the published checks by :mod:`.srs_compare`.
+``hill_srs`` (Hill_expanded plus De Groote et al. 2017's short-range stiffness, their formulation: the
+reference fixed at the stretch onset) is a control that asks the thesis's question "is *augmented*
+stiffness as good as *intrinsic* stiffness?" (§5.2), answered beside the published checks by
+:mod:`.srs_compare`; ``hill_srs_turnover`` is the same kind with this project's turnover variant
+(``srs_reference = "turnover"``, tau = 35 ms, our choice), shown beside it.
 """
 
 from __future__ import annotations
@@ -35,12 +37,14 @@ class Variant:
 #: one variant per muscle kind (its label and colour from the kinds table), then the thesis's extra
 VARIANTS: dict[str, Variant] = {
     **{k.name: Variant(k.name, k.name, {}, k.label, k.color) for k in kinds.TABLE},
+    "hill_srs_turnover": Variant("hill_srs_turnover", "hill_srs", {"srs_reference": "turnover"},
+                                 "Hill_expanded + SRS, turnover (ours)", "tab:olive"),
     "hill_expanded_nofv": Variant("hill_expanded_nofv", "hill_expanded", {"force_velocity": False},
                                   "Hill_expanded without F_V", "tab:purple"),
 }
 
 #: control variants: they run beside the thesis's models but no published check counts them
-CONTROLS = tuple(k.name for k in kinds.TABLE if k.control)
+CONTROLS = (*(k.name for k in kinds.TABLE if k.control), "hill_srs_turnover")
 
 #: values of ``musclesim run --muscle``
 MUSCLE_CHOICES = (*kinds.KINDS, "all")

@@ -138,7 +138,7 @@ TABLE: tuple[KindSpec, ...] = (
              "Huxley, distribution moments", "tab:brown", 1e-3, control=True),
     KindSpec("hill_srs", HillSrsParams, L.KIND_HILL_SRS, pack_hill_srs, lambda prm: L.S_SRS_X + 1,
              "control: Hill_expanded plus De Groote et al. 2017's short-range stiffness element",
-             "Hill_expanded + SRS", "tab:cyan", 0.25e-3, control=True),
+             "Hill_expanded + SRS (De Groote)", "tab:cyan", 0.25e-3, control=True),
 )
 
 #: name -> :class:`KindSpec`

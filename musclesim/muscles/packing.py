@@ -122,4 +122,5 @@ def pack_hill_srs(prm: HillSrsParams) -> np.ndarray:
     hill = pack_hill(HillParams(**{f.name: getattr(prm, f.name) for f in dataclasses.fields(HillParams)}))
     p = np.concatenate([hill, np.zeros(K.N_P_HILL_SRS - hill.size)])
     p[K.P_SRS_GAMMA], p[K.P_SRS_RANGE], p[K.P_SRS_TAU] = prm.srs_gamma, prm.srs_range, prm.srs_tau
+    p[K.P_SRS_ONSET] = float(prm.srs_reference == "onset")
     return p

@@ -48,6 +48,7 @@ from . import plugin_native as P
 from .errors import MuscleError
 
 __all__ = ["register", "registered", "plugin_name", "MAX_DT", "CONFIG_EXTRA", "MuscleView", "muscles", "check",
+           "srs_onset",
            "config_keys"]
 
 #: largest muscle step (s) per kind at which a muscle stays within 1e-3 F_max of a 0.25 ms reference on the
@@ -478,7 +479,7 @@ class MuscleView:
     (the clamped ctrl of the last step), ``substeps`` (of the last step), ``error`` (0: none).
     ``view`` is the raw slice of ``plugin_state`` holding them (slots named in
     :data:`musclesim.sim.plugin_step.QUANTITIES`); ``state`` is the muscle's own state vector;
-    ``params`` its parameter set.
+    ``params`` its parameter set; ``muscle`` its :class:`musclesim.muscles.Muscle`.
     """
 
     def __init__(self, model, data, actuator: int | str):
@@ -495,7 +496,8 @@ class MuscleView:
         kind, acts, entries = _instance(model._address, inst)
         k = acts.index(act)
         self.kind = kind
-        self.params = entries[k].muscle.params
+        self.muscle = entries[k].muscle
+        self.params = self.muscle.params
         adr = int(model.plugin_stateadr[inst]) + _offsets_in_state(entries)[k]
         self.view = data.plugin_state[adr:adr + P.Q_S]
         self.state = data.plugin_state[adr + P.Q_S:adr + P.Q_S + entries[k].muscle.state_size]
@@ -519,6 +521,15 @@ def muscles(model, data) -> dict[str, MuscleView]:
             v = MuscleView(model, data, act)
             out[v.name] = v
     return out
+
+
+def srs_onset(model, data) -> None:
+    """Mark now as the stretch onset of every ``hill_srs`` plugin muscle of ``data`` (De Groote's
+    formulation, ``srs_reference = onset``: the element's reference becomes the current CE length;
+    :meth:`musclesim.muscles.Muscle.srs_onset`). Without a call the reference is the initial state's
+    (``mj_resetData``). Other kinds, and the turnover formulation, are unchanged."""
+    for v in muscles(model, data).values():
+        v.muscle.srs_onset(v.state)
 
 
 def check(model, data) -> None:

@@ -128,6 +128,11 @@ class PluginSimulation:
         """Muscle-tendon lengths (m) the muscles last used."""
         return self.data.plugin_state[self.muscles.lv_index[:, 0]]
 
+    def srs_onset(self) -> None:
+        """Mark now as the stretch onset of the ``hill_srs`` muscles (:func:`musclesim.sim.plugin.srs_onset`;
+        a rollout's ``Event(srs_onset=True)`` calls it)."""
+        plugin.srs_onset(self.model, self.data)
+
     def check(self) -> None:
         """Raise :class:`~musclesim.sim.errors.MuscleError` if a muscle stopped (plugin.check)."""
         plugin.check(self.model, self.data)

@@ -352,3 +352,40 @@ def test_the_renderer_draws_a_spatial_tendon_coloured_by_activation():
     red = np.sum((column[:, 0] > 0.5) & (column[:, 1] < 0.3) & (column[:, 2] < 0.3))
     assert red > 20, f"{red} red pixels on the tendon's line"  # activation 1: red (HIGH), not grey (LOW)
     assert HIGH[0] > 0.8 and LOW[1] > 0.5
+
+
+_LENGTHRANGE = """
+import sys, musclesim, mujoco
+xml = '''<mujoco><extension><plugin plugin="musclesim.hill_expanded"><instance name="h"/></plugin></extension>
+<worldbody><site name="a" pos="0 0 0.1"/><body><joint name="x" type="hinge" axis="0 1 0" range="-60 60" limited="true"/>
+<geom type="capsule" fromto="0 0 0 0.3 0 0" size=".02" mass="1"/><site name="b" pos="0.05 0 0"/></body></worldbody>
+<tendon><spatial name="t1"><site site="a"/><site site="b"/></spatial><spatial name="t2"><site site="a"/><site site="b"/></spatial></tendon>
+<actuator><plugin instance="h" tendon="t1"/><muscle tendon="t2"/></actuator></mujoco>'''
+if sys.argv[1] == "after":  # a plugin instance was initialised before: the entry points are set
+    m0 = mujoco.MjModel.from_xml_string(xml.replace('<muscle tendon="t2"/>', ''))
+    mujoco.mj_step(m0, mujoco.MjData(m0))
+m = mujoco.MjModel.from_xml_string(xml)
+d = mujoco.MjData(m)
+d.ctrl[:] = 0.5
+for _ in range(50):
+    mujoco.mj_step(m, d)
+print(*m.actuator_lengthrange[1], *d.actuator_force)
+"""
+
+
+@pytest.mark.parametrize("order", ["first", "after"])
+def test_mujocos_compile_time_lengthrange_steps_a_model_with_plugin_muscles(order):
+    """MuJoCo's compiler simulates a <muscle> without a stored lengthrange, stepping every actuator,
+    the plugins' too, on an MjData whose plugins it did not initialise: that crashed the process
+    (a call through the not yet set entry point, or a null plugin_data). Now the plugin muscle does
+    nothing there, and the compiled model steps both muscles."""
+    import subprocess
+    import sys
+
+    r = subprocess.run([sys.executable, "-c", _LENGTHRANGE, order], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-2000:]
+    lo, hi, f_plugin, f_muscle = map(float, r.stdout.split()[-4:])
+    # the tendon runs from (0, 0, 0.1) to a point 5 cm out on the arm: its length over the +-60 deg range
+    lengths = [np.hypot(0.05 * np.cos(q), 0.1 + 0.05 * np.sin(q)) for q in np.radians(np.linspace(-60, 60, 241))]
+    assert lo == pytest.approx(min(lengths), abs=1e-3) and hi == pytest.approx(max(lengths), abs=1e-3)
+    assert f_muscle < 0 and f_plugin <= 0 and np.isfinite(f_plugin)

@@ -118,12 +118,14 @@ def _reset(m, plugin_state, plugin_data, instance):
 
 def _compute(m, d, instance, capability_bit):
     c = consts_ptr()
-    call_v_ppii(c[C_COMPUTE], addr(m), addr(d), instance, capability_bit)
+    if c[C_COMPUTE] != 0:  # 0 until an instance was initialised (MuJoCo's compile-time lengthrange
+        call_v_ppii(c[C_COMPUTE], addr(m), addr(d), instance, capability_bit)  # steps an MjData without init)
 
 
 def _advance(m, d, instance):
     c = consts_ptr()
-    call_v_ppi(c[C_ADVANCE], addr(m), addr(d), instance)
+    if c[C_ADVANCE] != 0:
+        call_v_ppi(c[C_ADVANCE], addr(m), addr(d), instance)
 
 
 _SIGS = {"nstate": (types.int32(types.voidptr, types.int32), _nstate),

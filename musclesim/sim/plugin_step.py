@@ -126,6 +126,8 @@ def _compute(m, d, instance, capability_bit):
     m = addr(m)
     d = addr(d)
     buf = i64p(i64p(d + c[P.C_PDATA])[0])[instance]
+    if buf == 0:  # an MjData whose plugins MuJoCo did not initialise (see _advance)
+        return
     hdr = i64p(buf)
     base = i64p(d + c[P.C_PSTATE])[0] + 8 * i32p(i64p(m + c[P.C_STATEADR])[0])[instance]
     aforce = f64p(i64p(d + c[P.C_AFORCE])[0])
@@ -148,6 +150,8 @@ def _advance(m, d, instance):
     """An instance's ``advance``: a step completed, the next ``compute`` advances its muscles."""
     c = P.consts_ptr()
     buf = i64p(i64p(addr(d) + c[P.C_PDATA])[0])[instance]
+    if buf == 0:  # MuJoCo's compile-time lengthrange simulation steps an MjData without plugin init
+        return
     hdr = i64p(buf)
     base = i64p(addr(d) + c[P.C_PSTATE])[0] + 8 * i32p(i64p(addr(m) + c[P.C_STATEADR])[0])[instance]
     for k in range(hdr[P.I_NM]):

@@ -38,3 +38,12 @@ _import_mujoco()
 from musclesim.sim.plugin import register as _register_plugins  # noqa: E402
 
 _register_plugins()
+
+
+def __getattr__(name: str):
+    # musclesim.convert (musclesim.sim.convert.convert), imported on first use to keep `import musclesim` light
+    if name == "convert":
+        from musclesim.sim.convert import convert
+
+        return convert
+    raise AttributeError(f"module 'musclesim' has no attribute {name!r}")

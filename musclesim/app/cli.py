@@ -7,6 +7,7 @@
                            [--seed N] [--workers N] [--force] [--resume DIR] [--max-sims N]
                            [--executor local|dask] [--address tcp://HOST:PORT] [--ensemble N]
     musclesim report DIR... [--out FILE]
+    musclesim convert IN.xml|MYO_SIM_NAME -o OUT.xml [--kind KIND|FILE.toml] [--substeps auto|N] [--force]
     musclesim fit RECORDINGS --out DIR [--workers N] [--starts N] [--seed N] [--solver trf|lsmr] [--force]
                                    [--resume]
                                    [--executor local|dask] [--address tcp://HOST:PORT]
@@ -39,6 +40,7 @@ from ..experiments.variants import MUSCLE_CHOICES
 from ..io import UserError, read_summary
 from ..render import command as render_command
 from ..render import gl
+from . import convertcmd
 from . import options as opt
 from .options import argtype
 
@@ -108,6 +110,7 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--out", type=Path, default=None, metavar="FILE",
                      help="report file (default: DIR/report.md for one DIR, ./report.md for several)")
     render_command.add_parser(sub)
+    convertcmd.add_parser(sub)
     f = sub.add_parser("fit", help="estimate Huxley and hand parameters from wrist recordings (Vardy et al.)")
     f.add_argument("recordings", type=Path, metavar="RECORDINGS", help="CSV or Parquet (README: 'Wrist recordings')")
     f.add_argument("--out", type=Path, required=True, metavar="DIR", help="results folder")
@@ -313,6 +316,8 @@ def main(argv: list[str] | None = None) -> int:
             return render_command.run(args)
         if args.command == "fit":
             return _cmd_fit(args)
+        if args.command == "convert":
+            return convertcmd.run(args)
         return _cmd_report(args)
     except UserError as exc:
         print(f"musclesim: error: {_one_line(exc)}", file=sys.stderr)

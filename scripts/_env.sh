@@ -13,6 +13,10 @@ if [ ! -f "$stamp" ] || [ "$root/pyproject.toml" -nt "$stamp" ] || [ "$0" -nt "$
     echo "musclesim: installing the package and its dependencies into $venv" >&2
     "$venv/bin/python" -m pip install -q --upgrade pip >&2
     "$venv/bin/python" -m pip install -q -e "$root[test,dask,parquet,gym,docs]" >&2
+    # MyoSuite's models, as data for the tests and benchmarks (musclesim convert): its metadata pins
+    # mujoco<4, although MuJoCo 4.2 builds and steps its models, so never as a dependency
+    "$venv/bin/python" -m pip install -q --no-deps myo-sim==0.2.4 >&2 \
+        || echo "musclesim: myo-sim not installed; the MyoSuite tests will be skipped" >&2
     touch "$stamp"
 fi
 export PATH="$venv/bin:$PATH"

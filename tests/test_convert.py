@@ -13,7 +13,7 @@ import pytest
 import musclesim
 from musclesim.app import cli
 from musclesim.sim import SpecError, plugin
-from musclesim.sim.convert import KEEP, MIN_TENDON, convert_with_report, mujoco_muscles
+from musclesim.sim.convert import KEEP, MIN_PASSIVE_SPAN, MIN_TENDON, convert_with_report, mujoco_muscles
 
 # two muscles on spatial tendons over a hinge and a motor; 'flex' has force = -1 (F0 = scale / acc0)
 ARM = """<mujoco><option timestep="0.002"/>
@@ -51,15 +51,32 @@ def test_the_mapping_follows_the_model_card_formulas():
         assert v["v_vm"] == pytest.approx(g[6] * L0, rel=1e-12)
         assert v["v_ml"] == g[8]
         assert (v["t_act"], v["t_deact"]) == tuple(m0.actuator_dynprm[i, :2])
-        # Gaussian half maximum at MuJoCo's: exp(-(x/w)^2) = 1/2 at x = ((1 - a) + (b - 1))/2 L0
-        half = 0.25 * (g[5] - g[4]) * L0
-        assert math.exp(-(half / v["fl_width"]) ** 2) == pytest.approx(0.5, rel=1e-12)
-        # passive: zero at L = 1, 0.25 fpmax F0 at L = (1 + lmax)/2, fpmax F0 at L = lmax
-        pe = lambda l_ce: f0 * math.expm1(v["pe_shape"] * (l_ce / v["l_pe_slack"] - 1) / v["pe_strain"]) / \
-            math.expm1(v["pe_shape"])
+        # fl_width: the least-squares Gaussian over the lengthrange (no nearby width does better)
+        lengths = np.linspace(lr[0], lr[1], 201)
+        target = np.array([-mujoco.mju_muscleGain(x, 0.0, lr, m0.actuator_acc0[i], g[:9]) for x in lengths]) / f0
+        l_star = lr[0] + (1 - g[0]) * L0
+        cost = lambda w: np.sum((np.exp(-((lengths - l_star) / w) ** 2) - target) ** 2)
+        w = v["fl_width"]
+        assert cost(w) <= min(cost(w * 1.001), cost(w * 0.999))
+        # passive: zero at MuJoCo's L = 1; MuJoCo's force (mju_muscleBias) at L = (1 + lmax)/2 and lmax where
+        # the lengthrange hardly reaches beyond L = 1, else the least-squares exponential over it
+        pe = lambda l_ce, k, e0: f0 * math.expm1(k * (l_ce / v["l_pe_slack"] - 1) / e0) / math.expm1(k)
+        mj = lambda L: -mujoco.mju_muscleBias(lr[0] + (L - g[0]) * L0, lr, m0.actuator_acc0[i], g[:9])
+        k, e0 = v["pe_shape"], v["pe_strain"]
         assert v["l_pe_slack"] == pytest.approx(L0, rel=1e-12)
-        assert pe(0.5 * (1 + g[5]) * L0) == pytest.approx(0.25 * g[7] * f0, rel=1e-9)
-        assert pe(g[5] * L0) == pytest.approx(g[7] * f0, rel=1e-9)
+        assert pe(L0, k, e0) == pytest.approx(0.0, abs=1e-9 * f0) and mj(1.0) == 0.0
+        if (g[1] - 1.0) < MIN_PASSIVE_SPAN:
+            assert pe(0.5 * (1 + g[5]) * L0, k, e0) == pytest.approx(mj(0.5 * (1 + g[5])), rel=1e-9)
+            assert pe(g[5] * L0, k, e0) == pytest.approx(mj(g[5]), rel=1e-9)
+            assert any("0.5 fpmax F0 at L = (1 + lmax)/2" in s for s in by[name].mapped)
+        else:
+            Ls = g[0] + (lengths - lr[0]) / L0
+            Ls = Ls[Ls > 1]
+            sse = lambda k_, e_: sum((pe(L * L0, k_, e_) - mj(L)) ** 2 for L in Ls)
+            best = sse(k, e0)
+            for dk, de in ((1.01, 1), (0.99, 1), (1, 1.01), (1, 0.99)):
+                assert best <= sse(k * dk, e0 * de)
+            assert best <= 1e-2 * sum(mj(L) ** 2 for L in Ls)
     assert by["flex"].values["f_max"] == pytest.approx(300.0 / m0.actuator_acc0[0], rel=1e-12)
     assert any("scale / acc0" in s for s in by["flex"].mapped)
 
@@ -181,3 +198,18 @@ def test_cli_bad_input(tmp_path, capsys, args, match):
     err = capsys.readouterr().err
     assert match in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "o.xml").exists()
+
+
+def test_a_lengthrange_that_hardly_reaches_the_passive_part_takes_mujocos_passive_force_at_its_knots():
+    spec = mujoco.MjSpec.from_string(ARM.replace('range="0.7 1.2"', 'range="0.6 1.02"'))
+    m0 = spec.compile()
+    _, maps = convert_with_report(spec, "huxley")
+    mp = [x for x in maps if x.muscle.name == "ext"][0]
+    mm, v = mp.muscle, mp.values
+    assert mm.gain[1] - 1 < MIN_PASSIVE_SPAN
+    i, lr = mm.index, m0.actuator_lengthrange[mm.index]
+    mj = lambda L: -mujoco.mju_muscleBias(lr[0] + (L - mm.gain[0]) * mm.L0, lr, m0.actuator_acc0[i], mm.bias)
+    pe = lambda L: mm.force * math.expm1(v["pe_shape"] * (L * mm.L0 / v["l_pe_slack"] - 1) / v["pe_strain"]) / \
+        math.expm1(v["pe_shape"])
+    for L in (0.5 * (1 + mm.gain[5]), mm.gain[5]):
+        assert pe(L) == pytest.approx(mj(L), rel=1e-9)

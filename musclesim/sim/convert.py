@@ -11,9 +11,12 @@ come from MuJoCo's compiled model (docs/models.md, "MuJoCo's muscle -> musclesim
 * the tendon length MuJoCo's rigid tendon implies, lengthrange0 - range0 L0, as the tendon slack
   length (``l_se_slack``, ``l_t``); where it is below :data:`MIN_TENDON` L0, a ``length_offset``
   lengthens the MTC so that the tendon is :data:`MIN_TENDON` L0 and the fibre length is unchanged;
-* ``fl_width`` from ``lmin``, ``lmax``: the Gaussian with MuJoCo's full width at half maximum;
-* the parallel element: slack at MuJoCo's L = 1, through MuJoCo's passive force at its two knots
-  (0.25 ``fpmax`` F0 at L = (1 + lmax)/2 and ``fpmax`` F0 at L = lmax), from the bias parameters;
+* ``fl_width``: the Gaussian closest (least squares) to MuJoCo's force-length curve over the
+  muscle's lengthrange, the lengths it works at;
+* the parallel element: slack at MuJoCo's L = 1 (bias parameters); shape and strain the Thelen
+  exponential closest (least squares) to MuJoCo's passive force over the part of the lengthrange
+  beyond L = 1; where that part is shorter than :data:`MIN_PASSIVE_SPAN` L0, the exponential through
+  MuJoCo's passive force at L = b = (1 + lmax)/2 (0.5 ``fpmax`` F0) and L = lmax (1.5 ``fpmax`` F0);
 * Hill kinds: ``v_vm`` = ``vmax`` L0, ``v_ml`` = ``fvmax``;
 * ``t_act``, ``t_deact`` = ``timeconst``.
 """
@@ -40,9 +43,13 @@ __all__ = ["convert", "convert_with_report", "source_spec", "isometric", "MuJoCo
 
 #: smallest tendon slack length given to a converted muscle, in units of its L0 (see module doc)
 MIN_TENDON = 0.05
+#: shortest stretch of the lengthrange beyond L = 1 (in L0) over which the passive curve is fitted
+MIN_PASSIVE_SPAN = 0.05
+#: samples of the lengthrange for the fits
+N_FIT = 201
 #: the kind value that leaves a muscle as MuJoCo's own
 KEEP = "mujoco"
-_LN2, _LN3 = math.log(2.0), math.log(3.0)
+_LN2 = math.log(2.0)
 _CROSS_BRIDGE = ("huxley", "huxley_thesis", "huxley_dm")
 _HILL = ("hill_expanded", "hill_simple", "hill_srs")
 
@@ -154,10 +161,28 @@ def _bad(mm: MuJoCoMuscle, what: str) -> SpecError:
     return SpecError(f"convert: muscle '{mm.name}': {what}")
 
 
+def _samples(mm: MuJoCoMuscle) -> np.ndarray:
+    return np.linspace(mm.lengthrange[0], mm.lengthrange[1], N_FIT)
+
+
+def _fl_width(mm: MuJoCoMuscle) -> float:
+    """The Gaussian width (m) closest to MuJoCo's force-length curve over the lengthrange."""
+    from scipy.optimize import minimize_scalar
+
+    lengths = _samples(mm)
+    target = np.array([mm.active(x) for x in lengths]) / mm.force
+    d = lengths - mm.optimal_actuator_length  # l_ce - L0 (rigid tendon)
+    L0 = mm.L0
+    cost = lambda w: float(np.sum((np.exp(-(d / w) ** 2) - target) ** 2))
+    return float(minimize_scalar(cost, bounds=(0.02 * L0, 20.0 * L0), method="bounded",
+                                 options={"xatol": 1e-10 * L0}).x)
+
+
 def _passive(mm: MuJoCoMuscle, f_max: float, tendon: float) -> tuple[dict[str, Any], list[str]]:
-    """Parallel-element values through MuJoCo's passive force at its knots (see module doc)."""
+    """Parallel-element values (see module doc): F_PE = f_max A (e^(c eps) - 1), eps = l_ce / slack - 1,
+    A = 1 / (e^k - 1), c = k / e0."""
     b = mm.bias
-    fp = b[7] * mm.bias_force / f_max  # passive force at L = lmax, in units of f_max
+    fp = b[7] * mm.bias_force / f_max  # MuJoCo's passive force is fp f_max FP(L), FP(b) = 1/2, FP(lmax) = 3/2
     if fp <= 0.0:
         return {"parallel_element": False}, ["parallel_element = false (fpmax = 0: no passive force)"]
     L0b = (mm.lengthrange[1] - mm.lengthrange[0]) / (b[1] - b[0])
@@ -165,15 +190,31 @@ def _passive(mm: MuJoCoMuscle, f_max: float, tendon: float) -> tuple[dict[str, A
     if slack <= 0.0:
         raise _bad(mm, f"the passive force starts at a fibre length {slack:.6g} m <= 0 (biasprm range "
                        f"{b[0]:g} {b[1]:g}); cannot map it")
-    eps_b = 0.5 * (b[5] - 1.0) * L0b / slack  # PE strain at L = (1 + lmax)/2; lmax is at 2 eps_b
+    eps_b = 0.5 * (b[5] - 1.0) * L0b / slack  # PE strain at L = b = (1 + lmax)/2; lmax is at 2 eps_b
     if eps_b <= 0.0:
         raise _bad(mm, f"lmax = {b[5]:g} <= 1: MuJoCo's passive force is undefined; allowed lmax > 1")
-    shape = math.log1p(8.0 / fp)
-    strain = shape * eps_b / _LN3
+    # the knots: (e^(2c eps_b) - 1) / (e^(c eps_b) - 1) = 3 gives e^(c eps_b) = 2, A = 1.5 fp / 3
+    c, A = _LN2 / eps_b, 0.5 * fp
+    how = (f"exponential through MuJoCo's passive force 0.5 fpmax F0 at L = (1 + lmax)/2 and 1.5 fpmax F0 "
+           f"at L = lmax = {b[5]:g}")
+    lengths = _samples(mm)
+    eps = (lengths - tendon) / slack - 1.0
+    beyond = eps > 0.0
+    span = (mm.lengthrange[1] - tendon - slack) / mm.L0
+    if span >= MIN_PASSIVE_SPAN:
+        from scipy.optimize import least_squares
+
+        target = np.array([mm.passive(x) for x in lengths[beyond]]) / f_max
+        e = eps[beyond]
+        res = least_squares(lambda q: np.exp(q[1]) * np.expm1(np.exp(q[0]) * e) - target, [math.log(c), math.log(A)],
+                            xtol=1e-12, ftol=1e-12)
+        c, A = float(np.exp(res.x[0])), float(np.exp(res.x[1]))
+        how = f"Thelen exponential closest to MuJoCo's passive force over the lengthrange beyond L = 1 ({span:.3g} L0)"
+    shape = math.log1p(1.0 / A)
+    strain = shape / c
     return ({"parallel_element": True, "l_pe_slack": slack, "pe_shape": shape, "pe_strain": strain},
             [f"l_pe_slack = {slack:.6g} m (fibre length at MuJoCo's L = 1)",
-             f"pe_shape = {shape:.6g}, pe_strain = {strain:.6g} (exponential through 0.25 fpmax F0 at "
-             f"L = (1 + lmax)/2 and fpmax F0 = {fp * f_max:.6g} N at L = lmax = {b[5]:g})"])
+             f"pe_shape = {shape:.6g}, pe_strain = {strain:.6g} ({how})"])
 
 
 def map_muscle(mm: MuJoCoMuscle, kind: str) -> MuscleMapping:
@@ -200,9 +241,10 @@ def map_muscle(mm: MuJoCoMuscle, kind: str) -> MuscleMapping:
     m.mapped.append(f"f_max = {f_max:.6g} N ({src})")
     v["l_ce_opt"] = L0
     m.mapped.append(f"l_ce_opt = {L0:.6g} m (L0 = (lengthrange1 - lengthrange0) / (range1 - range0))")
-    width = L0 * (g[5] - g[4]) / (4.0 * math.sqrt(_LN2))
+    width = _fl_width(mm)
     v["fl_width"] = width
-    m.mapped.append(f"fl_width = {width:.6g} m (Gaussian with MuJoCo's width at half maximum, lmin {g[4]:g}, "
+    m.mapped.append(f"fl_width = {width:.6g} m (the Gaussian closest to MuJoCo's force-length curve over the "
+                    f"lengthrange, lmin {g[4]:g}, "
                     f"lmax {g[5]:g})")
     tendon = mm.tendon_length
     if tendon < MIN_TENDON * L0:

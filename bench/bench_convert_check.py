@@ -42,25 +42,30 @@ def main(argv=None) -> int:
         model = myo_sim.load_spec(name).compile()
         muscles = mujoco_muscles(model)
         for tendon in sorted(TENDONS):
-            checks = [check_mapping(mm, tendon) for mm in muscles]
+            every = [check_mapping(mm, tendon) for mm in muscles]
+            checks = [c for c in every if c.shift == 0]  # the others' curves were moved (model card)
+            moved = [c for c in every if c.shift > 0]
             fe = np.array([c.force_error for c in checks])
             ps = np.array([c.peak_shift for c in checks])
             ce = np.array([c.curve_error for c in checks])
             worst = checks[int(np.argmax(ce))]
             results[f"{name}/{tendon}"] = {"muscles": len(checks), "force_error_max": float(fe.max()),
                                             "peak_shift_max": float(ps.max()), "curve_error_max": float(ce.max()),
-                                            "curve_error_median": float(np.median(ce)), "worst": worst.name}
-            rows.append([f"`{name}`", len(checks), tendon, f"{fe.max():.1e}", f"{ps.max():.1e}",
+                                            "curve_error_median": float(np.median(ce)), "worst": worst.name,
+                                            "moved": {c.name: c.shift for c in moved}}
+            rows.append([f"`{name}`", f"{len(checks)} + {len(moved)}", tendon, f"{fe.max():.1e}", f"{ps.max():.1e}",
                          f"{np.median(ce):.3f}", f"{ce.max():.3f} ({worst.name})"])
             if tendon == "rigid" and name != "myoelbow_2dof":
                 median = checks[int(np.argsort(ce)[len(ce) // 2])]
                 panels.append((name, worst, median))
         print(f"{name}: {len(muscles)} muscles", flush=True)
-    table = markdown_table(["model", "muscles", "tendon", "force error at l* (F0)", "peak shift (L0)",
+    table = markdown_table(["model", "muscles checked + moved", "tendon", "force error at l* (F0)", "peak shift (L0)",
                             "curve difference, median (F0)", "curve difference, largest (F0, muscle)"], rows)
     table += (f"\n\nConverted `hill_expanded` against MuJoCo's muscle, full activation, zero velocity; rigid: "
               f"musclesim's rigid tendon, stiff: compliant at 1e-4 strain at F_max. The tests assert force error and "
-              f"peak shift <= 0.01 and the curve difference <= {CURVE_BOUND} F0.")
+              f"peak shift <= 0.01 and the curve difference <= {CURVE_BOUND} F0. Moved: muscles whose curve the "
+              f"conversion moved because the model reaches lengths where MuJoCo's normalisation gives a fibre "
+              f"shorter than 0.05 L0 (not checked; listed in the JSON).")
     print(table)
     if not a.no_save:
         save("bench_convert_check", results, tables={"mapping": table})

@@ -51,8 +51,10 @@ def test_the_mapping_follows_the_model_card_formulas():
         assert v["v_vm"] == pytest.approx(g[6] * L0, rel=1e-12)
         assert v["v_ml"] == g[8]
         assert (v["t_act"], v["t_deact"]) == tuple(m0.actuator_dynprm[i, :2])
-        # fl_width: the least-squares Gaussian over the lengthrange (no nearby width does better)
-        lengths = np.linspace(lr[0], lr[1], 201)
+        # fl_width: the least-squares Gaussian over the working range (no nearby width does better)
+        work = by[name].muscle.working_range
+        assert work[0] <= lr[0] and work[1] >= lr[1]
+        lengths = np.linspace(*work, 201)
         target = np.array([-mujoco.mju_muscleGain(x, 0.0, lr, m0.actuator_acc0[i], g[:9]) for x in lengths]) / f0
         l_star = lr[0] + (1 - g[0]) * L0
         cost = lambda w: np.sum((np.exp(-((lengths - l_star) / w) ** 2) - target) ** 2)
@@ -65,7 +67,7 @@ def test_the_mapping_follows_the_model_card_formulas():
         k, e0 = v["pe_shape"], v["pe_strain"]
         assert v["l_pe_slack"] == pytest.approx(L0, rel=1e-12)
         assert pe(L0, k, e0) == pytest.approx(0.0, abs=1e-9 * f0) and mj(1.0) == 0.0
-        if (g[1] - 1.0) < MIN_PASSIVE_SPAN:
+        if (g[0] + (work[1] - lr[0]) / L0 - 1.0) < MIN_PASSIVE_SPAN:
             assert pe(0.5 * (1 + g[5]) * L0, k, e0) == pytest.approx(mj(0.5 * (1 + g[5])), rel=1e-9)
             assert pe(g[5] * L0, k, e0) == pytest.approx(mj(g[5]), rel=1e-9)
             assert any("0.5 fpmax F0 at L = (1 + lmax)/2" in s for s in by[name].mapped)
@@ -206,7 +208,7 @@ def test_a_lengthrange_that_hardly_reaches_the_passive_part_takes_mujocos_passiv
     _, maps = convert_with_report(spec, "huxley")
     mp = [x for x in maps if x.muscle.name == "ext"][0]
     mm, v = mp.muscle, mp.values
-    assert mm.gain[1] - 1 < MIN_PASSIVE_SPAN
+    assert mm.gain[0] + (mm.working_range[1] - mm.lengthrange[0]) / mm.L0 - 1 < MIN_PASSIVE_SPAN
     i, lr = mm.index, m0.actuator_lengthrange[mm.index]
     mj = lambda L: -mujoco.mju_muscleBias(lr[0] + (L - mm.gain[0]) * mm.L0, lr, m0.actuator_acc0[i], mm.bias)
     pe = lambda L: mm.force * math.expm1(v["pe_shape"] * (L * mm.L0 / v["l_pe_slack"] - 1) / v["pe_strain"]) / \

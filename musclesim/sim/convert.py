@@ -11,10 +11,13 @@ come from MuJoCo's compiled model (docs/models.md, "MuJoCo's muscle -> musclesim
 * the tendon length MuJoCo's rigid tendon implies, lengthrange0 - range0 L0, as the tendon slack
   length (``l_se_slack``, ``l_t``); where it is below :data:`MIN_TENDON` L0, a ``length_offset``
   lengthens the MTC so that the tendon is :data:`MIN_TENDON` L0 and the fibre length is unchanged;
+  where the model reaches actuator lengths at which MuJoCo's normalisation gives a fibre shorter
+  than :data:`MIN_FIBRE` L0 (:func:`length_extremes`), the MTC is lengthened further, moving that
+  muscle's force-length curve (reported);
 * ``fl_width``: the Gaussian closest (least squares) to MuJoCo's force-length curve over the
-  muscle's lengthrange, the lengths it works at;
+  muscle's working range (its lengthrange, widened to the lengths found in the model's poses);
 * the parallel element: slack at MuJoCo's L = 1 (bias parameters); shape and strain the Thelen
-  exponential closest (least squares) to MuJoCo's passive force over the part of the lengthrange
+  exponential closest (least squares) to MuJoCo's passive force over the part of the working range
   beyond L = 1; where that part is shorter than :data:`MIN_PASSIVE_SPAN` L0, the exponential through
   MuJoCo's passive force at L = b = (1 + lmax)/2 (0.5 ``fpmax`` F0) and L = lmax (1.5 ``fpmax`` F0);
 * Hill kinds: ``v_vm`` = ``vmax`` L0, ``v_ml`` = ``fvmax``;
@@ -39,11 +42,15 @@ from .plugin import CONFIG_EXTRA, plugin_name, register
 from .plugin_model import config_of
 
 __all__ = ["convert", "convert_with_report", "source_spec", "isometric", "MuJoCoMuscle", "MuscleMapping", "mujoco_muscles", "map_muscle",
-           "MIN_TENDON", "KEEP"]
+           "MIN_TENDON", "MIN_FIBRE", "KEEP", "length_extremes"]
 
 #: smallest tendon slack length given to a converted muscle, in units of its L0 (see module doc)
 MIN_TENDON = 0.05
-#: shortest stretch of the lengthrange beyond L = 1 (in L0) over which the passive curve is fitted
+#: shortest fibre length (in L0) a converted muscle is given at the shortest actuator length found
+MIN_FIBRE = 0.05
+#: random poses in the joints' ranges in which the shortest actuator lengths are looked for
+POSES = 64
+#: shortest stretch of the working range beyond L = 1 (in L0) over which the passive curve is fitted
 MIN_PASSIVE_SPAN = 0.05
 #: samples of the lengthrange for the fits
 N_FIT = 201
@@ -71,6 +78,18 @@ class MuJoCoMuscle:
     timeconst: tuple[float, float]
     tausmooth: float
     gear: float
+    #: the shortest and longest actuator lengths (m) seen in the model's poses (:func:`length_extremes`)
+    shortest: float | None = None
+    longest: float | None = None
+
+    @property
+    def working_range(self) -> tuple[float, float]:
+        """The actuator lengths (m) the muscle works at: ``lengthrange``, widened to the lengths found in
+        the model's poses (MyoSuite's stored ``lengthrange`` does not always cover them)."""
+        lo, hi = self.lengthrange
+        if self.shortest is not None:
+            lo, hi = min(lo, self.shortest), max(hi, self.longest)
+        return lo, hi
 
     @property
     def force(self) -> float:
@@ -117,9 +136,37 @@ def _is_muscle(model: mujoco.MjModel, i: int) -> bool:
             and model.actuator_biastype[i] == mujoco.mjtBias.mjBIAS_MUSCLE)
 
 
-def mujoco_muscles(model: mujoco.MjModel) -> list[MuJoCoMuscle]:
-    """Every MuJoCo muscle actuator of compiled ``model`` (dynamics, gain and bias all muscle)."""
+def length_extremes(model: mujoco.MjModel, poses: int = POSES, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """The shortest and longest length (m) of each actuator over the model's poses: ``qpos0``, its keyframes and
+    ``poses`` poses with every limited hinge and slide joint drawn uniformly in its range (seeded).
+    MyoSuite's stored ``lengthrange`` does not always cover its joints' ranges (docs/models.md)."""
+    d = mujoco.MjData(model)
+    rng = np.random.default_rng(seed)
+    limited = [j for j in range(model.njnt) if model.jnt_limited[j]
+               and model.jnt_type[j] in (mujoco.mjtJoint.mjJNT_HINGE, mujoco.mjtJoint.mjJNT_SLIDE)]
+    out, top = np.full(model.nu, np.inf), np.full(model.nu, -np.inf)
+    for k in range(-1, model.nkey + poses):
+        if 0 <= k < model.nkey:
+            mujoco.mj_resetDataKeyframe(model, d, k)
+        else:
+            mujoco.mj_resetData(model, d)
+            if k >= model.nkey:
+                for j in limited:
+                    d.qpos[model.jnt_qposadr[j]] = rng.uniform(*model.jnt_range[j])
+        mujoco.mj_kinematics(model, d)
+        mujoco.mj_comPos(model, d)
+        mujoco.mj_tendon(model, d)
+        mujoco.mj_transmission(model, d)
+        out = np.minimum(out, d.actuator_length)
+        top = np.maximum(top, d.actuator_length)
+    return out, top
+
+
+def mujoco_muscles(model: mujoco.MjModel, *, poses: int = POSES) -> list[MuJoCoMuscle]:
+    """Every MuJoCo muscle actuator of compiled ``model`` (dynamics, gain and bias all muscle), with
+    its shortest and longest lengths over ``poses`` random poses (:func:`length_extremes`; 0: not looked for)."""
     out = []
+    shortest, longest = length_extremes(model, poses) if poses else (None, None)
     for i in range(model.nu):
         if not _is_muscle(model, i):
             continue
@@ -130,7 +177,9 @@ def mujoco_muscles(model: mujoco.MjModel) -> list[MuJoCoMuscle]:
             lengthrange=(float(model.actuator_lengthrange[i, 0]), float(model.actuator_lengthrange[i, 1])),
             acc0=float(model.actuator_acc0[i]),
             timeconst=(float(model.actuator_dynprm[i, 0]), float(model.actuator_dynprm[i, 1])),
-            tausmooth=float(model.actuator_dynprm[i, 2]), gear=float(model.actuator_gear[i, 0])))
+            tausmooth=float(model.actuator_dynprm[i, 2]), gear=float(model.actuator_gear[i, 0]),
+            shortest=None if shortest is None else float(shortest[i]),
+            longest=None if longest is None else float(longest[i])))
     return out
 
 
@@ -144,6 +193,8 @@ class MuscleMapping:
     kind: str
     values: dict[str, Any]
     length_offset: float = 0.0
+    #: how far (in L0) the force-length curve was moved to keep the fibre positive (0: not moved)
+    shift: float = 0.0
     mapped: list[str] = dataclasses.field(default_factory=list)
     assumed: list[str] = dataclasses.field(default_factory=list)
     unmapped: list[str] = dataclasses.field(default_factory=list)
@@ -162,11 +213,11 @@ def _bad(mm: MuJoCoMuscle, what: str) -> SpecError:
 
 
 def _samples(mm: MuJoCoMuscle) -> np.ndarray:
-    return np.linspace(mm.lengthrange[0], mm.lengthrange[1], N_FIT)
+    return np.linspace(*mm.working_range, N_FIT)
 
 
 def _fl_width(mm: MuJoCoMuscle) -> float:
-    """The Gaussian width (m) closest to MuJoCo's force-length curve over the lengthrange."""
+    """The Gaussian width (m) closest to MuJoCo's force-length curve over the working range."""
     from scipy.optimize import minimize_scalar
 
     lengths = _samples(mm)
@@ -200,7 +251,7 @@ def _passive(mm: MuJoCoMuscle, f_max: float, tendon: float) -> tuple[dict[str, A
     lengths = _samples(mm)
     eps = (lengths - tendon) / slack - 1.0
     beyond = eps > 0.0
-    span = (mm.lengthrange[1] - tendon - slack) / mm.L0
+    span = (mm.working_range[1] - tendon - slack) / mm.L0
     if span >= MIN_PASSIVE_SPAN:
         from scipy.optimize import least_squares
 
@@ -209,7 +260,8 @@ def _passive(mm: MuJoCoMuscle, f_max: float, tendon: float) -> tuple[dict[str, A
         res = least_squares(lambda q: np.exp(q[1]) * np.expm1(np.exp(q[0]) * e) - target, [math.log(c), math.log(A)],
                             xtol=1e-12, ftol=1e-12)
         c, A = float(np.exp(res.x[0])), float(np.exp(res.x[1]))
-        how = f"Thelen exponential closest to MuJoCo's passive force over the lengthrange beyond L = 1 ({span:.3g} L0)"
+        how = (f"Thelen exponential closest to MuJoCo's passive force over the working range beyond L = 1 "
+               f"({span:.3g} L0)")
     shape = math.log1p(1.0 / A)
     strain = shape / c
     return ({"parallel_element": True, "l_pe_slack": slack, "pe_shape": shape, "pe_strain": strain},
@@ -244,7 +296,7 @@ def map_muscle(mm: MuJoCoMuscle, kind: str) -> MuscleMapping:
     width = _fl_width(mm)
     v["fl_width"] = width
     m.mapped.append(f"fl_width = {width:.6g} m (the Gaussian closest to MuJoCo's force-length curve over the "
-                    f"lengthrange, lmin {g[4]:g}, "
+                    f"working range {mm.working_range[0]:.6g} - {mm.working_range[1]:.6g} m, lmin {g[4]:g}, "
                     f"lmax {g[5]:g})")
     tendon = mm.tendon_length
     if tendon < MIN_TENDON * L0:
@@ -253,6 +305,15 @@ def map_muscle(mm: MuJoCoMuscle, kind: str) -> MuscleMapping:
                          f"{tendon:.6g} m, below {MIN_TENDON:g} L0; the MTC is lengthened so that the tendon is "
                          f"{MIN_TENDON:g} L0 and the fibre length is unchanged")
         tendon = MIN_TENDON * L0
+    if mm.shortest is not None and mm.shortest - mm.tendon_length < MIN_FIBRE * L0:
+        fibre = (mm.shortest - mm.tendon_length) / L0
+        m.shift = MIN_FIBRE - fibre
+        m.length_offset += m.shift * L0
+        m.assumed.append(f"length_offset += {m.shift * L0:.6g} m ({m.shift:.3g} L0): at the shortest actuator length "
+                         f"found in the joints' ranges, {mm.shortest:.6g} m (lengthrange {mm.lengthrange[0]:.6g} - "
+                         f"{mm.lengthrange[1]:.6g} m), MuJoCo's normalisation gives a fibre length of {fibre:.3g} L0; "
+                         f"the MTC is lengthened so that it is {MIN_FIBRE:g} L0, which moves this muscle's "
+                         f"force-length curve {m.shift:.3g} L0 towards shorter actuator lengths")
     v["l_se_slack"] = tendon
     if kind == "hill_simple":
         v["l_t"] = tendon

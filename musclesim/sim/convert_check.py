@@ -2,11 +2,11 @@
 converted Hill muscle with a (near-)rigid tendon against MuJoCo's own muscle, as functions of the
 actuator length, at full activation and zero velocity.
 
-* ``force_error``: |F(l*) / F0 - 1| at l*, the actuator length where MuJoCo's active force peaks
+* ``force_error``: abs(F(l*) / F0 - 1) at l*, the actuator length where MuJoCo's active force peaks
   (L = 1), F the converted muscle's isometric MTC force;
-* ``peak_shift``: |argmax F_CE - l*| / L0, the distance of the converted CE force's peak from l*
+* ``peak_shift``: abs(argmax F_CE - l*) / L0, the distance of the converted CE force's peak from l*
   (on a grid of 1e-4 L0 within 0.05 L0 of l*);
-* ``curve_error``: max |F(l) - F_MuJoCo(l)| / F0 over ``lengthrange`` (active + passive force).
+* ``curve_error``: max abs(F(l) - F_MuJoCo(l)) / F0 over ``lengthrange`` (active + passive force).
 """
 
 from __future__ import annotations

@@ -53,8 +53,15 @@ def pytest_sessionstart(session):
 
 
 def pytest_collection_modifyitems(session, config, items):
-    """The slow files first (a stable sort: the order within a file and among the rest is kept)."""
+    """The slow files first (a stable sort: the order within a file and among the rest is kept);
+    tests marked ``slow`` (MyoSuite's large models) run only with MUSCLESIM_SLOW=1."""
     def rank(item) -> int:
         name = os.path.basename(str(item.fspath))
         return SLOW_FIRST.index(name) if name in SLOW_FIRST else len(SLOW_FIRST)
     items.sort(key=rank)
+    if os.environ.get("MUSCLESIM_SLOW") == "1":
+        return
+    skip = pytest.mark.skip(reason="slow: set MUSCLESIM_SLOW=1 to run MyoSuite's large models")
+    for item in items:
+        if "slow" in item.keywords:
+            item.add_marker(skip)

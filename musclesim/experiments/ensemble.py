@@ -18,7 +18,6 @@ in which it holds with a Wilson score 95 % interval (:func:`wilson`).
 from __future__ import annotations
 
 import math
-import statistics
 import tempfile
 import time
 import tomllib
@@ -35,6 +34,7 @@ from musclesim.progress import bar
 from musclesim.resources import ensemble_path
 
 from . import registry
+from .stats import Z95, wilson
 from .overrides import DRAW, kind_parameters, parse
 from .protocol import RunOptions
 from .variants import VARIANTS
@@ -46,7 +46,6 @@ DISTRIBUTIONS = ("uniform", "loguniform")
 APPLY = ("value", "scale")
 _KEYS = ("quantity", "distribution", "range", "apply", "unit", "source")
 #: the two-sided 95 % normal quantile of the Wilson interval
-Z95 = statistics.NormalDist().inv_cdf(0.975)
 METHOD = "Wilson score interval, 95 %"
 
 
@@ -202,18 +201,6 @@ def draw(table: ParamTable, seed: int, i: int) -> dict[str, float]:
 def draw_record(table: ParamTable, seed: int, i: int) -> dict[str, Any]:
     """Variant ``i``'s draw as it travels in a config (``cfg[DRAW]``, :func:`.overrides.draw_values`)."""
     return {"variant": int(i), "values": draw(table, seed, i), "apply": {p.name: p.apply for p in table.params}}
-
-
-def wilson(k: int, n: int, z: float = Z95) -> tuple[float, float]:
-    """Wilson score interval of a binomial proportion ``k / n`` (Wilson 1927): the ``p`` with
-    ``|k/n - p| <= z sqrt(p (1 - p) / n)``; ``z`` = 1.96 gives 95 %."""
-    if n <= 0 or not 0 <= k <= n:
-        raise ValueError(f"wilson: need 0 <= k <= n and n >= 1 (k = {k}, n = {n})")
-    p = k / n
-    d = 1.0 + z * z / n
-    c = (p + z * z / (2 * n)) / d
-    h = z * math.sqrt(p * (1.0 - p) / n + z * z / (4.0 * n * n)) / d
-    return (0.0 if k == 0 else max(0.0, c - h)), (1.0 if k == n else min(1.0, c + h))
 
 
 def skipped(table: ParamTable, variants: Sequence[str]) -> dict[str, list[str]]:

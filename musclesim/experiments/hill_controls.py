@@ -8,7 +8,7 @@ Hill models (only: the Huxley runs do not depend on these constants and are reus
 each range, one constant at a time, through the ensemble draw path (:data:`.overrides.DRAW`: the
 same route ``--ensemble`` takes, so a kind without the constant ignores it), re-analyses with the
 nominal runs of the other models, and gives every check ``hill_controls``: its verdict at each
-point, the fraction of points where it holds with a Wilson 95 % interval (:func:`.ensemble.wilson`)
+point, the fraction of points where it holds with a Wilson 95 % interval (:func:`.stats.wilson`)
 and ``flips`` (the points where the verdict differs from the nominal). :mod:`.causes` then files a
 check that flips inside the range under ``seed_gap``.
 
@@ -66,7 +66,7 @@ def attach(cfg: Mapping[str, Any], outcome: Outcome, checks: list[dict[str, Any]
     """Run the controls and add ``hill_controls`` to each of ``checks`` (in place); returns the
     results' ``hill_controls`` entry (None without a table). ``run``/``analyse``: the protocol's
     (``analyse`` must not run the controls itself)."""
-    from .ensemble import wilson
+    from .stats import wilson
 
     pts = points(cfg)
     variants = list(dict.fromkeys(r["model"] for r in outcome.runs))

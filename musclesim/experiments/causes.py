@@ -134,7 +134,7 @@ def _below_text(below: Mapping[str, Mapping[str, list[Any]]], tol: Any,
                   "; no linear verdict ran: the simulation's threshold may be a horizon effect") + "): " + pairs(below))
     if controls:
         txt += ("; of the controls, " + pairs(controls) + " lie below it (their bound rows say why: a stiffness the "
-                "bound leaves out, or a horizon effect)")
+                "bound leaves out, a horizon effect, or a marginal linear verdict)")
     return txt
 
 

@@ -140,7 +140,7 @@ def era(h: np.ndarray, dt: float, *, max_order: int = 12, rel_sv: float = 1e-7, 
 def modes(lam: Sequence[complex], growth_tol: float) -> dict[str, Any]:
     """The slowest (least damped) mode of ``lam`` and the verdict (JSON-able): ``stable``,
     ``growth_rate_per_s`` (its real part), ``efold_s`` (1 / real part where it grows, else None),
-    ``decay_time_s`` (-1 / real part where it decays), ``period_s`` (2 pi / |imag|, None if real),
+    ``decay_time_s`` (-1 / real part where it decays), ``period_s`` (2 pi / abs(imag), None if real),
     ``eigenvalues`` (the four least damped: ``[re, im]``)."""
     lam = sorted(lam, key=lambda z: -z.real)
     top = lam[0]

@@ -27,8 +27,10 @@ MARK = re.compile(r"(<!-- generated: (\S+) (\S+) -->\n)(.*?)(<!-- end generated 
 
 
 def pages(root: Path = ROOT) -> list[Path]:
+    """The pages that carry generated tables: README.md and docs/ (not the docs build's outputs,
+    ``_build`` and ``_generated``, which hold copies the tutorials write)."""
     return sorted(p for p in [root / "README.md", *(root / "docs").rglob("*.md")]
-                  if p.is_file() and "_build" not in p.parts)
+                  if p.is_file() and not {"_build", "_generated"} & set(p.parts))
 
 
 def render(text: str, root: Path = ROOT, where: str = "") -> tuple[str, list[str]]:

@@ -13,6 +13,7 @@ import contextlib
 import json
 import multiprocessing
 import os
+import re
 import shutil
 import signal
 import stat
@@ -713,3 +714,77 @@ def test_output_piped_into_a_closed_reader_is_no_traceback():
     proc = subprocess.run(f"{sys.executable} -m musclesim list | head -1", shell=True, capture_output=True,
                           text=True, cwd=ROOT, timeout=120)
     assert proc.stdout.startswith("exp1a") and "Traceback" not in proc.stderr, proc.stderr
+
+
+# =====================================================================================================
+# Issue 32: 36 defects of an adversarial run; each test is named test_32_<row>_...
+# =====================================================================================================
+def _holding_lock(folder: Path) -> subprocess.Popen:
+    """A process that holds the results-folder lock of ``folder`` until its stdin closes."""
+    holder = subprocess.Popen([sys.executable, "-c", textwrap.dedent(f"""
+        import sys, pathlib
+        from musclesim.io import results_lock
+        with results_lock(pathlib.Path({str(folder)!r})):
+            print("locked", flush=True)
+            sys.stdin.read()
+        """)], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    assert holder.stdout.readline().strip() == "locked"
+    return holder
+
+
+def _fake_record(path: Path, n: int, *, config: bool = True, result=None) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    lines = ([json.dumps({"key": "__config__", "result": "0123456789abcdef"})] if config else [])
+    res = {"stable": True, "simulated_s": 1.0, "wall_s": 0.1} if result is None else result
+    lines += [json.dumps({"key": f"hill_simple/r/{i / 10:.9f}", "result": res}) for i in range(n)]
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+# ---- 17, 24. task records validated line by line (mechanism h) ---------------------------------------------
+@pytest.mark.parametrize("edit,says", [
+    ("stable_yes", 'stable = "yes", expected true or false'),
+    ("no_config", "holds 3 task(s) but no __config__ line"),
+    ("bad_utf8", "line 2: not UTF-8 text"),
+    ("result_null", "has no result (null)"),
+    ("not_json", "line 2: not a JSON line"),
+])
+def test_32_17_24_a_tampered_task_record_is_refused_by_line(tmp_path, edit, says):
+    from musclesim.executor import RecordError, TaskRecord
+    from musclesim.experiments.exp2 import RECORD_SCHEMA
+
+    path = _fake_record(tmp_path / "tasks.jsonl", 3, config=edit != "no_config")
+    lines = path.read_bytes().split(b"\n")
+    k = 1 if edit != "no_config" else 0
+    if edit == "stable_yes":
+        lines[k + 1] = lines[k + 1].replace(b"true", b'"yes"')
+    elif edit == "bad_utf8":
+        lines[k] = lines[k][:-2] + b"\xff\xfe}}"
+    elif edit == "result_null":
+        lines[k] = json.dumps({"key": "hill_simple/r/0.000000000", "result": None}).encode()
+    elif edit == "not_json":
+        lines[k] = b"{not json"
+    path.write_bytes(b"\n".join(lines))
+    data = path.read_bytes()
+    with pytest.raises(RecordError, match=rf"{re.escape(str(path))}.*{re.escape(says)}"):
+        with TaskRecord(path, schema=RECORD_SCHEMA) as rec:
+            rec.bind_config("0123456789abcdef", "configuration of exp2a.toml")
+    assert path.read_bytes() == data
+
+
+def test_32_24_a_torn_last_line_is_still_a_killed_run_not_an_error(tmp_path):
+    from musclesim.executor import TaskRecord
+
+    path = _fake_record(tmp_path / "tasks.jsonl", 3)
+    path.write_bytes(path.read_bytes() + b'{"key": "hill_simple/r/0.9000')   # SIGKILL mid-write
+    with TaskRecord(path) as rec:
+        assert len(rec) == 4                                    # __config__ and the 3 whole lines
+
+
+def test_32_17_a_tampered_record_on_resume_is_one_line(tmp_path, capsys):
+    out = tmp_path / "R"
+    rec = _fake_record(tmp_path / ".R.tasks" / "exp2a" / "tasks.jsonl", 2)
+    rec.write_bytes(rec.read_bytes().replace(b"true", b'"yes"', 1))
+    rc, _, err = run_cli(capsys, "run", "exp2a", "--quick", "--muscle", "hill_simple", "--no-progress",
+                         "--workers", "1", "--resume", out)
+    assert rc == 2 and 'stable = "yes", expected true or false' in one_line_error(err)

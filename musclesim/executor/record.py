@@ -11,7 +11,7 @@ from typing import Any
 
 from ..io import UserError
 
-__all__ = ["TaskRecord", "config_fingerprint", "CONFIG_KEY", "OPTIONS_KEY"]
+__all__ = ["TaskRecord", "RecordError", "config_fingerprint", "CONFIG_KEY", "OPTIONS_KEY"]
 
 CONFIG_KEY = "__config__"  # the record entry that holds the configuration fingerprint
 OPTIONS_KEY = "__options__"  # the options that gave it (for the message when they differ)
@@ -28,31 +28,91 @@ def config_fingerprint(config: Any, files: tuple[str | os.PathLike, ...] = ()) -
     return h.hexdigest()[:16]
 
 
+class RecordError(UserError):
+    """A task record that is not what musclesim writes (edited or damaged): names the file and the line."""
+
+
+#: JSON types of a result field of a record's schema (bool is not a number here)
+_NUMBER = (int, float)
+
+
+def _type_ok(value: Any, want: Any) -> bool:
+    if want is _NUMBER or want is float:
+        return isinstance(value, _NUMBER) and not isinstance(value, bool)
+    return isinstance(value, want)
+
+
 class TaskRecord:
     """Append-only record of finished tasks: one JSON line ``{"key": ..., "result": ...}`` each.
 
     Every line is flushed and fsync'ed as it is written, so a run killed at any moment keeps every
     task that finished; a torn last line (killed mid-write) is ignored on reading. Reopening the
     same file resumes: :meth:`done` holds everything recorded so far and nothing is redone.
+
+    Reading validates every line (the record may have been edited or damaged): UTF-8 JSON objects
+    with a string ``key`` and a ``result`` that is not null; ``schema`` (``{field: type}``, the
+    protocol's own) is the fields every task result must have, with their types; any other line
+    than a torn last one is a :class:`RecordError` naming the file and the line. ``readonly``:
+    read and validate only (nothing is created or appended).
     """
 
-    def __init__(self, path: str | os.PathLike):
+    def __init__(self, path: str | os.PathLike, *, schema: dict[str, Any] | None = None, readonly: bool = False):
         self.path = Path(path)
+        self.schema = dict(schema or {})
         self._done: dict[str, Any] = {}
+        self._fh: Any = None
+        torn = False
         if self.path.exists():
-            with self.path.open("r", encoding="utf-8") as fh:
-                for line in fh:
-                    try:
-                        row = json.loads(line)
-                    except json.JSONDecodeError:
-                        continue  # torn last line of a killed run
-                    if isinstance(row, dict) and "key" in row:
-                        self._done[str(row["key"])] = row.get("result")
+            data = self.path.read_bytes()
+            lines = data.split(b"\n")
+            torn = bool(lines) and lines[-1] != b""
+            for i, raw in enumerate(lines):
+                if not raw.strip():
+                    continue
+                last = i == len(lines) - 1
+                row = self._parse(raw, i + 1, torn_ok=last)
+                if row is not None:
+                    self._done[row[0]] = row[1]
+        if readonly:
+            return
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        torn = self.path.exists() and self.path.stat().st_size > 0 and not self.path.read_bytes().endswith(b"\n")
         self._fh = self.path.open("a", encoding="utf-8")
         if torn:  # end the torn line so the next record starts on a line of its own
             self._fh.write("\n")
+
+    def _bad(self, line: int, why: str) -> RecordError:
+        return RecordError(f"{self.path} line {line}: {why}; the task record was edited or damaged: restore it, "
+                           f"or rerun without --resume (which discards it)")
+
+    def _parse(self, raw: bytes, line: int, *, torn_ok: bool) -> tuple[str, Any] | None:
+        try:
+            row = json.loads(raw.decode("utf-8"))
+        except UnicodeDecodeError:
+            raise self._bad(line, "not UTF-8 text") from None
+        except json.JSONDecodeError:
+            if torn_ok:
+                return None  # torn last line of a killed run
+            raise self._bad(line, "not a JSON line") from None
+        if not isinstance(row, dict) or not isinstance(row.get("key"), str) or "result" not in row:
+            raise self._bad(line, 'not a {"key": ..., "result": ...} object')
+        key, result = row["key"], row["result"]
+        if key.startswith("__"):
+            if not isinstance(result, str):
+                raise self._bad(line, f"{key} = {json.dumps(result)[:60]}: expected a string")
+            return key, result
+        if result is None:
+            raise self._bad(line, f"task {key[:80]!r} has no result (null)")
+        if self.schema:
+            if not isinstance(result, dict):
+                raise self._bad(line, f"task {key[:80]!r}: the result is not an object")
+            for field, want in self.schema.items():
+                if field not in result:
+                    raise self._bad(line, f"task {key[:80]!r}: the result has no {field!r}")
+                if not _type_ok(result[field], want):
+                    kind = "a number" if want in (_NUMBER, float) else getattr(want, "__name__", str(want))
+                    raise self._bad(line, f"task {key[:80]!r}: {field} = {json.dumps(result[field])[:60]}, "
+                                          f"expected {'true or false' if want is bool else kind}")
+        return key, result
 
     @property
     def done(self) -> dict[str, Any]:
@@ -69,6 +129,8 @@ class TaskRecord:
         """Record the result of task ``key`` durably (once; a key already recorded is ignored)."""
         if key in self._done:
             return
+        if self._fh is None:
+            raise ValueError(f"{self.path}: opened read-only")
         self._fh.write(json.dumps({"key": key, "result": result}, separators=(",", ":")) + "\n")
         self._fh.flush()
         os.fsync(self._fh.fileno())
@@ -81,6 +143,11 @@ class TaskRecord:
         command-line options that reproduce the configuration (e.g. ``--starts 1 --seed 0``); kept
         in the record so that a refusal can say which options the stopped run had."""
         old = self._done.get(CONFIG_KEY)
+        n_tasks = len([k for k in self._done if not k.startswith("__")])
+        if old is None and n_tasks:
+            raise RecordError(f"--resume: the record {self.path} holds {n_tasks} task(s) but no {CONFIG_KEY} line "
+                              f"(the configuration it was made with), so it cannot be checked against this run; "
+                              f"restore it, or rerun without --resume, which discards it")
         if old is not None and old != fingerprint:
             n = len([k for k in self._done if not k.startswith("__")])
             used = self._done.get(OPTIONS_KEY)
@@ -95,7 +162,7 @@ class TaskRecord:
 
     def close(self) -> None:
         """Close the record file."""
-        if not self._fh.closed:
+        if self._fh is not None and not self._fh.closed:
             self._fh.close()
 
     def __enter__(self) -> "TaskRecord":

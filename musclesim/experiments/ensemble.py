@@ -283,7 +283,7 @@ def run(name: str, n: int, seed: int, *, variants: Sequence[str], quick: bool, s
     work = Path(work)
     work.mkdir(parents=True, exist_ok=True)
     draws = {_key(i): draw_record(table, seed, i) for i in range(n)}
-    record = TaskRecord(work / "tasks.jsonl")
+    record = TaskRecord(work / "tasks.jsonl", schema={"holds": dict, "wall_s": float})
     try:
         record.bind_config(config_fingerprint(setup), f"ensemble set-up of {name} (scenario, {table.path.name}, "
                            f"seed, --muscle, --set)", options=f"--seed {seed}{' --quick' if quick else ''}")

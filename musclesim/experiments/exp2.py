@@ -258,6 +258,10 @@ def _region_ids(cfg: Mapping[str, Any]) -> list[str]:
     return [r["id"] for r in cfg["regions"]]
 
 
+#: what every recorded simulation's result holds (the task record is checked line by line on --resume)
+RECORD_SCHEMA = {"stable": bool, "simulated_s": float, "wall_s": float}
+
+
 def run(cfg: Mapping[str, Any], variants: list[str], opts: RunOptions) -> Outcome:
     """Run every (model, region) search, then the example runs; the outcome's ``runs`` describe the
     saved example series, ``muscles`` the parameters per variant and ``context`` the search outcomes
@@ -279,7 +283,7 @@ def run(cfg: Mapping[str, Any], variants: list[str], opts: RunOptions) -> Outcom
     work.mkdir(parents=True, exist_ok=True)
     fp = fingerprint(cfg)
     t0 = time.perf_counter()
-    record = TaskRecord(work / "tasks.jsonl")
+    record = TaskRecord(work / "tasks.jsonl", schema=RECORD_SCHEMA)
     try:
         record.bind_config(fp, f"configuration of {Path(cfg['file']).name}")
         n_before = len(record)

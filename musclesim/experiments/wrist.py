@@ -21,7 +21,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from musclesim.executor import TaskRecord, get_executor
+from musclesim.executor import TaskRecord, config_fingerprint, get_executor
 from musclesim.progress import bar
 from musclesim.wrist.fitset import fit_options_from_config, fit_set
 from musclesim.wrist.model import HAND_NAMES, HUXLEY_NAMES, HandParams, load_setup, simulate_mujoco
@@ -121,6 +121,8 @@ def run(cfg: Mapping[str, Any], variants: list[str], opts: RunOptions) -> Outcom
              for T in p["initial_torques"] for v in p["velocities"]}
     runs, series = [], {}
     with TaskRecord(work / "tasks.jsonl") as record:
+        record.bind_config(config_fingerprint({k: list(a) for k, a in tasks.items()}),
+                           f"configuration of {Path(cfg['file']).name}")
         todo = {k: a for k, a in tasks.items() if k not in record}
         if max_sims is not None:
             todo = dict(list(todo.items())[:max_sims])

@@ -33,7 +33,8 @@ import numpy as np
 
 __all__ = ["UserError", "ResultsDir", "write_series", "read_series", "write_json", "read_json",
            "read_summary", "atomic_write_text", "SUMMARY_KEYS", "jsonable", "read_text", "decode_text",
-           "shorten", "results_lock", "resolve_out", "markdown_table"]
+           "shorten", "results_lock", "resolve_out", "markdown_table", "folders_locked",
+           "refuse_input_as_output"]
 
 #: keys every summary.json carries (other tools read them)
 SUMMARY_KEYS = ("scenario", "models", "parameters", "results", "thesis", "checks", "version", "seed",
@@ -218,8 +219,9 @@ def _lock_file(target: Path) -> Path:
     return target.parent / f".{target.name}.lock"
 
 
-def _acquire(target: Path) -> str:
+def _acquire(target: Path, what: str | None = None) -> str:
     path = _lock_file(target)
+    what = what or f"--out {target}"
     key = os.path.abspath(path)
     if key in _HELD:
         _HELD[key][1] += 1
@@ -230,20 +232,20 @@ def _acquire(target: Path) -> str:
         probe = path.parent
         while not probe.exists() and probe != probe.parent:
             probe = probe.parent
-        raise UserError(f"--out {target}: cannot write in {probe} ({exc.strerror or exc}); "
+        raise UserError(f"{what}: cannot write in {probe} ({exc.strerror or exc}); "
                         f"choose another --out") from None
     while True:
         try:
             fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
         except OSError as exc:
-            raise UserError(f"--out {target}: cannot write in {path.parent} ({exc.strerror or exc}); "
+            raise UserError(f"{what}: cannot write in {path.parent} ({exc.strerror or exc}); "
                             f"choose another --out") from None
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
             holder = os.read(fd, 32).decode(errors="replace").strip() or "?"
             os.close(fd)
-            raise UserError(f"--out {target}: another musclesim run (pid {holder}) is writing this results folder; "
+            raise UserError(f"{what}: another musclesim run (pid {holder}) is writing this results folder; "
                             f"wait for it to finish or choose another --out") from None
         try:  # the previous holder may have removed the file between our open and our lock
             same = os.stat(path).st_ino == os.fstat(fd).st_ino
@@ -284,6 +286,34 @@ def results_lock(target: Path) -> Iterator[Path]:
         _release(key)
 
 
+@contextlib.contextmanager
+def folders_locked(folders: Sequence[Path], what: str = "DIR") -> Iterator[None]:
+    """Hold the locks of results folders ``folders`` that a command reads and rewrites in place
+    (``musclesim report``): no run replaces one while it is read, and no report reads one a run is
+    writing. The refusal names the folder as ``what FOLDER``."""
+    with contextlib.ExitStack() as stack:
+        for f in folders:
+            real = Path(os.path.realpath(f))
+            key = _acquire(real, what=f"{what} {f}")
+            stack.callback(_release, key)
+        yield
+
+
+def _inside(path: Path, folder: Path) -> bool:
+    p, f = os.path.realpath(path), os.path.realpath(folder)
+    return p == f or p.startswith(f.rstrip(os.sep) + os.sep)
+
+
+def refuse_input_as_output(output: Path, inputs: Iterable[Path], what: str) -> None:
+    """An input can never be an output: :class:`UserError` if file ``output`` (the option ``what``)
+    is one of the files the command reads, or a folder that holds one."""
+    for f in inputs:
+        if _inside(f, output):
+            same = os.path.realpath(f) == os.path.realpath(output)
+            raise UserError(f"{what} {output}: {'is' if same else 'holds'} the input {f}, which this command reads; "
+                            f"writing there would {'overwrite' if same else 'delete'} it: choose another {what}")
+
+
 class ResultsDir:
     """A results folder built atomically.
 
@@ -300,8 +330,10 @@ class ResultsDir:
     folders left by a killed run into the same target are removed on entry.
     """
 
-    def __init__(self, target: Path, *, force: bool = False, log: Callable[[str], None] | None = None):
+    def __init__(self, target: Path, *, force: bool = False, log: Callable[[str], None] | None = None,
+                 inputs: Sequence[Path] = ()):
         self.given = Path(target)
+        self.inputs = [Path(p) for p in inputs]  # files the command reads: never inside what it replaces
         self.target = resolve_out(target)
         self.force = force
         self.tmp: Path | None = None
@@ -316,6 +348,7 @@ class ResultsDir:
     def check(self) -> None:
         """Refuse an ``--out`` that cannot be written or replaced (a :class:`UserError` naming it)."""
         t, given = self.target, self.given
+        refuse_input_as_output(given, self.inputs, "--out")
         if t.exists() and not t.is_dir():
             raise UserError(f"--out {given}: exists and is not a folder; choose another --out")
         if t.is_dir() and os.path.ismount(t):

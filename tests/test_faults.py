@@ -741,6 +741,51 @@ def _fake_record(path: Path, n: int, *, config: bool = True, result=None) -> Pat
     return path
 
 
+# ---- 1. report --out one of the files report reads (mechanism a) ---------------------------------------
+@pytest.mark.parametrize("target", ["summary.json", "series"])
+def test_32_01_report_out_cannot_be_one_of_its_inputs(tmp_path, capsys, exp1a_result, target):
+    d = tmp_path / "r"
+    shutil.copytree(exp1a_result, d)
+    out = d / "summary.json" if target == "summary.json" else sorted((d / "series").iterdir())[0]
+    before = snapshot(d)
+    rc, _, err = run_cli(capsys, "report", d, "--out", out)
+    line = one_line_error(err)
+    assert rc == 2 and f"--out {out}: is the input {out}, which this command reads" in line
+    assert snapshot(d) == before
+    assert run_cli(capsys, "report", d)[0] == 0                 # the folder still reports
+
+
+# ---- 2. fit --out the folder that holds its recordings, with --force (mechanism a) ---------------------
+def test_32_02_fit_out_cannot_replace_the_folder_of_its_recordings(tmp_path, capsys, exp1a_result):
+    d = tmp_path / "r"
+    shutil.copytree(exp1a_result, d)
+    rec = write_csv(d / "recordings.csv", recording_rows())
+    before = snapshot(d)
+    rc, _, err = run_cli(capsys, "fit", rec, "--out", d, "--force", "--no-progress")
+    line = one_line_error(err)
+    assert rc == 2 and f"--out {d}: holds the input {rec}" in line and "delete" in line
+    assert snapshot(d) == before
+    no_temporary_folders(tmp_path)
+
+
+# ---- 3. report takes the folder's lock (mechanism b) ---------------------------------------------------
+def test_32_03_report_is_refused_while_a_run_holds_the_folder(tmp_path, capsys, exp1a_result):
+    d = tmp_path / "r"
+    shutil.copytree(exp1a_result, d)
+    holder = _holding_lock(d)
+    try:
+        before = snapshot(d)
+        rc, _, err = run_cli(capsys, "report", d)
+        line = one_line_error(err)
+        assert rc == 2 and f"report {d}: another musclesim run (pid {holder.pid}) is writing" in line
+        assert snapshot(d) == before
+    finally:
+        holder.kill()
+        holder.wait(timeout=TIMEOUT_S)
+    assert run_cli(capsys, "report", d)[0] == 0
+    no_temporary_folders(tmp_path)
+
+
 # ---- 17, 24. task records validated line by line (mechanism h) ---------------------------------------------
 @pytest.mark.parametrize("edit,says", [
     ("stable_yes", 'stable = "yes", expected true or false'),

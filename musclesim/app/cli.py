@@ -36,7 +36,7 @@ import musclesim
 
 from ..executor import EXECUTORS, check_available, default_workers
 from ..experiments.variants import MUSCLE_CHOICES
-from ..io import UserError, read_summary
+from ..io import UserError, folders_locked, read_summary, refuse_input_as_output
 from ..render import command as render_command
 from ..render import gl
 from . import options as opt
@@ -252,10 +252,15 @@ def _cmd_report(a: argparse.Namespace) -> int:
         raise UserError(f"{what}: is a folder; give a file name")
     if not md.parent.is_dir():
         raise UserError(f"{what}: folder {md.parent} does not exist")
-    try:
-        path = report.build(list(a.dirs), md, saved=True)
-    except PermissionError as exc:
-        raise UserError(f"cannot write the report or its figures ({exc.filename}: permission denied)") from None
+    # what report reads (everything saved in the folders but the report and figures it rebuilds)
+    inputs = [p for d in a.dirs for p in Path(d).rglob("*") if p.is_file() and p.name != "report.md"
+              and "figures" not in p.relative_to(d).parts]
+    refuse_input_as_output(md, inputs, "--out")
+    with folders_locked(a.dirs, "report"):  # no run replaces a folder while it is read, and the reverse
+        try:
+            path = report.build(list(a.dirs), md, saved=True)
+        except PermissionError as exc:
+            raise UserError(f"cannot write the report or its figures ({exc.filename}: permission denied)") from None
     print(path)
     return EXIT_OK
 

@@ -28,7 +28,7 @@ import musclesim
 from ..executor import TaskRecord, config_fingerprint
 from ..experiments import registry
 from ..experiments import wrist as protocol
-from ..io import ResultsDir, UserError, results_lock, shorten, write_json, write_series
+from ..io import ResultsDir, UserError, refuse_input_as_output, results_lock, shorten, write_json, write_series
 from ..wrist.fitting import SOLVERS, split_holdable
 from ..wrist.fitset import fit_options_from_config, fit_set
 from ..wrist.model import load_setup
@@ -74,6 +74,7 @@ def fit_recordings(recordings: Path, out: Path, *, workers: int = 1, seed: int =
     ``resume``: continue from the task record of a stopped fit into ``out`` (module docstring);
     without it an old record is discarded."""
     log = log or (lambda msg: print(msg, file=sys.stderr))
+    refuse_input_as_output(Path(out), [Path(recordings)], "--out")  # before anything is read or removed
     workers = opt.count(workers, "--workers")
     seed = opt.seed(seed)
     if n_starts is not None:
@@ -97,7 +98,7 @@ def fit_recordings(recordings: Path, out: Path, *, workers: int = 1, seed: int =
                             f"run without --resume")
         if not resume and work.exists():
             shutil.rmtree(work)
-        with ResultsDir(out, force=force) as tmp:
+        with ResultsDir(out, force=force, inputs=[recordings]) as tmp:
             with TaskRecord(work / "fit.jsonl") as record:
                 # the options, then the recording file's bytes: a record of other data or options is refused
                 options = f"--starts {opts.n_starts} --seed {seed} --solver {opts.solver}"

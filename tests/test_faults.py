@@ -786,6 +786,32 @@ def test_32_03_report_is_refused_while_a_run_holds_the_folder(tmp_path, capsys, 
     no_temporary_folders(tmp_path)
 
 
+# ---- 4, 5. --resume never deletes a record it did not make (mechanism c) -------------------------------
+def test_32_04_resume_with_another_scenario_keeps_the_record(tmp_path, capsys):
+    out = tmp_path / "R"
+    rec = _fake_record(tmp_path / ".R.tasks" / "exp2a" / "tasks.jsonl", 25)
+    data = rec.read_bytes()
+    rc, _, err = run_cli(capsys, "run", "exp2b", "--quick", "--muscle", "hill_simple", "--no-progress",
+                         "--resume", out)
+    line = one_line_error(err)
+    assert rc == 2 and "holds 25 finished task(s) of scenario 'exp2a', not of 'exp2b'" in line
+    assert f"'musclesim run exp2a --resume {out}'" in line
+    assert rec.read_bytes() == data and not out.exists()
+
+
+def test_32_05_resume_without_ensemble_keeps_the_ensemble_record(tmp_path, capsys):
+    out = tmp_path / "R"
+    _fake_record(tmp_path / ".R.tasks" / "exp2a" / "tasks.jsonl", 3)
+    ens = _fake_record(tmp_path / ".R.tasks" / "exp2a.ensemble" / "tasks.jsonl", 6,
+                       result={"holds": {"c": True}, "wall_s": 1.0})
+    data = ens.read_bytes()
+    rc, _, err = run_cli(capsys, "run", "exp2a", "--quick", "--muscle", "hill_simple", "--no-progress",
+                         "--resume", out)
+    line = one_line_error(err)
+    assert rc == 2 and "holds 6 finished ensemble variant(s) of 'exp2a'; resume with --ensemble N" in line
+    assert ens.read_bytes() == data and not out.exists()
+
+
 # ---- 17, 24. task records validated line by line (mechanism h) ---------------------------------------------
 @pytest.mark.parametrize("edit,says", [
     ("stable_yes", 'stable = "yes", expected true or false'),

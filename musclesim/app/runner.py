@@ -23,7 +23,7 @@ from ..experiments.causes import annotate as annotate_causes
 from ..experiments.overrides import Overrides, check_spec
 from ..experiments.protocol import RunOptions
 from ..experiments.variants import MUSCLE_CHOICES, select_variants
-from ..executor import EXECUTORS, ClusterLost
+from ..executor import EXECUTORS, ClusterLost, TaskRecord
 from ..io import ResultsDir, UserError, results_lock, write_json, write_series
 
 __all__ = ["run", "default_out", "ENSEMBLE_MAX"]
@@ -185,6 +185,30 @@ def run(name: str, *, muscle: str = "all", out: Path | None = None, quick: bool 
     return target
 
 
+def _records(work: Path) -> dict[str, int]:
+    """The task records in ``work``: ``{record name: finished tasks}`` (``exp2a``, ``exp2a.ensemble``, ...)."""
+    out = {}
+    for rec in sorted(work.glob("*/tasks.jsonl")):
+        with TaskRecord(rec, readonly=True) as r:
+            out[rec.parent.name] = sum(not k.startswith("__") for k in r.done)
+    return out
+
+
+def check_resume(work: Path, target: Path, name: str, parts: list[str], ensemble: int | None) -> None:
+    """``--resume`` never deletes a record it did not make: a record of another scenario, or an
+    ensemble's record resumed without ``--ensemble``, is refused with the options that resume it."""
+    for rec, n in _records(work).items():
+        base, is_ens = (rec[:-len(".ensemble")], True) if rec.endswith(".ensemble") else (rec, False)
+        if base not in parts:
+            raise UserError(f"--resume {target}: its task record {work / rec} holds {n} finished task(s) of "
+                            f"scenario {base!r}, not of {name!r}; resume it with 'musclesim run {base} "
+                            f"--resume {target}' and the options of that run, or choose another --out")
+        if is_ens and ensemble is None:
+            raise UserError(f"--resume {target}: its task record {work / rec} holds {n} finished ensemble "
+                            f"variant(s) of {base!r}; resume with --ensemble N (the N of the stopped run) "
+                            f"and --resume {target}")
+
+
 def _run_locked(name: str, parts: list[str], target: Path, *, muscle: str, quick: bool, seed: int, workers: int,
                 force: bool, progress: bool, resume: bool, max_sims: int | None, executor: str,
                 address: str | None, overrides: Overrides | None, full: bool = False, ensemble: int | None = None) -> None:
@@ -211,6 +235,8 @@ def _run_locked(name: str, parts: list[str], target: Path, *, muscle: str, quick
     elif work.exists():
         shutil.rmtree(work)
     try:
+        if resume:
+            check_resume(work, target, name, parts, ensemble)
         _run_into(name, parts, target, work, muscle=muscle, quick=quick, seed=seed, workers=workers, force=force,
                   progress=progress, max_sims=max_sims, executor=executor, address=address, overrides=overrides,
                   full=full, ensemble=ensemble)

@@ -812,6 +812,33 @@ def test_32_05_resume_without_ensemble_keeps_the_ensemble_record(tmp_path, capsy
     assert ens.read_bytes() == data and not out.exists()
 
 
+# ---- 6, 14. every option checked against every part before any work (mechanism d) ----------------------
+def test_32_06_a_suite_checks_every_part_before_running(tmp_path, capsys):
+    t0 = time.monotonic()
+    rc, _, err = run_cli(capsys, "run", "thesis", "--quick", "--muscle", "hill_simple", "--no-progress",
+                         "--out", tmp_path / "R")
+    line = one_line_error(err)
+    assert rc == 2 and "scenario 'wrist' (part of 'thesis') has no model of kind 'hill_simple'" in line
+    assert time.monotonic() - t0 < 30 and list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("argv,says", [
+    (["wrist", "--quick", "--subjects", "1", "--resume", "R"], "--resume does not apply to the synthetic"),
+    (["wrist", "--quick", "--subjects", "1", "--muscle", "huxley"], "--muscle huxley does not apply"),
+    (["wrist", "--quick", "--subjects", "1", "--max-sims", "3"], "--max-sims does not apply"),
+    (["wrist", "--quick", "--repetitions", "2"], "--repetitions needs --subjects N"),
+    (["exp1a", "--quick", "--repetitions", "2"], "belong to scenario wrist only"),
+    (["exp1a", "--quick", "--max-sims", "5"], "--max-sims 5: scenario 'exp1a' runs a fixed set of simulations"),
+    (["wrist", "--quick", "--subjects", "10000000"], "--subjects 10000000: allowed range is [1, 1000]"),
+], ids=["subjects_resume", "subjects_muscle", "subjects_max_sims", "repetitions_alone", "repetitions_exp1a",
+        "max_sims_exp1a", "subjects_huge"])
+def test_32_14_an_option_that_does_not_apply_is_an_error(tmp_path, capsys, monkeypatch, argv, says):
+    monkeypatch.chdir(tmp_path)
+    rc, _, err = run_cli(capsys, "run", *argv, "--no-progress")
+    assert rc == 2 and says in one_line_error(err)
+    assert list(tmp_path.iterdir()) == []
+
+
 # ---- 17, 24. task records validated line by line (mechanism h) ---------------------------------------------
 @pytest.mark.parametrize("edit,says", [
     ("stable_yes", 'stable = "yes", expected true or false'),
@@ -859,3 +886,101 @@ def test_32_17_a_tampered_record_on_resume_is_one_line(tmp_path, capsys):
     rc, _, err = run_cli(capsys, "run", "exp2a", "--quick", "--muscle", "hill_simple", "--no-progress",
                          "--workers", "1", "--resume", out)
     assert rc == 2 and 'stable = "yes", expected true or false' in one_line_error(err)
+
+
+# ---- 16. a --set parameter that no model of the run reads ----------------------------------------------------
+@pytest.mark.parametrize("argv,says", [
+    (["exp1a", "--muscle", "hill_simple", "--set", "spec.*.l_se_slack=10"],
+     "--set spec.*.l_se_slack=10: no model of this run reads l_se_slack (model hill_simple (hill_simple): the "
+     "rigid tendon's length is l_t = 0.05322 m)"),
+    (["exp2a", "--muscle", "hill_simple", "--set", "spec.*.se_strain=0.1"],
+     "--set spec.*.se_strain=0.1: no model of this run reads se_strain (model hill_simple (hill_simple): the "
+     "tendon is rigid"),
+], ids=["exp1a_l_se_slack", "exp2a_se_strain"])
+def test_32_16_a_setting_that_changes_nothing_is_refused(tmp_path, capsys, argv, says):
+    rc, _, err = run_cli(capsys, "run", *argv, "--quick", "--no-progress", "--workers", "1", "--out", tmp_path / "R")
+    assert rc == 2 and says in one_line_error(err)
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("kind,options", [
+    ("hill_simple", {"l_t": 0.05}), ("huxley", {"tendon": "rigid", "l_t": 0.05}),
+    ("hill_expanded", {"parallel_element": False, "force_length": False, "force_velocity": False}),
+    ("huxley_dm", {"parallel_element": False}), ("hill_srs", {}), ("huxley", {}),
+])
+def test_32_16_the_parameters_declared_unused_change_no_output(kind, options):
+    """Independent of the declaration: each parameter ``unused_parameters`` names, changed by 10 %
+    (or to the other curve), leaves every output of a stretch-and-excite run bit-identical."""
+    from musclesim.muscles import unused_parameters
+
+    t = np.arange(0.0, 0.2, 5e-4)
+    l = 0.32 + 0.01 * np.sin(20.0 * t)
+    u = (t > 0.05) * 1.0
+    m = create(kind, **options)
+    base = simulate(m, t, l, excitation=u)
+    unused = unused_parameters(m.params)
+    assert ("l_t" in unused) == (m.params.tendon == "compliant")
+    for name in unused:
+        v = getattr(m.params, name)
+        new = ("exponential" if v == "thelen" else "thelen") if isinstance(v, str) else 0.03 if v is None else 0.9 * v
+        r = simulate(create(kind, **{**options, name: new}), t, l, excitation=u)
+        for col in ("force", "f_ce", "f_pe", "f_se", "l_ce", "v_ce", "stiffness", "activation"):
+            assert np.array_equal(getattr(r, col), getattr(base, col)), (name, col)
+
+
+# ---- 18, 19. what can be checked without simulating is checked before any work (mechanism d) --------------------
+@pytest.mark.parametrize("argv,says", [
+    (["exp1a", "--muscle", "hill_expanded", "--set", "spec.*.l_se_slack=10"],
+     "run 'hill_expanded' (model hill_expanded): the MTC length reaches 0.240112 m, not more than the tendon slack "
+     "length l_se_slack = 10 m"),
+    (["exp1a", "--muscle", "hill_simple", "--set", "spec.*.l_t=10"],
+     "run 'hill_simple' (model hill_simple): the MTC length reaches 0.240112 m, not more than the rigid tendon's "
+     "length l_t = 10 m"),
+    (["exp2a", "--muscle", "hill_simple", "--set", 'perturbation.joint="nosuch"'],
+     "key 'perturbation.joint' = 'nosuch': model 'arm_1dof_ball' has no such joint; its joints: shoulder"),
+    (["exp2a", "--muscle", "hill_simple", "--set", "arm.ball_site=nosuch"],
+     "key 'arm.ball_site' = 'nosuch': model 'arm_1dof_ball' records no such site"),
+], ids=["tendon_longer_than_mtc", "rigid_tendon_longer_than_mtc", "no_such_joint", "no_such_site"])
+def test_32_18_19_a_bad_setting_is_one_line_before_any_work(tmp_path, capsys, argv, says):
+    t0 = time.monotonic()
+    rc, _, err = run_cli(capsys, "run", *argv, "--quick", "--no-progress", "--workers", "2", "--out", tmp_path / "R")
+    line = one_line_error(err)
+    assert rc == 2 and says in line and line.startswith("musclesim: error: ")
+    assert list(tmp_path.iterdir()) == [] and time.monotonic() - t0 < 30
+
+
+def test_32_18_a_ramp_below_the_tendon_is_refused_naming_the_file(tmp_path, capsys, monkeypatch):
+    text = registry.scenario_file("exp1a").read_text()
+    assert "velocity = -0.080" in text
+    bad = tmp_path / "exp1a.toml"
+    bad.write_text(text.replace("velocity = -0.080", "velocity = -0.90", 1))
+    monkeypatch.setattr(registry, "scenario_file", lambda name: bad)
+    rc, _, err = run_cli(capsys, "run", "exp1a", "--quick", "--muscle", "hill_expanded", "--out", tmp_path / "o")
+    line = one_line_error(err)
+    assert rc == 2 and line.startswith(f"musclesim: error: {bad}: run 'hill_expanded' (model hill_expanded): the "
+                                       f"MTC length reaches ") and "not more than the tendon slack length" in line
+
+
+def test_32_18_a_rest_length_below_the_tendon_names_the_muscle():
+    from musclesim.sim import Simulation, SpecError
+
+    with pytest.raises(SpecError, match=r"\[\[muscle\]\] 'm1': muscle kind 'hill_expanded': l_rest = 0.001 m is "
+                                        r"not more than the tendon slack length"):
+        Simulation.load("arm_2dof_ball", kind="hill_expanded", overrides={"*": {"l_rest": 0.001}})
+
+
+def test_32_06_18_a_suite_preflights_every_part(tmp_path, capsys, monkeypatch):
+    """The suite's last-but-one part (exp3) is made to fail its preflight: nothing of exp1a... runs."""
+    from musclesim.experiments import exp1a, protocol
+
+    ran = []
+    monkeypatch.setattr(exp1a, "run", lambda *a, **k: ran.append("exp1a"))
+    real = protocol.preflight
+
+    def failing(module, cfg, variants):
+        real(module, cfg, variants)
+        if module.__name__.endswith("exp3"):
+            raise registry.UserError("exp3: preflight failed")
+    monkeypatch.setattr("musclesim.app.runner.preflight", failing)
+    rc, _, err = run_cli(capsys, "run", "thesis", "--quick", "--no-progress", "--out", tmp_path / "R")
+    assert rc == 2 and "exp3: preflight failed" in one_line_error(err) and ran == []

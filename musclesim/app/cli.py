@@ -98,9 +98,9 @@ def build_parser() -> argparse.ArgumentParser:
     # wrist only (musclesim.experiments.wrist): also write a synthetic recording set and its truth
     r.add_argument("--subjects", type=argtype(opt.count, "--subjects"), default=None, metavar="N",
                    help="wrist: also write a synthetic recording set of N subjects (recordings.csv, truth.json)")
-    r.add_argument("--repetitions", type=argtype(opt.count, "--repetitions"), default=3, metavar="R",
-                   help="wrist: repetitions per condition (3)")
-    r.add_argument("--noise", type=argtype(opt.amount, "--noise", unit="N m"), default=None, metavar="SIGMA",
+    r.add_argument("--repetitions", type=argtype(opt.count, "--repetitions", hi=100), default=None, metavar="R",
+                   help="wrist --subjects: repetitions per condition (3)")
+    r.add_argument("--noise", type=argtype(opt.amount, "--noise", unit="N m", hi=10.0), default=None, metavar="SIGMA",
                    help="wrist: torque noise sd in N m (default: scenarios/wrist.toml)")
     render_command.add_video_option(r)
     rep = sub.add_parser("report", help="rebuild figures and report.md from saved results, without simulating")
@@ -210,16 +210,22 @@ def _cmd_run(a: argparse.Namespace) -> int:
     check_executor_options(a)
     _default_workers(a)
     overrides = parse_overrides(a.set)
-    if a.subjects is not None or a.noise is not None:
-        if overrides:
-            raise UserError("--set does not apply to the synthetic recording set (--subjects); run wrist without it")
-        if a.ensemble is not None:
-            raise UserError("--ensemble does not apply to the synthetic recording set (--subjects)")
+    if a.subjects is not None or a.noise is not None or a.repetitions is not None:
         if a.scenario != "wrist":
             raise UserError("--subjects / --repetitions / --noise belong to scenario wrist only")
         if a.subjects is None:
-            raise UserError("--noise needs --subjects N (the synthetic recording set)")
-        out = synthetic.run_with_synthetic(out=a.out, subjects=a.subjects, repetitions=a.repetitions,
+            given = "--noise" if a.noise is not None else "--repetitions"
+            raise UserError(f"{given} needs --subjects N (the synthetic recording set)")
+        # every other option of run either applies to the synthetic set or is an error (never ignored)
+        ignored = [flag for flag, given in (("--set", bool(overrides)), ("--ensemble", a.ensemble is not None),
+                                             ("--resume", a.resume is not None), ("--max-sims", a.max_sims is not None),
+                                             (f"--muscle {a.muscle}", a.muscle != "all"), ("--full", a.full),
+                                             ("--video", bool(getattr(a, "video", None))))
+                   if given]
+        if ignored:
+            raise UserError(f"{ignored[0]} does not apply to the synthetic recording set (--subjects): the wrist "
+                            f"run with --subjects is one fresh run of its Huxley model; drop {ignored[0].split()[0]}")
+        out = synthetic.run_with_synthetic(out=a.out, subjects=a.subjects, repetitions=a.repetitions or 3,
                                            noise=a.noise, seed=a.seed, workers=a.workers, force=a.force,
                                            quick=a.quick, progress=not a.no_progress, executor=a.executor,
                                            address=a.address)

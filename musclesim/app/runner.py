@@ -21,12 +21,12 @@ from ..experiments import ensemble as ens
 from ..experiments import registry
 from ..experiments.causes import annotate as annotate_causes
 from ..experiments.overrides import Overrides, check_spec
-from ..experiments.protocol import RunOptions
+from ..experiments.protocol import RunOptions, preflight
 from ..experiments.variants import MUSCLE_CHOICES, select_variants
 from ..executor import EXECUTORS, ClusterLost, TaskRecord
 from ..io import ResultsDir, UserError, results_lock, write_json, write_series
 
-__all__ = ["run", "default_out", "ENSEMBLE_MAX"]
+__all__ = ["run", "default_out", "ENSEMBLE_MAX", "check_parts", "check_resume"]
 
 #: the largest --ensemble (a Wilson interval at n = 10 000 is +-1 %; more buys nothing here)
 ENSEMBLE_MAX = 10_000
@@ -162,10 +162,7 @@ def run(name: str, *, muscle: str = "all", out: Path | None = None, quick: bool 
                         f"({', '.join(parts)}) with --set, e.g. musclesim run {parts[0]} --set ...")
     if quick and full:
         raise UserError("--quick and --full exclude each other: give one")
-    if overrides:  # a bad key or value fails here, before anything is written
-        cfg = registry.load(name, quick=quick, overrides=overrides, full=full)
-        if overrides.spec:
-            check_spec(overrides.spec, select_variants(cfg["models"], muscle) or list(cfg["models"]))
+    check_parts(name, parts, muscle=muscle, quick=quick, full=full, overrides=overrides, max_sims=max_sims)
     workers = opt.count(workers, "--workers")
     seed = opt.seed(seed)
     if max_sims is not None:
@@ -183,6 +180,35 @@ def run(name: str, *, muscle: str = "all", out: Path | None = None, quick: bool 
                     progress=progress, resume=resume, max_sims=max_sims, executor=executor, address=address,
                     overrides=overrides, full=full, ensemble=ensemble)
     return target
+
+
+def check_parts(name: str, parts: list[str], *, muscle: str, quick: bool, full: bool,
+                overrides: Overrides | None, max_sims: int | None) -> None:
+    """Every option checked against every scenario ``name`` runs, before any work (a suite checks all
+    its parts first): each part's file and ``--set`` values load, each part has a model of kind
+    ``muscle``, what each part can check without simulating holds (:func:`.protocol.preflight`: its
+    runs' muscles and lengths, the joints it names), and ``--max-sims`` is refused where no part
+    takes it."""
+    missing = []
+    for part in parts:
+        cfg = registry.load(part, quick=quick, overrides=overrides if name not in registry.SUITES else None,
+                            full=full)
+        chosen = select_variants(cfg["models"], muscle)
+        if not chosen:
+            missing.append((part, cfg["models"]))
+            continue
+        if overrides and overrides.spec:
+            check_spec(overrides.spec, chosen)
+        preflight(registry.protocol(part), cfg, chosen)  # its runs, muscles, joints: before any part runs
+    if missing:
+        part, models = missing[0]
+        having = [p for p in parts if p not in {m[0] for m in missing}]
+        where = (f"; run a part that has it ({', '.join(having)})" if having else "")
+        raise UserError(f"--muscle {muscle}: scenario {part!r}{f' (part of {name!r})' if part != name else ''} "
+                        f"has no model of kind {muscle!r}; its models: {', '.join(models)}{where}")
+    if max_sims is not None and not any(p in registry.MAX_SIMS_SCENARIOS for p in parts):
+        raise UserError(f"--max-sims {max_sims}: scenario {name!r} runs a fixed set of simulations; --max-sims "
+                        f"applies to {', '.join(registry.MAX_SIMS_SCENARIOS)}")
 
 
 def _records(work: Path) -> dict[str, int]:

@@ -23,10 +23,10 @@ import numpy as np
 from musclesim.muscles import create, simulate
 
 from .config import MAX_BINS, MAX_STEPS, Key, Table
-from .overrides import draw_values, spec_overrides
+from .overrides import check_unused, draw_values, spec_overrides
 from .variants import VARIANTS
 
-__all__ = ["RunSpec", "execute", "Check", "grid", "ramp_profile", "step_excitation", "keep_mask",
+__all__ = ["RunSpec", "execute", "check_runs", "Check", "grid", "ramp_profile", "step_excitation", "keep_mask",
            "passive_start", "muscle_overrides", "bin_override", "N_BINS", "N_BINS_THESIS", "SIM_SCHEMA", "MUSCLE_SCHEMA", "INITIAL_SCHEMA", "EXCITATION_SCHEMA",
            "OUTPUT_SCHEMA", "RAMP_ENTRY", "check", "agrees", "save_figure"]
 
@@ -64,6 +64,28 @@ def execute(spec: RunSpec) -> dict[str, np.ndarray]:
     cols["v_mtc_m_per_s"] = spec.v_mtc
     k = spec.keep
     return {name: np.asarray(v, dtype=float)[k] for name, v in cols.items()}
+
+
+def check_runs(specs: list[RunSpec], cfg: Mapping[str, Any]) -> None:
+    """Before any run starts: every run's muscle is built (a bad parameter is a ``ValueError`` naming
+    it), its MTC length must stay above its tendon's length over the whole run (a ``ValueError``
+    naming the run, the model and both lengths), and a ``--set spec.*`` parameter that none of the
+    runs' muscles reads is refused (:func:`.overrides.check_unused`). Otherwise these failed inside
+    a worker after the computing had started, naming neither the file nor the muscle."""
+    built = []
+    for spec in specs:
+        var = VARIANTS[spec.variant]
+        try:
+            m = create(var.kind, **{**spec.overrides, **var.options})
+        except (ValueError, TypeError) as exc:
+            raise ValueError(f"run {spec.id!r} (model {spec.variant}): {exc}") from None
+        lo = float(np.min(spec.l_mtc))
+        if lo <= m.min_l_mtc:
+            raise ValueError(f"run {spec.id!r} (model {spec.variant}): the MTC length reaches {lo:.6g} m, not more "
+                             f"than the {m._tendon_what} = {m.min_l_mtc:.6g} m (the contractile element would have "
+                             f"a negative length)")
+        built.append((spec.variant, m.params))
+    check_unused(built, spec_overrides(cfg).get("*", {}))
 
 
 def muscle_params(spec: RunSpec) -> dict[str, Any]:

@@ -29,7 +29,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from musclesim.executor import TaskRecord, config_fingerprint, get_executor
-from musclesim.io import read_series, write_series
+from musclesim.io import UserError, read_series, write_series
 from musclesim.muscles import HuxleyThesisParams, create
 from musclesim.progress import bar
 from musclesim.sim import Event, Simulation, rollout
@@ -164,6 +164,37 @@ def region_overrides(cfg: Mapping[str, Any], region: Mapping[str, Any], variant:
             over[n] = dict(p)
     # musclesim run --set spec.MUSCLE.PARAM=VALUE on top, then an ensemble variant's draw
     return merge_spec(over, cfg, kind=var.kind, model=cfg["arm"]["model"])
+
+
+def preflight(cfg: Mapping[str, Any], variants: list[str]) -> None:
+    """Before any simulation (:func:`.protocol.preflight`): the joints and the site the scenario
+    names exist in its model, and every region's muscles bind on it for every variant (a bad
+    ``--set spec`` value or a rest length at or below the tendon's is refused here, naming the
+    region, the model and the muscle, not in a worker after the searches started)."""
+    where = cfg["file"]
+    t_end = cfg["stability"]["t_end"]
+    for key, t in (("excitation.t_on", cfg["excitation"]["t_on"]), ("perturbation.time", cfg["perturbation"]["time"])):
+        if t >= t_end:
+            raise ScenarioError(f"{where}: key '{key}' = {t!r} s: at or after the end of every simulation "
+                                f"(stability.t_end = {t_end:g} s); lower it or raise stability.t_end")
+    for v in variants:
+        for region in cfg["regions"]:
+            try:
+                sim = Simulation.load(cfg["arm"]["model"], kind=VARIANTS[v].kind,
+                                      overrides=region_overrides(cfg, region, v), activation=0.0)
+            except UserError as exc:
+                raise ScenarioError(f"{where}: region {region['id']!r}, model {v}: {exc}") from None
+    m = sim.model
+    joints = [m.joint(i).name for i in range(m.njnt)]
+    for key, name in [("perturbation.joint", cfg["perturbation"]["joint"])] + \
+                     [(f"arm.limb_joints[{i}]", j) for i, j in enumerate(cfg["arm"]["limb_joints"])]:
+        if name not in joints:
+            raise ScenarioError(f"{where}: key '{key}' = {name!r}: model {cfg['arm']['model']!r} has no such joint; "
+                                f"its joints: {', '.join(joints)}")
+    sites = list(sim.muscles.spec.record_sites)
+    if cfg["arm"]["ball_site"] not in sites:
+        raise ScenarioError(f"{where}: key 'arm.ball_site' = {cfg['arm']['ball_site']!r}: model "
+                            f"{cfg['arm']['model']!r} records no such site; its recorded sites: {', '.join(sites)}")
 
 
 def task_args(cfg: Mapping[str, Any], variant: str, region_id: str, e: float) -> dict[str, Any]:

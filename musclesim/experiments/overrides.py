@@ -30,11 +30,12 @@ from dataclasses import dataclass, field
 from typing import Any, Mapping, Sequence
 
 from musclesim.io import UserError
-from musclesim.muscles import create
+from musclesim.muscles import create, unused_parameters
 
 from .variants import VARIANTS
 
-__all__ = ["Overrides", "parse", "check_spec", "spec_overrides", "merge_spec", "SPEC", "DRAW", "draw_values",
+__all__ = ["Overrides", "parse", "check_spec", "check_unused", "spec_overrides", "merge_spec", "SPEC", "DRAW",
+           "draw_values",
            "kind_parameters"]
 
 #: the prefix of the muscle-parameter keys
@@ -107,16 +108,31 @@ def parse(items: Sequence[str] | None) -> Overrides:
 
 
 def check_spec(spec: Mapping[str, Mapping[str, Any]], variants: Sequence[str]) -> None:
-    """Refuse muscle parameters that no variant's kind has, or values its parameter set rejects
-    (the message names the key and the value), before any simulation runs."""
+    """Refuse muscle parameters that no variant's kind has, values its parameter set rejects, or a
+    parameter that none of the variants reads (:func:`check_unused`; the message names the key and
+    the value), before any simulation runs."""
     for muscle, params in spec.items():
         for name, value in params.items():
+            built = []
             for v in variants:
                 kind = VARIANTS[v].kind
                 try:
-                    create(kind, **{**VARIANTS[v].options, name: value})
+                    built.append((v, create(kind, **{**VARIANTS[v].options, name: value}).params))
                 except (ValueError, TypeError) as exc:
                     raise UserError(f"--set {SPEC}.{muscle}.{name}={value!r}: {exc}") from None
+            check_unused(built, {name: value}, muscle)
+
+
+def check_unused(built: Sequence[tuple[str, Any]], given: Mapping[str, Any], muscle: str = "*") -> None:
+    """:class:`UserError` if a ``--set spec`` parameter in ``given`` is read by none of the muscles
+    ``built`` (``(variant, parameter set)`` pairs; :func:`musclesim.muscles.unused_parameters`): it
+    would be recorded as applied and change nothing."""
+    for name, value in given.items():
+        why = {v: unused_parameters(p).get(name) for v, p in built}
+        if built and all(why.values()):
+            v, reason = next(iter(why.items()))
+            raise UserError(f"--set {SPEC}.{muscle}.{name}={value!r}: no model of this run reads {name} (model {v} "
+                            f"({VARIANTS[v].kind}): {reason}); drop it, or choose --muscle with a model that reads it")
 
 
 def spec_overrides(cfg: Mapping[str, Any]) -> dict[str, dict[str, Any]]:

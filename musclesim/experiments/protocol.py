@@ -28,9 +28,9 @@ from musclesim.executor import get_executor
 from musclesim.io import UserError
 from musclesim.progress import bar
 
-from .base import RunSpec, execute, muscle_params
+from .base import RunSpec, check_runs, execute, muscle_params
 
-__all__ = ["RunOptions", "Outcome", "Protocol", "run_planned"]
+__all__ = ["RunOptions", "Outcome", "Protocol", "run_planned", "planned", "preflight"]
 
 Series = dict[str, dict[str, np.ndarray]]
 Results = tuple[dict[str, Any], list[dict[str, Any]]]
@@ -111,15 +111,36 @@ def _execute_all(specs: list[RunSpec], opts: RunOptions) -> Series:
     return {spec.id: out[spec.id] for spec in specs}
 
 
+def planned(plan: Callable[[Mapping[str, Any], list[str]], list[RunSpec]], cfg: Mapping[str, Any],
+            variants: list[str]) -> list[RunSpec]:
+    """``plan(cfg, variants)``, every run checked before any starts (:func:`.base.check_runs`). A
+    ``ValueError`` is the scenario's fault (its file or its ``--set`` values): a :class:`UserError`
+    naming the file. A ``--set`` refusal names the key itself."""
+    try:
+        specs = plan(cfg, variants)
+        check_runs(specs, cfg)
+    except ValueError as exc:
+        raise UserError(f"{cfg['file']}: {exc}") from None
+    return specs
+
+
+def preflight(module: Any, cfg: Mapping[str, Any], variants: list[str]) -> None:
+    """Everything of one scenario that can be checked without simulating, before any work of a run
+    (:func:`musclesim.app.runner.check_parts` calls it for every part of a suite first): a planned
+    protocol's runs (:func:`planned`), and a protocol's own ``preflight(cfg, variants)`` where it
+    has one (Exp 2: the joints and sites it names, every region's muscles on the model)."""
+    if hasattr(module, "plan"):
+        planned(module.plan, cfg, variants)
+    if hasattr(module, "preflight"):
+        module.preflight(cfg, variants)
+
+
 def run_planned(plan: Callable[[Mapping[str, Any], list[str]], list[RunSpec]], cfg: Mapping[str, Any],
                 variants: list[str], opts: RunOptions) -> Outcome:
     """``run`` of a protocol of independent runs: ``plan(cfg, variants)`` -> :class:`RunSpec` list,
     each executed (in order, or on the executor), described, and the parameters of each model's first
     run. A ``ValueError`` of the plan is the scenario file's fault: a :class:`UserError` naming it."""
-    try:
-        specs = plan(cfg, variants)
-    except ValueError as exc:
-        raise UserError(f"{cfg['file']}: {exc}") from None
+    specs = planned(plan, cfg, variants)
     series = _execute_all(specs, opts)
     first: dict[str, RunSpec] = {}
     for spec in specs:

@@ -74,6 +74,9 @@ def scenario_file(name: str) -> Path:
     return scenario_path(name)
 
 
+#: scenarios that take ``--max-sims`` (their protocols stop after that many new simulations, resumable)
+MAX_SIMS_SCENARIOS = ("exp2a", "exp2b", "exp3", "wrist")
+
 #: scenarios whose muscles take ``--set spec.MUSCLE.PARAM`` (the others refuse it: exp3 builds its arm
 #: in the workers from a frozen problem description, the wrist estimates its muscle parameters)
 SPEC_SCENARIOS = ("exp1a", "exp1b", "exp1c", "exp1b_dynamic", "exp2a", "exp2b")

@@ -30,9 +30,10 @@ from .kernels import (N_OUT, OUT_ACT, OUT_F_CE, OUT_F_PE, OUT_F_SE, OUT_FORCE, O
                       OUT_V_CE, OUTPUT_NAMES, OUTPUTS)
 from .model import KIND_SUMMARY, KINDS, Muscle, SimResult, create, pack, params_class, simulate, thelen_toe
 from .params import (HillParams, HillSrsParams, HuxleyDMParams, HuxleyParams, HuxleyThesisParams, MuscleParams,
-                     describe)
+                     describe, unused_parameters)
 
 __all__ = ["create", "simulate", "Muscle", "SimResult", "KINDS", "KIND_SUMMARY", "pack", "thelen_toe", "params_class", "HuxleyParams",
-           "HuxleyThesisParams", "HuxleyDMParams", "HillParams", "HillSrsParams", "MuscleParams", "describe", "N_OUT",
+           "HuxleyThesisParams", "HuxleyDMParams", "HillParams", "HillSrsParams", "MuscleParams", "describe",
+           "unused_parameters", "N_OUT",
            "OUT_FORCE", "OUT_F_CE", "OUT_F_PE",
            "OUT_F_SE", "OUT_L_CE", "OUT_V_CE", "OUT_ACT", "OUT_STIFF", "OUTPUTS", "OUTPUT_NAMES"]

@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 __all__ = ["MuscleParams", "CrossBridgeParams", "HuxleyParams", "HuxleyThesisParams", "HuxleyDMParams", "HillParams",
-           "HillSrsParams", "describe"]
+           "HillSrsParams", "describe", "unused_parameters"]
 
 _INF = math.inf
 
@@ -249,3 +249,31 @@ def describe(params: MuscleParams) -> list[dict[str, Any]]:
         rows.append({"name": f.name, "value": getattr(params, f.name), "unit": f.metadata.get("unit", ""),
                      "source": f.metadata.get("source", "")})
     return rows
+
+
+#: the tendon-curve parameters (read only by a compliant tendon)
+_SE_FIELDS = ("se_curve", "se_shape", "se_strain", "se_f_toe")
+_PE_FIELDS = ("l_pe_slack", "pe_shape", "pe_strain")
+_FV_FIELDS = ("v_vm", "v_er", "v_ml", "v_sh", "v_shl")
+
+
+def unused_parameters(params: MuscleParams) -> dict[str, str]:
+    """The parameters that a muscle with ``params`` does not read, each with the option that makes
+    it unused: a rigid tendon reads neither the tendon curve nor (when ``l_t`` is given) the slack
+    length, a compliant one not ``l_t``; no parallel element, no force-length or no force-velocity
+    relation leave theirs unread. Setting one of these changes nothing (``--set`` refuses it:
+    :func:`musclesim.experiments.overrides.check_unused`)."""
+    out: dict[str, str] = {}
+    if params.tendon == "rigid":
+        out.update({n: "the tendon is rigid (tendon = 'rigid')" for n in _SE_FIELDS})
+        if params.l_t is not None:
+            out["l_se_slack"] = f"the rigid tendon's length is l_t = {params.l_t:g} m"
+    else:
+        out["l_t"] = "the tendon is compliant (l_t is a rigid tendon's length)"
+    if not params.parallel_element:
+        out.update({n: "the muscle has no parallel element (parallel_element = false)" for n in _PE_FIELDS})
+    if not params.force_length:
+        out["fl_width"] = "the force-length relation is off (force_length = false)"
+    if isinstance(params, HillParams) and not params.force_velocity:
+        out.update({n: "the force-velocity relation is off (force_velocity = false)" for n in _FV_FIELDS})
+    return out

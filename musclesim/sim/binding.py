@@ -141,6 +141,10 @@ class MuscleSet:
                 muscle = create(k, **prm)
             except (TypeError, ValueError) as exc:
                 raise SpecError(f"{where}: muscle kind {k!r}: {exc}") from None
+            if not l_rest > muscle.min_l_mtc:  # checked here, not at the first step (a ValueError in a worker)
+                raise SpecError(f"{where}: muscle kind {k!r}: l_rest = {l_rest:g} m is not more than the "
+                                f"{muscle._tendon_what} = {muscle.min_l_mtc:g} m (the contractile element would "
+                                f"have a negative length)")
             offset = l_rest - sum(c * model.qpos0[model.jnt_qposadr[j]] for j, c in arms)
             self.muscles.append(BoundMuscle(
                 name=ms.name, kind=k, muscle=muscle, tendon=ms.tendon, tendon_id=tid, actuator=ms.actuator,

@@ -265,11 +265,11 @@ def test_04_following_the_fits_resume_hint_resumes(tmp_path, capsys, monkeypatch
 
 
 # ---- 5. --noise NaN / inf ---------------------------------------------------------------------------
-@pytest.mark.parametrize("value", ["nan", "inf", "-inf", "-0.1"])
+@pytest.mark.parametrize("value", ["nan", "inf", "-inf", "-0.1", "1e6"])  # 1e6: issue 32 row 15
 def test_05_noise_must_be_finite_and_non_negative(tmp_path, capsys, value):
     rc, _, err = run_cli(capsys, "run", "wrist", "--subjects", "1", f"--noise={value}", "--out", tmp_path / "w")
     line = one_line_error(err)
-    assert rc == 2 and f"--noise {value}: allowed range is [0, inf] N m (a finite number)" in line
+    assert rc == 2 and f"--noise {value}: allowed range is [0, 10] N m (a finite number)" in line
     assert list(tmp_path.iterdir()) == []
 
 
@@ -839,6 +839,45 @@ def test_32_14_an_option_that_does_not_apply_is_an_error(tmp_path, capsys, monke
     assert list(tmp_path.iterdir()) == []
 
 
+# ---- 10. a tolerance finer than the task keys: the search ends ------------------------------------------
+def test_32_10_the_bisection_ends_when_midpoints_round_to_an_end():
+    from musclesim.experiments.stability import SearchSpec, find_threshold
+
+    def on_alarm(*_):
+        raise TimeoutError("the search did not end")
+    old = signal.signal(signal.SIGALRM, on_alarm)
+    signal.setitimer(signal.ITIMER_REAL, 10.0)
+    try:
+        res = find_threshold(lambda e: e >= 0.3141592653589, SearchSpec(tolerance=1e-300, probes_above=(),
+                                                                         probes_below=()))
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, old)
+    lo, hi = res["bracket"]
+    assert hi - lo <= 1.5e-9 and lo < 0.3141592653589 <= hi and res["n_evaluated"] < 60
+
+
+def test_32_10_a_search_tolerance_below_the_key_resolution_is_refused(tmp_path, capsys):
+    rc, _, err = run_cli(capsys, "run", "exp2a", "--quick", "--muscle", "hill_simple", "--no-progress",
+                         "--set", "search.tolerance=1e-10", "--out", tmp_path / "R")
+    assert rc == 2 and "search.tolerance" in one_line_error(err) and "1e-06" in err
+    assert list(tmp_path.iterdir()) == []
+
+
+# ---- 11. render --speed 1e-9: the frame count is bounded before anything is allocated ------------------
+def test_32_11_the_frame_count_is_bounded_before_allocating(tmp_path, capsys):
+    from musclesim.io import UserError
+    from musclesim.render.video import MAX_FRAMES, frame_indices
+
+    with pytest.raises(UserError, match=r"would have 3e\+12 frames .* more than the 36000"):
+        frame_indices(np.linspace(0.0, 0.1, 11), 30.0, speed=1e-12)
+    assert len(frame_indices(np.linspace(0.0, 1.0, 11), 30.0, speed=1.0)) == 31 < MAX_FRAMES
+    rc, _, err = run_cli(capsys, "render", "arm1dof-stabilise", "--quick", "--duration", "0.1", "--speed", "1e-9",
+                         "--out", tmp_path / "x.gif")
+    assert rc == 2 and "--speed 1e-09: must be in [0.001, 1000]" in one_line_error(err)
+    assert list(tmp_path.iterdir()) == []
+
+
 # ---- 17, 24. task records validated line by line (mechanism h) ---------------------------------------------
 @pytest.mark.parametrize("edit,says", [
     ("stable_yes", 'stable = "yes", expected true or false'),
@@ -886,6 +925,105 @@ def test_32_17_a_tampered_record_on_resume_is_one_line(tmp_path, capsys):
     rc, _, err = run_cli(capsys, "run", "exp2a", "--quick", "--muscle", "hill_simple", "--no-progress",
                          "--workers", "1", "--resume", out)
     assert rc == 2 and 'stable = "yes", expected true or false' in one_line_error(err)
+
+
+# ---- 26. a 5 000-digit --set value ----------------------------------------------------------------------------
+def test_32_26_a_huge_set_value_is_one_line(tmp_path, capsys):
+    rc, _, err = run_cli(capsys, "run", "exp1a", "--quick", "--no-progress", "--out", tmp_path / "R",
+                         "--set", "simulation.dt=" + "1" * 5000)
+    assert rc == 2 and "the value has 5000 characters, more than 200" in one_line_error(err)
+    assert list(tmp_path.iterdir()) == []
+
+
+# ---- 36. the Python API's messages ---------------------------------------------------------------------------
+def test_32_36_rollout_and_set_state_say_what_is_wrong():
+    from musclesim.sim import Simulation, rollout
+
+    sim = Simulation.load("arm_2dof_ball", kind="hill_simple")
+    with pytest.raises(ValueError, match=r"duration = nan s: must be a finite number > 0"):
+        rollout(sim, float("nan"))
+    with pytest.raises(ValueError, match=r"duration = 10000000.0 s is .* steps .* more than the 5000000"):
+        rollout(sim, 1e7)
+    with pytest.raises(ValueError, match=r"excitation has 2 values; expected one per muscle \(6\)"):
+        rollout(sim, 0.01, excitation=[0.1, 0.2])
+    with pytest.raises(TypeError, match=r"set_state\(\) takes the SimState that get_state\(\) returned, not a ndarray"):
+        sim.set_state(np.zeros(10))
+
+
+# ---- 15. plausibility bounds for every number a user sets (mechanism e) -------------------------------------
+@pytest.mark.parametrize("argv,says", [
+    (["exp1a", "--muscle", "hill_simple", "--set", "spec.*.f_max=1e308"],
+     "HillParams.f_max = 1e+308: implausibly large: the magnitude of a number in N may be at most 1e+06 N"),
+    (["exp1a", "--muscle", "huxley", "--set", "spec.*.f1=1e300"],
+     "HuxleyParams.f1 = 1e+300: implausibly large: the magnitude of a number in 1/s may be at most 1e+06 1/s"),
+    (["exp1a", "--muscle", "hill_simple", "--set", "excitation.t_on=100"],
+     "excitation.t_on = 100 s is after the simulation ends"),
+    (["exp1a", "--muscle", "hill_simple", "--set", "output.detail=[2.1, 2.0]"],
+     "output.detail window [2.1, 2] s is reversed"),
+    (["exp1a", "--muscle", "hill_simple", "--set", "output.detail=[50.0, 60.0]"],
+     "output.detail window [50, 60] s starts after the simulation ends"),
+    (["exp2a", "--muscle", "hill_simple", "--set", "excitation.t_on=1000"],
+     "key 'excitation.t_on' = 1000.0 s: at or after the end of every simulation (stability.t_end = 2 s)"),
+], ids=["f_max_1e308", "f1_1e300", "t_on_after_t_end", "detail_reversed", "detail_outside", "exp2_t_on"])
+def test_32_15_an_implausible_value_is_refused_before_any_work(tmp_path, capsys, argv, says):
+    t0 = time.monotonic()
+    rc, _, err = run_cli(capsys, "run", *argv, "--quick", "--no-progress", "--workers", "1", "--out", tmp_path / "R")
+    assert rc == 2 and says in one_line_error(err)
+    assert list(tmp_path.iterdir()) == [] and time.monotonic() - t0 < 30
+
+
+def test_32_15_a_ramp_at_1e9_m_per_s_is_refused(tmp_path, capsys, monkeypatch):
+    text = registry.scenario_file("exp1a").read_text()
+    assert "velocity = 0.080" in text
+    bad = tmp_path / "exp1a.toml"
+    bad.write_text(text.replace("velocity = 0.080", "velocity = 1e9", 1))
+    monkeypatch.setattr(registry, "scenario_file", lambda name: bad)
+    rc, _, err = run_cli(capsys, "run", "exp1a", "--quick", "--out", tmp_path / "o")
+    line = one_line_error(err)
+    assert rc == 2 and line.startswith(f"musclesim: error: {bad}: key 'ramps[0].velocity' = 1000000000.0: ") \
+        and "at most 100 m/s" in line
+
+
+def test_32_15_a_model_spec_value_is_bounded(tmp_path):
+    from musclesim.sim import SpecError, read_spec, spec_path
+    from musclesim.resources import model_path
+
+    src = spec_path(model_path("arm_2dof_ball"))
+    text = src.read_text()
+    assert "L_sh = " in text
+    bad = tmp_path / src.name
+    bad.write_text("\n".join("L_sh = 1e9" if ln.startswith("L_sh = ") else ln for ln in text.splitlines()) + "\n")
+    with pytest.raises(SpecError, match=r"L_sh = 1000000000.0: implausibly large"):
+        read_spec(bad)
+
+
+@pytest.mark.parametrize("argv,says", [
+    (["fit", "rec.csv", "--out", "F", "--starts", "1000000000"], "--starts 1000000000: allowed range is [1, 1000]"),
+    (["run", "wrist", "--quick", "--subjects", "1", "--noise", "1e6"], "--noise 1e6: allowed range is [0, 10] N m"),
+], ids=["starts", "noise"])
+def test_32_15_command_line_numbers_are_bounded(tmp_path, capsys, monkeypatch, argv, says):
+    monkeypatch.chdir(tmp_path)
+    write_csv(tmp_path / "rec.csv", recording_rows())
+    rc, _, err = run_cli(capsys, *argv)
+    assert rc == 2 and says in one_line_error(err)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["rec.csv"]
+
+
+def test_32_15_every_shipped_value_is_within_the_bounds():
+    """The bounds refuse nothing that ships: every scenario (default, --quick, --full), every model
+    with every muscle kind, the ensemble table."""
+    from musclesim import resources
+    from musclesim.experiments import ensemble
+    from musclesim.muscles import KINDS
+    from musclesim.sim import Simulation
+
+    for name in registry.PROTOCOLS:
+        for kw in ({}, {"quick": True}, {"full": True}):
+            registry.load(name, **kw)
+    ensemble.load_table()
+    for model in resources.list_models():
+        for kind in KINDS:
+            Simulation.load(model, kind=kind).close()
 
 
 # ---- 16. a --set parameter that no model of the run reads ----------------------------------------------------

@@ -96,7 +96,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "Wilson 95 %% interval (docs/ensembles.md). Resumable; runs on --executor")
     r.add_argument("--no-progress", action="store_true", help="no progress bars")
     # wrist only (musclesim.experiments.wrist): also write a synthetic recording set and its truth
-    r.add_argument("--subjects", type=argtype(opt.count, "--subjects"), default=None, metavar="N",
+    r.add_argument("--subjects", type=argtype(opt.count, "--subjects", hi=opt.MAX_SUBJECTS), default=None, metavar="N",
                    help="wrist: also write a synthetic recording set of N subjects (recordings.csv, truth.json)")
     r.add_argument("--repetitions", type=argtype(opt.count, "--repetitions", hi=100), default=None, metavar="R",
                    help="wrist --subjects: repetitions per condition (3)")
@@ -113,7 +113,7 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--out", type=Path, required=True, metavar="DIR", help="results folder")
     f.add_argument("--workers", type=argtype(opt.count, "--workers"), default=None, metavar="N",
                    help="parallel processes across subjects (default: all cores)")
-    f.add_argument("--starts", type=argtype(opt.count, "--starts"), default=None, metavar="N",
+    f.add_argument("--starts", type=argtype(opt.count, "--starts", hi=1000), default=None, metavar="N",
                    help="starts per subject (scenarios/wrist.toml)")
     f.add_argument("--seed", type=argtype(opt.seed, "--seed"), default=0, metavar="N",
                    help="seed of the random starts (0)")

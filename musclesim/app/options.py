@@ -14,7 +14,10 @@ from typing import Any, Callable
 
 from ..io import UserError
 
-__all__ = ["seed", "count", "amount", "argtype", "MAX_SEED"]
+__all__ = ["seed", "count", "amount", "argtype", "MAX_SEED", "MAX_SUBJECTS"]
+
+#: the most synthetic subjects of one ``run wrist --subjects`` (each is minutes of simulation)
+MAX_SUBJECTS = 1000
 
 #: numpy's generators accept any non-negative integer; 2**63 - 1 keeps a seed one JSON/int64 number
 MAX_SEED = 2**63 - 1

@@ -134,6 +134,10 @@ def ramp_profile(n: int, dt: float, l0: float, ramps: list[Mapping[str, Any]]) -
 def step_excitation(t: np.ndarray, dt: float, exc: Mapping[str, Any]) -> np.ndarray:
     """Excitation ``before`` until ``t_on`` (s), ``after`` from then on."""
     i_on = steps(exc["t_on"], dt)
+    if i_on > t.shape[0] - 1:
+        raise ValueError(f"excitation.t_on = {exc['t_on']:g} s is after the simulation ends (t_end = "
+                         f"{(t.shape[0] - 1) * dt:g} s): the excitation would never change; lower it or raise "
+                         f"simulation.t_end")
     u = np.full(t.shape[0], float(exc["before"]))
     u[i_on:] = float(exc["after"])
     return u
@@ -144,7 +148,13 @@ def keep_mask(n: int, dt: float, stride: int, windows: list[list[float]]) -> np.
     keep = np.zeros(n, dtype=bool)
     keep[::stride] = True
     keep[-1] = True
+    t_end = (n - 1) * dt
     for t0, t1 in windows:
+        if t1 < t0:
+            raise ValueError(f"output.detail window [{t0:g}, {t1:g}] s is reversed: give [start, end]")
+        if t0 > t_end + 0.5 * dt:
+            raise ValueError(f"output.detail window [{t0:g}, {t1:g}] s starts after the simulation ends (t_end = "
+                             f"{t_end:g} s): it would save nothing")
         keep[max(steps(t0, dt), 0):min(steps(t1, dt) + 1, n)] = True
     return keep
 

@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from ..io import UserError, read_text
+from ..muscles.bounds import implausible
 from .variants import VARIANTS
 
 __all__ = ["ScenarioError", "MAX_BINS", "MAX_STEPS", "Key", "Table", "TableMap", "ArrayOfTables", "COMMON", "load_config",
@@ -134,6 +135,9 @@ def _check_number(file: str, key: str, value: Any, spec: Key, integer: bool = Fa
     v = float(value)
     if not math.isfinite(v):
         raise _bad(file, key, value, "must be finite")
+    why = implausible(v, spec.unit) if spec.hi is None or spec.lo is None else None  # musclesim.muscles.bounds
+    if why is not None:
+        raise _bad(file, key, value, why)
     lo_bad = spec.lo is not None and (v <= spec.lo if spec.lo_open else v < spec.lo)
     hi_bad = spec.hi is not None and (v >= spec.hi if spec.hi_open else v > spec.hi)
     if lo_bad or hi_bad:

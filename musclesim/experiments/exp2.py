@@ -85,7 +85,7 @@ SCHEMA: dict[str, Any] = {
     }),
     "search": Table({
         "coarse": Key("floats", "-", lo=0.0, hi=1.0, min_len=1),
-        "tolerance": Key("float", "-", lo=0.0, lo_open=True, hi=1.0),
+        "tolerance": Key("float", "-", lo=1e-6, hi=1.0),  # task keys resolve 1e-9 (stability.exc_key)
         "probes_above": Key("floats", "-", lo=0.0, lo_open=True, required=False),
         "probes_below": Key("floats", "-", lo=0.0, lo_open=True, required=False),
     }),

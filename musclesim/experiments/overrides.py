@@ -63,6 +63,10 @@ class Overrides:
         return {"set": list(self.given), "scenario": self.scenario, "spec": self.spec}
 
 
+#: the longest --set value (every number or name of a scenario file is far shorter)
+MAX_VALUE_CHARS = 200
+
+
 def _value(text: str) -> Any:
     try:
         return tomllib.loads(f"v = {text}")["v"]
@@ -84,6 +88,9 @@ def parse(items: Sequence[str] | None) -> Overrides:
                             f"or --set spec.*.f_max=2000")
         if text.strip() == "":
             raise UserError(f"--set {item!r}: no value after '='")
+        if len(text.strip()) > MAX_VALUE_CHARS:  # (a 5 000-digit number hit Python's int-digits limit)
+            raise UserError(f"--set {key}=...: the value has {len(text.strip())} characters, more than "
+                            f"{MAX_VALUE_CHARS}; give a number or a short string")
         value = _value(text.strip())
         if parts[0] == SPEC:
             if len(parts) != 3:

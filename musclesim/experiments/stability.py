@@ -185,19 +185,25 @@ class ThresholdSearch:
                     return
                 self.phase = "bisect"
             elif self.phase == "bisect":
-                if self.hi - self.lo > self.spec.tolerance:
+                if self._can_halve():
                     m = _r(0.5 * (self.lo + self.hi))
-                    if m in self.known and m not in (self.lo, self.hi):
+                    if m in self.known:
                         if self.known[m]:
                             self.hi = m
                         else:
                             self.lo = m
-                    if self.hi - self.lo > self.spec.tolerance:
+                    if self._can_halve():
                         continue
                 self._probes = self._probe_points()
                 self.phase = "probe"
             elif self.phase == "probe":
                 self.phase = "done"
+
+    def _can_halve(self) -> bool:
+        """The bracket is wider than the tolerance and has a midpoint of its own (one that does not
+        round to an end: the task keys resolve 1e-9, so a smaller tolerance ends the bisection there)."""
+        m = _r(0.5 * (self.lo + self.hi))
+        return self.hi - self.lo > self.spec.tolerance and m not in (self.lo, self.hi)
 
     def _probe_points(self) -> list[float]:
         s = self.spec

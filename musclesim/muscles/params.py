@@ -27,6 +27,8 @@ import numbers
 from dataclasses import dataclass, field
 from typing import Any
 
+from .bounds import implausible
+
 __all__ = ["MuscleParams", "CrossBridgeParams", "HuxleyParams", "HuxleyThesisParams", "HuxleyDMParams", "HillParams",
            "HillSrsParams", "describe", "unused_parameters"]
 
@@ -63,6 +65,9 @@ def _check_range(cls_name: str, f: dataclasses.Field, value: Any) -> None:
     if not math.isfinite(v):
         raise ValueError(f"{cls_name}.{f.name} = {value!r}: must be finite")
     lo, hi = md.get("lo"), md.get("hi")
+    why = implausible(v, md.get("unit")) if hi is None else None  # musclesim.muscles.bounds
+    if why is not None:
+        raise ValueError(f"{cls_name}.{f.name} = {value!r}: {why}")
     bad = False
     if lo is not None:
         bad |= (v <= lo) if md.get("lo_open", True) else (v < lo)
@@ -194,7 +199,7 @@ class HuxleyThesisParams(HuxleyParams):
 
     n_bins: int = _f(15000, "-", "[T] 2.1.2 / Exp 1: 15 000 cross-bridge positions", lo=59)
     seed: int = _f(0, "-", "this project: seed of the uniform draw of the positions on [-2h, 4h] "
-                   "([T] 2.1.2 draws them at random without a seed)", lo=0, lo_open=False)
+                   "([T] 2.1.2 draws them at random without a seed)", lo=0, lo_open=False, hi=2**63 - 1)
 
     kind = "huxley_thesis"
 

@@ -71,8 +71,8 @@ def _check_numbers(a) -> None:
         v = getattr(a, name)
         if not 16 <= v <= 4096:
             raise UserError(f"--{name} {v}: must be between 16 and 4096 pixels")
-    if a.speed is not None and a.speed <= 0:
-        raise UserError(f"--speed {a.speed:g}: must be positive")
+    if a.speed is not None and not 1e-3 <= a.speed <= 1e3:
+        raise UserError(f"--speed {a.speed:g}: must be in [0.001, 1000] (0.1 = 1/10 slow motion)")
     if a.duration is not None and a.duration <= 0:
         raise UserError(f"--duration {a.duration:g}: must be positive")
     if a.muscle not in KINDS:

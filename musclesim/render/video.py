@@ -253,6 +253,10 @@ def clip_from_recording(rec: Any, *, model: Any = None, tendons: Sequence[str] |
 
 
 # ---- sampling ---------------------------------------------------------------------------------
+#: the most frames of one video (10 minutes at 60 fps): a frame is width x height x 3 bytes, a GIF keeps all
+MAX_FRAMES = 36_000
+
+
 def frame_indices(t: np.ndarray, fps: float, *, speed: float = 1.0, duration: float | None = None) -> np.ndarray:
     """Sample index shown by each frame: the sample nearest to ``t0 + k·speed / fps``,
     ``k = 0 … floor(duration·fps / speed)`` (duration default: the recording's). Past the end of
@@ -261,7 +265,11 @@ def frame_indices(t: np.ndarray, fps: float, *, speed: float = 1.0, duration: fl
         raise UserError(f"fps ({fps}) and speed ({speed}) must be positive")
     t = np.asarray(t, dtype=float)
     span = float(t[-1] - t[0]) if duration is None else float(duration)
-    n = int(np.floor(span * fps / speed + 1e-9)) + 1
+    frames = span * fps / speed
+    if not frames < MAX_FRAMES:  # bounded before anything is allocated (NaN included)
+        raise UserError(f"the video would have {frames:.3g} frames ({span:g} s of simulated time at --speed {speed:g} "
+                        f"and {fps:g} fps), more than the {MAX_FRAMES}; raise --speed or shorten --duration")
+    n = int(np.floor(frames + 1e-9)) + 1
     want = t[0] + np.arange(n) * (speed / fps)
     i = np.clip(np.searchsorted(t, want), 1, len(t) - 1) if len(t) > 1 else np.zeros(n, dtype=int)
     if len(t) > 1:

@@ -496,6 +496,9 @@ class Simulation:
 
     def set_state(self, state: SimState) -> None:
         """Restore a :meth:`get_state` checkpoint (of this or a same-model simulation)."""
+        if not isinstance(state, SimState):
+            raise TypeError(f"set_state() takes the SimState that get_state() returned, not a "
+                            f"{type(state).__name__}")
         if state.muscle.shape != self._s.shape:
             raise ValueError("the checkpoint belongs to a different muscle set")
         mujoco.mj_setState(self.model, self.data, state.physics, mujoco.mjtState.mjSTATE_FULLPHYSICS)

@@ -81,6 +81,10 @@ class Recording:
         return {k: getattr(self, k)[:, i] for k in keys}
 
 
+#: the most steps of one rollout (its recording is allocated before the first step)
+MAX_STEPS = 5_000_000
+
+
 def _schedule(excitation: Any, t: np.ndarray, nm: int, default: np.ndarray) -> np.ndarray:
     n = t.size
     if excitation is None:
@@ -97,6 +101,9 @@ def _schedule(excitation: Any, t: np.ndarray, nm: int, default: np.ndarray) -> n
     else:
         u = np.asarray(excitation, dtype=float)
         if u.ndim <= 1:
+            if u.ndim == 1 and u.size not in (1, nm):
+                raise ValueError(f"excitation has {u.size} values; expected one per muscle ({nm}), one for all, "
+                                 f"an ({n}, {nm}) schedule or a callable of time")
             u = np.tile(np.broadcast_to(u, (nm,)), (n, 1))
     if u.shape != (n, nm):
         raise ValueError(f"excitation schedule has shape {u.shape}; expected ({n}, {nm}) = (n_steps, n_muscles), "
@@ -123,6 +130,11 @@ def rollout(sim: Simulation, duration: float, *, excitation: Any = None,
     """
     m, d = sim.model, sim.data
     dt = float(m.opt.timestep)
+    if not isinstance(duration, (int, float, np.integer, np.floating)) or not np.isfinite(duration) or duration <= 0:
+        raise ValueError(f"duration = {duration!r} s: must be a finite number > 0")
+    if duration / dt > MAX_STEPS:  # the recording is allocated up front: (steps x columns) floats
+        raise ValueError(f"duration = {duration!r} s is {duration / dt:.3g} steps of {dt:g} s, more than the "
+                         f"{MAX_STEPS} of one rollout; roll out in pieces (state carries over)")
     n_steps = int(round(duration / dt))
     if n_steps < 1:
         raise ValueError(f"duration {duration!r} s is shorter than one time step ({dt:g} s)")

@@ -18,6 +18,7 @@ from typing import Any, Mapping
 
 from musclesim.io import read_text
 from musclesim.muscles import KINDS
+from musclesim.muscles.bounds import implausible
 
 from .errors import ModelFileError, SpecError
 
@@ -85,11 +86,14 @@ def _err(path: Path, where: str, msg: str) -> SpecError:
     return SpecError(f"{path}: {where}: {msg}")
 
 
-def _num(path: Path, where: str, key: str, value: Any, *, positive: bool = False) -> float:
+def _num(path: Path, where: str, key: str, value: Any, *, positive: bool = False, unit: str = "-") -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         raise _err(path, where, f"{key} = {value!r}: expected a finite number")
     if positive and value <= 0:
         raise _err(path, where, f"{key} = {value!r}: must be > 0")
+    why = implausible(float(value), unit)  # musclesim.muscles.bounds
+    if why is not None:
+        raise _err(path, where, f"{key} = {value!r}: {why}")
     return float(value)
 
 
@@ -161,7 +165,7 @@ def read_spec(path: str | Path) -> ModelSpec:
         per_kind = {k: dict(m[k]) for k in KINDS if k in m}
         muscles.append(MuscleSpec(name=name, tendon=_str(path, where, "tendon", m),
                                   actuator=_str(path, where, "actuator", m),
-                                  l_rest=_num(path, where, "l_rest", m["l_rest"], positive=True),
+                                  l_rest=_num(path, where, "l_rest", m["l_rest"], positive=True, unit="m"),
                                   params=dict(params), per_kind=per_kind))
     passive: list[JointPassiveSpec] = []
     for i, jp in enumerate(raw.get("joint_passive", [])):
@@ -176,9 +180,9 @@ def read_spec(path: str | Path) -> ModelSpec:
             if key not in jp:
                 raise _err(path, where, f"missing key {key!r}")
         passive.append(JointPassiveSpec(actuator=_str(path, where, "actuator", jp), angle_joints=tuple(joints),
-                                        rest=_num(path, where, "rest", jp["rest"]),
-                                        t_max=_num(path, where, "t_max", jp["t_max"]),
+                                        rest=_num(path, where, "rest", jp["rest"], unit="rad"),
+                                        t_max=_num(path, where, "t_max", jp["t_max"], unit="N m"),
                                         shape=_num(path, where, "shape", jp["shape"], positive=True),
-                                        range=_num(path, where, "range", jp["range"], positive=True)))
+                                        range=_num(path, where, "range", jp["range"], positive=True, unit="rad")))
     return ModelSpec(path=path, mjcf=mjcf, default_kind=default_kind, fl_width_rule=rule, L_sh=l_sh,
                      record_sites=tuple(sites), muscles=tuple(muscles), joint_passive=tuple(passive))

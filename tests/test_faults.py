@@ -878,6 +878,45 @@ def test_32_11_the_frame_count_is_bounded_before_allocating(tmp_path, capsys):
     assert list(tmp_path.iterdir()) == []
 
 
+# ---- 7. huxley_thesis with a prescribed activation -----------------------------------------------------
+def test_32_07_huxley_thesis_follows_a_prescribed_activation_step_like_huxley():
+    """Activation 0 -> 1 at 0.1 s, isometric from a slack tendon: huxley's force rises to f_max; the
+    thesis scheme's must rise too (it stayed 0 for ever while F_CE said f_max), to the same
+    permanent offset as with an excitation (its documented drift, test_huxley_thesis), and a step
+    from 0.01 must not shorten the CE 1/0.01 times too far (12 f_max)."""
+    t = np.arange(0.0, 0.3, 5e-4)
+    act = (t > 0.1) * 1.0
+    hux = simulate(create("huxley"), t, 0.32, activation=act)
+    assert hux.force[-1] == pytest.approx(1.0, abs=0.01)         # f_max = 1 N
+    th = simulate(create("huxley_thesis"), t, 0.32, activation=act)
+    assert th.force[t < 0.1].max() == 0.0 and th.force[-1] > 0.9 * hux.force[-1]
+    exc = simulate(create("huxley_thesis"), t, 0.32, excitation=act)
+    assert th.force[-1] == pytest.approx(exc.force[-1], rel=0.02)
+    small = simulate(create("huxley_thesis"), t, 0.32, activation=np.where(t > 0.1, 1.0, 0.01))
+    assert small.force.max() < 1.05 * th.force.max()
+
+
+# ---- 8, 12. the physical-validity guard (mechanism f) ------------------------------------------------------
+def test_32_08_a_blown_up_standalone_run_raises_with_time_and_quantity():
+    t = np.arange(0.0, 2.0, 0.02)                                 # dt = 20 ms: huxley_dm's explicit moments blow up
+    with pytest.raises(FloatingPointError, match=r"huxley_dm muscle: \w+ = .* N, more than 10 x f_max = 10 N at "
+                                                 r"t = [0-9.]+ s \(step \d+\)"):
+        simulate(create("huxley_dm"), t, 0.32 + 2e-4 * np.arange(t.size), excitation=1.0)
+    r = simulate(create("huxley_dm"), np.arange(0.0, 0.2, 1e-4), 0.32, excitation=1.0)  # a sane run passes
+    assert np.isfinite(r.stiffness).all() and np.abs(r.force).max() <= 1.0
+
+
+def test_32_12_mujoco_resetting_an_unstable_simulation_is_an_error():
+    from musclesim.sim import Event, MuscleError, Simulation, rollout
+
+    sim = Simulation.load("arm_2dof_ball", kind="hill_simple")
+    with pytest.raises(MuscleError, match=r"MuJoCo found the simulation unstable after t = 0.25 s \(bad q"):
+        rollout(sim, 0.5, events=[Event(0.25, dqvel={"shoulder": 1000.0})])
+    sim.reset()
+    rec = rollout(sim, 0.05)                                     # reset() recovers; a sane rollout passes
+    assert np.isfinite(rec.t).all() and rec.t[-1] == pytest.approx(0.05)
+
+
 # ---- 17, 24. task records validated line by line (mechanism h) ---------------------------------------------
 @pytest.mark.parametrize("edit,says", [
     ("stable_yes", 'stable = "yes", expected true or false'),
@@ -925,6 +964,23 @@ def test_32_17_a_tampered_record_on_resume_is_one_line(tmp_path, capsys):
     rc, _, err = run_cli(capsys, "run", "exp2a", "--quick", "--muscle", "hill_simple", "--no-progress",
                          "--workers", "1", "--resume", out)
     assert rc == 2 and 'stable = "yes", expected true or false' in one_line_error(err)
+
+
+# ---- 13. a vector environment stays in step on a bad action -------------------------------------------------
+def test_32_13_a_nan_action_steps_no_environment_of_the_vector():
+    from musclesim.envs import load_vector
+
+    with load_vector("arm1dof", "stabilise", 3, muscle="hill_simple", seeds=0) as vec:
+        vec.reset()
+        n = vec.action_spec().shape[1]
+        before = [float(e.physics.data.time) for e in vec.envs]
+        actions = np.full((3, n), 0.5)
+        actions[1, 0] = np.nan
+        with pytest.raises(ValueError, match=r"actions\[1, 0\] = nan: not finite .* no environment was stepped"):
+            vec.step(actions)
+        assert [float(e.physics.data.time) for e in vec.envs] == before
+        vec.step(np.full((3, n), 0.5))
+        assert len({float(e.physics.data.time) for e in vec.envs}) == 1
 
 
 # ---- 26. a 5 000-digit --set value ----------------------------------------------------------------------------

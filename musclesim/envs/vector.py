@@ -127,6 +127,13 @@ class VectorEnv:
         shape = self.action_spec().shape
         if a.shape != shape:
             raise ValueError(f"actions have shape {a.shape}; expected {shape} (one row per environment)")
+        finite = np.isfinite(a)
+        if self.timesteps:  # a row of an environment that resets instead ignores its action (autoreset)
+            finite[[i for i, ts in enumerate(self.timesteps) if ts.last()]] = True
+        if not finite.all():  # checked for every row before any environment steps: the vector stays in step
+            i, j = (int(x) for x in np.argwhere(~finite)[0])
+            raise ValueError(f"actions[{i}, {j}] = {a[i, j]}: not finite (each value must be in [0, 1]); no "
+                             f"environment was stepped")
         self.timesteps = self.pool.map(lambda i: self.envs[i].step(a[i]), range(self.num_envs))
         return _stack(self.timesteps)
 

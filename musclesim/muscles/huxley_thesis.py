@@ -242,7 +242,12 @@ def thesis_step(p, s, l_mtc_next, v_mtc, u, u_is_act, dt, out):
         X = s[T_X_INT]
         _fse, kse = series_element(p, l_mtc_next - v_mtc * dt - l0)
         _fpe, kpe = parallel_element(p, l0)
-        v = predictor_velocity(p, kse, kpe, fl, dfl, v_mtc, adot, a0, c2, lam, X, s[T_IF] + s[T_IH], s[T_N_INT])
+        # a prescribed activation is the input over the step: the cross-bridge terms of d(a F_L C2 X)
+        # carry it (a1 X1 - a0 X0 = (a1 - a0) X0 + a1 (X1 - X0)); with a0 there, a step from a0 = 0
+        # lost the rise entirely (the predictor's fallback, force 0 for ever) and one from a0 = 0.01
+        # shortened the CE 1/a0 times too far. Integrated activation (excitation): a0, Euler's own
+        a_x = u if u_is_act else a0
+        v = predictor_velocity(p, kse, kpe, fl, dfl, v_mtc, adot, a_x, c2, lam, X, s[T_IF] + s[T_IH], s[T_N_INT])
     # ---- forward Euler of n at the positions at the start of the step (each ascending run of the
     # rotated array region by region), then transport
     du = v / lam * dt

@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from . import kernels as K
+from .guard import first_absurd
 from .params import HillParams, HillSrsParams, HuxleyDMParams, HuxleyParams, HuxleyThesisParams, MuscleParams
 
 __all__ = ["Muscle", "SimResult", "create", "simulate", "KINDS", "KIND_SUMMARY", "pack", "thelen_toe", "params_class"]
@@ -333,6 +334,12 @@ def simulate(muscle: Muscle, t: Any, l_mtc: Any, *, excitation: Any = None, acti
     if bad >= 0:
         raise FloatingPointError(f"{muscle.kind} muscle produced a non-finite force at t = {t[bad]:.6g} s "
                                  f"(step {bad}); check the time step and the inputs")
+    absurd = first_absurd(out, muscle.params.f_max)  # musclesim.muscles.guard: the one validity rule
+    if absurd is not None:
+        k, _, _, why = absurd
+        raise FloatingPointError(f"{muscle.kind} muscle: {why} at t = {t[k]:.6g} s (step {k}): a numerical "
+                                 f"blow-up; reduce the time step (dt = {t[min(k, n - 1)] - t[max(k - 1, 0)]:.3g} s "
+                                 f"there) or check the inputs")
     return SimResult(muscle=muscle.kind, t=t, l_mtc=l,
                      excitation=np.full(n, np.nan) if is_act else u,
                      **{name: out[:, i].copy() for i, name in enumerate(K.OUTPUT_NAMES)})

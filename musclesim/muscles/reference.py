@@ -153,9 +153,10 @@ class _HuxThesis:
             fl, dfl = _fl(p, self.l)
             kse = _kse(p, l_next - v_mtc * dt - self.l)
             kpe = _kpe(p, self.l)
-            A = self.a * fl * self.C2
+            a_x = u if is_act else self.a  # a prescribed activation is the input over the step (the kernel's a_x)
+            A = a_x * fl * self.C2
             num = kse * v_mtc - adot * fl * self.C2 * X - A * (i_f + i_h)
-            den = kse + kpe + A * N / self.lam + self.a * dfl * self.C2 * X
+            den = kse + kpe + A * N / self.lam + a_x * dfl * self.C2 * X
             v = num / den if den > 1e-12 * p.f_max / p.l_ce_opt else v_mtc
         f, g = self.rates(self.x)
         self.n = self.n + dt * (f - (f + g) * self.n)

@@ -32,6 +32,7 @@ import numpy as np
 
 from musclesim import resources
 from musclesim.muscles import KINDS, N_OUT, OUT_FORCE, OUTPUT_NAMES, Muscle, create
+from musclesim.muscles.guard import first_absurd
 
 from . import callback as CB
 from . import native as N
@@ -313,6 +314,9 @@ class Simulation:
         self._l = np.zeros(nm)
         self._v = np.zeros(nm)
         self._u = np.zeros(nm)
+        self._fmax = np.array([float(b.muscle.params.f_max) for b in muscles.muscles])
+        self._warned = 0  # MuJoCo's instability warnings already reported (check())
+        self._t_checked = 0.0  # the time of the last check() that passed
         self._native = N.Slot()  # its registry row and bookkeeping words
         self._slot = -1
         self._initial_activation = np.zeros(nm)
@@ -463,8 +467,29 @@ class Simulation:
         return self.muscles.l_mtc(self.data)
 
     def check(self) -> None:
-        """Raise :class:`~musclesim.sim.errors.MuscleError` if a muscle produced a non-finite output."""
+        """Raise :class:`~musclesim.sim.errors.MuscleError` if a muscle produced a non-finite output
+        or a force beyond :data:`musclesim.muscles.guard.FORCE_LIMIT` f_max, or MuJoCo flagged the
+        simulation unstable (its ``BADQPOS/BADQVEL/BADQACC/BADCTRL`` warnings: it then resets the
+        state itself and would go on from there)."""
         _raise_for_slot(self._slot)
+        d = self.data
+        warned = self._n_warnings()
+        if warned > self._warned:
+            self._warned = warned
+            kinds = [f"{_UNSTABLE_NAMES[j]} x{int(d.warning[w].number)} (index {int(d.warning[w].lastinfo)})"
+                     for j, w in enumerate(_UNSTABLE) if d.warning[w].number]
+            raise MuscleError(f"{self!r}: MuJoCo found the simulation unstable after t = {self._t_checked:.6g} s "
+                              f"({', '.join(kinds)}) and reset its state; the results from there are not a "
+                              f"continuation. Reduce the time step or the kicks, or check the model; call reset() "
+                              f"or set_state() to continue.", time=self._t_checked)
+        absurd = first_absurd(self._out[None], self._fmax)
+        if absurd is not None:
+            _, i, _, why = absurd
+            b = self.muscles.muscles[i]
+            raise MuscleError(f"muscle {b.name!r} ({b.kind} on tendon {b.tendon!r}): {why} at t = "
+                              f"{float(d.time):.6g} s; a numerical blow-up: reduce the time step or check the "
+                              f"inputs. Call reset() or set_state() to continue.", muscle=b.name, time=float(d.time))
+        self._t_checked = float(d.time)
 
     @property
     def failed(self) -> bool:
@@ -483,8 +508,12 @@ class Simulation:
                 raise KeyError(f"no keyframe {keyframe!r} in the model")
             mujoco.mj_resetDataKeyframe(m, d, kid)
         self._native.clear()
+        self._warned, self._t_checked = self._n_warnings(), float(self.data.time)
         self._set_initial(self._initial_activation if activation is None else activation)
         mujoco.mj_forward(m, d)
+
+    def _n_warnings(self) -> int:
+        return sum(int(self.data.warning[w].number) for w in _UNSTABLE)
 
     def get_state(self) -> SimState:
         """Checkpoint of MuJoCo's full physics state and the muscle state (after :meth:`sync`)."""
@@ -508,6 +537,7 @@ class Simulation:
         self._u[:] = state.excitation
         self._native.restore(int(self.data.timer.number[_STEP]), state.error)
         self._native.clear()
+        self._warned, self._t_checked = self._n_warnings(), float(self.data.time)
         mujoco.mj_forward(self.model, self.data)
 
     def copy(self) -> "Simulation":
@@ -555,6 +585,11 @@ def _release(native: N.Slot, token: int) -> None:
             del _LIVE[slot]
             CB.uninstall()
 
+
+#: MuJoCo's warnings after which it resets the simulation itself (mjtWarning)
+_UNSTABLE = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADQACC,
+             mujoco.mjtWarning.mjWARN_BADCTRL)
+_UNSTABLE_NAMES = ("bad qpos", "bad qvel", "bad qacc", "bad ctrl")
 
 def _raise_for_slot(slot: int) -> None:
     entry = _LIVE.get(slot)

@@ -17,8 +17,10 @@ import mujoco
 import numpy as np
 
 from musclesim.muscles import N_OUT, OUTPUT_NAMES
+from musclesim.muscles.guard import first_absurd
 
 from .binding import Simulation
+from .errors import MuscleError
 
 __all__ = ["Event", "Recording", "rollout"]
 
@@ -189,7 +191,28 @@ def rollout(sim: Simulation, duration: float, *, excitation: Any = None,
         del keep
     if not record:
         return None
-    return _unpack(rec, m, site_names, sim, u)
+    out = _unpack(rec, m, site_names, sim, u)
+    _check_recording(sim, out)
+    return out
+
+
+def _check_recording(sim: Simulation, rec: Recording) -> None:
+    """The guard (:mod:`musclesim.muscles.guard`) on every recorded step, not only the last: a
+    force beyond the limit or a non-finite value anywhere is a :class:`MuscleError` with its time."""
+    outs = np.stack([getattr(rec, name) for name in OUTPUT_NAMES], axis=-1)
+    absurd = first_absurd(outs, sim._fmax)
+    bad_t = np.flatnonzero(~np.isfinite(rec.t) | ~np.isfinite(rec.qpos).all(axis=1))
+    if absurd is None and not bad_t.size:
+        return
+    if absurd is None or (bad_t.size and bad_t[0] < absurd[0]):
+        k = int(bad_t[0])
+        raise MuscleError(f"{sim!r}: the state is not finite at step {k} of the rollout (t = "
+                          f"{rec.t[max(k - 1, 0)]:.6g} s before it); reduce the time step or the kicks",
+                          time=float(rec.t[max(k - 1, 0)]), step=k)
+    k, i, _, why = absurd
+    name = sim.names[i]
+    raise MuscleError(f"muscle {name!r}: {why} at t = {rec.t[k]:.6g} s (step {k} of the rollout): a numerical "
+                      f"blow-up; reduce the time step or check the inputs", muscle=name, time=float(rec.t[k]), step=k)
 
 
 def _apply(sim: Simulation, ev: Event) -> None:

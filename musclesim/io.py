@@ -17,6 +17,7 @@ Layout of one scenario's folder::
 from __future__ import annotations
 
 import contextlib
+import errno
 import fcntl
 import glob
 import io
@@ -198,6 +199,11 @@ def resolve_out(target: Path) -> Path:
     """The folder ``--out target`` names: a symbolic link is followed (the results replace the
     folder it points to, never the link); a dangling one is refused with :class:`UserError`."""
     target = Path(target)
+    try:  # a loop of links or a name too long for the file system: the error boundary's (app/cli.py) one line
+        os.stat(target)
+    except OSError as exc:
+        if exc.errno in (errno.ELOOP, errno.ENAMETOOLONG):
+            raise
     real = Path(os.path.realpath(target))
     here = Path.cwd().resolve()
     if real == here or real in here.parents:
@@ -361,6 +367,11 @@ class ResultsDir:
             if not (t / "summary.json").is_file():
                 raise UserError(f"--out {given}: not a musclesim results folder (no summary.json); refusing to "
                                 f"replace it even with --force")
+            locked = _unremovable(t)
+            if locked is not None:  # else it would be renamed aside and then not removed: a hidden leftover
+                raise UserError(f"--out {given}: cannot be replaced: {locked} is read-only for you (its files "
+                                f"cannot be removed); make the folder writable (chmod -R u+w {given}) or choose "
+                                f"another --out")
         parent = t.parent if str(t.parent) else Path(".")
         probe = parent
         while not probe.exists():
@@ -421,6 +432,16 @@ class ResultsDir:
         os.chmod(t, 0o755 & ~_umask())
         if old is not None:
             shutil.rmtree(old, ignore_errors=True)
+
+
+def _unremovable(folder: Path) -> Path | None:
+    """The first folder in the tree ``folder`` whose entries this user cannot remove (no write or
+    search permission on it), or None when the whole tree can be removed."""
+    for root, dirs, _ in os.walk(folder, followlinks=False):
+        if not os.access(root, os.W_OK | os.X_OK):
+            return Path(root)
+        dirs[:] = [d for d in dirs if not os.path.islink(os.path.join(root, d))]
+    return None
 
 
 def _umask() -> int:

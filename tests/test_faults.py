@@ -966,6 +966,55 @@ def test_32_17_a_tampered_record_on_resume_is_one_line(tmp_path, capsys):
     assert rc == 2 and 'stable = "yes", expected true or false' in one_line_error(err)
 
 
+# ---- 20, 21, 22, 32. the error boundary: the machine's faults are one line (mechanism g) --------------------
+def test_32_22_an_out_name_too_long_is_one_line(tmp_path, capsys):
+    out = tmp_path / ("x" * 300)
+    rc, _, err = run_cli(capsys, "run", "exp1a", "--quick", "--no-progress", "--workers", "1", "--out", out)
+    line = one_line_error(err)
+    assert rc in (1, 2) and "name too long" in line.lower() and "choose a" in line
+
+
+def test_32_32_an_out_through_a_symlink_loop_is_one_line(tmp_path, capsys):
+    (tmp_path / "a").symlink_to(tmp_path / "b")
+    (tmp_path / "b").symlink_to(tmp_path / "a")
+    rc, _, err = run_cli(capsys, "run", "exp1a", "--quick", "--no-progress", "--workers", "1",
+                         "--out", tmp_path / "a" / "r")
+    line = one_line_error(err)
+    assert rc in (1, 2) and "symbolic links" in line and "File exists" not in line
+
+
+@pytest.mark.parametrize("fault", ["enospc", "broken_pool"])
+def test_32_20_21_disk_full_and_a_killed_worker_are_one_line(tmp_path, capsys, monkeypatch, fault):
+    import errno as errno_mod
+    from concurrent.futures.process import BrokenProcessPool
+
+    from musclesim.experiments import exp1a
+
+    def fails(*a, **kw):
+        if fault == "enospc":
+            raise OSError(errno_mod.ENOSPC, "No space left on device", str(tmp_path / "x.csv"))
+        raise BrokenProcessPool("A process in the process pool was terminated abruptly")
+    monkeypatch.setattr(exp1a, "run", fails)
+    rc, _, err = run_cli(capsys, "run", "exp1a", "--quick", "--no-progress", "--workers", "1", "--out", tmp_path / "r")
+    line = one_line_error(err)
+    assert rc == 1
+    assert ("the disk is full" in line) if fault == "enospc" else ("a worker process died" in line)
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
+# ---- 23. MUJOCO_GL that MuJoCo does not know: only rendering fails --------------------------------------------
+def test_32_23_a_bogus_mujoco_gl_breaks_only_rendering(tmp_path):
+    env = {**os.environ, "MUJOCO_GL": "bogus"}
+    ok = subprocess.run([sys.executable, "-m", "musclesim", "list"], capture_output=True, text=True, cwd=ROOT,
+                        env=env, timeout=300)
+    assert ok.returncode == 0 and "exp1a" in ok.stdout and "Traceback" not in ok.stderr, ok.stderr
+    bad = subprocess.run([sys.executable, "-m", "musclesim", "render", "arm1dof-stabilise", "--quick", "--muscle",
+                          "hill_simple", "--duration", "0.05", "--out", str(tmp_path / "x.gif")],
+                         capture_output=True, text=True, cwd=ROOT, env=env, timeout=300)
+    assert bad.returncode == 2 and "Traceback" not in bad.stderr, bad.stderr
+    assert "MUJOCO_GL='bogus' is not a backend MuJoCo knows" in bad.stderr
+
+
 # ---- 13. a vector environment stays in step on a bad action -------------------------------------------------
 def test_32_13_a_nan_action_steps_no_environment_of_the_vector():
     from musclesim.envs import load_vector
@@ -989,6 +1038,22 @@ def test_32_26_a_huge_set_value_is_one_line(tmp_path, capsys):
                          "--set", "simulation.dt=" + "1" * 5000)
     assert rc == 2 and "the value has 5000 characters, more than 200" in one_line_error(err)
     assert list(tmp_path.iterdir()) == []
+
+
+# ---- 33. a fit stopped before any subject finished -------------------------------------------------------------
+def test_32_33_a_fit_stopped_before_any_subject_offers_no_resume(tmp_path, capsys, monkeypatch, wrist_recording):
+    import musclesim.wrist.fitset as fitcmd
+
+    _, rec = wrist_recording
+
+    def stop(args):
+        raise KeyboardInterrupt
+    monkeypatch.setattr(fitcmd, "fit_subject_task", stop)
+    out = tmp_path / "fit"
+    rc, _, err = run_cli(capsys, "fit", rec, "--out", out, "--starts", "1", "--workers", "1", "--no-progress")
+    assert rc == 130 and "Traceback" not in err
+    assert "--resume" not in err and "kept" not in err
+    assert err.strip().splitlines()[-1] == f"musclesim: interrupted; nothing was written to {out}"
 
 
 # ---- 36. the Python API's messages ---------------------------------------------------------------------------
@@ -1178,3 +1243,82 @@ def test_32_06_18_a_suite_preflights_every_part(tmp_path, capsys, monkeypatch):
     monkeypatch.setattr("musclesim.app.runner.preflight", failing)
     rc, _, err = run_cli(capsys, "run", "thesis", "--quick", "--no-progress", "--out", tmp_path / "R")
     assert rc == 2 and "exp3: preflight failed" in one_line_error(err) and ran == []
+
+
+# ---- 25. render of a damaged recording ------------------------------------------------------------------------
+def test_32_25_a_damaged_recording_is_one_line(tmp_path, capsys):
+    from musclesim.io import UserError
+    from musclesim.render.video import load_recording
+
+    good = dict(t=np.array([0.0, 0.01, 0.02]), qpos=np.zeros((3, 1)), act=np.zeros((3, 2)), force=np.zeros((3, 2)),
+                muscle_names=np.array(["a", "b"]), tendons=np.array(["ta", "tb"]), model=np.array("arm_1dof_ball"))
+    np.savez(tmp_path / "ok.npz", **good)
+    assert load_recording(tmp_path / "ok.npz").t.size == 3
+    np.savez(tmp_path / "nan.npz", **{**good, "t": np.array([0.0, np.nan, 0.02])})
+    with pytest.raises(UserError, match=r"nan.npz: t\[1\] is not finite"):
+        load_recording(tmp_path / "nan.npz")
+    np.savez(tmp_path / "short.npz", **{**good, "act": np.zeros((2, 2))})
+    with pytest.raises(UserError, match=r"act has shape \(2, 2\), expected \(3, 2\)"):
+        load_recording(tmp_path / "short.npz")
+    for name, data in (("text.npz", b"t,qpos\n0,1\n"), ("binary.npz", bytes(range(256)))):
+        (tmp_path / name).write_bytes(data)
+        rc, _, err = run_cli(capsys, "render", tmp_path / name, "--out", tmp_path / "x.gif")
+        assert rc == 2 and f"{tmp_path / name}: not an .npz file (not a zip archive)" in one_line_error(err)
+    assert not (tmp_path / "x.gif").exists()
+
+
+# ---- 28. a --policy that raises or has the wrong signature ------------------------------------------------------
+@pytest.mark.parametrize("policy,says", [
+    ("badpolicy:act", "--policy badpolicy:act: calling it on the first time step raised RuntimeError: no model "
+                      "loaded (a policy is a function f(time_step) -> action"),
+    ("os:system", "--policy os:system: calling it on the first time step raised TypeError"),
+    ("badpolicy:wrong_shape", "--policy badpolicy:wrong_shape: returned shape (7,) at step 0; expected an action "
+                              "of shape (2,)"),
+], ids=["raises", "wrong_signature", "wrong_shape"])
+def test_32_28_a_policy_that_fails_is_one_line(tmp_path, capsys, monkeypatch, policy, says):
+    (tmp_path / "badpolicy.py").write_text("import numpy as np\n\ndef act(ts):\n    raise RuntimeError('no model "
+                                           "loaded')\n\ndef wrong_shape(ts):\n    return np.zeros(7)\n")
+    monkeypatch.chdir(tmp_path)
+    rc, _, err = run_cli(capsys, "render", "arm1dof-stabilise", "--quick", "--muscle", "hill_simple", "--duration",
+                         "0.05", "--policy", policy, "--out", tmp_path / "x.gif")
+    assert rc == 2 and says in one_line_error(err)
+    assert not (tmp_path / "x.gif").exists()
+
+
+# ---- 34. --force over a tree this user cannot remove -------------------------------------------------------------
+def test_32_34_force_over_a_read_only_tree_is_refused_before_anything_moves(tmp_path, capsys, monkeypatch,
+                                                                            exp1a_result):
+    """As a user who cannot remove the files of ``R/series`` (simulated: the tests may run as root,
+    whom the kernel lets remove anything): refused up front, R as it was, no hidden ``.R.old-PID``."""
+    d = tmp_path / "R"
+    shutil.copytree(exp1a_result, d)
+    before = snapshot(d)
+    real = os.access
+    monkeypatch.setattr(os, "access", lambda p, mode, **kw: False if Path(p) == d / "series" else real(p, mode, **kw))
+    rc, _, err = run_cli(capsys, "run", "exp1a", "--quick", "--no-progress", "--workers", "1", "--force", "--out", d)
+    assert rc == 2 and f"--out {d}: cannot be replaced: {d / 'series'} is read-only for you" in one_line_error(err)
+    assert snapshot(d) == before
+    no_temporary_folders(tmp_path)
+
+
+
+
+@pytest.mark.parametrize("env,says", [
+    ({"MUJOCO_GL": "glfw"}, "GLFW renders into a window and needs a display"),
+    ({"MUJOCO_GL": "egl", "PYOPENGL_PLATFORM": "osmesa"},
+     "PYOPENGL_PLATFORM='osmesa' and MUJOCO_GL='egl' disagree"),
+], ids=["glfw_headless", "pyopengl_platform_mismatch"])
+def test_32_23_a_backend_that_cannot_render_here_is_one_line(tmp_path, env, says):
+    base = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY", "PYOPENGL_PLATFORM")}
+    env = {**base, **env}
+    ok = subprocess.run([sys.executable, "-m", "musclesim", "list"], capture_output=True, text=True, cwd=ROOT,
+                        env=env, timeout=300)
+    assert ok.returncode == 0 and "exp1a" in ok.stdout and ok.stderr.strip() == "", ok.stderr
+    for argv in (["render", "arm1dof-stabilise", "--quick", "--muscle", "hill_simple", "--duration", "0.05", "--out",
+                  str(tmp_path / "x.gif")],
+                 ["run", "exp2a", "--quick", "--muscle", "hill_simple", "--video", "--out", str(tmp_path / "R")]):
+        bad = subprocess.run([sys.executable, "-m", "musclesim", *argv], capture_output=True, text=True, cwd=ROOT,
+                             env=env, timeout=300)
+        lines = [ln for ln in bad.stderr.splitlines() if ln.strip()]
+        assert bad.returncode == 2 and len(lines) == 1 and says in lines[0], bad.stderr
+    assert list(tmp_path.iterdir()) == []

@@ -26,10 +26,12 @@ Everything imported at the top is free of mujoco.
 from __future__ import annotations
 
 import argparse
+import errno
 import os
 import signal
 import sys
 import threading
+from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 
 import musclesim
@@ -44,7 +46,7 @@ from .options import argtype
 
 __all__ = ["main", "build_parser"]
 
-EXIT_OK, EXIT_USAGE, EXIT_INTERRUPTED, EXIT_TERMINATED = 0, 2, 130, 143
+EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED, EXIT_TERMINATED = 0, 1, 2, 130, 143
 
 
 class _Parser(argparse.ArgumentParser):
@@ -271,6 +273,30 @@ def _cmd_report(a: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+#: what to do about an OS error a command met (the file it names is in the message)
+_OS_FAULTS = {
+    errno.ENOSPC: "the disk is full: free space (or choose an --out on another disk) and run again",
+    errno.EDQUOT: "the disk quota is exceeded: free space (or choose an --out on another disk) and run again",
+    errno.ENAMETOOLONG: "the name is too long for the file system: choose a shorter --out",
+    errno.ELOOP: "a loop of symbolic links: remove the link or choose another --out",
+    errno.EACCES: "permission denied: choose an --out you can write, or change the folder's permissions",
+    errno.EPERM: "operation not permitted: choose an --out you can write",
+    errno.EROFS: "the file system is read-only: choose an --out on a writable disk",
+}
+
+
+def _machine_fault(exc: BaseException) -> str | None:
+    """One line for an OS error or a broken worker pool (:data:`_OS_FAULTS`), or None for an error
+    that is a bug of ours (a traceback is the right report there)."""
+    if isinstance(exc, BrokenProcessPool):
+        return ("a worker process died (killed from outside, or by the system for want of memory); the finished "
+                "work is kept where the run keeps a task record")
+    if isinstance(exc, OSError) and exc.errno in _OS_FAULTS:
+        where = exc.filename if exc.filename is not None else ""
+        return f"{where}{': ' if where else ''}{exc.strerror or exc}: {_OS_FAULTS[exc.errno]}"
+    return None
+
+
 class Terminated(KeyboardInterrupt):
     """SIGTERM (what ``timeout``, ``kill`` and batch schedulers send): handled like Ctrl-C."""
 
@@ -285,6 +311,23 @@ def _one_line(text: str, limit: int = 600) -> str:
     return text if len(text) <= limit else text[:limit - 30] + f" ... ({len(text) - limit + 30} more characters)"
 
 
+def _n_recorded(work: Path) -> int:
+    """Finished tasks in the task records under ``work`` (their configuration lines not counted: a
+    fit stopped before any subject finished has a record with nothing in it to resume)."""
+    n = 0
+    try:
+        records = list(work.glob("**/*.jsonl"))
+    except OSError:  # an --out the file system refuses (too long a name, a loop of links): no record
+        return 0
+    for rec in records:
+        try:
+            with TaskRecord(rec, readonly=True) as r:
+                n += sum(not k.startswith("__") for k in r.done)
+        except UserError:  # damaged: --resume will say so
+            n += 1
+    return n
+
+
 def _interrupted_hint(args: argparse.Namespace | None) -> str:
     """What an interrupted command left and how to continue it."""
     if args is None:
@@ -296,7 +339,7 @@ def _interrupted_hint(args: argparse.Namespace | None) -> str:
     from .runner import work_dir
 
     work = work_dir(Path(out))
-    if any(work.glob("**/*.jsonl")):
+    if _n_recorded(work):
         again = f"--resume {out}" if args.command == "run" else "--resume"
         return f"; nothing was written to {out}, the finished tasks are kept in {work}: continue with the same command plus {again}"
     return f"; nothing was written to {out}"
@@ -316,6 +359,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "run":
             return _cmd_run(args)
         if args.command == "render":
+            gl.check_platform()  # before dm_control is imported (it fails on a mismatch with an ImportError)
             from .. import envs
             from ..experiments import scenes  # noqa: F401 -- registers the exp2a/exp2b scenes
             from ..render import scenes as render_scenes
@@ -338,6 +382,12 @@ def main(argv: list[str] | None = None) -> int:
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())  # so that the interpreter's final flush stays quiet
         return EXIT_OK
+    except (OSError, BrokenProcessPool) as exc:  # the error boundary: the machine's faults, one line each
+        what = _machine_fault(exc)
+        if what is None:
+            raise
+        print(f"musclesim: error: {_one_line(what + _interrupted_hint(args))}", file=sys.stderr)
+        return EXIT_FAILED
     finally:
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)

@@ -89,6 +89,7 @@ def _require_gl() -> None:
     """Fail before simulating when no OpenGL backend works (GLBackendError lists what was tried)."""
     from . import gl
 
+    gl.check_platform()
     ctx, _ = gl.open_context(8, 8)
     ctx.free()
 

@@ -28,12 +28,14 @@ import ctypes.util
 import importlib
 import os
 import sys
+import warnings
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Any, Mapping, Sequence
 
 from musclesim.io import UserError
 
-__all__ = ["BACKENDS", "GLBackendError", "configure", "configure_dm_control", "candidates", "open_context", "available", "has_display"]
+__all__ = ["BACKENDS", "GLBackendError", "configure", "configure_dm_control", "candidates", "open_context", "available",
+           "has_display", "check_platform"]
 
 #: backend name -> (module whose ``GLContext`` it is, what to install when it fails)
 BACKENDS: dict[str, tuple[str, str]] = {
@@ -44,6 +46,10 @@ BACKENDS: dict[str, tuple[str, str]] = {
 }
 _ALIASES = {"glx": "glfw", "enable": "glfw", "enabled": "glfw", "on": "glfw", "true": "glfw", "1": "glfw"}
 _OFF = ("disable", "disabled", "off", "false", "0")
+
+
+#: a MUJOCO_GL value that is no backend, set aside by configure() (None: none was)
+_INVALID: str | None = None
 
 
 class GLBackendError(UserError):
@@ -59,6 +65,13 @@ def configure() -> str | None:
     """Set ``MUJOCO_GL=egl`` if no display is set and the user chose no backend; returns the value
     set, or None when nothing was changed (the user's choice, a display, or ``mujoco`` already
     imported, where setting it would no longer matter)."""
+    global _INVALID
+    chosen = os.environ.get("MUJOCO_GL", "").strip().lower()
+    if chosen and chosen not in BACKENDS and chosen not in _ALIASES and chosen not in _OFF \
+            and "mujoco" not in sys.modules:
+        # `import mujoco` raises on a value it does not know, and every command imports it: keep the
+        # value for the renderer to refuse (candidates()), so that commands that do not render work
+        _INVALID = os.environ.pop("MUJOCO_GL")
     if "MUJOCO_GL" in os.environ or has_display() or "mujoco" in sys.modules:
         return None
     os.environ["MUJOCO_GL"] = "egl"
@@ -81,6 +94,8 @@ def configure_dm_control() -> str | None:
 
 def candidates(env: dict[str, str] | None = None) -> list[str]:
     """Backends to try, in order (see the module docstring)."""
+    if env is None and _INVALID is not None:  # the user's MUJOCO_GL that mujoco does not know (configure())
+        return [_INVALID]
     env = os.environ if env is None else env
     chosen = env.get("MUJOCO_GL", "").strip().lower()
     if chosen in _OFF:
@@ -97,15 +112,55 @@ class _Tried:
     error: str
 
 
+def check_platform(env: Mapping[str, str] | None = None) -> None:
+    """:class:`GLBackendError` when ``PYOPENGL_PLATFORM`` names another platform than the
+    ``MUJOCO_GL`` backend (``egl``/``osmesa``): PyOpenGL would load one library and MuJoCo's context
+    the other, and importing dm_control fails with an ImportError. Checked before anything that
+    renders imports dm_control (``musclesim render``, ``run --video``); likewise ``MUJOCO_GL=glfw``
+    without a display."""
+    env = os.environ if env is None else env
+    chosen = env.get("MUJOCO_GL", "").strip().lower()
+    platform = env.get("PYOPENGL_PLATFORM", "").strip().lower()
+    if _ALIASES.get(chosen, chosen) == "glfw" and not has_display():  # dm_control would warn at import
+        open_context(1, 1, backends=["glfw"])  # raises the GLBackendError that says why and what to do
+    if chosen in ("egl", "osmesa") and platform and platform != chosen:
+        raise GLBackendError(f"PYOPENGL_PLATFORM={platform!r} and MUJOCO_GL={chosen!r} disagree: PyOpenGL would "
+                             f"load {platform} while MuJoCo renders with {chosen}; unset PYOPENGL_PLATFORM (or set "
+                             f"both to the same backend)")
+
+
 def _create(backend: str, width: int, height: int) -> Any:
     if backend not in BACKENDS:
         raise ValueError(f"unknown backend {backend!r} (MuJoCo on Linux knows: {', '.join(BACKENDS)})")
+    if backend == "glfw" and not has_display():  # else glfw warns, makes no window, and MuJoCo aborts later
+        raise RuntimeError("GLFW renders into a window and needs a display, but DISPLAY and WAYLAND_DISPLAY are "
+                           "not set (on a headless machine use MUJOCO_GL=egl or osmesa)")
     module = importlib.import_module(BACKENDS[backend][0])
     if backend == "egl":
         _share_dm_control_display(module)
-    ctx = module.GLContext(width, height)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # glfw reports its failures as warnings and returns no window
+        ctx = _quiet_context_class(module.GLContext)(width, height)
+    if getattr(ctx, "_context", True) is None:
+        raise RuntimeError(f"{backend} created no OpenGL context")
     ctx.make_current()
     return ctx
+
+
+def _quiet_context_class(cls: type) -> type:
+    """``cls`` whose ``__del__`` stays quiet on an object whose ``__init__`` failed (a missing OSMesa
+    library): MuJoCo's own ``free()`` then reads attributes that were never set and printed an
+    "Exception ignored in GLContext.__del__" traceback after our one-line error."""
+    base_del = getattr(cls, "__del__", None)
+    if base_del is None:
+        return cls
+
+    def __del__(self) -> None:
+        try:
+            base_del(self)
+        except AttributeError:  # half-built: nothing to free
+            pass
+    return type(cls.__name__, (cls,), {"__del__": __del__, "__module__": cls.__module__})
 
 
 def _share_dm_control_display(mujoco_egl: Any) -> None:
@@ -135,7 +190,7 @@ def open_context(width: int, height: int, *, backends: Sequence[str] | None = No
         except Exception as exc:  # ImportError, OSError (library missing), RuntimeError (no device)...
             first = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
             tried.append(_Tried(name, f"{type(exc).__name__}: {first}"))
-    raise GLBackendError(_message(tried, os.environ.get("MUJOCO_GL")))
+    raise GLBackendError(_message(tried, _INVALID if _INVALID is not None else os.environ.get("MUJOCO_GL")))
 
 
 def _message(tried: list[_Tried], chosen: str | None) -> str:

@@ -116,7 +116,12 @@ class Renderer:
             self.cam.type = mujoco.mjtCamera.mjCAMERA_FREE
             mujoco.mjv_defaultFreeCamera(model, self.cam)
         self._ctx, self.backend = gl.open_context(self.width, self.height)
-        self._con = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_100)
+        try:
+            self._con = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_100)
+        except mujoco.FatalError as exc:  # the backend made a context MuJoCo cannot render into
+            self._ctx.free()
+            raise gl.GLBackendError(f"the OpenGL backend {self.backend} gave no usable context ({exc}); try "
+                                    f"MUJOCO_GL=egl or MUJOCO_GL=osmesa") from None
         mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, self._con)
         self._rect = mujoco.MjrRect(0, 0, self.width, self.height)
         self.gl_renderer = _gl_renderer()

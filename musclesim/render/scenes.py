@@ -202,8 +202,11 @@ def episode_clip(env, policy: Any = "random", *, seed: int = 0, duration: float 
     t, qpos, acts = [physics.data.time], [physics.data.qpos.copy()], [physics.muscle_activations().copy()]
     t_end = physics.data.time + (duration if duration is not None else float("inf"))
     name = policy if isinstance(policy, str) else getattr(policy, "__name__", "policy")
+    user = isinstance(policy, str) and ":" in policy  # --policy MODULE:FUNCTION: the user's code
+    step = 0
     while not ts.last() and physics.data.time < t_end - 1e-9:
-        action = act(ts)
+        action = _call_policy(act, ts, spec, policy, step) if user else act(ts)
+        step += 1
         try:
             ts = env.step(action)
         except ValueError as exc:  # the action's shape or values (MusclePhysics.set_excitation says which)
@@ -215,6 +218,28 @@ def episode_clip(env, policy: Any = "random", *, seed: int = 0, duration: float 
     model = getattr(physics.model, "ptr", physics.model)  # dm_control's wrapper -> mujoco.MjModel
     return Clip(model=model, t=np.array(t), qpos=np.array(qpos), values=np.array(acts), tendons=tendons,
                 label=label or f"policy {name}", legend="activation")
+
+
+def _call_policy(act: Callable[[Any], Any], ts: Any, spec: Any, ref: str, step: int) -> np.ndarray:
+    """The action of a ``--policy MODULE:FUNCTION`` for time step ``ts``: anything it raises, or an
+    action that is not ``spec.shape`` numbers, is one line naming the policy and the step (the
+    first observation checks its signature: ``os:system`` takes no time step)."""
+    try:
+        action = act(ts)
+    except Exception as exc:
+        first = str(exc).strip().splitlines()[0][:200] if str(exc).strip() else ""
+        raise UserError(f"--policy {ref}: calling it on {'the first time step' if step == 0 else f'step {step}'} "
+                        f"raised {type(exc).__name__}: {first} (a policy is a function f(time_step) -> action "
+                        f"of {spec.shape[0]} excitations in [0, 1])") from None
+    try:
+        a = np.asarray(action, dtype=float)
+    except (TypeError, ValueError):
+        a = None
+    if a is None or a.shape != tuple(spec.shape):
+        got = type(action).__name__ if a is None else f"shape {a.shape}"
+        raise UserError(f"--policy {ref}: returned {got} at step {step}; expected an action of shape "
+                        f"{tuple(spec.shape)} (one excitation in [0, 1] per muscle)")
+    return a
 
 
 def build_env(name: str, *, kind: str = "huxley", policy: Any = "random", seed: int = 0,

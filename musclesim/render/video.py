@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import os
 import time
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterator, Mapping, Sequence
@@ -206,13 +207,43 @@ def load_recording(path: str | Path) -> SavedRecording:
     p = Path(path)
     if not p.is_file():
         raise UserError(f"saved recording {p} not found")
+    if not zipfile.is_zipfile(p):  # np.load would try a text file as a pickle, a binary one as .npy
+        raise UserError(f"{p}: not an .npz file (not a zip archive); give a recording written by "
+                        f"musclesim.render.save_recording")
     try:
         with np.load(p, allow_pickle=False) as z:
-            return SavedRecording(t=z["t"], qpos=z["qpos"], act=z["act"], force=z["force"],
-                                  muscle_names=tuple(str(s) for s in z["muscle_names"]),
-                                  tendons=tuple(str(s) for s in z["tendons"]), model=str(z["model"]))
-    except (KeyError, ValueError, OSError) as exc:
+            rec = SavedRecording(t=z["t"], qpos=z["qpos"], act=z["act"], force=z["force"],
+                                 muscle_names=tuple(str(s) for s in z["muscle_names"]),
+                                 tendons=tuple(str(s) for s in z["tendons"]), model=str(z["model"]))
+    except (KeyError, ValueError, OSError, zipfile.BadZipFile) as exc:
         raise UserError(f"{p}: not a recording written by musclesim.render.save_recording ({exc})") from None
+    _check_saved(p, rec)
+    return rec
+
+
+def _check_saved(p: Path, rec: SavedRecording) -> None:
+    """The arrays of a saved recording: times finite and increasing, one row of ``qpos``, ``act`` and
+    ``force`` per time, finite positions (a :class:`UserError` naming the file and the array)."""
+    def bad(why: str) -> UserError:
+        return UserError(f"{p}: {why}; not a recording musclesim.render.save_recording writes")
+    t = np.asarray(rec.t)
+    if t.ndim != 1 or t.size < 1 or t.dtype.kind not in "fiu":
+        raise bad(f"t has shape {t.shape} and type {t.dtype}, expected one number per sample")
+    if not np.isfinite(t).all():
+        raise bad(f"t[{int(np.flatnonzero(~np.isfinite(t))[0])}] is not finite")
+    if t.size > 1 and not (np.diff(t) > 0).all():
+        raise bad(f"t is not increasing (at sample {int(np.flatnonzero(np.diff(t) <= 0)[0]) + 1})")
+    nm = len(rec.muscle_names)
+    for name, arr, width in (("qpos", rec.qpos, None), ("act", rec.act, nm), ("force", rec.force, nm)):
+        a = np.asarray(arr)
+        if (a.ndim != 2 or a.shape[0] != t.size or (width is not None and a.shape[1] != width)
+                or a.dtype.kind not in "fiu"):
+            cols = width if width is not None else "nq"
+            raise bad(f"{name} has shape {a.shape}, expected ({t.size}, {cols}) numbers")
+    if not np.isfinite(np.asarray(rec.qpos, dtype=float)).all():
+        raise bad("qpos holds NaN or inf")
+    if len(rec.tendons) != nm:
+        raise bad(f"{len(rec.tendons)} tendons for {nm} muscles")
 
 
 def clip_from_recording(rec: Any, *, model: Any = None, tendons: Sequence[str] | None = None,

@@ -1015,6 +1015,35 @@ def test_32_23_a_bogus_mujoco_gl_breaks_only_rendering(tmp_path):
     assert "MUJOCO_GL='bogus' is not a backend MuJoCo knows" in bad.stderr
 
 
+# ---- 27. a damaged numba cache file heals itself --------------------------------------------------------------
+def test_32_27_a_truncated_numba_cache_file_is_dropped_and_rebuilt(tmp_path):
+    """A cached function (numba's cache=True, as every kernel) whose index and data files are cut to a
+    third, as a full disk leaves them: with musclesim.muscles imported, the next process warns once,
+    compiles again and rewrites them; the one after is silent. (A tiny function in a private cache
+    folder: a kernel's cold compile takes minutes.)"""
+    (tmp_path / "tiny.py").write_text("from numba import njit\n\n@njit(cache=True)\n"
+                                      "def f(x):\n    return 2.0 * x + 1.0\n")
+    cache = tmp_path / "cache"
+    code = "import musclesim.muscles, tiny; print(tiny.f(3.0))"
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(cache), "PYTHONPATH": str(tmp_path)}
+
+    def run():
+        return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300)
+    first = run()
+    assert first.returncode == 0 and first.stdout.strip() == "7.0", first.stderr
+    files = sorted(cache.rglob("tiny*.nb[ic]"))
+    assert len(files) == 2
+    for f in files:
+        data = f.read_bytes()
+        f.write_bytes(data[:len(data) // 3])
+    second = run()
+    assert second.returncode == 0 and "Traceback" not in second.stderr, second.stderr
+    assert second.stdout == first.stdout
+    assert second.stderr.count("was damaged") == 1 and "numba's cache file" in second.stderr
+    third = run()
+    assert third.returncode == 0 and "damaged" not in third.stderr and third.stdout == first.stdout
+
+
 # ---- 13. a vector environment stays in step on a bad action -------------------------------------------------
 def test_32_13_a_nan_action_steps_no_environment_of_the_vector():
     from musclesim.envs import load_vector

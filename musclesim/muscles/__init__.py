@@ -21,10 +21,11 @@ OUT_STIFF`` (``N_OUT`` of them), named in ``OUTPUT_NAMES`` (with series columns:
 """
 
 from . import compile_notice
-from .jitcache import drop_stale_kernels
+from .jitcache import drop_stale_kernels, heal_damaged_entries
 
 compile_notice.install()  # a one-line notice before the first (uncached) kernel compile
 drop_stale_kernels()  # before any kernel is compiled or loaded from numba's cache (jitcache.py)
+heal_damaged_entries()  # a truncated cache file is a miss, not a crash of every command
 
 from .kernels import (N_OUT, OUT_ACT, OUT_F_CE, OUT_F_PE, OUT_F_SE, OUT_FORCE, OUT_L_CE, OUT_STIFF,
                       OUT_V_CE, OUTPUT_NAMES, OUTPUTS)

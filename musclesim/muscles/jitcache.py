@@ -16,10 +16,11 @@ from __future__ import annotations
 
 import hashlib
 import os
+import pickle
 from pathlib import Path
 from typing import Iterable
 
-__all__ = ["KERNEL_MODULES", "kernel_digest", "cache_dir", "drop_stale", "drop_stale_beside"]
+__all__ = ["KERNEL_MODULES", "kernel_digest", "cache_dir", "drop_stale", "drop_stale_beside", "heal_damaged_entries"]
 
 #: every module of musclesim.muscles with numba kernels, callers and callees alike
 KERNEL_MODULES = ("jit", "layout", "elements", "activation", "hill", "huxley_transport", "huxley", "huxley_thesis",
@@ -88,3 +89,54 @@ def drop_stale_beside(source: str | Path) -> bool:
     source changes (stamp ``<module>.kernels-digest`` in its cache folder)."""
     stem = Path(source).stem
     return drop_stale(cache_dir(source), (stem,), f"{stem}.kernels-digest")
+
+
+#: what reading a truncated or corrupt pickle raises
+_DAMAGED = (OSError, EOFError, ValueError, TypeError, AttributeError, ImportError, IndexError, pickle.UnpicklingError)
+
+
+def _drop_damaged(path: str, exc: BaseException) -> None:
+    """Remove a damaged cache file (best effort) and say so once per file."""
+    import warnings
+
+    try:
+        os.unlink(path)
+    except OSError:
+        pass
+    warnings.warn(f"musclesim: numba's cache file {path} was damaged ({type(exc).__name__}: {exc}); it was removed "
+                  f"and the kernel is compiled again (1-2 minutes, once)", RuntimeWarning, stacklevel=2)
+
+
+def heal_damaged_entries() -> None:
+    """A truncated or corrupt cache file (a full disk or a crash during the first compile) made every
+    later command fail with numba's ``UnpicklingError`` until it was deleted by hand. Here numba's
+    cache reader treats such a file as a miss instead: the file is removed with one warning, the
+    kernel compiles again and the cache is rewritten. (Wraps ``IndexDataCacheFile._load_index`` /
+    ``_load_data``, numba's own readers; once per process.)"""
+    from numba.core import caching
+
+    cls = caching.IndexDataCacheFile
+    if getattr(cls, "_musclesim_heals", False):
+        return
+    load_index, load_data = cls._load_index, cls._load_data
+
+    def _load_index(self):
+        try:
+            return load_index(self)
+        except _DAMAGED as exc:
+            if isinstance(exc, FileNotFoundError):
+                return {}
+            _drop_damaged(self._index_path, exc)
+            return {}
+
+    def _load_data(self, name):
+        try:
+            return load_data(self, name)
+        except FileNotFoundError:
+            raise
+        except _DAMAGED as exc:
+            _drop_damaged(self._data_path(name), exc)
+            raise FileNotFoundError(self._data_path(name)) from None  # load() takes an OSError as a miss
+
+    cls._load_index, cls._load_data = _load_index, _load_data
+    cls._musclesim_heals = True

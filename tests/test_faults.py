@@ -917,6 +917,23 @@ def test_32_12_mujoco_resetting_an_unstable_simulation_is_an_error():
     assert np.isfinite(rec.t).all() and rec.t[-1] == pytest.approx(0.05)
 
 
+# ---- 9. results do not depend on the worker count ------------------------------------------------------------
+def test_32_09_one_and_two_workers_give_identical_fits(tmp_path, capsys, wrist_recording):
+    """--workers 1 runs in this process, whose BLAS is multithreaded; worker processes use one
+    thread: the fits differed in the 6th digit. Every engine pins BLAS to one thread per task."""
+    _, rec = wrist_recording
+    fits = []
+    for workers in (1, 2):
+        out = tmp_path / f"w{workers}"
+        rc, _, err = run_cli(capsys, "fit", rec, "--out", out, "--starts", "2", "--workers", workers, "--no-progress")
+        assert rc == 0, err
+        fit = json.loads((out / "fit.json").read_text())
+        for s in fit["subjects"].values():
+            s.pop("wall_seconds")                                # the one field that may differ
+        fits.append(fit["subjects"])
+    assert fits[0] == fits[1]                                    # every estimate, bit for bit
+
+
 # ---- 17, 24. task records validated line by line (mechanism h) ---------------------------------------------
 @pytest.mark.parametrize("edit,says", [
     ("stable_yes", 'stable = "yes", expected true or false'),

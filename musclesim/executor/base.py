@@ -79,15 +79,24 @@ class Executor:
         self.close()
 
 
+#: BLAS/OpenMP threads of every task, whichever engine runs it: a multithreaded BLAS sums in another
+#: order than a single-threaded one, so results would depend on the worker count (the wrist fit's
+#: k_hand differed in the 6th digit between --workers 1 and 2); one thread makes them identical
+TASK_BLAS_THREADS = 1
+
+
 class SerialExecutor(Executor):
-    """Everything in this process, in the order given (``--workers 1``)."""
+    """Everything in this process, in the order given (``--workers 1``), with the tasks' BLAS
+    pinned to :data:`TASK_BLAS_THREADS` as in a worker process."""
 
     workers = 1
 
     def map(self, fn, tasks):
         """:meth:`Executor.map` in this process, in task order."""
         for key, args in tasks.items():
-            yield key, fn(args)
+            with threadpool_limits(limits=TASK_BLAS_THREADS):
+                result = fn(args)
+            yield key, result
 
 
 def _die_with_parent() -> None:
@@ -118,7 +127,7 @@ def _worker_init(parent: int) -> None:
         os._exit(1)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
-    threadpool_limits(limits=1)
+    threadpool_limits(limits=TASK_BLAS_THREADS)
 
 
 @contextlib.contextmanager

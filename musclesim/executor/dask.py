@@ -27,9 +27,10 @@ from pathlib import Path
 from typing import Any, Callable, Iterator, Mapping
 
 import distributed  # the optional extra: musclesim.executor turns its absence into an install hint
+from threadpoolctl import threadpool_limits
 
 from .. import resources
-from .base import ClusterLost, Executor, ExecutorError
+from .base import TASK_BLAS_THREADS, ClusterLost, Executor, ExecutorError
 
 __all__ = ["DaskExecutor", "worker_versions", "package_fingerprint"]
 
@@ -73,7 +74,7 @@ class _Task:
         self.fn = fn
 
     def __call__(self, boxed: _Args) -> Any:
-        with _ONE_AT_A_TIME:
+        with _ONE_AT_A_TIME, threadpool_limits(limits=TASK_BLAS_THREADS):  # as the local engines: same numbers
             return self.fn(boxed.value)
 
 

@@ -878,6 +878,54 @@ def test_32_11_the_frame_count_is_bounded_before_allocating(tmp_path, capsys):
     assert list(tmp_path.iterdir()) == []
 
 
+# ---- 30. the only Dask worker is gone: one line, not a wait forever ---------------------------------------
+def sleeping_task(seconds: float) -> float:
+    time.sleep(seconds)
+    return seconds
+
+
+def test_32_30_a_batch_without_workers_is_given_up(tmp_path):
+    """``dask scheduler`` + ``dask worker`` subprocesses; the worker (and its nanny) SIGKILLed while
+    it runs a task: the batch is given up ``no_worker_s`` later in one line (it waited forever)."""
+    pytest.importorskip("distributed")
+    from test_executor_dask import subprocess_cluster
+
+    from musclesim.executor import ClusterLost
+    from musclesim.executor.dask import DaskExecutor
+
+    with subprocess_cluster(tmp_path, n_workers=1) as (scheduler, sched_file):
+        ex = DaskExecutor(str(sched_file), timeout_s=TIMEOUT_S, no_worker_s=2.0)
+        try:
+            results = ex.map(sleeping_task, {"a": 0.0, "b": 120.0})
+            assert next(results) == ("a", 0.0)
+            worker = _session_peers(scheduler)
+            assert len(worker) == 1
+            t0 = time.monotonic()
+            for pid in worker:
+                os.killpg(pid, signal.SIGKILL)
+            with pytest.raises(ClusterLost, match=r"no Dask worker was connected to the scheduler at .* for 2 s, "
+                                                  r"with 1 of 2 tasks of the batch unfinished"):
+                next(results)
+            assert time.monotonic() - t0 < 30
+        finally:
+            ex.close()
+
+
+def _session_peers(scheduler: subprocess.Popen) -> list[int]:
+    """The ``dask worker`` process started beside ``scheduler`` by ``subprocess_cluster`` (its own session)."""
+    out = []
+    for d in Path("/proc").iterdir():
+        if d.name.isdigit() and int(d.name) != scheduler.pid:
+            try:
+                cmd = (d / "cmdline").read_bytes().split(b"\0")
+                fields = (d / "stat").read_text().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if b"worker" in cmd and b"dask" in cmd and int(fields[3]) == int(d.name) and int(fields[1]) == os.getpid():
+                out.append(int(d.name))
+    return out
+
+
 # ---- 7. huxley_thesis with a prescribed activation -----------------------------------------------------
 def test_32_07_huxley_thesis_follows_a_prescribed_activation_step_like_huxley():
     """Activation 0 -> 1 at 0.1 s, isometric from a slack tendon: huxley's force rises to f_max; the
@@ -1329,6 +1377,43 @@ def test_32_28_a_policy_that_fails_is_one_line(tmp_path, capsys, monkeypatch, po
                          "0.05", "--policy", policy, "--out", tmp_path / "x.gif")
     assert rc == 2 and says in one_line_error(err)
     assert not (tmp_path / "x.gif").exists()
+
+
+# ---- 29. closing an environment frees its simulation slot -------------------------------------------------------
+def test_32_29_closed_environments_free_their_slots():
+    from musclesim.envs import load, load_vector
+    from musclesim.sim.native import MAX_SLOTS, free_slots
+
+    before = free_slots()
+    kept = []
+    for _ in range(MAX_SLOTS + 4):                               # references kept: only close() can free them
+        env = load("arm1dof", "stabilise", muscle="hill_simple")
+        env.reset()
+        env.close()
+        kept.append(env)
+    assert free_slots() == before
+    with pytest.raises(ValueError, match=rf"n = 300: more environments than the {before} simulations that can "
+                                         rf"still be live at once \(at most {MAX_SLOTS}"):
+        load_vector("arm1dof", "stabilise", 300, muscle="hill_simple")
+    assert free_slots() == before
+
+
+# ---- 31. a Dask address that cannot be a scheduler: at once, nothing left behind ---------------------------------
+def test_32_31_a_bad_dask_address_is_refused_at_once(tmp_path, capsys):
+    pytest.importorskip("distributed")
+    import socket
+
+    with socket.socket() as s:                                   # a port where nothing listens
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    for address, says in (("not a url", "--address not a url: not a scheduler address (tcp://HOST:PORT"),
+                          (f"tcp://127.0.0.1:{port}", f"nothing listens at 127.0.0.1:{port} (connection refused)")):
+        t0 = time.monotonic()
+        rc, _, err = run_cli(capsys, "run", "exp1a", "--quick", "--no-progress", "--executor", "dask", "--address",
+                             address, "--out", tmp_path / "R")
+        assert rc == 2 and says in one_line_error(err)
+        assert time.monotonic() - t0 < 10
+        assert list(tmp_path.iterdir()) == []                    # no empty .R.tasks folder
 
 
 # ---- 34. --force over a tree this user cannot remove -------------------------------------------------------------

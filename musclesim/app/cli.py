@@ -36,7 +36,7 @@ from pathlib import Path
 
 import musclesim
 
-from ..executor import EXECUTORS, check_available, default_workers
+from ..executor import EXECUTORS, TaskRecord, check_address, check_available, default_workers
 from ..experiments.variants import MUSCLE_CHOICES
 from ..io import UserError, folders_locked, read_summary, refuse_input_as_output
 from ..render import command as render_command
@@ -174,6 +174,8 @@ def check_executor_options(a: argparse.Namespace) -> None:
         raise UserError(f"--address {a.address}: only --executor dask connects to a cluster; "
                         f"add --executor dask or drop --address")
     check_available(a.executor)
+    if a.executor == "dask":
+        check_address(a.address)  # at once: distributed would retry a bad address for 60 s
 
 
 def _cmd_list() -> int:

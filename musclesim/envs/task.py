@@ -164,6 +164,18 @@ class MuscleTask(base.Task):
         raise NotImplementedError
 
 
+class MuscleEnvironment(control.Environment):
+    """dm_control's ``control.Environment`` whose :meth:`close` frees the physics: its MuJoCo data and
+    its musclesim simulation slot (dm_env's ``close()`` is a no-op, so 256 closed environments that
+    were still referenced held every slot)."""
+
+    def close(self) -> None:
+        """Free the physics (MuJoCo data, the muscles' slot); the environment cannot step afterwards."""
+        physics = getattr(self, "_physics", None)
+        if physics is not None:
+            physics.free()
+
+
 def make_environment(physics: MusclePhysics, task: MuscleTask, *, time_limit: float, control_timestep: float,
                      environment_kwargs: Mapping[str, Any] | None) -> control.Environment:
     """``control.Environment`` with the domain's default control step unless overridden; the task
@@ -171,6 +183,6 @@ def make_environment(physics: MusclePhysics, task: MuscleTask, *, time_limit: fl
     kwargs = dict(environment_kwargs or {})
     if "n_sub_steps" not in kwargs:
         kwargs.setdefault("control_timestep", control_timestep)
-    env = control.Environment(physics, task, time_limit=time_limit, **kwargs)
+    env = MuscleEnvironment(physics, task, time_limit=time_limit, **kwargs)
     task.control_timestep = env.control_timestep()
     return env

@@ -36,6 +36,7 @@ from dm_control.rl import control
 from dm_env import specs
 
 from musclesim.sim.batch import ThreadPool, default_threads
+from musclesim.sim.native import MAX_SLOTS, free_slots
 
 from .base import MuscleKind
 from .suite import load
@@ -184,6 +185,10 @@ def load_vector(domain_name: str, task_name: str, n: int, *, muscle: MuscleKind 
             raise ValueError("task_kwargs['random'] of a vector environment must be an int (environment i "
                              "gets random + i) or None; use seeds=[...] for other seeds")
     per = seeds_for(seeds, int(n))
+    free = free_slots()
+    if n > free:  # refused before any is made (each environment holds one simulation slot)
+        raise ValueError(f"n = {n}: more environments than the {free} simulations that can still be live at "
+                         f"once (at most {MAX_SLOTS}, {MAX_SLOTS - free} live now); close() others or use fewer")
     made: list[control.Environment] = []
     try:
         for s in per:

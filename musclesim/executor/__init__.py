@@ -9,10 +9,10 @@ modules above are re-exported here.
 
 from .base import (DASK_INSTALL, EXECUTORS, ClusterLost, Executor, ExecutorError, LocalExecutor, SerialExecutor,
                    default_workers)
-from .factory import check_available, get_executor
+from .factory import check_address, check_available, get_executor
 from .record import RecordError, TaskRecord, config_fingerprint
 from .threads import ThreadExecutor
 
 __all__ = ["Executor", "SerialExecutor", "LocalExecutor", "ThreadExecutor", "get_executor", "TaskRecord", "RecordError",
            "config_fingerprint", "default_workers", "EXECUTORS", "ExecutorError", "ClusterLost", "DASK_INSTALL",
-           "check_available"]
+           "check_available", "check_address"]

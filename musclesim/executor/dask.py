@@ -20,7 +20,9 @@ from __future__ import annotations
 
 import hashlib
 import logging
+import os
 import threading
+import time
 import uuid
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
@@ -32,7 +34,7 @@ from threadpoolctl import threadpool_limits
 from .. import resources
 from .base import TASK_BLAS_THREADS, ClusterLost, Executor, ExecutorError
 
-__all__ = ["DaskExecutor", "worker_versions", "package_fingerprint"]
+__all__ = ["DaskExecutor", "NoWorkers", "worker_versions", "package_fingerprint"]
 
 #: packages whose versions decide a simulation's numbers: client and every worker must agree
 _VERSIONED = ("musclesim", "mujoco", "numba", "numpy", "scipy")
@@ -108,6 +110,11 @@ def worker_versions() -> dict[str, str]:
     return out
 
 
+class NoWorkers(ClusterLost):
+    """Every Dask worker left (killed, or its allocation ended) while a batch waited: the batch is
+    given up after ``no_worker_s`` seconds, the finished tasks are in the caller's record."""
+
+
 class DaskExecutor(Executor):
     """Tasks on the Dask scheduler at ``address``; results are yielded as tasks finish.
 
@@ -116,8 +123,14 @@ class DaskExecutor(Executor):
     workers have joined, at most ``timeout_s`` seconds (also the limit for reaching the scheduler).
     :attr:`workers` is the number of worker processes when connected."""
 
-    def __init__(self, address: str, *, min_workers: int = 1, timeout_s: float = 60.0):
+    #: a batch with no worker connected for this long is given up (:class:`NoWorkers`); __init__ sets it
+    no_worker_s: float = 60.0
+
+    def __init__(self, address: str, *, min_workers: int = 1, timeout_s: float = 60.0,
+                 no_worker_s: float | None = None):
         self.address = str(address)
+        self.no_worker_s = float(no_worker_s if no_worker_s is not None else
+                                 os.environ.get("MUSCLESIM_DASK_NO_WORKER_S", timeout_s))
         as_file = "://" not in self.address and Path(self.address).is_file()
         if "://" not in self.address and not as_file and (self.address.endswith(".json") or "/" in self.address):
             raise ExecutorError(f"--address {self.address}: no such scheduler file; give the file written by "
@@ -186,9 +199,18 @@ class DaskExecutor(Executor):
         except (OSError, distributed.CancelledError) as exc:
             raise self._lost(len(tasks), len(tasks), exc) from None
         pending = set(futures)
+        stop = threading.Event()
+        starved: list[float] = []
+        watch = threading.Thread(target=self._watch_workers, args=(futures, stop, starved), daemon=True,
+                                 name="musclesim-dask-workers")
+        watch.start()
         try:
             for fut in distributed.as_completed(list(futures), loop=self._client.loop):
                 pending.discard(fut)
+                if fut.status == "cancelled" and starved:
+                    raise NoWorkers(f"no Dask worker was connected to the scheduler at {self.address} for "
+                                    f"{starved[0]:g} s, with {len(pending) + 1} of {len(tasks)} tasks of the batch "
+                                    f"unfinished; start workers ('dask worker {self.address} --nthreads 1')")
                 if fut.status == "cancelled":
                     raise self._lost(len(pending) + 1, len(tasks), None)
                 try:
@@ -202,11 +224,34 @@ class DaskExecutor(Executor):
         except OSError as exc:  # the connection dropped while waiting for the next result
             raise self._lost(len(pending), len(tasks), exc) from None
         finally:
+            stop.set()
             if pending:
                 try:
                     self._client.cancel(list(pending))
                 except Exception:  # the scheduler is gone: nothing left to cancel
                     pass
+
+    def _watch_workers(self, futures: Mapping[Any, str], stop: threading.Event, starved: list[float]) -> None:
+        """While a batch runs: when no worker has been connected for :attr:`no_worker_s` seconds (the
+        last one was killed, the allocation ended), cancel the batch, so that :meth:`map` stops with
+        one line instead of waiting forever for a worker that will not come."""
+        since = None
+        while not stop.wait(min(1.0, self.no_worker_s / 4)):
+            try:
+                n = len(self._client.nthreads())
+            except Exception:  # the scheduler is gone: map() reports that itself
+                return
+            if n:
+                since = None
+                continue
+            since = time.monotonic() if since is None else since
+            if time.monotonic() - since >= self.no_worker_s:
+                starved.append(self.no_worker_s)
+                try:
+                    self._client.cancel(list(futures))
+                except Exception:
+                    pass
+                return
 
     def _lost(self, unfinished: int, total: int, exc: BaseException | None) -> ClusterLost:
         why = f" ({_first_line(exc)})" if exc is not None and str(exc) else ""

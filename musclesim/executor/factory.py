@@ -7,9 +7,17 @@ how to install it (and ``--executor local`` never needs it).
 
 from __future__ import annotations
 
+import json
+import socket
+from pathlib import Path
+from urllib.parse import urlsplit
+
 from .base import DASK_INSTALL, EXECUTORS, Executor, ExecutorError, LocalExecutor, SerialExecutor, default_workers
 
-__all__ = ["get_executor", "check_available"]
+__all__ = ["get_executor", "check_available", "check_address"]
+
+#: how long the up-front probe of a scheduler's port waits (a refused port answers at once)
+PROBE_S = 5.0
 
 
 def _dask_executor_class() -> type[Executor]:
@@ -28,6 +36,45 @@ def check_available(kind: str) -> None:
     the command line calls it before anything runs."""
     if kind == "dask":
         _dask_executor_class()
+
+
+def check_address(address: str) -> None:
+    """Refuse a Dask ``--address`` that cannot be a scheduler, at once and before anything runs
+    (``distributed`` would retry it for its whole timeout, 60 s): neither ``SCHEME://HOST:PORT`` nor
+    an existing scheduler file, an unknown host, or a port where nothing listens (connection refused;
+    a probe of at most :data:`PROBE_S` s)."""
+    a = str(address)
+    if "://" not in a:
+        p = Path(a)
+        if not p.is_file():
+            if a.endswith(".json") or "/" in a:
+                raise ExecutorError(f"--address {a}: no such scheduler file; give the file written by "
+                                    f"'dask scheduler --scheduler-file FILE' or the scheduler's tcp://HOST:PORT")
+            raise ExecutorError(f"--address {a}: not a scheduler address (tcp://HOST:PORT, as 'dask scheduler' "
+                                f"prints it) nor an existing scheduler file")
+        try:
+            a = str(json.loads(p.read_text(encoding="utf-8"))["address"])
+        except (OSError, ValueError, KeyError, TypeError):
+            return  # the engine says what is wrong with the file
+    parts = urlsplit(a)
+    if parts.scheme not in ("tcp", "tls"):
+        return  # inproc://, ucx://, ws://: left to distributed
+    try:
+        host, port = parts.hostname, parts.port
+    except ValueError:
+        host, port = None, None
+    if not host or port is None:
+        raise ExecutorError(f"--address {address}: give the scheduler's {parts.scheme}://HOST:PORT (host and port)")
+    try:
+        with socket.create_connection((host, port), timeout=PROBE_S):
+            pass
+    except ConnectionRefusedError:
+        raise ExecutorError(f"--address {address}: nothing listens at {host}:{port} (connection refused); start "
+                            f"the scheduler with 'dask scheduler' and give the address it prints") from None
+    except socket.gaierror as exc:
+        raise ExecutorError(f"--address {address}: unknown host {host!r} ({exc.strerror or exc})") from None
+    except OSError:
+        return  # slow or filtered: the engine waits for it with its own timeout
 
 
 def get_executor(kind: str = "local", *, workers: int | None = None, address: str | None = None,

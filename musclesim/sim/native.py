@@ -44,7 +44,7 @@ from musclesim.muscles.jitcache import drop_stale_beside
 # entries when it changes.
 drop_stale_beside(__file__)
 
-__all__ = ["REG", "REG_LOCK", "MAX_SLOTS", "SLOT_WORDS", "Slot", "dispatch", "build_cfunc",
+__all__ = ["REG", "REG_LOCK", "MAX_SLOTS", "SLOT_WORDS", "Slot", "free_slots", "dispatch", "build_cfunc",
            "model_timestep_offset", "data_time_offset"]
 
 MAX_SLOTS = 256
@@ -256,6 +256,12 @@ class Slot:
 
 
 # ---- raw pointers ----------------------------------------------------------------------------
+def free_slots() -> int:
+    """How many more simulations can be live at once (of :data:`MAX_SLOTS`)."""
+    with REG_LOCK:
+        return int(np.count_nonzero(REG[:, W_DATA] == 0))
+
+
 def _ptr_intrinsic(nbtype):
     @intrinsic
     def _ptr(typingctx, addr):

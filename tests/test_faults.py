@@ -1432,6 +1432,47 @@ def test_32_34_force_over_a_read_only_tree_is_refused_before_anything_moves(tmp_
     no_temporary_folders(tmp_path)
 
 
+# ---- 35 and item 4: stderr is clean -------------------------------------------------------------------------------
+def test_32_35_mujoco_instability_warnings_are_not_printed(tmp_path):
+    """MuJoCo's "WARNING: Nan, Inf or huge value" lines (and its MUJOCO_LOG.TXT) after a large kick:
+    the MuscleError says it; nothing else reaches stdout, stderr or the folder."""
+    code = textwrap.dedent("""
+        from musclesim.sim import Event, MuscleError, Simulation, rollout
+        from musclesim.sim.binding import MUJOCO_WARNINGS
+        sim = Simulation.load("arm_2dof_ball", kind="hill_simple")
+        try:
+            rollout(sim, 0.5, events=[Event(0.25, dqvel={"shoulder": 1000.0})])
+        except MuscleError as exc:
+            assert "unstable" in str(exc)
+        assert any("The simulation is unstable" in w for w in MUJOCO_WARNINGS), list(MUJOCO_WARNINGS)
+        """)
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout == "" and "WARNING" not in proc.stderr, proc.stderr
+    assert list(tmp_path.iterdir()) == []                        # no MUJOCO_LOG.TXT
+
+
+def test_32_35_a_missing_gl_library_is_one_line_without_a_del_traceback(tmp_path):
+    import ctypes.util
+
+    if ctypes.util.find_library("OSMesa"):
+        pytest.skip("OSMesa is installed here: its failure cannot be provoked")
+    env = {**os.environ, "MUJOCO_GL": "osmesa", "PYOPENGL_PLATFORM": "osmesa"}
+    proc = subprocess.run([sys.executable, "-m", "musclesim", "render", "arm1dof-stabilise", "--quick", "--muscle",
+                           "hill_simple", "--duration", "0.05", "--out", str(tmp_path / "x.gif")],
+                          capture_output=True, text=True, cwd=ROOT, env=env, timeout=300)
+    assert proc.returncode == 2 and "Exception ignored" not in proc.stderr and "Traceback" not in proc.stderr
+    assert [ln for ln in proc.stderr.splitlines() if ln.strip()] == \
+        [ln for ln in proc.stderr.splitlines() if ln.startswith("musclesim: ")], proc.stderr
+
+
+def test_32_35_a_normal_run_prints_only_its_own_lines(tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "musclesim", "run", "exp2a", "--quick", "--muscle", "hill_simple",
+                           "--no-progress", "--workers", "1", "--out", str(tmp_path / "R")],
+                          capture_output=True, text=True, cwd=tmp_path, timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    assert all(ln.startswith("musclesim") for ln in proc.stderr.splitlines() if ln.strip()), proc.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["R"]
 
 
 @pytest.mark.parametrize("env,says", [

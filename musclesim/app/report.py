@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 import os
+import warnings
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -135,7 +136,14 @@ def _figures(folder: Path, summary: Mapping[str, Any]) -> list[Path]:
     except OSError as exc:
         raise UserError(f"{folder}: a series file cannot be read ({exc}); rerun the scenario") from None
     (folder / "figures").mkdir(exist_ok=True)
-    return [folder / p for p in mod.figures(folder, summary, series)]
+    with warnings.catch_warnings():
+        # the drawing library's notes on an empty panel (a subject whose trials were all skipped, a
+        # curve of NaN from a failed variant): the figure is still right, and a user cannot act on them
+        warnings.filterwarnings("ignore", message=r"No artists with labels found", category=UserWarning)
+        warnings.filterwarnings("ignore", message=r"(Data has no positive values|Attempt(ed)? to set non-positive)",
+                                category=UserWarning)
+        warnings.filterwarnings("ignore", message=r"All-NaN (slice|axis) encountered", category=RuntimeWarning)
+        return [folder / p for p in mod.figures(folder, summary, series)]
 
 
 #: the documents a report refers to, shipped with the package (musclesim.resources.doc_path)

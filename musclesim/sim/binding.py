@@ -21,6 +21,7 @@ checkpoints, copy, release) belong together; the raw slot layout is in :mod:`.na
 
 from __future__ import annotations
 
+import collections
 import itertools
 import weakref
 from dataclasses import dataclass
@@ -590,6 +591,22 @@ def _release(native: N.Slot, token: int) -> None:
 _UNSTABLE = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADQACC,
              mujoco.mjtWarning.mjWARN_BADCTRL)
 _UNSTABLE_NAMES = ("bad qpos", "bad qvel", "bad qacc", "bad ctrl")
+
+#: MuJoCo's last warning texts. MuJoCo prints each warning to stdout and appends it to a
+#: MUJOCO_LOG.TXT in the current folder; musclesim reads its warning counters instead
+#: (:meth:`Simulation.check` turns the instability warnings into a MuscleError with the time), so the
+#: texts are kept here, not printed: a user cannot act on a "WARNING: Nan, Inf or huge value" line
+#: that the error right after it explains
+MUJOCO_WARNINGS: collections.deque[str] = collections.deque(maxlen=32)
+
+
+def _keep_mujoco_warning(text: str) -> None:
+    MUJOCO_WARNINGS.append(str(text).strip())
+
+
+if mujoco.get_mju_user_warning() is None:  # the user's own handler, if any, stays
+    mujoco.set_mju_user_warning(_keep_mujoco_warning)
+
 
 def _raise_for_slot(slot: int) -> None:
     entry = _LIVE.get(slot)

@@ -70,12 +70,14 @@ def test_record_resumes_and_ignores_a_torn_line(tmp_path):
     path = tmp_path / "tasks.jsonl"
     with TaskRecord(path) as rec:
         rec.add("a", 1.5)
-        rec.add("b", None)
+        rec.add("b", {"x": None})
         rec.add("a", 99)  # already recorded: kept as first written
+        with pytest.raises(ValueError, match="a result of None cannot be recorded"):
+            rec.add("n", None)  # what the reader takes for a damaged record (test_faults.py, issue 32 row 24)
     with path.open("a") as fh:
         fh.write('{"key": "c", "resu')  # killed mid-write
     rec = TaskRecord(path)
-    assert rec.done == {"a": 1.5, "b": None}
+    assert rec.done == {"a": 1.5, "b": {"x": None}}
     assert "c" not in rec and len(rec) == 2
     rec.add("c", [1, 2])
     rec.close()

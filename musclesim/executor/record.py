@@ -61,11 +61,11 @@ class TaskRecord:
         self.schema = dict(schema or {})
         self._done: dict[str, Any] = {}
         self._fh: Any = None
-        torn = False
+        unended, torn_bytes = False, 0
         if self.path.exists():
             data = self.path.read_bytes()
             lines = data.split(b"\n")
-            torn = bool(lines) and lines[-1] != b""
+            unended = bool(lines) and lines[-1] != b""
             for i, raw in enumerate(lines):
                 if not raw.strip():
                     continue
@@ -73,11 +73,17 @@ class TaskRecord:
                 row = self._parse(raw, i + 1, torn_ok=last)
                 if row is not None:
                     self._done[row[0]] = row[1]
+                elif last:
+                    torn_bytes = len(raw)
         if readonly:
             return
         self.path.parent.mkdir(parents=True, exist_ok=True)
+        if torn_bytes:  # drop the torn last line of a killed run, so that no damaged line stays inside
+            with self.path.open("r+b") as fh:
+                fh.truncate(len(data) - torn_bytes)
+            unended = False
         self._fh = self.path.open("a", encoding="utf-8")
-        if torn:  # end the torn line so the next record starts on a line of its own
+        if unended:  # a whole last line without its newline: end it so the next record has a line of its own
             self._fh.write("\n")
 
     def _bad(self, line: int, why: str) -> RecordError:
@@ -87,12 +93,13 @@ class TaskRecord:
     def _parse(self, raw: bytes, line: int, *, torn_ok: bool) -> tuple[str, Any] | None:
         try:
             row = json.loads(raw.decode("utf-8"))
-        except UnicodeDecodeError:
-            raise self._bad(line, "not UTF-8 text") from None
-        except json.JSONDecodeError:
+        except (UnicodeDecodeError, json.JSONDecodeError) as exc:
             if torn_ok:
-                return None  # torn last line of a killed run
-            raise self._bad(line, "not a JSON line") from None
+                return None  # torn last line of a killed run (cut anywhere, a character's bytes too)
+            if raw.startswith(b'{"key":') and not raw.rstrip().endswith(b"}"):
+                return None  # a torn line that an earlier version ended with a newline: the task runs again
+            why = "not UTF-8 text" if isinstance(exc, UnicodeDecodeError) else "not a JSON line"
+            raise self._bad(line, why) from None
         if not isinstance(row, dict) or not isinstance(row.get("key"), str) or "result" not in row:
             raise self._bad(line, 'not a {"key": ..., "result": ...} object')
         key, result = row["key"], row["result"]
@@ -126,11 +133,15 @@ class TaskRecord:
         return len(self._done)
 
     def add(self, key: str, result: Any) -> None:
-        """Record the result of task ``key`` durably (once; a key already recorded is ignored)."""
+        """Record the result of task ``key`` durably (once; a key already recorded is ignored). A result
+        of None is refused (``ValueError``): reading takes a null result for a damaged record."""
         if key in self._done:
             return
         if self._fh is None:
             raise ValueError(f"{self.path}: opened read-only")
+        if result is None:  # the reader takes a null result for a damaged record (_parse)
+            raise ValueError(f"task {key!r}: a result of None cannot be recorded (a null result marks a damaged "
+                             f"record); return a value")
         self._fh.write(json.dumps({"key": key, "result": result}, separators=(",", ":")) + "\n")
         self._fh.flush()
         os.fsync(self._fh.fileno())

@@ -982,6 +982,25 @@ def test_32_09_one_and_two_workers_give_identical_fits(tmp_path, capsys, wrist_r
     assert fits[0] == fits[1]                                    # every estimate, bit for bit
 
 
+def _blas_threads(_) -> int:
+    from threadpoolctl import threadpool_info
+
+    return max((p["num_threads"] for p in threadpool_info() if p["user_api"] == "blas"), default=1)
+
+
+def test_32_09_every_engine_runs_its_tasks_with_one_blas_thread():
+    """Where this process's BLAS has more than one thread (the fits above can agree anyway, when a
+    problem is too small for BLAS to split): a task sees one thread whichever engine runs it."""
+    from musclesim.executor import get_executor
+
+    if _blas_threads(None) < 2:
+        pytest.skip("this process's BLAS has one thread already")
+    for workers in (1, 2):
+        with get_executor("local", workers=workers) as ex:
+            assert {n for _, n in ex.map(_blas_threads, {"a": 0, "b": 1})} == {1}, workers
+    assert _blas_threads(None) >= 2                              # restored after the tasks
+
+
 # ---- 17, 24. task records validated line by line (mechanism h) ---------------------------------------------
 @pytest.mark.parametrize("edit,says", [
     ("stable_yes", 'stable = "yes", expected true or false'),

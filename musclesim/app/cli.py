@@ -27,17 +27,19 @@ Everything imported at the top is free of mujoco.
 from __future__ import annotations
 
 import argparse
+import errno
 import os
 import signal
 import sys
 import threading
+from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 
 import musclesim
 
-from ..executor import EXECUTORS, check_available, default_workers
+from ..executor import EXECUTORS, TaskRecord, check_address, check_available, default_workers
 from ..experiments.variants import MUSCLE_CHOICES
-from ..io import UserError, read_summary
+from ..io import UserError, folders_locked, read_summary, refuse_input_as_output
 from ..render import command as render_command
 from ..render import gl
 from . import convertcmd
@@ -46,7 +48,7 @@ from .options import argtype
 
 __all__ = ["main", "build_parser"]
 
-EXIT_OK, EXIT_USAGE, EXIT_INTERRUPTED, EXIT_TERMINATED = 0, 2, 130, 143
+EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED, EXIT_TERMINATED = 0, 1, 2, 130, 143
 
 
 class _Parser(argparse.ArgumentParser):
@@ -98,11 +100,11 @@ def build_parser() -> argparse.ArgumentParser:
                         "Wilson 95 %% interval (docs/ensembles.md). Resumable; runs on --executor")
     r.add_argument("--no-progress", action="store_true", help="no progress bars")
     # wrist only (musclesim.experiments.wrist): also write a synthetic recording set and its truth
-    r.add_argument("--subjects", type=argtype(opt.count, "--subjects"), default=None, metavar="N",
+    r.add_argument("--subjects", type=argtype(opt.count, "--subjects", hi=opt.MAX_SUBJECTS), default=None, metavar="N",
                    help="wrist: also write a synthetic recording set of N subjects (recordings.csv, truth.json)")
-    r.add_argument("--repetitions", type=argtype(opt.count, "--repetitions"), default=3, metavar="R",
-                   help="wrist: repetitions per condition (3)")
-    r.add_argument("--noise", type=argtype(opt.amount, "--noise", unit="N m"), default=None, metavar="SIGMA",
+    r.add_argument("--repetitions", type=argtype(opt.count, "--repetitions", hi=100), default=None, metavar="R",
+                   help="wrist --subjects: repetitions per condition (3)")
+    r.add_argument("--noise", type=argtype(opt.amount, "--noise", unit="N m", hi=10.0), default=None, metavar="SIGMA",
                    help="wrist: torque noise sd in N m (default: scenarios/wrist.toml)")
     render_command.add_video_option(r)
     rep = sub.add_parser("report", help="rebuild figures and report.md from saved results, without simulating")
@@ -116,7 +118,7 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--out", type=Path, required=True, metavar="DIR", help="results folder")
     f.add_argument("--workers", type=argtype(opt.count, "--workers"), default=None, metavar="N",
                    help="parallel processes across subjects (default: all cores)")
-    f.add_argument("--starts", type=argtype(opt.count, "--starts"), default=None, metavar="N",
+    f.add_argument("--starts", type=argtype(opt.count, "--starts", hi=1000), default=None, metavar="N",
                    help="starts per subject (scenarios/wrist.toml)")
     f.add_argument("--seed", type=argtype(opt.seed, "--seed"), default=0, metavar="N",
                    help="seed of the random starts (0)")
@@ -175,6 +177,8 @@ def check_executor_options(a: argparse.Namespace) -> None:
         raise UserError(f"--address {a.address}: only --executor dask connects to a cluster; "
                         f"add --executor dask or drop --address")
     check_available(a.executor)
+    if a.executor == "dask":
+        check_address(a.address)  # at once: distributed would retry a bad address for 60 s
 
 
 def _cmd_list() -> int:
@@ -213,16 +217,22 @@ def _cmd_run(a: argparse.Namespace) -> int:
     check_executor_options(a)
     _default_workers(a)
     overrides = parse_overrides(a.set)
-    if a.subjects is not None or a.noise is not None:
-        if overrides:
-            raise UserError("--set does not apply to the synthetic recording set (--subjects); run wrist without it")
-        if a.ensemble is not None:
-            raise UserError("--ensemble does not apply to the synthetic recording set (--subjects)")
+    if a.subjects is not None or a.noise is not None or a.repetitions is not None:
         if a.scenario != "wrist":
             raise UserError("--subjects / --repetitions / --noise belong to scenario wrist only")
         if a.subjects is None:
-            raise UserError("--noise needs --subjects N (the synthetic recording set)")
-        out = synthetic.run_with_synthetic(out=a.out, subjects=a.subjects, repetitions=a.repetitions,
+            given = "--noise" if a.noise is not None else "--repetitions"
+            raise UserError(f"{given} needs --subjects N (the synthetic recording set)")
+        # every other option of run either applies to the synthetic set or is an error (never ignored)
+        ignored = [flag for flag, given in (("--set", bool(overrides)), ("--ensemble", a.ensemble is not None),
+                                             ("--resume", a.resume is not None), ("--max-sims", a.max_sims is not None),
+                                             (f"--muscle {a.muscle}", a.muscle != "all"), ("--full", a.full),
+                                             ("--video", bool(getattr(a, "video", None))))
+                   if given]
+        if ignored:
+            raise UserError(f"{ignored[0]} does not apply to the synthetic recording set (--subjects): the wrist "
+                            f"run with --subjects is one fresh run of its Huxley model; drop {ignored[0].split()[0]}")
+        out = synthetic.run_with_synthetic(out=a.out, subjects=a.subjects, repetitions=a.repetitions or 3,
                                            noise=a.noise, seed=a.seed, workers=a.workers, force=a.force,
                                            quick=a.quick, progress=not a.no_progress, executor=a.executor,
                                            address=a.address)
@@ -255,12 +265,41 @@ def _cmd_report(a: argparse.Namespace) -> int:
         raise UserError(f"{what}: is a folder; give a file name")
     if not md.parent.is_dir():
         raise UserError(f"{what}: folder {md.parent} does not exist")
-    try:
-        path = report.build(list(a.dirs), md, saved=True)
-    except PermissionError as exc:
-        raise UserError(f"cannot write the report or its figures ({exc.filename}: permission denied)") from None
+    # what report reads (everything saved in the folders but the report and figures it rebuilds)
+    inputs = [p for d in a.dirs for p in Path(d).rglob("*") if p.is_file() and p.name != "report.md"
+              and "figures" not in p.relative_to(d).parts]
+    refuse_input_as_output(md, inputs, "--out")
+    with folders_locked(a.dirs, "report"):  # no run replaces a folder while it is read, and the reverse
+        try:
+            path = report.build(list(a.dirs), md, saved=True)
+        except PermissionError as exc:
+            raise UserError(f"cannot write the report or its figures ({exc.filename}: permission denied)") from None
     print(path)
     return EXIT_OK
+
+
+#: what to do about an OS error a command met (the file it names is in the message)
+_OS_FAULTS = {
+    errno.ENOSPC: "the disk is full: free space (or choose an --out on another disk) and run again",
+    errno.EDQUOT: "the disk quota is exceeded: free space (or choose an --out on another disk) and run again",
+    errno.ENAMETOOLONG: "the name is too long for the file system: choose a shorter --out",
+    errno.ELOOP: "a loop of symbolic links: remove the link or choose another --out",
+    errno.EACCES: "permission denied: choose an --out you can write, or change the folder's permissions",
+    errno.EPERM: "operation not permitted: choose an --out you can write",
+    errno.EROFS: "the file system is read-only: choose an --out on a writable disk",
+}
+
+
+def _machine_fault(exc: BaseException) -> str | None:
+    """One line for an OS error or a broken worker pool (:data:`_OS_FAULTS`), or None for an error
+    that is a bug of ours (a traceback is the right report there)."""
+    if isinstance(exc, BrokenProcessPool):
+        return ("a worker process died (killed from outside, or by the system for want of memory); the finished "
+                "work is kept where the run keeps a task record")
+    if isinstance(exc, OSError) and exc.errno in _OS_FAULTS:
+        where = exc.filename if exc.filename is not None else ""
+        return f"{where}{': ' if where else ''}{exc.strerror or exc}: {_OS_FAULTS[exc.errno]}"
+    return None
 
 
 class Terminated(KeyboardInterrupt):
@@ -277,6 +316,23 @@ def _one_line(text: str, limit: int = 600) -> str:
     return text if len(text) <= limit else text[:limit - 30] + f" ... ({len(text) - limit + 30} more characters)"
 
 
+def _n_recorded(work: Path) -> int:
+    """Finished tasks in the task records under ``work`` (their configuration lines not counted: a
+    fit stopped before any subject finished has a record with nothing in it to resume)."""
+    n = 0
+    try:
+        records = list(work.glob("**/*.jsonl"))
+    except OSError:  # an --out the file system refuses (too long a name, a loop of links): no record
+        return 0
+    for rec in records:
+        try:
+            with TaskRecord(rec, readonly=True) as r:
+                n += sum(not k.startswith("__") for k in r.done)
+        except UserError:  # damaged: --resume will say so
+            n += 1
+    return n
+
+
 def _interrupted_hint(args: argparse.Namespace | None) -> str:
     """What an interrupted command left and how to continue it."""
     if args is None:
@@ -288,7 +344,7 @@ def _interrupted_hint(args: argparse.Namespace | None) -> str:
     from .runner import work_dir
 
     work = work_dir(Path(out))
-    if any(work.glob("**/*.jsonl")):
+    if _n_recorded(work):
         again = f"--resume {out}" if args.command == "run" else "--resume"
         return f"; nothing was written to {out}, the finished tasks are kept in {work}: continue with the same command plus {again}"
     return f"; nothing was written to {out}"
@@ -308,6 +364,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "run":
             return _cmd_run(args)
         if args.command == "render":
+            gl.check_platform()  # before dm_control is imported (it fails on a mismatch with an ImportError)
             from .. import envs
             from ..experiments import scenes
 
@@ -330,6 +387,12 @@ def main(argv: list[str] | None = None) -> int:
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())  # so that the interpreter's final flush stays quiet
         return EXIT_OK
+    except (OSError, BrokenProcessPool) as exc:  # the error boundary: the machine's faults, one line each
+        what = _machine_fault(exc)
+        if what is None:
+            raise
+        print(f"musclesim: error: {_one_line(what + _interrupted_hint(args))}", file=sys.stderr)
+        return EXIT_FAILED
     finally:
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)

@@ -22,13 +22,13 @@ from ..experiments import ensemble as ens
 from ..experiments import registry
 from ..experiments.causes import annotate as annotate_causes
 from ..experiments.overrides import Overrides, check_spec
-from ..experiments.protocol import RunOptions
+from ..experiments.protocol import RunOptions, preflight
 from ..experiments.variants import MUSCLE_CHOICES, VARIANTS, select_variants
-from ..executor import EXECUTORS, ClusterLost
+from ..executor import EXECUTORS, ClusterLost, TaskRecord
 from ..sim import warm
 from ..io import ResultsDir, UserError, results_lock, write_json, write_series
 
-__all__ = ["run", "default_out", "ENSEMBLE_MAX"]
+__all__ = ["run", "default_out", "ENSEMBLE_MAX", "check_parts", "check_resume"]
 
 #: the largest --ensemble (a Wilson interval at n = 10 000 is +-1 %; more buys nothing here)
 ENSEMBLE_MAX = 10_000
@@ -166,10 +166,7 @@ def run(name: str, *, muscle: str = "all", out: Path | None = None, quick: bool 
                         f"({', '.join(parts)}) with --set, e.g. musclesim run {parts[0]} --set ...")
     if quick and full:
         raise UserError("--quick and --full exclude each other: give one")
-    if overrides:  # a bad key or value fails here, before anything is written
-        cfg = registry.load(name, quick=quick, overrides=overrides, full=full)
-        if overrides.spec:
-            check_spec(overrides.spec, select_variants(cfg["models"], muscle) or list(cfg["models"]))
+    check_parts(name, parts, muscle=muscle, quick=quick, full=full, overrides=overrides, max_sims=max_sims)
     workers = opt.count(workers, "--workers")
     seed = opt.seed(seed)
     if max_sims is not None:
@@ -187,6 +184,59 @@ def run(name: str, *, muscle: str = "all", out: Path | None = None, quick: bool 
                     progress=progress, resume=resume, max_sims=max_sims, executor=executor, address=address,
                     overrides=overrides, full=full, ensemble=ensemble)
     return target
+
+
+def check_parts(name: str, parts: list[str], *, muscle: str, quick: bool, full: bool,
+                overrides: Overrides | None, max_sims: int | None) -> None:
+    """Every option checked against every scenario ``name`` runs, before any work (a suite checks all
+    its parts first): each part's file and ``--set`` values load, each part has a model of kind
+    ``muscle``, what each part can check without simulating holds (:func:`.protocol.preflight`: its
+    runs' muscles and lengths, the joints it names), and ``--max-sims`` is refused where no part
+    takes it."""
+    missing = []
+    for part in parts:
+        cfg = registry.load(part, quick=quick, overrides=overrides if name not in registry.SUITES else None,
+                            full=full)
+        chosen = select_variants(cfg["models"], muscle)
+        if not chosen:
+            missing.append((part, cfg["models"]))
+            continue
+        if overrides and overrides.spec:
+            check_spec(overrides.spec, chosen)
+        preflight(registry.protocol(part), cfg, chosen)  # its runs, muscles, joints: before any part runs
+    if missing:
+        part, models = missing[0]
+        having = [p for p in parts if p not in {m[0] for m in missing}]
+        where = (f"; run a part that has it ({', '.join(having)})" if having else "")
+        raise UserError(f"--muscle {muscle}: scenario {part!r}{f' (part of {name!r})' if part != name else ''} "
+                        f"has no model of kind {muscle!r}; its models: {', '.join(models)}{where}")
+    if max_sims is not None and not any(p in registry.MAX_SIMS_SCENARIOS for p in parts):
+        raise UserError(f"--max-sims {max_sims}: scenario {name!r} runs a fixed set of simulations; --max-sims "
+                        f"applies to {', '.join(registry.MAX_SIMS_SCENARIOS)}")
+
+
+def _records(work: Path) -> dict[str, int]:
+    """The task records in ``work``: ``{record name: finished tasks}`` (``exp2a``, ``exp2a.ensemble``, ...)."""
+    out = {}
+    for rec in sorted(work.glob("*/tasks.jsonl")):
+        with TaskRecord(rec, readonly=True) as r:
+            out[rec.parent.name] = sum(not k.startswith("__") for k in r.done)
+    return out
+
+
+def check_resume(work: Path, target: Path, name: str, parts: list[str], ensemble: int | None) -> None:
+    """``--resume`` never deletes a record it did not make: a record of another scenario, or an
+    ensemble's record resumed without ``--ensemble``, is refused with the options that resume it."""
+    for rec, n in _records(work).items():
+        base, is_ens = (rec[:-len(".ensemble")], True) if rec.endswith(".ensemble") else (rec, False)
+        if base not in parts:
+            raise UserError(f"--resume {target}: its task record {work / rec} holds {n} finished task(s) of "
+                            f"scenario {base!r}, not of {name!r}; resume it with 'musclesim run {base} "
+                            f"--resume {target}' and the options of that run, or choose another --out")
+        if is_ens and ensemble is None:
+            raise UserError(f"--resume {target}: its task record {work / rec} holds {n} finished ensemble "
+                            f"variant(s) of {base!r}; resume with --ensemble N (the N of the stopped run) "
+                            f"and --resume {target}")
 
 
 def _run_locked(name: str, parts: list[str], target: Path, *, muscle: str, quick: bool, seed: int, workers: int,
@@ -215,6 +265,8 @@ def _run_locked(name: str, parts: list[str], target: Path, *, muscle: str, quick
     elif work.exists():
         shutil.rmtree(work)
     try:
+        if resume:
+            check_resume(work, target, name, parts, ensemble)
         _run_into(name, parts, target, work, muscle=muscle, quick=quick, seed=seed, workers=workers, force=force,
                   progress=progress, max_sims=max_sims, executor=executor, address=address, overrides=overrides,
                   full=full, ensemble=ensemble)

@@ -23,10 +23,10 @@ import numpy as np
 from musclesim.muscles import create, simulate
 
 from .config import MAX_BINS, MAX_STEPS, Key, Table
-from .overrides import draw_values, with_user_values
+from .overrides import check_unused, draw_values, spec_overrides, with_user_values
 from .variants import VARIANTS
 
-__all__ = ["RunSpec", "execute", "Check", "grid", "ramp_profile", "step_excitation", "keep_mask",
+__all__ = ["RunSpec", "execute", "check_runs", "Check", "grid", "ramp_profile", "step_excitation", "keep_mask",
            "passive_start", "muscle_overrides", "bin_override", "N_BINS", "N_BINS_THESIS", "SIM_SCHEMA", "MUSCLE_SCHEMA", "INITIAL_SCHEMA", "EXCITATION_SCHEMA",
            "OUTPUT_SCHEMA", "RAMP_ENTRY", "check", "agrees", "save_figure", "VERDICTS", "verdict_of",
            "verdict_counts"]
@@ -69,6 +69,28 @@ def execute(spec: RunSpec) -> dict[str, np.ndarray]:
 
 
 execute.warm = ("simulate",)  # the kernels it calls: musclesim.sim.warm loads only these before the workers fork
+
+
+def check_runs(specs: list[RunSpec], cfg: Mapping[str, Any]) -> None:
+    """Before any run starts: every run's muscle is built (a bad parameter is a ``ValueError`` naming
+    it), its MTC length must stay above its tendon's length over the whole run (a ``ValueError``
+    naming the run, the model and both lengths), and a ``--set spec.*`` parameter that none of the
+    runs' muscles reads is refused (:func:`.overrides.check_unused`). Otherwise these failed inside
+    a worker after the computing had started, naming neither the file nor the muscle."""
+    built = []
+    for spec in specs:
+        var = VARIANTS[spec.variant]
+        try:
+            m = create(var.kind, **{**spec.overrides, **var.options})
+        except (ValueError, TypeError) as exc:
+            raise ValueError(f"run {spec.id!r} (model {spec.variant}): {exc}") from None
+        lo = float(np.min(spec.l_mtc))
+        if lo <= m.min_l_mtc:
+            raise ValueError(f"run {spec.id!r} (model {spec.variant}): the MTC length reaches {lo:.6g} m, not more "
+                             f"than the {m._tendon_what} = {m.min_l_mtc:.6g} m (the contractile element would have "
+                             f"a negative length)")
+        built.append((spec.variant, m.params))
+    check_unused(built, spec_overrides(cfg).get("*", {}))
 
 
 def muscle_params(spec: RunSpec) -> dict[str, Any]:
@@ -117,6 +139,10 @@ def ramp_profile(n: int, dt: float, l0: float, ramps: list[Mapping[str, Any]]) -
 def step_excitation(t: np.ndarray, dt: float, exc: Mapping[str, Any]) -> np.ndarray:
     """Excitation ``before`` until ``t_on`` (s), ``after`` from then on."""
     i_on = steps(exc["t_on"], dt)
+    if i_on > t.shape[0] - 1:
+        raise ValueError(f"excitation.t_on = {exc['t_on']:g} s is after the simulation ends (t_end = "
+                         f"{(t.shape[0] - 1) * dt:g} s): the excitation would never change; lower it or raise "
+                         f"simulation.t_end")
     u = np.full(t.shape[0], float(exc["before"]))
     u[i_on:] = float(exc["after"])
     return u
@@ -127,7 +153,13 @@ def keep_mask(n: int, dt: float, stride: int, windows: list[list[float]]) -> np.
     keep = np.zeros(n, dtype=bool)
     keep[::stride] = True
     keep[-1] = True
+    t_end = (n - 1) * dt
     for t0, t1 in windows:
+        if t1 < t0:
+            raise ValueError(f"output.detail window [{t0:g}, {t1:g}] s is reversed: give [start, end]")
+        if t0 > t_end + 0.5 * dt:
+            raise ValueError(f"output.detail window [{t0:g}, {t1:g}] s starts after the simulation ends (t_end = "
+                             f"{t_end:g} s): it would save nothing")
         keep[max(steps(t0, dt), 0):min(steps(t1, dt) + 1, n)] = True
     return keep
 

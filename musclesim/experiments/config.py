@@ -26,6 +26,7 @@ from typing import Any, Mapping
 
 from ..io import UserError, read_text
 from ..ranges import OutOfRange, check_number
+from ..muscles.bounds import implausible
 from .variants import VARIANTS
 
 __all__ = ["ScenarioError", "MAX_BINS", "MAX_STEPS", "Key", "Table", "TableMap", "ArrayOfTables", "COMMON", "load_config",
@@ -131,6 +132,9 @@ def _check_number(file: str, key: str, value: Any, spec: Key, integer: bool = Fa
                      unit=spec.unit)
     except OutOfRange as exc:
         raise _bad(file, key, value, str(exc)) from None
+    why = implausible(float(value), spec.unit) if spec.hi is None or spec.lo is None else None  # muscles.bounds
+    if why is not None:
+        raise _bad(file, key, value, why)
     return value
 
 

@@ -26,14 +26,16 @@ from . import compile_notice, jitcache
 
 compile_notice.install()  # a one-line notice before the first (uncached) kernel compile
 jitcache.install()  # stale cache entries go before numba first compiles or loads a kernel, not now (jitcache.py)
+jitcache.heal_damaged_entries()  # a truncated cache file is a miss, not a crash (patches numba's reader in memory)
 
 from .kernels import (N_OUT, OUT_ACT, OUT_F_CE, OUT_F_PE, OUT_F_SE, OUT_FORCE, OUT_L_CE, OUT_STIFF,
                       OUT_V_CE, OUTPUT_NAMES, OUTPUTS)
 from .model import KIND_SUMMARY, KINDS, Muscle, SimResult, create, pack, params_class, simulate, thelen_toe
 from .params import (HillParams, HillSrsParams, HuxleyDMParams, HuxleyParams, HuxleyThesisParams, MuscleParams,
-                     describe)
+                     describe, unused_parameters)
 
 __all__ = ["create", "simulate", "Muscle", "SimResult", "KINDS", "KIND_SUMMARY", "pack", "thelen_toe", "params_class", "HuxleyParams",
-           "HuxleyThesisParams", "HuxleyDMParams", "HillParams", "HillSrsParams", "MuscleParams", "describe", "N_OUT",
+           "HuxleyThesisParams", "HuxleyDMParams", "HillParams", "HillSrsParams", "MuscleParams", "describe",
+           "unused_parameters", "N_OUT",
            "OUT_FORCE", "OUT_F_CE", "OUT_F_PE",
            "OUT_F_SE", "OUT_L_CE", "OUT_V_CE", "OUT_ACT", "OUT_STIFF", "OUTPUTS", "OUTPUT_NAMES"]

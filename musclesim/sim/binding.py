@@ -21,6 +21,7 @@ checkpoints, copy, release) belong together; the raw slot layout is in :mod:`.na
 
 from __future__ import annotations
 
+import collections
 import itertools
 import weakref
 from dataclasses import dataclass
@@ -32,6 +33,7 @@ import numpy as np
 
 from musclesim import resources
 from musclesim.muscles import KINDS, N_OUT, OUT_FORCE, OUTPUT_NAMES, Muscle, create
+from musclesim.muscles.guard import first_absurd
 
 from . import callback as CB
 from . import excitation as excitation_rule
@@ -143,6 +145,10 @@ class MuscleSet:
                 muscle = create(k, **prm)
             except (TypeError, ValueError) as exc:
                 raise SpecError(f"{where}: muscle kind {k!r}: {exc}") from None
+            if not l_rest > muscle.min_l_mtc:  # checked here, not at the first step (a ValueError in a worker)
+                raise SpecError(f"{where}: muscle kind {k!r}: l_rest = {l_rest:g} m is not more than the "
+                                f"{muscle._tendon_what} = {muscle.min_l_mtc:g} m (the contractile element would "
+                                f"have a negative length)")
             offset = l_rest - sum(c * model.qpos0[model.jnt_qposadr[j]] for j, c in arms)
             self.muscles.append(BoundMuscle(
                 name=ms.name, kind=k, muscle=muscle, tendon=ms.tendon, tendon_id=tid, actuator=ms.actuator,
@@ -312,6 +318,9 @@ class Simulation:
         self._l = np.zeros(nm)
         self._v = np.zeros(nm)
         self._u = np.zeros(nm)
+        self._fmax = np.array([float(b.muscle.params.f_max) for b in muscles.muscles])
+        self._warned = 0  # MuJoCo's instability warnings already reported (check())
+        self._t_checked = 0.0  # the time of the last check() that passed
         self._native = N.Slot()  # its registry row and bookkeeping words
         self._slot = -1
         self._initial_activation = np.zeros(nm)
@@ -461,8 +470,29 @@ class Simulation:
         return self.muscles.l_mtc(self.data)
 
     def check(self) -> None:
-        """Raise :class:`~musclesim.sim.errors.MuscleError` if a muscle produced a non-finite output."""
+        """Raise :class:`~musclesim.sim.errors.MuscleError` if a muscle produced a non-finite output
+        or a force beyond :data:`musclesim.muscles.guard.FORCE_LIMIT` f_max, or MuJoCo flagged the
+        simulation unstable (its ``BADQPOS/BADQVEL/BADQACC/BADCTRL`` warnings: it then resets the
+        state itself and would go on from there)."""
         _raise_for_slot(self._slot)
+        d = self.data
+        warned = self._n_warnings()
+        if warned > self._warned:
+            self._warned = warned
+            kinds = [f"{_UNSTABLE_NAMES[j]} x{int(d.warning[w].number)} (index {int(d.warning[w].lastinfo)})"
+                     for j, w in enumerate(_UNSTABLE) if d.warning[w].number]
+            raise MuscleError(f"{self!r}: MuJoCo found the simulation unstable after t = {self._t_checked:.6g} s "
+                              f"({', '.join(kinds)}) and reset its state; the results from there are not a "
+                              f"continuation. Reduce the time step or the kicks, or check the model; call reset() "
+                              f"or set_state() to continue.", time=self._t_checked)
+        absurd = first_absurd(self._out[None], self._fmax)
+        if absurd is not None:
+            _, i, _, why = absurd
+            b = self.muscles.muscles[i]
+            raise MuscleError(f"muscle {b.name!r} ({b.kind} on tendon {b.tendon!r}): {why} at t = "
+                              f"{float(d.time):.6g} s; a numerical blow-up: reduce the time step or check the "
+                              f"inputs. Call reset() or set_state() to continue.", muscle=b.name, time=float(d.time))
+        self._t_checked = float(d.time)
 
     @property
     def failed(self) -> bool:
@@ -481,6 +511,7 @@ class Simulation:
                 raise KeyError(f"no keyframe {keyframe!r} in the model")
             mujoco.mj_resetDataKeyframe(m, d, kid)
         self._native.clear()
+        self._warned, self._t_checked = self._n_warnings(), float(self.data.time)
         self._set_initial(self._initial_activation if activation is None else activation)
         mujoco.mj_forward(m, d)
 
@@ -499,6 +530,9 @@ class Simulation:
             self._out[i] = b.muscle.evaluate(s, float(lm[i]))
             self._held[i] = self._out[i, OUT_FORCE]
 
+    def _n_warnings(self) -> int:
+        return sum(int(self.data.warning[w].number) for w in _UNSTABLE)
+
     def get_state(self) -> SimState:
         """Checkpoint of MuJoCo's full physics state and the muscle state (after :meth:`sync`)."""
         spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
@@ -509,6 +543,9 @@ class Simulation:
 
     def set_state(self, state: SimState) -> None:
         """Restore a :meth:`get_state` checkpoint (of this or a same-model simulation)."""
+        if not isinstance(state, SimState):
+            raise TypeError(f"set_state() takes the SimState that get_state() returned, not a "
+                            f"{type(state).__name__}")
         if state.muscle.shape != self._s.shape:
             raise ValueError("the checkpoint belongs to a different muscle set")
         mujoco.mj_setState(self.model, self.data, state.physics, mujoco.mjtState.mjSTATE_FULLPHYSICS)
@@ -518,6 +555,7 @@ class Simulation:
         self._u[:] = state.excitation
         self._native.restore(int(self.data.timer.number[_STEP]), state.error)
         self._native.clear()
+        self._warned, self._t_checked = self._n_warnings(), float(self.data.time)
         mujoco.mj_forward(self.model, self.data)
 
     def copy(self) -> "Simulation":
@@ -564,6 +602,27 @@ def _release(native: N.Slot, token: int) -> None:
             native.release()
             del _LIVE[slot]
             CB.uninstall()
+
+
+#: MuJoCo's warnings after which it resets the simulation itself (mjtWarning)
+_UNSTABLE = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADQACC,
+             mujoco.mjtWarning.mjWARN_BADCTRL)
+_UNSTABLE_NAMES = ("bad qpos", "bad qvel", "bad qacc", "bad ctrl")
+
+#: MuJoCo's last warning texts. MuJoCo prints each warning to stdout and appends it to a
+#: MUJOCO_LOG.TXT in the current folder; musclesim reads its warning counters instead
+#: (:meth:`Simulation.check` turns the instability warnings into a MuscleError with the time), so the
+#: texts are kept here, not printed: a user cannot act on a "WARNING: Nan, Inf or huge value" line
+#: that the error right after it explains
+MUJOCO_WARNINGS: collections.deque[str] = collections.deque(maxlen=32)
+
+
+def _keep_mujoco_warning(text: str) -> None:
+    MUJOCO_WARNINGS.append(str(text).strip())
+
+
+if mujoco.get_mju_user_warning() is None:  # the user's own handler, if any, stays
+    mujoco.set_mju_user_warning(_keep_mujoco_warning)
 
 
 def _raise_for_slot(slot: int) -> None:

@@ -30,7 +30,6 @@ from numba import carray, cfunc, types
 
 from musclesim.muscles.jitcache import in_memory
 
-from . import cptr
 from .cptr import (addr, c_free, c_malloc, c_memcpy, call_i32_pi, call_i32_ppi, call_v_p, call_v_ppi, call_v_ppii,
                    external_consts, f64p, i64p)
 

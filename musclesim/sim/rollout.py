@@ -17,10 +17,12 @@ import mujoco
 import numpy as np
 
 from musclesim.muscles import N_OUT, OUTPUT_NAMES
+from musclesim.muscles.guard import first_absurd
 
 from . import excitation as excitation_rule
 from .binding import Simulation
 from .plugin_sim import PluginSimulation
+from .errors import MuscleError
 
 __all__ = ["Event", "Recording", "rollout"]
 
@@ -81,6 +83,10 @@ class Recording:
         return {k: getattr(self, k)[:, i] for k in keys}
 
 
+#: the most steps of one rollout (its recording is allocated before the first step)
+MAX_STEPS = 5_000_000
+
+
 def _schedule(excitation: Any, t: np.ndarray, nm: int, default: np.ndarray) -> np.ndarray:
     n = t.size
     if excitation is None:
@@ -97,6 +103,9 @@ def _schedule(excitation: Any, t: np.ndarray, nm: int, default: np.ndarray) -> n
     else:
         u = np.asarray(excitation, dtype=float)
         if u.ndim <= 1:
+            if u.ndim == 1 and u.size not in (1, nm):
+                raise ValueError(f"excitation has {u.size} values; expected one per muscle ({nm}), one for all, "
+                                 f"an ({n}, {nm}) schedule or a callable of time")
             u = np.tile(np.broadcast_to(u, (nm,)), (n, 1))
     if u.shape != (n, nm):
         raise ValueError(f"excitation schedule has shape {u.shape}; expected ({n}, {nm}) = (n_steps, n_muscles), "
@@ -123,6 +132,11 @@ def rollout(sim: Simulation | PluginSimulation, duration: float, *, excitation: 
     """
     m, d = sim.model, sim.data
     dt = float(m.opt.timestep)
+    if not isinstance(duration, (int, float, np.integer, np.floating)) or not np.isfinite(duration) or duration <= 0:
+        raise ValueError(f"duration = {duration!r} s: must be a finite number > 0")
+    if duration / dt > MAX_STEPS:  # the recording is allocated up front: (steps x columns) floats
+        raise ValueError(f"duration = {duration!r} s is {duration / dt:.3g} steps of {dt:g} s, more than the "
+                         f"{MAX_STEPS} of one rollout; roll out in pieces (state carries over)")
     n_steps = int(round(duration / dt))
     if n_steps < 1:
         raise ValueError(f"duration {duration!r} s is shorter than one time step ({dt:g} s)")
@@ -180,7 +194,28 @@ def rollout(sim: Simulation | PluginSimulation, duration: float, *, excitation: 
         del keep
     if not record:
         return None
-    return _unpack(rec, m, site_names, sim, u)
+    out = _unpack(rec, m, site_names, sim, u)
+    _check_recording(sim, out)
+    return out
+
+
+def _check_recording(sim: Simulation, rec: Recording) -> None:
+    """The guard (:mod:`musclesim.muscles.guard`) on every recorded step, not only the last: a
+    force beyond the limit or a non-finite value anywhere is a :class:`MuscleError` with its time."""
+    outs = np.stack([getattr(rec, name) for name in OUTPUT_NAMES], axis=-1)
+    absurd = first_absurd(outs, sim._fmax)
+    bad_t = np.flatnonzero(~np.isfinite(rec.t) | ~np.isfinite(rec.qpos).all(axis=1))
+    if absurd is None and not bad_t.size:
+        return
+    if absurd is None or (bad_t.size and bad_t[0] < absurd[0]):
+        k = int(bad_t[0])
+        raise MuscleError(f"{sim!r}: the state is not finite at step {k} of the rollout (t = "
+                          f"{rec.t[max(k - 1, 0)]:.6g} s before it); reduce the time step or the kicks",
+                          time=float(rec.t[max(k - 1, 0)]), step=k)
+    k, i, _, why = absurd
+    name = sim.names[i]
+    raise MuscleError(f"muscle {name!r}: {why} at t = {rec.t[k]:.6g} s (step {k} of the rollout): a numerical "
+                      f"blow-up; reduce the time step or check the inputs", muscle=name, time=float(rec.t[k]), step=k)
 
 
 def _plugin_loop(sim: PluginSimulation, u: np.ndarray, aux: np.ndarray, aux_ids: list[int], rec: np.ndarray,

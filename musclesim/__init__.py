@@ -18,19 +18,22 @@ itself fail) does not stop musclesim: rendering reports it when it is asked for.
 __version__ = "0.1.0"
 
 
+#: a MUJOCO_GL value that mujoco refused at import (removed from os.environ, as dm_control would refuse
+#: it too): commands that do not render work, and musclesim.render.gl reports it when something renders
+_INVALID_MUJOCO_GL: str | None = None
+
+
 def _import_mujoco() -> None:
     import os
 
+    global _INVALID_MUJOCO_GL
     try:
         import mujoco  # noqa: F401
     except RuntimeError as exc:  # mujoco refuses to import with an invalid MUJOCO_GL
         if "MUJOCO_GL" not in str(exc) or "MUJOCO_GL" not in os.environ:
             raise
-        value = os.environ.pop("MUJOCO_GL")
-        try:
-            import mujoco  # noqa: F401,F811
-        finally:
-            os.environ["MUJOCO_GL"] = value
+        _INVALID_MUJOCO_GL = os.environ.pop("MUJOCO_GL")
+        import mujoco  # noqa: F401,F811
 
 
 _import_mujoco()

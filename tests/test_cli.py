@@ -137,8 +137,8 @@ def test_run_thesis_quick_writes_one_report(tmp_path, capsys):
     n = len(s["checks"])
     held = sum(bool(c["holds"]) for c in s["checks"])
     no = sum(c["verdict"] == "does_not_hold" for c in s["checks"])
-    assert (f"**{held} of {n} published conclusions tested hold in our data: {held} hold, {no} do not hold, "
-            f"{n - held - no} are inconclusive.**") in md
+    assert (f"**{held} of {n} published conclusions tested hold in our data.** {no} do not hold, "
+            f"{n - held - no} are inconclusive.") in md
 
 
 # ---- report --------------------------------------------------------------------------------------

@@ -62,6 +62,14 @@ def has_display() -> bool:
     return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
 
 
+def _invalid() -> str | None:
+    """The user's MUJOCO_GL that mujoco does not know, removed from the environment by :func:`configure`
+    or by ``import musclesim`` (which imports mujoco first); None if there was none."""
+    import musclesim
+
+    return _INVALID if _INVALID is not None else getattr(musclesim, "_INVALID_MUJOCO_GL", None)
+
+
 def configure() -> str | None:
     """Set ``MUJOCO_GL=egl`` if no display is set and the user chose no backend; returns the value
     set, or None when nothing was changed (the user's choice, a display, or ``mujoco`` already
@@ -117,8 +125,8 @@ def dm_control_backend() -> Iterator[str | None]:
 
 def candidates(env: dict[str, str] | None = None) -> list[str]:
     """Backends to try, in order (see the module docstring)."""
-    if env is None and _INVALID is not None:  # the user's MUJOCO_GL that mujoco does not know (configure())
-        return [_INVALID]
+    if env is None and _invalid() is not None:  # the user's MUJOCO_GL that mujoco does not know (configure())
+        return [_invalid()]
     env = os.environ if env is None else env
     chosen = env.get("MUJOCO_GL", "").strip().lower()
     if chosen in _OFF:
@@ -213,7 +221,7 @@ def open_context(width: int, height: int, *, backends: Sequence[str] | None = No
         except Exception as exc:  # ImportError, OSError (library missing), RuntimeError (no device)...
             first = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
             tried.append(_Tried(name, f"{type(exc).__name__}: {first}"))
-    raise GLBackendError(_message(tried, _INVALID if _INVALID is not None else os.environ.get("MUJOCO_GL")))
+    raise GLBackendError(_message(tried, _invalid() if _invalid() is not None else os.environ.get("MUJOCO_GL")))
 
 
 def _message(tried: list[_Tried], chosen: str | None) -> str:

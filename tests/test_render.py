@@ -78,9 +78,11 @@ def test_configure_never_overrides_the_user_and_does_nothing_once_mujoco_is_impo
     out = subprocess.run([sys.executable, "-c", code], env={**env, "MUJOCO_GL": "osmesa"}, capture_output=True,
                          text=True, check=True).stdout.split()
     assert out == ["None", "osmesa", "True"]  # never overrides the user
-    out = subprocess.run([sys.executable, "-c", code], env={**env, "MUJOCO_GL": "bogus"}, capture_output=True,
-                         text=True, check=True).stdout.split()
-    assert out == ["None", "bogus", "True"]  # an invalid value does not stop import musclesim
+    # an invalid value does not stop import musclesim: it leaves the environment (dm_control would refuse
+    # it too) and stays the renderer's one candidate, which then reports it (test_faults' test_32_23)
+    out = subprocess.run([sys.executable, "-c", code + "; print(gl.candidates())"], env={**env, "MUJOCO_GL": "bogus"},
+                         capture_output=True, text=True, check=True).stdout.split()
+    assert out == ["None", "None", "True", "['bogus']"]
 
 
 def test_no_backend_error_lists_what_was_tried_and_what_to_install(monkeypatch):

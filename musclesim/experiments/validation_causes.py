@@ -114,6 +114,11 @@ def herzog_leonard2002(cid: str, s: Mapping[str, Any], c: Mapping[str, Any], _al
                    "so the force falls back to the isometric force at 9 mm within the decay time given, and nothing "
                    "stays after deactivation (Herzog & Leonard's proposed mechanism, a titin-like element engaged by "
                    "activation, is absent)")
+        elif kind == "hill_srs" and p.get("srs_reference", "onset") == "onset":
+            why = ("De Groote's SRS element (reference fixed at the onset, no turnover) holds its force "
+                   "gamma F_max a F_L delta once stretched past delta, for as long as the muscle is active: a "
+                   "lasting force of about 1.6 F_max, not the measured enhancement; it is proportional to the "
+                   "activation, so nothing stays after deactivation, and no element is engaged by activation")
         elif kind == "hill_srs":
             why = ("the SRS element's force relaxes with its turnover time srs_tau; like the Hill CE it has no memory "
                    "beyond it, and no element is engaged by activation")

@@ -38,14 +38,17 @@ from numba.extending import intrinsic
 from musclesim.muscles import kernels as K
 from musclesim.muscles.jitcache import maintain_beside
 
+from . import cptr
 from . import passive as P
+from .cptr import addr as _addr, f64p as _f64p, i32p as _i32p, i64p as _i64p
 
 # numba's on-disk cache of this module is keyed on this file only, not on the kernels it compiles
-# in (nor on the row layout of .passive it reads): after an edit of any of them the cached
-# dispatcher would keep running the old code. musclesim.muscles.jitcache keeps a digest of them
-# beside this module's cache and drops its entries when it changes (before numba next compiles or
-# loads anything: maintain_beside only records this module).
-maintain_beside(__file__, extra=(P.__file__,))
+# in (nor on the row layout of .passive it reads, nor on the pointer intrinsics of .cptr): after an
+# edit of any of them the cached dispatcher would keep running the old code.
+# musclesim.muscles.jitcache keeps a digest of them beside this module's cache and drops its entries
+# when it changes (before numba next compiles or loads anything: maintain_beside only records this
+# module).
+maintain_beside(__file__, extra=(P.__file__, cptr.__file__))
 
 __all__ = ["REG", "REG_LOCK", "MAX_SLOTS", "SLOT_WORDS", "Slot", "free_slots", "dispatch", "build_cfunc",
            "model_timestep_offset", "data_time_offset"]
@@ -265,31 +268,6 @@ def free_slots() -> int:
     """How many more simulations can be live at once (of :data:`MAX_SLOTS`)."""
     with REG_LOCK:
         return int(np.count_nonzero(REG[:, W_DATA] == 0))
-
-
-def _ptr_intrinsic(nbtype):
-    @intrinsic
-    def _ptr(typingctx, addr):
-        sig = types.CPointer(nbtype)(types.int64)
-
-        def codegen(context, builder, signature, args):
-            return builder.inttoptr(args[0], context.get_value_type(types.CPointer(nbtype)))
-        return sig, codegen
-    return _ptr
-
-
-_f64p = _ptr_intrinsic(types.float64)
-_i64p = _ptr_intrinsic(types.int64)
-_i32p = _ptr_intrinsic(types.int32)
-
-
-@intrinsic
-def _addr(typingctx, ptr):
-    sig = types.int64(types.voidptr)
-
-    def codegen(context, builder, signature, args):
-        return builder.ptrtoint(args[0], context.get_value_type(types.int64))
-    return sig, codegen
 
 
 @njit(cache=True)

@@ -116,9 +116,10 @@ def herzog_leonard2002(cid: str, s: Mapping[str, Any], c: Mapping[str, Any], _al
                    "activation, is absent)")
         elif kind == "hill_srs" and p.get("srs_reference", "onset") == "onset":
             why = ("De Groote's SRS element (reference fixed at the onset, no turnover) holds its force "
-                   "gamma F_max a F_L delta once stretched past delta, for as long as the muscle is active: a "
-                   "lasting force of about 1.6 F_max, not the measured enhancement; it is proportional to the "
-                   "activation, so nothing stays after deactivation, and no element is engaged by activation")
+                   "gamma delta a F_L F_max (gamma delta = 1.6) once stretched past delta, for as long as the muscle "
+                   "is active: a lasting force, not the measured enhancement (rfe_ours_N beside rfe_measured_N); "
+                   "it is proportional to the activation, so nothing stays after deactivation, and no element is "
+                   "engaged by activation")
         elif kind == "hill_srs":
             why = ("the SRS element's force relaxes with its turnover time srs_tau; like the Hill CE it has no memory "
                    "beyond it, and no element is engaged by activation")

@@ -55,3 +55,20 @@ def test_simulation_rollout_and_environment_follow_it():
             env.physics.set_excitation([np.nan, 0.1])
     finally:
         env.close()
+
+
+def test_a_plugin_simulation_follows_it_too():
+    import musclesim  # noqa: F401 -- registers the plugins
+    from musclesim.sim import PluginSimulation
+    from musclesim.sim.plugin_model import load_plugin_model
+
+    sim = PluginSimulation(load_plugin_model("arm_1dof_ball", kind="hill_simple", activation=0.1))
+    sim.set_excitation([1.7, -0.2])
+    assert sim.excitation.tolist() == [1.0, 0.0]
+    sim.set_excitation(0.3)                              # a scalar is every muscle's
+    assert sim.excitation.tolist() == [0.3, 0.3]
+    with pytest.raises(ValueError, match="not finite"):
+        sim.set_excitation([np.nan, 0.1])
+    assert sim.excitation.tolist() == [0.3, 0.3]         # a refused value changes nothing
+    with pytest.raises(ValueError, match=r"shape \(3,\); expected \(2,\)"):
+        sim.set_excitation([0.1, 0.2, 0.3])

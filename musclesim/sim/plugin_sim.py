@@ -24,7 +24,7 @@ import numpy as np
 
 from musclesim.muscles import OUTPUT_NAMES
 
-from . import plugin
+from . import excitation, plugin
 from .errors import ModelFileError
 from .plugin_step import QUANTITIES
 
@@ -95,11 +95,11 @@ class PluginSimulation:
         return float(self.data.time)
 
     def set_excitation(self, u: float | Sequence[float]) -> None:
-        """Excitation in [0, 1] per muscle (or one for all): the muscles' ``ctrl``."""
-        a = np.broadcast_to(np.asarray(u, dtype=float), (self.n_muscles,))
-        if not np.all((a >= 0) & (a <= 1)):
-            raise ValueError(f"excitation = {u!r}: each value must be in [0, 1] (muscles: {', '.join(self.names)})")
-        self.data.ctrl[self.muscles.actuator_ids] = a
+        """Excitation per muscle (or one for all), written to the muscles' ``ctrl`` by the project's
+        rule (:mod:`musclesim.sim.excitation`: NaN/inf refused, finite values clipped to [0, 1])."""
+        held = np.empty(self.n_muscles)
+        excitation.hold(u, held, self.names)
+        self.data.ctrl[self.muscles.actuator_ids] = held
 
     @property
     def excitation(self) -> np.ndarray:

@@ -170,3 +170,43 @@ def test_warm_plan_and_paths_refuse_unknown_names():
     with pytest.raises(ValueError, match="unknown path"):
         warm.paths_of(bad)
     warm.plan(None)
+
+
+# ---- leaving a batch early: nothing of the pool may be left blocked -------------------------------------
+def _slow_unless_first(args):
+    import time
+
+    if args["i"] > 0:
+        time.sleep(30)
+    return len(args["payload"])
+
+
+_slow_unless_first.warm = ()  # no numba kernel to load before the workers fork
+
+
+def test_leaving_a_batch_early_leaves_no_pool_thread_blocked():
+    """Tasks whose arguments are larger than a pipe's buffer keep the pool's feeder thread in a write
+    while both workers are busy; leaving the batch after the first result (what Ctrl-C does) must stop
+    the workers and every thread of the pool within seconds. (With the futures cancelled before the
+    workers were killed, the old _stop, CPython 3.11's pool thread could die on InvalidStateError and
+    leave the feeder blocked for ever, which the interpreter's exit joins: 1 in 6-10 Ctrl-Cs of
+    ``run exp1b --workers 2`` never returned. That race depends on thread timing; this test checks
+    the property, tests/test_faults.py's Ctrl-C tests the command.)"""
+    import multiprocessing
+    import threading
+    import time
+
+    from musclesim.executor import LocalExecutor
+
+    tasks = {f"t{i}": {"i": i, "payload": b"x" * 1_000_000} for i in range(6)}
+    before = set(threading.enumerate())
+    with pytest.raises(KeyboardInterrupt):
+        with LocalExecutor(2) as ex:
+            for _key, n in ex.map(_slow_unless_first, tasks):
+                assert n == 1_000_000
+                raise KeyboardInterrupt
+    deadline = time.monotonic() + 10
+    while time.monotonic() < deadline and (set(threading.enumerate()) - before or multiprocessing.active_children()):
+        time.sleep(0.05)
+    assert not (set(threading.enumerate()) - before), [t.name for t in set(threading.enumerate()) - before]
+    assert multiprocessing.active_children() == []

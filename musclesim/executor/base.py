@@ -186,9 +186,8 @@ class LocalExecutor(Executor):
         self._pool: cf.ProcessPoolExecutor | None = None
         self._size = 0
 
-    def _pool_for(self, n_tasks: int, fn: Callable[[Any], Any]) -> cf.ProcessPoolExecutor:
+    def _pool_for(self, n_tasks: int) -> cf.ProcessPoolExecutor:
         size = max(1, min(self.workers, n_tasks))
-        _warm_kernels(fn)  # before the fork; with workers already running: they load it from the disk cache
         if self._pool is None or size > self._size:
             if self._pool is not None:
                 self._pool.shutdown(wait=True)
@@ -201,8 +200,11 @@ class LocalExecutor(Executor):
         """:meth:`Executor.map` on the local worker processes."""
         if not tasks:
             return
+        # before the fork; workers already running load the kernels from the disk cache. Outside the
+        # deferred block: a cold compile takes minutes, and Ctrl-C during it stops the run at once
+        _warm_kernels(fn)
         with _signals_deferred():  # the first submit forks the workers
-            pool = self._pool_for(len(tasks), fn)
+            pool = self._pool_for(len(tasks))
             futures = {pool.submit(fn, args): key for key, args in tasks.items()}
         done = False
         try:
@@ -210,13 +212,18 @@ class LocalExecutor(Executor):
                 yield futures[fut], fut.result()
             done = True
         finally:
-            for fut in futures:
-                fut.cancel()
-            if not done:
+            if not done:  # no future is cancelled here: the pool's own thread fails them (_stop)
                 self._stop()
 
     def _stop(self) -> None:
-        """Stop the workers now (their tasks' results are not wanted any more)."""
+        """Stop the workers now (their tasks' results are not wanted any more).
+
+        The workers are killed, then the pool is let find them dead: its manager thread fails every
+        pending future (``BrokenProcessPool``; nobody waits for them) and closes the task pipe.
+        Cancelling those futures from here first, as one might, races with that thread: in
+        CPython 3.11 its ``set_exception`` on a cancelled future raises, the thread dies before
+        it closes the task pipe, and the thread that feeds tasks into the pipe stays blocked in a
+        write that no process reads -- the interpreter's exit, which joins that thread, hangs."""
         pool, self._pool, self._size = self._pool, None, 0
         if pool is None:
             return
@@ -224,11 +231,19 @@ class LocalExecutor(Executor):
         for p in procs:
             with contextlib.suppress(Exception):
                 p.kill()
-        with contextlib.suppress(RuntimeError):  # interrupted before the pool's manager thread started
-            pool.shutdown(wait=True, cancel_futures=True)
         for p in procs:
             with contextlib.suppress(Exception):
                 p.join(timeout=5)
+        # A worker killed while it was sending a result leaves half a message in the result pipe, and
+        # the pool's manager thread, already reading it, waits for the rest for ever: this process
+        # holds the pipe's last open write end (the dead workers' copies closed with them). Closing
+        # it turns that wait into an end of file, which the pool handles as a broken pool; without
+        # it, shutdown (or the interpreter's exit, which joins the same thread) hangs -- seen as a
+        # Ctrl-C that never returned in about 1 of 10 tries with two workers.
+        with contextlib.suppress(Exception):
+            pool._result_queue._writer.close()
+        with contextlib.suppress(RuntimeError):  # interrupted before the pool's manager thread started
+            pool.shutdown(wait=True)
 
     def close(self) -> None:
         """Shut the worker processes down."""

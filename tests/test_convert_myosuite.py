@@ -84,9 +84,8 @@ def force_bounds(kind, model):
     return {mm.name: 1.8 + srs + mm.passive(mm.working_range[1]) / mm.force for mm in mujoco_muscles(model)}
 
 
-# known, reported in docs/models.md: muscles driven shorter than their tendon (the plugin stops them), and
-# huxley_thesis (the thesis's numerics: random bins, forward Euler) overshooting on fast stretches
-KNOWN_SHORT = {"myohand": {"RI5_r"}, "myoarm": {"RI5", "LAT1"}, "myofullbody": {"RI5", "RI5_l", "LAT1", "LAT1_l"}}
+# known, reported in docs/models.md: huxley_thesis (the thesis's numerics: random bins, forward Euler)
+# overshooting on fast stretches. Muscles driven shorter than their tendon go slack (force 0), no error.
 KNOWN_OVERSHOOT = {"huxley_thesis"}
 
 
@@ -106,8 +105,9 @@ def run_every_kind(name, kinds):
         if over:
             (known if kind in KNOWN_OVERSHOOT else unknown).append(f"{kind}: force above bound {over}")
         if r.stopped:
-            ok = set(r.stopped) <= KNOWN_SHORT.get(name, set())
-            (known if ok else unknown).append(f"{kind}: stopped (MTC shorter than its tendon) {r.stopped}")
+            unknown.append(f"{kind}: stopped on a non-finite value {r.stopped}")
+        if r.slack:
+            print(f"{name} {kind}: slack for (s) {r.slack}")
     assert not unknown, "; ".join(unknown)
     if known:
         pytest.xfail("known (docs/models.md): " + "; ".join(known))

@@ -14,7 +14,6 @@ import pytest
 
 import musclesim  # noqa: F401 -- registers the plugins
 from musclesim.sim import Simulation, plugin
-from musclesim.sim.errors import MuscleError
 from musclesim.sim.plugin_model import load_plugin_model
 
 G = 9.81
@@ -294,15 +293,43 @@ def test_a_site_transmission_is_refused():
         mujoco.MjModel.from_xml_string(xml)
 
 
-def test_a_muscle_pulled_shorter_than_its_tendon_stops_and_check_raises():
-    m = mujoco.MjModel.from_xml_string(SLIDE.format(kind="hill_expanded", dt=0.001, cfg=""))
+@pytest.mark.parametrize("kind", ["hill_expanded", "huxley", "hill_simple"])
+def test_a_muscle_driven_shorter_than_its_tendon_goes_slack_and_takes_up_again(kind):
+    """While the MTC is no longer than the tendon's slack length: force 0, no error, the activation
+    following the excitation by the closed form of first-order dynamics; taken up again, the muscle
+    is in its isometric state at that length and activation (plugin_step, "Slack")."""
+    from musclesim.sim.plugin import MuscleView
+
+    dt = 0.001
+    m = mujoco.MjModel.from_xml_string(SLIDE.format(kind=kind, dt=dt, cfg=cfg(initial_activation=0.2)))
     d = mujoco.MjData(m)
+    d.ctrl[0] = 0.9
     mujoco.mj_step(m, d)
-    d.qpos[0] = -0.31  # l_MTC = 0.01 m, shorter than the tendon
+    mujoco.mj_forward(m, d)           # completes the step (the step rule): each mj_step below advances once
+    v = MuscleView(m, d, "mus")
+    l_s = v.muscle.min_l_mtc
+    assert v.slack == 0 and v.force > 0
+    a, p = v.activation, v.params
+    d.qpos[0] = l_s - 0.01 - 0.32     # the MTC 1 cm shorter than the tendon's slack length
+    d.qvel[0] = 0.0
+    for _ in range(50):
+        mujoco.mj_step(m, d)
+        mujoco.mj_forward(m, d)
+        d.qpos[0], d.qvel[0] = l_s - 0.01 - 0.32, 0.0
+        assert v.slack == 1 and v.force == 0.0 and d.actuator_force[0] == 0.0 and v.error == 0
+        a = 0.9 + (a - 0.9) * np.exp(-dt / p.t_act)                  # u > a: the activation time constant
+        assert v.activation == pytest.approx(a, rel=1e-12)
+    plugin.check(m, d)                                                 # slack is not an error
+    l1 = l_s + 0.3 * p.l_ce_opt
+    d.qpos[0], d.qvel[0] = l1 - 0.32, 0.0
     mujoco.mj_step(m, d)
     mujoco.mj_forward(m, d)
-    with pytest.raises(MuscleError, match="shorter than its tendon"):
-        plugin.check(m, d)
+    assert v.slack == 0 and v.error == 0
+    from musclesim.muscles import kernels as K
+
+    expect = v.muscle.evaluate(v.muscle.initial_state(l1, a), l1)[K.OUT_FORCE]
+    assert v.force == pytest.approx(float(expect), rel=1e-9, abs=1e-9 * p.f_max)
+    assert v.activation == pytest.approx(a, rel=1e-12)
 
 
 def test_the_passive_joint_plugin_gives_eq_2_45():
@@ -389,3 +416,17 @@ def test_mujocos_compile_time_lengthrange_steps_a_model_with_plugin_muscles(orde
     lengths = [np.hypot(0.05 * np.cos(q), 0.1 + 0.05 * np.sin(q)) for q in np.radians(np.linspace(-60, 60, 241))]
     assert lo == pytest.approx(min(lengths), abs=1e-3) and hi == pytest.approx(max(lengths), abs=1e-3)
     assert f_muscle < 0 and f_plugin <= 0 and np.isfinite(f_plugin)
+
+
+def test_a_muscle_that_starts_shorter_than_its_tendon_starts_slack():
+    from musclesim.sim.plugin import MuscleView
+
+    xml = SLIDE.format(kind="huxley", dt=0.001, cfg=cfg(initial_activation=0.4)).replace(
+        'key="length_offset" value="0.32"', 'key="length_offset" value="0.01"')
+    m = mujoco.MjModel.from_xml_string(xml)
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    v = MuscleView(m, d, "mus")
+    assert v.mtc_length == pytest.approx(0.01) and 0.01 <= v.muscle.min_l_mtc
+    assert v.slack == 1 and v.force == 0.0 and v.activation == 0.4 and v.error == 0
+    plugin.check(m, d)

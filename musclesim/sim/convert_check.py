@@ -84,8 +84,10 @@ class ExcitedRun:
     """The result of :func:`run_excited`: ``steps`` taken, ``finite`` (after every step: every qpos,
     qvel and act finite, every muscle's outputs -- force, CE length and velocity, activation,
     stiffness, ... -- finite), the smallest and largest muscle force in F_max (``force_min``,
-    ``force_max``), the muscle with the largest, and ``stopped``: the muscles that stopped on an error
-    (the plugin then holds their force; ``plugin.check`` raises for them), with the time (s)."""
+    ``force_max``), the muscle with the largest, ``stopped``: the muscles that stopped on an error
+    (the plugin then holds their force; ``plugin.check`` raises for them), with the time (s), and
+    ``slack``: the muscles whose MTC was at some step no longer than the tendon's slack length (force
+    0 then, :mod:`.plugin_step`), with the time (s) they spent slack."""
 
     steps: int
     finite: bool
@@ -94,6 +96,7 @@ class ExcitedRun:
     worst: str
     stopped: dict[str, float]
     peak: dict[str, float]   # each muscle's largest force, in its F_max
+    slack: dict[str, float]  # seconds each muscle that went slack spent slack
 
 
 def run_excited(model, seconds: float = 2.0, *, seed: int = 0) -> ExcitedRun:
@@ -113,6 +116,8 @@ def run_excited(model, seconds: float = 2.0, *, seed: int = 0) -> ExcitedRun:
     base = data.plugin_state.ctypes.data
     outputs = np.concatenate([(v.view.ctypes.data - base) // 8 + np.arange(v.view.size) for v in views.values()])
     err = np.array([(v.view.ctypes.data - base) // 8 + QUANTITIES["error"] for v in views.values()])
+    slack_at = err - QUANTITIES["error"] + QUANTITIES["slack"]
+    slack_steps = np.zeros(len(acts), dtype=np.int64)
     n = int(round(seconds / model.opt.timestep))
     u = band_limited_excitation(len(acts), n, model.opt.timestep, seed=seed)
     lo, hi, worst, finite, stopped = np.inf, -np.inf, "", True, {}
@@ -128,8 +133,10 @@ def run_excited(model, seconds: float = 2.0, *, seed: int = 0) -> ExcitedRun:
         if data.plugin_state[err].any():
             for i in np.flatnonzero(data.plugin_state[err]):
                 stopped.setdefault(names[i], float(data.time))
+        slack_steps += data.plugin_state[slack_at] != 0.0
         lo = min(lo, float(ratio.min()))
         peak = np.maximum(peak, ratio)
         if ratio.max() > hi:
             hi, worst = float(ratio.max()), names[int(np.argmax(ratio))]
-    return ExcitedRun(k + 1, finite, lo, hi, worst, stopped, dict(zip(names, peak.tolist())))
+    slack = {names[i]: float(slack_steps[i] * model.opt.timestep) for i in np.flatnonzero(slack_steps)}
+    return ExcitedRun(k + 1, finite, lo, hi, worst, stopped, dict(zip(names, peak.tolist())), slack)

@@ -476,7 +476,8 @@ class MuscleView:
 
     Attributes (floats, SI): ``force`` (MTC force, N, >= 0), ``f_ce``, ``f_pe``, ``f_se``, ``l_ce``,
     ``v_ce``, ``activation``, ``stiffness`` (N/m), ``mtc_length``, ``mtc_velocity``, ``excitation``
-    (the clamped ctrl of the last step), ``substeps`` (of the last step), ``error`` (0: none).
+    (the clamped ctrl of the last step), ``substeps`` (of the last step), ``error`` (0: none),
+    ``slack`` (1 while the MTC is no longer than the tendon's slack length: force 0).
     ``view`` is the raw slice of ``plugin_state`` holding them (slots named in
     :data:`musclesim.sim.plugin_step.QUANTITIES`); ``state`` is the muscle's own state vector;
     ``params`` its parameter set; ``muscle`` its :class:`musclesim.muscles.Muscle`.
@@ -533,11 +534,11 @@ def srs_onset(model, data) -> None:
 
 
 def check(model, data) -> None:
-    """Raise :class:`MuscleError` if a plugin muscle of ``data`` stopped on a non-finite value or an MTC
-    shorter than its tendon (its force is then held at the last valid value)."""
+    """Raise :class:`MuscleError` if a plugin muscle of ``data`` stopped on a non-finite value (its force
+    is then held at the last valid value). A slack muscle (``slack`` 1: an MTC no longer than the
+    tendon's slack length, :mod:`.plugin_step`) is not an error."""
     for v in muscles(model, data).values():
         if v.error:
-            what = "a non-finite value" if v.error == P.ERR_NONFINITE else \
-                f"an MTC length {v.mtc_length:.6g} m shorter than its tendon"
+            what = "a non-finite value" if v.error == P.ERR_NONFINITE else f"error code {v.error:g}"
             raise MuscleError(f"muscle {v.name!r} ({v.kind}) stopped at t = {data.time:.6g} s on {what}; "
                               f"mj_resetData restarts it", muscle=v.name, time=float(data.time))

@@ -62,11 +62,12 @@ KIND_JOINT_PASSIVE = -1
 J_N = J_QADR + 4
 
 # ---- plugin_state block of one muscle (at stateadr + R_SOFF) ---------------------------------------
-(Q_INIT, Q_PEND, Q_ERR, Q_HELD, Q_L, Q_V, Q_U, Q_NSUB) = range(8)
-Q_OUT = 8
+# Q_SLACK: 1 while the MTC is no longer than the tendon's slack length (plugin_step, "slack")
+(Q_INIT, Q_PEND, Q_ERR, Q_HELD, Q_L, Q_V, Q_U, Q_NSUB, Q_SLACK) = range(9)
+Q_OUT = 9
 N_Q = 8  # output slots reserved (musclesim.muscles.N_OUT of them used; checked by plugin_step)
 Q_S = Q_OUT + N_Q
-ERR_NONFINITE, ERR_TOO_SHORT = 1.0, 2.0
+ERR_NONFINITE = 1.0
 
 
 def _nstate(m, instance):

@@ -11,8 +11,21 @@ layouts are described there. One ``compute`` does one of three things:
   previous and the new values (:func:`substep`), excitation ``ctrl`` clamped to [0, 1];
 * otherwise (RK4 stages 2-4, ``mj_forward``): nothing new.
 
-and always writes ``actuator_force = -F``. A non-finite output or an MTC shorter than the tendon
-freezes the muscle (force held) and sets ``Q_ERR``; ``musclesim.sim.plugin.check`` raises it.
+and always writes ``actuator_force = -F``. A non-finite output freezes the muscle (force held) and
+sets ``Q_ERR``; ``musclesim.sim.plugin.check`` raises it.
+
+**Slack.** A muscle's state needs an MTC longer than the tendon's slack length (a rigid tendon's
+length), :attr:`musclesim.muscles.Muscle.min_l_mtc`: shorter, the contractile element would have
+a negative length. A joint can drive a muscle there (MyoSuite's interossei under random excitation);
+the tendon then buckles and carries nothing. While the MTC is no longer than that (``Q_SLACK``
+= 1): the force and every force output are 0, the CE length and velocity 0, and the activation
+follows the excitation by the shared first-order dynamics (exact over the step), so that it is
+right when the muscle takes up again. The first step that finds the MTC longer again builds the
+isometric state at that length and the current activation (as at ``reset``). There the CE length
+is at most the MTC's excess over the slack length, far below the force-length curve's support, so
+the force takes up from about 0 (``tests/test_sim_plugin.py`` measures the step). The callback
+path (:class:`musclesim.sim.Simulation`, for the bundled models, which never come near it) has no
+slack state: it refuses such a length at load and stops on the non-finite values it gives later.
 """
 
 from __future__ import annotations
@@ -38,7 +51,7 @@ __all__ = ["substep", "entry_points", "QUANTITIES"]
 assert K.N_OUT <= P.N_Q
 #: the per-muscle values a user reads (:class:`musclesim.sim.plugin.MuscleView`): name -> slot
 QUANTITIES = {"mtc_length": P.Q_L, "mtc_velocity": P.Q_V, "excitation": P.Q_U, "substeps": P.Q_NSUB,
-              "error": P.Q_ERR, **{name: P.Q_OUT + i for i, name in enumerate(K.OUTPUT_NAMES)}}
+              "error": P.Q_ERR, "slack": P.Q_SLACK, **{name: P.Q_OUT + i for i, name in enumerate(K.OUTPUT_NAMES)}}
 
 
 @kernel
@@ -65,16 +78,20 @@ def _update(q_addr, rec, alen_l, avel_l, u, dt):
     kind = r[P.R_KIND]
     if q[P.Q_INIT] == 0.0:
         l = alen_l + fl[P.F_LOFF]
-        if l > fl[P.F_MINL] and math.isfinite(l):
+        q[P.Q_ERR] = 0.0
+        if l > fl[P.F_MINL]:
             K.init_any(kind, p, s, l, fl[P.F_A0])
             K.evaluate_any(kind, p, s, l, out)
             q[P.Q_HELD] = out[K.OUT_FORCE]
-            q[P.Q_ERR] = 0.0
+            q[P.Q_SLACK] = 0.0
+        elif math.isfinite(l):
+            s[K.S_ACT] = fl[P.F_A0]
+            _slack(q, s, out)
         else:
             for j in range(K.N_OUT):
                 out[j] = 0.0
             q[P.Q_HELD] = 0.0
-            q[P.Q_ERR] = P.ERR_TOO_SHORT
+            q[P.Q_ERR] = P.ERR_NONFINITE
         q[P.Q_L] = l
         q[P.Q_V] = avel_l
         q[P.Q_U] = fl[P.F_A0]
@@ -90,7 +107,16 @@ def _update(q_addr, rec, alen_l, avel_l, u, dt):
     if n <= 0:  # auto: the fewest equal sub-steps no longer than the kind's largest step
         n = max(1, int(math.ceil(dt / fl[P.F_MAXDT] * (1.0 - 1e-12))))
     if not l1 > fl[P.F_MINL]:
-        q[P.Q_ERR] = P.ERR_TOO_SHORT
+        if math.isfinite(l1):
+            s[K.S_ACT] = K.activation_step(p, s[K.S_ACT], u, dt)
+            _slack(q, s, out)
+        else:
+            q[P.Q_ERR] = P.ERR_NONFINITE
+    elif q[P.Q_SLACK] != 0.0:  # taken up again: the isometric state here, at the current activation
+        K.init_any(kind, p, s, l1, s[K.S_ACT])
+        K.evaluate_any(kind, p, s, l1, out)
+        q[P.Q_HELD] = out[K.OUT_FORCE]
+        q[P.Q_SLACK] = 0.0
     else:
         substep(kind, p, s, q[P.Q_L], l1, q[P.Q_V], avel_l, u, dt, n, out)
         ok = True
@@ -105,6 +131,17 @@ def _update(q_addr, rec, alen_l, avel_l, u, dt):
     q[P.Q_V] = avel_l
     q[P.Q_U] = u
     q[P.Q_NSUB] = n
+
+
+@kernel
+def _slack(q, s, out):
+    """A muscle whose MTC is no longer than its tendon's slack length (module docstring): nothing
+    carried, the activation (``s[S_ACT]``, already advanced) reported."""
+    for j in range(K.N_OUT):
+        out[j] = 0.0
+    out[K.OUT_ACT] = s[K.S_ACT]
+    q[P.Q_HELD] = 0.0
+    q[P.Q_SLACK] = 1.0
 
 
 @kernel

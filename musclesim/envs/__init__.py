@@ -22,6 +22,10 @@ the ids ``musclesim/<Domain><Task>-v0`` (importing this package does not), e.g.
 one call ``gymnasium.make("musclesim.envs.gym:musclesim/Arm2dofReach-v0", ...)`` (Gymnasium imports the
 module before the ``:``); ``shimmy.DmControlCompatibilityV0(env)`` works as well.
 
+Any MuJoCo model with musclesim plugin muscles, or MuJoCo muscles to convert (:mod:`.any_model`):
+``envs.load_model("myoelbow", "pose", muscle="huxley")`` (an MJCF path, a ``myo_sim`` model name or an
+``MjSpec``); Gymnasium id ``musclesim/MyoElbowPose-v0`` when ``myo-sim`` is installed.
+
 Many environments at once (:mod:`.vector`, docs/batch.md): ``envs.load_vector("arm2dof", "reach",
 8, seeds=0)`` steps 8 environments across a thread pool (next-step autoreset);
 ``gymnasium.make_vec("musclesim/Arm2dofReach-v0", num_envs=8, vectorization_mode="vector_entry_point")``
@@ -38,6 +42,7 @@ with _gl.dm_control_backend():
     from .suite import (ALL_TASKS, BENCHMARKING, DOMAINS, KINDS, TASKS_BY_DOMAIN, MuscleKind,
                         MusclePhysics, MuscleTask, load)
     from .vector import VectorEnv, VectorTimeStep, load_vector
+    from .any_model import PluginPhysics, PoseTask, load_model
 
 __all__ = ["load", "load_vector", "VectorEnv", "VectorTimeStep", "ALL_TASKS", "BENCHMARKING", "TASKS_BY_DOMAIN",
-           "DOMAINS", "MusclePhysics", "MuscleTask", "KINDS"]
+           "DOMAINS", "MusclePhysics", "MuscleTask", "KINDS", "load_model", "PluginPhysics", "PoseTask"]

@@ -4,7 +4,8 @@ Importing this module (the Gymnasium adapter; not :mod:`musclesim.envs` itself) 
 :data:`musclesim.envs.ALL_TASKS` pair, named ``musclesim/<Domain><Task>-v0`` (:func:`gym_id`:
 ``arm2dof`` / ``reach_fh`` -> ``musclesim/Arm2dofReachFh-v0``), the way Gymnasium 1.x packages do
 (Gymnasium 1.x has no plugin entry points any more); :func:`register_all` does it explicitly and
-again is a no-op.
+again is a no-op. It also registers :data:`MODEL_IDS` (tasks on other packages' models, such as
+``musclesim/MyoElbowPose-v0`` on MyoSuite's myoElbow, :mod:`.gym_model`) where that package is installed.
 
     import gymnasium as gym
     import musclesim.envs.gym       # registers the ids (gym.register_envs(musclesim.envs.gym) reads the same)
@@ -42,9 +43,12 @@ from gymnasium import spaces
 
 from .suite import ALL_TASKS, load
 
-__all__ = ["MuscleGymEnv", "gym_id", "register_all", "ids"]
+__all__ = ["MuscleGymEnv", "gym_id", "register_all", "ids", "MODEL_IDS"]
 
 NAMESPACE = "musclesim"
+#: ids of tasks on other packages' models (:class:`musclesim.envs.gym_model.ModelGymEnv`), registered
+#: when that package is installed: id -> (package, keyword arguments)
+MODEL_IDS = {f"{NAMESPACE}/MyoElbowPose-v0": ("myo_sim", {"model": "myoelbow", "task": "pose"})}
 
 
 def gym_id(domain: str, task: str) -> str:
@@ -134,6 +138,11 @@ def register_all() -> list[str]:
                            vector_entry_point=f"{__package__}.gym_vector:MuscleGymVectorEnv",
                            kwargs={"domain": domain, "task": task}, disable_env_checker=False)
         done.append(env_id)
+    import importlib.util
+    for env_id, (package, kwargs) in MODEL_IDS.items():
+        if env_id not in gymnasium.registry and importlib.util.find_spec(package) is not None:
+            gymnasium.register(id=env_id, entry_point=f"{__package__}.gym_model:ModelGymEnv", kwargs=dict(kwargs))
+            done.append(env_id)
     return done
 
 

@@ -32,7 +32,7 @@ import numpy as np
 from musclesim.io import UserError
 
 __all__ = ["Clip", "VideoResult", "SavedRecording", "write_video", "write_clips", "frame_indices",
-           "check_output", "save_recording", "load_recording", "muscle_tendons", "FORMATS"]
+           "check_output", "save_recording", "load_recording", "muscle_tendons", "FORMATS", "write_frames"]
 
 FORMATS = (".mp4", ".gif")
 COLOUR_BY = ("activation", "force")
@@ -414,6 +414,22 @@ def write_clips(clips: Sequence[Clip], path: str | Path, *, layout: str = "side"
         raise
     return VideoResult(path=p, frames=writer.n, fps=float(fps), width=writer.size[0], height=writer.size[1],
                        backend=info.get("backend", ""), render_seconds=render_s, total_seconds=time.perf_counter() - t0)
+
+
+def write_frames(frames: Iterator[np.ndarray], path: str | Path, *, fps: float, width: int, height: int,
+                 force: bool = False) -> Path:
+    """Write RGB frames ``(height, width, 3)`` uint8 (an iterator: e.g. an environment's episode) to
+    ``path`` (.mp4 / .gif) at ``fps``, atomically (nothing is left behind if the iterator raises)."""
+    p = check_output(path, force=force)
+    writer = _Writer(p, fps=fps, width=width, height=height)
+    try:
+        for frame in frames:
+            writer.add(np.asarray(frame))
+        writer.finish()
+    except BaseException:
+        writer.abort()
+        raise
+    return p
 
 
 def write_video(rec: Any, path: str | Path, *, model: Any = None, tendons: Sequence[str] | None = None,

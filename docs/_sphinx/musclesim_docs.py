@@ -243,8 +243,15 @@ def _modules(package: str) -> list[str]:
     import importlib
 
     pkg = importlib.import_module(package)
-    return sorted(m.name for m in pkgutil.iter_modules(pkg.__path__, package + ".")
-                  if not m.name.rsplit(".", 1)[1].startswith("_") and not m.ispkg)
+    out = []
+    for m in pkgutil.iter_modules(pkg.__path__, package + "."):
+        if m.name.rsplit(".", 1)[1].startswith("_"):
+            continue
+        if not m.ispkg:
+            out.append(m.name)
+        elif package != "musclesim":  # a package inside a package (one experiment's): it and its modules
+            out += [m.name, *_modules(m.name)]
+    return sorted(out)
 
 
 def _public_table(package: str, submodules: list[str]) -> str:

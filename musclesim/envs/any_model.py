@@ -301,14 +301,33 @@ class PluginPhysics(dm_mujoco.Physics):
             if t >= 0:
                 rgba[t] = colour(a)
 
+    def muscle_view(self) -> tuple[np.ndarray, float]:
+        """``(lookat, distance)`` (m) of a camera that frames the muscles' tendon paths (their points'
+        centre, 1.5x their largest extent, at least 0.3 m)."""
+        m, d = self.model.ptr, self.data.ptr
+        xyz = d.wrap_xpos.reshape(-1, 3)
+        pts = [xyz[d.ten_wrapadr[t]:d.ten_wrapadr[t] + d.ten_wrapnum[t]] for t in self._tendons if t >= 0]
+        pts = np.concatenate(pts) if pts else d.xpos[1:]
+        pts = pts[np.any(pts != 0, axis=1)] if np.any(pts != 0) else pts
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        return (lo + hi) / 2, max(0.3, 1.5 * float(np.max(hi - lo)))
+
     def render(self, height: int = 240, width: int = 320, camera_id: int | str = -1, *args, muscles: bool = True,
                **kwargs) -> np.ndarray:
         """dm_control's ``render`` with the muscles' tendons coloured by activation (``muscles=False``: the
-        model's own colours)."""
+        model's own colours). ``camera_id="muscles"``: a camera framing the muscles (:meth:`muscle_view`),
+        from the side (azimuth 90 deg, elevation -10 deg)."""
         if muscles:
             self.colour_muscles()
         else:
             self.model.ptr.tendon_rgba[:] = self._rgba0
+        if camera_id == "muscles" and mujoco.mj_name2id(self.model.ptr, mujoco.mjtObj.mjOBJ_CAMERA, "muscles") < 0:
+            from dm_control.mujoco.engine import MovableCamera
+
+            cam = MovableCamera(self, height, width)
+            lookat, distance = self.muscle_view()
+            cam.set_pose(lookat, distance, 90.0, -10.0)
+            return cam.render(*args, **kwargs)
         return super().render(height, width, camera_id, *args, **kwargs)
 
     def copy(self, share_model: bool = False) -> "PluginPhysics":
@@ -427,12 +446,13 @@ def load_model(model: str | os.PathLike | mujoco.MjSpec, task: str = "pose", *, 
 
 def write_video(env: control.Environment, path: str | os.PathLike, *,
                 policy: Callable[[Any], np.ndarray] | str = "random", duration: float | None = None,
-                fps: float = 30.0, width: int = 480, height: int = 360, camera_id: int | str = -1,
+                fps: float = 30.0, width: int = 480, height: int = 360, camera_id: int | str = "muscles",
                 seed: int = 0, force: bool = False) -> Path:
     """Record one episode of ``env`` (``.mp4`` or ``.gif``) with the muscles coloured by activation.
 
     ``policy``: ``"random"`` (uniform excitations from ``seed``, held 0.2 s each), ``"zero"``, or a
-    function of the ``TimeStep`` returning the action. ``duration`` (s): default the episode. Frames
+    function of the ``TimeStep`` returning the action. ``duration`` (s): default the episode.
+    ``camera_id``: default ``"muscles"`` (framing the muscles, :meth:`PluginPhysics.render`). Frames
     are taken at ``fps`` of simulated time. The file is written atomically; an existing one is refused
     unless ``force``."""
     from musclesim.render.video import check_output, write_frames

@@ -14,6 +14,7 @@ from ..io import UserError
 from ..resources import list_scenarios, model_path, scenario_path
 from ..sim import read_spec, spec_path
 from . import exp1a, exp1b, exp1b_dynamic, exp1c, exp2, exp3, herzog_leonard2002, kirsch1994, wrist, wrist_validation
+from . import myoelbow_compare
 from .config import load_protocol_config
 from .overrides import SPEC, Overrides
 from .protocol import Protocol
@@ -32,6 +33,7 @@ PROTOCOLS: dict[str, Protocol] = {
     "wrist_validation": wrist_validation,  # the wrist fit on data from another model (minutes; not in thesis)
     "kirsch1994": kirsch1994,  # cat soleus impedance vs real muscle (suite validation; not in thesis)
     "herzog_leonard2002": herzog_leonard2002,  # cat soleus force enhancement vs real muscle (suite validation)
+    "myoelbow_compare": myoelbow_compare,  # MyoSuite's myoElbow: MuJoCo's muscle vs each kind (needs myo-sim)
 }
 
 SUITES: dict[str, tuple[str, ...]] = {

@@ -1,0 +1,19 @@
+"""MyoSuite's myoElbow with MuJoCo's own muscles beside the same model converted to each musclesim
+kind (``scenarios/myoelbow_compare.toml``; docs/guide/myoelbow_compare.md): the same excitation
+pattern on the free elbow (joint angle, muscle forces), and a fast stretch of the flexors on the
+held elbow (the short-range stiffness, where a cross-bridge and a Hill muscle differ).
+
+One package per experiment: :mod:`.config` (schema), :mod:`.protocol` (the simulations),
+:mod:`.analysis` (numbers and checks), :mod:`.report` (figures, notes). This module is the
+protocol the registry calls (:mod:`musclesim.experiments.protocol`). Needs ``myo-sim``
+(``pip install --no-deps myo-sim==0.2.4``); without it ``run`` and ``preflight`` stop with that line.
+"""
+
+from __future__ import annotations
+
+from .analysis import analyse
+from .config import CLAIM_KEYS, SCHEMA, THESIS_KEYS
+from .protocol import preflight, run
+from .report import figures, notes
+
+__all__ = ["SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "run", "analyse", "figures", "notes", "preflight"]

@@ -190,6 +190,11 @@ def test_state_round_trip_and_copy():
     p.set_state(state)
     again = [env.step(a).observation for a in actions(env, 3, seed=9)]
     assert np.array_equal(flat(later), flat(again))
+    twin = p.copy()  # own MjData, the muscle state with it: the two step the same, independently
+    for phys in (p, twin):
+        phys.set_excitation([0.7, 0.2])
+        phys.step(10)
+    assert np.array_equal(p.muscle_forces(), twin.muscle_forces()) and p.data.ptr is not twin.data.ptr
 
 
 def test_tendons_coloured_by_activation():

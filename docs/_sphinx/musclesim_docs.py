@@ -585,7 +585,34 @@ def resolve_alias(app: Sphinx, env: Any, node: Any, contnode: Any) -> Any:
     return None
 
 
+def _nearest_targets(find_obj: Any) -> Any:
+    """Sphinx's ``PythonDomain.find_obj`` where a short or relative name (``.protocol``, ``config``)
+    has several targets because an experiment's package has modules of the same names
+    (``musclesim.experiments.myoelbow_compare.protocol`` beside ``musclesim.experiments.protocol``):
+    the one beside the referring module (its own package, then each package above), else the one
+    with the shortest dotted path when it is the only one that short. Unique names are unchanged."""
+    def nearest(self, env, modname, classname, name, type, searchmode=0):
+        matches = find_obj(self, env, modname, classname, name, type, searchmode)
+        if len(matches) <= 1:
+            return matches
+        short = name.lstrip(".")
+        parts = (modname or "").split(".")
+        for i in range(len(parts), 0, -1):
+            near = [mt for mt in matches if mt[0] == ".".join(parts[:i] + [short])]
+            if len(near) == 1:
+                return near
+        depth = min(mt[0].count(".") for mt in matches)
+        top = [mt for mt in matches if mt[0].count(".") == depth]
+        return top if len(top) == 1 else matches
+    return nearest
+
+
 def setup(app: Sphinx) -> dict[str, Any]:
+    from sphinx.domains.python import PythonDomain
+
+    if not getattr(PythonDomain.find_obj, "_musclesim_nearest", False):
+        PythonDomain.find_obj = _nearest_targets(PythonDomain.find_obj)
+        PythonDomain.find_obj._musclesim_nearest = True
     app.add_config_value("musclesim_docs_quick", False, "env")
     app.add_config_value("musclesim_docs_run_tutorials", True, "env")
     app.connect("builder-inited", generate)

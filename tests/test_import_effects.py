@@ -5,6 +5,8 @@ and Gymnasium ids are not registered as a side effect of importing the package."
 
 from __future__ import annotations
 
+import importlib.util
+
 import json
 import os
 import subprocess
@@ -112,4 +114,7 @@ print(json.dumps({"changed": [], "plain": plain, "adapter": sorted(i for i in gy
 """
     res = _run(code, tmp_path)
     assert res["plain"] == []
-    assert "musclesim/Arm2dofReach-v0" in res["adapter"] and len(res["adapter"]) == 5
+    # the five bundled tasks, and myoElbow's pose task where myo-sim is installed (envs.gym.MODEL_IDS)
+    myo = importlib.util.find_spec("myo_sim") is not None
+    assert "musclesim/Arm2dofReach-v0" in res["adapter"] and len(res["adapter"]) == 5 + myo
+    assert ("musclesim/MyoElbowPose-v0" in res["adapter"]) == myo

@@ -74,7 +74,7 @@ def per_task(kind: str, n: int, **kw) -> dict:
 
 def scenario(name: str, muscle: str, quick: bool, out: Path, **kw) -> dict:
     t0 = time.perf_counter()
-    folder = runner.run(name, muscle=muscle, quick=quick, out=out, force=True, progress=False, **kw)
+    folder = runner.run(runner.RunRequest(name, muscle=muscle, quick=quick, out=out, force=True, progress=False, **kw))
     s = read_json(folder / "summary.json")
     return {"wall_s": time.perf_counter() - t0, "simulations": s["results"].get("simulations_run"),
             "min_excitation": s["results"].get("min_excitation")}

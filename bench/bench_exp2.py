@@ -53,7 +53,7 @@ def main() -> None:
     for name in a.scenarios:
         out = base / name
         t0 = time.perf_counter()
-        runner.run(name, out=out, workers=a.workers, force=True, progress=False)
+        runner.run(runner.RunRequest(name, out=out, workers=a.workers, force=True, progress=False))
         wall = time.perf_counter() - t0
         r = read_json(out / "summary.json")["results"]
         check = early_exit_sample(name, out / "tasks" / f"{name}.jsonl", a.early_exit_sample)

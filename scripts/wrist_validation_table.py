@@ -6,7 +6,7 @@
     python scripts/wrist_validation_table.py RESULTS [--force]
     python scripts/doc_tables.py
 
-The tables are rendered by ``musclesim.experiments.wrist_validation.tables`` -- the same function
+The tables are rendered by ``musclesim.experiments.wrist_validation.tables`` (its ``tables`` hook) -- the same function
 that writes them into the run's report.md -- so the docs and the report cannot disagree. Refuses a
 ``--quick`` run and an existing file without ``--force``.
 """
@@ -53,7 +53,7 @@ def main(argv: list[str] | None = None) -> int:
                "checks": [{"id": c["id"], "holds": c["holds"], "numbers": c["numbers"]} for c in s["checks"]],
                "results": {k: r[k] for k in ("vaf_pct", "paper_loss", "profile_summary", "generator", "sensor",
                                              "sensor_modelled_in_fit") if k in r},
-               "tables": {k: v.rstrip() + "\n\n" + stamp for k, v in tables(r).items()}}
+               "tables": {k: v.rstrip() + "\n\n" + stamp for k, v in tables(s).items()}}
     a.out.parent.mkdir(parents=True, exist_ok=True)
     tmp = a.out.with_suffix(".json.tmp")
     tmp.write_text(json.dumps(payload, indent=1) + "\n")

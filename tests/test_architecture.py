@@ -104,20 +104,56 @@ def test_import_contract_rejects_an_upward_import(tmp_path):
 
 
 def test_every_registered_protocol_has_the_one_shape():
-    """The runner calls run(cfg, variants, opts) and analyse(cfg, outcome) for every scenario, with
-    no other hook: every registered module has exactly these (and figures, notes, the schema)."""
+    """The runner calls run(cfg, variants, opts), analyse(cfg, outcome) and causes(cid, summary,
+    check, summaries) for every scenario, the report figures/notes, the docs tables, the render
+    command scenes: every registered experiment package has exactly these hooks."""
     import inspect
 
     from musclesim.experiments import registry
     from musclesim.experiments.protocol import Protocol
 
     shapes = {"run": ["cfg", "variants", "opts"], "analyse": ["cfg", "outcome"],
-              "figures": ["folder", "summary", "series"], "notes": ["summary"]}
+              "figures": ["folder", "summary", "series"], "notes": ["summary"], "tables": ["summary"], "scenes": []}
+    assert len(set(map(id, registry.EXPERIMENTS))) == len(registry.EXPERIMENTS)
     for name, mod in registry.PROTOCOLS.items():
         assert isinstance(mod, Protocol), name
+        assert mod.__name__ == f"musclesim.experiments.{mod.__name__.rsplit('.', 1)[1]}" and hasattr(mod, "__path__"), name
+        assert name in mod.SCENARIOS, name
         assert not hasattr(mod, "run_protocol"), name
         for fn, params in shapes.items():
             assert list(inspect.signature(getattr(mod, fn)).parameters) == params, (name, fn)
+        assert len(inspect.signature(mod.causes).parameters) == 4, name
+
+
+def test_every_experiment_package_is_in_the_independence_contract():
+    """Each package of musclesim/experiments/ is an experiment of the registry and is listed in the
+    pyproject contract that keeps experiments from importing each other (and in the wheel's packages)."""
+    import tomllib
+
+    from musclesim.experiments import registry
+
+    cfg = tomllib.loads((ROOT / "pyproject.toml").read_text())
+    independent = next(c for c in cfg["tool"]["importlinter"]["contracts"] if c["type"] == "independence")
+    pkgs = sorted(p.parent.name for p in (ROOT / "musclesim" / "experiments").glob("*/__init__.py"))
+    assert sorted(m.__name__.rsplit(".", 1)[1] for m in registry.EXPERIMENTS) == pkgs
+    assert sorted(m.rsplit(".", 1)[1] for m in independent["modules"]) == pkgs
+    assert {f"musclesim.experiments.{p}" for p in pkgs} <= set(cfg["tool"]["setuptools"]["packages"])
+
+
+def test_import_contract_rejects_one_experiment_importing_another(tmp_path):
+    """The independence contract is not vacuous: a copy in which kirsch1994's analysis imports
+    herzog_leonard2002's package breaks it."""
+    exe = shutil.which("lint-imports") or str(Path(sys.executable).parent / "lint-imports")
+    pkg = tmp_path / "musclesim"
+    shutil.copytree(ROOT / "musclesim", pkg, ignore=shutil.ignore_patterns("__pycache__"))
+    with open(pkg / "experiments" / "kirsch1994" / "analysis.py", "a") as f:
+        f.write("\nfrom musclesim.experiments.herzog_leonard2002 import report as _other  # noqa: E402\n")
+    shutil.copy(ROOT / "pyproject.toml", tmp_path / "pyproject.toml")
+    env = {"PATH": str(Path(sys.executable).parent), "PYTHONPATH": str(tmp_path)}
+    r = subprocess.run([exe, "--no-cache"], cwd=tmp_path, capture_output=True, text=True, timeout=300, env=env)
+    assert r.returncode != 0
+    out = " ".join(r.stdout.split())  # lint-imports wraps long lines
+    assert "musclesim.experiments.kirsch1994.analysis -> musclesim.experiments.herzog_leonard2002.report" in out
 
 
 def test_the_native_slot_layout_has_one_owner():

@@ -1,16 +1,16 @@
-"""Causes of failing checks (musclesim/experiments/causes.py)."""
+"""Causes of failing checks (musclesim/experiments/causes.py and each experiment's own causes hook)."""
 
 from __future__ import annotations
 
 import pytest
 
-from musclesim.experiments import causes
+from musclesim.experiments import causes, exp2, registry
 from musclesim.experiments.registry import load
 
 
 def test_the_thesis_percentages_of_exp2a_and_exp2b_contradict_each_other():
     # 2a: 44.16 % less (high positive), +13.95 % Huxley, +70.13 % Hill_expanded (to medium positive)
-    imp = causes.implied_percentages(load("exp2a")["thesis"])
+    imp = exp2.implied_percentages(load("exp2a")["thesis"])
     e = imp["huxley_less_than_hill_expanded_medium_positive_pct"]
     assert e["printed"] == 46.25
     assert e["implied"] == pytest.approx(100 * (1 - (1 - 0.4416) * 1.1395 / 1.7013), rel=1e-12)
@@ -18,7 +18,7 @@ def test_the_thesis_percentages_of_exp2a_and_exp2b_contradict_each_other():
     s = imp["huxley_less_than_hill_simple_medium_positive_pct"]
     assert s["implied"] == pytest.approx(100 * (1 - (1 - 0.6260) * 1.1395 / 1.7375), rel=1e-12)
     # 2b: 18.87 % less, Huxley unchanged, Hill_expanded +32.08 % -> 38.6 %, printed 30.00 %
-    imp = causes.implied_percentages(load("exp2b")["thesis"])
+    imp = exp2.implied_percentages(load("exp2b")["thesis"])
     e = imp["huxley_less_than_hill_expanded_medium_positive_pct"]
     assert (e["printed"], round(e["implied"], 1)) == (30.0, 38.6)
 
@@ -34,7 +34,7 @@ def test_annotate_gives_every_failing_check_a_cause_or_none_and_clears_holding_o
            "numbers": {"max_abs_difference_N": {"hill_expanded": 0.04, "hill_simple": 0.11}, "threshold_N": 0.05}}
     unknown = {"id": "made_up", "holds": False, "numbers": {}}
     sums = {"exp1a": _summary([ok, bad, unknown])}
-    causes.annotate(sums)
+    registry.annotate(sums)
     assert "cause" not in ok
     assert bad["cause"] == "tolerance" and "0.11 N" in bad["why"] and bad["evidence"]["threshold_N"] == 0.05
     assert unknown["cause"] is None
@@ -59,7 +59,7 @@ def test_a_bound_sentence_agrees_with_the_thresholds(hill_low):
     thr = {"huxley": {"low_positive": 0.4866, "low_negative": None},
            "hill_expanded": {"low_positive": hill_low, "low_negative": None}}
     s = _exp2_summary(thr, bound)
-    causes.annotate({"exp2b": s})
+    registry.annotate({"exp2b": s})
     c = s["checks"][0]
     below = hill_low < 0.4843 - 0.005
     assert ("none of them needs less co-contraction than the bound" in c["why"]) == (not below)
@@ -79,7 +79,7 @@ def test_a_control_below_its_bound_is_named_and_no_sentence_says_no_model():
     thr = {"huxley": {"high_positive": 0.2283}, "hill_expanded": {"high_positive": 0.2280},
            "hill_srs": {"high_positive": 0.0078}}
     s = _exp2_summary(thr, bound)
-    causes.annotate({"exp2b": s})
+    registry.annotate({"exp2b": s})
     c = s["checks"][0]
     assert "none of them needs less co-contraction than the bound" in c["why"]
     assert "of the controls, hill_srs high_positive 0.0078 vs bound 0.2255 lie below it" in c["why"]

@@ -24,7 +24,9 @@ from scipy import stats
 from musclesim.app import cli
 from musclesim.experiments import base, ensemble, exp2, registry
 from musclesim.experiments.overrides import DRAW, bound_parameters, draw_values, kind_parameters
+from musclesim.experiments.variants import VARIANTS
 from musclesim.muscles import KINDS
+from musclesim.sim import Simulation
 
 Z = ensemble.Z95
 
@@ -187,7 +189,7 @@ def test_exp2_muscles_of_every_kind_get_the_same_draw_and_skip_what_they_lack():
     d = _with_draw(cfg, vals, apply)
     region = cfg["regions"][0]
     for variant in ("huxley", "huxley_thesis", "hill_expanded", "hill_simple"):
-        kind = exp2.VARIANTS[variant].kind
+        kind = VARIANTS[variant].kind
         plain = exp2.region_overrides(cfg, region, variant)["m1"]
         drawn = exp2.region_overrides(d, region, variant)["m1"]
         bound = bound_parameters(cfg["arm"]["model"], kind)["m1"]
@@ -200,7 +202,7 @@ def test_exp2_muscles_of_every_kind_get_the_same_draw_and_skip_what_they_lack():
             assert drawn["v_sh"] == 0.33 and "f1" not in drawn
         assert {k: v for k, v in drawn.items() if k not in vals} == {k: v for k, v in plain.items() if k not in vals}
     # the muscles are built with them (the binding accepts every value)
-    sim = exp2.Simulation.load(cfg["arm"]["model"], kind="huxley",
+    sim = Simulation.load(cfg["arm"]["model"], kind="huxley",
                                overrides=exp2.region_overrides(d, region, "huxley"))
     try:
         p = sim.muscles.muscles[0].muscle.params

@@ -111,9 +111,9 @@ def test_exp1a_plan_follows_the_toml(tmp_path):
 # ---- the physics, at --quick fidelity ------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def exp1b_quick(tmp_path_factory):
-    from musclesim.app.runner import run_scenario_into
+    from musclesim.app.runner import RunRequest, run_scenario_into
     folder = tmp_path_factory.mktemp("exp1b")
-    return run_scenario_into(folder, "exp1b", quick=True, progress=False)
+    return run_scenario_into(folder, "exp1b", RunRequest("exp1b", quick=True, progress=False))
 
 
 def test_exp1b_huxley_first_segment_stiffness_is_below_the_series_limit(exp1b_quick):

@@ -21,7 +21,7 @@ from musclesim.experiments.registry import load
 def results(tmp_path_factory):
     cfg = load("exp1b_dynamic", quick=True)
     work = tmp_path_factory.mktemp("dyn")
-    out = D.run(cfg, list(cfg["models"]), RunOptions(scenario="exp1b_dynamic", work=work / "w", progress=False))
+    out = D.run(cfg, list(cfg["models"]), RunOptions(scenario="exp1b_dynamic", work=work / "w", progress=False, load=load))
     res, checks = D.analyse(cfg, out)
     return cfg, res, {"muscles": out.muscles}
 

@@ -13,7 +13,8 @@ import pytest
 
 from musclesim.executor import SerialExecutor, TaskRecord, get_executor
 from musclesim.experiments.protocol import RunOptions
-from musclesim.experiments import exp3, reach, reach_sim, registry
+from musclesim.experiments import exp3, registry
+from musclesim.experiments.exp3 import reach, reach_sim
 from musclesim.io import UserError
 
 T = 0.35
@@ -262,7 +263,7 @@ def test_bad_configuration_is_named(quick_cfg):
     bad = dict(quick_cfg, optimiser=dict(quick_cfg["optimiser"], bounds=dict(quick_cfg["optimiser"]["bounds"],
                                                                                   c=[1.0, -1.0])))
     with pytest.raises(ValueError, match=r"optimiser.bounds.c = \[1.0, -1.0\]"):
-        exp3._bounds(bad)
+        exp3.protocol._bounds(bad)
     groups = [dict(g) for g in quick_cfg["muscle_group"]]
     groups[1]["muscles"] = ["m5"]
     with pytest.raises(ValueError, match="does not cover muscle.* m6"):
@@ -273,7 +274,7 @@ def test_same_seed_same_optimum_with_one_or_two_workers(quick_cfg):
     p = exp3.problem_for(quick_cfg, "hill_expanded")
     reach_sim.built(p)   # built before the workers fork
     opt = dict(quick_cfg["optimiser"], popsize=2, maxiter=1)
-    bounds = exp3._bounds(quick_cfg)
+    bounds = exp3.protocol._bounds(quick_cfg)
     out = []
     for w in (1, 2):
         with get_executor(workers=w) as ex:
@@ -373,7 +374,7 @@ def test_restart_seeds_are_paired_and_distinct():
 def test_de_task_is_the_optimiser_in_one_task(quick_cfg):
     p = exp3.problem_for(quick_cfg, "hill_simple")
     opt = dict(quick_cfg["optimiser"], popsize=2, maxiter=1)
-    bounds = exp3._bounds(quick_cfg)
+    bounds = exp3.protocol._bounds(quick_cfg)
     r = exp3.de_task((p, bounds, opt, 11))
     with get_executor(workers=1) as ex:
         ref = exp3.optimise(exp3.objective, bounds, opt, executor=ex, seed=11, args=(p,))

@@ -218,12 +218,12 @@ def test_03_15_resume_of_a_finished_run_needs_force_and_ctrl_c_says_how_to_resum
         if len(calls) == 4:
             raise KeyboardInterrupt
         return real(args)
-    monkeypatch.setattr(exp2, "simulate_task", interrupted)
+    monkeypatch.setattr(exp2.protocol, "simulate_task", interrupted)
     rc, _, err = run_cli(capsys, *argv, "--out", out)
     assert rc == 130 and "Traceback" not in err
     assert f"the finished tasks are kept in {tmp_path / '.e2.tasks'}: continue with the same command plus " \
            f"--resume {out}" in err
-    monkeypatch.setattr(exp2, "simulate_task", real)
+    monkeypatch.setattr(exp2.protocol, "simulate_task", real)
     assert run_cli(capsys, *argv, "--resume", out)[0] == 0
     before = snapshot(out)
     rc, _, err = run_cli(capsys, "run", "exp2a", "--quick", "--muscle", "huxley", "--resume", out)
@@ -360,7 +360,7 @@ def test_08_seeds_and_counts_are_checked_in_the_api_too(tmp_path):
     from musclesim.app.fitcmd import fit_recordings
 
     with pytest.raises(UserError, match=r"^--seed -1: allowed range"):
-        runner.run("exp1a", out=tmp_path / "o", seed=-1)
+        runner.run(runner.RunRequest("exp1a", out=tmp_path / "o", seed=-1))
     with pytest.raises(UserError, match=r"^--starts 0: allowed range is \[1, inf\]"):
         fit_recordings(tmp_path / "rec.csv", tmp_path / "o", n_starts=0)
     assert list(tmp_path.iterdir()) == []
@@ -1011,7 +1011,7 @@ def test_32_09_every_engine_runs_its_tasks_with_one_blas_thread():
 ])
 def test_32_17_24_a_tampered_task_record_is_refused_by_line(tmp_path, edit, says):
     from musclesim.executor import RecordError, TaskRecord
-    from musclesim.experiments.exp2 import RECORD_SCHEMA
+    from musclesim.experiments.exp2.protocol import RECORD_SCHEMA
 
     path = _fake_record(tmp_path / "tasks.jsonl", 3, config=edit != "no_config")
     lines = path.read_bytes().split(b"\n")

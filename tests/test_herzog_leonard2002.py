@@ -80,7 +80,7 @@ def test_bad_settings_are_clear_errors(tmp_path):
     for sets, words in ((['trials.exclude=["99"]'], ["no trial '99'", "43"]),
                         (["trials.speeds_mm_per_s=[5.0]"], ["5 mm/s has no data", "3, 9, 27"])):
         with pytest.raises(UserError) as e:
-            runner.run("herzog_leonard2002", out=tmp_path / "r", quick=True, progress=False, overrides=parse(sets))
+            runner.run(runner.RunRequest("herzog_leonard2002", out=tmp_path / "r", quick=True, progress=False, overrides=parse(sets)))
         for w in words:
             assert w in str(e.value)
         assert not (tmp_path / "r").exists()

@@ -18,8 +18,8 @@ def test_controls_rerun_only_the_hill_models_and_record_each_verdict(tmp_path):
         seen.append((list(variants), c["ensemble_draw"]["values"]))
         return exp1c.run(c, variants, opts)
 
-    res, checks = exp1c._analyse(cfg, outcome)
-    hc = hill_controls.attach(cfg, outcome, checks, run=run, analyse=exp1c._analyse)
+    res, checks = exp1c.analysis._analyse(cfg, outcome)
+    hc = hill_controls.attach(cfg, outcome, checks, run=run, analyse=exp1c.analysis._analyse)
     assert seen == [(["hill_expanded"], {"v_vm": 0.5}), (["hill_expanded"], {"v_vm": 2.0})]
     assert hc["points"] == ["v_vm=0.5", "v_vm=2"]
     for c in checks:

@@ -90,8 +90,8 @@ def test_importing_the_experiments_registers_no_scene(tmp_path):
 import json
 from musclesim.render import scenes
 own = sorted(scenes.SCENES)
-from musclesim.experiments import scenes as exp_scenes
-t = exp_scenes.render_targets()
+from musclesim.experiments import registry
+t = registry.render_targets()
 print(json.dumps({"changed": [], "own": own, "after": sorted(scenes.SCENES), "targets": t.names(),
                   "globals": [k for k in vars(scenes) if k.startswith("_ENV")]}))
 """

@@ -107,7 +107,7 @@ def test_bad_settings_are_clear_errors(tmp_path, sets, words):
 
     out = tmp_path / "r"
     with pytest.raises(UserError) as e:
-        runner.run("kirsch1994", out=out, quick=True, progress=False, overrides=parse(sets))
+        runner.run(runner.RunRequest("kirsch1994", out=out, quick=True, progress=False, overrides=parse(sets)))
     for w in words:
         assert w in str(e.value)
     assert "kirsch1994.toml" in str(e.value)

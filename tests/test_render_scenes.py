@@ -12,7 +12,8 @@ import pytest
 
 from musclesim.app import cli
 from musclesim.experiments import exp2, registry
-from musclesim.experiments import scenes as exp_scenes
+from musclesim.experiments import registry
+from musclesim.experiments.exp2 import scene as exp_scenes
 from musclesim.experiments.stability import SearchSpec, find_threshold
 from musclesim.muscles import KINDS as ALL_KINDS
 from musclesim.render import gl, scenes
@@ -26,7 +27,7 @@ needs_gl = pytest.mark.skipif(gl.available() is None, reason="no OpenGL backend 
 
 @pytest.fixture(scope="module")
 def exp2a_quick():
-    return {k: exp_scenes.render_targets().build("exp2a", kind=k, quick=True) for k in KINDS}
+    return {k: registry.render_targets().build("exp2a", kind=k, quick=True) for k in KINDS}
 
 
 @pytest.mark.parametrize("kind", KINDS)
@@ -48,7 +49,7 @@ def test_exp2a_scene_holds_and_falls_for_every_kind(exp2a_quick, kind):
 
 def test_exp2b_scene_falls_visibly_for_a_hill_arm():
     """At 0.5 u the 2-DoF Hill arm leans 0.08 rad in 3 s; the scene goes on to 0.25 u, which falls."""
-    sc = exp_scenes.render_targets().build("exp2b", kind="hill_simple", quick=True)
+    sc = registry.render_targets().build("exp2b", kind="hill_simple", quick=True)
     hold, fall = sc.clips
     limb = [c.qpos[:, 0] + c.qpos[:, 1] - c.qpos[0, 0] - c.qpos[0, 1] for c in (hold, fall)]
     assert np.max(np.abs(limb[0])) < 0.01
@@ -110,7 +111,7 @@ def test_render_env_with_a_policy_module(tmp_path, monkeypatch):
     (tmp_path / "mypolicy.py").write_text(POLICY)
     from musclesim import envs
 
-    targets = exp_scenes.render_targets(envs.ALL_TASKS, envs.load)
+    targets = registry.render_targets(envs.ALL_TASKS, envs.load)
     sc = targets.build_env("arm1dof-stabilise", kind="hill_simple", policy="mypolicy:act", quick=True)
     c = sc.clips[0]
     import mypolicy

@@ -108,10 +108,10 @@ def test_series_round_trip(tmp_path):
 
 def test_report_is_made_from_the_files(tmp_path):
     """Editing a saved series changes the rebuilt figure; editing summary.json changes the table."""
-    from musclesim.app.runner import run_scenario_into
+    from musclesim.app.runner import RunRequest, run_scenario_into
     folder = tmp_path / "c"
     folder.mkdir()
-    run_scenario_into(folder, "exp1c", muscle="hill_simple", quick=True, progress=False)
+    run_scenario_into(folder, "exp1c", RunRequest("exp1c", muscle="hill_simple", quick=True, progress=False))
     md = report.build([folder], folder / "report.md")
     png = folder / "figures" / "exp1c_fig3_3.png"
     img = _pixels(png)

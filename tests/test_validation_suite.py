@@ -21,7 +21,7 @@ def test_registered_as_a_suite_outside_thesis():
 @pytest.fixture(scope="module")
 def suite(tmp_path_factory):
     out = tmp_path_factory.mktemp("v") / "validation"
-    runner.run("validation", out=out, quick=True, progress=False)
+    runner.run(runner.RunRequest("validation", out=out, quick=True, progress=False))
     return out
 
 

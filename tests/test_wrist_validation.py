@@ -164,7 +164,7 @@ def test_validation_scenario_end_to_end(tmp_path):
             assert e["determined"] == (not e["lo_open"] and not e["hi_open"])
     assert [c["id"] for c in checks] == ["vaf_above_95", "reliable_estimates"]
     assert checks[0]["numbers"]["vaf_min_pct"] == pytest.approx(res["levels"]["0.032"]["vaf_min_pct"])
-    t = W.tables(res)
+    t = W.tables({"results": res})
     assert t["recovery"].count("\n") == 3 and "0.032 ([V])" in t["recovery"]
     assert t["profiles"].count("\n") == 2 + 2 * 4 - 1
     assert "huxley_thesis" in W.notes({"results": res})

@@ -143,7 +143,7 @@ def scenarios_markdown() -> str:
         out.append(f"{cfg['description']}\n")
         out.append(f"* **Source:** {cfg['source']}")
         out.append(f"* **Models:** " + ", ".join(f"`{m}`" for m in cfg["models"]))
-        out.append(f"* **Scenario file:** `scenarios/{name}.toml`; protocol: {{py:mod}}`{mod.__name__}`")
+        out.append(f"* **Scenario file:** `scenarios/{name}.toml`; experiment package: {{py:mod}}`{mod.__name__}`")
         out.append(f"* **Run it:** `musclesim run {name}` (`--quick`: reduced fidelity, from its `[quick]` table)\n")
         thesis = cfg.get("thesis", {})
         if thesis:
@@ -243,8 +243,14 @@ def _modules(package: str) -> list[str]:
     import importlib
 
     pkg = importlib.import_module(package)
-    return sorted(m.name for m in pkgutil.iter_modules(pkg.__path__, package + ".")
-                  if not m.name.rsplit(".", 1)[1].startswith("_") and not m.ispkg)
+    out = []
+    for m in pkgutil.iter_modules(pkg.__path__, package + "."):
+        if m.name.rsplit(".", 1)[1].startswith("_") or (m.ispkg and package == "musclesim"):
+            continue
+        out.append(m.name)
+        if m.ispkg:  # a package inside a layer (one experiment: musclesim.experiments.exp3): it and its modules
+            out += _modules(m.name)
+    return sorted(out)
 
 
 def _public_table(package: str, submodules: list[str]) -> str:
@@ -499,22 +505,28 @@ def require_docstring(app: Sphinx, what: str, name: str, obj: Any, options: Any,
                        type="musclesim", subtype="docstring")
 
 
+#: the hooks of an experiment package (musclesim.experiments.protocol.Protocol)
+_HOOKS = ("run", "analyse", "causes", "figures", "notes", "tables", "scenes")
+
+
 def _protocol_docs() -> dict[str, str]:
     from musclesim.experiments.protocol import Protocol
 
-    return {n: getattr(Protocol, n).__doc__ or "" for n in ("run", "analyse", "figures", "notes")}
+    return {n: getattr(Protocol, n).__doc__ or "" for n in _HOOKS}
 
 
 def inherit_protocol_docstring(app: Sphinx, what: str, name: str, obj: Any, options: Any,
                                lines: list[str]) -> None:
-    """A protocol module's ``run``/``analyse``/``figures``/``notes`` without a docstring of its own
-    is documented by :class:`musclesim.experiments.protocol.Protocol` (like an inherited method)."""
+    """An experiment's hook (``run``, ``analyse``, ``causes``, ``figures``, ``notes``, ``tables``,
+    ``scenes``, in its package or one of its modules) without a docstring of its own is documented by
+    :class:`musclesim.experiments.protocol.Protocol` (like an inherited method)."""
     if what != "function" or any(line.strip() for line in lines):
         return
     from musclesim.experiments import registry
 
     mod, _, fn = name.rpartition(".")
-    if fn in ("run", "analyse", "figures", "notes") and mod in {m.__name__ for m in registry.PROTOCOLS.values()}:
+    packages = {m.__name__ for m in registry.EXPERIMENTS}
+    if fn in _HOOKS and (mod in packages or mod.rpartition(".")[0] in packages):
         import inspect
 
         doc = inspect.cleandoc(_protocol_docs()[fn])

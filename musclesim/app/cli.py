@@ -204,12 +204,11 @@ def _cmd_list_kinds() -> int:
 
 def _cmd_run(a: argparse.Namespace) -> int:
     from ..experiments import registry  # these import mujoco: after gl.configure() (module docstring)
-    from ..experiments import scenes
     from ..experiments.overrides import parse as parse_overrides
     from . import runner, synthetic
 
     scenario_names = registry.resolve(a.scenario)  # unknown name: fail before anything else
-    render_command.check_video(a, scenario_names, scenes.render_targets())
+    render_command.check_video(a, scenario_names, registry.render_targets())
     if a.resume is not None and a.out is not None and Path(a.out) != Path(a.resume):
         raise UserError(f"--out {a.out} and --resume {a.resume} name different folders; give one")
     if a.max_sims is not None and a.max_sims < 1:
@@ -240,16 +239,16 @@ def _cmd_run(a: argparse.Namespace) -> int:
         print(f"{out}: {s['scenario']} done; synthetic recordings: {out / 'recordings.csv'}, truth: "
               f"{out / 'truth.json'}; report: {out / 'report.md'}")
         return EXIT_OK
-    out = runner.run(a.scenario, muscle=a.muscle, out=a.resume if a.resume is not None else a.out,
-                     quick=a.quick, seed=a.seed, workers=a.workers, force=a.force,
-                     progress=not a.no_progress, resume=a.resume is not None, max_sims=a.max_sims,
-                     executor=a.executor, address=a.address, overrides=overrides, full=a.full, ensemble=a.ensemble)
+    out = runner.run(runner.RunRequest(
+        a.scenario, muscle=a.muscle, out=a.resume if a.resume is not None else a.out, quick=a.quick, full=a.full,
+        seed=a.seed, workers=a.workers, force=a.force, progress=not a.no_progress, resume=a.resume is not None,
+        max_sims=a.max_sims, executor=a.executor, address=a.address, overrides=overrides, ensemble=a.ensemble))
     s = read_summary(out)
     checks = s["checks"]
     held = sum(bool(c["holds"]) for c in checks)
     print(f"{out}: {s['scenario']} done in {s['wall_seconds']:.1f} s; {held} of {len(checks)} published "
           f"conclusions hold; report: {out / 'report.md'}")
-    for video in render_command.video_after_run(a, out, scenario_names, scenes.render_targets()):
+    for video in render_command.video_after_run(a, out, scenario_names, registry.render_targets()):
         print(f"video: {video}")
     return EXIT_OK
 
@@ -366,9 +365,9 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "render":
             gl.check_platform()  # before dm_control is imported (it fails on a mismatch with an ImportError)
             from .. import envs
-            from ..experiments import scenes
+            from ..experiments import registry
 
-            return render_command.run(args, scenes.render_targets(envs.ALL_TASKS, envs.load))  # + DOMAIN-TASK
+            return render_command.run(args, registry.render_targets(envs.ALL_TASKS, envs.load))  # + DOMAIN-TASK
         if args.command == "fit":
             return _cmd_fit(args)
         if args.command == "convert":

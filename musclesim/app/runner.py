@@ -7,8 +7,10 @@ so an interrupted run leaves nothing that looks finished.
 from __future__ import annotations
 
 import contextlib
+import copy
 import shutil
 import time
+from dataclasses import dataclass, replace
 from datetime import datetime
 from pathlib import Path
 from typing import Any, Iterator
@@ -20,7 +22,6 @@ from . import report
 from .. import resources
 from ..experiments import ensemble as ens
 from ..experiments import registry
-from ..experiments.causes import annotate as annotate_causes
 from ..experiments.overrides import Overrides, check_spec
 from ..experiments.protocol import RunOptions, preflight
 from ..experiments.variants import MUSCLE_CHOICES, VARIANTS, select_variants
@@ -28,7 +29,7 @@ from ..executor import EXECUTORS, ClusterLost, TaskRecord
 from ..sim import warm
 from ..io import ResultsDir, UserError, results_lock, write_json, write_series
 
-__all__ = ["run", "default_out", "ENSEMBLE_MAX", "check_parts", "check_resume"]
+__all__ = ["RunRequest", "run", "run_scenario_into", "default_out", "ENSEMBLE_MAX", "check_parts", "check_resume"]
 
 #: the largest --ensemble (a Wilson interval at n = 10 000 is +-1 %; more buys nothing here)
 ENSEMBLE_MAX = 10_000
@@ -40,38 +41,69 @@ def default_out(name: str, *, now: datetime | None = None) -> Path:
     return Path("results") / f"{name}-{stamp}"
 
 
-def run_scenario_into(folder: Path, name: str, *, muscle: str = "all", quick: bool = False, seed: int = 0,
-                      workers: int = 1, progress: bool = True, work: Path | None = None,
-                      max_sims: int | None = None, executor: str = "local",
-                      address: str | None = None, overrides: Overrides | None = None,
-                      full: bool = False, ensemble: int | None = None) -> dict[str, Any]:
-    """Simulate scenario ``name`` and write its series and summary.json into ``folder`` (which exists).
+@dataclass(frozen=True)
+class RunRequest:
+    """Everything ``musclesim run`` was told, once: the one argument of :func:`run`.
 
-    ``ensemble``: then run that many variants with drawn muscle parameters
-    (:mod:`musclesim.experiments.ensemble`, record ``work/<name>.ensemble/``); summary.json gets
-    ``ensemble`` and every check ``ensemble = {fraction, ci95, n}``.
+    ``name``: a scenario or a suite; ``muscle``: one kind or ``all``; ``out``: the results folder
+    (default ``results/<name>-<timestamp>``); ``quick`` / ``full``: the scenario files' ``[quick]`` /
+    ``[full]`` tables; ``seed``; ``workers``: local processes (with ``executor="dask"``: workers to wait
+    for at ``address``); ``force``: replace ``out``; ``progress``: progress bars; ``resume``: continue
+    the stopped run in ``out``; ``max_sims``: stop a searching scenario after that many new
+    simulations; ``overrides``: ``--set`` (:mod:`musclesim.experiments.overrides`); ``ensemble``: N
+    variants with drawn muscle parameters (:mod:`musclesim.experiments.ensemble`)."""
 
-    ``overrides``: ``musclesim run --set`` (:mod:`musclesim.experiments.overrides`), applied to the
-    scenario file and its muscles, validated before anything runs and recorded in summary.json.
+    name: str
+    muscle: str = "all"
+    out: Path | None = None
+    quick: bool = False
+    full: bool = False
+    seed: int = 0
+    workers: int = 1
+    force: bool = False
+    progress: bool = True
+    resume: bool = False
+    max_sims: int | None = None
+    executor: str = "local"
+    address: str | None = None
+    overrides: Overrides | None = None
+    ensemble: int | None = None
 
-    Every protocol runs through the one contract of :mod:`musclesim.experiments.protocol`:
-    ``run(cfg, variants, opts) -> Outcome``, then ``analyse(cfg, outcome)``. ``work``: folder for the
-    resumable task records (``work/<name>/``) of protocols that keep one (exp2a/exp2b, exp3, wrist);
-    ``max_sims``: stop such a protocol after that many new simulations (it resumes from ``work``).
-    ``executor``/``address``: where the simulations run (:func:`musclesim.executor.get_executor`)."""
+
+def run_scenario_into(folder: Path, name: str, req: RunRequest, *, work: Path | None = None,
+                      cfg: dict[str, Any] | None = None) -> dict[str, Any]:
+    """Simulate scenario ``name`` (``req.name`` or a part of that suite) as ``req`` says and write its
+    series and summary.json into ``folder`` (which exists).
+
+    ``cfg``: the scenario's config as :func:`check_parts` loaded it (loaded here when None: the file is
+    read and validated once per run). ``req.ensemble``: then run that many variants with drawn muscle
+    parameters (:mod:`musclesim.experiments.ensemble`, record ``work/<name>.ensemble/``); summary.json
+    gets ``ensemble`` and every check ``ensemble = {fraction, ci95, n}``. ``req.overrides``: ``--set``
+    (only for a single scenario), applied to the scenario file and its muscles, validated before
+    anything runs and recorded in summary.json.
+
+    Every experiment runs through the one contract of :mod:`musclesim.experiments.protocol`:
+    ``run(cfg, variants, opts) -> Outcome``, then ``analyse(cfg, outcome)``, then its ``causes``.
+    ``work``: folder for the resumable task records (``work/<name>/``) of protocols that keep one
+    (exp2a/exp2b, exp3, wrist); ``req.max_sims``: stop such a protocol after that many new
+    simulations (it resumes from ``work``); ``req.executor``/``req.address``: where the simulations
+    run (:func:`musclesim.executor.get_executor`)."""
     t0 = time.perf_counter()
     mod = registry.protocol(name)
-    cfg = registry.load(name, quick=quick, overrides=overrides, full=full)
-    cfg["seed"] = seed
-    variants = select_variants(cfg["models"], muscle)
+    overrides = req.overrides if name == req.name else None
+    if cfg is None:
+        cfg = registry.load(name, quick=req.quick, overrides=overrides, full=req.full)
+    cfg = copy.deepcopy(cfg)
+    cfg["seed"] = req.seed
+    variants = select_variants(cfg["models"], req.muscle)
     if not variants:
-        raise UserError(f"scenario {name!r} has no model of kind {muscle!r}; its models: {', '.join(cfg['models'])}")
+        raise UserError(f"scenario {name!r} has no model of kind {req.muscle!r}; its models: {', '.join(cfg['models'])}")
     if overrides and overrides.spec:
         check_spec(overrides.spec, variants)
     warm.plan(VARIANTS[v].kind for v in variants)  # the kernels are loaded for these kinds only
     work = Path(work) if work is not None else folder / ".work"
-    opts = RunOptions(scenario=name, work=work / name, workers=workers, max_sims=max_sims, progress=progress,
-                      executor=executor, address=address)
+    opts = RunOptions(scenario=name, work=work / name, workers=req.workers, max_sims=req.max_sims,
+                      progress=req.progress, executor=req.executor, address=req.address, load=registry.load)
     outcome = mod.run(cfg, variants, opts)
     (folder / "series").mkdir(parents=True, exist_ok=True)
     for r in outcome.runs:
@@ -82,10 +114,11 @@ def run_scenario_into(folder: Path, name: str, *, muscle: str = "all", quick: bo
     runs, muscles = outcome.runs, outcome.muscles
     results, checks = mod.analyse(cfg, outcome)
     ensemble_summary = None
-    if ensemble:
-        ensemble_summary = ens.run(name, ensemble, seed, variants=variants, quick=quick,
+    if req.ensemble:
+        ensemble_summary = ens.run(name, req.ensemble, req.seed, variants=variants, quick=req.quick,
                                    sets=(overrides or Overrides()).given, work=work / f"{name}.ensemble",
-                                   workers=workers, executor=executor, address=address, progress=progress)
+                                   workers=req.workers, executor=req.executor, address=req.address,
+                                   progress=req.progress)
         record = work / f"{name}.ensemble" / "tasks.jsonl"
         if record.is_file():
             (folder / "tasks").mkdir(exist_ok=True)
@@ -104,7 +137,7 @@ def run_scenario_into(folder: Path, name: str, *, muscle: str = "all", quick: bo
         "models": variants,
         "parameters": {"config": {k: v for k, v in cfg.items() if k not in ("thesis", "claims")},
                        "muscles": muscles,
-                       "quick": quick, "full": cfg["full"], "workers": workers, "executor": executor,
+                       "quick": req.quick, "full": cfg["full"], "workers": req.workers, "executor": req.executor,
                        "overrides": (overrides or Overrides()).record()},
         "results": results,
         "thesis": cfg["thesis"],
@@ -112,13 +145,13 @@ def run_scenario_into(folder: Path, name: str, *, muscle: str = "all", quick: bo
         "checks_skipped": skipped,
         "version": musclesim.__version__,
         "versions": resources.package_versions(),
-        "seed": seed,
+        "seed": req.seed,
         "wall_seconds": time.perf_counter() - t0,
         "runs": runs,
     }
     if ensemble_summary is not None:
         summary["ensemble"] = ensemble_summary
-    annotate_causes({name: summary})
+    registry.annotate({name: summary})
     write_json(folder / "summary.json", summary)
     return summary
 
@@ -141,78 +174,79 @@ def work_dir(target: Path) -> Path:
     return target.parent / f".{target.name}.tasks"
 
 
-def run(name: str, *, muscle: str = "all", out: Path | None = None, quick: bool = False, seed: int = 0,
-        workers: int = 1, force: bool = False, progress: bool = True, resume: bool = False,
-        max_sims: int | None = None,
-        executor: str = "local", address: str | None = None, overrides: Overrides | None = None,
-        full: bool = False, ensemble: int | None = None) -> Path:
-    """Run scenario or suite ``name``; returns the finished results folder.
+def run(req: RunRequest) -> Path:
+    """Run scenario or suite ``req.name`` as ``req`` says; returns the finished results folder.
 
     A suite writes one sub-folder per scenario, a summary.json of its own (``scenario`` = the suite,
     ``results``/``checks`` gathered per scenario) and one report.md.
 
     Protocols with a task record (exp2a/exp2b) record every finished simulation in
-    ``.<out>.tasks/`` beside ``out`` while they run. ``resume``: continue from that record (or from
-    the ``tasks/`` copy inside a finished ``out``), redoing nothing recorded; without it a stale
-    record is discarded. ``max_sims``: stop after that many new simulations (resume later).
-    ``executor``: ``local`` (``workers`` processes) or ``dask`` (the cluster at ``address``); losing
-    the cluster leaves the task records for ``resume``. ``ensemble``: N more runs of each scenario
-    with drawn muscle parameters (:mod:`musclesim.experiments.ensemble`; resumable the same way)."""
-    if muscle not in MUSCLE_CHOICES:
-        raise UserError(f"unknown muscle {muscle!r}; valid: {', '.join(MUSCLE_CHOICES)}")
+    ``.<out>.tasks/`` beside ``out`` while they run. ``req.resume``: continue from that record (or
+    from the ``tasks/`` copy inside a finished ``out``), redoing nothing recorded; without it a stale
+    record is discarded. ``req.max_sims``: stop after that many new simulations (resume later).
+    ``req.executor``: ``local`` (``workers`` processes) or ``dask`` (the cluster at ``address``);
+    losing the cluster leaves the task records for ``resume``. ``req.ensemble``: N more runs of each
+    scenario with drawn muscle parameters (:mod:`musclesim.experiments.ensemble`; resumable the same
+    way). Every option is checked against every scenario it runs before any work
+    (:func:`check_parts`), and each scenario file is read once."""
+    name = req.name
+    if req.muscle not in MUSCLE_CHOICES:
+        raise UserError(f"unknown muscle {req.muscle!r}; valid: {', '.join(MUSCLE_CHOICES)}")
     parts = registry.resolve(name)
-    if overrides and name in registry.SUITES:
+    if req.overrides and name in registry.SUITES:
         raise UserError(f"--set changes one scenario: run the part of {name!r} you want to change "
                         f"({', '.join(parts)}) with --set, e.g. musclesim run {parts[0]} --set ...")
-    if quick and full:
+    if req.quick and req.full:
         raise UserError("--quick and --full exclude each other: give one")
-    check_parts(name, parts, muscle=muscle, quick=quick, full=full, overrides=overrides, max_sims=max_sims)
-    workers = opt.count(workers, "--workers")
-    seed = opt.seed(seed)
-    if max_sims is not None:
-        max_sims = opt.count(max_sims, "--max-sims")
-    if ensemble is not None:
-        ensemble = opt.count(ensemble, "--ensemble", hi=ENSEMBLE_MAX)
+    cfgs = check_parts(name, parts, muscle=req.muscle, quick=req.quick, full=req.full, overrides=req.overrides,
+                       max_sims=req.max_sims)
+    changes: dict[str, Any] = {"workers": opt.count(req.workers, "--workers"), "seed": opt.seed(req.seed)}
+    if req.max_sims is not None:
+        changes["max_sims"] = opt.count(req.max_sims, "--max-sims")
+    if req.ensemble is not None:
+        changes["ensemble"] = opt.count(req.ensemble, "--ensemble", hi=ENSEMBLE_MAX)
         ens.load_table()  # a malformed table fails here, before anything runs
-    if executor not in EXECUTORS:
-        raise UserError(f"unknown executor {executor!r}; valid: {', '.join(EXECUTORS)}")
-    if resume and out is None:
+    if req.executor not in EXECUTORS:
+        raise UserError(f"unknown executor {req.executor!r}; valid: {', '.join(EXECUTORS)}")
+    if req.resume and req.out is None:
         raise UserError("--resume needs the results folder of the run to continue")
-    target = Path(out) if out is not None else default_out(name)
+    target = Path(req.out) if req.out is not None else default_out(name)
+    req = replace(req, out=target, **changes)
     with results_lock(target):  # one run at a time into a folder and its task record
-        _run_locked(name, parts, target, muscle=muscle, quick=quick, seed=seed, workers=workers, force=force,
-                    progress=progress, resume=resume, max_sims=max_sims, executor=executor, address=address,
-                    overrides=overrides, full=full, ensemble=ensemble)
+        _run_locked(req, parts, cfgs)
     return target
 
 
 def check_parts(name: str, parts: list[str], *, muscle: str, quick: bool, full: bool,
-                overrides: Overrides | None, max_sims: int | None) -> None:
+                overrides: Overrides | None, max_sims: int | None) -> dict[str, dict[str, Any]]:
     """Every option checked against every scenario ``name`` runs, before any work (a suite checks all
     its parts first): each part's file and ``--set`` values load, each part has a model of kind
     ``muscle``, what each part can check without simulating holds (:func:`.protocol.preflight`: its
     runs' muscles and lengths, the joints it names), and ``--max-sims`` is refused where no part
-    takes it."""
+    takes it. Returns every part's config (``{part: cfg}``), read once for the whole run."""
     missing = []
+    cfgs: dict[str, dict[str, Any]] = {}
     for part in parts:
         cfg = registry.load(part, quick=quick, overrides=overrides if name not in registry.SUITES else None,
                             full=full)
+        cfgs[part] = cfg
         chosen = select_variants(cfg["models"], muscle)
         if not chosen:
             missing.append((part, cfg["models"]))
             continue
         if overrides and overrides.spec:
             check_spec(overrides.spec, chosen)
-        preflight(registry.protocol(part), cfg, chosen)  # its runs, muscles, joints: before any part runs
+        preflight(registry.protocol(part), copy.deepcopy(cfg), chosen)  # its runs, muscles, joints: before any part runs
     if missing:
         part, models = missing[0]
         having = [p for p in parts if p not in {m[0] for m in missing}]
         where = (f"; run a part that has it ({', '.join(having)})" if having else "")
         raise UserError(f"--muscle {muscle}: scenario {part!r}{f' (part of {name!r})' if part != name else ''} "
                         f"has no model of kind {muscle!r}; its models: {', '.join(models)}{where}")
-    if max_sims is not None and not any(p in registry.MAX_SIMS_SCENARIOS for p in parts):
+    if max_sims is not None and not any(registry.protocol(p).TAKES_MAX_SIMS for p in parts):
         raise UserError(f"--max-sims {max_sims}: scenario {name!r} runs a fixed set of simulations; --max-sims "
-                        f"applies to {', '.join(registry.MAX_SIMS_SCENARIOS)}")
+                        f"applies to {', '.join(registry.taking('TAKES_MAX_SIMS'))}")
+    return cfgs
 
 
 def _records(work: Path) -> dict[str, int]:
@@ -239,10 +273,9 @@ def check_resume(work: Path, target: Path, name: str, parts: list[str], ensemble
                             f"and --resume {target}")
 
 
-def _run_locked(name: str, parts: list[str], target: Path, *, muscle: str, quick: bool, seed: int, workers: int,
-                force: bool, progress: bool, resume: bool, max_sims: int | None, executor: str,
-                address: str | None, overrides: Overrides | None, full: bool = False, ensemble: int | None = None) -> None:
-    """:func:`run` once the folder's lock is held."""
+def _run_locked(req: RunRequest, parts: list[str], cfgs: dict[str, dict[str, Any]]) -> None:
+    """:func:`run` once the folder's lock is held (``req.out`` set)."""
+    name, target, force, resume = req.name, Path(req.out), req.force, req.resume
     work = work_dir(target)
     copied = False
     if resume:
@@ -266,10 +299,8 @@ def _run_locked(name: str, parts: list[str], target: Path, *, muscle: str, quick
         shutil.rmtree(work)
     try:
         if resume:
-            check_resume(work, target, name, parts, ensemble)
-        _run_into(name, parts, target, work, muscle=muscle, quick=quick, seed=seed, workers=workers, force=force,
-                  progress=progress, max_sims=max_sims, executor=executor, address=address, overrides=overrides,
-                  full=full, ensemble=ensemble)
+            check_resume(work, target, name, parts, req.ensemble)
+        _run_into(req, parts, cfgs, work)
     except BaseException:
         if copied:  # the finished folder keeps its own record: leave nothing beside it
             shutil.rmtree(work, ignore_errors=True)
@@ -277,22 +308,18 @@ def _run_locked(name: str, parts: list[str], target: Path, *, muscle: str, quick
     shutil.rmtree(work, ignore_errors=True)  # the result holds its own copy of every record
 
 
-def _run_into(name: str, parts: list[str], target: Path, work: Path, *, muscle: str, quick: bool, seed: int,
-              workers: int, force: bool, progress: bool, max_sims: int | None, executor: str,
-              address: str | None, overrides: Overrides | None, full: bool = False, ensemble: int | None = None) -> None:
-    with _resumable_on_cluster_loss(target, work), ResultsDir(target, force=force) as tmp:
+def _run_into(req: RunRequest, parts: list[str], cfgs: dict[str, dict[str, Any]], work: Path) -> None:
+    name, target = req.name, Path(req.out)
+    with _resumable_on_cluster_loss(target, work), ResultsDir(target, force=req.force) as tmp:
         if name in registry.SUITES:
             t0 = time.perf_counter()
             summaries = {}
             for part in parts:
                 sub = tmp / part
                 sub.mkdir()
-                summaries[part] = run_scenario_into(sub, part, muscle=muscle, quick=quick, seed=seed,
-                                                    workers=workers, progress=progress, work=work,
-                                                    max_sims=max_sims, executor=executor, address=address,
-                                                    full=full, ensemble=ensemble)
+                summaries[part] = run_scenario_into(sub, part, req, work=work, cfg=cfgs[part])
             # causes with evidence from the other parts (e.g. exp1b from exp1b_dynamic), rewritten
-            annotate_causes(summaries)
+            registry.annotate(summaries)
             for part, s in summaries.items():
                 write_json(tmp / part / "summary.json", s)
             models: list[str] = []
@@ -302,21 +329,19 @@ def _run_into(name: str, parts: list[str], target: Path, work: Path, *, muscle: 
                 "scenario": name,
                 "description": registry.SUITE_DESCRIPTIONS[name],
                 "models": models,
-                "parameters": {"parts": parts, "quick": quick, "full": full, "muscle": muscle, "workers": workers,
-                               "executor": executor, "ensemble": ensemble},
+                "parameters": {"parts": parts, "quick": req.quick, "full": req.full, "muscle": req.muscle,
+                               "workers": req.workers, "executor": req.executor, "ensemble": req.ensemble},
                 "results": {p: s["results"] for p, s in summaries.items()},
                 "thesis": {p: s["thesis"] for p, s in summaries.items()},
                 "checks": [{**c, "scenario": p} for p, s in summaries.items() for c in s["checks"]],
                 "version": musclesim.__version__,
                 "versions": resources.package_versions(),
-                "seed": seed,
+                "seed": req.seed,
                 "wall_seconds": time.perf_counter() - t0,
                 "parts": {p: {"folder": p, "wall_seconds": s["wall_seconds"]} for p, s in summaries.items()},
             }
             write_json(tmp / "summary.json", suite)
         else:
-            run_scenario_into(tmp, name, muscle=muscle, quick=quick, seed=seed, workers=workers,
-                              progress=progress, work=work, max_sims=max_sims, executor=executor,
-                              address=address, overrides=overrides, full=full, ensemble=ensemble)
+            run_scenario_into(tmp, name, req, work=work, cfg=cfgs[name])
         report.build([tmp], tmp / "report.md", display_root=target)
 

@@ -34,8 +34,9 @@ def run_with_synthetic(*, out: Path | None, subjects: int, repetitions: int, noi
     sigma = cfg["noise"]["torque"] if noise is None else opt.amount(noise, "--noise", unit="N m")
     target = Path(out) if out is not None else runner.default_out("wrist")
     with ResultsDir(target, force=force) as tmp:
-        runner.run_scenario_into(tmp, "wrist", quick=quick, seed=seed, workers=workers, progress=progress,
-                                 work=tmp / ".work", executor=executor, address=address)
+        req = runner.RunRequest("wrist", quick=quick, seed=seed, workers=workers, progress=progress,
+                                executor=executor, address=address)
+        runner.run_scenario_into(tmp, "wrist", req, work=tmp / ".work", cfg=cfg)
         spec = wrist.synthetic_spec(cfg, noise=sigma, seed=seed)
         truth = draw_subjects(spec, subjects)
         tasks = trial_tasks(spec, truth, repetitions)

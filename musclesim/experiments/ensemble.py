@@ -211,7 +211,7 @@ def skipped(table: ParamTable, variants: Sequence[str]) -> dict[str, list[str]]:
 
 def applicable(name: str) -> str | None:
     """``None`` when scenario ``name`` takes an ensemble; else why not."""
-    if name in registry.SPEC_SCENARIOS:
+    if registry.protocol(name).TAKES_SPEC:
         return None
     return (f"{name} takes no muscle parameters from outside (it builds its muscles from a frozen problem "
             f"description or estimates them): run nominal only")
@@ -229,7 +229,7 @@ def variant_task(args: Mapping[str, Any]) -> dict[str, Any]:
     cfg["seed"] = int(args["seed"])
     cfg[DRAW] = args["draw"]
     with tempfile.TemporaryDirectory(prefix=f"musclesim-{name}-v{args['draw']['variant']}-") as tmp:
-        opts = RunOptions(scenario=name, work=Path(tmp) / name, workers=1, progress=False)
+        opts = RunOptions(scenario=name, work=Path(tmp) / name, workers=1, progress=False, load=registry.load)
         outcome = mod.run(cfg, list(args["variants"]), opts)
         _, checks = mod.analyse(cfg, outcome)
     return {"holds": {c["id"]: bool(c["holds"]) for c in checks}, "wall_s": time.perf_counter() - t0}

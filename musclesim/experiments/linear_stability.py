@@ -245,7 +245,7 @@ class PlainMujoco:
 
 # ---- Experiment 2 ---------------------------------------------------------------------------------
 def equilibrium(args: Mapping[str, Any]) -> Any:
-    """The Simulation of :func:`.exp2.task_args` ``args`` at its upright equilibrium: start pose at
+    """The Simulation of :func:`musclesim.experiments.exp2.task_args` ``args`` at its upright equilibrium: start pose at
     rest, every muscle at its isometric equilibrium at activation ``args['excitation']``, which is
     also the excitation held."""
     from musclesim.sim import Simulation
@@ -259,7 +259,7 @@ def equilibrium(args: Mapping[str, Any]) -> Any:
 
 def evaluate(args: Mapping[str, Any]) -> dict[str, Any]:
     """Linear verdict of one (model, region, excitation) (module-level task for the executor):
-    ``args`` are :func:`.exp2.task_args` plus ``linear`` (the :class:`LinearSpec` fields) and
+    ``args`` are :func:`musclesim.experiments.exp2.task_args` plus ``linear`` (the :class:`LinearSpec` fields) and
     ``kick_joints`` (hinges kicked). JSON-able :func:`modes` plus ``order``, ``excitation``,
     ``simulated_s``, ``wall_s``."""
     import time

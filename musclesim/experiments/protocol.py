@@ -1,7 +1,11 @@
-"""The one contract between the runner and a protocol module (``exp1a.py`` ... ``wrist.py``).
+"""The one contract between the runner and an experiment package (``exp1a/`` ... ``wrist/``).
 
-A protocol module is registered in :mod:`.registry` and satisfies :class:`Protocol`:
+An experiment is a package under ``musclesim/experiments/`` entered in the one list
+:data:`.registry.EXPERIMENTS`; its ``__init__`` provides :class:`Protocol`:
 
+* ``SCENARIOS`` -- the scenario names it runs (one ``scenarios/<name>.toml`` each; Exp 2 runs two);
+  ``TAKES_SPEC`` -- whether ``--set spec.MUSCLE.PARAM`` reaches its muscles; ``TAKES_MAX_SIMS`` --
+  whether it stops after ``--max-sims`` new simulations (and resumes from its task record).
 * ``SCHEMA`` -- its TOML tables (see :mod:`.config`); ``THESIS_KEYS``, ``CLAIM_KEYS`` -- the names of
   the published values and conclusions its TOML must give.
 * ``run(cfg, variants, opts) -> Outcome`` -- every simulation of the scenario, on the executor that
@@ -10,10 +14,17 @@ A protocol module is registered in :mod:`.registry` and satisfies :class:`Protoc
   protocols (Exp 2, Exp 3, the wrist) drive their own tasks and keep a resumable task record.
 * ``analyse(cfg, outcome) -> (results, checks)`` -- numbers and conclusions from the outcome
   (``outcome.series[run id]`` = the columns written to ``series/<id>.csv``).
+* ``causes(cid, summary, check, summaries) -> dict`` -- why the published conclusion ``cid`` does
+  not hold (:mod:`.causes`: ``cause``, ``also``, ``why``, ``evidence``; ``{}`` for no analysis).
 * ``figures(folder, summary, series) -> list[str]`` -- PNGs (paths relative to ``folder``), made
-  from saved results only; ``notes(summary) -> str`` -- prose for report.md ("" for none).
+  from saved results only; ``notes(summary) -> str`` -- prose for report.md ("" for none);
+  ``tables(summary) -> dict[str, str]`` -- markdown tables for the docs pages (``scripts/*_tables.py``).
+* ``scenes() -> dict[str, (build, model)]`` -- what ``musclesim render NAME`` shows of it
+  (:func:`musclesim.render.scenes.targets`); ``{}`` for none.
 
-The runner (:mod:`musclesim.app.runner`) calls exactly these, the same way for every protocol.
+The runner (:mod:`musclesim.app.runner`) calls exactly these, the same way for every experiment.
+Defaults for an experiment without causes, tables or scenes: :func:`no_causes`, :func:`no_tables`,
+:func:`no_scenes`.
 """
 
 from __future__ import annotations
@@ -30,7 +41,8 @@ from musclesim.progress import bar
 
 from .base import RunSpec, check_runs, execute, muscle_params
 
-__all__ = ["RunOptions", "Outcome", "Protocol", "run_planned", "run_recorded", "planned", "preflight"]
+__all__ = ["RunOptions", "Outcome", "Protocol", "run_planned", "run_recorded", "planned", "preflight", "no_causes",
+           "no_tables", "no_scenes"]
 
 Series = dict[str, dict[str, np.ndarray]]
 Results = tuple[dict[str, Any], list[dict[str, Any]]]
@@ -42,7 +54,9 @@ class RunOptions:
 
     ``work``: the folder of this scenario's task record while it runs (``--resume`` continues from
     it); ``max_sims``: stop after that many new simulations (protocols with a record);
-    ``executor``/``address``/``workers``: :func:`musclesim.executor.get_executor`."""
+    ``executor``/``address``/``workers``: :func:`musclesim.executor.get_executor`; ``load``: the
+    registry's scenario loader (:func:`.registry.load`), for an experiment that reads another
+    scenario's config (``exp1b_dynamic`` its operating point's, ``exp1b``) without importing it."""
 
     scenario: str
     work: Path
@@ -51,6 +65,7 @@ class RunOptions:
     progress: bool = True
     executor: str = "local"
     address: str | None = None
+    load: Callable[..., dict[str, Any]] | None = None
 
 
 @dataclass
@@ -74,6 +89,9 @@ class Outcome:
 class Protocol(_TypingProtocol):
     """The interface every module in :data:`.registry.PROTOCOLS` provides (module docstring)."""
 
+    SCENARIOS: tuple[str, ...]
+    TAKES_SPEC: bool
+    TAKES_MAX_SIMS: bool
     SCHEMA: dict[str, Any]
     THESIS_KEYS: tuple[str, ...]
     CLAIM_KEYS: tuple[str, ...]
@@ -91,6 +109,35 @@ class Protocol(_TypingProtocol):
 
     def notes(self, summary: Mapping[str, Any]) -> str:
         """Prose for ``report.md`` (readings, gaps, caveats); ``""`` for none."""
+
+    def causes(self, cid: str, summary: Mapping[str, Any], check: Mapping[str, Any],
+               summaries: Mapping[str, Mapping[str, Any]]) -> dict[str, Any]:
+        """Why check ``cid`` of ``summary`` does not hold: ``cause``, ``also``, ``why``, ``evidence``
+        (:func:`.causes.explain`), read from summaries only (``summaries``: every scenario of the run,
+        for evidence from another part); ``{}`` where it has no analysis."""
+
+    def tables(self, summary: Mapping[str, Any]) -> dict[str, str]:
+        """Markdown tables of a finished run for the docs pages (name -> table); ``{}`` for none."""
+
+    def scenes(self) -> dict[str, tuple[Callable[..., Any], str]]:
+        """``musclesim render`` scenes of this experiment: name -> ``(build(kind, quick), model)``
+        (:func:`musclesim.render.scenes.targets`); ``{}`` for none."""
+
+
+def no_causes(cid: str, summary: Mapping[str, Any], check: Mapping[str, Any],
+              summaries: Mapping[str, Mapping[str, Any]]) -> dict[str, Any]:
+    """The ``causes`` of an experiment that analyses none of its failing checks: ``{}``."""
+    return {}
+
+
+def no_tables(summary: Mapping[str, Any]) -> dict[str, str]:
+    """The ``tables`` of an experiment with no docs tables: ``{}``."""
+    return {}
+
+
+def no_scenes() -> dict[str, tuple[Callable[..., Any], str]]:
+    """The ``scenes`` of an experiment that ``musclesim render`` does not show: ``{}``."""
+    return {}
 
 
 def _execute_all(specs: list[RunSpec], opts: RunOptions) -> Series:

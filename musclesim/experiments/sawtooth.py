@@ -70,7 +70,7 @@ def measure(model: str, overrides: Mapping[str, Mapping[str, Any]], activation: 
             n_steps: int = 24, hold: float = 0.06, settle: float = 0.3, dt: float = 2.5e-4,
             continuum_kind: str = "huxley") -> dict[str, Any]:
     """The sawtooth of muscle ``muscle_index`` of ``model`` (``huxley_thesis`` with the per-muscle
-    ``overrides`` of :func:`.exp2.region_overrides`, bins and seed replaced) at ``activation``, beside
+    ``overrides`` of :func:`musclesim.experiments.exp2.region_overrides`, bins and seed replaced) at ``activation``, beside
     the same staircase of the continuum ``huxley`` (JSON-able; see the module docstring)."""
     from .stability_bound import _load
 

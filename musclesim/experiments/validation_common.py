@@ -4,13 +4,15 @@ beside both experiments. (Their tasks run through :func:`.protocol.run_recorded`
 
 from __future__ import annotations
 
+import math
 from typing import Any, Mapping
 
 from . import cat_soleus
 from .base import check
 from .variants import VARIANTS
 
-__all__ = ["make_muscle", "activation_for_force", "model_check", "kind_table"]
+__all__ = ["make_muscle", "activation_for_force", "model_check", "kind_table", "HUXLEY_KINDS", "explain", "round_evidence",
+           "kind_of", "srs_range_mm"]
 
 
 def make_muscle(variant: str, extra: Mapping[str, Any] | None = None):
@@ -77,3 +79,33 @@ def kind_table(kirsch: Mapping[str, Any], herzog: Mapping[str, Any], models: lis
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     lines += ["| " + " | ".join(r) + " |" for r in rows]
     return "\n".join(lines)
+
+
+# ---- the causes of both validation scenarios (their causes hooks) ----------------------------------
+
+#: the Huxley kinds (their SRS range and bridge turnover explain the validation checks)
+HUXLEY_KINDS = ("huxley", "huxley_thesis", "huxley_dm")
+
+
+def round_evidence(x: Any) -> Any:
+    if isinstance(x, float):
+        return float(f"{x:.4g}") if math.isfinite(x) else None
+    if isinstance(x, Mapping):
+        return {k: round_evidence(v) for k, v in x.items()}
+    return x
+
+
+def explain(cause: str, why: str, also: list[str] | None = None, **evidence: Any) -> dict[str, Any]:
+    """One cause (a name of :data:`.causes.CAUSES`; tests/test_validation_suite.py checks them) with its evidence."""
+    return {"cause": cause, "also": list(also or []), "why": why, "evidence": round_evidence(evidence)}
+
+
+def kind_of(s: Mapping[str, Any], model: str) -> str:
+    return s["parameters"]["muscles"].get(model, {}).get("kind", model)
+
+
+def srs_range_mm(p: Mapping[str, Any]) -> float:
+    """lambda h: the MTC-equivalent stretch (mm) over which a bound bridge's force rises from 0 to its
+    maximum (lambda = 2 l_ce_opt / s)."""
+    return 1e3 * 2.0 * p["l_ce_opt"] / p["s"] * p["h"]
+

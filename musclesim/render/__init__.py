@@ -8,7 +8,7 @@ activation (or force), written as MP4 (H.264, imageio-ffmpeg) or GIF, headless t
 * :mod:`.video` — :func:`write_video` (a recorded rollout → file, no simulation), :func:`write_clips`,
   :func:`save_recording` / :func:`load_recording`.
 * :mod:`.scenes` — representative runs (exp3, wrist; exp2a and exp2b come from
-  :mod:`musclesim.experiments.scenes`), environments ``DOMAIN-TASK``, and
+  :mod:`musclesim.experiments.exp2.scene`), environments ``DOMAIN-TASK``, and
   :func:`record_episode` (a video of a trained policy in a ``musclesim.envs`` environment).
 * :mod:`.command` — ``musclesim render`` and ``musclesim run --video``.
 

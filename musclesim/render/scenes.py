@@ -17,10 +17,10 @@ wrist     wrist_perturbator     ramp-and-hold extension of 0.15 rad at 1.30 rad/
 ========  ====================  ==================================================================
 
 ``exp2a`` and ``exp2b`` are the experiments' own set-up and verdict, so they are built in the
-experiments layer (:mod:`musclesim.experiments.scenes`), and the environments ``DOMAIN-TASK`` in
-:mod:`musclesim.envs`; both sit beside or above this layer, so nothing is pushed in here: the caller
-hands a :class:`Targets` (this module's scenes plus those, made by
-:func:`musclesim.experiments.scenes.render_targets`) to the render command, which looks names up in it.
+experiment's package (its ``scenes`` hook: :mod:`musclesim.experiments.exp2.scene`), and the
+environments ``DOMAIN-TASK`` in :mod:`musclesim.envs`; both sit beside or above this layer, so nothing
+is pushed in here: the caller hands a :class:`Targets` (this module's scenes plus those, made by
+:func:`musclesim.experiments.registry.render_targets`) to the render command, which looks names up in it.
 
 ``quick=True`` shortens every run for tests.
 """

@@ -1,0 +1,34 @@
+"""Experiment 1a (thesis 2.3.1, Fig. 3.1): forced stretch and shortening of one muscle.
+
+Every model variant is excited 0 -> 1 and driven through the ``[[ramps]]`` of ``scenarios/exp1a.toml``:
+an 80 mm/s stretch that takes the CE from the positive into the negative flank of its force-length
+curve, a small 8 mm/s stretch there, then an 80 mm/s shortening and a stretch back. Tested: only
+Huxley shows a force rise to the small stretch without an explicit force-velocity relation.
+
+The package (one experiment; docs/guide/experiments.md):
+
+* ``config.py`` -- ``SCHEMA`` (the tables of its scenario file), ``THESIS_KEYS``, ``CLAIM_KEYS``
+* ``protocol.py`` -- ``run``: every simulation of the scenario
+* ``analysis.py`` -- ``analyse`` (numbers and checks) and ``causes`` (why a check does not hold)
+* ``report.py`` -- ``figures``, ``notes``
+"""
+
+from __future__ import annotations
+
+from ..protocol import no_tables, no_scenes
+from .config import SCHEMA, THESIS_KEYS, CLAIM_KEYS
+from .protocol import run, plan
+from .analysis import analyse, causes
+from .report import figures, notes
+
+__all__ = ["SCENARIOS", "TAKES_SPEC", "TAKES_MAX_SIMS", "SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "run", "analyse",
+           "causes", "figures", "notes", "plan", "tables", "scenes"]
+
+#: the scenario files it runs (``scenarios/<name>.toml``)
+SCENARIOS = ('exp1a',)
+#: ``--set spec.MUSCLE.PARAM`` reaches its muscles
+TAKES_SPEC = True
+#: it stops after ``--max-sims`` new simulations and resumes from its task record
+TAKES_MAX_SIMS = False
+tables = no_tables
+scenes = no_scenes

@@ -19,7 +19,10 @@ Keys common to every scenario (:data:`COMMON`)::
 from __future__ import annotations
 
 import copy
+import dataclasses
+import sys
 import tomllib
+import typing
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
@@ -30,7 +33,7 @@ from ..muscles.bounds import implausible
 from .variants import VARIANTS
 
 __all__ = ["ScenarioError", "MAX_BINS", "MAX_STEPS", "Key", "Table", "TableMap", "ArrayOfTables", "COMMON", "load_config",
-           "load_protocol_config", "validate"]
+           "load_protocol_config", "validate", "RUNTIME_KEYS", "typed", "schema_fields"]
 
 
 #: resource bounds of a scenario's numbers (not physiology: what one run may cost). Huxley bins:
@@ -297,3 +300,49 @@ def load_protocol_config(path: Path, protocol: Any, **kw: Any) -> dict[str, Any]
     (``exp1b_dynamic`` reads its operating point's, ``exp1b``) both call it."""
     return load_config(path, protocol.SCHEMA, thesis_keys=protocol.THESIS_KEYS, claim_keys=protocol.CLAIM_KEYS,
                        **kw)
+
+
+# ---- typed views ------------------------------------------------------------------------------------
+#: keys of a loaded config that are not tables of the scenario file's schema: the common keys, the
+#: published values and conclusions, and what the runner adds (``--set spec.*``, an ensemble draw)
+RUNTIME_KEYS = frozenset({"description", "source", "thesis", "claims", "muscle_spec", "ensemble_draw"})
+
+
+def _hints(cls: type) -> dict[str, Any]:
+    return typing.get_type_hints(cls, vars(sys.modules[cls.__module__]))
+
+
+def typed(cls: type, table: Mapping[str, Any], *, ignore: frozenset[str] = RUNTIME_KEYS, where: str = "") -> Any:
+    """The frozen dataclass ``cls`` filled from a validated config (or one of its tables): each field
+    from the key of its name, a nested dataclass from its sub-table, a tuple from a list; a field the
+    table leaves out (a key with ``required=False``) keeps its default. Validation is not repeated
+    (it happened once, against the schema, with the errors of :func:`validate`); a key of ``table``
+    that ``cls`` does not name, other than ``ignore``, is a programming error (``TypeError``): the
+    dataclass and the schema must name the same keys."""
+    hints = _hints(cls)
+    names = {f.name for f in dataclasses.fields(cls)}
+    extra = sorted(set(table) - names - set(ignore))
+    if extra:
+        raise TypeError(f"{cls.__name__} has no field for key(s) {', '.join(where + k for k in extra)}")
+    kw: dict[str, Any] = {}
+    for f in dataclasses.fields(cls):
+        if f.name not in table:
+            if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
+                raise TypeError(f"{cls.__name__}.{f.name}: key {where}{f.name} is not in the config")
+            continue
+        v, hint = table[f.name], hints[f.name]
+        if dataclasses.is_dataclass(hint):
+            v = typed(hint, v, ignore=frozenset(), where=f"{where}{f.name}.")
+        elif typing.get_origin(hint) is tuple and isinstance(v, list):
+            v = tuple(v)
+        kw[f.name] = v
+    return cls(**kw)
+
+
+def schema_fields(schema: Mapping[str, Any]) -> dict[str, Any]:
+    """The key names of a protocol schema, nested as its tables are (``{table: {key: None}}``; a key
+    ``None``): what a typed view of it must name (tests compare the two)."""
+    out: dict[str, Any] = {}
+    for k, v in schema.items():
+        out[k] = schema_fields(v.keys) if isinstance(v, Table) else None
+    return out

@@ -9,6 +9,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from ..protocol import Outcome
+from .config import of
 from ..validation_common import explain, kind_of, HUXLEY_KINDS, model_check
 
 
@@ -35,15 +36,15 @@ def _decay_s(run: Mapping[str, Any], t: np.ndarray, f: np.ndarray, iso: float) -
 def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     """``(results, checks)``: every model's numbers beside Herzog & Leonard's, and one check per claim and model."""
     models = outcome.context["variants"]
-    win = cfg["windows"]
-    crit = cfg["criteria"]
+    c = of(cfg)
+    win, crit = c.windows, c.criteria
     who = ["measured"] + models
     col = {"measured": "force_measured_N", **{m: f"force_{m}_N" for m in models}}
     res: dict[str, Any] = {"rms_error_N": {m: {} for m in models}, "isometric_force_N": {w: {} for w in who},
                            "rfe_N": {w: {} for w in who}, "pfe_N": {w: {} for w in who},
                            "enhancement_decay_s": {w: {} for w in who}, "rise_time_90_s": {}, "trials": {},
                            "wall_seconds": outcome.context["wall_seconds"],
-                           "excluded": list(cfg["trials"].get("exclude", []))}
+                           "excluded": list(c.trials.exclude)}
     by_speed: dict[float, list[dict[str, Any]]] = {}
     for r in outcome.runs:
         s = outcome.series[r["id"]]
@@ -65,11 +66,11 @@ def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], l
                 if group:
                     s = outcome.series[group[0]["id"]]
                     res["isometric_force_N"][w].setdefault(name, {})[key] = _window(group[0], s["t_s"], s[col[w]],
-                                                                                   win["before_off_s"])
+                                                                                   win.before_off_s)
         if iso0:  # the time from stimulation to 90 % of the isometric plateau (activation dynamics)
             r0, s = iso0[0], outcome.series[iso0[0]["id"]]
             for w in who:
-                plateau = _window(r0, s["t_s"], s[col[w]], win["before_off_s"])
+                plateau = _window(r0, s["t_s"], s[col[w]], win.before_off_s)
                 base = float(s[col[w]][0])
                 up = np.flatnonzero((s["t_s"] >= r0["t_on_s"]) & (s[col[w]] >= base + 0.9 * (plateau - base)))
                 res["rise_time_90_s"].setdefault(w, {})[key] = float(s["t_s"][up[0]] - r0["t_on_s"]) if up.size else None
@@ -77,34 +78,34 @@ def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], l
             continue
         s9 = outcome.series[iso9[0]["id"]]
         for w in who:
-            ref_act = _window(iso9[0], s9["t_s"], s9[col[w]], win["before_off_s"])
-            ref_pas = _window(iso9[0], s9["t_s"], s9[col[w]], win["after_off_s"])
+            ref_act = _window(iso9[0], s9["t_s"], s9[col[w]], win.before_off_s)
+            ref_pas = _window(iso9[0], s9["t_s"], s9[col[w]], win.after_off_s)
             for r in rs:
                 if r["kind"] != "active_stretch":
                     continue
                 s = outcome.series[r["id"]]
                 name = f"{r['start_mm']:.0f}to{r['end_mm']:.0f}mm"
-                res["rfe_N"][w].setdefault(name, {})[key] = _window(r, s["t_s"], s[col[w]], win["before_off_s"]) - ref_act
-                res["pfe_N"][w].setdefault(name, {})[key] = _window(r, s["t_s"], s[col[w]], win["after_off_s"]) - ref_pas
+                res["rfe_N"][w].setdefault(name, {})[key] = _window(r, s["t_s"], s[col[w]], win.before_off_s) - ref_act
+                res["pfe_N"][w].setdefault(name, {})[key] = _window(r, s["t_s"], s[col[w]], win.after_off_s) - ref_pas
                 res["enhancement_decay_s"][w].setdefault(name, {})[key] = _decay_s(r, s["t_s"], s[col[w]], ref_act)
     checks = []
     meas = res["rfe_N"]["measured"]
     big = max(meas, key=lambda n: float(n.split("to")[1][:-2]) - float(n.split("to")[0])) if meas else None
-    frac = crit["enhancement_fraction"]
+    frac = crit.enhancement_fraction
     for m in models:
         active = {k: v for k, v in res["rms_error_N"][m].items()}
         worst = max(active, key=active.get)
-        checks.append(model_check(cfg, "rms_error", m, active[worst] <= crit["rms_max_N"],
-                                  f"RMS force error <= {crit['rms_max_N']:g} N in every trial", worst_trial=worst,
+        checks.append(model_check(cfg, "rms_error", m, active[worst] <= crit.rms_max_N,
+                                  f"RMS force error <= {crit.rms_max_N:g} N in every trial", worst_trial=worst,
                                   worst_rms_N=active[worst], median_rms_N=float(np.median(list(active.values())))))
         iso_ok, iso_n = True, {}
         for name, per in res["isometric_force_N"]["measured"].items():
             for sp, fm in per.items():
                 fo = res["isometric_force_N"][m][name][sp]
                 iso_n[f"{name}@{sp}"] = {"measured_N": fm, "ours_N": fo}
-                iso_ok &= abs(fo / fm - 1.0) <= crit["isometric_rel_tol"]
+                iso_ok &= abs(fo / fm - 1.0) <= crit.isometric_rel_tol
         checks.append(model_check(cfg, "isometric_force", m, iso_ok,
-                                  f"isometric force before deactivation within {100 * crit['isometric_rel_tol']:g} % "
+                                  f"isometric force before deactivation within {100 * crit.isometric_rel_tol:g} % "
                                   f"at 0 and 9 mm", **iso_n))
         if big is None:
             continue

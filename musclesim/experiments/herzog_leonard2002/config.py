@@ -3,10 +3,11 @@ the published keys it must give."""
 
 from __future__ import annotations
 
-from typing import Any
+from dataclasses import dataclass
+from typing import Any, Mapping
 
 from ..base import N_BINS, N_BINS_THESIS
-from ..config import Key, Table
+from ..config import Key, Table, typed
 
 
 SCHEMA: dict[str, Any] = {
@@ -45,3 +46,77 @@ THESIS_KEYS: tuple[str, ...] = ()
 
 
 CLAIM_KEYS: tuple[str, ...] = ("rms_error", "isometric_force", "rfe_9mm", "rfe_grows_with_stretch", "pfe_9mm")
+
+
+# ---- the typed view -----------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Trials:
+    """``[trials]``: the stretch speeds (mm/s) whose files run, the trial ids left out."""
+
+    speeds_mm_per_s: tuple[float, ...]
+    exclude: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class Timing:
+    """``[timing]``: how the stimulation's onset and end are read from the measured force."""
+
+    smooth_s: float
+    onset_fraction: float
+
+
+@dataclass(frozen=True)
+class Length:
+    """``[length]``: the low-pass of the measured length (Hz)."""
+
+    cutoff_Hz: float
+
+
+@dataclass(frozen=True)
+class Windows:
+    """``[windows]``: ``[from, to]`` (s) relative to deactivation, of the active and the passive force."""
+
+    before_off_s: tuple[float, ...]
+    after_off_s: tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class Simulation:
+    """``[simulation]``: the time step (s) and the Huxley bins."""
+
+    dt: float
+    n_bins: int
+    n_bins_thesis: int | None = None
+
+
+@dataclass(frozen=True)
+class Criteria:
+    """``[criteria]``: when a claim holds."""
+
+    rms_max_N: float
+    isometric_rel_tol: float
+    enhancement_fraction: float
+
+
+@dataclass(frozen=True)
+class HerzogLeonard2002Config:
+    """A validated ``scenarios/herzog_leonard2002.toml`` (its ``[quick]`` table and ``--set`` values
+    applied), typed and frozen. ``file``: where it was read; ``seed``: the run's."""
+
+    file: str
+    models: tuple[str, ...]
+    quick: bool
+    full: bool
+    trials: Trials
+    timing: Timing
+    length: Length
+    windows: Windows
+    simulation: Simulation
+    criteria: Criteria
+    seed: int = 0
+
+
+def of(cfg: Mapping[str, Any]) -> HerzogLeonard2002Config:
+    """The typed view of ``cfg`` (a config of :func:`musclesim.experiments.registry.load`); the rules
+    that need the data (trial ids, speeds with a file) are :func:`.protocol.trials`'."""
+    return typed(HerzogLeonard2002Config, cfg)

@@ -12,6 +12,7 @@ from ..base import bin_override
 from ..protocol import Outcome, RunOptions, run_recorded
 from ..validation_common import make_muscle
 from ..variants import VARIANTS
+from .config import of
 
 
 # ---- the data: trials and their timing ------------------------------------------------------------------
@@ -55,26 +56,27 @@ def trials(cfg: Mapping[str, Any]) -> list[dict[str, Any]]:
     ``t`` (s), ``force`` (N), ``length`` (mm) -- from the data, classified from their own columns."""
     from ..cat_soleus_data import HERZOG_FILES, classify, herzog_leonard2002
 
+    c = of(cfg)
     data = herzog_leonard2002()
-    excl = set(cfg["trials"].get("exclude", []))
+    excl = set(c.trials.exclude)
     known = {tid for per in data.values() for tid in per}
     if excl - known:
         raise ValueError(f"trials.exclude: no trial {sorted(excl - known)[0]!r}; trials: {', '.join(sorted(known, key=int))}")
     out = []
-    for v in cfg["trials"]["speeds_mm_per_s"]:
+    for v in c.trials.speeds_mm_per_s:
         if v not in HERZOG_FILES:
             raise ValueError(f"trials.speeds_mm_per_s: {v:g} mm/s has no data; measured: "
                              f"{', '.join(f'{s:g}' for s in HERZOG_FILES)}")
         for tid, tr in data[v].items():
             if tid in excl:
                 continue
-            c = classify(tr)
+            k = classify(tr)
             on = off = None
-            if c["active"]:
-                on, off = stimulation(tr.t, tr.force, tr.length, c["start_mm"], c["end_mm"],
-                                      smooth_s=cfg["timing"]["smooth_s"], frac=cfg["timing"]["onset_fraction"])
-            out.append({"id": tid, "speed_mm_per_s": v, "kind": c["kind"], "start_mm": c["start_mm"],
-                        "end_mm": c["end_mm"], "t_on_s": on, "t_off_s": off, "t": tr.t, "force": tr.force,
+            if k["active"]:
+                on, off = stimulation(tr.t, tr.force, tr.length, k["start_mm"], k["end_mm"],
+                                      smooth_s=c.timing.smooth_s, frac=c.timing.onset_fraction)
+            out.append({"id": tid, "speed_mm_per_s": v, "kind": k["kind"], "start_mm": k["start_mm"],
+                        "end_mm": k["end_mm"], "t_on_s": on, "t_off_s": off, "t": tr.t, "force": tr.force,
                         "length": tr.length})
     return out
 
@@ -114,13 +116,13 @@ def run(cfg: Mapping[str, Any], variants: list[str], opts: RunOptions) -> Outcom
     from ..config import ScenarioError
 
     try:
-        trs = trials(cfg)
+        c, trs = of(cfg), trials(cfg)
     except ValueError as exc:
         raise ScenarioError(f"{cfg['file']}: {exc}") from None
     tasks = {f"{v}/{tr['speed_mm_per_s']:g}/{tr['id']}": {
         "variant": v, "extra": _extra(cfg, v), "t": tr["t"].tolist(), "length_mm": tr["length"].tolist(),
-        "t_on_s": tr["t_on_s"], "t_off_s": tr["t_off_s"], "dt": cfg["simulation"]["dt"],
-        "cutoff_Hz": cfg["length"]["cutoff_Hz"]} for v in variants for tr in trs}
+        "t_on_s": tr["t_on_s"], "t_off_s": tr["t_off_s"], "dt": c.simulation.dt,
+        "cutoff_Hz": c.length.cutoff_Hz} for v in variants for tr in trs}
     done, record, wall = run_recorded(cfg, tasks, task, opts)
     runs, series = [], {}
     for tr in trs:

@@ -15,7 +15,8 @@ Protocol (:mod:`.protocol`): :func:`run`, :func:`analyse`, :func:`figures`, :fun
 
 The package (one experiment; docs/guide/experiments.md):
 
-* ``config.py`` -- ``SCHEMA`` (the tables of its scenario file), ``THESIS_KEYS``, ``CLAIM_KEYS``
+* ``config.py`` -- ``SCHEMA`` (the tables of its scenario file), ``THESIS_KEYS``, ``CLAIM_KEYS``, and
+  :class:`~.config.Kirsch1994Config`, the typed frozen view of a validated config (:func:`~.config.of`)
 * ``protocol.py`` -- ``run``: every simulation of the scenario
 * ``analysis.py`` -- ``analyse`` (numbers and checks) and ``causes`` (why a check does not hold)
 * ``report.py`` -- ``figures``, ``notes``
@@ -24,12 +25,12 @@ The package (one experiment; docs/guide/experiments.md):
 from __future__ import annotations
 
 from ..protocol import no_tables, no_scenes
-from .config import SCHEMA, THESIS_KEYS, CLAIM_KEYS
-from .protocol import run, perturbation, identify, task, linear_fit, data_reference
+from .config import SCHEMA, THESIS_KEYS, CLAIM_KEYS, Kirsch1994Config, of
+from .protocol import run, preflight, perturbation, identify, task, linear_fit, data_reference
 from .analysis import analyse, causes
 from .report import figures, notes
 
-__all__ = ["SCENARIOS", "TAKES_SPEC", "TAKES_MAX_SIMS", "SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "run", "analyse",
+__all__ = ["SCENARIOS", "TAKES_SPEC", "TAKES_MAX_SIMS", "SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "Kirsch1994Config", "of", "run", "preflight", "analyse",
            "causes", "figures", "notes", "perturbation", "identify", "task", "linear_fit", "data_reference",
            "tables", "scenes"]
 

@@ -9,6 +9,7 @@ import numpy as np
 
 from ..protocol import Outcome
 from ..validation_common import explain, kind_of, srs_range_mm, model_check
+from .config import of
 from .protocol import FIG3_LABELS, data_reference, linear_fit
 
 
@@ -35,16 +36,17 @@ def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], l
     from ..cat_soleus_data import kirsch1994 as kirsch_data
 
     done, models = outcome.context["tasks"], outcome.context["variants"]
-    p, f3, crit = cfg["perturbation"], cfg["figure3"], cfg["criteria"]
-    lo = cfg["identification"]["fit_low_Hz"]
+    c = of(cfg)
+    p, f3, crit = c.perturbation, c.figure3, c.criteria
+    lo = c.identification.fit_low_Hz
     data = kirsch_data()
     ref = data_reference()
-    forces = cfg["operating"]["forces_N"]
+    forces = c.operating.forces_N
     near5 = min(forces, key=lambda F: abs(F - 5.0))
     res: dict[str, Any] = {"impedance": {}, "frequency_response": {}, "fig3_response": {}, "fig3_error": {},
                            "slopes": {}, "kirsch_soleus": ref, "wall_seconds": outcome.context["wall_seconds"],
-                           "perturbation": {"amplitude_mm": p["amplitude_mm"], "bandwidth_Hz": p["bandwidth_Hz"],
-                                            "fit_band_Hz": [lo, p["bandwidth_Hz"]]}}
+                           "perturbation": {"amplitude_mm": p.amplitude_mm, "bandwidth_Hz": p.bandwidth_Hz,
+                                            "fit_band_Hz": [lo, p.bandwidth_Hz]}}
     checks = []
     cols = ("frequency_Hz", "gain_N_per_mm", "phase_deg", "coherence")
     for m in models:
@@ -61,8 +63,8 @@ def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], l
         kf, bf = linear_fit(imp["force_N"], imp["K_N_per_mm"]), linear_fit(imp["force_N"], imp["B_Ns_per_mm"])
         res["slopes"][m] = {"K": kf, "B": bf}
         res["fig3_response"][m], res["fig3_error"][m] = {}, {}
-        for bw in f3["bandwidths_Hz"]:
-            r = done[f"{m}/fig3_{bw:g}Hz/{f3['force_N']:g}N"]
+        for bw in f3.bandwidths_Hz:
+            r = done[f"{m}/fig3_{bw:g}Hz/{f3.force_N:g}N"]
             label = FIG3_LABELS.get(bw, f"{bw:g}Hz")
             res["fig3_response"][m][label] = {**{c: r[c] for c in cols}, "force_N": r["force_N"], "K_N_per_mm": r["K_N_per_mm"],
                                               "B_Ns_per_mm": r["B_Ns_per_mm"], "vaf": r["vaf"]}
@@ -70,30 +72,30 @@ def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], l
                 fig = {k: data[k][label] for k in ("fig3_gain", "fig3_phase")}
                 res["fig3_error"][m][label] = _fig3_error(res["fig3_response"][m][label], fig, (lo, bw))
         # ---- checks, per model ----
-        tol = crit["slope_rel_tol"]
-        checks.append(model_check(cfg, "k_linear_in_force", m, kf["r2"] >= crit["r2_min"],
-                                  f"R^2 of the line K(F) >= {crit['r2_min']:g}", r2=kf["r2"], kirsch_r2=ref["K"]["r2"]))
+        tol = crit.slope_rel_tol
+        checks.append(model_check(cfg, "k_linear_in_force", m, kf["r2"] >= crit.r2_min,
+                                  f"R^2 of the line K(F) >= {crit.r2_min:g}", r2=kf["r2"], kirsch_r2=ref["K"]["r2"]))
         for key, q in (("k_slope", "K"), ("b_slope", "B")):
             ratio = res["slopes"][m][q]["slope"] / ref[q]["slope"]
             checks.append(model_check(cfg, key, m, abs(ratio - 1.0) <= tol,
                                       f"|slope / Kirsch's - 1| <= {tol:g}", slope_per_mm=res["slopes"][m][q]["slope"],
                                       kirsch_slope_per_mm=ref[q]["slope"], ratio=ratio))
         fr = np.array(res["frequency_response"][m]["frequency_Hz"])
-        band = (fr >= lo) & (fr <= p["bandwidth_Hz"])
+        band = (fr >= lo) & (fr <= p.bandwidth_Hz)
         ph = np.array(res["frequency_response"][m]["phase_deg"])[band]
         checks.append(model_check(cfg, "phase_positive", m, bool(np.all(ph > 0)),
-                                  f"phase > 0 at every frequency in {lo:g}-{p['bandwidth_Hz']:g} Hz, at {near5:g} N",
+                                  f"phase > 0 at every frequency in {lo:g}-{p.bandwidth_Hz:g} Hz, at {near5:g} N",
                                   min_phase_deg=float(ph.min()), max_phase_deg=float(ph.max())))
         errs = res["fig3_error"][m]
         if errs:
             g = {k: v["gain_rms_rel"] for k, v in errs.items()}
             ph3 = {k: v["phase_rms_deg"] for k, v in errs.items()}
-            checks.append(model_check(cfg, "gain_fig3", m, max(g.values()) <= crit["gain_rel_tol"],
-                                      f"RMS relative gain error <= {crit['gain_rel_tol']:g} on every Fig. 3 curve "
+            checks.append(model_check(cfg, "gain_fig3", m, max(g.values()) <= crit.gain_rel_tol,
+                                      f"RMS relative gain error <= {crit.gain_rel_tol:g} on every Fig. 3 curve "
                                       f"({lo:g} Hz to its bandwidth)", gain_rms_rel=g,
                                       gain_mean_ratio={k: v["gain_mean_ratio"] for k, v in errs.items()}))
-            checks.append(model_check(cfg, "phase_fig3", m, max(ph3.values()) <= crit["phase_tol_deg"],
-                                      f"RMS phase error <= {crit['phase_tol_deg']:g} deg on every Fig. 3 curve",
+            checks.append(model_check(cfg, "phase_fig3", m, max(ph3.values()) <= crit.phase_tol_deg,
+                                      f"RMS phase error <= {crit.phase_tol_deg:g} deg on every Fig. 3 curve",
                                       phase_rms_deg=ph3,
                                       phase_mean_diff_deg={k: v["phase_mean_diff_deg"] for k, v in errs.items()}))
     return res, checks

@@ -11,6 +11,7 @@ from .. import cat_soleus
 from ..protocol import Outcome, RunOptions, run_recorded
 from ..validation_common import activation_for_force, make_muscle
 from ..variants import VARIANTS
+from .config import Kirsch1994Config, conditions, of
 
 
 #: the Fig. 3 curve of each bandwidth (cat_soleus_data.KIRSCH_FILES labels)
@@ -124,27 +125,13 @@ def _extra(cfg: Mapping[str, Any], variant: str) -> dict[str, Any]:
     return bin_override(cfg, VARIANTS[variant].kind)
 
 
-def _tasks(cfg: Mapping[str, Any], variants: list[str]) -> dict[str, dict[str, Any]]:
-    p, idf, sim, f3 = cfg["perturbation"], cfg["identification"], cfg["simulation"], cfg["figure3"]
-    common = {"dt": sim["dt"], "settle_s": p["settle_s"], "lead_in_s": p["lead_in_s"], "record_s": p["record_s"], "seed": cfg.get("seed", 0),
-              "segment_s": idf["segment_s"], "fit_low_Hz": idf["fit_low_Hz"], "response_max_Hz": idf["response_max_Hz"]}
-    conds = [("fig12", F, p["amplitude_mm"], p["bandwidth_Hz"]) for F in cfg["operating"]["forces_N"]]
-    conds += [(f"fig3_{bw:g}Hz", f3["force_N"], f3["amplitude_mm"], bw) for bw in f3["bandwidths_Hz"]]
-    for _, _, _, bw in conds:
-        if not bw < 0.5 / sim["dt"]:
-            raise ValueError(f"bandwidth {bw:g} Hz must lie below the Nyquist frequency {0.5 / sim['dt']:g} Hz of "
-                             f"simulation.dt = {sim['dt']:g} s")
-        if idf["fit_low_Hz"] >= bw:
-            raise ValueError(f"identification.fit_low_Hz = {idf['fit_low_Hz']:g} Hz must lie below the bandwidth {bw:g} Hz")
-        if (bw - idf["fit_low_Hz"]) * idf["segment_s"] < 2.0:
-            raise ValueError(f"identification.segment_s = {idf['segment_s']:g} s gives a {1 / idf['segment_s']:g} Hz grid, "
-                             f"fewer than 2 frequencies in the fit band {idf['fit_low_Hz']:g}-{bw:g} Hz; lengthen it")
-    if not 8 * sim["dt"] <= idf["segment_s"] <= p["record_s"]:
-        raise ValueError(f"identification.segment_s = {idf['segment_s']:g} s must lie between 8 time steps "
-                         f"({8 * sim['dt']:g} s) and perturbation.record_s = {p['record_s']:g} s")
+def _tasks(cfg: Mapping[str, Any], c: Kirsch1994Config, variants: list[str]) -> dict[str, dict[str, Any]]:
+    p, idf, sim = c.perturbation, c.identification, c.simulation
+    common = {"dt": sim.dt, "settle_s": p.settle_s, "lead_in_s": p.lead_in_s, "record_s": p.record_s, "seed": c.seed,
+              "segment_s": idf.segment_s, "fit_low_Hz": idf.fit_low_Hz, "response_max_Hz": idf.response_max_Hz}
     tasks = {}
     for v in variants:
-        for i, (name, F, amp, bw) in enumerate(conds):
+        for i, (name, F, amp, bw) in enumerate(conditions(c)):
             tasks[f"{v}/{name}/{F:g}N"] = {**common, "variant": v, "extra": _extra(cfg, v), "force_N": F,
                                            "amplitude_mm": amp, "bandwidth_Hz": bw, "condition": i}
     return tasks
@@ -156,12 +143,7 @@ def run(cfg: Mapping[str, Any], variants: list[str], opts: RunOptions) -> Outcom
     (the identified responses are in the summary)."""
     import dataclasses
 
-    from ..config import ScenarioError
-
-    try:
-        tasks = _tasks(cfg, variants)
-    except ValueError as exc:
-        raise ScenarioError(f"{cfg['file']}: {exc}") from None
+    tasks = _tasks(cfg, of(cfg), variants)
     done, record, wall = run_recorded(cfg, tasks, task, opts)
     muscles = {}
     for v in variants:
@@ -169,3 +151,8 @@ def run(cfg: Mapping[str, Any], variants: list[str], opts: RunOptions) -> Outcom
         muscles[v] = {"kind": m.kind, **dataclasses.asdict(m.params)}
     return Outcome(runs=[], series={}, muscles=muscles, record=record,
                    context={"tasks": done, "variants": list(variants), "wall_seconds": wall})
+
+
+def preflight(cfg: Mapping[str, Any], variants: list[str]) -> None:
+    """Before any part of a run simulates: the config's cross-key rules (:func:`.config.of`)."""
+    of(cfg)

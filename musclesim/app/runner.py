@@ -221,7 +221,7 @@ def check_parts(name: str, parts: list[str], *, muscle: str, quick: bool, full: 
                 overrides: Overrides | None, max_sims: int | None) -> dict[str, dict[str, Any]]:
     """Every option checked against every scenario ``name`` runs, before any work (a suite checks all
     its parts first): each part's file and ``--set`` values load, each part has a model of kind
-    ``muscle``, what each part can check without simulating holds (:func:`.protocol.preflight`: its
+    ``muscle``, what each part can check without simulating holds (:func:`musclesim.experiments.protocol.preflight`: its
     runs' muscles and lengths, the joints it names), and ``--max-sims`` is refused where no part
     takes it. Returns every part's config (``{part: cfg}``), read once for the whole run."""
     missing = []

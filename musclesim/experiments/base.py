@@ -1,7 +1,7 @@
 """The pieces the protocols share: :class:`RunSpec` (one prescribed-input run of one muscle) and
 :func:`execute`, time grids and inputs, the schema tables of the Exp 1 protocols, the checks
 (:func:`check`, :func:`agrees`) and :func:`save_figure`. The interface a protocol module implements
-is :mod:`.protocol`.
+is :mod:`musclesim.experiments.protocol`.
 
 Nothing here knows a protocol's numbers; they come from the validated TOML config.
 
@@ -270,7 +270,7 @@ def _interval(v: Any) -> tuple[float, float]:
 
 
 def agrees(entry: Mapping[str, Any], ours: Any) -> bool | None:
-    """Whether ``ours`` agrees with a published value ``entry`` (see :mod:`.config`).
+    """Whether ``ours`` agrees with a published value ``entry`` (see :mod:`musclesim.experiments.config`).
 
     A ``{model: value}`` result agrees when every model's value does. ``None``: not judged."""
     if ours is None or entry["compare"] == "none":

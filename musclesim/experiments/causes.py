@@ -15,7 +15,7 @@
 * ``why`` -- one sentence built from those numbers.
 
 The rules are each experiment's own: the ``causes(cid, summary, check, summaries)`` hook of its
-package (:class:`.protocol.Protocol`; e.g. ``exp2/analysis.py``), built with :func:`explain`. Each
+package (:class:`musclesim.experiments.protocol.Protocol`; e.g. ``exp2/analysis.py``), built with :func:`explain`. Each
 reads only summaries (``results``, ``thesis``, ``parameters``), so a report can be re-annotated
 without simulating. A failing check without a rule gets ``cause`` None and is listed by
 :func:`unexplained`. Evidence from another scenario (``exp1b_dynamic`` for Exp 1b) is used when that

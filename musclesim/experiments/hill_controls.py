@@ -13,7 +13,7 @@ and ``flips`` (the points where the verdict differs from the nominal). :mod:`.ca
 check that flips inside the range under ``seed_gap``.
 
 Works for protocols whose outcome is a list of runs each of one ``model`` with its own series
-(:func:`.protocol.run_planned`: Exp 1a-1c).
+(:func:`musclesim.experiments.protocol.run_planned`: Exp 1a-1c).
 """
 
 from __future__ import annotations

@@ -6,7 +6,7 @@ An experiment is a package under ``musclesim/experiments/`` entered in the one l
 * ``SCENARIOS`` -- the scenario names it runs (one ``scenarios/<name>.toml`` each; Exp 2 runs two);
   ``TAKES_SPEC`` -- whether ``--set spec.MUSCLE.PARAM`` reaches its muscles; ``TAKES_MAX_SIMS`` --
   whether it stops after ``--max-sims`` new simulations (and resumes from its task record).
-* ``SCHEMA`` -- its TOML tables (see :mod:`.config`); ``THESIS_KEYS``, ``CLAIM_KEYS`` -- the names of
+* ``SCHEMA`` -- its TOML tables (see :mod:`musclesim.experiments.config`); ``THESIS_KEYS``, ``CLAIM_KEYS`` -- the names of
   the published values and conclusions its TOML must give.
 * ``run(cfg, variants, opts) -> Outcome`` -- every simulation of the scenario, on the executor that
   ``opts`` names. Protocols made of independent prescribed-input runs (Exp 1) plan

@@ -1,7 +1,7 @@
 """The one registry of experiments: the list :data:`EXPERIMENTS`, plus suites of scenarios.
 
 Adding an experiment is one TOML file per scenario in ``scenarios/`` plus one package under
-``musclesim/experiments/`` (its ``__init__`` provides :class:`.protocol.Protocol`: ``SCENARIOS``,
+``musclesim/experiments/`` (its ``__init__`` provides :class:`musclesim.experiments.protocol.Protocol`: ``SCENARIOS``,
 ``run``, ``analyse``, ``causes``, ``figures``, ``notes``, ``tables``, ``scenes``), entered in
 :data:`EXPERIMENTS` below (docs/guide/experiments.md, "Adding an experiment");
 ``musclesim run thesis`` runs :data:`SUITES` ["thesis"] in order. Everything else -- the scenario

@@ -1,6 +1,6 @@
 """What the two cat soleus scenarios (``kirsch1994``, ``herzog_leonard2002``) share: the muscle of a
 scenario model, the activation that holds a force, per-model checks and the table of every kind
-beside both experiments. (Their tasks run through :func:`.protocol.run_recorded`.)"""
+beside both experiments. (Their tasks run through :func:`musclesim.experiments.protocol.run_recorded`.)"""
 
 from __future__ import annotations
 
@@ -88,6 +88,7 @@ HUXLEY_KINDS = ("huxley", "huxley_thesis", "huxley_dm")
 
 
 def round_evidence(x: Any) -> Any:
+    """A cause's evidence with its floats to 4 significant digits (non-finite: None), dicts walked."""
     if isinstance(x, float):
         return float(f"{x:.4g}") if math.isfinite(x) else None
     if isinstance(x, Mapping):
@@ -101,6 +102,7 @@ def explain(cause: str, why: str, also: list[str] | None = None, **evidence: Any
 
 
 def kind_of(s: Mapping[str, Any], model: str) -> str:
+    """The muscle kind that ran as ``model`` in summary ``s`` (its recorded parameters)."""
     return s["parameters"]["muscles"].get(model, {}).get("kind", model)
 
 

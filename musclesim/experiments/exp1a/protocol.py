@@ -38,5 +38,5 @@ def plan(cfg: Mapping[str, Any], variants: list[str]) -> list[RunSpec]:
 
 
 def run(cfg: Mapping[str, Any], variants: list[str], opts: RunOptions) -> Outcome:
-    """Every run of :func:`plan`, executed (:func:`.protocol.run_planned`)."""
+    """Every run of :func:`plan`, executed (:func:`musclesim.experiments.protocol.run_planned`)."""
     return run_planned(plan, cfg, variants, opts)

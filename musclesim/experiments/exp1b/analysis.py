@@ -151,7 +151,7 @@ def _dyn_at(dyn: Mapping[str, Any], model: str, level: str, f_hz: float) -> floa
 
 
 def causes(cid: str, s: Mapping[str, Any], check: Mapping[str, Any], allsum: Mapping[str, Any]) -> dict[str, Any]:
-    """Why the Exp 1b check ``cid`` does not hold (the :meth:`~.protocol.Protocol.causes` hook)."""
+    """Why the Exp 1b check ``cid`` does not hold (the :meth:`~musclesim.experiments.protocol.Protocol.causes` hook)."""
     res, cfg = s["results"], s["parameters"]["config"]
     ss = cfg["small_stretch"]
     nseg = cfg["analysis"]["n_segments"]

@@ -71,5 +71,5 @@ def _stretch(cfg: Mapping[str, Any], run: Mapping[str, Any], s: Mapping[str, np.
 
 
 def run(cfg: Mapping[str, Any], variants: list[str], opts: RunOptions) -> Outcome:
-    """Every run of :func:`plan`, executed (:func:`.protocol.run_planned`)."""
+    """Every run of :func:`plan`, executed (:func:`musclesim.experiments.protocol.run_planned`)."""
     return run_planned(plan, cfg, variants, opts)

@@ -15,7 +15,7 @@ up to the onset of its small stretch) is simulated once per task; every perturba
 copy of that state, beside an unperturbed copy over the same time grid whose output is subtracted
 (it removes the slow force drift after the hold exactly, in a linear response).
 
-Protocol (:mod:`.protocol`): :func:`run` (tasks through :mod:`musclesim.executor`, recorded,
+Protocol (:mod:`musclesim.experiments.protocol`): :func:`run` (tasks through :mod:`musclesim.executor`, recorded,
 resumable), :func:`analyse`, :func:`figures`, :func:`notes`.
 
 The package (one experiment; docs/guide/experiments.md):

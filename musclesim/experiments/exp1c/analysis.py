@@ -91,7 +91,7 @@ def _analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], 
 
 # ---- causes of the checks that do not hold (the causes hook; :mod:`.causes`) ----------------------
 def causes(cid: str, s: Mapping[str, Any], check: Mapping[str, Any], _all: Mapping[str, Any]) -> dict[str, Any]:
-    """Why the Exp 1c check ``cid`` does not hold (the :meth:`~.protocol.Protocol.causes` hook)."""
+    """Why the Exp 1c check ``cid`` does not hold (the :meth:`~musclesim.experiments.protocol.Protocol.causes` hook)."""
     if cid != "huxley_top_peak_higher":
         return {}
     from musclesim.muscles import create, kernels as K

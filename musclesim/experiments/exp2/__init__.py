@@ -16,7 +16,7 @@ ball falls first. Searches run in parallel through :mod:`musclesim.executor`, ev
 recorded as it finishes (resumable). After the searches, the run at each threshold is simulated
 once more with its series saved (the example time series of the figures).
 
-The protocol contract (:mod:`.protocol`): :func:`run` drives the searches, then :func:`analyse`.
+The protocol contract (:mod:`musclesim.experiments.protocol`): :func:`run` drives the searches, then :func:`analyse`.
 
 The package (one experiment; docs/guide/experiments.md):
 

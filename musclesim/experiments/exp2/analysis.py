@@ -259,7 +259,7 @@ def _below_text(below: Mapping[str, Mapping[str, list[Any]]], tol: Any,
 
 
 def causes(cid: str, s: Mapping[str, Any], check: Mapping[str, Any], _all: Mapping[str, Any]) -> dict[str, Any]:
-    """Why the Exp 2 check ``cid`` does not hold (the :meth:`~.protocol.Protocol.causes` hook)."""
+    """Why the Exp 2 check ``cid`` does not hold (the :meth:`~musclesim.experiments.protocol.Protocol.causes` hook)."""
     res = s["results"]
     det = res.get("stability_bound_detail", {})
     # the thresholds the published checks use: stable_threshold where the linear verdict ran

@@ -70,7 +70,7 @@ def region_overrides(cfg: Mapping[str, Any], region: Mapping[str, Any], variant:
 
 
 def preflight(cfg: Mapping[str, Any], variants: list[str]) -> None:
-    """Before any simulation (:func:`.protocol.preflight`): the joints and the site the scenario
+    """Before any simulation (:func:`musclesim.experiments.protocol.preflight`): the joints and the site the scenario
     names exist in its model, and every region's muscles bind on it for every variant (a bad
     ``--set spec`` value or a rest length at or below the tendon's is refused here, naming the
     region, the model and the muscle, not in a worker after the searches started)."""
@@ -205,7 +205,7 @@ RECORD_SCHEMA = {"stable": bool, "simulated_s": float, "wall_s": float}
 def run(cfg: Mapping[str, Any], variants: list[str], opts: RunOptions) -> Outcome:
     """Run every (model, region) search, then the example runs; the outcome's ``runs`` describe the
     saved example series, ``muscles`` the parameters per variant and ``context`` the search outcomes
-    (for :func:`analyse`).
+    (for :func:`musclesim.experiments.exp2.analysis.analyse`).
 
     ``opts.work`` holds the task record (``tasks.jsonl``) and the example series while the run is in
     progress; a run stopped for any reason resumes from it."""

@@ -7,13 +7,13 @@ and puts them beside those (importing this module registers nothing).
 
 What a scene shows, for one muscle kind:
 
-* **Set-up** — exactly the scenario's (:func:`.protocol.task_args`): the example region
+* **Set-up** — exactly the scenario's (:func:`musclesim.experiments.exp2.protocol.task_args`): the example region
   (``analysis.example_region``, high positive: table A.3's ``l_ce_opt`` / ``l_CE0``), every muscle at
   its passive isometric equilibrium, the same excitation for all from ``excitation.t_on``, the
   scenario's kick at ``perturbation.time``.
 * **Left, "holds"** — the least stable excitation ``u`` of the scenario's own threshold search
   (:func:`.stability.find_threshold` with the scenario's coarse grid and tolerance, each verdict by
-  :func:`.protocol.simulate_task`, i.e. the Exp 2 criterion over ``stability.t_end``), so the level is
+  :func:`musclesim.experiments.exp2.protocol.simulate_task`, i.e. the Exp 2 criterion over ``stability.t_end``), so the level is
   the one ``musclesim run exp2a`` reports for that region (without its monotonicity probes).
 * **Right, "falls"** — the first of ``FALL_FRACTIONS · u`` (0.5 u, 0.25 u, 0) at which the
   ball-carrying limb turns more than ``FALLEN`` (0.3 rad, 17°) from upright within the clip, so it
@@ -73,7 +73,7 @@ def exp2_levels(cfg: Mapping[str, Any], variant: str) -> dict[str, Any]:
 
 
 def exp2_recording(cfg: Mapping[str, Any], variant: str, region: str, e: float, duration: float):
-    """A :class:`musclesim.sim.Recording` of one Exp 2 run (the set-up of :func:`.protocol.simulate_task`)."""
+    """A :class:`musclesim.sim.Recording` of one Exp 2 run (the set-up of :func:`musclesim.experiments.exp2.protocol.simulate_task`)."""
     from musclesim.sim import Simulation, rollout
 
     args = exp2.task_args(cfg, variant, region, e)

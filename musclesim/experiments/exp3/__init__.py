@@ -2,7 +2,7 @@
 the four shared feedback parameters, and their robustness -- over several reaches and restarts.
 
 The 2-DoF arm of ``models/arm_2dof_reach.xml`` (horizontal plane, six muscles) follows a
-minimum-jerk hand path (:mod:`.reach`) from the start pose in each direction x distance of
+minimum-jerk hand path (:mod:`musclesim.experiments.exp3.reach`) from the start pose in each direction x distance of
 ``[reach]`` under the feedback law of thesis eq. 2.48, applied to every muscle at every control
 instant, optionally on errors delayed by ``controller.delay``::
 
@@ -18,10 +18,10 @@ judged per reach and restart and reported as the fraction of them in which it ho
 the cost along ``a`` (beyond the bounds) says whether the optimum is interior.
 
 Unlike Exp 1, this protocol is not a list of prescribed-length runs: its ``run()`` drives
-its own tasks (not :func:`.protocol.run_planned`), then the usual ``analyse``/``figures``.
+its own tasks (not :func:`musclesim.experiments.protocol.run_planned`), then the usual ``analyse``/``figures``.
 Every number comes from ``scenarios/exp3.toml``; the model geometry from the MJCF. The reach
-simulation is :mod:`.reach_sim`, the optimiser and the sweep on the executor :mod:`.optimiser`,
-figures, notes and tables :mod:`.report`.
+simulation is :mod:`musclesim.experiments.exp3.reach_sim`, the optimiser and the sweep on the executor :mod:`musclesim.experiments.exp3.optimiser`,
+figures, notes and tables :mod:`musclesim.experiments.exp3.report`.
 
 The package (one experiment; docs/guide/experiments.md):
 

@@ -238,7 +238,7 @@ def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], l
 
 # ---- causes of the checks that do not hold (the causes hook; :mod:`.causes`) ----------------------
 def causes(cid: str, s: Mapping[str, Any], check: Mapping[str, Any], _all: Mapping[str, Any]) -> dict[str, Any]:
-    """Why the Exp 3 check ``cid`` does not hold (the :meth:`~.protocol.Protocol.causes` hook)."""
+    """Why the Exp 3 check ``cid`` does not hold (the :meth:`~musclesim.experiments.protocol.Protocol.causes` hook)."""
     n = check["numbers"]
     res, cfg = s["results"], s["parameters"]["config"]
     delay = float(cfg["controller"].get("delay", 0.0))

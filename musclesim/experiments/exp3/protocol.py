@@ -96,7 +96,7 @@ def run(cfg: Mapping[str, Any], variants: list[str], opts: RunOptions) -> Outcom
     """Optimise (a, b, c, d) per model, reach and restart; sweep each parameter around each optimum;
     profile the cost along a; record each model's best reach per direction.
 
-    Every optimisation is one executor task (:func:`.optimiser.de_task`), every sweep or profile point
+    Every optimisation is one executor task (:func:`musclesim.experiments.exp3.optimiser.de_task`), every sweep or profile point
     one simulation task; each result goes into ``opts.work/tasks.jsonl`` as it finishes and a rerun with
     the same configuration and seed takes it from there (``--resume``). ``opts.max_sims`` stops after
     about that many new simulations (whole optimisations). ``opts.executor``/``address``/``workers``

@@ -10,12 +10,12 @@ stretch. Compared: the RMS force error per trial, the isometric forces at 0 and 
 force enhancement (force before deactivation minus the 9 mm isometric force of the same speed) per
 stretch and speed, the passive force enhancement (force after deactivation minus the same).
 
-Protocol (:mod:`.protocol`): :func:`run`, :func:`analyse`, :func:`figures`, :func:`notes`.
+Protocol (:mod:`musclesim.experiments.protocol`): :func:`run`, :func:`analyse`, :func:`figures`, :func:`notes`.
 
 The package (one experiment; docs/guide/experiments.md):
 
 * ``config.py`` -- ``SCHEMA`` (the tables of its scenario file), ``THESIS_KEYS``, ``CLAIM_KEYS``, and
-  :class:`~.config.HerzogLeonard2002Config`, the typed frozen view of a validated config (:func:`~.config.of`)
+  :class:`~musclesim.experiments.herzog_leonard2002.config.HerzogLeonard2002Config`, the typed frozen view of a validated config (:func:`~musclesim.experiments.herzog_leonard2002.config.of`)
 * ``protocol.py`` -- ``run``: every simulation of the scenario
 * ``analysis.py`` -- ``analyse`` (numbers and checks) and ``causes`` (why a check does not hold)
 * ``report.py`` -- ``figures``, ``notes``

@@ -118,5 +118,5 @@ class HerzogLeonard2002Config:
 
 def of(cfg: Mapping[str, Any]) -> HerzogLeonard2002Config:
     """The typed view of ``cfg`` (a config of :func:`musclesim.experiments.registry.load`); the rules
-    that need the data (trial ids, speeds with a file) are :func:`.protocol.trials`'."""
+    that need the data (trial ids, speeds with a file) are :func:`musclesim.experiments.herzog_leonard2002.protocol.trials`'."""
     return typed(HerzogLeonard2002Config, cfg)

@@ -11,12 +11,12 @@ over ``[fit_low_Hz, bandwidth]`` (:func:`identify`), with the variance of the fo
 (VAF, time domain). Results per model: K and B against the steady force (Fig. 12), gain and phase at
 5 N (Fig. 3: 1.6 mm at 90 and 15 Hz), each compared with the digitised data.
 
-Protocol (:mod:`.protocol`): :func:`run`, :func:`analyse`, :func:`figures`, :func:`notes`.
+Protocol (:mod:`musclesim.experiments.protocol`): :func:`run`, :func:`analyse`, :func:`figures`, :func:`notes`.
 
 The package (one experiment; docs/guide/experiments.md):
 
 * ``config.py`` -- ``SCHEMA`` (the tables of its scenario file), ``THESIS_KEYS``, ``CLAIM_KEYS``, and
-  :class:`~.config.Kirsch1994Config`, the typed frozen view of a validated config (:func:`~.config.of`)
+  :class:`~musclesim.experiments.kirsch1994.config.Kirsch1994Config`, the typed frozen view of a validated config (:func:`~musclesim.experiments.kirsch1994.config.of`)
 * ``protocol.py`` -- ``run``: every simulation of the scenario
 * ``analysis.py`` -- ``analyse`` (numbers and checks) and ``causes`` (why a check does not hold)
 * ``report.py`` -- ``figures``, ``notes``

@@ -154,5 +154,5 @@ def run(cfg: Mapping[str, Any], variants: list[str], opts: RunOptions) -> Outcom
 
 
 def preflight(cfg: Mapping[str, Any], variants: list[str]) -> None:
-    """Before any part of a run simulates: the config's cross-key rules (:func:`.config.of`)."""
+    """Before any part of a run simulates: the config's cross-key rules (:func:`musclesim.experiments.kirsch1994.config.of`)."""
     of(cfg)

@@ -1,7 +1,7 @@
 """The Vardy et al. wrist scenario: ramp-and-hold extensions on the MuJoCo perturbator model, and
 a demonstration of the Huxley parameter fit on synthetic recordings with known truth.
 
-``musclesim run wrist`` (:func:`run`, the contract of :mod:`.protocol`):
+``musclesim run wrist`` (:func:`run`, the contract of :mod:`musclesim.experiments.protocol`):
 
 1. the nominal subject (``[subject.nominal]``) in every condition: velocity x initial torque, the
    activation holding the initial torque (:func:`musclesim.wrist.model.activation_for`); series

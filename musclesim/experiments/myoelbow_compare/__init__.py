@@ -11,9 +11,20 @@ protocol the registry calls (:mod:`musclesim.experiments.protocol`). Needs ``myo
 
 from __future__ import annotations
 
-from .analysis import analyse
+from ..protocol import no_scenes, no_tables
+from .analysis import analyse, causes
 from .config import CLAIM_KEYS, SCHEMA, THESIS_KEYS
 from .protocol import preflight, run
 from .report import figures, notes
 
-__all__ = ["SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "run", "analyse", "figures", "notes", "preflight"]
+__all__ = ["SCENARIOS", "TAKES_SPEC", "TAKES_MAX_SIMS", "SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "run", "analyse",
+           "causes", "figures", "notes", "preflight", "tables", "scenes"]
+
+#: the scenario files it runs (``scenarios/<name>.toml``)
+SCENARIOS = ("myoelbow_compare",)
+#: ``--set spec.MUSCLE.PARAM`` reaches its muscles (it builds its models by conversion, not from a spec)
+TAKES_SPEC = False
+#: it stops after ``--max-sims`` new simulations and resumes from its task record
+TAKES_MAX_SIMS = False
+tables = no_tables
+scenes = no_scenes

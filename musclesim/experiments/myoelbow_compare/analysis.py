@@ -23,11 +23,11 @@ from typing import Any, Mapping
 import numpy as np
 
 from ..protocol import Outcome
-from ..validation_common import model_check
+from ..validation_common import explain, model_check
 from ..base import check
 from .config import MUJOCO
 
-__all__ = ["analyse", "stretch_numbers", "pattern_numbers"]
+__all__ = ["analyse", "causes", "stretch_numbers", "pattern_numbers"]
 
 _HILL = ("hill_expanded", "hill_simple")
 
@@ -113,3 +113,38 @@ def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], l
                                       f"{crit['transient_max']:g} x the held, every flexor", tendon=tn,
                                       static_over_held=frac))
     return res, checks
+
+
+def causes(cid: str, s: Mapping[str, Any], c: Mapping[str, Any], _all: Any) -> dict[str, Any]:
+    """Why a ``myoelbow_compare`` check does not hold, with the run's numbers."""
+    m = c.get("model")
+    res, n = s["results"], c.get("numbers", {})
+    if cid == "hill_tracks_mujoco" and m in res["pattern"]:
+        peak, peak0 = res["pattern"][m]["peak_force_N"], res["pattern"][MUJOCO]["peak_force_N"]
+        ratio = {k: peak[k] / peak0[k] for k in peak if peak0.get(k)}
+        return explain("physics",
+                       f"the converted {m} muscles get MuJoCo's excitation, but their force-length and force-velocity "
+                       "curves are the model card's, not MuJoCo's (the mapping matches F_max and the optimal length; "
+                       "the curves differ by design, up to 0.55 F0 in the mapping check): the same excitation gives "
+                       f"other forces (peak force / MuJoCo's {min(ratio.values()):.3g}-{max(ratio.values()):.3g} over "
+                       "the muscles), and on a free joint the angle integrates the difference",
+                       peak_force_over_mujoco=ratio, angle_rms_diff_rad=n.get("angle_rms_diff_rad"))
+    if cid == "huxley_srs" and n.get("tendon") not in (None, "rigid"):
+        tn = n["tendon"]
+        rigid = res["stretch"].get(m, {}).get("rigid", {})
+        ref_rigid = res["stretch"].get(n.get("reference"), {}).get("rigid", {})
+        rigid_ratio = {k: rigid[k]["k_held_N_per_mm"] / ref_rigid[k]["k_held_N_per_mm"] for k in rigid if k in ref_rigid}
+        return explain("physics",
+                       f"with the {tn} tendon the MTC stretch goes mostly into the tendon, in series with the CE: the "
+                       "held stiffness is the series pair's, k_t k_ce / (k_t + k_ce), which the tendon's k_t caps for "
+                       "every CE, so the cross-bridges' short-range stiffness shows less "
+                       f"(Huxley / {n.get('reference')}: {_span(n.get('ratio', {}))} with this tendon, "
+                       f"{_span(rigid_ratio)} with a rigid one)",
+                       ratio=n.get("ratio"), ratio_rigid_tendon=rigid_ratio, k_held_N_per_mm=n.get("k_held_N_per_mm"),
+                       k_held_reference_N_per_mm=n.get("k_held_reference_N_per_mm"))
+    return {}
+
+
+def _span(values: Mapping[str, float]) -> str:
+    v = [float(x) for x in values.values()]
+    return f"{min(v):.3g}-{max(v):.3g}x" if v else "n/a"

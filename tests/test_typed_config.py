@@ -5,29 +5,57 @@ changed, and refuses a config that has a key it does not name."""
 from __future__ import annotations
 
 import dataclasses
+import json
+import sys
+import types
+import typing
 
 import pytest
 
-from musclesim.experiments import config, herzog_leonard2002, kirsch1994, registry
+from musclesim.experiments import config, exp1a, exp1b, exp1c, herzog_leonard2002, kirsch1994, registry
 
 #: experiment -> (its typed config class, its of())
 TYPED = {"kirsch1994": (kirsch1994.Kirsch1994Config, kirsch1994.of),
-         "herzog_leonard2002": (herzog_leonard2002.HerzogLeonard2002Config, herzog_leonard2002.of)}
+         "herzog_leonard2002": (herzog_leonard2002.HerzogLeonard2002Config, herzog_leonard2002.of),
+         "exp1a": (exp1a.Exp1aConfig, exp1a.of),
+         "exp1b": (exp1b.Exp1bConfig, exp1b.of),
+         "exp1c": (exp1c.Exp1cConfig, exp1c.of)}
 #: the top-level fields that are not tables of the schema
 TOP = {"file", "models", "quick", "full", "seed"}
 
 
 def _fields(cls) -> dict:
-    return {f.name: (_fields(f.type if isinstance(f.type, type) else _resolve(cls, f.name))
-                     if dataclasses.is_dataclass(_resolve(cls, f.name)) else None)
-            for f in dataclasses.fields(cls)}
+    """The field names of ``cls``, nested where a field is a sub-table (``X`` or ``X | None``)."""
+    out = {}
+    for f in dataclasses.fields(cls):
+        hint = _table_class(_resolve(cls, f.name))
+        out[f.name] = _fields(hint) if hint is not None else None
+    return out
+
+
+def _table_class(hint):
+    """The dataclass a field's type names (``X`` or ``X | None``), else None."""
+    if typing.get_origin(hint) in (typing.Union, types.UnionType):
+        args = [a for a in typing.get_args(hint) if a is not type(None)]
+        hint = args[0] if len(args) == 1 else None
+    return hint if dataclasses.is_dataclass(hint) else None
 
 
 def _resolve(cls, name):
-    import sys
-    import typing
-
     return typing.get_type_hints(cls, vars(sys.modules[cls.__module__]))[name]
+
+
+def _plain(v):
+    """A typed value as the validated config holds it: a dataclass as a dict of the keys it was given
+    (a field left at ``None`` is a key the file did not give), a tuple as a list, a read-only mapping
+    as a dict."""
+    if dataclasses.is_dataclass(v):
+        return {f.name: _plain(getattr(v, f.name)) for f in dataclasses.fields(v) if getattr(v, f.name) is not None}
+    if isinstance(v, tuple):
+        return [_plain(e) for e in v]
+    if isinstance(v, (dict, types.MappingProxyType)):
+        return {k: _plain(e) for k, e in v.items()}
+    return v
 
 
 @pytest.mark.parametrize("name", sorted(TYPED))
@@ -46,12 +74,14 @@ def test_the_typed_config_holds_the_validated_values(name, quick):
     cfg = registry.load(name, quick=quick)
     c = of(cfg)
     assert isinstance(c, cls) and c.file == cfg["file"] and c.models == tuple(cfg["models"]) and c.quick is quick
-    for table, keys in config.schema_fields(registry.protocol(name).SCHEMA).items():
-        for key in keys:
-            got, want = getattr(getattr(c, table), key), cfg[table].get(key)
-            assert (tuple(want) if isinstance(want, list) else want) == got, (table, key)
+    for table in registry.protocol(name).SCHEMA:
+        # every value equal (and of the same type: no float has become an int or back) to the validated one
+        got, want = _plain(getattr(c, table)), cfg.get(table)
+        assert got == want and json.dumps(got, sort_keys=True) == json.dumps(want, sort_keys=True), table
     with pytest.raises(dataclasses.FrozenInstanceError):
         c.simulation.dt = 1.0  # type: ignore[misc]
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        c.models = ()  # type: ignore[misc]
 
 
 def test_typed_refuses_a_key_it_does_not_name_and_a_missing_one():
@@ -71,3 +101,25 @@ def test_a_cross_key_rule_names_the_file_and_the_keys():
     with pytest.raises(config.ScenarioError, match=r"^\S*kirsch1994\.toml: identification\.fit_low_Hz = 95 Hz must lie "
                                                    r"below the bandwidth 35 Hz$"):
         kirsch1994.of(cfg)
+
+
+def test_exp1a_needs_its_named_ramps_once_in_the_typed_view():
+    """The [[ramps]] labels exp1a reads are checked when the view is made, with the message of before."""
+    cfg = registry.load("exp1a", quick=True)
+    cfg["ramps"] = [r for r in cfg["ramps"] if r["label"] != "shorten"]
+    with pytest.raises(config.ScenarioError, match=r"^\S*exp1a\.toml: key 'ramps' needs an entry with label = "
+                                                   r"'shorten' \(has "):
+        exp1a.of(cfg)
+    c = exp1a.of(registry.load("exp1a", quick=True))
+    assert [r.label for r in c.ramps] == [r["label"] for r in registry.load("exp1a", quick=True)["ramps"]]
+    assert exp1a.config.ramp(c, "small_stretch").label == "small_stretch"
+
+
+def test_typed_makes_an_array_of_tables_a_tuple_of_frozen_entries_and_leaves_optional_tables_out():
+    c = exp1b.of(registry.load("exp1b", quick=True))
+    assert all(isinstance(r, exp1b.config.Ramp) for r in c.ramps) and isinstance(c.ramps, tuple)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        c.ramps[0].velocity = 0.0  # type: ignore[misc]
+    cfg = registry.load("exp1c", quick=True)
+    cfg.pop("hill_controls", None)
+    assert exp1c.of(cfg).hill_controls is None

@@ -28,7 +28,7 @@ from .variants import VARIANTS
 
 __all__ = ["RunSpec", "execute", "check_runs", "Check", "grid", "ramp_profile", "step_excitation", "keep_mask",
            "passive_start", "muscle_overrides", "bin_override", "N_BINS", "N_BINS_THESIS", "SIM_SCHEMA", "MUSCLE_SCHEMA", "INITIAL_SCHEMA", "EXCITATION_SCHEMA",
-           "OUTPUT_SCHEMA", "RAMP_ENTRY", "check", "agrees", "save_figure", "VERDICTS", "verdict_of",
+           "OUTPUT_SCHEMA", "RAMP_ENTRY", "Simulation", "Muscle", "Initial", "Excitation", "Output", "Ramp", "check", "agrees", "save_figure", "VERDICTS", "verdict_of",
            "verdict_counts"]
 
 
@@ -249,6 +249,61 @@ RAMP_ENTRY = Table({
     "velocity": Key("float", "m/s"),
     "duration": Key("float", "s", lo=0.0, lo_open=True),
 })
+
+
+# ---- typed, frozen views of the shared schema pieces (config.typed fills them) -----------------------
+@dataclass(frozen=True)
+class Simulation:
+    """``[simulation]`` (:data:`SIM_SCHEMA`): step (s), end (s; optional) and Huxley bins."""
+
+    dt: float
+    n_bins: int
+    t_end: float | None = None
+    n_bins_thesis: int | None = None
+
+
+@dataclass(frozen=True)
+class Muscle:
+    """``[muscle]`` (:data:`MUSCLE_SCHEMA`): maximal force (N) and tendon strain at it (-)."""
+
+    f_max: float
+    se_strain: float
+
+
+@dataclass(frozen=True)
+class Initial:
+    """``[initial]`` (:data:`INITIAL_SCHEMA`): MTC length, optimal and passive CE length at t = 0 (m)."""
+
+    l_mtc: float
+    l_ce_opt: float
+    l_ce0: float
+
+
+@dataclass(frozen=True)
+class Excitation:
+    """``[excitation]`` (:data:`EXCITATION_SCHEMA`): the step from ``before`` to ``after`` at ``t_on`` (s)."""
+
+    before: float
+    after: float
+    t_on: float
+
+
+@dataclass(frozen=True)
+class Output:
+    """``[output]`` (:data:`OUTPUT_SCHEMA`): save every ``stride``-th sample and all in the ``detail`` windows (s)."""
+
+    stride: int
+    detail: tuple[float, ...] | None = None
+
+
+@dataclass(frozen=True)
+class Ramp:
+    """One ``[[ramps]]`` entry (:data:`RAMP_ENTRY`): from ``t_start`` (s) at ``velocity`` (m/s) for ``duration`` (s)."""
+
+    label: str
+    t_start: float
+    velocity: float
+    duration: float
 
 
 def detail_windows(cfg: Mapping[str, Any]) -> list[list[float]]:

@@ -18,10 +18,12 @@ Keys common to every scenario (:data:`COMMON`)::
 
 from __future__ import annotations
 
+import collections.abc
 import copy
 import dataclasses
 import sys
 import tomllib
+import types
 import typing
 from dataclasses import dataclass
 from pathlib import Path
@@ -330,13 +332,30 @@ def typed(cls: type, table: Mapping[str, Any], *, ignore: frozenset[str] = RUNTI
             if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
                 raise TypeError(f"{cls.__name__}.{f.name}: key {where}{f.name} is not in the config")
             continue
-        v, hint = table[f.name], hints[f.name]
-        if dataclasses.is_dataclass(hint):
-            v = typed(hint, v, ignore=frozenset(), where=f"{where}{f.name}.")
-        elif typing.get_origin(hint) is tuple and isinstance(v, list):
-            v = tuple(v)
-        kw[f.name] = v
+        kw[f.name] = _typed_value(table[f.name], hints[f.name], f"{where}{f.name}")
     return cls(**kw)
+
+
+def _typed_value(v: Any, hint: Any, where: str) -> Any:
+    """One value of a validated table as the field type ``hint`` names: a dataclass from a sub-table
+    (``X | None``: the same, where the key is given), a tuple of dataclasses from ``[[entries]]``
+    (``tuple[X, ...]``), a tuple from a list, a read-only mapping of dataclasses from a table of
+    tables (``Mapping[str, X]``); any other value as it is."""
+    if typing.get_origin(hint) in (typing.Union, types.UnionType):
+        args = [a for a in typing.get_args(hint) if a is not type(None)]
+        if v is None or len(args) != 1:
+            return v
+        hint = args[0]
+    origin, args = typing.get_origin(hint), typing.get_args(hint)
+    if dataclasses.is_dataclass(hint):
+        return typed(hint, v, ignore=frozenset(), where=f"{where}.")
+    if origin is tuple and isinstance(v, list):
+        if args and dataclasses.is_dataclass(args[0]):
+            return tuple(typed(args[0], e, ignore=frozenset(), where=f"{where}[{i}].") for i, e in enumerate(v))
+        return tuple(v)
+    if origin in (Mapping, collections.abc.Mapping) and isinstance(v, Mapping) and len(args) == 2:
+        return types.MappingProxyType({k: _typed_value(e, args[1], f"{where}.{k}") for k, e in v.items()})
+    return v
 
 
 def schema_fields(schema: Mapping[str, Any]) -> dict[str, Any]:

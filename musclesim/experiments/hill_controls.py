@@ -21,6 +21,7 @@ from __future__ import annotations
 import copy
 import tempfile
 import time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Mapping, Sequence
 
@@ -29,7 +30,7 @@ from .overrides import DRAW
 from .protocol import Outcome, RunOptions
 from .variants import VARIANTS
 
-__all__ = ["SCHEMA", "APPLY", "points", "attach", "text"]
+__all__ = ["SCHEMA", "HillRange", "HillControls", "APPLY", "points", "attach", "text"]
 
 #: how each constant's range applies: ``scale`` multiplies the muscle's own value, ``value`` replaces it
 APPLY = {"v_vm": "scale", "v_shl": "value", "v_ml": "value", "v_sh": "value"}
@@ -40,6 +41,26 @@ _WHAT = {"v_vm": "V_vm (scale of the maximal shortening velocity)", "v_shl": "V_
 def _param(name: str) -> Table:
     return Table({"range": Key("floats", "-", lo=0.0, lo_open=True, min_len=2, doc="the ends tried"),
                   "source": Key("str", doc="where the range comes from")}, required=False, doc=_WHAT[name])
+
+
+@dataclass(frozen=True)
+class HillRange:
+    """One constant of ``[hill_controls]``: the ends tried (-) and where they come from."""
+
+    range: tuple[float, ...]
+    source: str
+
+
+@dataclass(frozen=True)
+class HillControls:
+    """``[hill_controls]`` (:data:`SCHEMA`), typed and frozen: the range of each constant given, and the
+    Hill models re-run (``None``: every Hill model of the run)."""
+
+    v_vm: HillRange | None = None
+    v_shl: HillRange | None = None
+    v_ml: HillRange | None = None
+    v_sh: HillRange | None = None
+    models: tuple[str, ...] | None = None
 
 
 #: ``[hill_controls]`` of a scenario (declared once, used by every protocol that runs the controls)

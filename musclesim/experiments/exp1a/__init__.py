@@ -16,12 +16,12 @@ The package (one experiment; docs/guide/experiments.md):
 from __future__ import annotations
 
 from ..protocol import no_tables, no_scenes
-from .config import SCHEMA, THESIS_KEYS, CLAIM_KEYS
+from .config import SCHEMA, THESIS_KEYS, CLAIM_KEYS, Exp1aConfig, of
 from .protocol import run, plan
 from .analysis import analyse, causes
 from .report import figures, notes
 
-__all__ = ["SCENARIOS", "TAKES_SPEC", "TAKES_MAX_SIMS", "SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "run", "analyse",
+__all__ = ["SCENARIOS", "TAKES_SPEC", "TAKES_MAX_SIMS", "SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "Exp1aConfig", "of", "run", "analyse",
            "causes", "figures", "notes", "plan", "tables", "scenes"]
 
 #: the scenario files it runs (``scenarios/<name>.toml``)

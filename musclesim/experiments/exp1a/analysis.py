@@ -10,15 +10,15 @@ import numpy as np
 from ..base import check
 from ..causes import explain
 from ..protocol import Outcome
-from .protocol import _ramp
+from .config import Exp1aConfig, of, ramp
 
 
-def _phase(cfg: Mapping[str, Any], t: np.ndarray, label: str) -> tuple[int, int]:
+def _phase(c: Exp1aConfig, t: np.ndarray, label: str) -> tuple[int, int]:
     """Indices of the first and last saved sample inside ramp ``label`` (its end points included)."""
-    r = _ramp(cfg, label)
-    dt = cfg["simulation"]["dt"]
-    t0 = round(r["t_start"] / dt) * dt
-    t1 = t0 + round(r["duration"] / dt) * dt
+    r = ramp(c, label)
+    dt = c.simulation.dt
+    t0 = round(r.t_start / dt) * dt
+    t1 = t0 + round(r.duration / dt) * dt
     i0 = int(np.searchsorted(t, t0 - 0.5 * dt))
     i1 = int(np.searchsorted(t, t1 + 0.5 * dt)) - 1
     if i1 <= i0:
@@ -28,14 +28,15 @@ def _phase(cfg: Mapping[str, Any], t: np.ndarray, label: str) -> tuple[int, int]
 
 def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     runs, series = outcome.runs, outcome.series
-    an = cfg["analysis"]
-    l_opt = cfg["initial"]["l_ce_opt"]
+    c = of(cfg)
+    an = c.analysis
+    l_opt = c.initial.l_ce_opt
     models = [r["model"] for r in runs]
     res: dict[str, Any] = {"l_ce0_mm": {}, "small_stretch": {}, "shortening": {}, "stretch": {}, "l_ce_range_mm": {}}
     for m in models:
         s = series[m]
         t, F, lce, lm = s["t_s"], s["force_N"], s["l_ce_m"], s["l_mtc_m"]
-        i0, i1 = _phase(cfg, t, "small_stretch")
+        i0, i1 = _phase(c, t, "small_stretch")
         seg = F[i0:i1 + 1] - F[i0]
         ipk = int(np.argmax(seg))
         res["l_ce0_mm"][m] = 1e3 * lce[0]
@@ -44,16 +45,16 @@ def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], l
             "force_at_onset_N": F[i0], "peak_rise_N": seg[ipk], "rise_at_end_N": seg[-1],
             "time_to_peak_ms": 1e3 * (t[i0 + ipk] - t[i0]),
         }
-        j0, j1 = _phase(cfg, t, "shorten")
+        j0, j1 = _phase(c, t, "shorten")
         res["shortening"][m] = {"l_mtc_at_peak_force_m": lm[j0 + int(np.argmax(F[j0:j1 + 1]))],
                                 "peak_force_N": float(np.max(F[j0:j1 + 1]))}
-        k0, k1 = _phase(cfg, t, "stretch")
+        k0, k1 = _phase(c, t, "stretch")
         res["stretch"][m] = {"peak_force_N": float(np.max(F[k0:k1 + 1])), "l_ce_at_end_m": lce[k1]}
         res["l_ce_range_mm"][m] = [1e3 * float(lce.min()), 1e3 * float(lce.max())]
 
     checks = []
     ss = res["small_stretch"]
-    thr = an["positive_response"]
+    thr = an.positive_response
     checks.append(check(cfg, "small_stretch_in_negative_flank",
                         all(ss[m]["l_ce_at_onset_m"] > l_opt for m in models),
                         "every model's l_CE at the onset of the small stretch exceeds l_CE,opt",
@@ -71,11 +72,11 @@ def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], l
                             **{f"{m}_peak_rise_N": ss[m]["peak_rise_N"] for m in fv}, threshold_N=thr))
     others = [m for m in ("hill_expanded", "hill_simple") if m in models]
     if "huxley" in models and others:
-        above = an["compare_above_l_mtc"]
+        above = an.compare_above_l_mtc
         nums: dict[str, Any] = {"l_mtc_above_m": above}
         holds = True
         Fh, t_h = series["huxley"]["force_N"], series["huxley"]["t_s"]
-        j0, j1 = _phase(cfg, t_h, "shorten")
+        j0, j1 = _phase(c, t_h, "shorten")
         sel = np.arange(j0, j1 + 1)
         sel = sel[series["huxley"]["l_mtc_m"][sel] > above]
         for m in others:
@@ -87,8 +88,8 @@ def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], l
         checks.append(check(cfg, "huxley_higher_contraction_force", holds,
                             f"mean (Huxley - other) force over the 80 mm/s shortening where l_MTC > {above:g} m is "
                             f"positive for {', '.join(others)}", **nums))
-        sim_thr = an["similar_force"]
-        k0, k1 = _phase(cfg, t_h, "stretch")
+        sim_thr = an.similar_force
+        k0, k1 = _phase(c, t_h, "stretch")
         diffs = {m: float(np.max(np.abs(series[m]["force_N"][k0:k1 + 1] - Fh[k0:k1 + 1]))) for m in others}
         res["stretch_max_force_difference_N"] = diffs
         checks.append(check(cfg, "stretch_forces_similar", max(diffs.values()) <= sim_thr,

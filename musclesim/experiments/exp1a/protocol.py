@@ -6,32 +6,23 @@ from __future__ import annotations
 from typing import Any, Mapping
 
 from ..base import RunSpec, detail_windows, grid, keep_mask, muscle_overrides, ramp_profile, step_excitation
-from ..config import ScenarioError
 from ..protocol import Outcome, RunOptions, run_planned
-from .config import REQUIRED_RAMPS
-
-
-def _ramp(cfg: Mapping[str, Any], label: str) -> Mapping[str, Any]:
-    for r in cfg["ramps"]:
-        if r["label"] == label:
-            return r
-    raise ScenarioError(f"{cfg['file']}: key 'ramps' needs an entry with label = {label!r} "
-                        f"(has {', '.join(r['label'] for r in cfg['ramps'])})")
+from .config import of
 
 
 def plan(cfg: Mapping[str, Any], variants: list[str]) -> list[RunSpec]:
     """The :class:`~musclesim.experiments.base.RunSpec` of every run of this scenario for ``variants`` (used by :func:`~musclesim.experiments.protocol.run_planned`)."""
-    for label in REQUIRED_RAMPS:
-        _ramp(cfg, label)
-    sim, ini = cfg["simulation"], cfg["initial"]
-    dt = sim["dt"]
-    t = grid(sim["t_end"], dt)
-    l, v = ramp_profile(t.shape[0], dt, ini["l_mtc"], cfg["ramps"])
+    c = of(cfg)  # the ramps it needs are there (REQUIRED_RAMPS)
+    sim, ini = c.simulation, c.initial
+    dt = sim.dt
+    t = grid(sim.t_end, dt)
+    # the shared input builders of .base take the config's tables
+    l, v = ramp_profile(t.shape[0], dt, ini.l_mtc, cfg["ramps"])
     u = step_excitation(t, dt, cfg["excitation"])
-    keep = keep_mask(t.shape[0], dt, cfg["output"]["stride"], detail_windows(cfg))
+    keep = keep_mask(t.shape[0], dt, c.output.stride, detail_windows(cfg))
     runs = []
     for name in variants:
-        over = muscle_overrides(cfg, name, l_ce_opt=ini["l_ce_opt"], l_mtc0=ini["l_mtc"], l_ce0=ini["l_ce0"])
+        over = muscle_overrides(cfg, name, l_ce_opt=ini.l_ce_opt, l_mtc0=ini.l_mtc, l_ce0=ini.l_ce0)
         runs.append(RunSpec(id=name, variant=name, overrides=over, t=t, l_mtc=l, v_mtc=v, excitation=u,
                             keep=keep))
     return runs

@@ -10,7 +10,7 @@ import numpy as np
 
 from ..base import save_figure
 from ..variants import VARIANTS
-from .protocol import _ramp
+from .config import of, ramp
 
 
 def figures(folder: Path, summary: Mapping[str, Any], series: Mapping[str, Mapping[str, np.ndarray]]) -> list[str]:
@@ -18,13 +18,13 @@ def figures(folder: Path, summary: Mapping[str, Any], series: Mapping[str, Mappi
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    cfg = summary["parameters"]["config"]
-    l_opt = cfg["initial"]["l_ce_opt"]
+    conf = of(summary["parameters"]["config"])
+    l_opt = conf.initial.l_ce_opt
     models = [r["model"] for r in summary["runs"]]
     fig, ax = plt.subplots(2, 2, figsize=(11, 8))
     a, b, c, d = ax.ravel()
-    ss = _ramp(cfg, "small_stretch")
-    t_ss0, t_ss1 = ss["t_start"], ss["t_start"] + ss["duration"]
+    ss = ramp(conf, "small_stretch")
+    t_ss0, t_ss1 = ss.t_start, ss.t_start + ss.duration
     for m in models:
         s = series[m]
         var = VARIANTS[m]
@@ -44,7 +44,7 @@ def figures(folder: Path, summary: Mapping[str, Any], series: Mapping[str, Mappi
     c.axvspan(0, 1e3 * (t_ss1 - t_ss0), color="0.9")
     c.axhline(0, color="0.5", lw=0.8)
     c.set(xlabel="time from onset of the small stretch (ms)", ylabel="F - F(onset) (N)",
-          title=f"(C) small stretch, {1e3 * ss['velocity']:g} mm/s")
+          title=f"(C) small stretch, {1e3 * ss.velocity:g} mm/s")
     lo, hi = d.get_xlim()
     d.axvspan(lo, 1e3 * l_opt, color="tab:green", alpha=0.08, label="positive stiffness region")
     d.axvspan(1e3 * l_opt, hi, color="tab:orange", alpha=0.08, label="negative stiffness region")

@@ -13,6 +13,7 @@ from ..causes import explain
 from ..fit import fit_kb, segment_increments
 from ..protocol import Outcome
 from .. import srs_compare
+from .config import of
 from .protocol import _stretch, run
 
 
@@ -28,7 +29,8 @@ def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], l
 
 def _analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     runs, series = outcome.runs, outcome.series
-    nseg = cfg["analysis"]["n_segments"]
+    c = of(cfg)
+    nseg = c.analysis.n_segments
     models = list(dict.fromkeys(r["model"] for r in runs))
     vel = sorted({r["velocity_m_per_s"] for r in runs})
     res: dict[str, Any] = {"velocities_mm_per_s": [1e3 * v for v in vel], "stiffness_N_per_m": {},
@@ -40,9 +42,9 @@ def _analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], 
         mr = sorted((r for r in runs if r["model"] == m), key=lambda r: r["velocity_m_per_s"])
         DL, DV, DF = [], [], []
         for r in mr:
-            _, l, F, dv = _stretch(cfg, r, series[r["id"]])
-            a, b_, c = segment_increments(l, F, dv, nseg, cfg["analysis"]["edge_frames"])
-            DL.append(a), DV.append(b_), DF.append(c)
+            _, l, F, dv = _stretch(c, r, series[r["id"]])
+            a, b_, c_ = segment_increments(l, F, dv, nseg, c.analysis.edge_frames)
+            DL.append(a), DV.append(b_), DF.append(c_)
         DL, DV, DF = np.array(DL), np.array(DV), np.array(DF)
         k, b, rms = fit_kb(DL, DV, DF)
         contrib[m] = (np.abs(k[None, :] * DL), np.abs(b[None, :] * DV))
@@ -62,7 +64,7 @@ def _analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], 
         res["peak_damping_Ns_per_m"][m] = float(b.max())
         res["peak_damping_segment"][m] = int(b.argmax())
         s0 = series[mr[0]["id"]]
-        i0 = int(np.argmin(np.abs(s0["t_s"] - cfg["small_stretch"]["t_start"])))
+        i0 = int(np.argmin(np.abs(s0["t_s"] - c.small_stretch.t_start)))
         res["ce_stiffness_at_onset_N_per_m"][m] = float(s0["stiffness_N_per_m"][i0])
         res["force_at_onset_N"][m] = float(s0["force_N"][i0])
         # F_SE - F_CE - F_PE at the onset: ~1e-15 N where the equilibrium is enforced every step;
@@ -71,7 +73,7 @@ def _analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], 
             s0["f_se_N"][i0] - s0["f_ce_N"][i0] - s0["f_pe_N"][i0])
 
     checks = []
-    seg_len = cfg["small_stretch"]["length"] / nseg
+    seg_len = c.small_stretch.length / nseg
     if "huxley" in models:
         res["peak_stiffness_huxley"] = res["peak_stiffness_N_per_m"]["huxley"]
         res["peak_damping_huxley"] = res["peak_damping_Ns_per_m"]["huxley"]
@@ -102,7 +104,7 @@ def _analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], 
         checks.append(check(cfg, "huxley_first_segment_damping_higher", bh[0] > be[0],
                             "b in segment 0: Huxley > Hill_expanded",
                             huxley_Ns_per_m=bh[0], hill_expanded_Ns_per_m=be[0]))
-        exp_lo, exp_hi = cfg["analysis"]["srs_experimental_ms"][:2]
+        exp_lo, exp_hi = c.analysis.srs_experimental_ms[:2]
         d_lo, d_hi = res["srs_duration_ms"]
         checks.append(check(cfg, "srs_duration_consistent", n_srs > 0 and d_lo <= exp_hi and exp_lo <= d_hi,
                             "Huxley's k exceeds Hill_expanded's in the first N segments (N > 0); N segments last "
@@ -152,12 +154,12 @@ def _dyn_at(dyn: Mapping[str, Any], model: str, level: str, f_hz: float) -> floa
 
 def causes(cid: str, s: Mapping[str, Any], check: Mapping[str, Any], allsum: Mapping[str, Any]) -> dict[str, Any]:
     """Why the Exp 1b check ``cid`` does not hold (the :meth:`~musclesim.experiments.protocol.Protocol.causes` hook)."""
-    res, cfg = s["results"], s["parameters"]["config"]
-    ss = cfg["small_stretch"]
-    nseg = cfg["analysis"]["n_segments"]
-    seg_mm = 1e3 * ss["length"] / nseg
-    vel = ss["velocities"]
-    seg_ms = [1e3 * ss["length"] / nseg / v for v in (max(vel), min(vel))]
+    res, c = s["results"], of(s["parameters"]["config"])
+    ss = c.small_stretch
+    nseg = c.analysis.n_segments
+    seg_mm = 1e3 * ss.length / nseg
+    vel = ss.velocities
+    seg_ms = [1e3 * ss.length / nseg / v for v in (max(vel), min(vel))]
     dyn = allsum.get("exp1b_dynamic", {}).get("results", {})
     ev: dict[str, Any] = {"segment_duration_ms": seg_ms,
                           "peak_stiffness_N_per_m": res.get("peak_stiffness_N_per_m"),

@@ -11,6 +11,7 @@ import numpy as np
 from ..base import save_figure
 from ..fit import segment_bounds
 from ..variants import VARIANTS
+from .config import of
 from .protocol import _stretch
 
 
@@ -19,25 +20,25 @@ def figures(folder: Path, summary: Mapping[str, Any], series: Mapping[str, Mappi
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    cfg = summary["parameters"]["config"]
+    conf = of(summary["parameters"]["config"])
     res = summary["results"]
-    nseg = cfg["analysis"]["n_segments"]
-    v_ex = cfg["analysis"]["example_velocity"]
+    nseg = conf.analysis.n_segments
+    v_ex = conf.analysis.example_velocity
     fig, (a, b, c) = plt.subplots(1, 3, figsize=(15, 4.5))
     runs = summary["runs"]
     models = list(dict.fromkeys(r["model"] for r in runs))
     for m in models:
         var = VARIANTS[m]
         mr = min((r for r in runs if r["model"] == m), key=lambda r: abs(r["velocity_m_per_s"] - v_ex))
-        tt, _, F, _ = _stretch(cfg, mr, series[mr["id"]])
+        tt, _, F, _ = _stretch(conf, mr, series[mr["id"]])
         a.plot(1e3 * tt, F - F[0], color=var.color, label=var.label)
         seg = np.arange(nseg)
         b.plot(seg, res["stiffness_N_per_m"][m], "o-", color=var.color, label=var.label, ms=3)
         c.plot(seg, res["damping_Ns_per_m"][m], "o-", color=var.color, label=var.label, ms=3)
     mr0 = min(runs, key=lambda r: abs(r["velocity_m_per_s"] - v_ex))
-    starts, ends = segment_bounds(int(mr0["stretch_steps"]), nseg, cfg["analysis"]["edge_frames"])
+    starts, ends = segment_bounds(int(mr0["stretch_steps"]), nseg, conf.analysis.edge_frames)
     for e in np.unique(np.concatenate((starts, ends))):
-        a.axvline(1e3 * e * cfg["simulation"]["dt"], color="0.85", lw=0.6)
+        a.axvline(1e3 * e * conf.simulation.dt, color="0.85", lw=0.6)
     a.axhline(0, color="0.5", lw=0.8)
     a.set(xlabel="time from onset (ms)", ylabel="F - F(onset) (N)",
           title=f"(A) response to {1e3 * mr0['velocity_m_per_s']:g} mm/s, {nseg} segments")

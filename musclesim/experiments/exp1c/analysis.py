@@ -10,6 +10,7 @@ import numpy as np
 from ..base import check
 from ..causes import explain
 from ..protocol import Outcome
+from .config import of
 from .protocol import run
 
 
@@ -29,10 +30,11 @@ def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], l
 
 def _analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     runs, series = outcome.runs, outcome.series
-    dt = cfg["simulation"]["dt"]
-    l_opt = cfg["initial"]["l_ce_opt"]
-    frac = cfg["analysis"]["early_fraction"]
-    top_frac = cfg["analysis"]["top_fraction"]
+    cf = of(cfg)
+    dt = cf.simulation.dt
+    l_opt = cf.initial.l_ce_opt
+    frac = cf.analysis.early_fraction
+    top_frac = cf.analysis.top_fraction
     models = list(dict.fromkeys(r["model"] for r in runs))
     speeds = sorted({r["speed_m_per_s"] for r in runs})
     res: dict[str, Any] = {"speeds_m_per_s": speeds, "concentric_force_at_l_ce_opt_N": {},

@@ -1,13 +1,15 @@
-"""Experiment 1c (eccentric force): the tables of its scenario file (``SCHEMA``) and the published keys
-it must give."""
+"""Experiment 1c (eccentric force): the tables of its scenario file (``SCHEMA``), the published keys it
+must give, and the typed, frozen view of a validated config (:class:`Exp1cConfig`, :func:`of`)."""
 
 from __future__ import annotations
 
-from typing import Any
+from dataclasses import dataclass
+from typing import Any, Mapping
 
-from ..hill_controls import SCHEMA as HILL_CONTROLS
-from ..base import EXCITATION_SCHEMA, INITIAL_SCHEMA, MUSCLE_SCHEMA, OUTPUT_SCHEMA, SIM_SCHEMA
-from ..config import Key, Table
+from ..hill_controls import SCHEMA as HILL_CONTROLS, HillControls
+from ..base import (EXCITATION_SCHEMA, INITIAL_SCHEMA, MUSCLE_SCHEMA, OUTPUT_SCHEMA, SIM_SCHEMA, Excitation, Initial,
+                    Muscle, Output, Simulation)
+from ..config import Key, Table, typed
 
 
 SCHEMA: dict[str, Any] = {
@@ -38,3 +40,51 @@ THESIS_KEYS: tuple[str, ...] = ()
 
 CLAIM_KEYS = ("huxley_higher_concentric_force", "huxley_excess_grows_with_speed", "hill_force_drops_with_speed",
               "huxley_eccentric_onset_peak_grows", "huxley_top_peak_higher")
+
+
+# ---- the typed view -----------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Cycle:
+    """``[cycle]``: start (s), stretch above and shortening below the start length (m), speeds (m/s),
+    the simulated tail (s)."""
+
+    t_start: float
+    stretch_up: float
+    shorten_below: float
+    speeds: tuple[float, ...]
+    tail: float
+
+
+@dataclass(frozen=True)
+class Analysis:
+    """``[analysis]``: the parts (-) of the first stretch where the onset peak and the top force are taken."""
+
+    early_fraction: float
+    top_fraction: float
+
+
+@dataclass(frozen=True)
+class Exp1cConfig:
+    """A validated ``scenarios/exp1c.toml`` (its ``[quick]`` table and ``--set`` values applied), typed
+    and frozen. ``file``: where it was read; ``seed``: the run's; ``hill_controls``: ``None`` where the
+    file has no such table."""
+
+    file: str
+    models: tuple[str, ...]
+    quick: bool
+    full: bool
+    simulation: Simulation
+    muscle: Muscle
+    initial: Initial
+    excitation: Excitation
+    cycle: Cycle
+    analysis: Analysis
+    output: Output
+    hill_controls: HillControls | None = None
+    seed: int = 0
+
+
+def of(cfg: Mapping[str, Any]) -> Exp1cConfig:
+    """The typed view of ``cfg`` (a config of :func:`musclesim.experiments.registry.load`; its keys'
+    ranges are the schema's, and it has no rule between keys)."""
+    return typed(Exp1cConfig, cfg)

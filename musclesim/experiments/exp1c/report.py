@@ -11,6 +11,7 @@ import numpy as np
 from ..base import save_figure
 from ..variants import VARIANTS
 from .analysis import _span
+from .config import of
 
 
 def figures(folder: Path, summary: Mapping[str, Any], series: Mapping[str, Mapping[str, np.ndarray]]) -> list[str]:
@@ -18,10 +19,10 @@ def figures(folder: Path, summary: Mapping[str, Any], series: Mapping[str, Mappi
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    cfg = summary["parameters"]["config"]
-    dt = cfg["simulation"]["dt"]
-    l_opt = cfg["initial"]["l_ce_opt"]
-    f_max = cfg["muscle"]["f_max"]
+    cf = of(summary["parameters"]["config"])
+    dt = cf.simulation.dt
+    l_opt = cf.initial.l_ce_opt
+    f_max = cf.muscle.f_max
     runs = summary["runs"]
     order = [m for m in ("hill_expanded", "hill_simple", "huxley", "hill_expanded_nofv")
              if any(r["model"] == m for r in runs)]
@@ -47,8 +48,9 @@ def figures(folder: Path, summary: Mapping[str, Any], series: Mapping[str, Mappi
 
 
 def notes(summary: Mapping[str, Any]) -> str:
-    c = summary["parameters"]["config"]["cycle"]
-    return (f"Each run: from l_MTC = {summary['parameters']['config']['initial']['l_mtc']:g} m stretch by "
-            f"{c['stretch_up']:g} m, shorten by {c['stretch_up'] + c['shorten_below']:g} m, stretch back by "
-            f"{c['shorten_below']:g} m, all at one speed (our reading of 2.3.3; the thesis gives no lengths). "
+    cf = of(summary["parameters"]["config"])
+    c = cf.cycle
+    return (f"Each run: from l_MTC = {cf.initial.l_mtc:g} m stretch by "
+            f"{c.stretch_up:g} m, shorten by {c.stretch_up + c.shorten_below:g} m, stretch back by "
+            f"{c.shorten_below:g} m, all at one speed (our reading of 2.3.3; the thesis gives no lengths). "
             "Forces are compared where the CE passes l_CE,opt.")

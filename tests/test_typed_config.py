@@ -12,14 +12,15 @@ import typing
 
 import pytest
 
-from musclesim.experiments import config, exp1a, exp1b, exp1c, herzog_leonard2002, kirsch1994, registry
+from musclesim.experiments import config, exp1a, exp1b, exp1c, herzog_leonard2002, kirsch1994, registry, wrist
 
 #: experiment -> (its typed config class, its of())
 TYPED = {"kirsch1994": (kirsch1994.Kirsch1994Config, kirsch1994.of),
          "herzog_leonard2002": (herzog_leonard2002.HerzogLeonard2002Config, herzog_leonard2002.of),
          "exp1a": (exp1a.Exp1aConfig, exp1a.of),
          "exp1b": (exp1b.Exp1bConfig, exp1b.of),
-         "exp1c": (exp1c.Exp1cConfig, exp1c.of)}
+         "exp1c": (exp1c.Exp1cConfig, exp1c.of),
+         "wrist": (wrist.WristConfig, wrist.of)}
 #: the top-level fields that are not tables of the schema
 TOP = {"file", "models", "quick", "full", "seed"}
 
@@ -79,7 +80,7 @@ def test_the_typed_config_holds_the_validated_values(name, quick):
         got, want = _plain(getattr(c, table)), cfg.get(table)
         assert got == want and json.dumps(got, sort_keys=True) == json.dumps(want, sort_keys=True), table
     with pytest.raises(dataclasses.FrozenInstanceError):
-        c.simulation.dt = 1.0  # type: ignore[misc]
+        c.simulation.n_bins = 6  # type: ignore[misc]
     with pytest.raises(dataclasses.FrozenInstanceError):
         c.models = ()  # type: ignore[misc]
 
@@ -123,3 +124,4 @@ def test_typed_makes_an_array_of_tables_a_tuple_of_frozen_entries_and_leaves_opt
     cfg = registry.load("exp1c", quick=True)
     cfg.pop("hill_controls", None)
     assert exp1c.of(cfg).hill_controls is None
+

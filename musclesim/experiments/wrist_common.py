@@ -1,9 +1,11 @@
 """The wrist experiments' shared building blocks (``wrist`` and ``wrist_validation`` both use them;
 neither experiment package imports the other): the scenario tables they share, the synthetic
-recording set of a scenario, and the recovery of the true parameters by a fit."""
+recording set of a scenario, the recovery of the true parameters by a fit, and the typed, frozen
+views of the shared tables (:class:`ProtocolTable`, :class:`Bins`, :class:`Subject`, :class:`Fit`)."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any, Mapping
 
 import numpy as np
@@ -13,7 +15,8 @@ from musclesim.wrist.synth import SyntheticSpec
 from .base import N_BINS
 from .config import Key, Table
 
-__all__ = ["PARAMS", "HUXLEY_PARAMS", "SHARED_SCHEMA", "synthetic_spec", "recovery"]
+__all__ = ["PARAMS", "HUXLEY_PARAMS", "SHARED_SCHEMA", "ProtocolTable", "Bins", "SubjectValues", "Trend", "Subject",
+           "Fit", "synthetic_spec", "recovery"]
 
 #: the subject's parameters (the Huxley rates and the hand's)
 PARAMS = ("h", "f1", "g1", "g3", "m_hand", "k_hand", "b_hand")
@@ -48,6 +51,73 @@ SHARED_SCHEMA: dict[str, Any] = {
         "bound_factor": Key("float", "-", lo=1.0, lo_open=True),
     }),
 }
+
+
+# ---- typed, frozen views of SHARED_SCHEMA's tables (config.typed fills them) ------------------------
+@dataclass(frozen=True)
+class ProtocolTable:
+    """``[protocol]``: ramp amplitude (rad), velocities (rad/s), initial torques (N m), onset and
+    simulated time (s), the recordings' sample rate (Hz)."""
+
+    amplitude: float
+    velocities: tuple[float, ...]
+    initial_torques: tuple[float, ...]
+    onset: float
+    duration: float
+    sample_rate: float
+
+
+@dataclass(frozen=True)
+class Bins:
+    """``[simulation]``: the Huxley bins of the MuJoCo wrist muscle."""
+
+    n_bins: int
+
+
+@dataclass(frozen=True)
+class SubjectValues:
+    """One value per subject parameter (:data:`PARAMS`): the nominal subject (SI) or the spread (-)."""
+
+    h: float
+    f1: float
+    g1: float
+    g3: float
+    m_hand: float
+    k_hand: float
+    b_hand: float
+
+
+@dataclass(frozen=True)
+class Trend:
+    """``[subject.trend]``: change of a Huxley parameter with the initial torque (1/(N m)); ``None``: none."""
+
+    h: float | None = None
+    f1: float | None = None
+    g1: float | None = None
+    g3: float | None = None
+
+
+@dataclass(frozen=True)
+class Subject:
+    """``[subject]``: the nominal subject, the spread over subjects and the torque trend."""
+
+    nominal: SubjectValues
+    spread: SubjectValues
+    trend: Trend
+
+
+@dataclass(frozen=True)
+class Fit:
+    """``[fit]``: the fit window (s), the Savitzky-Golay smoothing, the multi-start least squares."""
+
+    window: float
+    savgol_window: float
+    savgol_order: int
+    n_starts: int
+    probe_nfev: int
+    max_nfev: int
+    start_spread: float
+    bound_factor: float
 
 
 def synthetic_spec(cfg: Mapping[str, Any], *, noise: float, seed: int):

@@ -24,13 +24,13 @@ The package (one experiment; docs/guide/experiments.md):
 from __future__ import annotations
 
 from ..protocol import no_causes, no_tables, no_scenes
-from .config import SCHEMA, THESIS_KEYS, CLAIM_KEYS
+from .config import SCHEMA, THESIS_KEYS, CLAIM_KEYS, WristConfig, of
 from .protocol import run
 from .analysis import analyse, fit_results
 from .report import figures, notes
 from ..wrist_common import synthetic_spec
 
-__all__ = ["SCENARIOS", "TAKES_SPEC", "TAKES_MAX_SIMS", "SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "run", "analyse",
+__all__ = ["SCENARIOS", "TAKES_SPEC", "TAKES_MAX_SIMS", "SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "WristConfig", "of", "run", "analyse",
            "figures", "notes", "fit_results", "synthetic_spec", "causes", "tables", "scenes"]
 
 #: the scenario files it runs (``scenarios/<name>.toml``)

@@ -10,6 +10,7 @@ import numpy as np
 from ..base import check
 from ..wrist_common import HUXLEY_PARAMS, recovery
 from ..protocol import Outcome
+from .config import of
 
 
 def fit_results(cfg: Mapping[str, Any], fit: Mapping[str, Any], truth: list | None = None, *,
@@ -43,7 +44,8 @@ def fit_results(cfg: Mapping[str, Any], fit: Mapping[str, Any], truth: list | No
 
 def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     runs, series, context = outcome.runs, outcome.series, outcome.context
-    p = cfg["protocol"]
+    c = of(cfg)
+    p = c.protocol
     res: dict[str, Any] = {"conditions": []}
     drift = []
     for r in runs:
@@ -51,8 +53,8 @@ def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], l
             continue
         s = series[r["id"]]
         t, tau = s["t_s"], s["torque_Nm"]
-        pre = t < p["onset"] - 1e-9
-        win = (t >= p["onset"]) & (t <= p["onset"] + cfg["fit"]["window"] + 1e-9)
+        pre = t < p.onset - 1e-9
+        win = (t >= p.onset) & (t <= p.onset + c.fit.window + 1e-9)
         d = float(np.max(np.abs(tau[pre] - r["initial_torque"])))
         drift.append(d)
         res["conditions"].append({"velocity": r["velocity"], "initial_torque": r["initial_torque"],
@@ -71,6 +73,5 @@ def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], l
             "min 96.87 %)"))
         res.update(fr)
         checks += fc
-        res["demo"] = {"subjects": cfg["demo"]["subjects"], "repetitions": cfg["demo"]["repetitions"],
-                       "noise_Nm": cfg["demo"]["noise"]}
+        res["demo"] = {"subjects": c.demo.subjects, "repetitions": c.demo.repetitions, "noise_Nm": c.demo.noise}
     return res, checks

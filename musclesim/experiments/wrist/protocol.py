@@ -18,6 +18,7 @@ from musclesim.wrist.synth import draw_subjects, simulate_trial_task, trial_task
 
 from ..wrist_common import synthetic_spec
 from ..protocol import Outcome, RunOptions
+from .config import of
 
 
 # ---- building blocks ------------------------------------------------------------------------------
@@ -40,18 +41,20 @@ def run(cfg: Mapping[str, Any], variants: list[str], opts: RunOptions) -> Outcom
     ``opts.executor`` (local processes, or a Dask cluster at ``opts.address``)."""
     work, workers, max_sims, progress = opts.work, opts.workers, opts.max_sims, opts.progress
     executor, address = opts.executor, opts.address
-    p = cfg["protocol"]
-    seed = int(cfg.get("seed", 0))
+    c = of(cfg)
+    p = c.protocol
+    seed = int(c.seed)
     work = Path(work)
     work.mkdir(parents=True, exist_ok=True)
-    load_setup(n_bins=cfg["simulation"]["n_bins"])
+    load_setup(n_bins=c.simulation.n_bins)
+    # a task's arguments (sent to the executor, fingerprinted): the config's tables as plain dicts
     nominal = dict(cfg["subject"]["nominal"])
-    tasks = {_run_id(v, T): (dict(p), cfg["simulation"]["n_bins"], nominal, v, T)
-             for T in p["initial_torques"] for v in p["velocities"]}
+    tasks = {_run_id(v, T): (dict(cfg["protocol"]), c.simulation.n_bins, nominal, v, T)
+             for T in p.initial_torques for v in p.velocities}
     runs, series = [], {}
     with TaskRecord(work / "tasks.jsonl") as record:
         record.bind_config(config_fingerprint({k: list(a) for k, a in tasks.items()}),
-                           f"configuration of {Path(cfg['file']).name}")
+                           f"configuration of {Path(c.file).name}")
         todo = {k: a for k, a in tasks.items() if k not in record}
         if max_sims is not None:
             todo = dict(list(todo.items())[:max_sims])
@@ -68,13 +71,13 @@ def run(cfg: Mapping[str, Any], variants: list[str], opts: RunOptions) -> Outcom
                        "reference_rad": np.array(r["reference"])}
         runs.append({"id": key, "file": f"series/{key}.csv", "kind": "nominal", "velocity": v, "initial_torque": T})
     context: dict[str, Any] = {"fit": None, "truth": None}
-    demo = cfg["demo"]
-    if demo["subjects"] > 0:
-        spec = synthetic_spec(cfg, noise=demo["noise"], seed=seed)
-        truth = draw_subjects(spec, demo["subjects"])
+    demo = c.demo
+    if demo.subjects > 0:
+        spec = synthetic_spec(cfg, noise=demo.noise, seed=seed)
+        truth = draw_subjects(spec, demo.subjects)
         rows: list[dict[str, Any]] = []
         with get_executor(executor, workers=max(1, workers), address=address) as ex:
-            for _, rr in sorted(ex.map(simulate_trial_task, trial_tasks(spec, truth, demo["repetitions"])),
+            for _, rr in sorted(ex.map(simulate_trial_task, trial_tasks(spec, truth, demo.repetitions)),
                                 key=lambda kv: kv[0]):
                 rows += rr
         opts = fit_options_from_config(cfg, seed=seed)
@@ -90,7 +93,7 @@ def run(cfg: Mapping[str, Any], variants: list[str], opts: RunOptions) -> Outcom
                          "condition": tr["condition"], "velocity": tr["velocity"],
                          "initial_torque": tr["initial_torque"], "repetition": tr["repetition"]})
         context = {"fit": fit, "truth": truth}
-    muscles = {"huxley": {"kind": "huxley", **load_setup(n_bins=cfg["simulation"]["n_bins"]).muscle, **nominal}}
+    muscles = {"huxley": {"kind": "huxley", **load_setup(n_bins=c.simulation.n_bins).muscle, **nominal}}
     return Outcome(runs=runs, series=series, muscles=muscles, context=context, record=work / "tasks.jsonl")
 
 

@@ -9,6 +9,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from ..wrist_common import HUXLEY_PARAMS
+from .config import of
 
 
 # ---- figures ----------------------------------------------------------------------------------------
@@ -92,7 +93,7 @@ def figures(folder: Path, summary: Mapping[str, Any], series: Mapping[str, Mappi
         fig, axes = plt.subplots(1, len(Ts), figsize=(4.2 * len(Ts), 3.6), squeeze=False, sharey=True)
         cmap = plt.get_cmap("viridis")
         vs = sorted({r["velocity"] for r in nom})
-        onset = summary["parameters"]["config"]["protocol"]["onset"]
+        onset = of(summary["parameters"]["config"]).protocol.onset
         for ax, T in zip(axes[0], Ts):
             for r in sorted((r for r in nom if r["initial_torque"] == T), key=lambda r: r["velocity"]):
                 s = series[r["id"]]

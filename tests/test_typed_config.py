@@ -12,7 +12,7 @@ import typing
 
 import pytest
 
-from musclesim.experiments import config, exp1a, exp1b, exp1c, herzog_leonard2002, kirsch1994, registry, wrist
+from musclesim.experiments import config, exp1a, exp1b, exp1c, herzog_leonard2002, kirsch1994, registry, wrist, wrist_validation
 
 #: experiment -> (its typed config class, its of())
 TYPED = {"kirsch1994": (kirsch1994.Kirsch1994Config, kirsch1994.of),
@@ -20,7 +20,8 @@ TYPED = {"kirsch1994": (kirsch1994.Kirsch1994Config, kirsch1994.of),
          "exp1a": (exp1a.Exp1aConfig, exp1a.of),
          "exp1b": (exp1b.Exp1bConfig, exp1b.of),
          "exp1c": (exp1c.Exp1cConfig, exp1c.of),
-         "wrist": (wrist.WristConfig, wrist.of)}
+         "wrist": (wrist.WristConfig, wrist.of),
+         "wrist_validation": (wrist_validation.WristValidationConfig, wrist_validation.of)}
 #: the top-level fields that are not tables of the schema
 TOP = {"file", "models", "quick", "full", "seed"}
 
@@ -125,3 +126,11 @@ def test_typed_makes_an_array_of_tables_a_tuple_of_frozen_entries_and_leaves_opt
     cfg.pop("hill_controls", None)
     assert exp1c.of(cfg).hill_controls is None
 
+
+def test_wrist_validations_paper_loss_must_be_one_of_its_noise_levels():
+    from musclesim.experiments.overrides import parse
+
+    cfg = registry.load("wrist_validation", quick=True, overrides=parse(["validation.paper_loss=0.3"]))
+    with pytest.raises(config.ScenarioError, match=r"^\S*wrist_validation\.toml: \[validation\] paper_loss = 0\.3 must "
+                                                   r"be one of noise_losses \[[0-9., ]+\]$"):
+        wrist_validation.of(cfg)

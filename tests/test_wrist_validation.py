@@ -188,7 +188,11 @@ def test_validation_scenario_end_to_end(tmp_path):
 def test_validation_scenario_bad_sample_rate():
     from musclesim.experiments import registry, wrist_validation as W
 
+    from musclesim.experiments.config import ScenarioError
+
     cfg = registry.load("wrist_validation", quick=True)
     cfg["sensor"]["sample_rate"] = 3000.0
-    with pytest.raises(ValueError, match="must divide the 10 kHz"):
+    # the rule between keys is the typed view's (checked once, naming the file)
+    with pytest.raises(ScenarioError, match=r"wrist_validation\.toml: \[sensor\] sample_rate = 3000 Hz must divide "
+                                            r"the 10 kHz simulation rate"):
         W.crossmodel_spec(cfg, seed=0)

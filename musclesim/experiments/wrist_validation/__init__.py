@@ -26,12 +26,12 @@ The package (one experiment; docs/guide/experiments.md):
 from __future__ import annotations
 
 from ..protocol import no_causes, no_scenes
-from .config import SCHEMA, THESIS_KEYS, CLAIM_KEYS
+from .config import SCHEMA, THESIS_KEYS, CLAIM_KEYS, WristValidationConfig, of
 from .protocol import run, crossmodel_spec
 from .analysis import analyse
 from .report import figures, notes, tables
 
-__all__ = ["SCENARIOS", "TAKES_SPEC", "TAKES_MAX_SIMS", "SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "run", "analyse",
+__all__ = ["SCENARIOS", "TAKES_SPEC", "TAKES_MAX_SIMS", "SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "WristValidationConfig", "of", "run", "analyse",
            "figures", "notes", "tables", "crossmodel_spec", "causes", "scenes"]
 
 #: the scenario files it runs (``scenarios/<name>.toml``)

@@ -20,34 +20,31 @@ from musclesim.wrist.synth import draw_subjects
 
 from ..protocol import Outcome, RunOptions
 from ..wrist_common import recovery, synthetic_spec
+from .config import SIM_DT, of
 
 
-_SIM_DT = 1e-4  # s, the MuJoCo wrist model's step (models/wrist_perturbator.xml)
+_SIM_DT = SIM_DT  # s, the MuJoCo wrist model's step (models/wrist_perturbator.xml)
 
 
 def crossmodel_spec(cfg: Mapping[str, Any], *, seed: int) -> CrossModelSpec:
-    """The generating model and recording chain of the scenario's ``[sensor]``/``[generator]`` tables."""
-    s, g, v = cfg["sensor"], cfg["generator"], cfg["validation"]
-    every = _SIM_DT * s["sample_rate"]
-    k = int(round(1.0 / every))
-    if abs(k * every - 1.0) > 1e-9:
-        raise ValueError(f"[sensor] sample_rate = {s['sample_rate']:g} Hz must divide the 10 kHz simulation rate "
-                         f"(e.g. 1000, 2000, 2500, 5000)")
-    if v["paper_loss"] not in v["noise_losses"]:
-        raise ValueError(f"[validation] paper_loss = {v['paper_loss']:g} must be one of noise_losses "
-                         f"{v['noise_losses']}")
+    """The generating model and recording chain of the scenario's ``[sensor]``/``[generator]`` tables (the
+    rules between them checked by :func:`~musclesim.experiments.wrist_validation.config.of`)."""
+    c = of(cfg)
+    s, g, v = c.sensor, c.generator, c.validation
+    every = _SIM_DT * s.sample_rate
+    k = int(round(1.0 / every))  # of(): it divides the simulation rate
     # conditions and subjects as in the wrist scenario; the noise comes from the sensor chain
     syn = synthetic_spec({**cfg, "noise": {"torque": 0.0, "angle_per_torque": 0.0}}, noise=0.0, seed=seed)
-    sensor = SensorSpec(bandwidth_hz=s["bandwidth_hz"], damping=s["damping"], residual_inertia=s["residual_inertia"],
-                        sample_every=k, torque_lsb=s["torque_lsb"], angle_lsb=s["angle_lsb"],
-                        noise_beta=s["noise_beta"])
-    return CrossModelSpec(synthetic=syn, kind=g["kind"], n_bins=g["n_bins"], bin_seed=g["seed"],
-                          moment_arm_factor=g["moment_arm_factor"], sensor=sensor,
-                          noise_losses=tuple(v["noise_losses"]), window=cfg["fit"]["window"])
+    sensor = SensorSpec(bandwidth_hz=s.bandwidth_hz, damping=s.damping, residual_inertia=s.residual_inertia,
+                        sample_every=k, torque_lsb=s.torque_lsb, angle_lsb=s.angle_lsb,
+                        noise_beta=s.noise_beta)
+    return CrossModelSpec(synthetic=syn, kind=g.kind, n_bins=g.n_bins, bin_seed=g.seed,
+                          moment_arm_factor=g.moment_arm_factor, sensor=sensor,
+                          noise_losses=tuple(v.noise_losses), window=c.fit.window)
 
 
-def _profiled(cfg: Mapping[str, Any], labels: list[str], rows: list[Mapping[str, Any]]) -> list[str]:
-    mode = cfg["validation"]["profile"]
+def _profiled(mode: str, labels: list[str], rows: list[Mapping[str, Any]]) -> list[str]:
+    """The conditions profiled for ``[validation] profile`` = ``mode``."""
     if mode == "none":
         return []
     if mode == "all":
@@ -62,14 +59,15 @@ def _profiled(cfg: Mapping[str, Any], labels: list[str], rows: list[Mapping[str,
 def run(cfg: Mapping[str, Any], variants: list[str], opts: RunOptions) -> Outcome:
     from musclesim.io import UserError
 
-    seed = int(cfg.get("seed", 0))
+    c = of(cfg)
+    seed = int(c.seed)
     try:
         spec = crossmodel_spec(cfg, seed=seed)
     except ValueError as exc:
-        raise UserError(f"{cfg['file']}: {exc}") from None
-    val = cfg["validation"]
-    load_setup(n_bins=cfg["simulation"]["n_bins"])
-    truth = draw_subjects(spec.synthetic, val["subjects"])
+        raise UserError(f"{c.file}: {exc}") from None
+    val = c.validation
+    load_setup(n_bins=c.simulation.n_bins)
+    truth = draw_subjects(spec.synthetic, val.subjects)
     rows: list[dict[str, Any]] = []
     tasks = crossmodel_tasks(spec, truth)
     with bar(total=len(tasks), desc="recordings", unit="run", enabled=opts.progress) as pbar:
@@ -77,8 +75,8 @@ def run(cfg: Mapping[str, Any], variants: list[str], opts: RunOptions) -> Outcom
             for _, rr in sorted(ex.map(crossmodel_trial_task, tasks), key=lambda kv: kv[0]):
                 rows += rr
                 pbar.update(1)
-    fopts = fit_options_from_config(cfg, seed=seed, solver=val["solver"])
-    if val["model_sensor"]:
+    fopts = fit_options_from_config(cfg, seed=seed, solver=val.solver)
+    if val.model_sensor:
         fopts = replace(fopts, sensor_bandwidth_hz=spec.sensor.bandwidth_hz, sensor_damping=spec.sensor.damping)
     by_level: dict[str, Any] = {}
     trials_at: dict[float, list[Trial]] = {}
@@ -90,11 +88,11 @@ def run(cfg: Mapping[str, Any], variants: list[str], opts: RunOptions) -> Outcom
         fit.pop("series")
         by_level[f"{loss:g}"] = fit
     # profile likelihood at the paper's noise level
-    paper = val["paper_loss"]
+    paper = val.paper_loss
     fit = by_level[f"{paper:g}"]
     tr = {t["subject"]: t for t in truth}
     labels = list(dict.fromkeys(r["condition"] for r in rows))
-    chosen = set(_profiled(cfg, labels, rows))
+    chosen = set(_profiled(val.profile, labels, rows))
     ptasks = {}
     for t in trials_at[paper]:
         if t.condition not in chosen:
@@ -103,7 +101,7 @@ def run(cfg: Mapping[str, Any], variants: list[str], opts: RunOptions) -> Outcom
         est = next(x for x in sub["trials"] if x["trial"] == t.key)
         truth_c = tr[t.subject]["conditions"][t.condition]
         ptasks[t.key] = (t, {p: est[p] for p in HUXLEY_NAMES}, sub["hand"], fopts,
-                         {p: truth_c[p] for p in HUXLEY_NAMES}, val["profile_points"])
+                         {p: truth_c[p] for p in HUXLEY_NAMES}, val.profile_points)
     profiles = {}
     if ptasks:
         with bar(total=len(ptasks), desc="profiles", unit="trial", enabled=opts.progress) as pbar:
@@ -111,12 +109,11 @@ def run(cfg: Mapping[str, Any], variants: list[str], opts: RunOptions) -> Outcom
                 for key, res in ex.map(profile_task, ptasks):
                     profiles[key] = res
                     pbar.update(1)
-    sens = _one_at_a_time(spec, truth, fopts, opts, corners=_profiled({"validation": {"profile": "corners"}},
-                                                                        labels, rows)) \
-        if val["one_at_a_time"] else []
+    sens = _one_at_a_time(spec, truth, fopts, opts, corners=_profiled("corners", labels, rows)) \
+        if val.one_at_a_time else []
     context = {"fits": by_level, "truth": truth, "profiles": [profiles[k] for k in ptasks], "spec": spec,
                "one_at_a_time": sens}
-    muscles = {"huxley": {"kind": "huxley", **load_setup(n_bins=cfg["simulation"]["n_bins"]).muscle}}
+    muscles = {"huxley": {"kind": "huxley", **load_setup(n_bins=c.simulation.n_bins).muscle}}
     return Outcome(runs=[], series={}, muscles=muscles, context=context, record=None)
 
 

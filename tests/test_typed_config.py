@@ -12,7 +12,7 @@ import typing
 
 import pytest
 
-from musclesim.experiments import config, exp1a, exp1b, exp1c, herzog_leonard2002, kirsch1994, registry, wrist, wrist_validation
+from musclesim.experiments import config, exp1a, exp1b, exp1c, exp2, herzog_leonard2002, kirsch1994, registry, wrist, wrist_validation
 
 #: experiment -> (its typed config class, its of())
 TYPED = {"kirsch1994": (kirsch1994.Kirsch1994Config, kirsch1994.of),
@@ -21,7 +21,9 @@ TYPED = {"kirsch1994": (kirsch1994.Kirsch1994Config, kirsch1994.of),
          "exp1b": (exp1b.Exp1bConfig, exp1b.of),
          "exp1c": (exp1c.Exp1cConfig, exp1c.of),
          "wrist": (wrist.WristConfig, wrist.of),
-         "wrist_validation": (wrist_validation.WristValidationConfig, wrist_validation.of)}
+         "wrist_validation": (wrist_validation.WristValidationConfig, wrist_validation.of),
+         "exp2a": (exp2.Exp2Config, exp2.of),
+         "exp2b": (exp2.Exp2Config, exp2.of)}
 #: the top-level fields that are not tables of the schema
 TOP = {"file", "models", "quick", "full", "seed"}
 
@@ -134,3 +136,16 @@ def test_wrist_validations_paper_loss_must_be_one_of_its_noise_levels():
     with pytest.raises(config.ScenarioError, match=r"^\S*wrist_validation\.toml: \[validation\] paper_loss = 0\.3 must "
                                                    r"be one of noise_losses \[[0-9., ]+\]$"):
         wrist_validation.of(cfg)
+
+
+def test_exp2s_expected_stable_names_every_variant_and_regions_are_frozen_entries():
+    c = exp2.of(registry.load("exp2b", quick=True))
+    cfg = registry.load("exp2b", quick=True)
+    es = c.analysis.expected_stable
+    assert {f.name for f in dataclasses.fields(es)} == set(config.schema_fields(exp2.SCHEMA)["analysis"]["expected_stable"])
+    for m, want in cfg["analysis"]["expected_stable"].items():
+        assert getattr(es, m) == tuple(want)
+    assert [r.id for r in c.regions] == [r["id"] for r in cfg["regions"]]
+    assert exp2.config.region(c, cfg["regions"][-1]["id"]).label == cfg["regions"][-1]["label"]
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        c.regions[0].long.l_ce0 = 0.0  # type: ignore[misc, union-attr]

@@ -30,14 +30,14 @@ The package (one experiment; docs/guide/experiments.md):
 from __future__ import annotations
 
 from ..protocol import no_tables
-from .config import SCHEMA, THESIS_KEYS, CLAIM_KEYS, REGION_IDS
+from .config import SCHEMA, THESIS_KEYS, CLAIM_KEYS, REGION_IDS, Exp2Config, of
 from .protocol import (run, simulate_task, simulate_series, task_args, criterion, search_spec,
                        region_overrides, preflight, fingerprint, linear_spec, stable_thresholds)
 from .analysis import analyse, causes, implied_percentages, on_bound, below_bound
 from .report import figures, notes, linear_table
 from .scene import scenes
 
-__all__ = ["SCENARIOS", "TAKES_SPEC", "TAKES_MAX_SIMS", "SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "run", "analyse",
+__all__ = ["SCENARIOS", "TAKES_SPEC", "TAKES_MAX_SIMS", "SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "Exp2Config", "of", "run", "analyse",
            "causes", "figures", "notes", "scenes", "REGION_IDS", "simulate_task", "simulate_series", "task_args",
            "criterion", "search_spec", "region_overrides", "preflight", "fingerprint", "implied_percentages",
            "on_bound", "below_bound", "linear_spec", "stable_thresholds", "linear_table", "tables"]

@@ -12,6 +12,7 @@ from ..protocol import Outcome
 from .. import srs_compare
 from ..variants import published
 from .config import HILL
+from .config import of
 from .protocol import linear_spec, region_overrides, stable_thresholds, task_args
 
 
@@ -30,6 +31,8 @@ def _pct_more(x: float | None, ref: float | None) -> float | None:
 
 def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     context = outcome.context
+    conf = of(cfg)
+    es = conf.analysis.expected_stable
     out = context["searches"]
     models, regions = context["variants"], context["regions"]
     mx = {m: {r: out[f"{m}/{r}"]["min_excitation"] for r in regions} for m in models}
@@ -40,9 +43,9 @@ def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], l
         "monotone_violations": {f"{m}/{r}": out[f"{m}/{r}"]["violations"] for m in models for r in regions
                                 if not out[f"{m}/{r}"]["monotone"]},
         "evaluated": {m: {r: out[f"{m}/{r}"]["evaluated"] for r in regions} for m in models},
-        "thesis_stabilises": {m: {r: r in cfg["analysis"]["expected_stable"].get(m, []) for r in regions}
-                              for m in models if m in cfg["analysis"]["expected_stable"]},
-        "tolerance": cfg["search"]["tolerance"],
+        "thesis_stabilises": {m: {r: r in (getattr(es, m, None) or []) for r in regions}
+                              for m in models if getattr(es, m, None) is not None},
+        "tolerance": conf.search.tolerance,
         "simulations_run": context["simulations_run"],
         "simulations_reused": context["simulations_reused"],
         "simulated_seconds": context["simulated_seconds"],
@@ -53,14 +56,14 @@ def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], l
     # the horizon-independent verdict (linear_stability.py): the threshold the published checks use
     pub = mx
     if context.get("linear"):
-        st, ver = stable_thresholds(mx, context["linear"], float(cfg["stability"]["t_end"]))
+        st, ver = stable_thresholds(mx, context["linear"], float(conf.stability.t_end))
         res["stable_threshold"] = st
         res["stability_verdict"] = ver
         res["linear_stability"] = context["linear"]
         res["linear_spec"] = linear_spec(cfg)
         pub = st
     res["published_threshold"] = "stable_threshold" if pub is not mx else "min_excitation"
-    res["t_end_s"] = float(cfg["stability"]["t_end"])
+    res["t_end_s"] = float(conf.stability.t_end)
     # the static-stiffness bound beside each threshold (stability_bound.py)
     from ..stability_bound import compare
     res.update(compare(cfg, models, regions, out, context.get("verdicts", {}), task_args=task_args))
@@ -95,7 +98,7 @@ def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], l
         n_all = sum(len(per) for k, per in context.get("verdicts", {}).items() if k.startswith("huxley_thesis/"))
         res["huxley_thesis_falls"] = {"fell": len(stops), "runs": n_all,
                                       "latest_fall_s": max(stops) if stops else None,
-                                      "excitation_onset_s": float(cfg["excitation"]["t_on"])}
+                                      "excitation_onset_s": float(conf.excitation.t_on)}
     models = published(models)  # the checks: the thesis's models only (a control runs beside them)
     if "high_positive" in regions:
         for m in models:
@@ -120,12 +123,12 @@ def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], l
     for m in ("hill_expanded", "hill_simple"):
         key = f"{m}_stable_regions"
         if key in claims and m in models:
-            want = sorted(cfg["analysis"]["expected_stable"].get(m, []))
+            want = sorted(getattr(es, m, None) or [])
             got = sorted(r for r in regions if pub[m][r] is not None)
             checks.append(check(cfg, key, got == want, f"{m} stabilises exactly in the thesis's regions",
                                 ours=got, thesis=want))
     if "more_positive_needs_less" in claims:
-        strict = cfg["analysis"]["more_positive_strict"]
+        strict = conf.analysis.more_positive_strict
         per = {}
         ok = True
         for m in models:
@@ -152,7 +155,8 @@ def _sawtooth(cfg: Mapping[str, Any], res: Mapping[str, Any], regions: list[str]
     """:func:`.sawtooth.measure` at huxley_thesis's operating point in the first region where it has a
     threshold and the static bound is none <= 1 (else where it has one at all): its first muscle at
     that threshold's activation, for ``analysis.sawtooth`` bins and seeds."""
-    spec = cfg["analysis"].get("sawtooth")
+    c = of(cfg)
+    spec = c.analysis.sawtooth
     thr = res["min_excitation"].get("huxley_thesis", {})
     if not spec or not any(v is not None for v in thr.values()):
         return None
@@ -161,9 +165,9 @@ def _sawtooth(cfg: Mapping[str, Any], res: Mapping[str, Any], regions: list[str]
            [r for r in regions if thr.get(r) is not None]
     r = cand[0]
     from ..sawtooth import measure
-    region = next(x for x in cfg["regions"] if x["id"] == r)
-    out = measure(cfg["arm"]["model"], region_overrides(cfg, region, "huxley_thesis"), float(thr[r]),
-                  bins=tuple(int(b) for b in spec["bins"]), seeds=tuple(int(x) for x in spec["seeds"]))
+    region = next(x for x in cfg["regions"] if x["id"] == r)  # region_overrides takes the config's entry
+    out = measure(c.arm.model, region_overrides(cfg, region, "huxley_thesis"), float(thr[r]),
+                  bins=tuple(int(b) for b in spec.bins), seeds=tuple(int(x) for x in spec.seeds))
     out["region"] = r
     return out
 

@@ -22,7 +22,7 @@ from ..stability import Criterion, SearchSpec, SimulationLimit, ThresholdSearch,
 from ..overrides import merge_spec
 from ..protocol import Outcome, RunOptions
 from ..variants import VARIANTS
-from .config import GROUPS
+from .config import GROUPS, of
 
 
 # ---- configuration pieces -------------------------------------------------------------------------
@@ -33,17 +33,19 @@ def criterion(cfg: Mapping[str, Any]) -> Criterion:
 
 def search_spec(cfg: Mapping[str, Any]) -> SearchSpec:
     """The threshold search of the scenario's ``[search]`` table (a bad value is a :class:`~musclesim.io.UserError` naming it)."""
-    s = cfg["search"]
+    c = of(cfg)
+    s = c.search
     try:
-        return SearchSpec(coarse=tuple(s["coarse"]), tolerance=s["tolerance"],
-                          probes_above=tuple(s.get("probes_above", (1.0, 2.0))),
-                          probes_below=tuple(s.get("probes_below", (1.0,))))
+        return SearchSpec(coarse=tuple(s.coarse), tolerance=s.tolerance,
+                          probes_above=tuple(s.probes_above if s.probes_above is not None else (1.0, 2.0)),
+                          probes_below=tuple(s.probes_below if s.probes_below is not None else (1.0,)))
     except ValueError as exc:
-        raise ScenarioError(f"{cfg['file']}: {exc}") from None
+        raise ScenarioError(f"{c.file}: {exc}") from None
 
 
-def _groups(cfg: Mapping[str, Any]) -> dict[str, list[str]]:
-    return {g: cfg["muscles"][g] for g in GROUPS if g in cfg["muscles"]}
+def _groups(cfg: Mapping[str, Any]) -> dict[str, tuple[str, ...]]:
+    m = of(cfg).muscles
+    return {g: getattr(m, g) for g in GROUPS if getattr(m, g) is not None}
 
 
 def region_overrides(cfg: Mapping[str, Any], region: Mapping[str, Any], variant: str) -> dict[str, dict[str, Any]]:
@@ -52,21 +54,22 @@ def region_overrides(cfg: Mapping[str, Any], region: Mapping[str, Any], variant:
     l_ce0 + l_se_slack, so that the passive CE starts at the region's l_ce0 (table A.3;
     :func:`.base.passive_start`); Hill_simple's
     rigid tendon l_t = l_se_slack; Huxley's bin count; the variant's fixed options."""
+    c = of(cfg)
     var = VARIANTS[variant]
     over: dict[str, dict[str, Any]] = {}
     for g, names in _groups(cfg).items():
         if g not in region:
-            raise ScenarioError(f"{cfg['file']}: region {region['id']!r} has no '{g}' lengths, but muscles.{g} "
+            raise ScenarioError(f"{c.file}: region {region['id']!r} has no '{g}' lengths, but muscles.{g} "
                                 f"names {', '.join(names)}")
         l_opt, l0 = region[g]["l_ce_opt"], region[g]["l_ce0"]
-        l_rest, slack = passive_start(l0, tendon=cfg["muscles"]["se_slack_ratio"] * l_opt,
+        l_rest, slack = passive_start(l0, tendon=c.muscles.se_slack_ratio * l_opt,
                                       what=f"region {region['id']!r}, {g}")
         p = {"l_ce_opt": l_opt, "l_se_slack": slack, "l_t": slack, "l_rest": l_rest, **var.options}
         p.update(bin_override(cfg, var.kind))
         for n in names:
             over[n] = dict(p)
     # musclesim run --set spec.MUSCLE.PARAM=VALUE on top, then an ensemble variant's draw
-    return merge_spec(over, cfg, kind=var.kind, model=cfg["arm"]["model"])
+    return merge_spec(over, cfg, kind=var.kind, model=c.arm.model)
 
 
 def preflight(cfg: Mapping[str, Any], variants: list[str]) -> None:
@@ -74,39 +77,42 @@ def preflight(cfg: Mapping[str, Any], variants: list[str]) -> None:
     names exist in its model, and every region's muscles bind on it for every variant (a bad
     ``--set spec`` value or a rest length at or below the tendon's is refused here, naming the
     region, the model and the muscle, not in a worker after the searches started)."""
-    where = cfg["file"]
-    t_end = cfg["stability"]["t_end"]
-    for key, t in (("excitation.t_on", cfg["excitation"]["t_on"]), ("perturbation.time", cfg["perturbation"]["time"])):
+    c = of(cfg)
+    where = c.file
+    t_end = c.stability.t_end
+    for key, t in (("excitation.t_on", c.excitation.t_on), ("perturbation.time", c.perturbation.time)):
         if t >= t_end:
             raise ScenarioError(f"{where}: key '{key}' = {t!r} s: at or after the end of every simulation "
                                 f"(stability.t_end = {t_end:g} s); lower it or raise stability.t_end")
     for v in variants:
-        for region in cfg["regions"]:
+        for region in cfg["regions"]:  # region_overrides takes the config's entries
             try:
-                sim = Simulation.load(cfg["arm"]["model"], kind=VARIANTS[v].kind,
+                sim = Simulation.load(c.arm.model, kind=VARIANTS[v].kind,
                                       overrides=region_overrides(cfg, region, v), activation=0.0)
             except UserError as exc:
                 raise ScenarioError(f"{where}: region {region['id']!r}, model {v}: {exc}") from None
     m = sim.model
     joints = [m.joint(i).name for i in range(m.njnt)]
-    for key, name in [("perturbation.joint", cfg["perturbation"]["joint"])] + \
-                     [(f"arm.limb_joints[{i}]", j) for i, j in enumerate(cfg["arm"]["limb_joints"])]:
+    for key, name in [("perturbation.joint", c.perturbation.joint)] + \
+                     [(f"arm.limb_joints[{i}]", j) for i, j in enumerate(c.arm.limb_joints)]:
         if name not in joints:
-            raise ScenarioError(f"{where}: key '{key}' = {name!r}: model {cfg['arm']['model']!r} has no such joint; "
+            raise ScenarioError(f"{where}: key '{key}' = {name!r}: model {c.arm.model!r} has no such joint; "
                                 f"its joints: {', '.join(joints)}")
     sites = list(sim.muscles.spec.record_sites)
-    if cfg["arm"]["ball_site"] not in sites:
-        raise ScenarioError(f"{where}: key 'arm.ball_site' = {cfg['arm']['ball_site']!r}: model "
-                            f"{cfg['arm']['model']!r} records no such site; its recorded sites: {', '.join(sites)}")
+    if c.arm.ball_site not in sites:
+        raise ScenarioError(f"{where}: key 'arm.ball_site' = {c.arm.ball_site!r}: model "
+                            f"{c.arm.model!r} records no such site; its recorded sites: {', '.join(sites)}")
 
 
 def task_args(cfg: Mapping[str, Any], variant: str, region_id: str, e: float) -> dict[str, Any]:
     """Arguments of :func:`simulate_task` for one excitation (plain, picklable, JSON-able)."""
-    region = next(r for r in cfg["regions"] if r["id"] == region_id)
-    return {"model": cfg["arm"]["model"], "kind": VARIANTS[variant].kind,
+    c = of(cfg)
+    region = next(r for r in cfg["regions"] if r["id"] == region_id)  # region_overrides takes the config's entry
+    # the [perturbation] and [stability] tables travel as the config's plain dicts (the task's fingerprint)
+    return {"model": c.arm.model, "kind": VARIANTS[variant].kind,
             "overrides": region_overrides(cfg, region, variant), "excitation": float(e),
-            "t_on": cfg["excitation"]["t_on"], "perturbation": dict(cfg["perturbation"]),
-            "ball_site": cfg["arm"]["ball_site"], "limb_joints": list(cfg["arm"]["limb_joints"]),
+            "t_on": c.excitation.t_on, "perturbation": dict(cfg["perturbation"]),
+            "ball_site": c.arm.ball_site, "limb_joints": list(c.arm.limb_joints),
             "criterion": dict(cfg["stability"])}
 
 
@@ -195,7 +201,7 @@ def fingerprint(cfg: Mapping[str, Any]) -> str:
 
 
 def _region_ids(cfg: Mapping[str, Any]) -> list[str]:
-    return [r["id"] for r in cfg["regions"]]
+    return [r.id for r in of(cfg).regions]
 
 
 #: what every recorded simulation's result holds (the task record is checked line by line on --resume)
@@ -211,26 +217,27 @@ def run(cfg: Mapping[str, Any], variants: list[str], opts: RunOptions) -> Outcom
     progress; a run stopped for any reason resumes from it."""
     work, workers, max_sims, progress = opts.work, opts.workers, opts.max_sims, opts.progress
     executor, address = opts.executor, opts.address
+    c = of(cfg)
     try:
         criterion(cfg)  # validate before anything runs
     except ValueError as exc:
-        raise ScenarioError(f"{cfg['file']}: {exc}") from None
+        raise ScenarioError(f"{c.file}: {exc}") from None
     spec = search_spec(cfg)
     ids = _region_ids(cfg)
     if len(set(ids)) != len(ids):
-        raise ScenarioError(f"{cfg['file']}: regions: each id may appear once (got {', '.join(ids)})")
+        raise ScenarioError(f"{c.file}: regions: each id may appear once (got {', '.join(ids)})")
     work = Path(work)
     work.mkdir(parents=True, exist_ok=True)
     fp = fingerprint(cfg)
     t0 = time.perf_counter()
     record = TaskRecord(work / "tasks.jsonl", schema=RECORD_SCHEMA)
     try:
-        record.bind_config(fp, f"configuration of {Path(cfg['file']).name}")
+        record.bind_config(fp, f"configuration of {Path(c.file).name}")
         n_before = len(record)
         searches = {f"{m}/{r}": ThresholdSearch(spec) for m in variants for r in ids}
         stats = {"sims": 0, "reused": 0, "simulated_s": 0.0, "wall_s": 0.0}
 
-        with bar(total=0, desc=Path(cfg["file"]).stem, unit="sim", enabled=progress) as pbar:
+        with bar(total=0, desc=Path(c.file).stem, unit="sim", enabled=progress) as pbar:
             def on_result(key: str, res: Mapping[str, Any], reused: bool) -> None:
                 stats["reused" if reused else "sims"] += 1
                 if not reused:
@@ -259,7 +266,7 @@ def run(cfg: Mapping[str, Any], variants: list[str], opts: RunOptions) -> Outcom
                         continue
                     a = task_args(cfg, *sk.split("/"), res["min_excitation"])
                     a["series_path"] = str(path)
-                    a["stride"] = cfg["output"]["stride"]
+                    a["stride"] = c.output.stride
                     ex_tasks[key] = a
                 limit = SimulationLimit(f"stopped after {max_sims} new simulations (limit {max_sims}); "
                                         f"every finished one is recorded, resume with --resume")
@@ -289,7 +296,7 @@ def run(cfg: Mapping[str, Any], variants: list[str], opts: RunOptions) -> Outcom
             first = next(iter(ov.values()))
             p = {k: v for k, v in first.items() if k != "l_rest"}
             mus = create(VARIANTS[m].kind, **p)
-            muscles[m] = {"kind": mus.kind, "region": cfg["regions"][0]["id"], **dataclasses.asdict(mus.params),
+            muscles[m] = {"kind": mus.kind, "region": c.regions[0].id, **dataclasses.asdict(mus.params),
                           "note": "parameters of the first muscle in the first region; per-muscle values "
                                   "(f_max, fl_width, lengths) come from the model's .muscles.toml and the region"}
         verdicts = {sk: {exc_key(e): record.done[f"{sk}/{exc_key(e)}"] for e, _ in res["evaluated"]
@@ -306,13 +313,14 @@ def run(cfg: Mapping[str, Any], variants: list[str], opts: RunOptions) -> Outcom
 
 def linear_spec(cfg: Mapping[str, Any]) -> dict[str, Any] | None:
     """The ``[linear]`` table as :class:`.linear_stability.LinearSpec` fields (None: not run)."""
-    if "linear" not in cfg:
+    c = of(cfg)
+    if c.linear is None:
         return None
     from ..linear_stability import LinearSpec
     try:
-        return dataclasses.asdict(LinearSpec(**cfg["linear"]))
+        return dataclasses.asdict(LinearSpec(**cfg["linear"]))  # the keys given; LinearSpec's defaults for the rest
     except ValueError as exc:
-        raise ScenarioError(f"{cfg['file']}: {exc}") from None
+        raise ScenarioError(f"{c.file}: {exc}") from None
 
 
 def _linear_searches(cfg: Mapping[str, Any], outcomes: Mapping[str, Mapping[str, Any]], ex: Any, record: Any,
@@ -326,7 +334,8 @@ def _linear_searches(cfg: Mapping[str, Any], outcomes: Mapping[str, Mapping[str,
     from ..linear_stability import LinearSearch, evaluate
     from ..stability_bound import Arm, least_activation
 
-    tol = float(cfg["search"]["tolerance"])
+    c = of(cfg)
+    tol = float(c.search.tolerance)
     searches, bounds = {}, {}
     for sk, res in outcomes.items():
         m, r = sk.split("/")
@@ -339,7 +348,7 @@ def _linear_searches(cfg: Mapping[str, Any], outcomes: Mapping[str, Mapping[str,
 
     def make(sk: str, e: float) -> dict[str, Any]:
         a = task_args(cfg, *sk.split("/"), e)
-        a.update(linear=spec, kick_joints=[cfg["perturbation"]["joint"]])
+        a.update(linear=spec, kick_joints=[c.perturbation.joint])
         return a
 
     while True:

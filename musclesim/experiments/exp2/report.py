@@ -12,6 +12,7 @@ from musclesim.muscles import HuxleyThesisParams
 
 from ..base import save_figure
 from ..variants import VARIANTS
+from .config import of
 
 
 # ---- figures ----------------------------------------------------------------------------------------
@@ -20,11 +21,11 @@ def figures(folder: Path, summary: Mapping[str, Any], series: Mapping[str, Mappi
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    res, cfg = summary["results"], summary["parameters"]["config"]
+    res, conf = summary["results"], of(summary["parameters"]["config"])
     name = summary["scenario"]
     models = summary["models"]
-    regions = [r["id"] for r in cfg["regions"]]
-    labels = {r["id"]: r["label"] for r in cfg["regions"]}
+    regions = [r.id for r in conf.regions]
+    labels = {r.id: r.label for r in conf.regions}
     fig_no = "3.5" if name.endswith("a") else "3.6"
     out = []
     fig, axes = plt.subplots(1, len(models), figsize=(4.2 * len(models), 4), sharey=True, squeeze=False)
@@ -53,7 +54,7 @@ def figures(folder: Path, summary: Mapping[str, Any], series: Mapping[str, Mappi
         out.append(bf)
 
     # example time series at the threshold
-    ex = cfg["analysis"]["example_region"]
+    ex = conf.analysis.example_region
     runs = [r for r in summary["runs"] if r["region"] == ex]
     if runs:
         fig, ax = plt.subplots(2, 2, figsize=(12, 7.5))
@@ -68,7 +69,7 @@ def figures(folder: Path, summary: Mapping[str, Any], series: Mapping[str, Mappi
                               label=f"{VARIANTS[r['model']].label} {k[6:-2]}")
             late = s["t_s"] >= s["t_s"][-1] - 1.0
             ax[1, 1].plot(s["t_s"][late], 1e3 * s["limb_angle_dev_rad"][late], color=c, lw=0.8, label=lab)
-        band = cfg["stability"]["band"]
+        band = conf.stability.band
         ax[0, 1].axhline(1e3 * band, color="0.3", ls=":", lw=1)
         ax[0, 0].set(ylabel="limb angle - neutral (mrad)", title="(A) ball-carrying limb angle")
         ax[0, 1].set(ylabel="ball distance from neutral (mm)", title=f"(B) ball deviation (dotted: {1e3 * band:g} mm)")
@@ -118,8 +119,8 @@ def _saw_text(st: Mapping[str, Any]) -> str:
 
 
 def notes(summary: Mapping[str, Any]) -> str:
-    res, cfg = summary["results"], summary["parameters"]["config"]
-    regions = [r["id"] for r in cfg["regions"]]
+    res, conf = summary["results"], of(summary["parameters"]["config"])
+    regions = [r.id for r in conf.regions]
     head = "| model | " + " | ".join(r.replace("_", " ") for r in regions) + " |"
     lines = ["Least stabilising excitation (ours, the simulation's threshold; where the linearised system "
              "diverges there, the published `stable_threshold` after the arrow, as 'sim -> linear'; thesis: x = no "
@@ -149,7 +150,7 @@ def notes(summary: Mapping[str, Any]) -> str:
                      "checks count only huxley and the Hill models.")
         mt, mh = res["min_excitation"]["huxley_thesis"], res["min_excitation"].get("huxley", {})
         extra = [r for r in regions if mt.get(r) is not None and mh.get(r) is None]
-        bins = cfg["simulation"].get("n_bins_thesis") or HuxleyThesisParams.n_bins  # the kind's default
+        bins = conf.simulation.n_bins_thesis or HuxleyThesisParams.n_bins  # the kind's default
         if extra and "huxley" in res["min_excitation"]:
             lines.append(f"**With the thesis's numerics ({bins} random bins) Huxley passes the criterion in "
                          f"{', '.join(r.replace('_', ' ') for r in extra)}, where the same model with converged "
@@ -179,7 +180,7 @@ def notes(summary: Mapping[str, Any]) -> str:
     if bn:
         lines += ["", bn]
     from ..gap_sensitivity import table as gap_table
-    gt = gap_table(res, regions, {r["id"]: r["label"] for r in cfg["regions"]})
+    gt = gap_table(res, regions, {r.id: r.label for r in conf.regions})
     if gt:
         lines += ["", gt]
     if res["monotone_violations"]:

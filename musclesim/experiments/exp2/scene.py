@@ -42,6 +42,7 @@ from musclesim.render import scenes as render_scenes
 from ..stability import SearchSpec, find_threshold
 from ..variants import VARIANTS
 from . import protocol as exp2
+from .config import of
 
 
 __all__ = ["FALL_FRACTIONS", "FALLEN", "CLIP_SECONDS", "exp2_levels", "exp2_recording", "build_exp2", "MODELS",
@@ -58,9 +59,10 @@ CLIP_SECONDS = 3.0
 
 def exp2_levels(cfg: Mapping[str, Any], variant: str) -> dict[str, Any]:
     """The scenario's threshold search in its example region (no probes): ``find_threshold``'s result."""
-    region = cfg["analysis"]["example_region"]
-    if region not in [r["id"] for r in cfg["regions"]]:
-        region = cfg["regions"][0]["id"]
+    conf = of(cfg)
+    region = conf.analysis.example_region
+    if region not in [r.id for r in conf.regions]:
+        region = conf.regions[0].id
     spec = exp2.search_spec(cfg)
     spec = SearchSpec(coarse=spec.coarse, tolerance=spec.tolerance, probes_above=(), probes_below=())
 
@@ -93,8 +95,9 @@ def build_exp2(scenario: str, cfg: Mapping[str, Any], kind: str) -> render_scene
     from musclesim.io import UserError
     from musclesim.render.video import clip_from_recording
 
-    if cfg["arm"]["model"] != MODELS[scenario]:
-        raise UserError(f"{scenario}: its scenario file renders {cfg['arm']['model']!r}; "
+    conf = of(cfg)
+    if conf.arm.model != MODELS[scenario]:
+        raise UserError(f"{scenario}: its scenario file renders {conf.arm.model!r}; "
                         f"musclesim.experiments.exp2.scene.MODELS says {MODELS[scenario]!r}")
     variant = kind  # musclesim.render.scenes.build checked it: every muscle kind is a variant of its own name
     if variant not in VARIANTS:
@@ -102,27 +105,27 @@ def build_exp2(scenario: str, cfg: Mapping[str, Any], kind: str) -> render_scene
     res = exp2_levels(cfg, variant)
     u = res["min_excitation"]
     region = res["region"]
-    label_region = next(r["label"] for r in cfg["regions"] if r["id"] == region)
+    label_region = next(r.label for r in conf.regions if r.id == region)
     if u is None:
         raise UserError(f"{scenario}: {kind} holds the ball at no excitation in [0, 1] in the {label_region} "
                         f"region (the scenario's criterion); nothing to contrast")
     duration = CLIP_SECONDS
-    model = cfg["arm"]["model"]
+    model = conf.arm.model
     rec, tendons = exp2_recording(cfg, variant, region, u, duration)
     clips = [clip_from_recording(rec, model=model, tendons=tendons,
                                  label=f"{kind}  u = {u:.3f}  holds: least stable u of the {label_region} region")]
     for frac in FALL_FRACTIONS:
         rec, tendons = exp2_recording(cfg, variant, region, frac * u, duration)
-        limb = sum(rec.joint(j)[0] for j in cfg["arm"]["limb_joints"])
+        limb = sum(rec.joint(j)[0] for j in conf.arm.limb_joints)
         if np.max(np.abs(limb - limb[0])) > FALLEN:
             break
     clips.append(clip_from_recording(rec, model=model, tendons=tendons,
                                      label=f"{kind}  u = {frac * u:.3f}  falls: {frac:g} x that u"))
-    kick = cfg["perturbation"]
+    kick = conf.perturbation
     return render_scenes.Scene(
         clips=clips, layout="side", camera="side",
         description=f"{scenario} ({model}, {label_region}): least stable co-contraction vs {frac:g} x it; "
-                    f"kick {kick['dqvel']:.4f} rad/s on {kick['joint']} at {kick['time']:g} s",
+                    f"kick {kick.dqvel:.4f} rad/s on {kick.joint} at {kick.time:g} s",
         info={"min_excitation": u, "bracket": res["bracket"], "region": region, "fall_excitation": frac * u,
               "fall_fraction": frac})
 

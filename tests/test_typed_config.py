@@ -12,7 +12,7 @@ import typing
 
 import pytest
 
-from musclesim.experiments import config, exp1a, exp1b, exp1c, exp2, herzog_leonard2002, kirsch1994, registry, wrist, wrist_validation
+from musclesim.experiments import config, exp1a, exp1b, exp1c, exp2, exp3, herzog_leonard2002, kirsch1994, registry, wrist, wrist_validation
 
 #: experiment -> (its typed config class, its of())
 TYPED = {"kirsch1994": (kirsch1994.Kirsch1994Config, kirsch1994.of),
@@ -23,7 +23,8 @@ TYPED = {"kirsch1994": (kirsch1994.Kirsch1994Config, kirsch1994.of),
          "wrist": (wrist.WristConfig, wrist.of),
          "wrist_validation": (wrist_validation.WristValidationConfig, wrist_validation.of),
          "exp2a": (exp2.Exp2Config, exp2.of),
-         "exp2b": (exp2.Exp2Config, exp2.of)}
+         "exp2b": (exp2.Exp2Config, exp2.of),
+         "exp3": (exp3.Exp3Config, exp3.of)}
 #: the top-level fields that are not tables of the schema
 TOP = {"file", "models", "quick", "full", "seed"}
 
@@ -149,3 +150,20 @@ def test_exp2s_expected_stable_names_every_variant_and_regions_are_frozen_entrie
     assert exp2.config.region(c, cfg["regions"][-1]["id"]).label == cfg["regions"][-1]["label"]
     with pytest.raises(dataclasses.FrozenInstanceError):
         c.regions[0].long.l_ce0 = 0.0  # type: ignore[misc, union-attr]
+
+
+def test_a_range_key_given_as_low_high_is_a_tuple_and_a_single_number_stays_one():
+    """exp3's [optimiser.bounds] are "range" keys (a number or [low, high]); the protocol refuses a
+    single number or an empty range, with the message of before."""
+    from musclesim.experiments.exp3.protocol import _bounds
+    from musclesim.experiments.overrides import parse
+
+    cfg = registry.load("exp3", quick=True)
+    assert exp3.of(cfg).optimiser.bounds.a == tuple(cfg["optimiser"]["bounds"]["a"])
+    one = registry.load("exp3", quick=True, overrides=parse(["optimiser.bounds.c=0.5"]))
+    assert exp3.of(one).optimiser.bounds.c == 0.5
+    with pytest.raises(ValueError, match=r"^optimiser\.bounds\.c = 0\.5: expected \[lower, upper\] with lower < upper$"):
+        _bounds(one)
+    flat = registry.load("exp3", quick=True, overrides=parse(["optimiser.bounds.d=[0.1, 0.1]"]))
+    with pytest.raises(ValueError, match=r"^optimiser\.bounds\.d = \[0\.1, 0\.1\]: expected"):
+        _bounds(flat)

@@ -338,11 +338,14 @@ def typed(cls: type, table: Mapping[str, Any], *, ignore: frozenset[str] = RUNTI
 
 def _typed_value(v: Any, hint: Any, where: str) -> Any:
     """One value of a validated table as the field type ``hint`` names: a dataclass from a sub-table
-    (``X | None``: the same, where the key is given), a tuple of dataclasses from ``[[entries]]``
+    (``X | None``: the same, where the key is given; ``float | tuple[float, float]``: a tuple from a
+    list), a tuple of dataclasses from ``[[entries]]``
     (``tuple[X, ...]``), a tuple from a list, a read-only mapping of dataclasses from a table of
     tables (``Mapping[str, X]``); any other value as it is."""
     if typing.get_origin(hint) in (typing.Union, types.UnionType):
         args = [a for a in typing.get_args(hint) if a is not type(None)]
+        if isinstance(v, list):  # a "range" key given as [low, high]: the tuple the union names
+            args = [a for a in args if typing.get_origin(a) is tuple] or args
         if v is None or len(args) != 1:
             return v
         hint = args[0]

@@ -37,14 +37,14 @@ The package (one experiment; docs/guide/experiments.md):
 from __future__ import annotations
 
 from ..protocol import no_scenes
-from .config import SCHEMA, THESIS_KEYS, CLAIM_KEYS
+from .config import SCHEMA, THESIS_KEYS, CLAIM_KEYS, Exp3Config, of
 from .protocol import run, restart_seed, fingerprint
 from .analysis import analyse, causes
 from .report import figures, notes, tables
 from .reach_sim import PARAM_NAMES, ReachProblem, problem_for, reach_targets, simulate_reach, objective
 from .optimiser import ExecutorMap, SimulationBudget, optimise, de_task, evaluate, sweep_points
 
-__all__ = ["SCENARIOS", "TAKES_SPEC", "TAKES_MAX_SIMS", "SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "run", "analyse",
+__all__ = ["SCENARIOS", "TAKES_SPEC", "TAKES_MAX_SIMS", "SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "Exp3Config", "of", "run", "analyse",
            "causes", "figures", "notes", "tables", "PARAM_NAMES", "ReachProblem", "problem_for", "reach_targets",
            "simulate_reach", "objective", "ExecutorMap", "SimulationBudget", "optimise", "de_task", "evaluate",
            "sweep_points", "restart_seed", "fingerprint", "scenes"]

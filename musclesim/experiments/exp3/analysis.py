@@ -11,6 +11,7 @@ from ..base import check
 from ..causes import explain
 from ..protocol import Outcome
 from .reach_sim import PARAM_NAMES, reach_targets
+from .config import of
 from .protocol import _bounds, _thesis_vectors
 
 
@@ -59,16 +60,17 @@ def _fraction(flags: Mapping[str, list[bool]]) -> dict[str, Any]:
 
 def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     runs, series, ctx = outcome.runs, outcome.series, dict(outcome.context)
-    okey = "cost_radial" if cfg["optimiser"]["objective"] == "radial" else "cost_euclidean"
-    frac = cfg["analysis"]["optimum_fraction"]
+    conf = of(cfg)
+    okey = "cost_radial" if conf.optimiser.objective == "radial" else "cost_euclidean"
+    frac = conf.analysis.optimum_fraction
     bounds = _bounds(cfg)
     reaches = ctx.get("reaches") or reach_targets(cfg)
     rids = [r["id"] for r in reaches]
-    duration = cfg["reach"]["duration"]
+    duration = conf.reach.duration
     res: dict[str, Any] = {
         "reaches": [{**r, "peak_speed_m_per_s": 1.875 * r["distance_m"] / duration} for r in reaches],
-        "duration_s": duration, "delay_s": cfg["controller"]["delay"],
-        "control_rate_Hz": 1.0 / cfg["controller"]["control_dt"], "restarts": int(cfg["optimiser"]["restarts"]),
+        "duration_s": duration, "delay_s": conf.controller.delay,
+        "control_rate_Hz": 1.0 / conf.controller.control_dt, "restarts": int(conf.optimiser.restarts),
         "objective": "eq. 2.49 (radial)" if okey == "cost_radial" else "Euclidean",
         "bounds": {n: list(b) for n, b in zip(PARAM_NAMES, bounds)},
         "optimum": {}, "robustness": {}, "profile": {}, "thesis_vector_costs": {}, "model_summary": {},
@@ -88,7 +90,7 @@ def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], l
                          "found": (not o["failed"]) and c < frac * still, "cost_over_still": c / still if still > 0 else None,
                          "converged": bool(o["success"]), "message": o["message"], "evaluations": o["nfev"],
                          "generations": o["nit"], "wall_seconds": o["wall_seconds"],
-                         "at_bound": _at_bound(o["x"], bounds, cfg["analysis"]["bound_fraction"])})
+                         "at_bound": _at_bound(o["x"], bounds, conf.analysis.bound_fraction)})
             evaluations += int(o["nfev"])
         costs = [x["cost"] for x in rows]
         res["optimum"].setdefault(m, {})[rid] = {
@@ -169,7 +171,7 @@ def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], l
     if conv and min(conv.values()) < 0.5:
         unconverged = ("most optimisations stopped at their generation budget before converging (converged: "
                        + ", ".join(f"{m} {100 * v:.0f} %" for m, v in conv.items())
-                       + f" of {n_rep}; popsize {cfg['optimiser']['popsize']}, maxiter {cfg['optimiser']['maxiter']}"
+                       + f" of {n_rep}; popsize {conf.optimiser.popsize}, maxiter {conf.optimiser.maxiter}"
                        "): the compared points are not optima (musclesim run exp3 --full raises the budget)")
 
     def _check(key: str, flags: Mapping[str, list[bool]], criterion: str, *, optima: bool = False,
@@ -219,7 +221,7 @@ def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], l
                         mh, me = sh[name]["mean_normalised_change"], se[name]["mean_normalised_change"]
                         flags[rid].append((mh < me) if winner == H else (me < mh))
                         below += sum(s[name]["min_normalised_change"] < -1e-9 for s in (sh, se))
-                n_scales = sum(abs(float(x)) > 1e-12 for x in cfg["robustness"]["scales_percent"])
+                n_scales = sum(abs(float(x)) > 1e-12 for x in conf.robustness.scales_percent)
                 _check(f"{winner}_more_robust_{name}", flags,
                        f"per reach and restart, mean over the sweep ({n_scales} scales != 0) of (C - C_opt)/C_opt "
                        f"for {name}: {winner} < {loser}", optima=True,
@@ -240,8 +242,8 @@ def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], l
 def causes(cid: str, s: Mapping[str, Any], check: Mapping[str, Any], _all: Mapping[str, Any]) -> dict[str, Any]:
     """Why the Exp 3 check ``cid`` does not hold (the :meth:`~musclesim.experiments.protocol.Protocol.causes` hook)."""
     n = check["numbers"]
-    res, cfg = s["results"], s["parameters"]["config"]
-    delay = float(cfg["controller"].get("delay", 0.0))
+    res, conf = s["results"], of(s["parameters"]["config"])
+    delay = float(conf.controller.delay)
     ms = {m: v for m, v in res.get("model_summary", {}).items() if m in ("huxley", "hill_expanded")}
     converged = {m: v["converged_fraction"] for m, v in ms.items()}
     if cid == "hill_simple_no_optimum":
@@ -270,7 +272,7 @@ def causes(cid: str, s: Mapping[str, Any], check: Mapping[str, Any], _all: Mappi
         ev = {"converged_fraction": converged,
               "a_upper_fraction": {m: v["a_upper_fraction"] for m, v in ms.items()},
               "profile_interior_fraction": {m: v["profile_interior_fraction"] for m, v in ms.items()},
-              "a_upper_bound": cfg["optimiser"]["bounds"]["a"][1], "delay_s": delay, **n}
+              "a_upper_bound": conf.optimiser.bounds.a[1], "delay_s": delay, **n}
         if any(v["a_upper_fraction"] > 0.5 for v in ms.values()):
             return explain("protocol_reading",
                         "the optimum is not interior: a sits at its upper bound in "

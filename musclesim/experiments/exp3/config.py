@@ -1,12 +1,13 @@
-"""Experiment 3 (optimised reaches): the tables of its scenario file (``SCHEMA``) and the published
-keys it must give."""
+"""Experiment 3 (optimised reaches): the tables of its scenario file (``SCHEMA``), the published keys
+it must give, and the typed, frozen view of a validated config (:class:`Exp3Config`, :func:`of`)."""
 
 from __future__ import annotations
 
-from typing import Any
+from dataclasses import dataclass
+from typing import Any, Mapping
 
 from ..base import N_BINS
-from ..config import ArrayOfTables, Key, Table
+from ..config import ArrayOfTables, Key, Table, typed
 from ..variants import VARIANTS
 
 
@@ -102,3 +103,133 @@ THESIS_KEYS = ("cost_huxley", "cost_hill_expanded", "cost_ratio") + tuple(
 
 CLAIM_KEYS = ("huxley_lower_cost", "huxley_more_robust_a", "huxley_more_robust_b",
               "hill_expanded_more_robust_c", "hill_expanded_more_robust_d", "hill_simple_no_optimum")
+
+
+# ---- the typed view -----------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Arm:
+    """``[arm]``: the shipped MJCF model, the hand's site, the two hinges and the elbow's IK branch."""
+
+    model: str
+    hand_site: str
+    shoulder_joint: str
+    elbow_joint: str
+    elbow_branch: int
+
+
+@dataclass(frozen=True)
+class Reach:
+    """``[reach]``: start (m), directions (deg), distances (m), movement time and cost horizon (s)."""
+
+    start: tuple[float, ...]
+    directions_deg: tuple[float, ...]
+    distances: tuple[float, ...]
+    duration: float
+    t_end: float
+
+
+@dataclass(frozen=True)
+class MuscleGroup:
+    """One ``[[muscle_group]]`` entry: its muscles and their optimal and start CE length (m)."""
+
+    muscles: tuple[str, ...]
+    l_ce_opt: float
+    l_ce0: float
+
+
+@dataclass(frozen=True)
+class Bins:
+    """``[simulation]``: the Huxley bins."""
+
+    n_bins: int
+
+
+@dataclass(frozen=True)
+class Controller:
+    """``[controller]``: control interval and feedback delay (s; ``sensitivity_delay``: ``None`` where not
+    given) and the excitation clip and start (-)."""
+
+    control_dt: float
+    delay: float
+    u_min: float
+    u_max: float
+    u_initial: float
+    sensitivity_delay: float | None = None
+
+
+@dataclass(frozen=True)
+class Bounds:
+    """``[optimiser.bounds]``: each parameter's range, ``(lower, upper)`` (a single number is refused
+    by the protocol)."""
+
+    a: float | tuple[float, float]
+    b: float | tuple[float, float]
+    c: float | tuple[float, float]
+    d: float | tuple[float, float]
+
+
+@dataclass(frozen=True)
+class Optimiser:
+    """``[optimiser]``: the objective, the bounds and the differential evolution's settings."""
+
+    objective: str
+    bounds: Bounds
+    restarts: int
+    popsize: int
+    maxiter: int
+    tol: float
+    mutation: tuple[float, ...]
+    recombination: float
+    strategy: str
+    polish: bool
+    failure_cost: float
+
+
+@dataclass(frozen=True)
+class Robustness:
+    """``[robustness]``: the parameter changes (%) and the models swept (``None``: every model)."""
+
+    scales_percent: tuple[float, ...]
+    models: tuple[str, ...] | None = None
+
+
+@dataclass(frozen=True)
+class Profile:
+    """``[profile]``: the values of a (1/m) of the cost profile."""
+
+    a: tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class Analysis:
+    """``[analysis]``: when an optimum is 'found' and 'on a bound' (fractions, -)."""
+
+    optimum_fraction: float
+    bound_fraction: float
+
+
+@dataclass(frozen=True)
+class Exp3Config:
+    """A validated ``scenarios/exp3.toml`` (its ``[quick]`` or ``[full]`` table and ``--set`` values
+    applied), typed and frozen. ``file``: where it was read; ``seed``: the run's."""
+
+    file: str
+    models: tuple[str, ...]
+    quick: bool
+    full: bool
+    arm: Arm
+    reach: Reach
+    muscle_group: tuple[MuscleGroup, ...]
+    simulation: Bins
+    controller: Controller
+    optimiser: Optimiser
+    robustness: Robustness
+    profile: Profile
+    analysis: Analysis
+    seed: int = 0
+
+
+def of(cfg: Mapping[str, Any]) -> Exp3Config:
+    """The typed view of ``cfg`` (a config of :func:`musclesim.experiments.registry.load`; the bounds'
+    order is checked where the protocol reads them, :func:`~musclesim.experiments.exp3.protocol.run`)."""
+    return typed(Exp3Config, cfg)

@@ -17,17 +17,18 @@ from ..config import ScenarioError
 from .optimiser import SimulationBudget, de_task, evaluate, sweep_points
 from ..protocol import Outcome, RunOptions
 from .reach_sim import PARAM_NAMES, ReachProblem, built, problem_for, reach_targets, simulate_reach, still_cost
-from .config import THESIS_MODELS
+from .config import THESIS_MODELS, of
 
 
 # ---- the protocol contract (.protocol): run -> analyse -> figures
 def _bounds(cfg: Mapping[str, Any]) -> list[tuple[float, float]]:
-    b = cfg["optimiser"]["bounds"]
+    b = of(cfg).optimiser.bounds
     out = []
     for name in PARAM_NAMES:
-        v = b[name]
-        if not isinstance(v, list) or not v[0] < v[1]:
-            raise ValueError(f"optimiser.bounds.{name} = {v!r}: expected [lower, upper] with lower < upper")
+        v = getattr(b, name)
+        if not isinstance(v, tuple) or not v[0] < v[1]:
+            shown = list(v) if isinstance(v, tuple) else v  # as the file gives it
+            raise ValueError(f"optimiser.bounds.{name} = {shown!r}: expected [lower, upper] with lower < upper")
         out.append((float(v[0]), float(v[1])))
     return out
 
@@ -103,32 +104,34 @@ def run(cfg: Mapping[str, Any], variants: list[str], opts: RunOptions) -> Outcom
     choose where the tasks run (:func:`musclesim.executor.get_executor`); forked local workers inherit
     the simulations built here."""
     work, workers, progress = Path(opts.work), opts.workers, opts.progress
-    seed = int(cfg.get("seed", 0))
+    conf = of(cfg)
+    seed = int(conf.seed)
     try:
         reaches = reach_targets(cfg)
         problems = {(v, r["id"]): problem_for(cfg, v, end=r["end_m"]) for v in variants for r in reaches}
         # the delay sensitivity: the same reaches under controller.sensitivity_delay
-        sdelay = cfg["controller"].get("sensitivity_delay")
+        sdelay = conf.controller.sensitivity_delay
         delayed = {}
-        if sdelay is not None and sdelay != cfg["controller"]["delay"]:
+        if sdelay is not None and sdelay != conf.controller.delay:
             cfg_d = {**cfg, "controller": {**cfg["controller"], "delay": float(sdelay)}}
             delayed = {(v, r["id"]): problem_for(cfg_d, v, end=r["end_m"]) for v in variants for r in reaches}
         bounds = _bounds(cfg)
         for p in (*problems.values(), *delayed.values()):
             built(p)  # build (and validate) here: forked workers inherit the built simulations
     except ValueError as exc:
-        raise ScenarioError(f"{cfg['file']}: {exc}") from None
-    opt = cfg["optimiser"]
+        raise ScenarioError(f"{conf.file}: {exc}") from None
+    opt = cfg["optimiser"]  # the DE tasks' settings: the config's plain table (task arguments)
+    n_restarts = int(conf.optimiser.restarts)
     work.mkdir(parents=True, exist_ok=True)
     fp = fingerprint(cfg)
     budget = SimulationBudget(opts.max_sims)
     t_all = time.perf_counter()
     record = TaskRecord(work / "tasks.jsonl")
-    scales = [float(s) for s in cfg["robustness"]["scales_percent"]]
-    a_values = [float(a) for a in cfg["profile"]["a"]]
-    swept = cfg["robustness"].get("models", variants)
+    scales = [float(s) for s in conf.robustness.scales_percent]
+    a_values = [float(a) for a in conf.profile.a]
+    swept = conf.robustness.models if conf.robustness.models is not None else variants
     try:
-        record.bind_config(fp, f"configuration or seed of {Path(cfg['file']).name}")
+        record.bind_config(fp, f"configuration or seed of {Path(conf.file).name}")
         with get_executor(opts.executor, workers=workers, address=opts.address) as ex:
             t0 = time.perf_counter()
             des = _run_des(_de_tasks(problems, reaches, variants, bounds, opt, seed), ex, record, budget, progress)
@@ -138,14 +141,14 @@ def run(cfg: Mapping[str, Any], variants: list[str], opts: RunOptions) -> Outcom
             for v in variants:
                 for r in reaches:
                     p = problems[v, r["id"]]
-                    best_k, best = min(((k, des[f"de/{v}/{r['id']}/{k}"]) for k in range(int(opt["restarts"]))),
+                    best_k, best = min(((k, des[f"de/{v}/{r['id']}/{k}"]) for k in range(n_restarts)),
                                        key=lambda kr: _cost(cfg, kr[1]))
-                    for k in range(int(opt["restarts"]) if v in swept else 0):
+                    for k in range(n_restarts if v in swept else 0):
                         name = f"{v}/{r['id']}/{k}"
                         pts = sweep_points(name, p, des[f"de/{name}"]["x"], scales)
                         points.update(pts)
                         where.update({key: ("sweep", v, r["id"], k) for key in pts})
-                    for k in range(int(opt["restarts"]) if delayed else 0):
+                    for k in range(n_restarts if delayed else 0):
                         key = f"delay/{v}/{r['id']}/{k}"
                         points[key] = (delayed[v, r["id"]], tuple(float(c) for c in des[f"de/{v}/{r['id']}/{k}"]["x"]))
                         where[key] = ("delay", v, r["id"], k)
@@ -168,7 +171,7 @@ def run(cfg: Mapping[str, Any], variants: list[str], opts: RunOptions) -> Outcom
         rob_rows, prof_rows, delay_rows = [], [], []
         for ri, r in enumerate(reaches):
             p = problems[v, r["id"]]
-            restarts = [des[f"de/{v}/{r['id']}/{k}"] for k in range(int(opt["restarts"]))]
+            restarts = [des[f"de/{v}/{r['id']}/{k}"] for k in range(n_restarts)]
             best_k = min(range(len(restarts)), key=lambda k: _cost(cfg, restarts[k]))
             best = simulate_reach(p, restarts[best_k]["x"], record=True)
             rid = f"{v}_{r['id']}_optimum"
@@ -221,4 +224,4 @@ def run(cfg: Mapping[str, Any], variants: list[str], opts: RunOptions) -> Outcom
 
 
 def _cost(cfg: Mapping[str, Any], r: Mapping[str, Any]) -> float:
-    return float(r["cost_radial"] if cfg["optimiser"]["objective"] == "radial" else r["cost_euclidean"])
+    return float(r["cost_radial"] if of(cfg).optimiser.objective == "radial" else r["cost_euclidean"])

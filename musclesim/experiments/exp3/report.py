@@ -12,6 +12,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from ..base import save_figure
+from .config import of
 from .reach_sim import PARAM_NAMES
 from ..variants import VARIANTS
 
@@ -39,10 +40,10 @@ def tables(summary: Mapping[str, Any]) -> dict[str, str]:
     per reach and model), ``models`` (per model over reaches x restarts), ``verdicts`` (fraction of
     reaches x restarts in which each conclusion holds), ``profile`` (cost along a) and ``budget``."""
     r = summary["results"]
-    cfg = summary["parameters"]["config"]
+    conf = of(summary["parameters"]["config"])
     models = list(r["optimum"])
     rids = [x["id"] for x in r["reaches"]]
-    opt = cfg["optimiser"]
+    opt = conf.optimiser
     out: dict[str, str] = {}
     rows = ["| reach | direction (deg) | distance (m) | peak speed (m/s) | end point (m) | C of an arm that does not move (m² s) |",
             "|---|---|---|---|---|---|"]
@@ -55,10 +56,10 @@ def tables(summary: Mapping[str, Any]) -> dict[str, str]:
     rows.append(f"Minimum jerk in {r['duration_s']:g} s from ({r['reaches'][0]['start_m'][0]:g}, "
                 f"{r['reaches'][0]['start_m'][1]:.4g}) m; feedback at {r['control_rate_Hz']:g} Hz with a delay of "
                 f"{1e3 * r['delay_s']:g} ms; objective {r['objective']}; {r['restarts']} restarts per model and reach "
-                f"(seeds paired across models); differential evolution {opt['strategy']}, {4 * opt['popsize']} members, "
-                f"at most {opt['maxiter']} generations, tol {opt['tol']:g}, polish {'on' if opt['polish'] else 'off'}; "
+                f"(seeds paired across models); differential evolution {opt.strategy}, {4 * opt.popsize} members, "
+                f"at most {opt.maxiter} generations, tol {opt.tol:g}, polish {'on' if opt.polish else 'off'}; "
                 f"bounds a {b['a']}, b {b['b']}, c {b['c']}, d {b['d']}; sweep "
-                + ", ".join(f"{s:g}" for s in cfg["robustness"]["scales_percent"]) + " %.")
+                + ", ".join(f"{s:g}" for s in conf.robustness.scales_percent) + " %.")
     out["setup"] = "\n".join(rows)
     rows = ["| reach | " + " | ".join(f"{_label(m)} C (m² s), mean ± sd" for m in models) + " |",
             "|---|" + "---|" * len(models)]
@@ -77,8 +78,8 @@ def tables(summary: Mapping[str, Any]) -> dict[str, str]:
                     f"{'n/a' if pi is None else f'{100 * pi:.0f} % of reaches'} |")
     rows.append("")
     rows.append(f"Over {len(rids)} reaches x {r['restarts']} restarts per model; 'optimum found': C_opt below "
-                f"{cfg['analysis']['optimum_fraction']:g} x the cost of an arm that does not move; 'at its upper bound': "
-                f"within {100 * cfg['analysis']['bound_fraction']:g} % of the range.")
+                f"{conf.analysis.optimum_fraction:g} x the cost of an arm that does not move; 'at its upper bound': "
+                f"within {100 * conf.analysis.bound_fraction:g} % of the range.")
     out["models"] = "\n".join(rows)
     checks = [c for c in summary.get("checks", []) if "replicates" in c]
     rows = ["| conclusion ([T] 3.3) | holds in (reaches x restarts) | fraction | per reach | verdict |",

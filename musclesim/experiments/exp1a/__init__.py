@@ -7,7 +7,8 @@ Huxley shows a force rise to the small stretch without an explicit force-velocit
 
 The package (one experiment; docs/guide/experiments.md):
 
-* ``config.py`` -- ``SCHEMA`` (the tables of its scenario file), ``THESIS_KEYS``, ``CLAIM_KEYS``
+* ``config.py`` -- ``SCHEMA`` (the tables of its scenario file), ``THESIS_KEYS``, ``CLAIM_KEYS``, and
+  :class:`~musclesim.experiments.exp1a.config.Exp1aConfig`, the typed frozen view of a validated config (:func:`~musclesim.experiments.exp1a.config.of`)
 * ``protocol.py`` -- ``run``: every simulation of the scenario
 * ``analysis.py`` -- ``analyse`` (numbers and checks) and ``causes`` (why a check does not hold)
 * ``report.py`` -- ``figures``, ``notes``

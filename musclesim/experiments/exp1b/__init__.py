@@ -6,7 +6,8 @@ change, and per segment ``dF = k dl + b dv`` is fitted across the velocities (:m
 
 The package (one experiment; docs/guide/experiments.md):
 
-* ``config.py`` -- ``SCHEMA`` (the tables of its scenario file), ``THESIS_KEYS``, ``CLAIM_KEYS``
+* ``config.py`` -- ``SCHEMA`` (the tables of its scenario file), ``THESIS_KEYS``, ``CLAIM_KEYS``, and
+  :class:`~musclesim.experiments.exp1b.config.Exp1bConfig`, the typed frozen view of a validated config (:func:`~musclesim.experiments.exp1b.config.of`)
 * ``protocol.py`` -- ``run``: every simulation of the scenario
 * ``analysis.py`` -- ``analyse`` (numbers and checks) and ``causes`` (why a check does not hold)
 * ``report.py`` -- ``figures``, ``notes``

@@ -6,7 +6,8 @@ stretched back to the start, all at that speed (durations scale with 1/speed, le
 
 The package (one experiment; docs/guide/experiments.md):
 
-* ``config.py`` -- ``SCHEMA`` (the tables of its scenario file), ``THESIS_KEYS``, ``CLAIM_KEYS``
+* ``config.py`` -- ``SCHEMA`` (the tables of its scenario file), ``THESIS_KEYS``, ``CLAIM_KEYS``, and
+  :class:`~musclesim.experiments.exp1c.config.Exp1cConfig`, the typed frozen view of a validated config (:func:`~musclesim.experiments.exp1c.config.of`)
 * ``protocol.py`` -- ``run``: every simulation of the scenario
 * ``analysis.py`` -- ``analyse`` (numbers and checks) and ``causes`` (why a check does not hold)
 * ``report.py`` -- ``figures``, ``notes``

@@ -20,7 +20,8 @@ The protocol contract (:mod:`musclesim.experiments.protocol`): :func:`run` drive
 
 The package (one experiment; docs/guide/experiments.md):
 
-* ``config.py`` -- ``SCHEMA`` (the tables of its scenario file), ``THESIS_KEYS``, ``CLAIM_KEYS``
+* ``config.py`` -- ``SCHEMA`` (the tables of its scenario file), ``THESIS_KEYS``, ``CLAIM_KEYS``, and
+  :class:`~musclesim.experiments.exp2.config.Exp2Config`, the typed frozen view of a validated config (:func:`~musclesim.experiments.exp2.config.of`)
 * ``protocol.py`` -- ``run``: every simulation of the scenario
 * ``analysis.py`` -- ``analyse`` (numbers and checks) and ``causes`` (why a check does not hold)
 * ``report.py`` -- ``figures``, ``notes``

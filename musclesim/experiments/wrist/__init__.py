@@ -15,7 +15,8 @@ folder (:mod:`musclesim.app.synthetic`); fit it with ``musclesim fit DIR/recordi
 
 The package (one experiment; docs/guide/experiments.md):
 
-* ``config.py`` -- ``SCHEMA`` (the tables of its scenario file), ``THESIS_KEYS``, ``CLAIM_KEYS``
+* ``config.py`` -- ``SCHEMA`` (the tables of its scenario file), ``THESIS_KEYS``, ``CLAIM_KEYS``, and
+  :class:`~musclesim.experiments.wrist.config.WristConfig`, the typed frozen view of a validated config (:func:`~musclesim.experiments.wrist.config.of`)
 * ``protocol.py`` -- ``run``: every simulation of the scenario
 * ``analysis.py`` -- ``analyse`` (numbers and checks)
 * ``report.py`` -- ``figures``, ``notes``

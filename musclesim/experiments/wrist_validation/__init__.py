@@ -17,7 +17,8 @@ them into ``docs/data/wrist_validation.json`` for docs/models.md.
 
 The package (one experiment; docs/guide/experiments.md):
 
-* ``config.py`` -- ``SCHEMA`` (the tables of its scenario file), ``THESIS_KEYS``, ``CLAIM_KEYS``
+* ``config.py`` -- ``SCHEMA`` (the tables of its scenario file), ``THESIS_KEYS``, ``CLAIM_KEYS``, and
+  :class:`~musclesim.experiments.wrist_validation.config.WristValidationConfig`, the typed frozen view of a validated config (:func:`~musclesim.experiments.wrist_validation.config.of`)
 * ``protocol.py`` -- ``run``: every simulation of the scenario
 * ``analysis.py`` -- ``analyse`` (numbers and checks)
 * ``report.py`` -- ``figures``, ``notes``, ``tables``

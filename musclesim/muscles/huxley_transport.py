@@ -5,6 +5,13 @@ re-enter at the other with n = 0 (the upstream value at both edges). Along each 
 characteristic the rate equation dn/dt = f - (f+g) n is integrated exactly for constant velocity
 over the step, splitting the step where the characteristic crosses x = 0 or x = h. See
 docs/models.md for the derivation.
+
+The small helpers are inlined into their callers by numba (``inline="always"``); :func:`transport`
+and the breakpoint cells (:func:`_special_cell`, :func:`_split_cell`) are functions of their own,
+which LLVM may still inline. Inlined by numba into ``huxley_step`` they cost numba's inlining pass
+~100 s of a cold compile (nested inlining grows faster than the code; cold compile of the Huxley
+step 114 s -> 17 s, ``bench/bench_compile.py``), with no measurable change of the cost per step
+(``bench/bench_coupling.py``: Huxley arm x1.147 -> x1.149 of MuJoCo's ``<muscle>``, within the noise).
 """
 
 from __future__ import annotations
@@ -203,7 +210,7 @@ def _advance_piece(q, n, xa, delta, dt, b, jb):
     return ss + (n - ss) * exp_near(1.0, arg, arg)
 
 
-@kernel(inline="always")
+@kernel
 def _special_cell(r, s, k, x0, dx, delta, dt, jb, b):
     """Advance one cell that breakpoint b (``jb`` 0: x = 0, 1: x = h) splits or that crosses it
     during the step.
@@ -278,7 +285,7 @@ def _special_cell(r, s, k, x0, dx, delta, dt, jb, b):
     return _piece_sums(r, v, Le, Re)
 
 
-@kernel(inline="always")
+@kernel
 def _split_cell(r, s, k, x0, dx, delta, dt, jb, b):
     """:func:`_special_cell` for the usual case: cell k holds a split exactly on breakpoint b at the
     start of the step (:func:`rebase_splits` keeps it there) and b is still inside the cell at the
@@ -382,7 +389,7 @@ def rebase_splits(p, s):
         s[S_SPLIT + 4 * j + 3] = m_r / w_r
 
 
-@kernel(inline="always")
+@kernel
 def transport(p, s, delta, dt):
     """Move the grid by delta and integrate the binding/unbinding exactly over dt.
 

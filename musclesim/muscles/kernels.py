@@ -7,6 +7,12 @@ Where the code is: :mod:`.layout` (packed parameter, state and output slots), :m
 :mod:`.huxley_transport`, :mod:`.huxley_thesis`, :mod:`.huxley_dm`, :mod:`.srs` (hill_srs's element). A kernel of
 one file calls kernels of others: :mod:`.jitcache` keeps
 numba's on-disk cache consistent with all of them.
+
+One compile per kernel: numba compiles a kernel once per argument types, and a constant
+``True``/``False`` passed from compiled code is a literal type of its own (the kernel would be
+compiled again for it, ~1 min for ``huxley_step`` on a cold cache). Compiled callers therefore
+pass the flag ``u_is_act`` as a run-time bool, ``np.bool_(False)``, the type a Python caller's
+``bool`` has.
 """
 
 from __future__ import annotations

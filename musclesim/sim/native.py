@@ -370,7 +370,8 @@ def _advance(slot, m_addr, ts_off, book, n, nm, held):
                     r = rows - 1
                 for i in range(nm):
                     u[i] = sched[r, i]
-            K.step_set(kinds, pflat, poff, sflat, soff, l, v, u, False, dt, out)  # u is excitation
+            # u is excitation, as a run-time bool (kernels: "one compile per kernel")
+            K.step_set(kinds, pflat, poff, sflat, soff, l, v, u, np.bool_(False), dt, out)
             bad = -1
             for i in range(nm):
                 for c in range(K.N_OUT):

@@ -19,6 +19,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from numba import carray, cfunc, njit, types
 
 from musclesim.muscles import kernels as K
@@ -44,12 +46,13 @@ QUANTITIES = {"mtc_length": P.Q_L, "mtc_velocity": P.Q_V, "excitation": P.Q_U, "
 @kernel
 def substep(kind, p, s, l0, l1, v0, v1, u, dt, n, out):
     """Advance muscle state ``s`` over ``dt`` in ``n`` equal sub-steps, the MTC length and velocity
-    linear from (``l0``, ``v0``) to (``l1``, ``v1``); the last sub-step ends exactly at ``l1``."""
+    linear from (``l0``, ``v0``) to (``l1``, ``v1``); the last sub-step ends exactly at ``l1``.
+    (``np.bool_(False)``: a run-time bool, see "one compile per kernel" in :mod:`musclesim.muscles.kernels`.)"""
     h = dt / n
     for k in range(1, n):
         w = k / n
-        K.step_any(kind, p, s, l0 + (l1 - l0) * w, v0 + (v1 - v0) * w, u, False, h, out)
-    K.step_any(kind, p, s, l1, v1, u, False, h, out)
+        K.step_any(kind, p, s, l0 + (l1 - l0) * w, v0 + (v1 - v0) * w, u, np.bool_(False), h, out)
+    K.step_any(kind, p, s, l1, v1, u, np.bool_(False), h, out)
 
 
 @njit(cache=True)  # carray views need numba's runtime (the kernels themselves do not)

@@ -233,7 +233,8 @@ def _run(kind, p, s, qh, vh, dt, phi, k, b, mh, r, l_off, q0, tau_out, f_out, q_
         ed1 = c1 + yd1
         q = qh[i + 1] + e1
         w = vh[i + 1] + ed1
-        K.step_any(kind, p, s, l_off - r * q, -r * w, s[K.S_ACT], True, dt, out)
+        # the flag as a run-time bool (kernels: "one compile per kernel")
+        K.step_any(kind, p, s, l_off - r * q, -r * w, s[K.S_ACT], np.bool_(True), dt, out)
         F = out[K.OUT_FORCE]
         if not math.isfinite(F):
             return i + 1

@@ -103,9 +103,11 @@ def test_record_refuses_another_configuration(tmp_path):
 _FORKED_WORKER_STATE = """
 from musclesim.executor import LocalExecutor
 def loaded(_):
-    from musclesim.muscles import kernels as K
+    from musclesim.muscles import kinds
     from musclesim.sim import native as N
-    counts = {f.__name__: len(f.signatures) for f in (K.init_any, K.evaluate_any, K.step_any, K.run)}
+    # every kind's own entry points (kinds.KindSpec.kernels) hold compiled code
+    counts = {f"{s.name}.{e}": len(getattr(s.kernels, e).signatures) for s in kinds.TABLE
+              for e in ("init", "step", "evaluate", "run")}
     counts["native callback"] = len(N._CFUNC)  # the MuJoCo callback (its callees come with it)
     return counts
 with LocalExecutor(2) as ex:
@@ -133,9 +135,10 @@ def test_forked_workers_inherit_the_loaded_kernels():
 _DECLARED_PATHS = """
 from musclesim.executor import LocalExecutor
 def loaded(_):
-    from musclesim.muscles import kernels as K
+    from musclesim.muscles import kinds
     from musclesim.sim import native as N
-    return {"run": len(K.run.signatures), "native callback": len(N._CFUNC)}
+    # each kind's prescribed-length run compiled once (one specialisation), the callback not at all
+    return {"run": sorted({len(s.kernels.run.signatures) for s in kinds.TABLE}), "native callback": len(N._CFUNC)}
 loaded.warm = ("simulate",)
 with LocalExecutor(2) as ex:
     print("LOADED", sorted(dict(ex.map(loaded, {"a": 0, "b": 1})).items()))
@@ -153,7 +156,7 @@ def test_a_task_that_declares_its_paths_gets_only_those_loaded():
     assert out.returncode == 0, out.stderr[-3000:]
     line = [ln for ln in out.stdout.splitlines() if ln.startswith("LOADED ")][-1]
     for counts in dict(ast.literal_eval(line[len("LOADED "):])).values():
-        assert counts == {"run": 1, "native callback": 0}, counts
+        assert counts == {"run": [1], "native callback": 0}, counts
 
 
 def test_warm_plan_and_paths_refuse_unknown_names():

@@ -119,3 +119,30 @@ def test_variants_and_cli_choices_follow_the_table():
         v = VARIANTS[s.name]
         assert (v.kind, v.label, v.color, v.options) == (s.name, s.label, s.color, {})
     assert list(VARIANTS)[:len(KINDS)] == list(KINDS)
+
+
+_ONE_KIND = """
+import numpy as np
+from musclesim.muscles import create, simulate, huxley, huxley_dm, huxley_thesis, hill
+t = np.arange(0.0, 0.01, 1e-4)
+m = create("hill_simple")
+r = simulate(m, t, np.full_like(t, m.min_l_mtc + m.params.l_ce_opt), excitation=0.5)
+m.step(m.initial_state(m.min_l_mtc + m.params.l_ce_opt, 0.1), m.min_l_mtc + m.params.l_ce_opt, 0.0, 0.2, 1e-4)
+print("SIGS", [len(f.signatures) for f in (hill.hill_step, huxley.huxley_step, huxley_thesis.thesis_step,
+                                           huxley_dm.dm_step, hill.hill_srs_step)])
+"""
+
+
+def test_a_kinds_entry_points_load_that_kinds_kernels_only():
+    """``simulate`` and ``Muscle`` run through the kind's own entry points (``KindSpec.kernels``):
+    in a fresh process that runs only Hill_simple, Hill's step kernel is loaded (compiled or read
+    from the cache) and no other kind's step kernel is, so a first run of one kind does not pay the
+    others' compile."""
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-c", _ONE_KIND], capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stderr[-3000:]
+    line = [ln for ln in out.stdout.splitlines() if ln.startswith("SIGS ")][-1]
+    assert line == "SIGS [1, 0, 0, 0, 0]", line
+    assert kinds.spec("hill_simple").kernels is kinds.spec("hill_expanded").kernels  # one code, one set

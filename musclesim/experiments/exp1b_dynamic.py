@@ -100,7 +100,7 @@ def _run(muscle, s0: np.ndarray, t: np.ndarray, l: np.ndarray, u: float) -> np.n
 
     s = s0.copy()
     out = np.empty((t.shape[0], K.N_OUT))
-    bad = K.run(muscle.kind_id, muscle.p, s, t, l, np.full(t.shape[0], u), False, out)
+    bad = muscle.kernels.run(muscle.p, s, t, l, np.full(t.shape[0], u), False, out)
     if bad >= 0:
         raise FloatingPointError(f"{muscle.kind}: non-finite force at step {bad}")
     return out
@@ -140,7 +140,7 @@ def task(args: Mapping[str, Any]) -> dict[str, Any]:
     from musclesim.muscles import kernels as K
 
     out = np.empty((t.shape[0], K.N_OUT))
-    bad = K.run(muscle.kind_id, muscle.p, s, t, l, u, False, out)  # advances s to t_op
+    bad = muscle.kernels.run(muscle.p, s, t, l, u, False, out)  # advances s to t_op
     if bad >= 0:
         raise FloatingPointError(f"{muscle.kind}: non-finite force in the history at step {bad}")
     l_op, u_op = float(l[-1]), float(u[-1])

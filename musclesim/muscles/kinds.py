@@ -12,14 +12,16 @@ list --kinds`` and the docs' kinds page.
     s.params                           # HillParams: the parameter dataclass
     s.base                             # {"tendon": "rigid", "parallel_element": False}: applied before overrides
     s.code                             # the kernel dispatch code (kernels.step_any, the native dispatcher)
+    s.kernels.run, s.kernels.step      # its compiled entry points (kernels.entry_points(s.code))
     [(f.name, f.default, f.unit, f.range) for f in s.fields()]   # with the base applied
     kinds.by_code(s.code), kinds.for_params(HillParams())        # the way back
 
 The kernel dispatch (``kernels.init_any`` / ``step_any`` / ``evaluate_any``) stays one if-chain
 over the codes in :mod:`.kernels`: numba compiles a call through a static branch, not through a
 table of functions (a first-class function table would cost a call through a pointer per
-muscle-step and a longer cold compile). The codes are declared once, in :mod:`.layout`; this table
-names each kind's code, and ``tests/test_kinds.py`` checks that every code is one branch of the chain.
+muscle-step and a longer cold compile). ``KindSpec.kernels`` are that dispatch with the kind's
+code as a constant: a run of one kind compiles that kind's kernels only. The codes are declared
+once, in :mod:`.layout`; this table names each kind's code, and ``tests/test_kinds.py`` checks that every code is one branch of the chain.
 Adding a kind: its parameter class (:mod:`.params`), its packer (:mod:`.packing`), its kernels and a
 branch per entry point (:mod:`.kernels`), its code and state layout (:mod:`.layout`), one row here.
 """
@@ -92,6 +94,15 @@ class KindSpec:
     max_dt: float
     control: bool = False
     base: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}))
+
+    @property
+    def kernels(self):
+        """The kind's compiled entry points (``init``, ``step``, ``evaluate``, ``run``:
+        :func:`musclesim.muscles.kernels.entry_points` of ``code``), compiled at their first call
+        for this kind's kernels only."""
+        from .kernels import entry_points  # the kernels' module imports numba: not at this import
+
+        return entry_points(self.code)
 
     def fields(self) -> tuple[FieldSpec, ...]:
         """Every parameter of the kind, in dataclass order, with the kind's defaults."""

@@ -27,7 +27,8 @@ class Muscle:
     """One muscle-tendon complex: a parameter set plus the kernels that advance its state.
 
     Attributes: ``kind`` (one of :data:`KINDS`), ``params`` (frozen dataclass), ``kind_id``
-    (kernel dispatch id), ``p`` (packed parameters), ``state_size``.
+    (kernel dispatch id), ``kernels`` (the kind's compiled entry points, ``KindSpec.kernels``:
+    ``init``, ``step``, ``evaluate``, ``run``), ``p`` (packed parameters), ``state_size``.
     """
 
     def __init__(self, kind: str, params: MuscleParams):
@@ -39,6 +40,12 @@ class Muscle:
         self.kind_id = ks.code
         self.p = ks.pack(params)
         self.state_size = ks.state_size(params)
+
+    @property
+    def kernels(self) -> K.EntryPoints:
+        """The kind's compiled entry points (``KindSpec.kernels``; not an attribute, so that a
+        pickled muscle carries no compiled code)."""
+        return K.entry_points(self.kind_id)
 
     @property
     def min_l_mtc(self) -> float:
@@ -64,7 +71,7 @@ class Muscle:
             raise ValueError(f"l_mtc = {l_mtc!r} m: must be > {self.min_l_mtc:g} m, the {self._tendon_what} "
                              f"(shorter, the contractile element would have a negative length)")
         s = np.zeros(self.state_size)
-        K.init_any(self.kind_id, self.p, s, l_mtc, a)
+        self.kernels.init(self.p, s, l_mtc, a)
         return s
 
     def srs_onset(self, state: np.ndarray) -> None:
@@ -79,14 +86,14 @@ class Muscle:
              u_is_activation: bool = False) -> np.ndarray:
         """Advance ``state`` in place by ``dt`` (s); returns the outputs at the end of the step."""
         out = np.empty(K.N_OUT)
-        K.step_any(self.kind_id, self.p, state, float(l_mtc_next), float(v_mtc), float(u),
+        self.kernels.step(self.p, state, float(l_mtc_next), float(v_mtc), float(u),
                    bool(u_is_activation), float(dt), out)
         return out
 
     def evaluate(self, state: np.ndarray, l_mtc: float) -> np.ndarray:
         """Outputs (:data:`N_OUT` values, slots ``OUT_*``) of ``state`` at MTC length ``l_mtc``."""
         out = np.empty(K.N_OUT)
-        K.evaluate_any(self.kind_id, self.p, state, float(l_mtc), out)
+        self.kernels.evaluate(self.p, state, float(l_mtc), out)
         return out
 
 
@@ -203,13 +210,13 @@ def simulate(muscle: Muscle, t: Any, l_mtc: Any, *, excitation: Any = None, acti
     out = np.empty((n, K.N_OUT))
     k0 = 0 if srs_onset is None else int(np.searchsorted(t, float(srs_onset) - 1e-12 * max(1.0, abs(t[-1]))))
     if 0 < k0 < n:  # to the onset, mark it, then on (the sample at the onset shows the marked state)
-        bad = K.run(muscle.kind_id, muscle.p, s, t[:k0 + 1], l[:k0 + 1], u[:k0 + 1], is_act, out[:k0 + 1])
+        bad = muscle.kernels.run(muscle.p, s, t[:k0 + 1], l[:k0 + 1], u[:k0 + 1], is_act, out[:k0 + 1])
         if bad < 0:
             muscle.srs_onset(s)
-            bad = K.run(muscle.kind_id, muscle.p, s, t[k0:], l[k0:], u[k0:], is_act, out[k0:])
+            bad = muscle.kernels.run(muscle.p, s, t[k0:], l[k0:], u[k0:], is_act, out[k0:])
             bad = bad + k0 if bad >= 0 else bad
     else:
-        bad = K.run(muscle.kind_id, muscle.p, s, t, l, u, is_act, out)
+        bad = muscle.kernels.run(muscle.p, s, t, l, u, is_act, out)
     if bad >= 0:
         raise FloatingPointError(f"{muscle.kind} muscle produced a non-finite force at t = {t[bad]:.6g} s "
                                  f"(step {bad}); check the time step and the inputs")

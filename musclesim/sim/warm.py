@@ -19,7 +19,9 @@ A task function says which it calls with an attribute ``warm`` (a tuple of path 
 ``execute.warm = ("simulate",)`` in :mod:`musclesim.experiments.base`); a task function without one
 gets every path. The muscle kinds are those :func:`plan` named for this process's run (``musclesim
 run`` names the kinds of the scenario's models), else every kind. Each (path, kind) is loaded once
-per process. While a path compiles, a line on stderr says what and how far (``musclesim: compiling
+per process. ``"simulate"`` and ``"muscle"`` compile that kind's kernels only (its own entry points,
+``KindSpec.kernels``); the MuJoCo callback dispatches over the kinds at run time, so the first
+``"mujoco"`` (path, kind) compiles every kind's step (the kernels compiled before are reused). While a path compiles, a line on stderr says what and how far (``musclesim: compiling
 the numba kernels 1/2: simulate (hill_simple): 40 functions in 31 s``, and every 15 s while it
 compiles, which function it has reached); a path found in the cache prints nothing.
 A kernel a task calls with other argument types is still compiled (and then cached) where it is

@@ -85,3 +85,24 @@ def test_the_wrist_model_compiles_nothing_on_its_second_run():
     env = dict(os.environ)
     _compiled_in_child(_WRIST_PIECE, env)              # fills the cache where it was cold
     assert _compiled_in_child(_WRIST_PIECE, env) == []
+
+
+def test_long_compiles_say_how_far_they_have_come(notice, capsys, monkeypatch):
+    """After the notice, a compile that starts EVERY seconds after the last line says what it is
+    for (compile_notice.doing), which function it has reached, for how long and how many functions
+    the compiles have taken so far."""
+    monkeypatch.setattr(compile_notice._listener, "on_start", lambda ev: None)  # the package's own: silent
+    monkeypatch.setattr(compile_notice, "_listener", notice)  # doing() names this one's block
+    monkeypatch.setattr(compile_notice, "EVERY", 0.0)  # every compile after the first is "late"
+    monkeypatch.delenv("MUSCLESIM_NO_PROGRESS", raising=False)
+    with compile_notice.doing("1/2 simulate (huxley)"):
+        assert _jitted("musclesim.muscles.fake", 3.0)(1.0) == 4.0
+        assert _jitted("musclesim.muscles.fake", 4.0)(1.0) == 5.0
+    assert notice.what == ""
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert lines[0] == compile_notice.MESSAGE and len(lines) == 2, lines
+    assert lines[1].startswith("musclesim: still compiling the numba kernels (1/2 simulate (huxley)): _jitted.<locals>.f (")
+    assert " s so far, " in lines[1] and lines[1].endswith(" functions)")
+    monkeypatch.setenv("MUSCLESIM_NO_PROGRESS", "1")  # silenced; the one notice is not
+    assert _jitted("musclesim.muscles.fake", 5.0)(1.0) == 6.0
+    assert capsys.readouterr().err == ""

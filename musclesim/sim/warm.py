@@ -21,24 +21,25 @@ gets every path. The muscle kinds are those :func:`plan` named for this process'
 run`` names the kinds of the scenario's models), else every kind. Each (path, kind) is loaded once
 per process. ``"simulate"`` and ``"muscle"`` compile that kind's kernels only (its own entry points,
 ``KindSpec.kernels``); the MuJoCo callback dispatches over the kinds at run time, so the first
-``"mujoco"`` (path, kind) compiles every kind's step (the kernels compiled before are reused). While a path compiles, a line on stderr says what and how far (``musclesim: compiling
-the numba kernels 1/2: simulate (hill_simple): 40 functions in 31 s``, and every 15 s while it
-compiles, which function it has reached); a path found in the cache prints nothing.
+``"mujoco"`` (path, kind) compiles every kind's step (the kernels compiled before are reused).
+While a path compiles, a line on stderr says what and how far (``musclesim: compiling the numba
+kernels 1/2: simulate (hill_simple): 17 functions in 5 s``, and every 15 s while it compiles,
+which function it has reached: :mod:`musclesim.muscles.compile_notice`); a path found in the
+cache prints nothing.
 A kernel a task calls with other argument types is still compiled (and then cached) where it is
 first called.
 """
 
 from __future__ import annotations
 
-import os
-import sys
 import time
 from typing import Iterable
 
 import numpy as np
 from numba.core import event
 
-from musclesim.muscles import KINDS, create, simulate
+from musclesim.muscles import KINDS, compile_notice, create, simulate
+from musclesim.muscles.compile_notice import say
 
 from .binding import Simulation
 from .rollout import rollout
@@ -112,45 +113,20 @@ def _mujoco(kind: str) -> None:
 
 _STEPS = {"simulate": _simulate, "muscle": _muscle, "mujoco": _mujoco}
 
-#: seconds between two "still compiling" lines
-_EVERY = 15.0
-
-
 class _Compiles(event.Listener):
-    """Counts numba compilations of musclesim functions (cache misses; hits raise no event) and, at
-    most every :data:`_EVERY` seconds, says on stderr how far the current path has come."""
+    """Counts numba compilations of musclesim functions (cache misses; hits raise no event); the
+    "still compiling" lines come from :mod:`musclesim.muscles.compile_notice`."""
 
     def __init__(self) -> None:
         self.n = 0
-        self.what = ""
-        self.t0 = self.said = time.perf_counter()
-
-    def start(self, what: str) -> None:
-        self.what, self.t0 = what, time.perf_counter()
-        self.said = self.t0
 
     def on_start(self, ev: event.Event) -> None:
         fn = getattr((ev.data or {}).get("dispatcher"), "py_func", None)
         if (getattr(fn, "__module__", "") or "").startswith("musclesim."):
             self.n += 1
-            now = time.perf_counter()
-            if now - self.said >= _EVERY:
-                self.said = now
-                _say(f"musclesim: still compiling {self.what}: {getattr(fn, '__qualname__', '?')} "
-                     f"({now - self.t0:.0f} s so far)")
 
     def on_end(self, ev: event.Event) -> None:
         pass
-
-
-def _say(text: str) -> None:
-    if os.environ.get("MUSCLESIM_NO_PROGRESS", "") not in ("", "0"):
-        return
-    try:  # tqdm.write keeps an active progress bar intact
-        from tqdm import tqdm
-        tqdm.write(text, file=sys.stderr)
-    except ImportError:  # pragma: no cover - tqdm is a dependency
-        print(text, file=sys.stderr, flush=True)
 
 
 def warm_up(paths: Iterable[str] | None = None, kinds: Iterable[str] | None = None) -> bool:
@@ -167,12 +143,12 @@ def warm_up(paths: Iterable[str] | None = None, kinds: Iterable[str] | None = No
     try:
         for i, (p, k) in enumerate(todo, 1):
             before, t0 = counter.n, time.perf_counter()
-            counter.start(f"{i}/{len(todo)} {p} ({k})")
-            _STEPS[p](k)
+            with compile_notice.doing(f"{i}/{len(todo)} {p} ({k})"):
+                _STEPS[p](k)
             _done.add((p, k))
             if counter.n > before:
-                _say(f"musclesim: compiling the numba kernels {i}/{len(todo)}: {p} ({k}): "
-                     f"{counter.n - before} functions in {time.perf_counter() - t0:.0f} s")
+                say(f"musclesim: compiling the numba kernels {i}/{len(todo)}: {p} ({k}): "
+                    f"{counter.n - before} functions in {time.perf_counter() - t0:.0f} s")
     finally:
         event.unregister("numba:compile", counter)
     return True

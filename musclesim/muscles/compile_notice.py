@@ -25,7 +25,7 @@ from numba.core import event
 
 __all__ = ["install", "MESSAGE", "EVERY", "doing", "say"]
 
-MESSAGE = "musclesim: compiling the numba kernels (first run only, 1-2 minutes; cached for later runs)..."
+MESSAGE = "musclesim: compiling the numba kernels (first run only, about a minute; cached for later runs)..."
 
 
 #: seconds between two "still compiling" lines

@@ -186,7 +186,7 @@ def _drop_damaged(path: str, exc: BaseException) -> None:
     except OSError:
         pass
     warnings.warn(f"musclesim: numba's cache file {path} was damaged ({type(exc).__name__}: {exc}); it was removed "
-                  f"and the kernel is compiled again (1-2 minutes, once)", RuntimeWarning, stacklevel=2)
+                  f"and the kernel is compiled again (about a minute, once)", RuntimeWarning, stacklevel=2)
 
 
 def heal_damaged_entries() -> None:

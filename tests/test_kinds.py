@@ -133,15 +133,18 @@ print("SIGS", [len(f.signatures) for f in (hill.hill_step, huxley.huxley_step, h
 """
 
 
-def test_a_kinds_entry_points_load_that_kinds_kernels_only():
+def test_a_kinds_entry_points_load_that_kinds_kernels_only(tmp_path):
     """``simulate`` and ``Muscle`` run through the kind's own entry points (``KindSpec.kernels``):
-    in a fresh process that runs only Hill_simple, Hill's step kernel is loaded (compiled or read
-    from the cache) and no other kind's step kernel is, so a first run of one kind does not pay the
-    others' compile."""
+    in a fresh process with an empty numba cache that runs only Hill_simple, Hill's step kernel is
+    compiled and no other kind's step kernel is, so a first run of one kind does not pay the
+    others' compile. (With a full cache nothing would show: a function loaded from the cache brings
+    its callees' code along, their dispatchers stay empty.)"""
+    import os
     import subprocess
     import sys
 
-    out = subprocess.run([sys.executable, "-c", _ONE_KIND], capture_output=True, text=True, timeout=600)
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "numba"))
+    out = subprocess.run([sys.executable, "-c", _ONE_KIND], capture_output=True, text=True, timeout=600, env=env)
     assert out.returncode == 0, out.stderr[-3000:]
     line = [ln for ln in out.stdout.splitlines() if ln.startswith("SIGS ")][-1]
     assert line == "SIGS [1, 0, 0, 0, 0]", line

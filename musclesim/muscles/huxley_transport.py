@@ -6,8 +6,8 @@ characteristic the rate equation dn/dt = f - (f+g) n is integrated exactly for c
 over the step, splitting the step where the characteristic crosses x = 0 or x = h. See
 docs/models.md for the derivation.
 
-The small helpers are inlined into their callers by numba (``inline="always"``); :func:`transport`
-and the breakpoint cells (:func:`_special_cell`, :func:`_split_cell`) are functions of their own,
+The small helpers are inlined into their callers by numba (``inline="always"``); ``transport``
+and the breakpoint cells (``_special_cell``, ``_split_cell``) are functions of their own,
 which LLVM may still inline. Inlined by numba into ``huxley_step`` they cost numba's inlining pass
 ~100 s of a cold compile (nested inlining grows faster than the code; cold compile of the Huxley
 step 114 s -> 17 s, ``bench/bench_compile.py``), with no measurable change of the cost per step

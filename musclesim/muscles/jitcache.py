@@ -36,7 +36,7 @@ __all__ = ["KERNEL_MODULES", "kernel_digest", "cache_dir", "drop_stale", "drop_s
 
 #: every module of musclesim.muscles with numba kernels, callers and callees alike
 KERNEL_MODULES = ("jit", "layout", "elements", "activation", "hill", "huxley_transport", "huxley", "huxley_thesis",
-                  "huxley_dm", "kernels", "srs")
+                  "huxley_dm", "kernels", "srs", "entry")
 
 _HERE = Path(__file__).resolve().parent
 

@@ -8,8 +8,8 @@ Where the code is: :mod:`.layout` (packed parameter, state and output slots), :m
 one file calls kernels of others: :mod:`.jitcache` keeps
 numba's on-disk cache consistent with all of them.
 
-One kind, one compile: :func:`entry_points` gives each kind its own ``init`` / ``step`` /
-``evaluate`` / ``run``, which call the dispatch below with the kind's code as a compile-time
+One kind, one compile: :func:`musclesim.muscles.entry.entry_points` gives each kind its own
+``init`` / ``step`` / ``evaluate`` / ``run``, which call the dispatch below with the kind's code as a compile-time
 constant. The dispatch functions are inlined into their callers (numba ``inline="always"``, a
 few branches), so there the test of the kind compares two constants and numba prunes the other
 kinds' branches before it types the function: a run that uses one kind compiles that kind's
@@ -28,9 +28,7 @@ pass the flag ``u_is_act`` as a run-time bool, ``np.bool_(False)``, the type a P
 
 from __future__ import annotations
 
-import functools
 import math
-from typing import NamedTuple
 
 from .activation import activation_step
 from .elements import force_length, parallel_element, series_element
@@ -47,13 +45,13 @@ __all__ = ["activation_step", "force_length", "parallel_element", "series_elemen
            "hill_fv_inverse", "hill_init", "hill_step", "hill_vmax", "hill_srs_init", "hill_srs_step",
            "hill_srs_evaluate", "huxley_evaluate", "huxley_init", "huxley_step", "thesis_evaluate", "thesis_init",
            "thesis_step", "thesis_sums", "dm_init", "dm_step", "dm_evaluate", "dm_steady_state", "init_any",
-           "step_any", "evaluate_any", "step_set", "evaluate_set", "run", "EntryPoints", "entry_points"]
+           "step_any", "evaluate_any", "step_set", "evaluate_set", "run"]
 
 
 # ================================================================================================
 # Dispatch over kinds and over sets of muscles (for the MuJoCo callback)
 # ================================================================================================
-@kernel(inline="always")  # inlined: a constant kind prunes the other branches (entry_points)
+@kernel(inline="always")  # inlined: a constant kind prunes the other branches (entry.py)
 def init_any(kind, p, s, l_mtc, a):
     if kind == KIND_HUXLEY:
         huxley_init(p, s, l_mtc, a)
@@ -67,7 +65,7 @@ def init_any(kind, p, s, l_mtc, a):
         hill_init(p, s, l_mtc, a)
 
 
-@kernel(inline="always")  # inlined: a constant kind prunes the other branches (entry_points)
+@kernel(inline="always")  # inlined: a constant kind prunes the other branches (entry.py)
 def step_any(kind, p, s, l_mtc_next, v_mtc, u, u_is_act, dt, out):
     if kind == KIND_HUXLEY:
         huxley_step(p, s, l_mtc_next, v_mtc, u, u_is_act, dt, out)
@@ -81,7 +79,7 @@ def step_any(kind, p, s, l_mtc_next, v_mtc, u, u_is_act, dt, out):
         hill_step(p, s, l_mtc_next, v_mtc, u, u_is_act, dt, out)
 
 
-@kernel(inline="always")  # inlined: a constant kind prunes the other branches (entry_points)
+@kernel(inline="always")  # inlined: a constant kind prunes the other branches (entry.py)
 def evaluate_any(kind, p, s, l_mtc, out):
     if kind == KIND_HUXLEY:
         huxley_evaluate(p, s, l_mtc, out)
@@ -110,7 +108,7 @@ def evaluate_set(kind_ids, p_flat, p_off, s_flat, s_off, l_mtc, out):
                      l_mtc[m], out[m])
 
 
-@kernel(inline="always")  # inlined: a constant kind prunes the other branches (entry_points)
+@kernel(inline="always")  # inlined: a constant kind prunes the other branches (entry.py)
 def run(kind, p, s, t, l_mtc, u, u_is_act, out):
     """Prescribed-kinematics rollout: out[k] are the outputs at t[k]; s starts at t[0]."""
     evaluate_any(kind, p, s, l_mtc[0], out[0])
@@ -125,38 +123,3 @@ def run(kind, p, s, t, l_mtc, u, u_is_act, out):
             return k + 1
     return -1
 
-
-class EntryPoints(NamedTuple):
-    """The compiled entry points of one kind (:func:`entry_points`); the same arguments as
-    :func:`init_any`, :func:`step_any`, :func:`evaluate_any` and :func:`run` without ``kind``."""
-
-    init: object
-    step: object
-    evaluate: object
-    run: object
-
-
-@functools.cache
-def entry_points(code: int) -> EntryPoints:
-    """The entry points of the kind with dispatch code ``code`` (:mod:`.layout`; a kind's
-    ``KindSpec.kernels``): each compiles (or loads from the cache) that kind's kernels only, at its
-    first call. Made once per code."""
-    kind = int(code)  # numba reads a closure variable as a constant: the inlined `kind == KIND_...` tests fold
-
-    @kernel
-    def init(p, s, l_mtc, a):
-        init_any(kind, p, s, l_mtc, a)
-
-    @kernel
-    def step(p, s, l_mtc_next, v_mtc, u, u_is_act, dt, out):
-        step_any(kind, p, s, l_mtc_next, v_mtc, u, u_is_act, dt, out)
-
-    @kernel
-    def evaluate(p, s, l_mtc, out):
-        evaluate_any(kind, p, s, l_mtc, out)
-
-    @kernel
-    def run_kind(p, s, t, l_mtc, u, u_is_act, out):
-        return run(kind, p, s, t, l_mtc, u, u_is_act, out)
-
-    return EntryPoints(init, step, evaluate, run_kind)

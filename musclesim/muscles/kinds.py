@@ -12,7 +12,7 @@ list --kinds`` and the docs' kinds page.
     s.params                           # HillParams: the parameter dataclass
     s.base                             # {"tendon": "rigid", "parallel_element": False}: applied before overrides
     s.code                             # the kernel dispatch code (kernels.step_any, the native dispatcher)
-    s.kernels.run, s.kernels.step      # its compiled entry points (kernels.entry_points(s.code))
+    s.kernels.run, s.kernels.step      # its compiled entry points (entry.entry_points(s.code))
     [(f.name, f.default, f.unit, f.range) for f in s.fields()]   # with the base applied
     kinds.by_code(s.code), kinds.for_params(HillParams())        # the way back
 
@@ -98,9 +98,9 @@ class KindSpec:
     @property
     def kernels(self):
         """The kind's compiled entry points (``init``, ``step``, ``evaluate``, ``run``:
-        :func:`musclesim.muscles.kernels.entry_points` of ``code``), compiled at their first call
+        :func:`musclesim.muscles.entry.entry_points` of ``code``), compiled at their first call
         for this kind's kernels only."""
-        from .kernels import entry_points  # the kernels' module imports numba: not at this import
+        from .entry import entry_points  # the kernels' modules import numba: not at this import
 
         return entry_points(self.code)
 

@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from . import kernels as K
+from .entry import EntryPoints, entry_points
 from .kinds import KIND_SUMMARY, KINDS, for_params, params_class, spec
 from .packing import thelen_toe
 from .params import MuscleParams
@@ -42,10 +43,10 @@ class Muscle:
         self.state_size = ks.state_size(params)
 
     @property
-    def kernels(self) -> K.EntryPoints:
+    def kernels(self) -> EntryPoints:
         """The kind's compiled entry points (``KindSpec.kernels``; not an attribute, so that a
         pickled muscle carries no compiled code)."""
-        return K.entry_points(self.kind_id)
+        return entry_points(self.kind_id)
 
     @property
     def min_l_mtc(self) -> float:

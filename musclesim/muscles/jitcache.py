@@ -36,7 +36,7 @@ __all__ = ["KERNEL_MODULES", "kernel_digest", "cache_dir", "drop_stale", "drop_s
 
 #: every module of musclesim.muscles with numba kernels, callers and callees alike
 KERNEL_MODULES = ("jit", "layout", "elements", "activation", "hill", "huxley_transport", "huxley", "huxley_thesis",
-                  "huxley_dm", "kernels", "srs")
+                  "huxley_dm", "kernels", "srs", "entry")
 
 _HERE = Path(__file__).resolve().parent
 
@@ -186,7 +186,7 @@ def _drop_damaged(path: str, exc: BaseException) -> None:
     except OSError:
         pass
     warnings.warn(f"musclesim: numba's cache file {path} was damaged ({type(exc).__name__}: {exc}); it was removed "
-                  f"and the kernel is compiled again (1-2 minutes, once)", RuntimeWarning, stacklevel=2)
+                  f"and the kernel is compiled again (about a minute, once)", RuntimeWarning, stacklevel=2)
 
 
 def heal_damaged_entries() -> None:

@@ -7,6 +7,23 @@ Where the code is: :mod:`.layout` (packed parameter, state and output slots), :m
 :mod:`.huxley_transport`, :mod:`.huxley_thesis`, :mod:`.huxley_dm`, :mod:`.srs` (hill_srs's element). A kernel of
 one file calls kernels of others: :mod:`.jitcache` keeps
 numba's on-disk cache consistent with all of them.
+
+One kind, one compile: :func:`musclesim.muscles.entry.entry_points` gives each kind its own
+``init`` / ``step`` / ``evaluate`` / ``run``, which call the dispatch below with the kind's code as a compile-time
+constant. The dispatch functions are inlined into their callers (numba ``inline="always"``, a
+few branches), so there the test of the kind compares two constants and numba prunes the other
+kinds' branches before it types the function: a run that uses one kind compiles that kind's
+kernels only (``Muscle`` and ``simulate`` call these). The kernels of the kinds themselves
+(``huxley_step``, ``hill_step``, ...) are not inlined: each compiles once, whatever calls it
+(inlining ``huxley_step``'s transport into it cost its cold compile ~100 s in numba's inlining
+pass alone). The dispatch over a set of muscles of any kinds (``step_set``/``evaluate_set``, the
+MuJoCo callback, the wrist's loop) keeps the run-time test and compiles every kind.
+
+One compile per kernel: numba compiles a kernel once per argument types, and a constant
+``True``/``False`` passed from compiled code is a literal type of its own (the kernel would be
+compiled again for it, ~1 min for ``huxley_step`` on a cold cache). Compiled callers therefore
+pass the flag ``u_is_act`` as a run-time bool, ``np.bool_(False)``, the type a Python caller's
+``bool`` has.
 """
 
 from __future__ import annotations
@@ -34,7 +51,7 @@ __all__ = ["activation_step", "force_length", "parallel_element", "series_elemen
 # ================================================================================================
 # Dispatch over kinds and over sets of muscles (for the MuJoCo callback)
 # ================================================================================================
-@kernel
+@kernel(inline="always")  # inlined: a constant kind prunes the other branches (entry.py)
 def init_any(kind, p, s, l_mtc, a):
     if kind == KIND_HUXLEY:
         huxley_init(p, s, l_mtc, a)
@@ -48,7 +65,7 @@ def init_any(kind, p, s, l_mtc, a):
         hill_init(p, s, l_mtc, a)
 
 
-@kernel
+@kernel(inline="always")  # inlined: a constant kind prunes the other branches (entry.py)
 def step_any(kind, p, s, l_mtc_next, v_mtc, u, u_is_act, dt, out):
     if kind == KIND_HUXLEY:
         huxley_step(p, s, l_mtc_next, v_mtc, u, u_is_act, dt, out)
@@ -62,7 +79,7 @@ def step_any(kind, p, s, l_mtc_next, v_mtc, u, u_is_act, dt, out):
         hill_step(p, s, l_mtc_next, v_mtc, u, u_is_act, dt, out)
 
 
-@kernel
+@kernel(inline="always")  # inlined: a constant kind prunes the other branches (entry.py)
 def evaluate_any(kind, p, s, l_mtc, out):
     if kind == KIND_HUXLEY:
         huxley_evaluate(p, s, l_mtc, out)
@@ -91,7 +108,7 @@ def evaluate_set(kind_ids, p_flat, p_off, s_flat, s_off, l_mtc, out):
                      l_mtc[m], out[m])
 
 
-@kernel
+@kernel(inline="always")  # inlined: a constant kind prunes the other branches (entry.py)
 def run(kind, p, s, t, l_mtc, u, u_is_act, out):
     """Prescribed-kinematics rollout: out[k] are the outputs at t[k]; s starts at t[0]."""
     evaluate_any(kind, p, s, l_mtc[0], out[0])
@@ -105,3 +122,4 @@ def run(kind, p, s, t, l_mtc, u, u_is_act, out):
         if not math.isfinite(out[k + 1, OUT_FORCE]):
             return k + 1
     return -1
+

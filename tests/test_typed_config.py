@@ -12,7 +12,8 @@ import typing
 
 import pytest
 
-from musclesim.experiments import config, exp1a, exp1b, exp1c, exp2, exp3, herzog_leonard2002, kirsch1994, registry, wrist, wrist_validation
+from musclesim.experiments import (config, exp1a, exp1b, exp1b_dynamic, exp1c, exp2, exp3, herzog_leonard2002, kirsch1994,
+                                   myoelbow_compare, registry, wrist, wrist_validation)
 
 #: experiment -> (its typed config class, its of())
 TYPED = {"kirsch1994": (kirsch1994.Kirsch1994Config, kirsch1994.of),
@@ -24,7 +25,9 @@ TYPED = {"kirsch1994": (kirsch1994.Kirsch1994Config, kirsch1994.of),
          "wrist_validation": (wrist_validation.WristValidationConfig, wrist_validation.of),
          "exp2a": (exp2.Exp2Config, exp2.of),
          "exp2b": (exp2.Exp2Config, exp2.of),
-         "exp3": (exp3.Exp3Config, exp3.of)}
+         "exp3": (exp3.Exp3Config, exp3.of),
+         "exp1b_dynamic": (exp1b_dynamic.Exp1bDynamicConfig, exp1b_dynamic.of),
+         "myoelbow_compare": (myoelbow_compare.MyoelbowCompareConfig, myoelbow_compare.of)}
 #: the top-level fields that are not tables of the schema
 TOP = {"file", "models", "quick", "full", "seed"}
 
@@ -83,8 +86,9 @@ def test_the_typed_config_holds_the_validated_values(name, quick):
         # every value equal (and of the same type: no float has become an int or back) to the validated one
         got, want = _plain(getattr(c, table)), cfg.get(table)
         assert got == want and json.dumps(got, sort_keys=True) == json.dumps(want, sort_keys=True), table
+    table = getattr(c, sorted(registry.protocol(name).SCHEMA)[0])
     with pytest.raises(dataclasses.FrozenInstanceError):
-        c.simulation.n_bins = 6  # type: ignore[misc]
+        setattr(table, dataclasses.fields(table)[0].name, None)
     with pytest.raises(dataclasses.FrozenInstanceError):
         c.models = ()  # type: ignore[misc]
 

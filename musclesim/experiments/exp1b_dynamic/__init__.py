@@ -29,13 +29,13 @@ The package (one experiment; docs/guide/experiments.md):
 from __future__ import annotations
 
 from ..protocol import no_causes, no_tables, no_scenes
-from .config import SCHEMA, THESIS_KEYS, CLAIM_KEYS
+from .config import SCHEMA, THESIS_KEYS, CLAIM_KEYS, Exp1bDynamicConfig, of
 from .protocol import run, task, task_args, identify
 from .analysis import analyse
 from .report import figures, notes
 
-__all__ = ["SCENARIOS", "TAKES_SPEC", "TAKES_MAX_SIMS", "SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "run", "analyse",
-           "figures", "notes", "task", "task_args", "identify", "causes", "tables", "scenes"]
+__all__ = ["SCENARIOS", "TAKES_SPEC", "TAKES_MAX_SIMS", "SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "Exp1bDynamicConfig", "of", "run",
+           "analyse", "figures", "notes", "task", "task_args", "identify", "causes", "tables", "scenes"]
 
 #: the scenario files it runs (``scenarios/<name>.toml``)
 SCENARIOS = ('exp1b_dynamic',)

@@ -14,6 +14,7 @@ from ..config import ScenarioError
 from ..protocol import Outcome, RunOptions, run_recorded
 from ..overrides import DRAW
 from ..variants import VARIANTS
+from .config import of
 
 
 LEVELS = ("ce", "mtc")
@@ -26,8 +27,9 @@ def _history(cfg: Mapping[str, Any], opts: RunOptions) -> dict[str, Any]:
     if opts.load is None:
         raise ValueError("exp1b_dynamic needs RunOptions.load (musclesim.experiments.registry.load) to read "
                          "its operating point's scenario")
-    name = cfg["operating_point"]["scenario"]  # the schema allows exp1b only
-    op = opts.load(name, quick=bool(cfg.get("quick", False)))
+    c = of(cfg)
+    name = c.operating_point.scenario  # the schema allows exp1b only
+    op = opts.load(name, quick=c.quick)
     if cfg.get("muscle_spec"):  # --set spec.*.PARAM: the muscles are built from the operating point's config
         op["muscle_spec"] = cfg["muscle_spec"]
     if cfg.get(DRAW):  # --ensemble: the same for a variant's draw
@@ -187,5 +189,5 @@ def run(cfg: Mapping[str, Any], variants: list[str], opts: RunOptions) -> Outcom
         muscles[m] = {"kind": mus.kind, **dataclasses.asdict(mus.params)}
     context = {"tasks": done, "variants": list(variants), "muscles": muscles,
                "wall_seconds": wall,
-               "operating_point_scenario": cfg["operating_point"]["scenario"]}
+               "operating_point_scenario": of(cfg).operating_point.scenario}
     return Outcome(runs=[], series={}, muscles=muscles, context=context, record=record)

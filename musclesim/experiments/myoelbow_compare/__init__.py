@@ -13,11 +13,12 @@ from __future__ import annotations
 
 from ..protocol import no_scenes, no_tables
 from .analysis import analyse, causes
-from .config import CLAIM_KEYS, SCHEMA, THESIS_KEYS
+from .config import CLAIM_KEYS, SCHEMA, THESIS_KEYS, MyoelbowCompareConfig, of
 from .protocol import preflight, run
 from .report import figures, notes
 
-__all__ = ["SCENARIOS", "TAKES_SPEC", "TAKES_MAX_SIMS", "SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "run", "analyse",
+__all__ = ["SCENARIOS", "TAKES_SPEC", "TAKES_MAX_SIMS", "SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "MyoelbowCompareConfig", "of",
+           "run", "analyse",
            "causes", "figures", "notes", "preflight", "tables", "scenes"]
 
 #: the scenario files it runs (``scenarios/<name>.toml``)

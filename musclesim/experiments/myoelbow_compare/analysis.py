@@ -25,7 +25,7 @@ import numpy as np
 from ..protocol import Outcome
 from ..validation_common import explain, model_check
 from ..base import check
-from .config import MUJOCO
+from .config import MUJOCO, of
 
 __all__ = ["analyse", "causes", "stretch_numbers", "pattern_numbers"]
 
@@ -67,7 +67,7 @@ def stretch_numbers(cfg: Mapping[str, Any], cols: Mapping[str, np.ndarray]) -> d
 def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     """``(results, checks)`` (module docstring; the checks' criteria are in the TOML's ``[criteria]``)."""
     variants = outcome.context["variants"]
-    crit = cfg["criteria"]
+    crit = of(cfg).criteria
     ref = outcome.series[f"pattern_{MUJOCO}"]
     names = [k[len("force_"):-len("_N")] for k in ref if k.startswith("force_")]
     pattern = {m: pattern_numbers(outcome.series[f"pattern_{m}"], ref, names) for m in [MUJOCO, *variants]}
@@ -84,8 +84,8 @@ def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], l
     for v in variants:
         if v in _HILL:
             rms = pattern[v]["angle_rms_diff_rad"]
-            checks.append(model_check(cfg, "hill_tracks_mujoco", v, rms <= crit["angle_rms_max_rad"],
-                                      f"RMS elbow-angle difference to MuJoCo's muscles <= {crit['angle_rms_max_rad']:g} rad",
+            checks.append(model_check(cfg, "hill_tracks_mujoco", v, rms <= crit.angle_rms_max_rad,
+                                      f"RMS elbow-angle difference to MuJoCo's muscles <= {crit.angle_rms_max_rad:g} rad",
                                       angle_rms_diff_rad=rms, angle_max_diff_rad=pattern[v]["angle_max_diff_rad"]))
     for v in variants:
         if v != "huxley":
@@ -100,17 +100,17 @@ def analyse(cfg: Mapping[str, Any], outcome: Outcome) -> tuple[dict[str, Any], l
                 continue
             ratio = {n: per[n]["k_held_N_per_mm"] / ref_k[n]["k_held_N_per_mm"] for n in per}
             mj = stretch[MUJOCO]["rigid (MuJoCo)"]
-            checks.append(model_check(cfg, "huxley_srs", v, all(r >= crit["srs_ratio_min"] for r in ratio.values()),
+            checks.append(model_check(cfg, "huxley_srs", v, all(r >= crit.srs_ratio_min for r in ratio.values()),
                                       f"{tn} tendon: held stiffness {cfg['stretch']['probe_s'] * 1e3:g} ms after the "
-                                      f"stretch >= {crit['srs_ratio_min']:g} x {ref_name}'s with the same tendon, "
+                                      f"stretch >= {crit.srs_ratio_min:g} x {ref_name}'s with the same tendon, "
                                       f"every flexor", tendon=tn, reference=ref_name, ratio=ratio,
                                       k_held_N_per_mm={n: per[n]["k_held_N_per_mm"] for n in per},
                                       k_held_reference_N_per_mm={n: ref_k[n]["k_held_N_per_mm"] for n in per},
                                       k_held_mujoco_N_per_mm={n: mj[n]["k_held_N_per_mm"] for n in per}))
             frac = {n: per[n]["k_static_N_per_mm"] / per[n]["k_held_N_per_mm"] for n in per}
-            checks.append(model_check(cfg, "srs_transient", v, all(f <= crit["transient_max"] for f in frac.values()),
+            checks.append(model_check(cfg, "srs_transient", v, all(f <= crit.transient_max for f in frac.values()),
                                       f"{tn} tendon: relaxed stiffness ({cfg['stretch']['static_s'] * 1e3:g} ms after) <= "
-                                      f"{crit['transient_max']:g} x the held, every flexor", tendon=tn,
+                                      f"{crit.transient_max:g} x the held, every flexor", tendon=tn,
                                       static_over_held=frac))
     return res, checks
 

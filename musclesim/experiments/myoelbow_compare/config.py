@@ -1,13 +1,15 @@
-"""The schema of ``scenarios/myoelbow_compare.toml`` (every number of the protocol is in the TOML)."""
+"""The schema of ``scenarios/myoelbow_compare.toml`` (every number of the protocol is in the TOML) and
+the typed, frozen view of a validated config (:class:`MyoelbowCompareConfig`, :func:`of`)."""
 
 from __future__ import annotations
 
-from typing import Any
+from dataclasses import dataclass
+from typing import Any, Mapping
 
 from ..base import N_BINS
-from ..config import Key, Table
+from ..config import Key, Table, typed
 
-__all__ = ["SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "TENDONS", "MODEL", "MUJOCO"]
+__all__ = ["SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "TENDONS", "MODEL", "MUJOCO", "MyoelbowCompareConfig", "of"]
 
 #: the MyoSuite model (``myo_sim.load_spec`` name): myoElbow, 1 DoF, 6 muscles
 MODEL = "myoelbow"
@@ -59,3 +61,83 @@ SCHEMA: dict[str, Any] = {
 }
 THESIS_KEYS: tuple[str, ...] = ()
 CLAIM_KEYS: tuple[str, ...] = ("pattern_finite", "hill_tracks_mujoco", "huxley_srs", "srs_transient")
+
+
+# ---- the typed view -----------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Muscles:
+    """``[muscles]``: the actuators of the flexor and of the extensor excitation."""
+
+    flexors: tuple[str, ...]
+    extensors: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class Pattern:
+    """``[pattern]``: the free-elbow run: duration (s), start angle (rad), baseline and pulse excitations
+    (-) with their on/off times (s)."""
+
+    duration_s: float
+    start_angle_rad: float
+    baseline: float
+    flexor_level: float
+    flexor_on_s: float
+    flexor_off_s: float
+    extensor_level: float
+    extensor_on_s: float
+    extensor_off_s: float
+
+
+@dataclass(frozen=True)
+class Stretch:
+    """``[stretch]``: the held-elbow stretch (angles in rad, times in s) and its tendon variants."""
+
+    angle_rad: float
+    amplitude_rad: float
+    ramp_s: float
+    excitation: float
+    settle_s: float
+    hold_s: float
+    probe_s: float
+    static_s: float
+    timestep_s: float
+    tendons: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class Simulation:
+    """``[simulation]``: Huxley's bins."""
+
+    n_bins: int
+
+
+@dataclass(frozen=True)
+class Criteria:
+    """``[criteria]``: the checks' thresholds (rad, -)."""
+
+    angle_rms_max_rad: float
+    srs_ratio_min: float
+    transient_max: float
+
+
+@dataclass(frozen=True)
+class MyoelbowCompareConfig:
+    """A validated ``scenarios/myoelbow_compare.toml`` (its ``[quick]`` table and ``--set`` values
+    applied), typed and frozen. ``file``: where it was read; ``seed``: the run's."""
+
+    file: str
+    models: tuple[str, ...]
+    quick: bool
+    full: bool
+    muscles: Muscles
+    pattern: Pattern
+    stretch: Stretch
+    simulation: Simulation
+    criteria: Criteria
+    seed: int = 0
+
+
+def of(cfg: Mapping[str, Any]) -> MyoelbowCompareConfig:
+    """The typed view of ``cfg`` (a config of :func:`musclesim.experiments.registry.load`; its keys'
+    ranges are the schema's, and it has no rule between keys)."""
+    return typed(MyoelbowCompareConfig, cfg)

@@ -27,7 +27,7 @@ from musclesim.io import UserError
 
 from ..protocol import Outcome, RunOptions
 from ..variants import VARIANTS
-from .config import MODEL, MUJOCO, TENDONS
+from .config import MODEL, MUJOCO, TENDONS, of
 
 __all__ = ["run", "preflight", "source_spec", "build", "pattern_excitation", "run_pattern", "run_stretch",
            "stretch_angle"]
@@ -206,7 +206,7 @@ def run(cfg: Mapping[str, Any], variants: list[str], opts: RunOptions) -> Outcom
     preflight(cfg, variants)
     t0 = time.perf_counter()
     jobs = [("pattern", MUJOCO, None)] + [("pattern", v, None) for v in variants]
-    jobs += [("stretch", MUJOCO, None)] + [("stretch", v, tn) for v in variants for tn in cfg["stretch"]["tendons"]]
+    jobs += [("stretch", MUJOCO, None)] + [("stretch", v, tn) for v in variants for tn in of(cfg).stretch.tendons]
     runs, series, walls = [], {}, {}
     with bar(total=len(jobs), desc=opts.scenario, unit="run", enabled=opts.progress) as pbar:
         for part, model, tendon in jobs:

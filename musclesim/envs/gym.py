@@ -73,10 +73,17 @@ class MuscleGymEnv(gymnasium.Env):
                  task_kwargs: Mapping[str, Any] | None = None,
                  environment_kwargs: Mapping[str, Any] | None = None, render_mode: str | None = None,
                  render_width: int = 320, render_height: int = 240, camera_id: int | str = -1):
+        self._attach(lambda: load(domain, task, muscle=muscle, muscle_overrides=muscle_overrides,
+                                  task_kwargs=task_kwargs, environment_kwargs=environment_kwargs),
+                     domain, task, render_mode, render_width, render_height, camera_id)
+
+    def _attach(self, make, domain: str, task: str, render_mode: str | None, render_width: int,
+                render_height: int, camera_id: int | str) -> None:
+        """Check ``render_mode``, then wrap the dm_control environment ``make()`` builds: its spaces,
+        render settings and frame rate (every musclesim Gymnasium env, :mod:`.gym_model` too)."""
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode {render_mode!r}: musclesim environments render 'rgb_array' (or None)")
-        self.env = load(domain, task, muscle=muscle, muscle_overrides=muscle_overrides,
-                        task_kwargs=task_kwargs, environment_kwargs=environment_kwargs)
+        self.env = make()
         self.domain, self.task_name = domain, task
         self.render_mode = render_mode
         self.render_size = (int(render_height), int(render_width))

@@ -16,10 +16,9 @@ import os
 from typing import Any, Mapping
 
 import mujoco
-from gymnasium import spaces
 
 from .any_model import load_model
-from .gym import MuscleGymEnv, _space
+from .gym import MuscleGymEnv
 
 __all__ = ["ModelGymEnv"]
 
@@ -32,14 +31,7 @@ class ModelGymEnv(MuscleGymEnv):
                  task_kwargs: Mapping[str, Any] | None = None,
                  environment_kwargs: Mapping[str, Any] | None = None, render_mode: str | None = None,
                  render_width: int = 320, render_height: int = 240, camera_id: int | str = -1):
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode {render_mode!r}: musclesim environments render 'rgb_array' (or None)")
-        self.env = load_model(model, task, muscle=muscle, muscle_overrides=muscle_overrides,
-                              task_kwargs=task_kwargs, environment_kwargs=environment_kwargs)
-        self.domain, self.task_name = str(model) if not isinstance(model, mujoco.MjSpec) else "MjSpec", task
-        self.render_mode = render_mode
-        self.render_size = (int(render_height), int(render_width))
-        self.camera_id = camera_id
-        self.metadata = {**self.metadata, "render_fps": round(1.0 / self.env.control_timestep())}
-        self.action_space = _space(self.env.action_spec())
-        self.observation_space = spaces.Dict({k: _space(v) for k, v in self.env.observation_spec().items()})
+        self._attach(lambda: load_model(model, task, muscle=muscle, muscle_overrides=muscle_overrides,
+                                        task_kwargs=task_kwargs, environment_kwargs=environment_kwargs),
+                     str(model) if not isinstance(model, mujoco.MjSpec) else "MjSpec", task,
+                     render_mode, render_width, render_height, camera_id)

@@ -83,10 +83,7 @@ def _update(q_addr, rec, alen_l, avel_l, u, dt):
         l = alen_l + fl[P.F_LOFF]
         q[P.Q_ERR] = 0.0
         if l > fl[P.F_MINL]:
-            K.init_any(kind, p, s, l, fl[P.F_A0])
-            K.evaluate_any(kind, p, s, l, out)
-            q[P.Q_HELD] = out[K.OUT_FORCE]
-            q[P.Q_SLACK] = 0.0
+            _isometric(kind, p, s, l, fl[P.F_A0], q, out)
         elif math.isfinite(l):
             s[K.S_ACT] = fl[P.F_A0]
             _slack(q, s, out)
@@ -116,10 +113,7 @@ def _update(q_addr, rec, alen_l, avel_l, u, dt):
         else:
             q[P.Q_ERR] = P.ERR_NONFINITE
     elif q[P.Q_SLACK] != 0.0:  # taken up again: the isometric state here, at the current activation
-        K.init_any(kind, p, s, l1, s[K.S_ACT])
-        K.evaluate_any(kind, p, s, l1, out)
-        q[P.Q_HELD] = out[K.OUT_FORCE]
-        q[P.Q_SLACK] = 0.0
+        _isometric(kind, p, s, l1, s[K.S_ACT], q, out)
     else:
         substep(kind, p, s, q[P.Q_L], l1, q[P.Q_V], avel_l, u, dt, n, out)
         ok = True
@@ -134,6 +128,16 @@ def _update(q_addr, rec, alen_l, avel_l, u, dt):
     q[P.Q_V] = avel_l
     q[P.Q_U] = u
     q[P.Q_NSUB] = n
+
+
+@kernel
+def _isometric(kind, p, s, l, a, q, out):
+    """The muscle's isometric state at MTC length ``l`` and activation ``a`` (after ``reset``, and on
+    take-up after slack), its outputs and the held force."""
+    K.init_any(kind, p, s, l, a)
+    K.evaluate_any(kind, p, s, l, out)
+    q[P.Q_HELD] = out[K.OUT_FORCE]
+    q[P.Q_SLACK] = 0.0
 
 
 @kernel

@@ -115,8 +115,11 @@ def run_excited(model, seconds: float = 2.0, *, seed: int = 0) -> ExcitedRun:
     f_max = np.array([v.params.f_max for v in views.values()])
     base = data.plugin_state.ctypes.data
     outputs = np.concatenate([(v.view.ctypes.data - base) // 8 + np.arange(v.view.size) for v in views.values()])
-    err = np.array([(v.view.ctypes.data - base) // 8 + QUANTITIES["error"] for v in views.values()])
-    slack_at = err - QUANTITIES["error"] + QUANTITIES["slack"]
+
+    def slots(name: str) -> np.ndarray:  # each muscle's plugin_state index of quantity ``name``
+        return np.array([(v.view.ctypes.data - base) // 8 + QUANTITIES[name] for v in views.values()])
+
+    err, slack_at = slots("error"), slots("slack")
     slack_steps = np.zeros(len(acts), dtype=np.int64)
     n = int(round(seconds / model.opt.timestep))
     u = band_limited_excitation(len(acts), n, model.opt.timestep, seed=seed)

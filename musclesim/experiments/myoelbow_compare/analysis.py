@@ -22,6 +22,8 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from musclesim.sim.convert_check import CURVE_BOUND
+
 from ..protocol import Outcome
 from ..validation_common import explain, model_check
 from ..base import check
@@ -125,7 +127,7 @@ def causes(cid: str, s: Mapping[str, Any], c: Mapping[str, Any], _all: Any) -> d
         return explain("physics",
                        f"the converted {m} muscles get MuJoCo's excitation, but their force-length and force-velocity "
                        "curves are the model card's, not MuJoCo's (the mapping matches F_max and the optimal length; "
-                       "the curves differ by design, up to 0.55 F0 in the mapping check): the same excitation gives "
+                       f"the curves differ by design, up to {CURVE_BOUND:g} F0 in the mapping check): the same excitation gives "
                        f"other forces (peak force / MuJoCo's {min(ratio.values()):.3g}-{max(ratio.values()):.3g} over "
                        "the muscles), and on a free joint the angle integrates the difference",
                        peak_force_over_mujoco=ratio, angle_rms_diff_rad=n.get("angle_rms_diff_rad"))
@@ -135,7 +137,7 @@ def causes(cid: str, s: Mapping[str, Any], c: Mapping[str, Any], _all: Any) -> d
         ref_rigid = res["stretch"].get(n.get("reference"), {}).get("rigid", {})
         rigid_ratio = {k: rigid[k]["k_held_N_per_mm"] / ref_rigid[k]["k_held_N_per_mm"] for k in rigid if k in ref_rigid}
         return explain("physics",
-                       f"with the {tn} tendon the MTC stretch goes mostly into the tendon, in series with the CE: the "
+                       f"with the {tn} tendon part of the MTC stretch goes into the tendon, in series with the CE: the "
                        "held stiffness is the series pair's, k_t k_ce / (k_t + k_ce), which the tendon's k_t caps for "
                        "every CE, so the cross-bridges' short-range stiffness shows less "
                        f"(Huxley / {n.get('reference')}: {_span(n.get('ratio', {}))} with this tendon, "

@@ -242,11 +242,14 @@ def test_two_models_with_different_muscles_step_in_four_threads():
 
 
 @pytest.mark.parametrize("kind, dt", [("huxley", 0.002), ("hill_expanded", 0.002)])
-def test_at_a_2_ms_step_the_sub_steps_keep_the_force_within_1e_3_f_max_of_a_quarter_ms_reference(kind, dt):
+def test_at_a_2_ms_step_the_sub_steps_keep_the_force_within_1e_3_f_max_of_the_converged_solution(kind, dt):
+    """Reference: a 0.25 ms MuJoCo step with ten 25 us muscle sub-steps (converged: halving it moves
+    the force by < 1e-5 F_max, bench/bench_substeps.py)."""
     f_max = 600.0
     forces = {}
     for step in (0.00025, dt):
-        m = mujoco.MjModel.from_xml_string(SLIDE.format(kind=kind, dt=step, cfg=cfg(f_max=f_max)))
+        sub = 10 if step == 0.00025 else "auto"
+        m = mujoco.MjModel.from_xml_string(SLIDE.format(kind=kind, dt=step, cfg=cfg(f_max=f_max, substeps=sub)))
         d = mujoco.MjData(m)
         d.ctrl[0] = 1.0
         t = np.arange(0.0, 1.0 + 1e-9, step)

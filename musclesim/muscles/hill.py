@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from .activation import activation_step
 from .elements import force_length, mtc_outputs, parallel_element, series_element
 from .jit import kernel
@@ -109,8 +111,11 @@ def _hill_residual(p, a, l, l_mtc, l_old, dt, quasi_static, x_old, keep):
 
 
 @kernel
-def _hill_solve(p, a, l_mtc, l_old, l_guess, dt, quasi_static, x_old, keep):
-    """CE length solving F_SE(l_mtc - l) = F_CE(l, (l - l_old)/dt) + F_PE(l) (backward Euler)."""
+def _hill_solve(p, a, l_mtc, l_old, l_guess, dt, quasi_static, x_old, keep, step_tol):
+    """CE length solving F_SE(l_mtc - l) = F_CE(l, (l - l_old)/dt) + F_PE(l) (backward Euler).
+    Newton stops at a residual <= 1e-12 F_max or, with ``step_tol`` > 0 (m), takes a Newton step no
+    longer than ``step_tol`` and stops without evaluating the residual again (its error is of the
+    order of the step squared: quadratic convergence); 0 for the thesis's step."""
     tol = 1e-12 * p[P_FMAX]
     # plain Newton from the guess first; bracketing below if it does not converge monotonically
     x = l_guess
@@ -120,6 +125,8 @@ def _hill_solve(p, a, l_mtc, l_old, l_guess, dt, quasi_static, x_old, keep):
             return x
         if dr >= 0.0:
             break
+        if abs(r) <= -dr * step_tol:  # the Newton step is below step_tol: take it and stop
+            return x - r / dr
         if abs(r / dr) <= 1e-15 * abs(x):  # converged to rounding of the length itself
             return x
         xn = x - r / dr
@@ -202,7 +209,7 @@ def hill_init(p, s, l_mtc, a):
 @kernel
 def _hill_init_length(p, a, l_mtc):
     l_start = l_mtc - p[P_SE_SLACK]
-    return _hill_solve(p, a, l_mtc, l_start, l_start, 1.0, True, 0.0, NO_SRS)
+    return _hill_solve(p, a, l_mtc, l_start, l_start, 1.0, True, 0.0, NO_SRS, 0.0)
 
 
 @kernel
@@ -218,7 +225,7 @@ def _hill_advance(p, s, l_mtc_next, v_mtc, u, u_is_act, dt, keep):
         l_old = s[S_LCE]
         quasi = p[P_USE_FV] == 0.0
         x_old = s[S_SRS_X] if keep >= 0.0 else 0.0
-        l_new = _hill_solve(p, a, l_mtc_next, l_old, l_old + s[S_VCE] * dt, dt, quasi, x_old, keep)
+        l_new = _hill_solve(p, a, l_mtc_next, l_old, l_old + s[S_VCE] * dt, dt, quasi, x_old, keep, 0.0)
         s[S_LCE] = l_new
         s[S_VCE] = (l_new - l_old) / dt
 
@@ -254,3 +261,51 @@ def hill_srs_step(p, s, l_mtc_next, v_mtc, u, u_is_act, dt, out):
     _hill_advance(p, s, l_mtc_next, v_mtc, u, u_is_act, dt, keep)
     s[S_SRS_X], _x, _dx = srs_strain(p, s[S_LCE], l_old, s[S_SRS_X], keep)
     hill_srs_evaluate(p, s, l_mtc_next, out)
+
+
+# ================================================================================================
+# TR-BDF2: a second-order, L-stable step of the Hill CE (the engine plugin's default integrator)
+# ================================================================================================
+# the TR-BDF2 stage point (Bank et al. 1985; Hosea & Shampine 1996): 2 - sqrt(2)
+TRBDF2_GAMMA = 0.5857864376269049
+_TB_C1 = 1.0 / (TRBDF2_GAMMA * (2.0 - TRBDF2_GAMMA))
+_TB_C0 = (1.0 - TRBDF2_GAMMA) ** 2 / (TRBDF2_GAMMA * (2.0 - TRBDF2_GAMMA))
+_TB_H = (1.0 - TRBDF2_GAMMA) / (2.0 - TRBDF2_GAMMA)
+# a stage's Newton iteration stops at a step below this many optimal CE lengths (``_hill_solve``)
+TRBDF2_STEP_TOL = 1e-9
+
+
+@kernel
+def hill_step_trbdf2(p, s, l_mtc_prev, l_mtc_next, v_mtc, u, dt, out):
+    """Advance a Hill_expanded or Hill_simple muscle over ``dt`` by TR-BDF2 (the MTC length linear
+    from ``l_mtc_prev`` to ``l_mtc_next``, excitation ``u`` held; the activation exact, as in
+    :func:`hill_step`). The CE length solves force equilibrium at the stage point t + gamma dt with
+    the trapezoidal rule (v = 2 (l - l_n) / (gamma dt) - v_n) and at t + dt with BDF2 over the
+    points t, t + gamma dt, t + dt; the stored CE velocity is BDF2's. Second order and L-stable, at
+    two equilibrium solves per step where :func:`hill_step` (backward Euler, the thesis's) takes
+    one: on the sub-step protocol (``bench/bench_substeps.py``) its error at a 2 ms step is below
+    backward Euler's at 0.25 ms. A rigid tendon, or no force-velocity relation, has no CE dynamics:
+    both integrators are the same step there."""
+    if p[P_RIGID] != 0.0 or p[P_USE_FV] == 0.0:
+        hill_step(p, s, l_mtc_next, v_mtc, u, np.bool_(False), dt, out)
+        return
+    g = TRBDF2_GAMMA
+    a0 = s[S_ACT]
+    l_n = s[S_LCE]
+    v_n = s[S_VCE]
+    # trapezoidal stage to t + g dt: v_g = 2 (l_g - l_n)/(g dt) - v_n is backward Euler's velocity
+    # from the point l_n + v_n g dt / 2 over g dt / 2
+    hg = 0.5 * g * dt
+    a_g = activation_step(p, a0, u, g * dt)
+    l_mg = l_mtc_prev + g * (l_mtc_next - l_mtc_prev)
+    tol = TRBDF2_STEP_TOL * p[P_LOPT]
+    l_g = _hill_solve(p, a_g, l_mg, l_n + v_n * hg, l_n + v_n * g * dt, hg, False, 0.0, NO_SRS, tol)
+    # BDF2 stage to t + dt: l - (c1 l_g - c0 l_n) = h v, h = (1 - g)/(2 - g) dt
+    a1 = activation_step(p, a0, u, dt)
+    base = _TB_C1 * l_g - _TB_C0 * l_n
+    h = _TB_H * dt
+    l_1 = _hill_solve(p, a1, l_mtc_next, base, l_g + (l_g - l_n) * ((1.0 - g) / g), h, False, 0.0, NO_SRS, tol)
+    s[S_ACT] = a1
+    s[S_LCE] = l_1
+    s[S_VCE] = (l_1 - base) / h
+    hill_evaluate(p, s, l_mtc_next, out)

@@ -80,8 +80,11 @@ class KindSpec:
     ``summary`` (one line: ``musclesim list --kinds``, the docs), ``label`` and ``color`` (figures
     and reports), ``control`` (True: a control that scenarios run beside the thesis's models; no
     published check counts it, :func:`musclesim.experiments.variants.published`), ``max_dt`` (s: the
-    largest muscle step at which the kind stays within 1e-3 F_max of a 0.25 ms reference on the protocol
-    of ``bench/bench_substeps.py``; the engine plugin's ``substeps="auto"`` honours it)."""
+    largest muscle step at which the kind stays within 1e-3 F_max of the converged solution on the
+    protocol of ``bench/bench_substeps.py``, for its default engine-plugin integrator; the engine
+    plugin's ``substeps="auto"`` honours it), ``integrators`` (the engine plugin's ``integrator``
+    choices of the kind, the default first, each with its ``max_dt``; empty: the kind has one step
+    and no ``integrator`` key)."""
 
     name: str
     params: type[MuscleParams]
@@ -94,6 +97,7 @@ class KindSpec:
     max_dt: float
     control: bool = False
     base: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}))
+    integrators: tuple[tuple[str, float], ...] = ()
 
     @property
     def kernels(self):
@@ -136,7 +140,10 @@ TABLE: tuple[KindSpec, ...] = (
              "Huxley", "tab:red", 0.5e-3),
     KindSpec("hill_expanded", HillParams, L.KIND_HILL, pack_hill, lambda prm: L.N_S_HILL,
              "Hill-type CE (Stroeve / Winters-Stark force-velocity), compliant tendon and PE",
-             "Hill_expanded", "tab:blue", 0.25e-3),
+             "Hill_expanded", "tab:blue", 2e-3,
+             # TR-BDF2 (hill.hill_step_trbdf2); backward Euler is the thesis's step, kept at the thesis's 0.25 ms
+             # (1.1e-3 F_max from the converged solution there: docs/coupling.md, "Sub-steps")
+             integrators=(("trbdf2", 2e-3), ("backward_euler", 0.25e-3))),
     KindSpec("hill_simple", HillParams, L.KIND_HILL, pack_hill, lambda prm: L.N_S_HILL,
              "Hill_expanded with a rigid tendon and no parallel element",
              "Hill_simple", "tab:green", 2e-3, base=MappingProxyType({"tendon": "rigid", "parallel_element": False})),

@@ -38,7 +38,7 @@ import numpy as np
 from musclesim.muscles import KINDS, create
 
 from .errors import ModelFileError, SpecError
-from .plugin import CONFIG_EXTRA, plugin_name, register
+from .plugin import CONFIG_EXTRA, INTEGRATORS, plugin_name, register
 from .plugin_model import config_of
 
 __all__ = ["convert", "convert_with_report", "source_spec", "isometric", "MuJoCoMuscle", "MuscleMapping", "mujoco_muscles", "map_muscle",
@@ -368,7 +368,7 @@ def _check_names(what: str, keys, names: set[str]) -> None:
 
 
 def _extra_value(name: str, key: str, value: Any) -> str:
-    if key == "substeps":
+    if key in ("substeps", "integrator"):
         return str(value)
     try:
         x = float(value)
@@ -397,7 +397,7 @@ def convert_with_report(spec: mujoco.MjSpec, kind: str | Mapping[str, str] = "hi
         raise SpecError(f"convert: kind = {kind!r}: allowed: {', '.join(KINDS)} or '{KEEP}'")
     overrides = dict(overrides or {})
     _check_names("overrides", overrides.keys(), names)
-    extra_keys = {k for k, _, _ in CONFIG_EXTRA}
+    extra_keys = {k for k, _, _ in CONFIG_EXTRA} | {"integrator"}
     out = spec.copy()
     acts = list(out.actuators)
     if len(acts) != model.nu:
@@ -425,9 +425,13 @@ def convert_with_report(spec: mujoco.MjSpec, kind: str | Mapping[str, str] = "hi
             muscle = create(k, **values)
         except ValueError as exc:
             raise SpecError(f"convert: muscle '{mm.name}' ({k}): {exc}") from None
+        integ = extra.get("integrator")
+        if integ is not None and integ not in INTEGRATORS.get(k, {}):
+            allowed = ", ".join(repr(c) for c in INTEGRATORS.get(k, {})) or "none (the kind has one step)"
+            raise SpecError(f"convert: muscle '{mm.name}' ({k}): integrator = {integ!r}: allowed values are {allowed}")
         cfg = config_of(muscle.params, length_offset=float(extra["length_offset"]),
                         initial_activation=float(extra.get("initial_activation", 0.0)),
-                        substeps=extra.get("substeps", substeps))
+                        substeps=extra.get("substeps", substeps), integrator=integ)
         mappings.append(m)
         act = acts[mm.index]
         if act.name and act.name != mm.name:

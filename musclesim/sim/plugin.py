@@ -22,7 +22,9 @@ SI units, defaults as in the model card) plus:
 * ``substeps`` (``auto`` or an integer >= 1, default ``auto``): muscle sub-steps per MuJoCo step;
   ``auto`` takes the fewest equal sub-steps no longer than the kind's largest accurate step
   (:data:`MAX_DT`, measured by ``bench/bench_substeps.py``); an explicit count that gives a longer
-  sub-step is refused with the numbers.
+  sub-step is refused with the numbers;
+* ``integrator`` (``hill_expanded`` only: ``trbdf2``, the default, or ``backward_euler``, the
+  thesis's step and the callback path's): the muscle's step (:data:`INTEGRATORS`).
 
 Errors (unknown key, bad value, a transmission that is not a tendon or a joint, a too coarse step)
 fail the compile or ``MjData`` with one line naming the actuator, key, value and allowed range.
@@ -47,14 +49,19 @@ from . import plugin_abi as abi
 from . import plugin_native as P
 from .errors import MuscleError
 
-__all__ = ["register", "registered", "plugin_name", "MAX_DT", "CONFIG_EXTRA", "MuscleView", "muscles", "check",
+__all__ = ["register", "registered", "plugin_name", "MAX_DT", "INTEGRATORS", "max_dt", "CONFIG_EXTRA", "MuscleView",
+           "muscles", "check",
            "srs_onset",
            "config_keys"]
 
-#: largest muscle step (s) per kind at which a muscle stays within 1e-3 F_max of a 0.25 ms reference on the
-#: protocol of ``bench/bench_substeps.py`` (stretch, 4 Hz sine, release); ``substeps="auto"`` honours it.
-#: Read from the kinds table (:attr:`musclesim.muscles.kinds.KindSpec.max_dt`)
+#: largest muscle step (s) per kind, with its default integrator, at which a muscle stays within 1e-3 F_max
+#: of the converged solution on the protocol of ``bench/bench_substeps.py`` (stretch, 4 Hz sine, release);
+#: ``substeps="auto"`` honours it. Read from the kinds table (:attr:`musclesim.muscles.kinds.KindSpec.max_dt`)
 MAX_DT = {s.name: s.max_dt for s in kinds.TABLE}
+#: the ``integrator`` choices of the kinds that have one: kind -> {name: largest muscle step (s)}, the
+#: default first (:attr:`musclesim.muscles.kinds.KindSpec.integrators`)
+INTEGRATORS = {s.name: dict(s.integrators) for s in kinds.TABLE if s.integrators}
+_INTEG_CODE = {"trbdf2": P.INTEG_TRBDF2, "backward_euler": P.INTEG_OWN}
 #: the plugin's own config keys beside the parameter fields: (name, unit, default)
 CONFIG_EXTRA = (("length_offset", "m", "0"), ("initial_activation", "-", "0"), ("substeps", "-", "auto"))
 _TRN_OK = {3: "tendon", 0: "joint", 1: "joint"}  # mjTRN_TENDON, mjTRN_JOINT, mjTRN_JOINTINPARENT
@@ -73,10 +80,19 @@ def plugin_name(kind: str) -> str:
 
 
 def config_keys(kind: str) -> tuple[str, ...]:
-    """Every ``<config>`` key of kind ``kind``'s plugin: its parameter fields, then :data:`CONFIG_EXTRA`."""
+    """Every ``<config>`` key of kind ``kind``'s plugin: its parameter fields, then :data:`CONFIG_EXTRA`
+    (and ``integrator`` where the kind has a choice, :data:`INTEGRATORS`)."""
     if kind == JOINT_PASSIVE:
         return _JP_KEYS
-    return tuple(f.name for f in dataclasses.fields(params_class(kind))) + tuple(k for k, _, _ in CONFIG_EXTRA)
+    extra = tuple(k for k, _, _ in CONFIG_EXTRA) + (("integrator",) if kind in INTEGRATORS else ())
+    return tuple(f.name for f in dataclasses.fields(params_class(kind))) + extra
+
+
+def max_dt(kind: str, integrator: str | None = None) -> float:
+    """The largest accurate muscle step (s) of ``kind`` with ``integrator`` (None: the kind's default)."""
+    if integrator is None or kind not in INTEGRATORS:
+        return MAX_DT[kind]
+    return INTEGRATORS[kind][integrator]
 
 
 class _ConfigError(Exception):
@@ -167,6 +183,11 @@ class _Entry:
     length_offset: float
     initial_activation: float
     substeps: int  # 0: auto
+    integrator: str = ""  # a name of INTEGRATORS[kind]; "" for a kind with one step
+
+    @property
+    def max_dt(self) -> float:
+        return max_dt(self.kind, self.integrator or None)
 
 
 def _split(key: str, text: str, n: int) -> list[str]:
@@ -231,7 +252,14 @@ def _entry(kind: str, config: tuple[tuple[str, str], ...]) -> _Entry:
         if not 1 <= sub <= 10000:
             raise _ConfigError(f"key 'substeps' = '{extra['substeps']}': allowed values are 'auto' or an "
                                f"integer in [1, 10000]")
-    return _Entry(kind, muscle, loff, a0, sub)
+    integ = ""
+    if kind in INTEGRATORS:
+        choices = INTEGRATORS[kind]
+        integ = extra.get("integrator", next(iter(choices))).lower()
+        if integ not in choices:
+            raise _ConfigError(f"key 'integrator' = '{extra['integrator']}': allowed values are "
+                               f"{', '.join(repr(c) for c in choices)}")
+    return _Entry(kind, muscle, loff, a0, sub, integ)
 
 
 def _name(m: int, instance: int) -> str:
@@ -329,13 +357,13 @@ def _py_init(m: int, d: int, instance: int) -> int:
             if int(trn[act]) not in _TRN_OK:
                 raise _ConfigError(f"actuator {_actuator_name(m, act)}: the transmission must be a tendon "
                                    "(fixed or spatial) or a joint")
-            if e.substeps > 0 and dt / e.substeps > MAX_DT[kind] * (1.0 + 1e-9):
-                need = math.ceil(dt / MAX_DT[kind] * (1.0 - 1e-12))
+            if e.substeps > 0 and dt / e.substeps > e.max_dt * (1.0 + 1e-9):
+                need = math.ceil(dt / e.max_dt * (1.0 - 1e-12))
+                what = f"{kind} muscle ({e.integrator})" if e.integrator else f"{kind} muscle"
                 raise _ConfigError(
                     f"substeps = {e.substeps} at timestep {dt * 1e3:g} ms gives a muscle step of "
-                    f"{dt / e.substeps * 1e3:g} ms, longer than {MAX_DT[kind] * 1e3:g} ms, the largest at which a "
-                    f"{kind} muscle stays within 1e-3 F_max of a 0.25 ms reference; use substeps >= {need} or "
-                    f"'auto'")
+                    f"{dt / e.substeps * 1e3:g} ms, longer than {e.max_dt * 1e3:g} ms, the largest accurate step of a "
+                    f"{what} (docs/coupling.md, 'Sub-steps'); use substeps >= {need} or 'auto'")
         return _install(m, d, instance, _buffer(entries, acts))
     except _ConfigError as exc:
         return _fail(m, instance, str(exc))
@@ -400,10 +428,11 @@ def _buffer(entries: tuple[_Entry, ...], acts: list[int]) -> np.ndarray:
         r[P.R_NSTATE] = P.Q_S + mus.state_size
         r[P.R_SOFF] = soff
         r[P.R_SUB] = e.substeps
+        r[P.R_INTEG] = _INTEG_CODE.get(e.integrator, P.INTEG_OWN)
         fl = buf[at + P.R_N:at + P.R_N + P.F_N]
         fl[P.F_LOFF] = e.length_offset
         fl[P.F_A0] = e.initial_activation
-        fl[P.F_MAXDT] = MAX_DT[e.kind]
+        fl[P.F_MAXDT] = e.max_dt
         fl[P.F_MINL] = mus.min_l_mtc
         buf[at + P.R_N + P.F_N:at + P.R_N + P.F_N + mus.p.size] = mus.p
         at += P.R_N + P.F_N + mus.p.size

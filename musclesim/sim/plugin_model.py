@@ -17,7 +17,7 @@ import mujoco
 import numpy as np
 
 from .binding import MuscleSet, load_model, spec_path
-from .plugin import JOINT_PASSIVE, plugin_name, register
+from .plugin import INTEGRATORS, JOINT_PASSIVE, plugin_name, register
 from .spec import read_spec
 
 __all__ = ["plugin_spec", "load_plugin_model", "config_of"]
@@ -32,12 +32,15 @@ def _text(value: Any) -> str:
 
 
 def config_of(params: Any, *, length_offset: float = 0.0, initial_activation: float = 0.0,
-              substeps: str | int = "auto") -> dict[str, str]:
-    """The ``<config>`` of a plugin muscle with parameter set ``params`` (every field that is set)."""
+              substeps: str | int = "auto", integrator: str | None = None) -> dict[str, str]:
+    """The ``<config>`` of a plugin muscle with parameter set ``params`` (every field that is set);
+    ``integrator`` is written when given (None: the kind's default, ``plugin.INTEGRATORS``)."""
     cfg = {f.name: _text(getattr(params, f.name)) for f in dataclasses.fields(params)
            if getattr(params, f.name) is not None}
     cfg.update(length_offset=_text(float(length_offset)), initial_activation=_text(float(initial_activation)),
                substeps=_text(substeps))
+    if integrator is not None:
+        cfg["integrator"] = str(integrator)
     return cfg
 
 
@@ -50,7 +53,8 @@ def _to_plugin(act, inst) -> None:
 
 
 def plugin_spec(muscles: MuscleSet, xml_path, *, activation: float | Sequence[float] = 0.0,
-                substeps: str | int = "auto", shared: bool = True, omit_joint_passive: bool = False) -> mujoco.MjSpec:
+                substeps: str | int = "auto", shared: bool = True, omit_joint_passive: bool = False,
+                integrator: str | None = "backward_euler") -> mujoco.MjSpec:
     """An ``MjSpec`` of ``xml_path`` in which each muscle of ``muscles`` (bound to that model) is a
     plugin actuator; ``activation``: the initial activation(s) that ``mj_resetData`` restores.
 
@@ -58,11 +62,15 @@ def plugin_spec(muscles: MuscleSet, xml_path, *, activation: float | Sequence[fl
     list, one per actuator), which costs less per step than an instance per muscle (``False``).
     The passive joint torques of a ``[[joint_passive]]`` table (thesis eq. 2.45) become
     ``musclesim.joint_passive`` actuators on their joints; ``omit_joint_passive=True`` leaves them
-    out (as in ``bench/bench_coupling.py``'s built-in arm, for a like-for-like timing; not for results)."""
+    out (as in ``bench/bench_coupling.py``'s built-in arm, for a like-for-like timing; not for results).
+    ``integrator`` (kinds with a choice, :data:`musclesim.sim.plugin.INTEGRATORS`): the default
+    ``backward_euler`` is the callback path's step, so that the plugin form of a bundled model gives
+    :class:`~musclesim.sim.Simulation`'s numbers bit for bit; None takes the plugin's default (``trbdf2``)."""
     register()
     a = np.broadcast_to(np.asarray(activation, dtype=float), (len(muscles.muscles),))
     spec = mujoco.MjSpec.from_file(str(xml_path))
-    configs = [config_of(b.muscle.params, length_offset=b.offset, initial_activation=float(a[i]), substeps=substeps)
+    configs = [config_of(b.muscle.params, length_offset=b.offset, initial_activation=float(a[i]), substeps=substeps,
+                         integrator=integrator if b.kind in INTEGRATORS else None)
                for i, b in enumerate(muscles.muscles)]
     instances: dict[str, Any] = {}
     for kind in sorted({b.kind for b in muscles.muscles}):
@@ -92,9 +100,10 @@ def plugin_spec(muscles: MuscleSet, xml_path, *, activation: float | Sequence[fl
 def load_plugin_model(name_or_path: str, *, kind: str | Mapping[str, str] | None = None,
                       overrides: Mapping[str, Mapping[str, Any]] | None = None,
                       activation: float | Sequence[float] = 0.0, substeps: str | int = "auto",
-                      shared: bool = True, omit_joint_passive: bool = False) -> mujoco.MjModel:
+                      shared: bool = True, omit_joint_passive: bool = False,
+                      integrator: str | None = "backward_euler") -> mujoco.MjModel:
     """A bundled model (or an MJCF path with a ``.muscles.toml``) compiled in plugin form."""
     model, path = load_model(name_or_path)
     ms = MuscleSet(model, read_spec(spec_path(path)), kind=kind, overrides=overrides)
     return plugin_spec(ms, path, activation=activation, substeps=substeps, shared=shared,
-                       omit_joint_passive=omit_joint_passive).compile()
+                       omit_joint_passive=omit_joint_passive, integrator=integrator).compile()

@@ -50,8 +50,10 @@ CONSTS, consts_ptr = external_consts("musclesim_plugin_consts", 16)
 (I_NM, I_BYTES, I_NSTATE) = range(3)
 I_N = 4            # header words; then I_NM words: the word offset of each muscle's record
 # a record: R_N int64 words, F_N float64, then the packed parameters
-(R_KIND, R_ACT, R_NP, R_NSTATE, R_SOFF, R_SUB) = range(6)
-R_N = 6
+# R_INTEG: the muscle step, INTEG_OWN (the kind's own, as the callback path takes) or INTEG_TRBDF2
+(R_KIND, R_ACT, R_NP, R_NSTATE, R_SOFF, R_SUB, R_INTEG) = range(7)
+R_N = 7
+INTEG_OWN, INTEG_TRBDF2 = 0, 1
 (F_LOFF, F_A0, F_MAXDT, F_MINL) = range(4)
 F_N = 4
 #: R_KIND of a passive joint torque record (``musclesim.joint_passive``, thesis eq. 2.45): its floats

@@ -37,6 +37,7 @@ import numpy as np
 from numba import carray, cfunc, njit, types
 
 from musclesim.muscles import kernels as K
+from musclesim.muscles.hill import hill_step_trbdf2
 from musclesim.muscles.jit import kernel
 from musclesim.muscles.jitcache import maintain_beside
 
@@ -57,11 +58,22 @@ QUANTITIES = {"mtc_length": P.Q_L, "mtc_velocity": P.Q_V, "excitation": P.Q_U, "
 
 
 @kernel
-def substep(kind, p, s, l0, l1, v0, v1, u, dt, n, out):
+def substep(kind, integ, p, s, l0, l1, v0, v1, u, dt, n, out):
     """Advance muscle state ``s`` over ``dt`` in ``n`` equal sub-steps, the MTC length and velocity
-    linear from (``l0``, ``v0``) to (``l1``, ``v1``); the last sub-step ends exactly at ``l1``.
+    linear from (``l0``, ``v0``) to (``l1``, ``v1``); the last sub-step ends exactly at ``l1``. Each
+    sub-step is the kind's own step (``integ == INTEG_OWN``, the callback path's) or TR-BDF2
+    (``musclesim.muscles.hill.hill_step_trbdf2``, Hill_expanded).
     (``np.bool_(False)``: a run-time bool, see "one compile per kernel" in :mod:`musclesim.muscles.kernels`.)"""
     h = dt / n
+    if integ == P.INTEG_TRBDF2:
+        la = l0
+        for k in range(1, n):
+            w = k / n
+            lb = l0 + (l1 - l0) * w
+            hill_step_trbdf2(p, s, la, lb, v0 + (v1 - v0) * w, u, h, out)
+            la = lb
+        hill_step_trbdf2(p, s, la, l1, v1, u, h, out)
+        return
     for k in range(1, n):
         w = k / n
         K.step_any(kind, p, s, l0 + (l1 - l0) * w, v0 + (v1 - v0) * w, u, np.bool_(False), h, out)
@@ -115,7 +127,7 @@ def _update(q_addr, rec, alen_l, avel_l, u, dt):
     elif q[P.Q_SLACK] != 0.0:  # taken up again: the isometric state here, at the current activation
         _isometric(kind, p, s, l1, s[K.S_ACT], q, out)
     else:
-        substep(kind, p, s, q[P.Q_L], l1, q[P.Q_V], avel_l, u, dt, n, out)
+        substep(kind, r[P.R_INTEG], p, s, q[P.Q_L], l1, q[P.Q_V], avel_l, u, dt, n, out)
         ok = True
         for j in range(K.N_OUT):
             if not math.isfinite(out[j]):

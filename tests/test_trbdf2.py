@@ -1,0 +1,167 @@
+"""TR-BDF2, the engine plugin's default Hill_expanded step (musclesim.muscles.hill.hill_step_trbdf2):
+its order of convergence, its L-stability (no ringing where the CE dynamics are stiff), its identity
+with backward Euler where there are no CE dynamics, and the plugin's ``integrator`` key."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+import musclesim  # noqa: F401 -- registers the plugins
+from musclesim.muscles import create, kernels as K
+from musclesim.muscles.hill import hill_step_trbdf2
+from musclesim.sim import plugin
+from musclesim.sim.convert import convert
+from musclesim.sim.errors import SpecError
+
+F_MAX = 600.0
+
+
+def _run(muscle, dt, t_end, length, excitation, integrator):
+    """Forces and CE velocities at t = 0, dt, ..., t_end for a prescribed MTC length and excitation."""
+    t = np.arange(int(round(t_end / dt)) + 1) * dt
+    lm = length(t)
+    s = muscle.initial_state(lm[0], excitation(0.0))
+    f = np.empty(t.size)
+    v = np.empty(t.size)
+    out = np.empty(K.N_OUT)
+    f[0], v[0] = muscle.evaluate(s, lm[0])[K.OUT_FORCE], s[K.S_VCE]
+    for k in range(1, t.size):
+        u = excitation(t[k - 1])
+        vm = (lm[k] - lm[k - 1]) / dt
+        if integrator == "trbdf2":
+            hill_step_trbdf2(muscle.p, s, lm[k - 1], lm[k], vm, u, dt, out)
+        else:
+            out = muscle.step(s, lm[k], vm, u, dt)
+        f[k], v[k] = out[K.OUT_FORCE], s[K.S_VCE]
+    return t, f, v
+
+
+def _smooth(t):
+    return 0.32 + 0.002 * np.sin(2 * np.pi * 3 * t)  # 2 mm, 3 Hz: smooth MTC length
+
+
+@pytest.mark.parametrize("integrator, order", [("trbdf2", 2), ("backward_euler", 1)])
+def test_the_error_falls_with_the_step_at_the_method_s_order(integrator, order):
+    """On a smooth protocol (held excitation, the muscle starting in its isometric state at that
+    activation) halving the step divides the error by 2**order: 4 for TR-BDF2, 2 for backward Euler."""
+    m = create("hill_expanded", f_max=F_MAX)
+    ref = _run(m, 1e-5, 0.3, _smooth, lambda t: 0.6, "trbdf2")[1]
+    errs = []
+    for dt in (0.004, 0.002, 0.001):
+        f = _run(m, dt, 0.3, _smooth, lambda t: 0.6, integrator)[1]
+        errs.append(np.max(np.abs(f - ref[::int(round(dt / 1e-5))])))
+    ratios = np.array(errs[:-1]) / np.array(errs[1:])
+    assert np.all(ratios > 0.75 * 2 ** order) and np.all(ratios < 1.3 * 2 ** order), (errs, ratios)
+
+
+def test_where_the_ce_dynamics_are_stiff_it_does_not_overshoot():
+    """L-stability: a 10 ms step, longer than the CE-tendon time constant, at the onset of a 20 mm/s
+    stretch of a fully active muscle. The exact CE velocity rises to the MTC's and never passes it
+    (the tendon only stretches); TR-BDF2 stays below it (to 1e-4), while the trapezoidal rule alone
+    (the control, same solve) overshoots it by several per cent and rings."""
+    m = create("hill_expanded", f_max=F_MAX)
+    ramp = lambda t: 0.32 + np.where(t > 0.1, (t - 0.1) * 0.02, 0.0)  # noqa: E731
+    t, f, v = _run(m, 0.01, 0.3, ramp, lambda t: 1.0, "trbdf2")
+    assert v.max() <= 0.02 * (1 + 1e-4) and v[-1] == pytest.approx(0.02, rel=1e-3)
+    # the control: trapezoidal rule, v = 2 (l - l_n)/dt - v_n, by the same solve
+    from musclesim.muscles.activation import activation_step
+    from musclesim.muscles.hill import _hill_solve
+    from musclesim.muscles.srs import NO_SRS
+    s = m.initial_state(0.32, 1.0)
+    vt = []
+    for k in range(1, t.size):
+        a = activation_step(m.p, s[K.S_ACT], 1.0, 0.01)
+        lm = ramp(t[k])
+        l_new = _hill_solve(m.p, a, lm, s[K.S_LCE] + 0.005 * s[K.S_VCE], s[K.S_LCE], 0.005, False, 0.0, NO_SRS, 0.0)
+        s[K.S_VCE] = 2 * (l_new - s[K.S_LCE]) / 0.01 - s[K.S_VCE]
+        s[K.S_ACT], s[K.S_LCE] = a, l_new
+        vt.append(s[K.S_VCE])
+    assert max(vt) > 0.02 * 1.03
+
+
+@pytest.mark.parametrize("overrides", [{"tendon": "rigid"}, {"force_velocity": False}])
+def test_without_ce_dynamics_it_is_backward_euler_bit_for_bit(overrides):
+    m = create("hill_expanded", f_max=F_MAX, **overrides)
+    exc = lambda t: 0.3 + 0.5 * (t > 0.05)  # noqa: E731
+    a = _run(m, 0.002, 0.2, _smooth, exc, "trbdf2")
+    b = _run(m, 0.002, 0.2, _smooth, exc, "backward_euler")
+    np.testing.assert_array_equal(a[1], b[1])
+
+
+SLIDE = """<mujoco><option timestep="{dt}" gravity="0 0 0"/>
+<extension><plugin plugin="musclesim.{kind}"/></extension>
+<worldbody><body><joint name="x" type="slide"/><geom size=".03" mass="1"/></body></worldbody>
+<actuator><plugin name="mus" plugin="musclesim.{kind}" joint="x">
+<config key="length_offset" value="0.32"/>{cfg}</plugin></actuator></mujoco>"""
+
+
+def _model(kind="hill_expanded", dt=0.002, **kv):
+    cfg = "".join(f'<config key="{k}" value="{v}"/>' for k, v in kv.items())
+    return mujoco.MjModel.from_xml_string(SLIDE.format(kind=kind, dt=dt, cfg=cfg))
+
+
+def _substeps(m):
+    d = mujoco.MjData(m)
+    d.ctrl[0] = 1.0
+    mujoco.mj_step(m, d)
+    mujoco.mj_step(m, d)
+    return int(plugin.MuscleView(m, d, "mus").substeps)
+
+
+def test_the_integrator_key_sets_the_step_and_auto_sub_steps_follow_it():
+    assert next(iter(plugin.INTEGRATORS["hill_expanded"])) == "trbdf2"
+    assert _substeps(_model()) == round(0.002 / plugin.max_dt("hill_expanded", "trbdf2")) == 1
+    assert _substeps(_model(integrator="backward_euler")) == 8
+    with pytest.raises(ValueError, match=r"muscle \(backward_euler\).*use substeps >= 8 or 'auto'"):
+        _model(integrator="backward_euler", substeps=1)
+
+
+def test_trbdf2_and_backward_euler_agree_to_the_accuracy_they_promise():
+    """Plugin at 2 ms (TR-BDF2, 1 sub-step) and at 0.25 ms (backward Euler, the thesis's step) on
+    an isometric rise and a stretch: within 2.5e-3 F_max of each other (1e-3 + 1.1e-3 from the
+    converged solution, bench_substeps)."""
+    out = {}
+    for integ, dt in (("trbdf2", 0.002), ("backward_euler", 0.00025)):
+        m = _model(dt=dt, integrator=integ, f_max=F_MAX)
+        d = mujoco.MjData(m)
+        d.ctrl[0] = 1.0
+        t = np.arange(int(round(0.6 / dt)) + 1) * dt
+        x = np.clip((t - 0.4) * 0.05, 0.0, 0.002)
+        f = []
+        for k in range(t.size):
+            d.qpos[0], d.qvel[0] = x[k], (0.05 if 0.4 < t[k] < 0.44 else 0.0)
+            mujoco.mj_step(m, d)
+            f.append(plugin.MuscleView(m, d, "mus").force)
+        out[integ] = np.asarray(f)
+    err = np.max(np.abs(out["trbdf2"] - out["backward_euler"][::8]))
+    assert 0 < err < 2.5e-3 * F_MAX
+
+
+def test_a_bad_integrator_is_refused_in_one_line_and_other_kinds_have_no_such_key():
+    with pytest.raises(ValueError, match=r"key 'integrator' = 'rk4': allowed values are 'trbdf2', 'backward_euler'"):
+        _model(integrator="rk4")
+    with pytest.raises(ValueError, match="unrecognized attribute 'plugin:integrator'"):
+        _model(kind="huxley", integrator="trbdf2")
+
+
+def test_convert_passes_the_integrator_and_refuses_it_for_a_kind_without_a_choice():
+    xml = """<mujoco><option timestep="0.002"/><worldbody><body><joint name="j" type="hinge" range="-1 1"/>
+    <geom size=".05" mass="1" pos="0.2 0 0"/><site name="a" pos="0.1 0 0"/></body><site name="b" pos="0.1 0.2 0"/>
+    </worldbody><tendon><spatial name="t"><site site="a"/><site site="b"/></spatial></tendon>
+    <actuator><muscle name="mus" tendon="t" force="500"/></actuator></mujoco>"""
+    spec = mujoco.MjSpec.from_string(xml)
+    out = convert(spec, kind="hill_expanded", overrides={"*": {"integrator": "backward_euler"}})
+    m = out.compile()
+    assert _substeps_of(m) == 8
+    with pytest.raises(SpecError, match=r"integrator = 'trbdf2': allowed values are none"):
+        convert(mujoco.MjSpec.from_string(xml), kind="huxley", overrides={"*": {"integrator": "trbdf2"}})
+
+
+def _substeps_of(m):
+    d = mujoco.MjData(m)
+    d.ctrl[:] = 0.5
+    mujoco.mj_step(m, d)
+    mujoco.mj_step(m, d)
+    return int(plugin.MuscleView(m, d, m.actuator(0).name).substeps)

@@ -60,6 +60,16 @@ def main(argv=None) -> dict:
             for h in STEPS:
                 e, n = force_error(kind, 0.002, substeps=int(round(0.002 / h)), f_max=F_MAX, integrator=integ)
                 errs[f"{h * 1e3:g}"] = e / F_MAX
+            # ``auto``: the kind's MAX_DT, and (TR-BDF2) the error-controlled retries; measured with the table
+            # restored, so that auto takes the kind's real MAX_DT
+            plugin.MAX_DT.update(saved[0])
+            plugin.INTEGRATORS.update(saved[1])
+            e_auto, n_auto = force_error(kind, 0.002, substeps="auto", f_max=F_MAX, integrator=integ)
+            errs["auto"] = e_auto / F_MAX
+            for k in plugin.MAX_DT:
+                plugin.MAX_DT[k] = max(STEPS)
+            for k in plugin.INTEGRATORS:
+                plugin.INTEGRATORS[k] = {i: max(STEPS) for i in plugin.INTEGRATORS[k]}
             # is the reference converged? the same protocol with the reference's sub-step halved
             ref, _ = forces(kind, REFERENCE_DT, substeps=REFERENCE_SUBSTEPS, f_max=F_MAX, integrator=integ)
             ref2, _ = forces(kind, REFERENCE_DT, substeps=2 * REFERENCE_SUBSTEPS, f_max=F_MAX, integrator=integ)
@@ -75,19 +85,20 @@ def main(argv=None) -> dict:
             label = f"`{kind}`" + (f" `{integ}`" + (" (default)" if integ == next(iter(saved[1][kind])) else "")
                                    if integ else "")
             rows.append((label, *(f"{errs[f'{h * 1e3:g}']:.1e}" for h in STEPS),
-                         f"{chosen[key] * 1e3:g} ms ({int(round(0.002 / chosen[key]))})"))
+                         f"{chosen[key] * 1e3:g} ms ({int(round(0.002 / chosen[key]))})", f"{errs['auto']:.1e}"))
     finally:
         plugin.MAX_DT.update(saved[0])
         plugin.INTEGRATORS.update(saved[1])
     res["wall_s"] = time.perf_counter() - t0
     table = markdown_table(("kind (integrator)", *(f"muscle step {h * 1e3:g} ms" for h in STEPS),
-                            "`MAX_DT` (sub-steps at 2 ms)"), rows)
+                            "`MAX_DT` (sub-steps at 2 ms)", "`auto`"), rows)
     moved = max(v for k, v in res["reference_change"].items() if not k.startswith("huxley_thesis"))
     table += ("\n\nLargest force difference from the converged solution (the same kind and integrator at a "
               f"{REFERENCE_DT * 1e6:g} us MuJoCo step with {REFERENCE_SUBSTEPS} muscle sub-steps; halving that moves "
               f"no kind by more than {moved:.0e} F_max but `huxley_thesis`, whose random bins never converge: "
               f"{res['reference_change'].get('huxley_thesis', float('nan')):.0e}), in F_max (600 N), at "
-              "MuJoCo's 2 ms step; protocol of `musclesim.sim.plugin_protocol`.")
+              "MuJoCo's 2 ms step; protocol of `musclesim.sim.plugin_protocol`. `auto`: `substeps = auto`, the "
+              "`MAX_DT` sub-steps and, for TR-BDF2, the error-controlled retries.")
     if not args.no_save:
         print(f"wrote {save('bench_substeps', res, tables={'substeps': table})}")
     return res

@@ -112,8 +112,9 @@ def _substeps(m):
 
 def test_the_integrator_key_sets_the_step_and_auto_sub_steps_follow_it():
     assert next(iter(plugin.INTEGRATORS["hill_expanded"])) == "trbdf2"
-    assert _substeps(_model()) == round(0.002 / plugin.max_dt("hill_expanded", "trbdf2")) == 1
-    assert _substeps(_model(integrator="backward_euler")) == 8
+    # at rest in its isometric state (no transient for the error control to retry)
+    assert _substeps(_model(initial_activation=1)) == round(0.002 / plugin.max_dt("hill_expanded", "trbdf2")) == 1
+    assert _substeps(_model(initial_activation=1, integrator="backward_euler")) == 8
     with pytest.raises(ValueError, match=r"muscle \(backward_euler\).*use substeps >= 8 or 'auto'"):
         _model(integrator="backward_euler", substeps=1)
 
@@ -165,3 +166,57 @@ def _substeps_of(m):
     mujoco.mj_step(m, d)
     mujoco.mj_step(m, d)
     return int(plugin.MuscleView(m, d, m.actuator(0).name).substeps)
+
+
+def test_the_error_estimate_matches_the_local_error_of_one_step():
+    """From one state on a smooth stretch, one TR-BDF2 step of 2 ms against 200 sub-steps of the same
+    interval: the returned estimate (N) is within a factor 3 of the step's real force error."""
+    m = create("hill_expanded", f_max=F_MAX)
+    out = np.empty(K.N_OUT)
+    s0 = m.initial_state(0.32, 0.3)
+    for k in range(40):  # a 4 Hz stretch under rising activation: l_ce has a non-zero third derivative
+        t0, t1 = 0.002 * k, 0.002 * (k + 1)
+        hill_step_trbdf2(m.p, s0, _smooth(t0), _smooth(t1), 0.0, 0.9, 0.002, out)
+    checked = 0
+    for k in range(40, 60):
+        t0, t1 = 0.002 * k, 0.002 * (k + 1)
+        one = s0.copy()
+        est = hill_step_trbdf2(m.p, one, _smooth(t0), _smooth(t1), 0.0, 0.9, 0.002, out)
+        f_one = out[K.OUT_FORCE]
+        fine = s0.copy()
+        for j in range(200):
+            ta, tb = t0 + 1e-5 * j, t0 + 1e-5 * (j + 1)
+            hill_step_trbdf2(m.p, fine, _smooth(ta), _smooth(tb), 0.0, 0.9, 1e-5, out)
+        err = abs(f_one - out[K.OUT_FORCE])
+        if err > 1e-6 * F_MAX:  # where the error is not at rounding level
+            assert err / 3 < est < 3 * err, (k, err, est)
+            checked += 1
+        s0 = one
+    assert checked >= 10
+
+
+def test_auto_sub_steps_take_a_length_jump_in_more_sub_steps_and_stay_accurate():
+    """A 4 mm jump of the MTC length within one 2 ms step (a wrapping tendon changing sides does
+    this): ``auto`` retries that step with more sub-steps and stays within 1e-3 F_max of the
+    converged solution (320 sub-steps), where one fixed sub-step is off by more; on the smooth
+    parts it takes one sub-step."""
+    def run(sub):
+        m = _model(f_max=F_MAX, substeps=sub)
+        d = mujoco.MjData(m)
+        d.ctrl[0] = 0.6
+        x = np.where(np.arange(201) * 0.002 < 0.2, 0.0, -0.004)
+        f, n = [], []
+        for k in range(x.size):
+            d.qpos[0] = x[k]
+            d.qvel[0] = (x[k] - x[k - 1]) / 0.002 if k else 0.0
+            mujoco.mj_step(m, d)
+            v = plugin.MuscleView(m, d, "mus")
+            f.append(v.force)
+            n.append(v.substeps)
+        return np.asarray(f), np.asarray(n)
+    ref, _ = run(320)
+    auto, n = run("auto")
+    one, _ = run(1)
+    assert np.max(np.abs(auto - ref)) < 1e-3 * F_MAX
+    assert np.max(np.abs(one - ref)) > 1e-3 * F_MAX
+    assert n.max() > 4 and np.median(n[150:]) == 1

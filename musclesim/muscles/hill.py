@@ -271,6 +271,8 @@ TRBDF2_GAMMA = 0.5857864376269049
 _TB_C1 = 1.0 / (TRBDF2_GAMMA * (2.0 - TRBDF2_GAMMA))
 _TB_C0 = (1.0 - TRBDF2_GAMMA) ** 2 / (TRBDF2_GAMMA * (2.0 - TRBDF2_GAMMA))
 _TB_H = (1.0 - TRBDF2_GAMMA) / (2.0 - TRBDF2_GAMMA)
+# its local error: (-3 g^2 + 4 g - 2) / (12 (2 - g)) h^3 times the third derivative (Hosea & Shampine 1996)
+_TB_ERR = (-3.0 * TRBDF2_GAMMA ** 2 + 4.0 * TRBDF2_GAMMA - 2.0) / (12.0 * (2.0 - TRBDF2_GAMMA))
 # a stage's Newton iteration stops at a step below this many optimal CE lengths (``_hill_solve``)
 TRBDF2_STEP_TOL = 1e-9
 
@@ -285,10 +287,15 @@ def hill_step_trbdf2(p, s, l_mtc_prev, l_mtc_next, v_mtc, u, dt, out):
     two equilibrium solves per step where :func:`hill_step` (backward Euler, the thesis's) takes
     one: on the sub-step protocol (``bench/bench_substeps.py``) its error at a 2 ms step is below
     backward Euler's at 0.25 ms. A rigid tendon, or no force-velocity relation, has no CE dynamics:
-    both integrators are the same step there."""
+    both integrators are the same step there.
+
+    Returns an estimate of the step's local error in the MTC force (N): the tendon stiffness (at
+    least F_max / (0.05 l_se_slack)) times the local error of l_ce, C h^3 times its third
+    derivative, which the divided difference of the three CE velocities (at t, t + gamma dt,
+    t + dt) gives; 0 without CE dynamics."""
     if p[P_RIGID] != 0.0 or p[P_USE_FV] == 0.0:
         hill_step(p, s, l_mtc_next, v_mtc, u, np.bool_(False), dt, out)
-        return
+        return 0.0
     g = TRBDF2_GAMMA
     a0 = s[S_ACT]
     l_n = s[S_LCE]
@@ -305,7 +312,14 @@ def hill_step_trbdf2(p, s, l_mtc_prev, l_mtc_next, v_mtc, u, dt, out):
     base = _TB_C1 * l_g - _TB_C0 * l_n
     h = _TB_H * dt
     l_1 = _hill_solve(p, a1, l_mtc_next, base, l_g + (l_g - l_n) * ((1.0 - g) / g), h, False, 0.0, NO_SRS, tol)
+    v_g = 2.0 * (l_g - l_n) / (g * dt) - v_n
+    v_1 = (l_1 - base) / h
     s[S_ACT] = a1
     s[S_LCE] = l_1
-    s[S_VCE] = (l_1 - base) / h
+    s[S_VCE] = v_1
     hill_evaluate(p, s, l_mtc_next, out)
+    # the CE length's error as a force: the tendon's stiffness, at least that of a tendon stretched 5 %
+    # at F_max (so that a slack tendon, which carries nothing now, still counts the state's error)
+    _fse, kse = series_element(p, l_mtc_next - l_1)
+    k = max(kse, p[P_FMAX] / (0.05 * p[P_SE_SLACK]))
+    return k * abs(2.0 * _TB_ERR * dt * ((v_1 - v_g) / (1.0 - g) - (v_g - v_n) / g))

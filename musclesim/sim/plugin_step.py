@@ -58,26 +58,53 @@ QUANTITIES = {"mtc_length": P.Q_L, "mtc_velocity": P.Q_V, "excitation": P.Q_U, "
 
 
 @kernel
-def substep(kind, integ, p, s, l0, l1, v0, v1, u, dt, n, out):
+def substep(kind, integ, adaptive, p, s, l0, l1, v0, v1, u, dt, n, out):
     """Advance muscle state ``s`` over ``dt`` in ``n`` equal sub-steps, the MTC length and velocity
     linear from (``l0``, ``v0``) to (``l1``, ``v1``); the last sub-step ends exactly at ``l1``. Each
     sub-step is the kind's own step (``integ == INTEG_OWN``, the callback path's) or TR-BDF2
-    (``musclesim.muscles.hill.hill_step_trbdf2``, Hill_expanded).
+    (``musclesim.muscles.hill.hill_step_trbdf2``, Hill_expanded). With TR-BDF2 and ``adaptive``
+    (``substeps = auto``) a step whose local force error estimate exceeds ``TRBDF2_TOL`` F_max is
+    taken again from its start with more sub-steps (the local error falls as h^3), until the
+    estimate is met or the sub-steps reach ``TRBDF2_MAX_SUB`` times ``n``. Returns the sub-steps taken.
     (``np.bool_(False)``: a run-time bool, see "one compile per kernel" in :mod:`musclesim.muscles.kernels`.)"""
-    h = dt / n
     if integ == P.INTEG_TRBDF2:
-        la = l0
-        for k in range(1, n):
-            w = k / n
-            lb = l0 + (l1 - l0) * w
-            hill_step_trbdf2(p, s, la, lb, v0 + (v1 - v0) * w, u, h, out)
-            la = lb
-        hill_step_trbdf2(p, s, la, l1, v1, u, h, out)
-        return
+        a0, lce0, vce0 = s[K.S_ACT], s[K.S_LCE], s[K.S_VCE]
+        est = _trbdf2_run(p, s, l0, l1, v0, v1, u, dt, n, out)
+        tol = TRBDF2_TOL * p[K.P_FMAX]
+        n_cap = n * TRBDF2_MAX_SUB
+        while adaptive and est > tol and n < n_cap:
+            grow = max(2, int(math.ceil((est / tol) ** (1.0 / 3.0))))
+            s[K.S_ACT], s[K.S_LCE], s[K.S_VCE] = a0, lce0, vce0
+            n = min(n * grow, n_cap)
+            est = _trbdf2_run(p, s, l0, l1, v0, v1, u, dt, n, out)
+        return n
+    h = dt / n
     for k in range(1, n):
         w = k / n
         K.step_any(kind, p, s, l0 + (l1 - l0) * w, v0 + (v1 - v0) * w, u, np.bool_(False), h, out)
     K.step_any(kind, p, s, l1, v1, u, np.bool_(False), h, out)
+    return n
+
+
+#: TR-BDF2's local force error per MuJoCo step, in F_max, above which ``substeps = auto`` takes the
+#: step again with more sub-steps (bench/bench_substeps_models.py measures what it gives)
+TRBDF2_TOL = 3e-4
+#: at most this many times the sub-steps of the first try
+TRBDF2_MAX_SUB = 256
+
+
+@kernel
+def _trbdf2_run(p, s, l0, l1, v0, v1, u, dt, n, out):
+    """``n`` TR-BDF2 sub-steps over ``dt``; returns the largest local force error estimate (N)."""
+    h = dt / n
+    la = l0
+    est = 0.0
+    for k in range(1, n):
+        w = k / n
+        lb = l0 + (l1 - l0) * w
+        est = max(est, hill_step_trbdf2(p, s, la, lb, v0 + (v1 - v0) * w, u, h, out))
+        la = lb
+    return max(est, hill_step_trbdf2(p, s, la, l1, v1, u, h, out))
 
 
 @njit(cache=True)  # carray views need numba's runtime (the kernels themselves do not)
@@ -127,7 +154,7 @@ def _update(q_addr, rec, alen_l, avel_l, u, dt):
     elif q[P.Q_SLACK] != 0.0:  # taken up again: the isometric state here, at the current activation
         _isometric(kind, p, s, l1, s[K.S_ACT], q, out)
     else:
-        substep(kind, r[P.R_INTEG], p, s, q[P.Q_L], l1, q[P.Q_V], avel_l, u, dt, n, out)
+        n = substep(kind, r[P.R_INTEG], r[P.R_SUB] <= 0, p, s, q[P.Q_L], l1, q[P.Q_V], avel_l, u, dt, n, out)
         ok = True
         for j in range(K.N_OUT):
             if not math.isfinite(out[j]):

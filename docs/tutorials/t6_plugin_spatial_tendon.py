@@ -16,8 +16,9 @@ elastic force rise that outlasts the stretch) with Hill_expanded's viscous one. 
 # as in the model card (SI units): ``f_max`` (N), ``l_ce_opt`` (m) and the plugin's own
 # ``length_offset`` (m, added to the tendon's length: here the path is 0.26 m long, the MTC 0.32 m)
 # and ``initial_activation`` (the isometric state that ``mj_resetData`` restores). The time step is
-# 1 ms: the plugin sub-steps the muscle (``substeps="auto"``: Huxley 0.5 ms, Hill_expanded 0.25 ms,
-# the largest steps within 1e-3 F_max of a 0.25 ms run).
+# 1 ms: the plugin sub-steps the muscle (``substeps="auto"``: Huxley in 0.5 ms steps, the largest within
+# 1e-3 F_max of the converged solution; Hill_expanded by TR-BDF2 in one 1 ms step, more where its own
+# error estimate asks).
 import argparse
 from pathlib import Path
 

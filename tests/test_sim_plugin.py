@@ -69,7 +69,8 @@ def test_the_plugin_form_of_a_bundled_model_equals_the_callback_path_bit_for_bit
     sim = Simulation.load(name, kind=kind, activation=0.3)
     m = load_plugin_model(name, kind=kind, activation=0.3, shared=shared)
     n = sim.n_muscles
-    assert m.nplugin == (1 if shared else n) + len(sim.muscles.spec.joint_passive)
+    njp = len(sim.muscles.spec.joint_passive)
+    assert m.nplugin == (1 if shared else n) + (min(njp, 1) if shared else njp)
     d = mujoco.MjData(m)
     mujoco.mj_forward(m, d)
     u = np.linspace(0.5, 0.2, n)
@@ -348,6 +349,29 @@ def test_the_passive_joint_plugin_gives_eq_2_45():
     assert plugin.muscles(m, d) == {}       # not a muscle
     with pytest.raises(ValueError, match="no joint named 'c'"):
         mujoco.MjModel.from_xml_string(xml.replace('value="a b"', 'value="a c"'))
+
+
+def test_one_passive_joint_instance_drives_several_actuators():
+    # angle_joints: one group per actuator, the joints of a group joined by '+'
+    xml = """<mujoco><extension><plugin plugin="musclesim.joint_passive">
+    <instance name="jp"><config key="angle_joints" value="a a+b"/><config key="rest" value="0.2 0.5"/>
+    <config key="t_max" value="10"/><config key="shape" value="18 12"/><config key="range" value="1.5"/>
+    </instance></plugin></extension>
+    <worldbody><body><joint name="a" type="hinge"/><geom size=".1" mass="1"/>
+    <body><joint name="b" type="hinge"/><geom size=".1" mass="1"/></body></body></worldbody>
+    <actuator><plugin instance="jp" joint="a"/><plugin instance="jp" joint="b"/></actuator></mujoco>"""
+    m = mujoco.MjModel.from_xml_string(xml)
+    assert m.nplugin == 1
+    d = mujoco.MjData(m)
+    d.qpos[:] = [0.9, 0.35]                 # angles 0.9 rad (0.7 above rest) and 1.25 rad (0.75 above)
+    mujoco.mj_forward(m, d)
+    want = [-10.0 / (np.exp(18.0) - 1.0) * (np.exp(18.0 / 1.5 * 0.7) - 1.0),
+            -10.0 / (np.exp(12.0) - 1.0) * (np.exp(12.0 / 1.5 * 0.75) - 1.0)]
+    assert d.actuator_force == pytest.approx(want, rel=1e-12)
+    with pytest.raises(ValueError, match="key 'rest' has 3 values for the 2 actuators"):
+        mujoco.MjModel.from_xml_string(xml.replace('value="0.2 0.5"', 'value="0.2 0.5 0.1"'))
+    with pytest.raises(ValueError, match=r"key 'range' = '-1': allowed range is \(0, inf\) \(value 2 of 2\)"):
+        mujoco.MjModel.from_xml_string(xml.replace('key="range" value="1.5"', 'key="range" value="1.5 -1"'))
 
 
 def test_registration_is_idempotent_and_lists_every_kind():

@@ -62,7 +62,8 @@ _TRN_OK = {3: "tendon", 0: "joint", 1: "joint"}  # mjTRN_TENDON, mjTRN_JOINT, mj
 
 #: the passive joint torque of the thesis arms ([T] eq. 2.45) as an actuator plugin on a joint (its
 #: config keys: ``angle_joints``, names of the joints whose angles add up to the angle, and the
-#: ``rest`` (rad), ``t_max`` (N m), ``shape`` (-), ``range`` (rad) of musclesim.sim.spec.JointPassiveSpec)
+#: ``rest`` (rad), ``t_max`` (N m), ``shape`` (-), ``range`` (rad) of musclesim.sim.spec.JointPassiveSpec);
+#: one shared instance may drive several such actuators (:func:`_passive_entries`), which costs less per step
 JOINT_PASSIVE = "joint_passive"
 _JP_KEYS = ("angle_joints", "rest", "t_max", "shape", "range")
 
@@ -268,26 +269,34 @@ class _Passive:
 
 @functools.lru_cache(maxsize=128)
 def _passive_entries(config: tuple[tuple[str, str], ...], n: int) -> tuple[_Passive, ...]:
+    """The passive torques of a ``joint_passive`` instance driving ``n`` actuators: each value one for
+    all or one per actuator, in actuator order; one actuator's ``angle_joints`` are its joint names
+    separated by spaces (one actuator) or by ``+`` (``"shoulder shoulder+elbow"``, two actuators)."""
     cfg = dict(config)
     missing = [k for k in _JP_KEYS if not cfg.get(k)]
     if missing:
         raise _ConfigError(f"missing config key(s) {', '.join(missing)} (keys: {', '.join(_JP_KEYS)})")
-    if n != 1:
-        raise _ConfigError(f"one musclesim.joint_passive instance per actuator (this one drives {n})")
-    joints = tuple(cfg["angle_joints"].split())
-    if not 1 <= len(joints) <= 4:
-        raise _ConfigError(f"key 'angle_joints' = '{cfg['angle_joints']}': 1 to 4 joint names")
-    vals = {}
-    for key, lo in (("rest", None), ("t_max", 0.0), ("shape", 0.0), ("range", 0.0)):
-        try:
-            v = float(cfg[key])
-        except ValueError:
-            raise _ConfigError(f"key '{key}' = '{cfg[key]}': expected a number") from None
-        if not math.isfinite(v) or (lo is not None and v <= lo):
-            raise _ConfigError(f"key '{key}' = '{cfg[key]}': allowed range is "
-                               f"{'(-inf, inf)' if lo is None else '(0, inf)'}")
-        vals[key] = v
-    return (_Passive(joints, **vals),)
+    groups = [cfg["angle_joints"].replace("+", " ")] if n == 1 else _split("angle_joints", cfg["angle_joints"], n)
+    per_key = {key: _split(key, cfg[key], n) for key in ("rest", "t_max", "shape", "range")}
+    out = []
+    for i in range(n):
+        where = f" (value {i + 1} of {n})" if n > 1 else ""
+        joints = tuple(groups[i].replace("+", " ").split())
+        if not 1 <= len(joints) <= 4:
+            raise _ConfigError(f"key 'angle_joints' = '{cfg['angle_joints']}': 1 to 4 joint names{where}")
+        vals = {}
+        for key, lo in (("rest", None), ("t_max", 0.0), ("shape", 0.0), ("range", 0.0)):
+            text = per_key[key][i]
+            try:
+                v = float(text)
+            except ValueError:
+                raise _ConfigError(f"key '{key}' = '{text}': expected a number{where}") from None
+            if not math.isfinite(v) or (lo is not None and v <= lo):
+                raise _ConfigError(f"key '{key}' = '{text}': allowed range is "
+                                   f"{'(-inf, inf)' if lo is None else '(0, inf)'}{where}")
+            vals[key] = v
+        out.append(_Passive(joints, **vals))
+    return tuple(out)
 
 
 def _joint_qposadr(m: int, name: str) -> int:
@@ -321,10 +330,11 @@ def _py_init(m: int, d: int, instance: int) -> int:
         trn = _i32_array(m, o["mjModel.actuator_trntype"], nu)
         dt = ctypes.c_double.from_address(m + o["mjModel.opt.timestep"]).value
         if kind == JOINT_PASSIVE:
-            if int(trn[acts[0]]) not in (0, 1):
-                raise _ConfigError(f"actuator {_actuator_name(m, acts[0])}: the transmission must be a joint")
-            return _install(m, d, instance, _passive_buffer(entries[0], acts[0],
-                                                            [_joint_qposadr(m, j) for j in entries[0].joints]))
+            for act in acts:
+                if int(trn[act]) not in (0, 1):
+                    raise _ConfigError(f"actuator {_actuator_name(m, act)}: the transmission must be a joint")
+            return _install(m, d, instance, _passive_buffer(entries, acts,
+                                                            [[_joint_qposadr(m, j) for j in e.joints] for e in entries]))
         for act, e in zip(acts, entries):
             if int(trn[act]) not in _TRN_OK:
                 raise _ConfigError(f"actuator {_actuator_name(m, act)}: the transmission must be a tendon "
@@ -355,20 +365,23 @@ def _install(m: int, d: int, instance: int, buf: np.ndarray) -> int:
     return 0
 
 
-def _passive_buffer(e: _Passive, act: int, qadr: list[int]) -> np.ndarray:
-    words = P.I_N + 1 + P.R_N + P.J_N
+def _passive_buffer(entries: tuple[_Passive, ...], acts: list[int], qadrs: list[list[int]]) -> np.ndarray:
+    nm = len(entries)
+    words = P.I_N + nm * (1 + P.R_N + P.J_N)
     buf = np.zeros(words, dtype=np.float64)
     ints = buf.view(np.int64)
-    ints[P.I_NM], ints[P.I_BYTES], ints[P.I_NSTATE] = 1, 8 * words, 0
-    at = P.I_N + 1
-    ints[P.I_N] = at
-    ints[at + P.R_KIND] = P.KIND_JOINT_PASSIVE
-    ints[at + P.R_ACT] = act
-    jp = buf[at + P.R_N:]
-    jp[P.J_REST], jp[P.J_SHAPE], jp[P.J_RANGE] = e.rest, e.shape, e.range
-    jp[P.J_SCALE] = e.t_max / (math.exp(e.shape) - 1.0)  # math.exp: the libm exp the compiled code calls
-    jp[P.J_NJ] = len(qadr)
-    jp[P.J_QADR:P.J_QADR + len(qadr)] = qadr
+    ints[P.I_NM], ints[P.I_BYTES], ints[P.I_NSTATE] = nm, 8 * words, 0
+    at = P.I_N + nm
+    for k, (e, act, qadr) in enumerate(zip(entries, acts, qadrs)):
+        ints[P.I_N + k] = at
+        ints[at + P.R_KIND] = P.KIND_JOINT_PASSIVE
+        ints[at + P.R_ACT] = act
+        jp = buf[at + P.R_N:at + P.R_N + P.J_N]
+        jp[P.J_REST], jp[P.J_SHAPE], jp[P.J_RANGE] = e.rest, e.shape, e.range
+        jp[P.J_SCALE] = e.t_max / (math.exp(e.shape) - 1.0)  # math.exp: the libm exp the compiled code calls
+        jp[P.J_NJ] = len(qadr)
+        jp[P.J_QADR:P.J_QADR + len(qadr)] = qadr
+        at += P.R_N + P.J_N
     return buf
 
 

@@ -57,7 +57,8 @@ def plugin_spec(muscles: MuscleSet, xml_path, *, activation: float | Sequence[fl
     ``shared=True`` gives the muscles of one kind one plugin instance (each ``<config>`` value a
     list, one per actuator), which costs less per step than an instance per muscle (``False``).
     The passive joint torques of a ``[[joint_passive]]`` table (thesis eq. 2.45) become
-    ``musclesim.joint_passive`` actuators on their joints; ``omit_joint_passive=True`` leaves them
+    ``musclesim.joint_passive`` actuators on their joints (with ``shared``, one instance for all of
+    them; MuJoCo's plugin machinery is paid per instance); ``omit_joint_passive=True`` leaves them
     out (as in ``bench/bench_coupling.py``'s built-in arm, for a like-for-like timing; not for results)."""
     register()
     a = np.broadcast_to(np.asarray(activation, dtype=float), (len(muscles.muscles),))
@@ -75,11 +76,16 @@ def plugin_spec(muscles: MuscleSet, xml_path, *, activation: float | Sequence[fl
     if muscles.spec.joint_passive and not omit_joint_passive:
         spec.activate_plugin(plugin_name(JOINT_PASSIVE))
     # each replaced actuator keeps its place (the order MuJoCo sums the actuators' forces in)
-    for jp in ([] if omit_joint_passive else muscles.spec.joint_passive):
-        inst = spec.add_plugin(name=f"musclesim:{jp.actuator}", plugin_name=plugin_name(JOINT_PASSIVE), active=True)
-        inst.config = {"angle_joints": " ".join(jp.angle_joints), "rest": repr(float(jp.rest)),
-                       "t_max": repr(float(jp.t_max)), "shape": repr(float(jp.shape)), "range": repr(float(jp.range))}
-        _to_plugin(spec.actuator(jp.actuator), inst)
+    jps = [] if omit_joint_passive else list(muscles.spec.joint_passive)
+    groups = [jps] if shared and jps else [[jp] for jp in jps]  # one instance for all (cheaper per step)
+    for group in groups:
+        name = "musclesim:joint_passive" if len(groups) == 1 and len(group) > 1 else f"musclesim:{group[0].actuator}"
+        inst = spec.add_plugin(name=name, plugin_name=plugin_name(JOINT_PASSIVE), active=True)
+        inst.config = {"angle_joints": " ".join("+".join(jp.angle_joints) for jp in group),
+                       **{key: " ".join(repr(float(getattr(jp, key))) for jp in group)
+                          for key in ("rest", "t_max", "shape", "range")}}
+        for jp in group:
+            _to_plugin(spec.actuator(jp.actuator), inst)
     for b, c in zip(muscles.muscles, configs):
         inst = instances.get(b.kind)
         if inst is None:

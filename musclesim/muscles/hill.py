@@ -64,6 +64,34 @@ def _hill_afl(p, a, l_ce):
     return afl, a * dfl
 
 
+@kernel(inline="always")
+def _hill_fv_dvmax(p, v, vmax):
+    """dF_V/dvmax (s/m) at CE velocity v, exact: shortening -Vsh (1 + Vsh) v / (Vsh vmax - v)^2,
+    lengthening Vsh Vshl (1 - Vml) v / (Vsh Vshl vmax + v)^2; 0 at and below -vmax, and without F_V."""
+    if p[P_USE_FV] == 0.0 or v <= -vmax:
+        return 0.0
+    vsh = p[P_VSH]
+    if v <= 0.0:
+        den = vsh * vmax - v
+        return -vsh * (1.0 + vsh) * v / (den * den)
+    den = vsh * p[P_VSHL] * vmax + v
+    return vsh * p[P_VSHL] * (1.0 - p[P_VML]) * v / (den * den)
+
+
+@kernel(inline="always")
+def _hill_ce_newton(p, a, l_ce, v):
+    """:func:`_hill_ce` for the CE-length solve's residual: the same force and dF/dv, with dF/dl from
+    the exact dF_V/dvmax (:func:`_hill_fv_dvmax`, one F_V evaluation fewer). The solve's Jacobian only
+    steers the Newton iterates; the reported stiffness stays :func:`_hill_ce`'s."""
+    afl, dafl = _hill_afl(p, a, l_ce)
+    vmax = hill_vmax(p, afl)
+    fv, dfv = hill_fv(p, v, vmax)
+    fmax = p[P_FMAX]
+    dvmax = p[P_VVM] * p[P_VER] * dafl
+    return (fmax * afl * fv, fmax * (dafl * fv + afl * _hill_fv_dvmax(p, v, vmax) * dvmax),
+            fmax * afl * dfv)
+
+
 @kernel
 def _hill_ce(p, a, l_ce, v):
     """CE force (N), dF/dl (N/m), dF/dv (N s/m) of the Hill CE."""
@@ -95,7 +123,7 @@ def _hill_residual(p, a, l, l_mtc, l_old, dt, quasi_static, x_old, keep):
         v = (l - l_old) / dt
     fse, kse = series_element(p, l_mtc - l)
     fpe, kpe = parallel_element(p, l)
-    fce, dfl, dfv = _hill_ce(p, a, l, v)
+    fce, dfl, dfv = _hill_ce_newton(p, a, l, v)
     r = fse - fpe - fce
     dr = -kse - kpe - dfl
     if not quasi_static:

@@ -13,6 +13,7 @@
                                    [--executor local|dask] [--address tcp://HOST:PORT]
     musclesim render TARGET [--muscle M] [--camera NAME] [--out FILE.mp4|.gif] [--fps N] [--width W --height H]
                             [--force] ...      (musclesim.render.command; `run ... --video` too)
+    musclesim render --model FILE.xml|MYO_SIM_NAME [--muscle M] [--out FILE] [--duration S] [--seed N] ...
 
 ``main(argv)`` returns the exit status: 0 success, 2 bad input (one line on stderr, no traceback),
 130 interrupted (Ctrl-C), 143 terminated (SIGTERM, handled like Ctrl-C): nothing is left that looks
@@ -367,7 +368,8 @@ def main(argv: list[str] | None = None) -> int:
             from .. import envs
             from ..experiments import registry
 
-            return render_command.run(args, registry.render_targets(envs.ALL_TASKS, envs.load))  # + DOMAIN-TASK
+            return render_command.run(args, registry.render_targets(envs.ALL_TASKS, envs.load,  # + DOMAIN-TASK
+                                                                    envs.load_model))  # + --model
         if args.command == "fit":
             return _cmd_fit(args)
         if args.command == "convert":

@@ -63,7 +63,7 @@ from dm_control.mujoco import wrapper
 from dm_control.rl import control
 
 from musclesim.muscles import OUTPUT_NAMES
-from musclesim.render.paths import colour
+from musclesim.render.paths import MUSCLE_VIEW, MUSCLE_VIEW_AZIMUTH, MUSCLE_VIEW_ELEVATION, colour, tendon_framing
 from musclesim.sim import excitation as excitation_rule
 from musclesim.sim.errors import ModelFileError, MuscleError, SpecError
 from musclesim.sim.plugin import check as check_plugins
@@ -165,6 +165,14 @@ class PluginPhysics(dm_mujoco.Physics):
     def muscle_kinds(self) -> tuple[str, ...]:
         """The musclesim kind of each muscle."""
         return self._muscles.kinds
+
+    @property
+    def muscle_tendons(self) -> tuple[str, ...]:
+        """The tendon each muscle pulls on (``""`` for a muscle on a joint or another transmission), in
+        actuator order: what a video colours (:func:`musclesim.render.scenes.episode_clip`)."""
+        m = self.model.ptr
+        return tuple(mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_TENDON, int(t)) or "" if t >= 0 else ""
+                     for t in self._tendons)
 
     @property
     def n_muscles(self) -> int:
@@ -303,14 +311,8 @@ class PluginPhysics(dm_mujoco.Physics):
 
     def muscle_view(self) -> tuple[np.ndarray, float]:
         """``(lookat, distance)`` (m) of a camera that frames the muscles' tendon paths (their points'
-        centre, 1.5x their largest extent, at least 0.3 m)."""
-        m, d = self.model.ptr, self.data.ptr
-        xyz = d.wrap_xpos.reshape(-1, 3)
-        pts = [xyz[d.ten_wrapadr[t]:d.ten_wrapadr[t] + d.ten_wrapnum[t]] for t in self._tendons if t >= 0]
-        pts = np.concatenate(pts) if pts else d.xpos[1:]
-        pts = pts[np.any(pts != 0, axis=1)] if np.any(pts != 0) else pts
-        lo, hi = pts.min(axis=0), pts.max(axis=0)
-        return (lo + hi) / 2, max(0.3, 1.5 * float(np.max(hi - lo)))
+        centre, 1.5x their largest extent, at least 0.3 m: :func:`musclesim.render.paths.tendon_framing`)."""
+        return tendon_framing(self.data.ptr, self._tendons.tolist())
 
     def render(self, height: int = 240, width: int = 320, camera_id: int | str = -1, *args, muscles: bool = True,
                **kwargs) -> np.ndarray:
@@ -321,12 +323,12 @@ class PluginPhysics(dm_mujoco.Physics):
             self.colour_muscles()
         else:
             self.model.ptr.tendon_rgba[:] = self._rgba0
-        if camera_id == "muscles" and mujoco.mj_name2id(self.model.ptr, mujoco.mjtObj.mjOBJ_CAMERA, "muscles") < 0:
+        if camera_id == MUSCLE_VIEW and mujoco.mj_name2id(self.model.ptr, mujoco.mjtObj.mjOBJ_CAMERA, MUSCLE_VIEW) < 0:
             from dm_control.mujoco.engine import MovableCamera
 
             cam = MovableCamera(self, height, width)
             lookat, distance = self.muscle_view()
-            cam.set_pose(lookat, distance, 90.0, -10.0)
+            cam.set_pose(lookat, distance, MUSCLE_VIEW_AZIMUTH, MUSCLE_VIEW_ELEVATION)
             return cam.render(*args, **kwargs)
         return super().render(height, width, camera_id, *args, **kwargs)
 

@@ -145,6 +145,11 @@ class MusclePhysics(dm_mujoco.Physics):
         return tuple(b.kind for b in self.simulation.muscles.muscles)
 
     @property
+    def muscle_tendons(self) -> tuple[str, ...]:
+        """The fixed tendon of each muscle, in muscle (action) order (what a video draws)."""
+        return tuple(b.tendon for b in self.simulation.muscles.muscles)
+
+    @property
     def n_muscles(self) -> int:
         """Number of muscles (the action's length)."""
         return len(self._muscle_names)

@@ -164,14 +164,15 @@ def _scene(build: Callable[[Mapping[str, Any], str], Any], name: str, kind: str,
     return build(load(name, quick=quick), kind)
 
 
-def render_targets(environments: Sequence[tuple[str, str]] = (), load_env: Callable[..., Any] | None = None
-                   ) -> render_scenes.Targets:
+def render_targets(environments: Sequence[tuple[str, str]] = (), load_env: Callable[..., Any] | None = None,
+                   load_model: Callable[..., Any] | None = None) -> render_scenes.Targets:
     """What ``musclesim render`` and ``run --video`` look names up in: the render layer's scenes,
     every experiment's ``scenes()`` (each built from its scenario's config, ``[quick]`` with
-    ``quick``), and the environments ``(domain, task)`` made by ``load_env``
-    (``musclesim.envs.ALL_TASKS`` and ``musclesim.envs.load``, handed over by the command)."""
+    ``quick``), the environments ``(domain, task)`` made by ``load_env``
+    (``musclesim.envs.ALL_TASKS`` and ``musclesim.envs.load``, handed over by the command), and
+    ``render --model``'s pose task of any model, made by ``load_model`` (``musclesim.envs.load_model``)."""
     found: dict[str, tuple[Callable[[str, bool], Any], str]] = {}
     for mod in EXPERIMENTS:
         for name, (build, model) in mod.scenes().items():
             found[name] = (functools.partial(_scene, build, name), model)
-    return render_scenes.targets(found, environments, load_env)
+    return render_scenes.targets(found, environments, load_env, load_model)

@@ -6,11 +6,17 @@
                             [--width W --height H] [--speed S] [--layout side|sequence]
                             [--colour activation|force] [--quality auto|fast|full]
                             [--policy random|zero|U|MODULE:FUNCTION] [--seed N] [--duration S] [--quick] [--force]
+    musclesim render --model FILE.xml|MYO_SIM_NAME [--muscle M] [--out FILE] [--policy ...] [--seed N]
+                            [--duration S] ...
 
-TARGET is a scene (a :class:`musclesim.render.scenes.Targets` the caller hands over: exp2a, exp2b, exp3, wrist), an
-environment ``DOMAIN-TASK`` (``musclesim.envs``, e.g. ``arm2dof-reach``) or a recording saved with
-:func:`musclesim.render.save_recording` (``.npz``; nothing is simulated). Every input is checked
-before anything is simulated; mistakes are :class:`~musclesim.io.UserError` s (one line, exit 2).
+TARGET is a scene (a :class:`musclesim.render.scenes.Targets` the caller hands over: exp2a, exp2b, exp3, wrist,
+myoelbow_compare), an environment ``DOMAIN-TASK`` (``musclesim.envs``, e.g. ``arm2dof-reach``) or a recording
+saved with :func:`musclesim.render.save_recording` (``.npz``; nothing is simulated). ``--model`` instead
+renders an episode of the pose task of any MJCF model (``musclesim.envs.load_model``: an MJCF path, or a
+``myo_sim`` name such as ``myoelbow`` when MyoSuite's models are installed), its MuJoCo muscles converted to
+``--muscle``, the spatial tendons coloured by activation, seen by the camera ``muscles`` (framing them)
+unless ``--camera`` names another. Every input is checked before anything is simulated; mistakes are
+:class:`~musclesim.io.UserError` s (one line, exit 2).
 """
 
 from __future__ import annotations
@@ -33,11 +39,16 @@ __all__ = ["add_parser", "run", "add_video_option", "check_video", "video_after_
 def add_parser(sub) -> argparse.ArgumentParser:
     """Add the ``render`` sub-command to an argparse ``sub`` (from ``add_subparsers``)."""
     r = sub.add_parser("render", help="render a video of a scene, an environment or a saved recording (MP4/GIF)")
-    r.add_argument("target", metavar="TARGET",
-                   help="a scene (exp2a, exp2b, exp3, wrist), an environment DOMAIN-TASK (e.g. arm2dof-reach) "
-                        "or a saved recording FILE.npz")
+    r.add_argument("target", metavar="TARGET", nargs="?", default=None,
+                   help="a scene (exp2a, exp2b, exp3, wrist, myoelbow_compare), an environment DOMAIN-TASK "
+                        "(e.g. arm2dof-reach) or a saved recording FILE.npz; or leave it out and give --model")
+    r.add_argument("--model", default=None, metavar="FILE.xml|MYO_SIM_NAME",
+                   help="instead of TARGET: an episode of the pose task (musclesim.envs.load_model) on any MJCF model "
+                        "or MyoSuite model name (myoelbow, myoarm, ...; needs myo-sim), its MuJoCo muscles "
+                        "converted to --muscle, tendons coloured by activation; camera 'muscles' by default")
     r.add_argument("--muscle", default="huxley", metavar="|".join(KINDS), help="muscle model (default huxley)")
-    r.add_argument("--camera", default=None, metavar="NAME", help="camera of the model (default: the scene's)")
+    r.add_argument("--camera", default=None, metavar="NAME",
+                   help="camera of the model (default: the scene's; with --model: 'muscles', a view framing them)")
     r.add_argument("--out", type=Path, default=None, metavar="FILE",
                    help="output .mp4 (H.264) or .gif (default: TARGET-MUSCLE.mp4 in the current folder)")
     r.add_argument("--fps", type=float, default=30.0, metavar="N", help="video frame rate (default 30)")
@@ -52,11 +63,14 @@ def add_parser(sub) -> argparse.ArgumentParser:
     r.add_argument("--quality", choices=("auto", "fast", "full"), default="auto",
                    help="shadows/reflections: auto = off on software OpenGL (default), full = on")
     r.add_argument("--policy", default="random", metavar="random|zero|U|MODULE:FUNCTION",
-                   help="environments: random excitations, zero, a constant U in [0, 1], or a trained policy "
+                   help="environments and --model: random excitations (uniform in [0, 1], drawn anew each "
+                        "control step from --seed), zero, a constant U in [0, 1], or a trained policy "
                         "MODULE:FUNCTION, a function of the dm_control time step returning the action "
                         "(imported from the current folder or the installed packages; default random)")
-    r.add_argument("--seed", type=int, default=0, metavar="N", help="environments: task and policy seed (default 0)")
-    r.add_argument("--duration", type=float, default=None, metavar="S", help="environments: seconds (default 3)")
+    r.add_argument("--seed", type=int, default=0, metavar="N",
+                   help="environments and --model: task and policy seed (default 0)")
+    r.add_argument("--duration", type=float, default=None, metavar="S",
+                   help="environments: seconds (default 3); --model: seconds (default 2)")
     r.add_argument("--quick", action="store_true", help="short runs (tests)")
     r.add_argument("--force", action="store_true", help="replace an existing output file")
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -90,6 +104,14 @@ def _check_camera(model, camera) -> None:
         camera_id(model, camera)
 
 
+def _scene_model(model):
+    """A scene's ``MjModel``, from its shipped model name or the function that makes it."""
+    if callable(model):
+        return model()
+    from musclesim.sim.binding import load_model
+    return load_model(model)[0]
+
+
 def _require_gl() -> None:
     """Fail before simulating when no OpenGL backend works (GLBackendError lists what was tried)."""
     from . import gl
@@ -107,14 +129,25 @@ def run(a: argparse.Namespace, targets: "Targets | None" = None) -> int:
 
     _check_numbers(a)
     scenes = targets if targets is not None else _scenes.targets()
-    target = a.target
-    out = a.out if a.out is not None else Path(f"{Path(target).stem if target.endswith('.npz') else target}-"
-                                               f"{a.muscle}.mp4")
+    target, model = a.target, getattr(a, "model", None)
+    if (target is None) == (model is None):
+        raise UserError("give one thing to render: TARGET (a scene, DOMAIN-TASK or FILE.npz) or --model "
+                        "FILE.xml|MYO_SIM_NAME" + (", not both" if model is not None else ""))
+    stem = (f"{Path(model).stem}-pose" if model is not None else
+            Path(target).stem if target.endswith(".npz") else target)
+    out = a.out if a.out is not None else Path(f"{stem}-{a.muscle}.mp4")
     check_output(out, force=a.force)
+    if model is not None and a.colour == "force":
+        raise UserError("--colour force applies to saved recordings; --model colours the muscles by activation")
     _require_gl()
     progress = not a.no_progress
     common = dict(fps=a.fps, width=a.width, height=a.height, quality=a.quality, force=a.force, progress=progress)
-    if target.endswith(".npz"):
+    if model is not None:
+        scene = scenes.build_model(model, kind=a.muscle, policy=a.policy, seed=a.seed, duration=a.duration,
+                                   quick=a.quick, camera=a.camera)
+        res = write_clips(scene.clips, out, layout=scene.layout, speed=a.speed or scene.speed, camera=scene.camera,
+                          **common)
+    elif target.endswith(".npz"):
         rec = load_recording(target)
         from musclesim.sim.binding import load_model
         try:
@@ -128,8 +161,8 @@ def run(a: argparse.Namespace, targets: "Targets | None" = None) -> int:
         if a.colour == "force":
             raise UserError("--colour force applies to saved recordings; scenes choose their own colouring")
         if target in scenes.scenes:
-            from musclesim.sim.binding import load_model
-            _check_camera(load_model(scenes.models[target])[0], a.camera)
+            if a.camera is not None:
+                _check_camera(_scene_model(scenes.models[target]), a.camera)
             scene = scenes.build(target, kind=a.muscle, quick=a.quick)
         elif target in scenes.env_names():
             scene = scenes.build_env(target, kind=a.muscle, policy=a.policy, seed=a.seed, duration=a.duration,

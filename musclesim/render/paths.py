@@ -30,7 +30,8 @@ import numpy as np
 from musclesim.sim.plugin import muscles
 
 __all__ = ["MusclePath", "MuscleDrawer", "muscle_paths", "path_points", "colour", "add_muscles", "add_markers",
-           "LOW", "HIGH", "LINE_RADIUS", "MARKER_RGBA", "colour_plugin_muscles"]
+           "LOW", "HIGH", "LINE_RADIUS", "MARKER_RGBA", "colour_plugin_muscles", "split_tendons", "tendon_framing",
+           "MUSCLE_VIEW"]
 
 LOW = np.array([0.75, 0.75, 0.78])
 HIGH = np.array([0.85, 0.05, 0.05])
@@ -221,3 +222,44 @@ def colour_plugin_muscles(model: mujoco.MjModel, data: mujoco.MjData) -> int:
             model.tendon_rgba[int(model.actuator_trnid[view.actuator, 0])] = colour(view.activation)
             n += 1
     return n
+
+
+def split_tendons(model: mujoco.MjModel, tendons: Sequence[str]) -> tuple[list[int], list[int], list[int]]:
+    """Which muscles of ``tendons`` (names, one per muscle) are drawn by us and which by MuJoCo:
+    ``(fixed, spatial, spatial_ids)``: the indices of the muscles on ``<fixed>`` tendons (drawn as
+    capsules, :func:`muscle_paths`), the indices of those on spatial tendons (MuJoCo draws them, wrapping
+    included; coloured through ``model.tendon_rgba``) and those spatial tendons' ids. Unknown names
+    raise ``ValueError`` listing the model's tendons."""
+    fixed, spatial, ids = [], [], []
+    for i, name in enumerate(tendons):
+        tid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_TENDON, name)
+        if tid < 0:
+            have = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_TENDON, k) for k in range(model.ntendon)]
+            raise ValueError(f"no tendon {name!r} in the model; tendons: {', '.join(map(str, have))}")
+        adr = int(model.tendon_adr[tid])
+        if model.tendon_num[tid] and int(model.wrap_type[adr]) == int(mujoco.mjtWrap.mjWRAP_JOINT):
+            fixed.append(i)
+        else:
+            spatial.append(i)
+            ids.append(tid)
+    return fixed, spatial, ids
+
+
+#: the camera name that frames the muscles (:func:`tendon_framing`) in a model without a camera of that name
+MUSCLE_VIEW = "muscles"
+#: its direction: from the side (deg)
+MUSCLE_VIEW_AZIMUTH, MUSCLE_VIEW_ELEVATION = 90.0, -10.0
+
+
+def tendon_framing(data: mujoco.MjData, tendon_ids: Sequence[int]) -> tuple[np.ndarray, float]:
+    """``(lookat, distance)`` (m) of a camera that frames the spatial tendons ``tendon_ids`` in the pose of
+    ``data`` (``mj_tendon`` done): the centre of their path points, 1.5x their largest extent, at least
+    0.3 m. Without tendon points, the bodies' positions are framed."""
+    xyz = data.wrap_xpos.reshape(-1, 3)
+    pts = [xyz[data.ten_wrapadr[t]:data.ten_wrapadr[t] + data.ten_wrapnum[t]] for t in tendon_ids if t >= 0]
+    pts = np.concatenate(pts) if pts else data.xpos[1:]
+    if len(pts) == 0:
+        pts = data.xpos
+    pts = pts[np.any(pts != 0, axis=1)] if np.any(pts != 0) else pts
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    return (lo + hi) / 2, max(0.3, 1.5 * float(np.max(hi - lo)))

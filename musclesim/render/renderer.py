@@ -28,7 +28,8 @@ import numpy as np
 from musclesim.io import UserError
 
 from . import gl
-from .paths import MusclePath, add_markers, add_muscles, reference_dirs
+from .paths import (MUSCLE_VIEW, MUSCLE_VIEW_AZIMUTH, MUSCLE_VIEW_ELEVATION, MusclePath, add_markers, add_muscles,
+                    colour, reference_dirs, tendon_framing)
 
 __all__ = ["Renderer", "camera_id", "camera_names"]
 
@@ -39,10 +40,13 @@ def camera_names(model: mujoco.MjModel) -> list[str]:
 
 
 def camera_id(model: mujoco.MjModel, camera: str | int | None) -> int:
-    """Id of a named camera (None: the model's first camera, -1 if it has none: MuJoCo's free camera).
-    Unknown names raise :class:`UserError` listing the model's cameras."""
+    """Id of a named camera (None: the model's first camera, -1 if it has none: MuJoCo's free camera;
+    ``"muscles"`` in a model without a camera of that name: -1, a free camera that the
+    :class:`Renderer` points at the muscles). Unknown names raise :class:`UserError` listing the model's cameras."""
     if camera is None:
         return 0 if model.ncam else -1
+    if camera == MUSCLE_VIEW and mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, MUSCLE_VIEW) < 0:
+        return -1
     if isinstance(camera, (int, np.integer)):
         if not -1 <= int(camera) < model.ncam:
             raise UserError(f"camera id {camera} out of range; the model has {model.ncam} camera(s): "
@@ -51,7 +55,7 @@ def camera_id(model: mujoco.MjModel, camera: str | int | None) -> int:
     cid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera)
     if cid < 0:
         raise UserError(f"unknown camera {camera!r}; cameras of this model: "
-                        f"{', '.join(camera_names(model)) or 'none'}")
+                        f"{', '.join(camera_names(model)) or 'none'}, or {MUSCLE_VIEW!r} (framing the muscles)")
     return cid
 
 
@@ -75,7 +79,9 @@ class Renderer:
             visual setting only; physics is unaffected) unless ``resize_buffer=False``, in which
             case a :class:`UserError` says which attribute to change.
         width, height: frame size in pixels.
-        camera: camera name or id (default the model's first camera).
+        camera: camera name or id (default the model's first camera); ``"muscles"`` (in a model without a
+            camera of that name): a camera from the side framing the spatial tendons coloured in the
+            first frame (:func:`musclesim.render.paths.tendon_framing`), fixed from then on.
         max_geom: scene capacity (model geoms + drawn muscle segments + markers).
         quality: ``"full"`` (MuJoCo's shadows and reflections), ``"fast"`` (neither), or ``"auto"``:
             fast on a software OpenGL (Mesa llvmpipe/softpipe, where the 4096² shadow map makes a
@@ -115,6 +121,7 @@ class Renderer:
         else:
             self.cam.type = mujoco.mjtCamera.mjCAMERA_FREE
             mujoco.mjv_defaultFreeCamera(model, self.cam)
+        self._frame_muscles = camera == MUSCLE_VIEW and self.camera < 0  # set at the first frame
         self._ctx, self.backend = gl.open_context(self.width, self.height)
         try:
             self._con = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_100)
@@ -146,11 +153,21 @@ class Renderer:
         return d
 
     def frame(self, qpos: np.ndarray, *, paths: Sequence[MusclePath] = (), values: Sequence[float] = (),
-              markers: Mapping[str, np.ndarray] | None = None, out: np.ndarray | None = None) -> np.ndarray:
-        """RGB frame ``(height, width, 3)`` uint8 of pose ``qpos`` with ``paths`` coloured by ``values``."""
+              markers: Mapping[str, np.ndarray] | None = None, out: np.ndarray | None = None,
+              tendons: Sequence[int] = (), tendon_values: Sequence[float] = ()) -> np.ndarray:
+        """RGB frame ``(height, width, 3)`` uint8 of pose ``qpos`` with ``paths`` (fixed-tendon muscles,
+        drawn by us) coloured by ``values`` and the spatial tendons ``tendons`` (ids; MuJoCo draws them)
+        coloured by ``tendon_values`` (``model.tendon_rgba``: a visual setting of the renderer's model)."""
         if self._con is None:
             raise RuntimeError("the renderer is closed")
+        for t, v in zip(tendons, tendon_values):
+            self.model.tendon_rgba[int(t)] = colour(v)
         d = self.pose(qpos)
+        if self._frame_muscles:
+            lookat, distance = tendon_framing(d, list(tendons))
+            self.cam.lookat[:], self.cam.distance = lookat, distance
+            self.cam.azimuth, self.cam.elevation = MUSCLE_VIEW_AZIMUTH, MUSCLE_VIEW_ELEVATION
+            self._frame_muscles = False
         mujoco.mjv_updateScene(self.model, d, self.option, None, self.cam, mujoco.mjtCatBit.mjCAT_ALL, self.scene)
         if paths:
             key = tuple(p.tendon_id for p in paths)

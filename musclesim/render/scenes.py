@@ -31,6 +31,8 @@ from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any, Callable, Mapping, Sequence
 
+from pathlib import Path
+
 import numpy as np
 
 from musclesim.io import UserError
@@ -38,7 +40,8 @@ from musclesim.io import UserError
 from .video import Clip, clip_from_recording
 
 __all__ = ["SCENES", "SCENE_MODELS", "Scene", "Targets", "targets", "build", "names", "record_episode",
-           "episode_clip", "make_policy", "build_env"]
+           "episode_clip", "make_policy", "build_env",
+           "build_model_env"]
 
 
 @dataclass(frozen=True)
@@ -102,12 +105,14 @@ class Targets:
     """What a render command can render, looked up by name: ``scenes`` (name -> builder ``(kind,
     quick) -> Scene``) with their shipped ``models``, and the environments ``DOMAIN-TASK`` of
     ``environments`` (``(domain, task)`` pairs) made by ``load_env(domain, task, muscle=, task_kwargs=)``
-    (``musclesim.envs.load``; none when it is not handed over)."""
+    (``musclesim.envs.load``; none when it is not handed over), and the pose task of any MJCF model made
+    by ``load_model(model, "pose", muscle=, task_kwargs=)`` (``musclesim.envs.load_model``)."""
 
     scenes: Mapping[str, Callable[[str, bool], Scene]]
-    models: Mapping[str, str]
+    models: Mapping[str, Any]  # a shipped model name, or a function returning the scene's MjModel
     environments: tuple[tuple[str, str], ...] = ()
     load_env: Callable[..., Any] | None = None
+    load_model: Callable[..., Any] | None = None  # musclesim.envs.load_model: the any-model pose task
 
     def names(self) -> list[str]:
         """The scene names, sorted."""
@@ -135,15 +140,22 @@ class Targets:
                             f"{', '.join(self.env_names()) or '(musclesim.envs not handed over)'}")
         return build_env(name, self.load_env, **kw)
 
+    def build_model(self, model: str, **kw: Any) -> Scene:
+        """:func:`build_model_env` of ``model`` (MJCF path or ``myo_sim`` name) with this ``load_model``."""
+        if self.load_model is None:
+            raise UserError("--model: musclesim.envs.load_model was not handed over to the render command")
+        return build_model_env(model, self.load_model, **kw)
 
-def targets(scenes: Mapping[str, tuple[Callable[[str, bool], Scene], str]] | None = None,
-            environments: Sequence[tuple[str, str]] = (), load_env: Callable[..., Any] | None = None) -> Targets:
+
+def targets(scenes: Mapping[str, tuple[Callable[[str, bool], Scene], Any]] | None = None,
+            environments: Sequence[tuple[str, str]] = (), load_env: Callable[..., Any] | None = None,
+            load_model: Callable[..., Any] | None = None) -> Targets:
     """:class:`Targets` of this module's scenes plus ``scenes`` (name -> ``(builder, model)``; a name
     here replaces this module's), and the environments (see :class:`Targets`)."""
     extra = dict(scenes or {})
     return Targets(scenes=MappingProxyType({**SCENES, **{k: b for k, (b, _) in extra.items()}}),
                    models=MappingProxyType({**SCENE_MODELS, **{k: m for k, (_, m) in extra.items()}}),
-                   environments=tuple(environments), load_env=load_env)
+                   environments=tuple(environments), load_env=load_env, load_model=load_model)
 
 
 def names() -> list[str]:
@@ -235,7 +247,7 @@ def episode_clip(env, policy: Any = "random", *, seed: int = 0, duration: float 
         t.append(physics.data.time)
         qpos.append(physics.data.qpos.copy())
         acts.append(physics.muscle_activations().copy())
-    tendons = tuple(b.tendon for b in physics.simulation.muscles.muscles)
+    tendons = tuple(physics.muscle_tendons)  # fixed (bundled arms) or spatial (any model) tendons
     model = getattr(physics.model, "ptr", physics.model)  # dm_control's wrapper -> mujoco.MjModel
     return Clip(model=model, t=np.array(t), qpos=np.array(qpos), values=np.array(acts), tendons=tendons,
                 label=label or f"policy {name}", legend="activation")
@@ -280,6 +292,40 @@ def build_env(name: str, load_env: Callable[..., Any], *, kind: str = "huxley", 
                         label=f"{domain}/{task}  {kind}  policy {shown}  seed {seed}")
     return Scene(clips=[clip], layout="sequence", camera=None,
                  description=f"environment {domain}/{task}, policy {shown}")
+
+
+#: default length (s) of a ``render --model`` episode (``quick``: the shorter)
+MODEL_SECONDS, MODEL_SECONDS_QUICK = 2.0, 0.2
+
+
+def build_model_env(model: str, load_model: Callable[..., Any], *, kind: str = "huxley", policy: Any = "random",
+                    seed: int = 0, duration: float | None = None, quick: bool = False,
+                    camera: str | int | None = None) -> Scene:
+    """One episode of the pose task on any MJCF model (``load_model``: ``musclesim.envs.load_model``;
+    ``model``: an MJCF path or a ``myo_sim`` name such as ``myoelbow``) with its MuJoCo muscles converted
+    to ``kind``, under ``policy`` (:func:`make_policy`: ``"random"`` draws every muscle's excitation
+    uniformly in [0, 1] at each control step, from ``seed``), the target drawn from ``seed``.
+    ``duration`` (s): default 2 (0.2 with ``quick``); the episode's time limit is set to it. ``camera``
+    is checked on the compiled model before anything is simulated (default ``None``: ``"muscles"``, a view
+    framing the muscles, :data:`musclesim.render.paths.MUSCLE_VIEW`). The muscles are MuJoCo's spatial
+    tendons, coloured by activation."""
+    span = duration if duration is not None else (MODEL_SECONDS_QUICK if quick else MODEL_SECONDS)
+    try:
+        env = load_model(model, "pose", muscle=kind, task_kwargs={"random": seed, "time_limit": span})
+    except ValueError as exc:  # convert's or the task's refusal, naming the model
+        raise UserError(str(exc)) from None
+    from .paths import MUSCLE_VIEW
+    from .renderer import camera_id
+
+    camera = MUSCLE_VIEW if camera is None else camera
+    camera_id(env.physics.model.ptr, camera)
+    make_policy(policy, env.action_spec(), seed)  # a bad policy fails before anything runs
+    shown = policy if isinstance(policy, str) else getattr(policy, "__name__", "policy")
+    name = Path(str(model)).stem
+    clip = episode_clip(env, policy, seed=seed, duration=span,
+                        label=f"{name} pose  {kind}  policy {shown}  seed {seed}")
+    return Scene(clips=[clip], layout="sequence", camera=camera,
+                 description=f"{name}: pose task, MuJoCo muscles converted to {kind}, policy {shown}")
 
 
 def record_episode(env, path, policy: Any = "random", *, seed: int = 0, duration: float | None = None,

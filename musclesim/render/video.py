@@ -130,7 +130,8 @@ class Clip:
     """One recorded run to render.
 
     ``t`` (n,) s; ``qpos`` (n, nq); ``values`` (n, M) colour values in [0, 1] (activation, or force
-    over ``legend``'s scale); ``tendons`` the M muscles' fixed tendons; ``model`` an ``MjModel`` or a
+    over ``legend``'s scale); ``tendons`` the M muscles' tendons (``<fixed>``: drawn by musclesim as
+    capsules; spatial: drawn by MuJoCo, coloured through ``tendon_rgba``); ``model`` an ``MjModel`` or a
     shipped model name / MJCF path; ``markers`` {name: (3,) m} drawn as green spheres."""
 
     model: Any
@@ -325,18 +326,35 @@ def _model_of(clip: Clip):
 def _frames(clips: Sequence[Clip], *, layout: str, fps: float, speed: float, width: int, height: int,
             camera: str | int | None, overlay: bool, info: dict, quality: str) -> Iterator[tuple[int, np.ndarray]]:
     """Yield (total frames, frame) for every output frame."""
+    import copy
+
     from .overlay import annotate
-    from .paths import muscle_paths
+    from .paths import muscle_paths, split_tendons
     from .renderer import Renderer
 
     models = [_model_of(c) for c in clips]
+    split = []
+    for i, (c, m) in enumerate(zip(clips, models)):
+        try:
+            fixed, spatial, ids = split_tendons(m, c.tendons)
+        except ValueError as exc:
+            raise UserError(f"clip {c.label or i}: {exc}") from None
+        if spatial:  # coloured through tendon_rgba: on a copy, the caller's model keeps its colours
+            models[i] = copy.copy(m)
+        split.append((np.asarray(fixed, dtype=np.intp), np.asarray(spatial, dtype=np.intp), ids))
     renderers = []
     try:
         for c, m in zip(clips, models):
             renderers.append(Renderer(m, width=width, height=height, quality=quality,
                                       camera=camera if camera is not None else c.camera))
             info["backend"] = renderers[-1].backend
-        paths = [muscle_paths(m, c.tendons) for c, m in zip(clips, models)]
+        paths = [muscle_paths(m, [c.tendons[i] for i in fx]) for c, m, (fx, _, _) in zip(clips, models, split)]
+
+        def draw(c, r, p, sp, j):
+            fixed, spatial, ids = sp
+            values = np.asarray(c.values[j], dtype=float)
+            return r.frame(c.qpos[j], paths=p, values=values[fixed], markers=c.markers, tendons=ids,
+                           tendon_values=values[spatial])
         tag = "" if speed == 1 else f"  (x{speed:g} speed)"
         if layout == "side":
             span = max(c.duration for c in clips)
@@ -345,9 +363,9 @@ def _frames(clips: Sequence[Clip], *, layout: str, fps: float, speed: float, wid
             n = len(idx[0])
             for k in range(n):
                 parts = []
-                for c, r, p, ii in zip(clips, renderers, paths, idx):
+                for c, r, p, sp, ii in zip(clips, renderers, paths, split, idx):
                     j = ii[k]
-                    img = r.frame(c.qpos[j], paths=p, values=c.values[j], markers=c.markers)
+                    img = draw(c, r, p, sp, j)
                     if overlay:
                         annotate(img, lines=(c.label, f"t = {c.t[j]:.3f} s{tag}"), legend=c.legend,
                                  ends=c.legend_ends)
@@ -356,9 +374,9 @@ def _frames(clips: Sequence[Clip], *, layout: str, fps: float, speed: float, wid
         elif layout == "sequence":
             idx = [frame_indices(c.t, fps, speed=speed) for c in clips]
             n = sum(len(i) for i in idx)
-            for c, r, p, ii in zip(clips, renderers, paths, idx):
+            for c, r, p, sp, ii in zip(clips, renderers, paths, split, idx):
                 for j in ii:
-                    img = r.frame(c.qpos[j], paths=p, values=c.values[j], markers=c.markers)
+                    img = draw(c, r, p, sp, j)
                     if overlay:
                         annotate(img, lines=(c.label, f"t = {c.t[j]:.3f} s{tag}"), legend=c.legend,
                                  ends=c.legend_ends)

@@ -503,7 +503,7 @@ def source_spec(name_or_path: str | os.PathLike) -> mujoco.MjSpec:
             import myo_sim
         except ImportError:
             raise ModelFileError(f"{name_or_path}: no such file, and the myo_sim package (MyoSuite's models) is "
-                                 "not installed to look it up as a model name") from None
+                                 "not installed to look it up as a model name (pip install --no-deps myo-sim==0.2.4)") from None
         try:
             spec = myo_sim.load_spec(str(name_or_path))
         except ValueError as exc:

@@ -99,7 +99,7 @@ print(json.dumps({"changed": [], "own": own, "after": sorted(scenes.SCENES), "ta
 """
     res = _run(code, tmp_path)
     assert res["own"] == res["after"] == ["exp3", "wrist"]
-    assert res["targets"] == ["exp2a", "exp2b", "exp3", "wrist"] and res["globals"] == []
+    assert res["targets"] == ["exp2a", "exp2b", "exp3", "myoelbow_compare", "wrist"] and res["globals"] == []
 
 
 def test_gymnasium_ids_come_with_the_adapter_module(tmp_path):

@@ -109,3 +109,59 @@ def test_a_reduced_run_analyses_and_reports(tmp_path):
     assert "| huxley | rigid |" in text and "| mujoco | rigid (MuJoCo) |" in text
     [srs] = [c for c in checks if c["id"] == "huxley_srs"]
     assert srs["numbers"]["reference"] == "hill_expanded" and srs["numbers"]["tendon"] == "rigid"
+
+
+# ---- the video (run --video, render myoelbow_compare) ---------------------------------------------
+def _red(img):
+    i = img.astype(int)
+    return (i[..., 0] > 120) & (i[..., 0] - i[..., 1] > 80) & (i[..., 0] - i[..., 2] > 80)
+
+
+@needs_myo
+@pytest.mark.skipif(__import__("musclesim.render.gl", fromlist=["gl"]).available() is None, reason="no OpenGL backend")
+def test_run_video_shows_mujoco_beside_the_kind_under_the_pattern(tmp_path, capsys):
+    import imageio.v3 as iio
+
+    from musclesim.app.cli import main
+
+    argv = ["run", "myoelbow_compare", "--quick", "--muscle", "hill_expanded", "--no-progress"]
+    assert main(argv + ["--video", "--out", str(tmp_path / "V")]) == 0
+    assert f"video: {tmp_path / 'V' / 'video.mp4'}" in capsys.readouterr().out
+    frames = iio.imread(tmp_path / "V" / "video.mp4")
+    p = quick()["pattern"]
+    n = int(np.floor(p["duration_s"] * 30 + 1e-9)) + 1  # 30 fps over the quick pattern (0.6 s): 19 frames
+    assert frames.shape == (n, 480, 2 * 640, 3)  # MuJoCo's muscle | hill_expanded, side by side
+    # the flexor pulse (quick: 0.05-0.3 s at 0.5, baseline 0.05 outside) reddens the tendons in both halves,
+    # and they turn back to grey after it; the colour bars' red ends are the same in every frame
+    k_on, k_off = int(round((p["flexor_off_s"] - 0.05) * 30)), n - 1
+    for half in (frames[:, :, :640], frames[:, :, 640:]):
+        r = _red(half).sum(axis=(1, 2))
+        assert r[k_on] - r[0] > 500 and r[k_off] - r[0] < 200, r
+    # without --video: no video, and the scene is never built
+    from musclesim.experiments.myoelbow_compare import scene
+
+    def refuse(*a, **k):
+        raise AssertionError("the video scene was built without --video")
+
+    orig, scene.pattern_clip = scene.pattern_clip, refuse
+    try:
+        assert main(argv + ["--out", str(tmp_path / "N")]) == 0
+    finally:
+        scene.pattern_clip = orig
+    assert not list((tmp_path / "N").glob("video*"))
+
+
+@needs_myo
+def test_scene_clips_are_the_pattern_runs():
+    from musclesim.experiments.myoelbow_compare import scene
+
+    cfg = quick()
+    cfg["pattern"]["duration_s"] = 0.1
+    sc = scene.build_scene(cfg, "hill_simple")
+    left, right = sc.clips
+    ref = protocol.run_pattern(cfg, "hill_simple")
+    assert np.array_equal(right.qpos[:, 0], ref["angle_rad"]) and np.array_equal(right.t, ref["t_s"])
+    assert np.array_equal(right.values[:, 3], ref["activation_BIClong"]) and right.tendons[3] == "BIClong_tendon"
+    assert sc.layout == "side" and sc.camera == "muscles" and left.label.startswith("MuJoCo")
+    with pytest.raises(UserError, match="--muscle 'nope'"):
+        scene.build_scene(cfg, "nope")

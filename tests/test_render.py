@@ -276,7 +276,7 @@ def test_read_only_folder(tmp_path):
 def test_bad_render_options(capsys, tmp_path):
     for argv, why in [(["exp2a", "--fps", "0"], "--fps 0: must be in (0, 240]"),
                       (["exp2a", "--muscle", "all"], "--muscle 'all': use one of huxley"),
-                      (["nothing"], "nothing to render called 'nothing'; scenes: exp2a, exp2b, exp3, wrist"),
+                      (["nothing"], "nothing to render called 'nothing'; scenes: exp2a, exp2b, exp3, myoelbow_compare, wrist"),
                       (["arm1dof-stabilise", "--policy", "2"], None),
                       (["exp2a", "--camera", "top"], "unknown camera 'top'; cameras of this model: side, oblique")]:
         rc = cli.main(["render", *argv, "--out", str(tmp_path / "v.mp4"), "--quick", "--no-progress"])

@@ -4,18 +4,20 @@ pattern on the free elbow (joint angle, muscle forces), and a fast stretch of th
 held elbow (the short-range stiffness, where a cross-bridge and a Hill muscle differ).
 
 One package per experiment: :mod:`.config` (schema), :mod:`.protocol` (the simulations),
-:mod:`.analysis` (numbers and checks), :mod:`.report` (figures, notes). This module is the
+:mod:`.analysis` (numbers and checks), :mod:`.report` (figures, notes), :mod:`.scene` (the video:
+``render myoelbow_compare``, ``run myoelbow_compare --video``). This module is the
 protocol the registry calls (:mod:`musclesim.experiments.protocol`). Needs ``myo-sim``
 (``pip install --no-deps myo-sim==0.2.4``); without it ``run`` and ``preflight`` stop with that line.
 """
 
 from __future__ import annotations
 
-from ..protocol import no_scenes, no_tables
+from ..protocol import no_tables
 from .analysis import analyse, causes
 from .config import CLAIM_KEYS, SCHEMA, THESIS_KEYS, MyoelbowCompareConfig, of
 from .protocol import preflight, run
 from .report import figures, notes
+from .scene import scenes
 
 __all__ = ["SCENARIOS", "TAKES_SPEC", "TAKES_MAX_SIMS", "SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "MyoelbowCompareConfig", "of",
            "run", "analyse",
@@ -28,4 +30,3 @@ TAKES_SPEC = False
 #: it stops after ``--max-sims`` new simulations and resumes from its task record
 TAKES_MAX_SIMS = False
 tables = no_tables
-scenes = no_scenes

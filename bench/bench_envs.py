@@ -89,10 +89,15 @@ class Pair:
     one block pair at a time (:meth:`round`) so that the rounds can be interleaved over every task x
     kind (:func:`measure_all`)."""
 
-    def __init__(self, domain: str, task: str, kind: str, n_steps: int):
+    def __init__(self, domain: str, task: str, kind: str, n_steps: int, make=None):
+        """``make()``: a fresh environment (called twice: the environment and its twin); default
+        ``envs.load(domain, task, muscle=kind, task_kwargs={"random": 0})``."""
         self.domain, self.task, self.kind, self.n_steps = domain, task, kind, n_steps
-        self.env = envs.load(domain, task, muscle=kind, task_kwargs={"random": 0})
-        self.twin = envs.load(domain, task, muscle=kind, task_kwargs={"random": 0})
+        if make is None:
+            def make():
+                return envs.load(domain, task, muscle=kind, task_kwargs={"random": 0})
+        self.env = make()
+        self.twin = make()
         self.rng_a, self.rng_b = np.random.RandomState(0), np.random.RandomState(0)
         n_sub = int(round(self.env.control_timestep() / self.env.physics.timestep()))
         self.env_state = {"ts": self.env.reset()}
@@ -130,13 +135,15 @@ class Pair:
         return row
 
 
-def measure_all(combos, n_steps: int, repeats: int) -> list[dict]:
-    """Every (domain, task, kind) of ``combos``, in ``repeats`` rounds of one block pair each, the
+def measure_all(combos, n_steps: int, repeats: int, make=None) -> list[dict]:
+    """Every (domain, task, kind) of ``combos`` (``make(domain, task, kind)``: the environment, default
+    ``envs.load``), in ``repeats`` rounds of one block pair each, the
     order of the combinations rotating from round to round (as ``bench_coupling.py`` does with the
     kinds). A slow phase of the shared host (seconds long; it slows this Python-heavy environment
     code more than the compiled physics) then falls on one round of every combination instead of on
     all the blocks of one, and the median over the rounds leaves it out."""
-    pairs = [Pair(d, t, k, n_steps) for d, t, k in combos]
+    pairs = [Pair(d, t, k, n_steps, None if make is None else (lambda d=d, t=t, k=k: make(d, t, k)))
+             for d, t, k in combos]
     for r in range(repeats):
         shift = r % len(pairs)
         for pair in pairs[shift:] + pairs[:shift]:

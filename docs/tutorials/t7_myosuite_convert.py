@@ -81,3 +81,10 @@ a2.set_xlabel("time (s)"); a2.set_ylabel("biceps long head force (N)")
 fig.tight_layout()
 fig.savefig(args.out / "myoelbow_compare.png", dpi=100)
 print(args.out / "myoelbow_compare.png")
+
+# %%
+# **See it.** The same conversion drives the pose environment of ``musclesim.envs.load_model``; a
+# video of one of its episodes, the muscles' tendons coloured by activation, is one command:
+# ``musclesim render --model myoelbow --muscle huxley --out elbow.mp4`` (random excitations, 2 s;
+# ``--policy``, ``--duration``, ``--seed`` as for the bundled tasks). ``musclesim render
+# myoelbow_compare`` puts MuJoCo's muscle and a converted kind side by side.

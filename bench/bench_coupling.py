@@ -3,7 +3,10 @@
     python bench/bench_coupling.py [--rounds 400] [--block 0.0125] [--no-rtf] [--no-save] [--name NAME]
 
 1. The 2-DoF ball arm (six muscles) with each muscle kind, against the same arm driven by MuJoCo's
-   built-in <muscle> actuators (same integrator RK4, same time step, same process).
+   built-in <muscle> actuators (same integrator RK4, same time step, same process). The musclesim
+   arms add the thesis's passive joint torque (eq. 2.45), which the built-in arm has no way to
+   express; the rows "no passive joint torque" leave it out of the engine-plugin arm
+   (``omit_joint_passive``), like for like with the built-in arm (not a model for results).
 2. Real-time factor (simulated s per wall-clock s) of every arm with every kind at the model's
    time step.
 
@@ -49,7 +52,9 @@ ARMS = ("arm_1dof_ball", "arm_2dof_ball", "arm_2dof_reach")
 LABEL = {"builtin": "MuJoCo `<muscle>`", "builtin_cb": "MuJoCo `<muscle>`, musclesim callback installed",
          "huxley": "Huxley (600 bins)", "hill_expanded": "Hill_expanded", "hill_simple": "Hill_simple",
          "plugin:huxley": "Huxley (600 bins), engine plugin", "plugin:hill_expanded": "Hill_expanded, engine plugin",
-         "plugin:hill_simple": "Hill_simple, engine plugin"}
+         "plugin:hill_simple": "Hill_simple, engine plugin",
+         **{f"plugin_np:{k}": f"{n}, engine plugin, no passive joint torque" for k, n in (
+             ("huxley", "Huxley (600 bins)"), ("hill_expanded", "Hill_expanded"), ("hill_simple", "Hill_simple"))}}
 
 
 def builtin_arm() -> mujoco.MjModel:
@@ -169,6 +174,12 @@ def main(argv: list[str] | None = None) -> dict:
         pd.ctrl[[pm.actuator(b.actuator).id for b in sims[0].muscles.muscles]] = args.excitation
         mujoco.mj_forward(pm, pd)
         runners[f"plugin:{kind}"] = Runner(pm, pd, detach=True)
+    for kind in KINDS:  # like for like with the built-in arm, which has no passive joint torque (eq. 2.45)
+        pm = load_plugin_model("arm_2dof_ball", kind=kind, omit_joint_passive=True)
+        pd = mujoco.MjData(pm)
+        pd.ctrl[[pm.actuator(b.actuator).id for b in sims[0].muscles.muscles]] = args.excitation
+        mujoco.mj_forward(pm, pd)
+        runners[f"plugin_np:{kind}"] = Runner(pm, pd, detach=True)
     runners = {"builtin": Runner(bm, bd, detach=True), **runners,
                "builtin_cb": Runner(bm, bd, detach=False)}
     times = interleaved(runners, n, args.rounds)

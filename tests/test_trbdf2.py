@@ -220,3 +220,38 @@ def test_auto_sub_steps_take_a_length_jump_in_more_sub_steps_and_stay_accurate()
     assert np.max(np.abs(auto - ref)) < 1e-3 * F_MAX
     assert np.max(np.abs(one - ref)) > 1e-3 * F_MAX
     assert n.max() > 4 and np.median(n[150:]) == 1
+
+
+# MyoSuite's myoLegs ehl_l as `musclesim convert` maps it (a tendon 4.4 times the fibre): from rest its
+# tendon is slack, and the first excitation shortens the unloaded CE at ~0.6 m/s until the tendon takes up
+EHL = dict(f_max=265.537, l_ce_opt=0.0748003931925047, l_pe_slack=0.0748003931925047, l_se_slack=0.3267948253429932,
+           fl_width=0.06557157958097286, pe_shape=4.432878732201031, pe_strain=0.8079228218785901,
+           f1=275.8722, g1=176.6001, g2=1065.6713, g3=305.0962, h=2.8418e-08, s=2.6e-06)
+
+
+def _ehl_onset(substeps):
+    cfg = "".join(f'<config key="{k}" value="{v!r}"/>' for k, v in EHL.items())
+    xml = SLIDE.replace('<config key="length_offset" value="0.32"/>', '<config key="length_offset" value="0.4045065"/>')
+    m = mujoco.MjModel.from_xml_string(xml.format(kind="huxley", dt=0.002, cfg=cfg + f'<config key="substeps" value="{substeps}"/>'))
+    d = mujoco.MjData(m)
+    f, n = [], []
+    for _ in range(20):
+        d.ctrl[0] = 0.8
+        mujoco.mj_step(m, d)
+        v = plugin.MuscleView(m, d, "mus")
+        f.append(v.force)
+        n.append(v.substeps)
+    return np.asarray(f), np.asarray(n)
+
+
+def test_huxley_auto_sub_steps_follow_the_predicted_ce_speed_at_an_unloaded_onset():
+    """Huxley's ``auto`` takes at least enough sub-steps that the CE moves no more than 0.1
+    cross-bridge reaches (lambda h) per sub-step at the step's predicted velocity: at the onset of
+    a slack-tendon muscle that is many more than its 4, and the force comes 5x closer to the
+    converged solution (320 sub-steps) than with 4 fixed ones."""
+    ref, _ = _ehl_onset(320)
+    auto, n = _ehl_onset("auto")
+    four, _ = _ehl_onset(4)
+    e_auto, e_four = np.max(np.abs(auto - ref)), np.max(np.abs(four - ref))
+    assert n[1] > 16 and n.min() >= 0 and np.all(n[1:] >= 4)   # n[0]: the reset's isometric build
+    assert e_auto < e_four / 5, (e_auto, e_four)

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import math
 
-from .activation import activation_decays, activation_step_with
+from .activation import activation_decays, activation_step, activation_step_with
 from .elements import force_length, mtc_outputs, mtc_write, parallel_element_inline, series_element_inline
 from .huxley_transport import rebase_splits, region_rate, transport
 from .jit import kernel
@@ -313,3 +313,20 @@ def huxley_step(p, s, l_mtc_next, v_mtc, u, u_is_act, dt, out):
         outputs_at(p, s[S_ACT], s[S_LCE], s[S_VCE], s[S_X], s[S_N0], fl_e, fpe_e, fse_e, out)
     else:
         huxley_evaluate(p, s, l_mtc_next, out)
+
+
+@kernel
+def huxley_speed(p, s, l_mtc_next, v_mtc, u, dt):
+    """The CE velocity (m/s) that :func:`huxley_step` would predict at the start of a step of ``dt``
+    to MTC length ``l_mtc_next`` under excitation ``u`` (the same predictor; nothing is changed).
+    The engine plugin's ``substeps = auto`` sizes its sub-steps by it (``musclesim.sim.plugin_step``)."""
+    if p[P_RIGID] != 0.0:
+        return v_mtc
+    a0 = s[S_ACT]
+    a1 = activation_step(p, a0, u, dt)
+    l0 = s[S_LCE]
+    fl, dfl = force_length(p, l0)
+    _fpe, kpe = parallel_element_inline(p, l0)
+    _fse, kse = series_element_inline(p, l_mtc_next - v_mtc * dt - l0)
+    return predictor_velocity(p, kse, kpe, fl, dfl, v_mtc, (a1 - a0) / dt, a0, p[P_C2], p[P_LAM], s[S_X],
+                              s[S_IF] + s[S_IH], s[S_N0])

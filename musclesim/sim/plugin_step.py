@@ -38,6 +38,7 @@ from numba import carray, cfunc, njit, types
 
 from musclesim.muscles import kernels as K
 from musclesim.muscles.hill import hill_step_trbdf2
+from musclesim.muscles.huxley import huxley_speed
 from musclesim.muscles.jit import kernel
 from musclesim.muscles.jitcache import maintain_beside
 
@@ -91,6 +92,10 @@ def substep(kind, integ, adaptive, p, s, l0, l1, v0, v1, u, dt, n, out):
 TRBDF2_TOL = 3e-4
 #: at most this many times the sub-steps of the first try
 TRBDF2_MAX_SUB = 256
+#: Huxley under ``substeps = auto``: the CE moves at most this many cross-bridge reaches (lambda h) per
+#: sub-step, by the step's predicted velocity (``huxley.huxley_speed``); at most HUXLEY_MAX_SUB sub-steps
+HUXLEY_REACH = 0.1
+HUXLEY_MAX_SUB = 256
 
 
 @kernel
@@ -145,6 +150,12 @@ def _update(q_addr, rec, alen_l, avel_l, u, dt):
     n = r[P.R_SUB]
     if n <= 0:  # auto: the fewest equal sub-steps no longer than the kind's largest step
         n = max(1, int(math.ceil(dt / fl[P.F_MAXDT] * (1.0 - 1e-12))))
+        if kind == K.KIND_HUXLEY and math.isfinite(l1) and l1 > fl[P.F_MINL] and q[P.Q_SLACK] == 0.0:
+            # and at least enough that the CE moves no more than HUXLEY_REACH cross-bridge reaches per sub-step
+            v = huxley_speed(p, s, l1, avel_l, u, dt)
+            nv = abs(v) * dt / (HUXLEY_REACH * p[K.P_LAM] * p[K.P_H])
+            if nv > n:
+                n = min(int(math.ceil(nv)), HUXLEY_MAX_SUB)
     if not l1 > fl[P.F_MINL]:
         if math.isfinite(l1):
             s[K.S_ACT] = K.activation_step(p, s[K.S_ACT], u, dt)

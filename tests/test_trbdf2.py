@@ -255,3 +255,20 @@ def test_huxley_auto_sub_steps_follow_the_predicted_ce_speed_at_an_unloaded_onse
     e_auto, e_four = np.max(np.abs(auto - ref)), np.max(np.abs(four - ref))
     assert n[1] > 16 and n.min() >= 0 and np.all(n[1:] >= 4)   # n[0]: the reset's isometric build
     assert e_auto < e_four / 5, (e_auto, e_four)
+
+
+def test_convert_says_which_integrator_the_muscle_gets():
+    from musclesim.sim.convert import convert_with_report
+    xml = """<mujoco><option timestep="0.002"/><worldbody><body><joint name="j" type="hinge" range="-1 1"/>
+    <geom size=".05" mass="1" pos="0.2 0 0"/><site name="a" pos="0.1 0 0"/></body><site name="b" pos="0.1 0.2 0"/>
+    </worldbody><tendon><spatial name="t"><site site="a"/><site site="b"/></spatial></tendon>
+    <actuator><muscle name="mus" tendon="t" force="500"/></actuator></mujoco>"""
+    _, (m,) = convert_with_report(mujoco.MjSpec.from_string(xml), "hill_expanded")
+    assert [a for a in m.assumed if a.startswith("integrator")] == [
+        "integrator = trbdf2 (the plugin's default, with error-controlled sub-steps; override integrator = "
+        "'backward_euler' for the thesis's step)"]
+    _, (m,) = convert_with_report(mujoco.MjSpec.from_string(xml), "hill_expanded",
+                                  {"*": {"integrator": "backward_euler"}})
+    assert [a for a in m.assumed if a.startswith("integrator")] == ["integrator = backward_euler (override)"]
+    _, (m,) = convert_with_report(mujoco.MjSpec.from_string(xml), "huxley")
+    assert not [a for a in m.assumed if a.startswith("integrator")]

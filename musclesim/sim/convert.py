@@ -323,6 +323,9 @@ def map_muscle(mm: MuJoCoMuscle, kind: str) -> MuscleMapping:
         m.mapped.append(f"l_se_slack = {tendon:.6g} m (MuJoCo's rigid tendon length lengthrange0 - range0 L0)")
         m.assumed.append("a compliant tendon (musclesim's default se_strain = 0.06 at F_max); MuJoCo's is rigid "
                          "(override tendon = 'rigid' or a small se_strain for a like-for-like muscle)")
+        if kind in INTEGRATORS:
+            m.assumed.append(f"integrator = {next(iter(INTEGRATORS[kind]))} (the plugin's default, with error-"
+                             "controlled sub-steps; override integrator = 'backward_euler' for the thesis's step)")
         pe, lines = _passive(mm, f_max, mm.tendon_length)
         v.update(pe)
         m.mapped += lines
@@ -426,6 +429,8 @@ def convert_with_report(spec: mujoco.MjSpec, kind: str | Mapping[str, str] = "hi
         except ValueError as exc:
             raise SpecError(f"convert: muscle '{mm.name}' ({k}): {exc}") from None
         integ = extra.get("integrator")
+        if integ is not None:  # the override replaces the default's line
+            m.assumed = [a for a in m.assumed if not (a.startswith("integrator = ") and a.endswith("step)"))]
         if integ is not None and integ not in INTEGRATORS.get(k, {}):
             allowed = ", ".join(repr(c) for c in INTEGRATORS.get(k, {})) or "none (the kind has one step)"
             raise SpecError(f"convert: muscle '{mm.name}' ({k}): integrator = {integ!r}: allowed values are {allowed}")
@@ -481,7 +486,8 @@ def convert(spec: mujoco.MjSpec, kind: str | Mapping[str, str] = "hill_expanded"
     ``kind``: a musclesim kind for every muscle, or a mapping muscle name -> kind (``"*"``: every
     muscle not named; a muscle with neither, or with kind ``"mujoco"``, stays MuJoCo's muscle).
     ``overrides``: muscle name (or ``"*"``) -> {parameter: value}, applied after the mapping (any
-    field of the kind's parameter set, or ``length_offset``, ``initial_activation``, ``substeps``).
+    field of the kind's parameter set, or ``length_offset``, ``initial_activation``, ``substeps``,
+    ``integrator`` (hill_expanded: ``trbdf2``, the default, or ``backward_euler``)).
     ``substeps``: the plugin's muscle sub-steps (``"auto"``: the kind's accurate step, docs/coupling.md).
     The parameter mapping is in the module doc and the model card; :func:`convert_with_report` also
     returns what was mapped and assumed per muscle. Bad input raises :class:`~musclesim.sim.SpecError`

@@ -19,6 +19,7 @@ results go to ``bench/results/bench_substeps.json``; docs/coupling.md quotes its
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 import time
 from pathlib import Path
@@ -36,6 +37,20 @@ STEPS = (0.00025, 0.0005, 0.001, 0.002)
 F_MAX = 600.0
 
 
+@contextlib.contextmanager
+def _every_step_allowed():
+    """Let an explicit sub-step count give any of ``STEPS`` (the plugin refuses one longer than the
+    kind's ``MAX_DT``), and put the tables back afterwards."""
+    saved = dict(plugin.MAX_DT), {k: dict(v) for k, v in plugin.INTEGRATORS.items()}
+    plugin.MAX_DT.update({k: max(STEPS) for k in plugin.MAX_DT})
+    plugin.INTEGRATORS.update({k: {i: max(STEPS) for i in v} for k, v in plugin.INTEGRATORS.items()})
+    try:
+        yield
+    finally:
+        plugin.MAX_DT.update(saved[0])
+        plugin.INTEGRATORS.update(saved[1])
+
+
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--no-save", action="store_true", help="print only")
@@ -44,51 +59,36 @@ def main(argv=None) -> dict:
     variants += [(k, i) for k in plugin.INTEGRATORS for i in plugin.INTEGRATORS[k]]
     variants.sort(key=lambda v: KINDS.index(v[0]))
     chosen = {f"{k}:{i}" if i else k: plugin.max_dt(k, i) for k, i in variants}
-    saved = dict(plugin.MAX_DT), {k: dict(v) for k, v in plugin.INTEGRATORS.items()}
-    for k in plugin.MAX_DT:  # measure every step, also those the table refuses
-        plugin.MAX_DT[k] = max(STEPS)
-    for k in plugin.INTEGRATORS:
-        plugin.INTEGRATORS[k] = {i: max(STEPS) for i in plugin.INTEGRATORS[k]}
     res: dict = {"timestep": 0.002, "reference_dt": REFERENCE_DT, "reference_substeps": REFERENCE_SUBSTEPS,
                  "f_max": F_MAX, "errors": {}, "max_dt": chosen, "reference_change": {}}
     rows = []
     t0 = time.perf_counter()
-    try:
-        for kind, integ in variants:
-            key = f"{kind}:{integ}" if integ else kind
-            errs = {}
+    for kind, integ in variants:
+        key = f"{kind}:{integ}" if integ else kind
+        errs = {}
+        with _every_step_allowed():  # measure every step, also those the table refuses
             for h in STEPS:
                 e, n = force_error(kind, 0.002, substeps=int(round(0.002 / h)), f_max=F_MAX, integrator=integ)
                 errs[f"{h * 1e3:g}"] = e / F_MAX
-            # ``auto``: the kind's MAX_DT, and (TR-BDF2) the error-controlled retries; measured with the table
-            # restored, so that auto takes the kind's real MAX_DT
-            plugin.MAX_DT.update(saved[0])
-            plugin.INTEGRATORS.update(saved[1])
-            e_auto, n_auto = force_error(kind, 0.002, substeps="auto", f_max=F_MAX, integrator=integ)
-            errs["auto"] = e_auto / F_MAX
-            for k in plugin.MAX_DT:
-                plugin.MAX_DT[k] = max(STEPS)
-            for k in plugin.INTEGRATORS:
-                plugin.INTEGRATORS[k] = {i: max(STEPS) for i in plugin.INTEGRATORS[k]}
             # is the reference converged? the same protocol with the reference's sub-step halved
             ref, _ = forces(kind, REFERENCE_DT, substeps=REFERENCE_SUBSTEPS, f_max=F_MAX, integrator=integ)
             ref2, _ = forces(kind, REFERENCE_DT, substeps=2 * REFERENCE_SUBSTEPS, f_max=F_MAX, integrator=integ)
-            res["reference_change"][key] = float(np.max(np.abs(ref - ref2))) / F_MAX
-            res["errors"][key] = errs
-            ok = [h for h in STEPS if errs[f"{h * 1e3:g}"] < 1e-3]
-            measured = max(ok) if ok else None
-            res.setdefault("measured_max_dt", {})[key] = measured
-            print(f"{key:28s} " + "  ".join(f"{h * 1e3:g} ms: {errs[f'{h * 1e3:g}']:.2e}" for h in STEPS)
-                  + f"   largest < 1e-3: {'none' if measured is None else f'{measured * 1e3:g} ms'}"
-                  f" (MAX_DT {chosen[key] * 1e3:g} ms); reference moves {res['reference_change'][key]:.1e}"
-                  " when its step is halved", flush=True)
-            label = f"`{kind}`" + (f" `{integ}`" + (" (default)" if integ == next(iter(saved[1][kind])) else "")
-                                   if integ else "")
-            rows.append((label, *(f"{errs[f'{h * 1e3:g}']:.1e}" for h in STEPS),
-                         f"{chosen[key] * 1e3:g} ms ({int(round(0.002 / chosen[key]))})", f"{errs['auto']:.1e}"))
-    finally:
-        plugin.MAX_DT.update(saved[0])
-        plugin.INTEGRATORS.update(saved[1])
+        # ``auto``: the kind's MAX_DT, and (TR-BDF2) the error-controlled retries
+        e_auto, n_auto = force_error(kind, 0.002, substeps="auto", f_max=F_MAX, integrator=integ)
+        errs["auto"] = e_auto / F_MAX
+        res["reference_change"][key] = float(np.max(np.abs(ref - ref2))) / F_MAX
+        res["errors"][key] = errs
+        ok = [h for h in STEPS if errs[f"{h * 1e3:g}"] < 1e-3]
+        measured = max(ok) if ok else None
+        res.setdefault("measured_max_dt", {})[key] = measured
+        print(f"{key:28s} " + "  ".join(f"{h * 1e3:g} ms: {errs[f'{h * 1e3:g}']:.2e}" for h in STEPS)
+              + f"   largest < 1e-3: {'none' if measured is None else f'{measured * 1e3:g} ms'}"
+              f" (MAX_DT {chosen[key] * 1e3:g} ms); reference moves {res['reference_change'][key]:.1e}"
+              " when its step is halved", flush=True)
+        label = f"`{kind}`" + (f" `{integ}`" + (" (default)" if integ == next(iter(plugin.INTEGRATORS[kind])) else "")
+                               if integ else "")
+        rows.append((label, *(f"{errs[f'{h * 1e3:g}']:.1e}" for h in STEPS),
+                     f"{chosen[key] * 1e3:g} ms ({int(round(0.002 / chosen[key]))})", f"{errs['auto']:.1e}"))
     res["wall_s"] = time.perf_counter() - t0
     table = markdown_table(("kind (integrator)", *(f"muscle step {h * 1e3:g} ms" for h in STEPS),
                             "`MAX_DT` (sub-steps at 2 ms)", "`auto`"), rows)

@@ -62,20 +62,25 @@ def record(name: str, kind: str, seconds: float):
     return spec, m, L, V, U
 
 
+def _muscle_configs(spec: mujoco.MjSpec, m: mujoco.MjModel) -> dict[int, dict[str, str]]:
+    """Each plugin muscle's own ``<config>`` (actuator id -> key -> value), in actuator order: a shared
+    instance's values are one for all of its actuators or one per actuator."""
+    acts = [a for a in range(m.nu) if m.actuator_plugin[a] >= 0]
+    out: dict[int, dict[str, str]] = {}
+    for a in acts:
+        members = [b for b in acts if m.actuator_plugin[b] == m.actuator_plugin[a]]
+        out[a] = {}
+        for key, text in spec.plugins[int(m.actuator_plugin[a])].config.items():
+            parts = str(text).split()
+            out[a][key] = parts[members.index(a)] if len(parts) == len(members) else parts[0]
+    return out
+
+
 def _replay_xml(spec: mujoco.MjSpec, m: mujoco.MjModel, kind: str, substeps, integrator: str | None) -> tuple[str, list]:
     """A model with one prescribed slide joint per plugin muscle of ``m``, each driven by a plugin
     actuator with that muscle's configuration (the converted spec's shared instances, split)."""
-    acts = [a for a in range(m.nu) if m.actuator_plugin[a] >= 0]
-    cfg_of: dict[int, dict[str, str]] = {}
-    for inst_id in sorted({int(m.actuator_plugin[a]) for a in acts}):
-        members = [a for a in acts if m.actuator_plugin[a] == inst_id]
-        cfg = spec.plugins[inst_id].config
-        for i, a in enumerate(members):
-            one = {}
-            for key, text in cfg.items():
-                parts = str(text).split()
-                one[key] = parts[i] if len(parts) == len(members) else parts[0]
-            cfg_of[a] = one
+    cfg_of = _muscle_configs(spec, m)
+    acts = list(cfg_of)
     bodies, actuators = [], []
     for j, a in enumerate(acts):
         cfg = dict(cfg_of[a])
@@ -111,13 +116,8 @@ def replay(spec, m, kind, L, V, U, substeps, integrator=None) -> tuple[np.ndarra
 
 
 def _f_max(spec, m, acts) -> np.ndarray:
-    out = []
-    for a in acts:
-        inst = int(m.actuator_plugin[a])
-        members = [b for b in range(m.nu) if m.actuator_plugin[b] == inst]
-        parts = str(spec.plugins[inst].config["f_max"]).split()
-        out.append(float(parts[members.index(a)] if len(parts) == len(members) else parts[0]))
-    return np.asarray(out)
+    cfg = _muscle_configs(spec, m)
+    return np.asarray([float(cfg[a]["f_max"]) for a in acts])
 
 
 def main(argv=None) -> dict:

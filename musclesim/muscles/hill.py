@@ -11,7 +11,7 @@ import math
 import numpy as np
 
 from .activation import activation_step
-from .elements import force_length, mtc_outputs, parallel_element, series_element
+from .elements import force_length, mtc_outputs, mtc_write, parallel_element, series_element
 from .jit import kernel
 from .layout import (NEWTON_MAX, P_AMIN, P_FMAX, P_LOPT, P_LT, P_RIGID, P_SE_SLACK, P_USE_FV, P_VER, P_VML, P_VSH,
                      P_VSHL, P_VVM, S_ACT, S_LCE, S_SRS_X, S_VCE)
@@ -345,9 +345,12 @@ def hill_step_trbdf2(p, s, l_mtc_prev, l_mtc_next, v_mtc, u, dt, out):
     s[S_ACT] = a1
     s[S_LCE] = l_1
     s[S_VCE] = v_1
-    hill_evaluate(p, s, l_mtc_next, out)
+    # the outputs as hill_evaluate writes them (mtc_outputs' elements), keeping the tendon's stiffness
+    fce, stiff, _dfv = _hill_ce(p, a1, l_1, v_1)
+    fpe, _kpe = parallel_element(p, l_1)
+    fse, kse = series_element(p, l_mtc_next - l_1)
+    mtc_write(p, a1, l_1, v_1, fce, stiff, fpe, fse, out)
     # the CE length's error as a force: the tendon's stiffness, at least that of a tendon stretched 5 %
     # at F_max (so that a slack tendon, which carries nothing now, still counts the state's error)
-    _fse, kse = series_element(p, l_mtc_next - l_1)
     k = max(kse, p[P_FMAX] / (0.05 * p[P_SE_SLACK]))
     return k * abs(2.0 * _TB_ERR * dt * ((v_1 - v_g) / (1.0 - g) - (v_g - v_n) / g))

@@ -245,11 +245,26 @@ def predictor_velocity(p, kse, kpe, fl, dfl, v_mtc, adot, a0, c2, lam, X, dX, N)
     return num / den if den > 1e-12 * p[P_FMAX] / p[P_LOPT] else v_mtc
 
 
+@kernel(inline="always")
+def _predict(p, s, l_mtc_next, v_mtc, a0, a1, dt):
+    """:func:`predictor_velocity` at the start of a step of ``dt`` from state ``s`` (activation ``a0``
+    to ``a1``, compliant tendon), with the last step's F_L and F_PE terms where it ended at this CE
+    length (the same numbers as computing them again)."""
+    l0 = s[S_LCE]
+    if s[S_PL] == l0:  # the last step's final residual evaluation was at l0: its F_L, F_PE terms
+        fl, dfl, kpe = s[S_PFL], s[S_PDFL], s[S_PKPE]
+    else:
+        fl, dfl = force_length(p, l0)
+        _fpe, kpe = parallel_element_inline(p, l0)
+    _fse, kse = series_element_inline(p, l_mtc_next - v_mtc * dt - l0)
+    return predictor_velocity(p, kse, kpe, fl, dfl, v_mtc, (a1 - a0) / dt, a0, p[P_C2], p[P_LAM], s[S_X],
+                              s[S_IF] + s[S_IH], s[S_N0])
+
+
 @kernel
 def huxley_step(p, s, l_mtc_next, v_mtc, u, u_is_act, dt, out):
     h = p[P_H]
     lam = p[P_LAM]
-    c2 = p[P_C2]
     a0 = s[S_ACT]
     if not u_is_act and s[S_ADT] != dt:  # the activation's decays over dt, cached for dt
         s[S_EACT], s[S_EDEACT] = activation_decays(p, dt)
@@ -259,19 +274,7 @@ def huxley_step(p, s, l_mtc_next, v_mtc, u, u_is_act, dt, out):
     rigid = p[P_RIGID] != 0.0
 
     # ---- predictor: CE velocity from d/dt (F_SE - F_CE - F_PE) = 0 at the start of the step
-    if rigid:
-        v = v_mtc
-    else:
-        if s[S_PL] == l0:  # the last step's final residual evaluation was at l0: its F_L, F_PE terms
-            fl, dfl, kpe = s[S_PFL], s[S_PDFL], s[S_PKPE]
-        else:
-            fl, dfl = force_length(p, l0)
-            _fpe, kpe = parallel_element_inline(p, l0)
-        X = s[S_X]
-        N0 = s[S_N0]
-        _fse, kse = series_element_inline(p, l_mtc_next - v_mtc * dt - l0)
-        adot = (a1 - a0) / dt
-        v = predictor_velocity(p, kse, kpe, fl, dfl, v_mtc, adot, a0, c2, lam, X, s[S_IF] + s[S_IH], N0)
+    v = v_mtc if rigid else _predict(p, s, l_mtc_next, v_mtc, a0, a1, dt)
     delta = v * dt / lam  # cross-bridge displacement over the step
 
     # ---- transport and exact reaction over the step (active bins only)
@@ -317,16 +320,9 @@ def huxley_step(p, s, l_mtc_next, v_mtc, u, u_is_act, dt, out):
 
 @kernel
 def huxley_speed(p, s, l_mtc_next, v_mtc, u, dt):
-    """The CE velocity (m/s) that :func:`huxley_step` would predict at the start of a step of ``dt``
-    to MTC length ``l_mtc_next`` under excitation ``u`` (the same predictor; nothing is changed).
-    The engine plugin's ``substeps = auto`` sizes its sub-steps by it (``musclesim.sim.plugin_step``)."""
+    """The CE velocity (m/s) that :func:`huxley_step` predicts at the start of a step of ``dt`` to MTC
+    length ``l_mtc_next`` under excitation ``u`` (its :func:`_predict`; nothing is changed). The engine
+    plugin's ``substeps = auto`` sizes its sub-steps by it (``musclesim.sim.plugin_step``)."""
     if p[P_RIGID] != 0.0:
         return v_mtc
-    a0 = s[S_ACT]
-    a1 = activation_step(p, a0, u, dt)
-    l0 = s[S_LCE]
-    fl, dfl = force_length(p, l0)
-    _fpe, kpe = parallel_element_inline(p, l0)
-    _fse, kse = series_element_inline(p, l_mtc_next - v_mtc * dt - l0)
-    return predictor_velocity(p, kse, kpe, fl, dfl, v_mtc, (a1 - a0) / dt, a0, p[P_C2], p[P_LAM], s[S_X],
-                              s[S_IF] + s[S_IH], s[S_N0])
+    return _predict(p, s, l_mtc_next, v_mtc, s[S_ACT], activation_step(p, s[S_ACT], u, dt), dt)

@@ -150,12 +150,6 @@ def _update(q_addr, rec, alen_l, avel_l, u, dt):
     n = r[P.R_SUB]
     if n <= 0:  # auto: the fewest equal sub-steps no longer than the kind's largest step
         n = max(1, int(math.ceil(dt / fl[P.F_MAXDT] * (1.0 - 1e-12))))
-        if kind == K.KIND_HUXLEY and math.isfinite(l1) and l1 > fl[P.F_MINL] and q[P.Q_SLACK] == 0.0:
-            # and at least enough that the CE moves no more than HUXLEY_REACH cross-bridge reaches per sub-step
-            v = huxley_speed(p, s, l1, avel_l, u, dt)
-            nv = abs(v) * dt / (HUXLEY_REACH * p[K.P_LAM] * p[K.P_H])
-            if nv > n:
-                n = min(int(math.ceil(nv)), HUXLEY_MAX_SUB)
     if not l1 > fl[P.F_MINL]:
         if math.isfinite(l1):
             s[K.S_ACT] = K.activation_step(p, s[K.S_ACT], u, dt)
@@ -165,6 +159,11 @@ def _update(q_addr, rec, alen_l, avel_l, u, dt):
     elif q[P.Q_SLACK] != 0.0:  # taken up again: the isometric state here, at the current activation
         _isometric(kind, p, s, l1, s[K.S_ACT], q, out)
     else:
+        if kind == K.KIND_HUXLEY and r[P.R_SUB] <= 0:
+            # auto: also enough that the CE moves no more than HUXLEY_REACH cross-bridge reaches per sub-step
+            nv = abs(huxley_speed(p, s, l1, avel_l, u, dt)) * dt / (HUXLEY_REACH * p[K.P_LAM] * p[K.P_H])
+            if nv > n:
+                n = min(int(math.ceil(nv)), HUXLEY_MAX_SUB)
         n = substep(kind, r[P.R_INTEG], r[P.R_SUB] <= 0, p, s, q[P.Q_L], l1, q[P.Q_V], avel_l, u, dt, n, out)
         ok = True
         for j in range(K.N_OUT):

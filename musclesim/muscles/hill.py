@@ -84,14 +84,15 @@ def _hill_fv_dvmax(p, v, vmax):
 def _hill_ce_newton(p, a, l_ce, v):
     """:func:`_hill_ce` for the CE-length solve's residual: the same force and dF/dv, with dF/dl from
     the exact dF_V/dvmax (:func:`_hill_fv_dvmax`, one F_V evaluation fewer). The solve's Jacobian only
-    steers the Newton iterates; the reported stiffness stays :func:`_hill_ce`'s."""
+    steers the Newton iterates; the reported stiffness stays :func:`_hill_ce`'s. Also returns
+    (a F_L, its derivative, vmax, F_V), from which :func:`hill_step` writes the outputs at the root."""
     afl, dafl = _hill_afl(p, a, l_ce)
     vmax = hill_vmax(p, afl)
     fv, dfv = hill_fv(p, v, vmax)
     fmax = p[P_FMAX]
     dvmax = p[P_VVM] * p[P_VER] * dafl
     return (fmax * afl * fv, fmax * (dafl * fv + afl * _hill_fv_dvmax(p, v, vmax) * dvmax),
-            fmax * afl * dfv)
+            fmax * afl * dfv, (afl, dafl, vmax, fv))
 
 
 @kernel
@@ -101,15 +102,21 @@ def _hill_ce(p, a, l_ce, v):
     vmax = hill_vmax(p, afl)
     fv, dfv = hill_fv(p, v, vmax)
     fmax = p[P_FMAX]
-    # vmax depends on afl too; its effect on dF/dl is included through dvmax/dl
+    return fmax * afl * fv, _hill_ce_stiffness(p, afl, dafl, vmax, fv, v), fmax * afl * dfv
+
+
+@kernel(inline="always")
+def _hill_ce_stiffness(p, afl, dafl, vmax, fv, v):
+    """dF_CE/dl (N/m), the reported stiffness, from a F_L (``afl``), its derivative, vmax and F_V at
+    CE velocity ``v``: vmax depends on a F_L too, so dF/dl includes dF_V/dvmax dvmax/dl, with the
+    partial dF_V/dvmax taken numerically (smooth away from v = -vmax)."""
     dvmax = p[P_VVM] * p[P_VER] * dafl
     dfv_dvmax = 0.0
     if p[P_USE_FV] != 0.0 and v > -vmax:
-        # numerical partial of F_V with respect to vmax (smooth away from v = -vmax)
         hstep = 1e-7 * vmax + 1e-12
         fv2, _ = hill_fv(p, v, vmax + hstep)
         dfv_dvmax = (fv2 - fv) / hstep
-    return fmax * afl * fv, fmax * (dafl * fv + afl * dfv_dvmax * dvmax), fmax * afl * dfv
+    return p[P_FMAX] * (dafl * fv + afl * dfv_dvmax * dvmax)
 
 
 # ================================================================================================
@@ -118,14 +125,15 @@ def _hill_ce(p, a, l_ce, v):
 @kernel(inline="always")  # inlined into the solve: measured 9 % less per Hill_expanded muscle-step
 def _hill_residual(p, a, l, l_mtc, l_old, dt, quasi_static, x_old, keep):
     """F_SE - F_PE - F_CE at CE length l and its derivative; with the SRS element (``keep`` >= 0,
-    strain ``x_old`` at ``l_old``) F_CE includes F_SRS."""
+    strain ``x_old`` at ``l_old``) F_CE includes F_SRS. Also returns ``ev`` = (F_SE, F_PE, a F_L,
+    its derivative, vmax, F_V) at l (the CE's terms at the velocity (l - l_old)/dt)."""
     if quasi_static:
         v = 0.0
     else:
         v = (l - l_old) / dt
     fse, kse = series_element(p, l_mtc - l)
     fpe, kpe = parallel_element(p, l)
-    fce, dfl, dfv = _hill_ce_newton(p, a, l, v)
+    fce, dfl, dfv, ce = _hill_ce_newton(p, a, l, v)
     r = fse - fpe - fce
     dr = -kse - kpe - dfl
     if not quasi_static:
@@ -135,7 +143,7 @@ def _hill_residual(p, a, l, l_mtc, l_old, dt, quasi_static, x_old, keep):
         fs, ks = srs_force(p, a, l, x, dx)
         r -= fs
         dr -= ks
-    return r, dr
+    return r, dr, (fse, fpe, ce[0], ce[1], ce[2], ce[3])
 
 
 @kernel
@@ -144,29 +152,37 @@ def _hill_solve(p, a, l_mtc, l_old, l_guess, dt, quasi_static, x_old, keep, step
     Newton stops at a residual <= 1e-12 F_max or, with ``step_tol`` > 0 (m), takes a Newton step no
     longer than ``step_tol`` and stops without evaluating the residual again (its error is of the
     order of the step squared: quadratic convergence); 0 for the thesis's step."""
+    return _hill_root(p, a, l_mtc, l_old, l_guess, dt, quasi_static, x_old, keep, step_tol)[0]
+
+
+@kernel
+def _hill_root(p, a, l_mtc, l_old, l_guess, dt, quasi_static, x_old, keep, step_tol):
+    """:func:`_hill_solve`; returns (root, ``at``, ``ev``): ``at`` is True where the last residual
+    evaluation was at the root itself, and ``ev`` is that evaluation's (F_SE, F_PE, a F_L, its
+    derivative, vmax, F_V) (:func:`_hill_residual`), so that the outputs need no new evaluation."""
     tol = 1e-12 * p[P_FMAX]
     # plain Newton from the guess first; bracketing below if it does not converge monotonically
     x = l_guess
-    r, dr = _hill_residual(p, a, x, l_mtc, l_old, dt, quasi_static, x_old, keep)
+    r, dr, ev = _hill_residual(p, a, x, l_mtc, l_old, dt, quasi_static, x_old, keep)
     for _ in range(8):
         if abs(r) <= tol:
-            return x
+            return x, True, ev
         if dr >= 0.0:
             break
         if abs(r) <= -dr * step_tol:  # the Newton step is below step_tol: take it and stop
-            return x - r / dr
+            return x - r / dr, False, ev
         if abs(r / dr) <= 1e-15 * abs(x):  # converged to rounding of the length itself
-            return x
+            return x, True, ev
         xn = x - r / dr
-        rn, drn = _hill_residual(p, a, xn, l_mtc, l_old, dt, quasi_static, x_old, keep)
+        rn, drn, evn = _hill_residual(p, a, xn, l_mtc, l_old, dt, quasi_static, x_old, keep)
         if not abs(rn) < abs(r):
             if abs(r) <= 1e-9 * p[P_FMAX]:  # stalled at rounding level: accept
-                return x
+                return x, True, ev
             break
-        x, r, dr = xn, rn, drn
-    r0, dr0 = _hill_residual(p, a, l_old, l_mtc, l_old, dt, quasi_static, x_old, keep)
+        x, r, dr, ev = xn, rn, drn, evn
+    r0, dr0, ev = _hill_residual(p, a, l_old, l_mtc, l_old, dt, quasi_static, x_old, keep)
     if r0 == 0.0:
-        return l_old
+        return l_old, True, ev
     step = 1e-7 * p[P_LOPT]
     lo = l_old
     hi = l_old
@@ -175,7 +191,7 @@ def _hill_solve(p, a, l_mtc, l_old, l_guess, dt, quasi_static, x_old, keep, step
     if r0 > 0.0:  # root at longer CE
         for _ in range(200):
             hi = l_old + step
-            rhi, _d = _hill_residual(p, a, hi, l_mtc, l_old, dt, quasi_static, x_old, keep)
+            rhi, _d, ev = _hill_residual(p, a, hi, l_mtc, l_old, dt, quasi_static, x_old, keep)
             if rhi <= 0.0:
                 break
             lo = hi
@@ -184,32 +200,32 @@ def _hill_solve(p, a, l_mtc, l_old, l_guess, dt, quasi_static, x_old, keep, step
     else:
         for _ in range(200):
             lo = l_old - step
-            rlo, _d = _hill_residual(p, a, lo, l_mtc, l_old, dt, quasi_static, x_old, keep)
+            rlo, _d, ev = _hill_residual(p, a, lo, l_mtc, l_old, dt, quasi_static, x_old, keep)
             if rlo >= 0.0:
                 break
             hi = lo
             rhi = rlo
             step *= 2.0
     if rlo == 0.0:
-        return lo
+        return lo, False, ev
     if rhi == 0.0:
-        return hi
+        return hi, False, ev
     x = 0.5 * (lo + hi)
     for _ in range(NEWTON_MAX):
-        r, dr = _hill_residual(p, a, x, l_mtc, l_old, dt, quasi_static, x_old, keep)
+        r, dr, ev = _hill_residual(p, a, x, l_mtc, l_old, dt, quasi_static, x_old, keep)
         if abs(r) <= tol or (dr != 0.0 and abs(r / dr) <= 1e-15 * abs(x)):
-            return x
+            return x, True, ev
         if r > 0.0:
             lo = x
         else:
             hi = x
         if hi - lo <= 1e-15 * (abs(x) + 1e-30):
-            return x
+            return x, True, ev
         xn = x - r / dr if dr != 0.0 else 0.5 * (lo + hi)
         if not (lo < xn < hi):
             xn = 0.5 * (lo + hi)
         x = xn
-    return x
+    return x, False, ev
 
 
 # ================================================================================================
@@ -242,26 +258,37 @@ def _hill_init_length(p, a, l_mtc):
 
 @kernel
 def _hill_advance(p, s, l_mtc_next, v_mtc, u, u_is_act, dt, keep):
-    """Activation and CE length (and velocity) over dt; ``keep`` as in :func:`_hill_residual`."""
+    """Activation and CE length (and velocity) over dt; ``keep`` as in :func:`_hill_residual`.
+    Returns :func:`_hill_root`'s ``at`` and ``ev`` for the new CE length (``at`` False: rigid)."""
     a0 = s[S_ACT]
     a = u if u_is_act else activation_step(p, a0, u, dt)
     s[S_ACT] = a
     if p[P_RIGID] != 0.0:
         s[S_LCE] = l_mtc_next - p[P_LT]
         s[S_VCE] = v_mtc
-    else:
-        l_old = s[S_LCE]
-        quasi = p[P_USE_FV] == 0.0
-        x_old = s[S_SRS_X] if keep >= 0.0 else 0.0
-        l_new = _hill_solve(p, a, l_mtc_next, l_old, l_old + s[S_VCE] * dt, dt, quasi, x_old, keep, 0.0)
-        s[S_LCE] = l_new
-        s[S_VCE] = (l_new - l_old) / dt
+        return False, (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    l_old = s[S_LCE]
+    quasi = p[P_USE_FV] == 0.0
+    x_old = s[S_SRS_X] if keep >= 0.0 else 0.0
+    l_new, at, ev = _hill_root(p, a, l_mtc_next, l_old, l_old + s[S_VCE] * dt, dt, quasi, x_old, keep, 0.0)
+    s[S_LCE] = l_new
+    s[S_VCE] = (l_new - l_old) / dt
+    return at, ev
 
 
 @kernel
 def hill_step(p, s, l_mtc_next, v_mtc, u, u_is_act, dt, out):
-    _hill_advance(p, s, l_mtc_next, v_mtc, u, u_is_act, dt, NO_SRS)
-    hill_evaluate(p, s, l_mtc_next, out)
+    at, ev = _hill_advance(p, s, l_mtc_next, v_mtc, u, u_is_act, dt, NO_SRS)
+    if not at:
+        hill_evaluate(p, s, l_mtc_next, out)
+        return
+    # the solve's last residual was at the new CE length (velocity (l_new - l_old)/dt, activation a):
+    # hill_evaluate's numbers from its terms, without evaluating the elements again
+    fse, fpe, afl, dafl, vmax, fv = ev
+    a = s[S_ACT]
+    v = s[S_VCE]
+    mtc_write(p, a, s[S_LCE], v, p[P_FMAX] * afl * fv, _hill_ce_stiffness(p, afl, dafl, vmax, fv, v), fpe, fse,
+              out)
 
 
 # ================================================================================================

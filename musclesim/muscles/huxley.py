@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import math
 
-from .activation import activation_decays, activation_step, activation_step_with
+from .activation import activation_decays, activation_step_with
 from .elements import force_length, mtc_outputs, mtc_write, parallel_element_inline, series_element_inline
 from .huxley_transport import rebase_splits, region_rate, transport
 from .jit import kernel
@@ -261,20 +261,53 @@ def _predict(p, s, l_mtc_next, v_mtc, a0, a1, dt):
                               s[S_IF] + s[S_IH], s[S_N0])
 
 
-@kernel
-def huxley_step(p, s, l_mtc_next, v_mtc, u, u_is_act, dt, out):
-    h = p[P_H]
-    lam = p[P_LAM]
-    a0 = s[S_ACT]
-    if not u_is_act and s[S_ADT] != dt:  # the activation's decays over dt, cached for dt
+@kernel(inline="always")
+def _huxley_activation(p, s, u, u_is_act, dt):
+    """The activation at the end of a step of ``dt`` (``u`` itself where ``u_is_act``), with the
+    activation's decays over dt cached in the state (the same numbers as ``activation_step``)."""
+    if u_is_act:
+        return u
+    if s[S_ADT] != dt:
         s[S_EACT], s[S_EDEACT] = activation_decays(p, dt)
         s[S_ADT] = dt
-    a1 = u if u_is_act else activation_step_with(a0, u, s[S_EACT], s[S_EDEACT])
+    return activation_step_with(s[S_ACT], u, s[S_EACT], s[S_EDEACT])
+
+
+@kernel
+def huxley_step(p, s, l_mtc_next, v_mtc, u, u_is_act, dt, out):
+    a1 = _huxley_activation(p, s, u, u_is_act, dt)
+    # ---- predictor: CE velocity from d/dt (F_SE - F_CE - F_PE) = 0 at the start of the step
+    v = v_mtc if p[P_RIGID] != 0.0 else _predict(p, s, l_mtc_next, v_mtc, s[S_ACT], a1, dt)
+    _huxley_advance(p, s, l_mtc_next, a1, v, dt, out)
+
+
+@kernel
+def huxley_speed(p, s, l_mtc_next, v_mtc, u, dt):
+    """The CE velocity (m/s) that :func:`huxley_step` predicts at the start of a step of ``dt`` to MTC
+    length ``l_mtc_next`` under excitation ``u`` (its :func:`_predict`; only the cached activation
+    decays may change). The engine plugin's ``substeps = auto`` sizes its sub-steps by it
+    (``musclesim.sim.plugin_step``) and, where it takes one sub-step, hands it to
+    :func:`huxley_step_at` instead of predicting again."""
+    if p[P_RIGID] != 0.0:
+        return v_mtc
+    return _predict(p, s, l_mtc_next, v_mtc, s[S_ACT], _huxley_activation(p, s, u, False, dt), dt)
+
+
+@kernel
+def huxley_step_at(p, s, l_mtc_next, u, dt, v, out):
+    """:func:`huxley_step` (excitation ``u``) given its predicted CE velocity ``v``, which
+    :func:`huxley_speed` returned for the same state and arguments: the same numbers."""
+    _huxley_advance(p, s, l_mtc_next, _huxley_activation(p, s, u, False, dt), v, dt, out)
+
+
+@kernel
+def _huxley_advance(p, s, l_mtc_next, a1, v, dt, out):
+    """The step of :func:`huxley_step` after its predictor: activation ``a1`` at the end, CE velocity
+    ``v`` over the step."""
+    h = p[P_H]
+    lam = p[P_LAM]
     l0 = s[S_LCE]
     rigid = p[P_RIGID] != 0.0
-
-    # ---- predictor: CE velocity from d/dt (F_SE - F_CE - F_PE) = 0 at the start of the step
-    v = v_mtc if rigid else _predict(p, s, l_mtc_next, v_mtc, a0, a1, dt)
     delta = v * dt / lam  # cross-bridge displacement over the step
 
     # ---- transport and exact reaction over the step (active bins only)
@@ -316,13 +349,3 @@ def huxley_step(p, s, l_mtc_next, v_mtc, u, u_is_act, dt, out):
         outputs_at(p, s[S_ACT], s[S_LCE], s[S_VCE], s[S_X], s[S_N0], fl_e, fpe_e, fse_e, out)
     else:
         huxley_evaluate(p, s, l_mtc_next, out)
-
-
-@kernel
-def huxley_speed(p, s, l_mtc_next, v_mtc, u, dt):
-    """The CE velocity (m/s) that :func:`huxley_step` predicts at the start of a step of ``dt`` to MTC
-    length ``l_mtc_next`` under excitation ``u`` (its :func:`_predict`; nothing is changed). The engine
-    plugin's ``substeps = auto`` sizes its sub-steps by it (``musclesim.sim.plugin_step``)."""
-    if p[P_RIGID] != 0.0:
-        return v_mtc
-    return _predict(p, s, l_mtc_next, v_mtc, s[S_ACT], activation_step(p, s[S_ACT], u, dt), dt)

@@ -38,7 +38,7 @@ from numba import carray, cfunc, njit, types
 
 from musclesim.muscles import kernels as K
 from musclesim.muscles.hill import hill_step_trbdf2
-from musclesim.muscles.huxley import huxley_speed
+from musclesim.muscles.huxley import huxley_speed, huxley_step_at
 from musclesim.muscles.jit import kernel
 from musclesim.muscles.jitcache import maintain_beside
 
@@ -161,10 +161,16 @@ def _update(q_addr, rec, alen_l, avel_l, u, dt):
     else:
         if kind == K.KIND_HUXLEY and r[P.R_SUB] <= 0:
             # auto: also enough that the CE moves no more than HUXLEY_REACH cross-bridge reaches per sub-step
-            nv = abs(huxley_speed(p, s, l1, avel_l, u, dt)) * dt / (HUXLEY_REACH * p[K.P_LAM] * p[K.P_H])
+            v_pred = huxley_speed(p, s, l1, avel_l, u, dt)
+            nv = abs(v_pred) * dt / (HUXLEY_REACH * p[K.P_LAM] * p[K.P_H])
             if nv > n:
                 n = min(int(math.ceil(nv)), HUXLEY_MAX_SUB)
-        n = substep(kind, r[P.R_INTEG], r[P.R_SUB] <= 0, p, s, q[P.Q_L], l1, q[P.Q_V], avel_l, u, dt, n, out)
+            if n == 1:  # the one step is the one just predicted: hand it its velocity
+                huxley_step_at(p, s, l1, u, dt, v_pred, out)
+            else:
+                n = substep(kind, r[P.R_INTEG], True, p, s, q[P.Q_L], l1, q[P.Q_V], avel_l, u, dt, n, out)
+        else:
+            n = substep(kind, r[P.R_INTEG], r[P.R_SUB] <= 0, p, s, q[P.Q_L], l1, q[P.Q_V], avel_l, u, dt, n, out)
         ok = True
         for j in range(K.N_OUT):
             if not math.isfinite(out[j]):

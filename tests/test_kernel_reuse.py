@@ -1,0 +1,74 @@
+"""The kernels' shortcuts give the numbers of the long way, bit for bit.
+
+* ``hill_step`` writes its outputs from the CE-length solve's last residual evaluation where that
+  was at the new length (``_hill_root``'s ``at``); ``hill_evaluate`` on the new state must give the
+  same outputs exactly.
+* The engine plugin hands ``huxley_speed``'s predicted velocity to ``huxley_step_at`` where it takes
+  one sub-step; that must be ``huxley_step`` exactly.
+
+The protocol moves the muscle through activation rise and fall and through stretch and shortening
+fast enough (80 mm/s) to load both sides of the force-velocity relation. Where the solve ends
+elsewhere (its bracketing fallback) ``hill_step`` calls ``hill_evaluate`` itself.
+"""
+
+import numpy as np
+import pytest
+
+from musclesim.muscles import create
+from musclesim.muscles import kernels as K
+from musclesim.muscles.hill import _hill_advance, hill_evaluate, hill_step
+from musclesim.muscles.huxley import huxley_speed, huxley_step, huxley_step_at
+from musclesim.muscles.srs import NO_SRS
+
+
+def _protocol(dt, l0):
+    t = np.arange(0.0, 0.6, dt)
+    u = ((t > 0.05) & (t < 0.4)).astype(float) * (0.3 + 0.7 * (t > 0.2))
+    v = 0.08 * np.sin(2 * np.pi * 6 * t) * (t > 0.1)     # up to 80 mm/s each way
+    l = l0 + np.concatenate([[0.0], np.cumsum(v[:-1] * dt)])
+    return t, l, v, u
+
+
+@pytest.mark.parametrize("kw", [{}, dict(force_velocity=False), dict(force_length=False),
+                                dict(se_curve="exponential")])
+def test_hill_step_outputs_equal_a_fresh_evaluation(kw):
+    m = create("hill_expanded", **kw)
+    dt = 2.5e-4
+    t, l, v, u = _protocol(dt, 0.32)
+    s = m.initial_state(l[0], 0.0)
+    out = np.empty(K.N_OUT)
+    ref = np.empty(K.N_OUT)
+    reused = 0
+    for k in range(1, len(t)):
+        probe = s.copy()
+        at, _ev = _hill_advance(m.p, probe, l[k], v[k], u[k], False, dt, NO_SRS)
+        reused += bool(at)
+        hill_step(m.p, s, l[k], v[k], u[k], False, dt, out)
+        assert np.array_equal(probe, s)  # the probe took the step hill_step took
+        hill_evaluate(m.p, s, l[k], ref)
+        assert np.array_equal(out, ref), (k, out - ref)
+    assert reused > 0.9 * (len(t) - 1)  # the shortcut is the common case, not a dead branch
+
+
+def test_hill_step_rigid_tendon_takes_the_long_way():
+    m = create("hill_simple")
+    s = m.initial_state(0.32, 0.5)
+    at, _ev = _hill_advance(m.p, s.copy(), 0.321, 0.01, 0.5, False, 2.5e-4, NO_SRS)
+    assert not at
+
+
+@pytest.mark.parametrize("kw", [{}, dict(force_length=False, parallel_element=False)])
+def test_huxley_step_at_with_the_predicted_velocity_is_huxley_step(kw):
+    m = create("huxley", **kw)
+    dt = 2.5e-4
+    t, l, v, u = _protocol(dt, 0.32)
+    a = m.initial_state(l[0], 0.0)
+    b = a.copy()
+    oa = np.empty(K.N_OUT)
+    ob = np.empty(K.N_OUT)
+    for k in range(1, len(t)):
+        huxley_step(m.p, a, l[k], v[k], u[k], False, dt, oa)
+        vp = huxley_speed(m.p, b, l[k], v[k], u[k], dt)
+        huxley_step_at(m.p, b, l[k], u[k], dt, vp, ob)
+        assert np.array_equal(a, b, equal_nan=True) and np.array_equal(oa, ob), k
+    assert oa[K.OUT_FORCE] > 0.0

@@ -68,7 +68,12 @@ def test_huxley_step_at_with_the_predicted_velocity_is_huxley_step(kw):
     ob = np.empty(K.N_OUT)
     for k in range(1, len(t)):
         huxley_step(m.p, a, l[k], v[k], u[k], False, dt, oa)
+        before = b.copy()
         vp = huxley_speed(m.p, b, l[k], v[k], u[k], dt)
+        assert np.array_equal(before, b, equal_nan=True)  # the prediction changes nothing
+        if k == 1:  # and at another dt (the sub-steps' cache holds dt) neither
+            huxley_speed(m.p, b, l[k], v[k], u[k], 4 * dt)
+            assert np.array_equal(before, b, equal_nan=True)
         huxley_step_at(m.p, b, l[k], u[k], dt, vp, ob)
         assert np.array_equal(a, b, equal_nan=True) and np.array_equal(oa, ob), k
     assert oa[K.OUT_FORCE] > 0.0

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import math
 
-from .activation import activation_decays, activation_step_with
+from .activation import activation_decays, activation_step, activation_step_with
 from .elements import force_length, mtc_outputs, mtc_write, parallel_element_inline, series_element_inline
 from .huxley_transport import rebase_splits, region_rate, transport
 from .jit import kernel
@@ -284,13 +284,16 @@ def huxley_step(p, s, l_mtc_next, v_mtc, u, u_is_act, dt, out):
 @kernel
 def huxley_speed(p, s, l_mtc_next, v_mtc, u, dt):
     """The CE velocity (m/s) that :func:`huxley_step` predicts at the start of a step of ``dt`` to MTC
-    length ``l_mtc_next`` under excitation ``u`` (its :func:`_predict`; only the cached activation
-    decays may change). The engine plugin's ``substeps = auto`` sizes its sub-steps by it
-    (``musclesim.sim.plugin_step``) and, where it takes one sub-step, hands it to
-    :func:`huxley_step_at` instead of predicting again."""
+    length ``l_mtc_next`` under excitation ``u`` (its :func:`_predict`; the state is not changed).
+    The engine plugin's ``substeps = auto`` sizes its sub-steps by it (``musclesim.sim.plugin_step``)
+    and, where it takes one sub-step, hands it to :func:`huxley_step_at` instead of predicting again."""
     if p[P_RIGID] != 0.0:
         return v_mtc
-    return _predict(p, s, l_mtc_next, v_mtc, s[S_ACT], _huxley_activation(p, s, u, False, dt), dt)
+    a0 = s[S_ACT]
+    # the step's cached decays where they are for this dt (one sub-step); else computed, the cache
+    # left to the sub-steps' own dt
+    a1 = activation_step_with(a0, u, s[S_EACT], s[S_EDEACT]) if s[S_ADT] == dt else activation_step(p, a0, u, dt)
+    return _predict(p, s, l_mtc_next, v_mtc, a0, a1, dt)
 
 
 @kernel

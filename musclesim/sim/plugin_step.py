@@ -159,16 +159,17 @@ def _update(q_addr, rec, alen_l, avel_l, u, dt):
     elif q[P.Q_SLACK] != 0.0:  # taken up again: the isometric state here, at the current activation
         _isometric(kind, p, s, l1, s[K.S_ACT], q, out)
     else:
+        predicted = False
+        v_pred = 0.0
         if kind == K.KIND_HUXLEY and r[P.R_SUB] <= 0:
             # auto: also enough that the CE moves no more than HUXLEY_REACH cross-bridge reaches per sub-step
             v_pred = huxley_speed(p, s, l1, avel_l, u, dt)
             nv = abs(v_pred) * dt / (HUXLEY_REACH * p[K.P_LAM] * p[K.P_H])
             if nv > n:
                 n = min(int(math.ceil(nv)), HUXLEY_MAX_SUB)
-            if n == 1:  # the one step is the one just predicted: hand it its velocity
-                huxley_step_at(p, s, l1, u, dt, v_pred, out)
-            else:
-                n = substep(kind, r[P.R_INTEG], True, p, s, q[P.Q_L], l1, q[P.Q_V], avel_l, u, dt, n, out)
+            predicted = n == 1
+        if predicted:  # the one step is the one just predicted: hand it its velocity
+            huxley_step_at(p, s, l1, u, dt, v_pred, out)
         else:
             n = substep(kind, r[P.R_INTEG], r[P.R_SUB] <= 0, p, s, q[P.Q_L], l1, q[P.Q_V], avel_l, u, dt, n, out)
         ok = True

@@ -5,6 +5,8 @@
   same outputs exactly.
 * The engine plugin hands ``huxley_speed``'s predicted velocity to ``huxley_step_at`` where it takes
   one sub-step; that must be ``huxley_step`` exactly.
+* ``_huxley_roll`` shifts the window's active bins with a block move (``memops.move``/``zero``);
+  that must be the element loops it replaced.
 
 The protocol moves the muscle through activation rise and fall and through stretch and shortening
 fast enough (80 mm/s) to load both sides of the force-velocity relation. Where the solve ends
@@ -77,3 +79,43 @@ def test_huxley_step_at_with_the_predicted_velocity_is_huxley_step(kw):
         huxley_step_at(m.p, b, l[k], u[k], dt, vp, ob)
         assert np.array_equal(a, b, equal_nan=True) and np.array_equal(oa, ob), k
     assert oa[K.OUT_FORCE] > 0.0
+
+
+@pytest.mark.parametrize("shift", [1, 3, 40, -1, -3, -40])
+@pytest.mark.parametrize("span", [(150, 450), (0, 30), (570, 600), (0, 600)])
+def test_huxley_window_roll_moves_the_bins_as_the_element_loop_did(shift, span):
+    """``_huxley_roll`` shifts the active bins with memops.move/zero; the element loops it replaced
+    (written out here) give the same array and range."""
+    from musclesim.muscles.huxley import _huxley_roll
+    from musclesim.muscles.layout import P_DX, P_NB, S_HI, S_LO, S_N, S_X0
+
+    m = create("huxley")
+    s = m.initial_state(0.32, 1.0)
+    nb = int(m.p[P_NB])
+    lo, hi = span
+    rng = np.random.default_rng(abs(shift) + lo)
+    s[S_N:S_N + nb] = 0.0
+    s[S_N + lo:S_N + hi] = rng.random(hi - lo) + 0.1
+    s[S_LO], s[S_HI] = lo, hi
+    ref = s.copy()
+    s[S_X0] += shift * m.p[P_DX]
+    ref[S_X0] = s[S_X0]
+    _huxley_roll(m.p, s)
+    # the reference: the old loops
+    n = ref[S_N:S_N + nb]
+    k = shift
+    if k > 0:
+        new_lo, new_hi = min(lo + k, nb), min(hi + k, nb)
+        for i in range(new_hi - 1, new_lo - 1, -1):
+            n[i] = n[i - k]
+        for i in range(lo, min(new_lo, hi)):
+            n[i] = 0.0
+    else:
+        new_lo, new_hi = max(lo + k, 0), max(hi + k, 0)
+        for i in range(new_lo, new_hi):
+            n[i] = n[i - k]
+        for i in range(max(new_hi, lo), hi):
+            n[i] = 0.0
+    assert np.array_equal(s[S_N:S_N + nb], n)
+    assert (s[S_LO], s[S_HI]) == (new_lo, new_hi)
+    assert s[S_N:S_N + nb].sum() > 0 or new_hi == new_lo

@@ -11,6 +11,7 @@ from .activation import activation_decays, activation_step, activation_step_with
 from .elements import force_length, mtc_outputs, mtc_write, parallel_element_inline, series_element_inline
 from .huxley_transport import rebase_splits, region_rate, transport
 from .jit import kernel
+from .memops import move, zero
 from .layout import (NEWTON_MAX, P_C, P_C2, P_DX, P_F1, P_FMAX, P_H, P_LAM, P_LOPT, P_LT, P_NB, P_RIGID, P_SE_SLACK,
                      S_ACT, S_ADT, S_DT, S_EACT, S_EDEACT, S_GDT, S_HI, S_IF, S_IH, S_LCE, S_LO, S_N, S_N0,
                      S_PDFL, S_PFL, S_PKPE, S_PL, S_SPLIT, S_VCE, S_X, S_X0)
@@ -27,27 +28,24 @@ def _huxley_roll(p, s):
     k = int(math.floor((s[S_X0] - ref) / dx + 0.5))
     if k == 0:
         return
-    n = s[S_N:S_N + nb]
     lo = int(s[S_LO])
     hi = int(s[S_HI])
     if hi <= lo:
         lo = 0
         hi = 0
+    # the bins are s[S_N:S_N + nb]; a block move (memops: memmove, not an element loop) of the active range
     if k > 0:  # grid moved right: bins past the right edge leave, empty bins enter at the left
         new_lo = lo + k if lo + k < nb else nb
         new_hi = hi + k if hi + k < nb else nb
-        for i in range(new_hi - 1, new_lo - 1, -1):  # descending: source i - k is not yet overwritten
-            n[i] = n[i - k]
-        for i in range(lo, new_lo if new_lo < hi else hi):
-            n[i] = 0.0
+        move(s, S_N + new_lo, S_N + new_lo - k, new_hi - new_lo)  # bin i <- bin i - k
+        zero(s, S_N + lo, (new_lo if new_lo < hi else hi) - lo)
     else:
         m = -k
         new_lo = lo - m if lo - m > 0 else 0
         new_hi = hi - m if hi - m > 0 else 0
-        for i in range(new_lo, new_hi):
-            n[i] = n[i + m]
-        for i in range(new_hi if new_hi > lo else lo, hi):
-            n[i] = 0.0
+        move(s, S_N + new_lo, S_N + new_lo + m, new_hi - new_lo)  # bin i <- bin i + m
+        z = new_hi if new_hi > lo else lo
+        zero(s, S_N + z, hi - z)
     s[S_X0] -= k * dx
     for j in range(2):
         kb = int(s[S_SPLIT + 4 * j])

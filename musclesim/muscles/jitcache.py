@@ -34,9 +34,9 @@ __all__ = ["KERNEL_MODULES", "kernel_digest", "cache_dir", "drop_stale", "drop_s
            "maintain_beside", "run_pending", "in_memory", "install",
            "heal_damaged_entries"]
 
-#: every module of musclesim.muscles with numba kernels, callers and callees alike
-KERNEL_MODULES = ("jit", "layout", "elements", "activation", "hill", "huxley_transport", "huxley", "huxley_thesis",
-                  "huxley_dm", "kernels", "srs", "entry")
+#: every module of musclesim.muscles with numba kernels, callers and callees alike (and memops's intrinsics)
+KERNEL_MODULES = ("jit", "layout", "memops", "elements", "activation", "hill", "huxley_transport", "huxley",
+                  "huxley_thesis", "huxley_dm", "kernels", "srs", "entry")
 
 _HERE = Path(__file__).resolve().parent
 

@@ -381,7 +381,7 @@ def test_registration_is_idempotent_and_lists_every_kind():
     plugin.register()
     plugin.register()
     from musclesim.muscles import KINDS
-    assert sorted(plugin.registered().values()) == sorted([*KINDS, plugin.JOINT_PASSIVE])
+    assert sorted(plugin.registered().values()) == sorted([*KINDS, plugin.JOINT_PASSIVE, plugin.SENSOR])
 
 
 def test_the_renderer_draws_a_spatial_tendon_coloured_by_activation():

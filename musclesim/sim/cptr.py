@@ -16,7 +16,7 @@ from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-__all__ = ["f64p", "i64p", "i32p", "addr", "c_malloc", "c_free", "c_memcpy", "call_i32_pi", "call_i32_ppi",
+__all__ = ["f64p", "i64p", "i32p", "addr", "c_malloc", "c_free", "c_memcpy", "call_i32_pi", "call_i32_pii", "call_i32_ppi",
            "call_v_p", "call_v_ppii", "call_v_ppi", "external_consts"]
 
 
@@ -98,6 +98,18 @@ def call_i32_pi(typingctx, fn, p, i):
         fnty = llvm_ir.FunctionType(_I32, [_VOIDP, _I32])
         f = builder.inttoptr(args[0], fnty.as_pointer())
         return builder.call(f, [builder.inttoptr(args[1], _VOIDP), args[2]])
+    return sig, codegen
+
+
+@intrinsic
+def call_i32_pii(typingctx, fn, p, i, j):
+    """``((int (*)(void*, int, int)) fn)(p, i, j)`` (a sensor plugin's ``nsensordata``)."""
+    sig = types.int32(types.int64, types.int64, types.int32, types.int32)
+
+    def codegen(context, builder, signature, args):
+        fnty = llvm_ir.FunctionType(_I32, [_VOIDP, _I32, _I32])
+        f = builder.inttoptr(args[0], fnty.as_pointer())
+        return builder.call(f, [builder.inttoptr(args[1], _VOIDP), args[2], args[3]])
     return sig, codegen
 
 

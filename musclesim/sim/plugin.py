@@ -28,8 +28,9 @@ SI units, defaults as in the model card) plus:
 
 Errors (unknown key, bad value, a transmission that is not a tendon or a joint, a too coarse step)
 fail the compile or ``MjData`` with one line naming the actuator, key, value and allowed range.
-Outputs are read by name with :class:`MuscleView` (views into ``mjData.plugin_state``);
-:func:`check` raises :class:`MuscleError` for a muscle that produced a non-finite value.
+Outputs are read by name with :class:`MuscleView` (views into ``mjData.plugin_state``), or recorded
+by MuJoCo as ``musclesim.sensor`` plugin sensors (:mod:`.plugin_sensor`); :func:`check` raises
+:class:`MuscleError` for a muscle that produced a non-finite value.
 """
 
 from __future__ import annotations
@@ -46,8 +47,13 @@ import numpy as np
 from musclesim.muscles import KINDS, create, kinds, params_class
 
 from . import plugin_abi as abi
+from . import plugin_mem as mem
 from . import plugin_native as P
+from . import plugin_sensor
 from .errors import MuscleError
+from .plugin_mem import ConfigError
+from .plugin_sensor import KEYS as SENSOR_KEYS
+from .plugin_sensor import SENSOR
 
 __all__ = ["register", "registered", "plugin_name", "MAX_DT", "INTEGRATORS", "max_dt", "CONFIG_EXTRA", "MuscleView",
            "muscles", "check",
@@ -85,6 +91,8 @@ def config_keys(kind: str) -> tuple[str, ...]:
     (and ``integrator`` where the kind has a choice, :data:`INTEGRATORS`)."""
     if kind == JOINT_PASSIVE:
         return _JP_KEYS
+    if kind == SENSOR:
+        return SENSOR_KEYS
     extra = tuple(k for k, _, _ in CONFIG_EXTRA) + (("integrator",) if kind in INTEGRATORS else ())
     return tuple(f.name for f in dataclasses.fields(params_class(kind))) + extra
 
@@ -96,52 +104,31 @@ def max_dt(kind: str, integrator: str | None = None) -> float:
     return INTEGRATORS[kind][integrator]
 
 
-class _ConfigError(Exception):
-    pass
-
-
 _LOCK = threading.RLock()
-_STATE: dict[str, Any] = {"done": False, "slots": {}, "keep": [], "entry": False}
-_MSG = ctypes.create_string_buffer(4096)
+_STATE: dict[str, Any] = {"done": False, "slots": {}, "keep": []}
 _NSTATE_T = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_int)
+_NSENS_T = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_int, ctypes.c_int)
 _INIT_T = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int)
-
-
-def _i32_array(base: int, off: int, n: int) -> np.ndarray:
-    ptr = ctypes.c_void_p.from_address(base + off).value
-    return np.ctypeslib.as_array((ctypes.c_int * n).from_address(ptr)) if ptr and n else np.zeros(0, np.int32)
 
 
 def _kind_of(m: int, instance: int) -> str:
     o = abi.offsets()
     nplugin = ctypes.c_int64.from_address(m + o["mjModel.nplugin"]).value
-    slot = int(_i32_array(m, o["mjModel.plugin"], nplugin)[instance])
+    slot = int(mem.i32_array(m, o["mjModel.plugin"], nplugin)[instance])
     kind = _STATE["slots"].get(slot)
     if kind is None:
-        raise _ConfigError(f"plugin instance {instance} is not a musclesim muscle")
+        raise ConfigError(f"plugin instance {instance} is not a musclesim muscle")
     return kind
 
 
 def _actuators_of(m: int, instance: int) -> list[int]:
     o = abi.offsets()
     nu = ctypes.c_int64.from_address(m + o["mjModel.nu"]).value
-    acts = [int(a) for a in np.flatnonzero(_i32_array(m, o["mjModel.actuator_plugin"], nu) == instance)]
+    acts = [int(a) for a in np.flatnonzero(mem.i32_array(m, o["mjModel.actuator_plugin"], nu) == instance)]
     if not acts:
-        raise _ConfigError(f"plugin instance {instance} drives no actuator; musclesim muscles are actuators "
+        raise ConfigError(f"plugin instance {instance} drives no actuator; musclesim muscles are actuators "
                            "(<actuator><plugin ...>)")
     return acts
-
-
-def _actuator_name(m: int, act: int) -> str:
-    try:
-        o = abi.offsets()
-        nu = ctypes.c_int64.from_address(m + o["mjModel.nu"]).value
-        adr = int(_i32_array(m, o["mjModel.name_actuatoradr"], nu)[act])
-        names = ctypes.c_void_p.from_address(m + o["mjModel.names"]).value
-        name = ctypes.string_at(names + adr).decode("utf-8", "replace") if names else ""
-    except Exception:
-        name = ""
-    return f"'{name}'" if name else f"#{act}"
 
 
 def _read_config(m: int, instance: int, kind: str) -> tuple[tuple[str, str], ...]:
@@ -162,17 +149,17 @@ def _parse_value(kind: str, field: dataclasses.Field, text: str) -> Any:
             return True
         if low in ("false", "0", "no"):
             return False
-        raise _ConfigError(f"key '{field.name}' = '{text}': expected true or false")
+        raise ConfigError(f"key '{field.name}' = '{text}': expected true or false")
     if declared == "str":
         return text
     try:
         v = float(text)
     except ValueError:
-        raise _ConfigError(f"key '{field.name}' = '{text}': expected a number in "
+        raise ConfigError(f"key '{field.name}' = '{text}': expected a number in "
                            f"{field.metadata.get('unit', '')}".rstrip()) from None
     if declared == "int":
         if v != int(v):
-            raise _ConfigError(f"key '{field.name}' = '{text}': expected an integer")
+            raise ConfigError(f"key '{field.name}' = '{text}': expected an integer")
         return int(v)
     return v
 
@@ -196,7 +183,7 @@ def _split(key: str, text: str, n: int) -> list[str]:
     if len(parts) == 1:
         return parts * n
     if len(parts) != n:
-        raise _ConfigError(f"key '{key}' has {len(parts)} values for the {n} actuators of this instance: give "
+        raise ConfigError(f"key '{key}' has {len(parts)} values for the {n} actuators of this instance: give "
                            f"one value for all or one per actuator, in actuator order")
     return parts
 
@@ -214,8 +201,8 @@ def _entries(kind: str, config: tuple[tuple[str, str], ...], n: int) -> tuple[_E
     for i in range(n):
         try:
             out.append(_entry(kind, tuple(per[i])))
-        except _ConfigError as exc:
-            raise _ConfigError(f"{exc} (value {i + 1} of {n})" if n > 1 else str(exc)) from None
+        except ConfigError as exc:
+            raise ConfigError(f"{exc} (value {i + 1} of {n})" if n > 1 else str(exc)) from None
     return tuple(out)
 
 
@@ -231,17 +218,17 @@ def _entry(kind: str, config: tuple[tuple[str, str], ...]) -> _Entry:
     try:
         muscle = create(kind, **values)
     except (ValueError, TypeError) as exc:
-        raise _ConfigError(str(exc).replace(f"{params_class(kind).__name__}.", "key ")) from None
+        raise ConfigError(str(exc).replace(f"{params_class(kind).__name__}.", "key ")) from None
     try:
         loff = float(extra["length_offset"])
         a0 = float(extra["initial_activation"])
     except ValueError:
-        raise _ConfigError(f"length_offset / initial_activation = '{extra['length_offset']}' / "
+        raise ConfigError(f"length_offset / initial_activation = '{extra['length_offset']}' / "
                            f"'{extra['initial_activation']}': expected numbers") from None
     if not math.isfinite(loff) or abs(loff) > 100.0:
-        raise _ConfigError(f"key 'length_offset' = '{extra['length_offset']}' m: allowed range is [-100, 100]")
+        raise ConfigError(f"key 'length_offset' = '{extra['length_offset']}' m: allowed range is [-100, 100]")
     if not 0.0 <= a0 <= 1.0:
-        raise _ConfigError(f"key 'initial_activation' = '{extra['initial_activation']}': allowed range is [0, 1]")
+        raise ConfigError(f"key 'initial_activation' = '{extra['initial_activation']}': allowed range is [0, 1]")
     sub_text = extra["substeps"].lower()
     if sub_text == "auto":
         sub = 0
@@ -251,14 +238,14 @@ def _entry(kind: str, config: tuple[tuple[str, str], ...]) -> _Entry:
         except ValueError:
             sub = -1
         if not 1 <= sub <= 10000:
-            raise _ConfigError(f"key 'substeps' = '{extra['substeps']}': allowed values are 'auto' or an "
+            raise ConfigError(f"key 'substeps' = '{extra['substeps']}': allowed values are 'auto' or an "
                                f"integer in [1, 10000]")
     integ = ""
     if kind in INTEGRATORS:
         choices = INTEGRATORS[kind]
         integ = extra.get("integrator", next(iter(choices))).lower()
         if integ not in choices:
-            raise _ConfigError(f"key 'integrator' = '{extra['integrator']}': allowed values are "
+            raise ConfigError(f"key 'integrator' = '{extra['integrator']}': allowed values are "
                                f"{', '.join(repr(c) for c in choices)}")
     return _Entry(kind, muscle, loff, a0, sub, integ)
 
@@ -267,15 +254,13 @@ def _name(m: int, instance: int) -> str:
     try:
         kind = _kind_of(m, instance)
         acts = _actuators_of(m, instance)
-        return f"musclesim.{kind} actuator {', '.join(_actuator_name(m, a) for a in acts)}"
+        return f"musclesim.{kind} actuator {', '.join(mem.actuator_name(m, a) for a in acts)}"
     except Exception:
         return f"musclesim plugin instance {instance}"
 
 
 def _fail(m: int, instance: int, message: str) -> int:
-    text = f"{_name(m, instance)}: {message}".replace("%", "%%")
-    _MSG.value = text.encode("utf-8", "replace")[:4000]
-    return -1
+    return mem.fail(f"{_name(m, instance)}: {message}")
 
 
 def _instance(m: int, instance: int) -> tuple[str, list[int], tuple]:
@@ -303,7 +288,7 @@ def _passive_entries(config: tuple[tuple[str, str], ...], n: int) -> tuple[_Pass
     cfg = dict(config)
     missing = [k for k in _JP_KEYS if not cfg.get(k)]
     if missing:
-        raise _ConfigError(f"missing config key(s) {', '.join(missing)} (keys: {', '.join(_JP_KEYS)})")
+        raise ConfigError(f"missing config key(s) {', '.join(missing)} (keys: {', '.join(_JP_KEYS)})")
     groups = [cfg["angle_joints"].replace("+", " ")] if n == 1 else _split("angle_joints", cfg["angle_joints"], n)
     per_key = {key: _split(key, cfg[key], n) for key in ("rest", "t_max", "shape", "range")}
     out = []
@@ -311,16 +296,16 @@ def _passive_entries(config: tuple[tuple[str, str], ...], n: int) -> tuple[_Pass
         where = f" (value {i + 1} of {n})" if n > 1 else ""
         joints = tuple(groups[i].replace("+", " ").split())
         if not 1 <= len(joints) <= 4:
-            raise _ConfigError(f"key 'angle_joints' = '{cfg['angle_joints']}': 1 to 4 joint names{where}")
+            raise ConfigError(f"key 'angle_joints' = '{cfg['angle_joints']}': 1 to 4 joint names{where}")
         vals = {}
         for key, lo in (("rest", None), ("t_max", 0.0), ("shape", 0.0), ("range", 0.0)):
             text = per_key[key][i]
             try:
                 v = float(text)
             except ValueError:
-                raise _ConfigError(f"key '{key}' = '{text}': expected a number{where}") from None
+                raise ConfigError(f"key '{key}' = '{text}': expected a number{where}") from None
             if not math.isfinite(v) or (lo is not None and v <= lo):
-                raise _ConfigError(f"key '{key}' = '{text}': allowed range is "
+                raise ConfigError(f"key '{key}' = '{text}': allowed range is "
                                    f"{'(-inf, inf)' if lo is None else '(0, inf)'}{where}")
             vals[key] = v
         out.append(_Passive(joints, **vals))
@@ -330,21 +315,23 @@ def _passive_entries(config: tuple[tuple[str, str], ...], n: int) -> tuple[_Pass
 def _joint_qposadr(m: int, name: str) -> int:
     o = abi.offsets()
     njnt = ctypes.c_int64.from_address(m + o["mjModel.njnt"]).value
-    adr = _i32_array(m, o["mjModel.name_jntadr"], njnt)
+    adr = mem.i32_array(m, o["mjModel.name_jntadr"], njnt)
     names = ctypes.c_void_p.from_address(m + o["mjModel.names"]).value
     for j in range(njnt):
         if ctypes.string_at(names + int(adr[j])).decode("utf-8", "replace") == name:
-            if int(_i32_array(m, o["mjModel.jnt_type"], njnt)[j]) != 3:  # mjJNT_HINGE
-                raise _ConfigError(f"key 'angle_joints': joint '{name}' is not a hinge")
-            return int(_i32_array(m, o["mjModel.jnt_qposadr"], njnt)[j])
-    raise _ConfigError(f"key 'angle_joints': no joint named '{name}'")
+            if int(mem.i32_array(m, o["mjModel.jnt_type"], njnt)[j]) != 3:  # mjJNT_HINGE
+                raise ConfigError(f"key 'angle_joints': joint '{name}' is not a hinge")
+            return int(mem.i32_array(m, o["mjModel.jnt_qposadr"], njnt)[j])
+    raise ConfigError(f"key 'angle_joints': no joint named '{name}'")
 
 
 def _py_nstate(m: int, instance: int) -> int:
     try:
+        if _kind_of(m, instance) == SENSOR:
+            return 0
         kind, _, entries = _instance(m, instance)
         return 0 if kind == JOINT_PASSIVE else sum(P.Q_S + e.muscle.state_size for e in entries)
-    except _ConfigError as exc:
+    except ConfigError as exc:
         return _fail(m, instance, str(exc))
     except Exception as exc:  # never let an exception cross into MuJoCo
         return _fail(m, instance, f"internal error: {type(exc).__name__}: {exc}")
@@ -352,45 +339,35 @@ def _py_nstate(m: int, instance: int) -> int:
 
 def _py_init(m: int, d: int, instance: int) -> int:
     try:
+        if _kind_of(m, instance) == SENSOR:
+            return plugin_sensor.init(m, d, instance)
         kind, acts, entries = _instance(m, instance)
         o = abi.offsets()
         nu = ctypes.c_int64.from_address(m + o["mjModel.nu"]).value
-        trn = _i32_array(m, o["mjModel.actuator_trntype"], nu)
+        trn = mem.i32_array(m, o["mjModel.actuator_trntype"], nu)
         dt = ctypes.c_double.from_address(m + o["mjModel.opt.timestep"]).value
         if kind == JOINT_PASSIVE:
             for act in acts:
                 if int(trn[act]) not in (0, 1):
-                    raise _ConfigError(f"actuator {_actuator_name(m, act)}: the transmission must be a joint")
-            return _install(m, d, instance, _passive_buffer(entries, acts,
+                    raise ConfigError(f"actuator {mem.actuator_name(m, act)}: the transmission must be a joint")
+            return mem.install(d, instance, _passive_buffer(entries, acts,
                                                             [[_joint_qposadr(m, j) for j in e.joints] for e in entries]))
         for act, e in zip(acts, entries):
             if int(trn[act]) not in _TRN_OK:
-                raise _ConfigError(f"actuator {_actuator_name(m, act)}: the transmission must be a tendon "
+                raise ConfigError(f"actuator {mem.actuator_name(m, act)}: the transmission must be a tendon "
                                    "(fixed or spatial) or a joint")
             if e.substeps > 0 and dt / e.substeps > e.max_dt * (1.0 + 1e-9):
                 need = math.ceil(dt / e.max_dt * (1.0 - 1e-12))
                 what = f"{kind} muscle ({e.integrator})" if e.integrator else f"{kind} muscle"
-                raise _ConfigError(
+                raise ConfigError(
                     f"substeps = {e.substeps} at timestep {dt * 1e3:g} ms gives a muscle step of "
                     f"{dt / e.substeps * 1e3:g} ms, longer than {e.max_dt * 1e3:g} ms, the largest accurate step of a "
                     f"{what} (docs/coupling.md, 'Sub-steps'); use substeps >= {need} or 'auto'")
-        return _install(m, d, instance, _buffer(entries, acts))
-    except _ConfigError as exc:
+        return mem.install(d, instance, _buffer(entries, acts))
+    except ConfigError as exc:
         return _fail(m, instance, str(exc))
     except Exception as exc:
         return _fail(m, instance, f"internal error: {type(exc).__name__}: {exc}")
-
-
-def _install(m: int, d: int, instance: int, buf: np.ndarray) -> int:
-    """Copy ``buf`` into a malloc'd block and hang it on ``d->plugin_data[instance]``."""
-    _ensure_entry_points()
-    ptr = _LIBC.malloc(buf.nbytes)
-    if not ptr:
-        raise _ConfigError(f"out of memory ({buf.nbytes} bytes)")
-    ctypes.memmove(ptr, buf.ctypes.data, buf.nbytes)
-    pdata = ctypes.c_void_p.from_address(d + abi.offsets()["mjData.plugin_data"]).value
-    ctypes.c_uint64.from_address(pdata + 8 * instance).value = ptr
-    return 0
 
 
 def _passive_buffer(entries: tuple[_Passive, ...], acts: list[int], qadrs: list[list[int]]) -> np.ndarray:
@@ -452,24 +429,9 @@ def _buffer(entries: tuple[_Entry, ...], acts: list[int]) -> np.ndarray:
     return buf
 
 
-_LIBC = ctypes.CDLL(None)
-_LIBC.malloc.restype = ctypes.c_void_p
-_LIBC.malloc.argtypes = [ctypes.c_size_t]
-
-
-def _ensure_entry_points() -> None:
-    if not _STATE["entry"]:
-        with _LOCK:
-            if not _STATE["entry"]:
-                from . import plugin_step
-                compute, advance = plugin_step.entry_points()
-                P.CONSTS[P.C_COMPUTE] = compute
-                P.CONSTS[P.C_ADVANCE] = advance
-                _STATE["entry"] = True
-
-
 def register() -> None:
-    """Register ``musclesim.<kind>`` for every kind with MuJoCo (idempotent, thread-safe)."""
+    """Register ``musclesim.<kind>`` for every kind, ``musclesim.joint_passive`` and ``musclesim.sensor``
+    with MuJoCo (idempotent, thread-safe)."""
     if _STATE["done"]:
         return
     with _LOCK:
@@ -480,13 +442,15 @@ def register() -> None:
         for i, name in enumerate(P.C_NAMES[:P.C_PYNSTATE]):
             P.CONSTS[i] = o[name]
         py_nstate, py_init = _NSTATE_T(_py_nstate), _INIT_T(_py_init)
-        _STATE["keep"] += [py_nstate, py_init]
+        py_nsens = _NSENS_T(plugin_sensor.nsensordata)
+        _STATE["keep"] += [py_nstate, py_init, py_nsens]
         P.CONSTS[P.C_PYNSTATE] = ctypes.cast(py_nstate, ctypes.c_void_p).value
         P.CONSTS[P.C_PYINIT] = ctypes.cast(py_init, ctypes.c_void_p).value
+        P.CONSTS[P.C_PYNSENS] = ctypes.cast(py_nsens, ctypes.c_void_p).value
         P.CONSTS[P.C_ERROR] = ctypes.cast(lib.mju_error, ctypes.c_void_p).value
-        P.CONSTS[P.C_MSG] = ctypes.addressof(_MSG)
+        P.CONSTS[P.C_MSG] = ctypes.addressof(mem.MSG)
         cbs = P.callbacks()
-        for kind in (*KINDS, JOINT_PASSIVE):
+        for kind in (*KINDS, JOINT_PASSIVE, SENSOR):
             name = plugin_name(kind).encode()
             slot = ctypes.c_int(-1)
             if lib.mjp_getPlugin(name, ctypes.byref(slot)):
@@ -499,9 +463,12 @@ def register() -> None:
             plug.name = name
             plug.nattribute = len(keys)
             plug.attributes = attrs
-            plug.capabilityflags = abi.CAP_ACTUATOR
+            plug.capabilityflags = abi.CAP_SENSOR if kind == SENSOR else abi.CAP_ACTUATOR
+            if kind == SENSOR:
+                plug.needstage = abi.STAGE_ACC  # after the forces: the muscles of this evaluation are done
             for cb, address in cbs.items():
-                setattr(plug, cb, address)
+                if cb != "nsensordata" or kind == SENSOR:
+                    setattr(plug, cb, address)
             _STATE["keep"] += [attrs, plug, name]
             _STATE["slots"][lib.mjp_registerPlugin(ctypes.byref(plug))] = kind
         _STATE["done"] = True

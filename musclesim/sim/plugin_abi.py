@@ -19,10 +19,13 @@ import threading
 
 import mujoco
 
-__all__ = ["PluginABIError", "MjpPlugin", "library", "offsets", "OFFSET_NAMES", "CAP_ACTUATOR", "CAP_PASSIVE"]
+__all__ = ["PluginABIError", "MjpPlugin", "library", "offsets", "OFFSET_NAMES", "CAP_ACTUATOR", "CAP_SENSOR",
+           "CAP_PASSIVE", "STAGE_ACC"]
 
 CAP_ACTUATOR = 1 << 0  # mjPLUGIN_ACTUATOR
+CAP_SENSOR = 1 << 1    # mjPLUGIN_SENSOR
 CAP_PASSIVE = 1 << 2   # mjPLUGIN_PASSIVE
+STAGE_ACC = 3          # mjSTAGE_ACC (mjtStage): a sensor computed after the forces
 
 
 class PluginABIError(RuntimeError):
@@ -63,6 +66,8 @@ def library() -> ctypes.CDLL:
             lib.mjp_getPlugin.restype = ctypes.c_void_p
             lib.mj_getPluginConfig.argtypes = [ctypes.c_void_p, ctypes.c_int, ctypes.c_char_p]
             lib.mj_getPluginConfig.restype = ctypes.c_char_p
+            lib.mjp_getPluginAtSlot.argtypes = [ctypes.c_int]
+            lib.mjp_getPluginAtSlot.restype = ctypes.POINTER(MjpPlugin)
             _LIB.append(lib)
         return _LIB[0]
 
@@ -115,7 +120,9 @@ OFFSET_NAMES = (("mjModel", "nu"), ("mjModel", "opt.timestep"), ("mjModel", "act
                 ("mjModel", "njnt"), ("mjModel", "name_jntadr"), ("mjModel", "jnt_qposadr"), ("mjModel", "jnt_type"),
                 ("mjData", "plugin_state"), ("mjData", "plugin_data"), ("mjData", "ctrl"),
                 ("mjData", "actuator_length"), ("mjData", "actuator_velocity"), ("mjData", "actuator_force"),
-                ("mjData", "qpos"), ("mjData", "qfrc_passive"), ("mjData", "time"))
+                ("mjModel", "nsensor"), ("mjModel", "sensor_type"), ("mjModel", "sensor_plugin"),
+                ("mjModel", "sensor_adr"), ("mjModel", "name_sensoradr"),
+                ("mjData", "qpos"), ("mjData", "qfrc_passive"), ("mjData", "time"), ("mjData", "sensordata"))
 _OFFSETS: dict[str, int] = {}
 
 
@@ -129,7 +136,7 @@ def _offset_of(cls, path: str) -> int:
 
 
 _CHECK_XML = """<mujoco><worldbody><body><joint name="j" type="slide"/><geom size=".1" mass="1"/></body>
-</worldbody><actuator><motor name="abi_check" joint="j"/></actuator></mujoco>"""
+</worldbody><actuator><motor name="abi_check" joint="j"/></actuator><sensor><jointpos joint="j"/></sensor></mujoco>"""
 
 
 def offsets() -> dict[str, int]:

@@ -30,24 +30,28 @@ from numba import carray, cfunc, types
 
 from musclesim.muscles.jitcache import in_memory
 
-from .cptr import (addr, c_free, c_malloc, c_memcpy, call_i32_pi, call_i32_ppi, call_v_p, call_v_ppi, call_v_ppii,
-                   external_consts, f64p, i64p)
+from .cptr import (addr, c_free, c_malloc, c_memcpy, call_i32_pi, call_i32_pii, call_i32_ppi, call_v_p, call_v_ppi,
+                   call_v_ppii, external_consts, f64p, i64p)
 
-__all__ = ["CONSTS", "C_NAMES", "I_N", "R_N", "F_N", "Q_S", "N_Q", "callbacks"]
+__all__ = ["CONSTS", "C_NAMES", "N_CONSTS", "I_N", "R_N", "F_N", "Q_S", "N_Q", "SB_SLOTS", "callbacks"]
 
 # ---- the process's constants (struct offsets, Python entry points), set before loading ------------
+# the struct offsets come first (up to C_PYNSTATE: plugin.register fills them from plugin_abi.offsets)
 C_NAMES = ("mjData.plugin_data", "mjData.plugin_state", "mjModel.plugin_stateadr", "mjModel.opt.timestep",
            "mjData.ctrl", "mjData.actuator_length", "mjData.actuator_velocity", "mjData.actuator_force",
-           "mjData.qpos", "mjData.qfrc_passive", "py_nstate", "py_init", "mju_error", "message", "compute",
-           "advance")
-(C_PDATA, C_PSTATE, C_STATEADR, C_TS, C_CTRL, C_ALEN, C_AVEL, C_AFORCE, C_QPOS, C_QFRCP, C_PYNSTATE, C_PYINIT,
- C_ERROR, C_MSG, C_COMPUTE, C_ADVANCE) = range(len(C_NAMES))
-CONSTS, consts_ptr = external_consts("musclesim_plugin_consts", 16)
+           "mjData.qpos", "mjData.qfrc_passive", "mjData.sensordata", "py_nstate", "py_init", "mju_error", "message",
+           "compute", "advance", "py_nsensordata")
+(C_PDATA, C_PSTATE, C_STATEADR, C_TS, C_CTRL, C_ALEN, C_AVEL, C_AFORCE, C_QPOS, C_QFRCP, C_SENSORDATA, C_PYNSTATE,
+ C_PYINIT, C_ERROR, C_MSG, C_COMPUTE, C_ADVANCE, C_PYNSENS) = range(len(C_NAMES))
+N_CONSTS = 24  # room for a few more
+CONSTS, consts_ptr = external_consts("musclesim_plugin_consts", N_CONSTS)
 
 # ---- plugin_data buffer of an instance: header, record table, one record per muscle -------------------
 # An instance drives one actuator (an <actuator><plugin> with its own <config>) or several (a shared
 # <instance>: each config value one number for all or one per actuator, in actuator order).
-(I_NM, I_BYTES, I_NSTATE) = range(3)
+# I_SENS: the word offset of a sensor block (a ``musclesim.sensor`` instance, which drives no muscle:
+# I_NM = 0), 0 for a muscle or passive-torque instance
+(I_NM, I_BYTES, I_NSTATE, I_SENS) = range(4)
 I_N = 4            # header words; then I_NM words: the word offset of each muscle's record
 # a record: R_N int64 words, F_N float64, then the packed parameters
 # R_INTEG: the muscle step, INTEG_OWN (the kind's own, as the callback path takes) or INTEG_TRBDF2
@@ -63,6 +67,13 @@ KIND_JOINT_PASSIVE = -1
 (J_REST, J_SCALE, J_SHAPE, J_RANGE, J_NJ, J_QADR) = range(6)
 J_N = J_QADR + 4
 
+# ---- the sensor block of a ``musclesim.sensor`` instance (int64 words, at I_SENS) -------------------
+# the number of values, their first index in sensordata, the muscle's actuator and plugin instance, the
+# offset of the muscle's plugin_state block in that instance's state (-1 until the first evaluation finds
+# it in the instance's records), then one plugin_state slot (Q_*) per value
+(SB_N, SB_ADR, SB_ACT, SB_INST, SB_SOFF) = range(5)
+SB_SLOTS = 5
+
 # ---- plugin_state block of one muscle (at stateadr + R_SOFF) ---------------------------------------
 # Q_SLACK: 1 while the MTC is no longer than the tendon's slack length (plugin_step, "slack")
 (Q_INIT, Q_PEND, Q_ERR, Q_HELD, Q_L, Q_V, Q_U, Q_NSUB, Q_SLACK) = range(9)
@@ -73,15 +84,23 @@ ERR_NONFINITE = 1.0
 
 
 def _nstate(m, instance):
-    c = carray(consts_ptr(), (16,))
+    c = carray(consts_ptr(), (N_CONSTS,))
     n = call_i32_pi(c[C_PYNSTATE], addr(m), instance)
     if n < 0:
         call_v_p(c[C_ERROR], c[C_MSG])  # raises MuJoCo's error: the compile fails with our message
     return n
 
 
+def _nsensordata(m, instance, sensor_id):
+    c = carray(consts_ptr(), (N_CONSTS,))
+    n = call_i32_pii(c[C_PYNSENS], addr(m), instance, sensor_id)
+    if n < 0:
+        call_v_p(c[C_ERROR], c[C_MSG])
+    return n
+
+
 def _init(m, d, instance):
-    c = carray(consts_ptr(), (16,))
+    c = carray(consts_ptr(), (N_CONSTS,))
     r = call_i32_ppi(c[C_PYINIT], addr(m), addr(d), instance)
     if r < 0:
         call_v_p(c[C_ERROR], c[C_MSG])
@@ -89,7 +108,7 @@ def _init(m, d, instance):
 
 
 def _destroy(d, instance):
-    c = carray(consts_ptr(), (16,))
+    c = carray(consts_ptr(), (N_CONSTS,))
     pdata = carray(i64p(carray(i64p(addr(d) + c[C_PDATA]), (1,))[0]), (instance + 1,))
     if pdata[instance] != 0:
         c_free(pdata[instance])
@@ -97,7 +116,7 @@ def _destroy(d, instance):
 
 
 def _copy(dst, m, src, instance):
-    c = carray(consts_ptr(), (16,))
+    c = carray(consts_ptr(), (N_CONSTS,))
     ps = carray(i64p(carray(i64p(addr(src) + c[C_PDATA]), (1,))[0]), (instance + 1,))[instance]
     pd_arr = carray(i64p(carray(i64p(addr(dst) + c[C_PDATA]), (1,))[0]), (instance + 1,))
     if ps == 0:
@@ -131,6 +150,7 @@ def _advance(m, d, instance):
 
 
 _SIGS = {"nstate": (types.int32(types.voidptr, types.int32), _nstate),
+         "nsensordata": (types.int32(types.voidptr, types.int32, types.int32), _nsensordata),
          "init": (types.int32(types.voidptr, types.voidptr, types.int32), _init),
          "destroy": (types.void(types.voidptr, types.int32), _destroy),
          "copy": (types.void(types.voidptr, types.voidptr, types.voidptr, types.int32), _copy),

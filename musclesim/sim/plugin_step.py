@@ -221,7 +221,9 @@ def _joint_passive(jp, qpos):
 
 def _compute(m, d, instance, capability_bit):
     """An instance's ``compute``: per muscle, the common case (a later RK4 stage, an ``mj_forward``)
-    reads two flags and writes the held force; :func:`_update` builds or advances the muscle."""
+    reads two flags and writes the held force; :func:`_update` builds or advances the muscle. A
+    ``musclesim.sensor`` instance (MuJoCo calls it at the sensor stage, after the forces) copies the
+    plugin_state slots of its muscle into its sensor's ``sensordata``."""
     c = P.consts_ptr()
     m = addr(m)
     d = addr(d)
@@ -229,6 +231,24 @@ def _compute(m, d, instance, capability_bit):
     if buf == 0:  # an MjData whose plugins MuJoCo did not initialise (see _advance)
         return
     hdr = i64p(buf)
+    if hdr[P.I_SENS] != 0:  # a musclesim.sensor instance, at the sensor stage: copy its muscle's values
+        sb = i64p(buf + 8 * hdr[P.I_SENS])
+        if sb[P.SB_SOFF] < 0:  # the first evaluation: the muscle's block, from its instance's records
+            mbuf = i64p(i64p(d + c[P.C_PDATA])[0])[sb[P.SB_INST]]
+            if mbuf == 0:
+                return
+            mh = i64p(mbuf)
+            for k in range(mh[P.I_NM]):
+                r = i64p(mbuf + 8 * mh[P.I_N + k])
+                if r[P.R_ACT] == sb[P.SB_ACT]:
+                    sb[P.SB_SOFF] = r[P.R_SOFF]
+            if sb[P.SB_SOFF] < 0:
+                return
+        q = f64p(i64p(d + c[P.C_PSTATE])[0] + 8 * (i32p(i64p(m + c[P.C_STATEADR])[0])[sb[P.SB_INST]] + sb[P.SB_SOFF]))
+        sd = f64p(i64p(d + c[P.C_SENSORDATA])[0])
+        for k in range(sb[P.SB_N]):
+            sd[sb[P.SB_ADR] + k] = q[sb[P.SB_SLOTS + k]]
+        return
     base = i64p(d + c[P.C_PSTATE])[0] + 8 * i32p(i64p(m + c[P.C_STATEADR])[0])[instance]
     aforce = f64p(i64p(d + c[P.C_AFORCE])[0])
     for k in range(hdr[P.I_NM]):

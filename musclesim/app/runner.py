@@ -226,17 +226,16 @@ def check_parts(name: str, parts: list[str], *, muscle: str, quick: bool, full: 
     takes it. Returns every part's config (``{part: cfg}``), read once for the whole run."""
     missing = []
     cfgs: dict[str, dict[str, Any]] = {}
+    chosen: dict[str, list[str]] = {}
     for part in parts:
         cfg = registry.load(part, quick=quick, overrides=overrides if name not in registry.SUITES else None,
                             full=full)
         cfgs[part] = cfg
-        chosen = select_variants(cfg["models"], muscle)
-        if not chosen:
+        chosen[part] = select_variants(cfg["models"], muscle)
+        if not chosen[part]:
             missing.append((part, cfg["models"]))
-            continue
-        if overrides and overrides.spec:
-            check_spec(overrides.spec, chosen)
-        preflight(registry.protocol(part), copy.deepcopy(cfg), chosen)  # its runs, muscles, joints: before any part runs
+        elif overrides and overrides.spec:
+            check_spec(overrides.spec, chosen[part])
     if missing:
         part, models = missing[0]
         having = [p for p in parts if p not in {m[0] for m in missing}]
@@ -246,6 +245,12 @@ def check_parts(name: str, parts: list[str], *, muscle: str, quick: bool, full: 
     if max_sims is not None and not any(registry.protocol(p).TAKES_MAX_SIMS for p in parts):
         raise UserError(f"--max-sims {max_sims}: scenario {name!r} runs a fixed set of simulations; --max-sims "
                         f"applies to {', '.join(registry.taking('TAKES_MAX_SIMS'))}")
+    # the kernels of every kind the run uses, before the pre-flight calls any: on a cold cache they are
+    # compiled in a child process and loaded from the cache here, so that a first run computes with
+    # the same machine code as every later one (musclesim.sim.warm)
+    warm.warm_up(kinds=dict.fromkeys(VARIANTS[v].kind for vs in chosen.values() for v in vs))
+    for part in parts:  # its runs, muscles, joints: before any part runs
+        preflight(registry.protocol(part), copy.deepcopy(cfgs[part]), chosen[part])
     return cfgs
 
 

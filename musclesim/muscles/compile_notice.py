@@ -23,7 +23,7 @@ import time
 
 from numba.core import event
 
-__all__ = ["install", "MESSAGE", "EVERY", "doing", "say"]
+__all__ = ["install", "MESSAGE", "EVERY", "doing", "muted", "say"]
 
 MESSAGE = "musclesim: compiling the numba kernels (first run only, about a minute; cached for later runs)..."
 
@@ -56,8 +56,11 @@ class _Notice(event.Listener):
         self.last = 0.0  # time of the last compile event
         self.said = 0.0  # time of the last line
         self.n = 0       # musclesim functions compiled in the current run of compiles
+        self.muted = 0   # > 0 inside muted()
 
     def on_start(self, ev: event.Event) -> None:
+        if self.muted:
+            return
         dispatcher = (ev.data or {}).get("dispatcher")
         fn = getattr(dispatcher, "py_func", None)
         module = getattr(fn, "__module__", "") or ""
@@ -98,6 +101,17 @@ def doing(what: str):
         yield
     finally:
         _listener.what = before
+
+
+@contextlib.contextmanager
+def muted():
+    """A block whose compile events print nothing (:mod:`musclesim.sim.warm` refuses to compile in
+    it and compiles in a child process, which prints the lines)."""
+    _listener.muted += 1
+    try:
+        yield
+    finally:
+        _listener.muted -= 1
 
 
 def install() -> None:

@@ -28,10 +28,24 @@ which function it has reached: :mod:`musclesim.muscles.compile_notice`); a path 
 cache prints nothing.
 A kernel a task calls with other argument types is still compiled (and then cached) where it is
 first called.
+
+**On a cold cache the compile runs in a child process**, and this process then loads what it wrote.
+Code that numba compiled in the process can differ in its last bits from the same code loaded from
+its cache (fastmath reductions vectorised in another order; ``docs/coupling.md``, "numba's cache"):
+a first ``run thesis`` on a machine gave 4 031 of 47 665 numbers that differed from every later
+run's, the wrist fit's per-condition means by up to 50 %. :func:`warm_up` therefore first loads in
+this process with compiling refused (a listener stops the first compilation of a musclesim
+function); at a cache miss it runs the same :func:`warm_up` in ``python -c`` (environment
+``MUSCLESIM_WARM_CHILD=1``: that one compiles in place, printing the progress lines) and loads again,
+now from the cache. A cached run costs nothing more; a cold one ~2 s (the child's import). If the
+child fails, the kernels are compiled here, as before, with a line saying so.
 """
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
 import time
 from typing import Iterable
 
@@ -113,6 +127,35 @@ def _mujoco(kind: str) -> None:
 
 _STEPS = {"simulate": _simulate, "muscle": _muscle, "mujoco": _mujoco}
 
+#: set in the child process that compiles for :func:`warm_up` (module docstring)
+CHILD_ENV = "MUSCLESIM_WARM_CHILD"
+
+
+class _WouldCompile(Exception):
+    """Raised by :class:`_Refuse` at a cache miss (numba may wrap it; the listener keeps the name)."""
+
+
+def _musclesim_fn(ev: event.Event):
+    fn = getattr((ev.data or {}).get("dispatcher"), "py_func", None)
+    return fn if (getattr(fn, "__module__", "") or "").startswith("musclesim.") else None
+
+
+class _Refuse(event.Listener):
+    """Stops the first compilation of a musclesim function: :func:`warm_up` compiles in a child."""
+
+    def __init__(self) -> None:
+        self.hit: str | None = None
+
+    def on_start(self, ev: event.Event) -> None:
+        fn = _musclesim_fn(ev)
+        if fn is not None:
+            self.hit = f"{fn.__module__}.{fn.__qualname__}"
+            raise _WouldCompile(self.hit)
+
+    def on_end(self, ev: event.Event) -> None:
+        pass
+
+
 class _Compiles(event.Listener):
     """Counts numba compilations of musclesim functions (cache misses; hits raise no event); the
     "still compiling" lines come from :mod:`musclesim.muscles.compile_notice`."""
@@ -121,8 +164,7 @@ class _Compiles(event.Listener):
         self.n = 0
 
     def on_start(self, ev: event.Event) -> None:
-        fn = getattr((ev.data or {}).get("dispatcher"), "py_func", None)
-        if (getattr(fn, "__module__", "") or "").startswith("musclesim."):
+        if _musclesim_fn(ev) is not None:
             self.n += 1
 
     def on_end(self, ev: event.Event) -> None:
@@ -132,12 +174,59 @@ class _Compiles(event.Listener):
 def warm_up(paths: Iterable[str] | None = None, kinds: Iterable[str] | None = None) -> bool:
     """Load the entry points of ``paths`` (default: all of :data:`PATHS`) for ``kinds`` (default: the
     kinds :func:`plan` named, else every kind) in this process; what was loaded before is skipped.
-    Returns whether this call did any work."""
+    On a cold cache they are compiled in a child process first (module docstring). Returns whether
+    this call did any work."""
     paths = PATHS if paths is None else tuple(paths)
     kinds = tuple(kinds) if kinds is not None else (_kinds if _kinds is not None else KINDS)
     todo = [(p, k) for p in PATHS if p in paths for k in kinds if (p, k) not in _done]
     if not todo:
         return False
+    if not os.environ.get(CHILD_ENV) and sys.executable:
+        missed = _load_cached(todo)
+        if missed is None:
+            return True
+        if _compile_in_child(tuple(dict.fromkeys(p for p, _ in todo)), tuple(dict.fromkeys(k for _, k in todo))):
+            todo = [t for t in todo if t not in _done]
+        else:
+            say(f"musclesim: compiling the kernels in a separate process failed; compiling them here "
+                f"(first miss: {missed})")
+    _compile_here(todo)
+    return True
+
+
+def _load_cached(todo: list[tuple[str, str]]) -> str | None:
+    """Run ``todo`` with compiling refused; None when all of it came from the cache, else the name of
+    the first function that was not cached (the rest is left to do)."""
+    refuse = _Refuse()
+    event.register("numba:compile", refuse)
+    try:
+        for p, k in todo:
+            try:
+                with compile_notice.muted():
+                    _STEPS[p](k)
+            except Exception:
+                if refuse.hit is None:
+                    raise
+                return refuse.hit
+            _done.add((p, k))
+    finally:
+        event.unregister("numba:compile", refuse)
+    return None
+
+
+def _compile_in_child(paths: tuple[str, ...], kinds: tuple[str, ...]) -> bool:
+    """:func:`warm_up` of ``paths`` x ``kinds`` in ``python -c``, which compiles and writes numba's
+    cache; its progress lines go to this process's stderr. Returns whether it succeeded."""
+    code = f"from musclesim.sim.warm import warm_up; warm_up({paths!r}, {kinds!r})"
+    env = {**os.environ, CHILD_ENV: "1"}
+    try:
+        done = subprocess.run([sys.executable, "-c", code], env=env, stdin=subprocess.DEVNULL)
+    except OSError:
+        return False
+    return done.returncode == 0
+
+
+def _compile_here(todo: list[tuple[str, str]]) -> None:
     counter = _Compiles()
     event.register("numba:compile", counter)
     try:
@@ -151,4 +240,3 @@ def warm_up(paths: Iterable[str] | None = None, kinds: Iterable[str] | None = No
                     f"{counter.n - before} functions in {time.perf_counter() - t0:.0f} s")
     finally:
         event.unregister("numba:compile", counter)
-    return True

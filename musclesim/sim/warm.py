@@ -10,7 +10,8 @@ and :class:`musclesim.executor.LocalExecutor` calls it before it forks its worke
 Only what the run needs is loaded. The entry points come in :data:`PATHS`:
 
 * ``"simulate"``: :func:`musclesim.muscles.simulate` (the prescribed-length runs of Exp 1);
-* ``"muscle"``: a muscle's initial state, outputs and step (:class:`~musclesim.muscles.model.Muscle`);
+* ``"muscle"``: a muscle's initial state, outputs and step (:class:`~musclesim.muscles.model.Muscle`),
+  and the force-length factor the analyses call from Python;
 * ``"mujoco"``: a few steps of a :class:`~musclesim.sim.binding.Simulation` with the native MuJoCo
   callback and the recorder (:func:`~musclesim.sim.rollout.rollout`): the arms, the wrist, the
   environments.
@@ -53,6 +54,7 @@ import numpy as np
 from numba.core import event
 
 from musclesim.muscles import KINDS, compile_notice, create, simulate
+from musclesim.muscles.kernels import force_length
 from musclesim.muscles.compile_notice import say
 
 from .binding import Simulation
@@ -115,6 +117,7 @@ def _muscle(kind: str) -> None:
     m.evaluate(s, l0)
     m.step(s, l0, 0.0, 0.1, 1e-4)
     m.step(s, l0, 0.0, 0.1, 1e-4, u_is_activation=True)
+    force_length(m.p, float(m.params.l_ce_opt))  # the analyses call it from Python (exp1b_dynamic, stability_bound)
 
 
 def _mujoco(kind: str) -> None:

@@ -53,7 +53,7 @@ def test_the_child_compiles_then_this_process_loads(fake_step, monkeypatch):
     fn, calls = fake_step
     asked = []
 
-    def child(paths, kinds):  # stands in for python -c: "writes the cache" by compiling fn here
+    def child(paths, kinds, extra=()):  # stands in for python -c: "writes the cache" by compiling fn here
         asked.append((paths, kinds))
         fn(0.0)
         return True
@@ -68,7 +68,7 @@ def test_the_child_compiles_then_this_process_loads(fake_step, monkeypatch):
 
 def test_a_failed_child_falls_back_to_compiling_here_with_a_line(fake_step, monkeypatch, capsys):
     fn, calls = fake_step
-    monkeypatch.setattr(warm, "_compile_in_child", lambda paths, kinds: False)
+    monkeypatch.setattr(warm, "_compile_in_child", lambda *args: False)
     assert warm.warm_up(("fake",), ("hill_simple",)) is True
     assert fn.overloads and ("fake", "hill_simple") in warm._done
     err = capsys.readouterr().err
@@ -80,7 +80,7 @@ def test_a_failed_child_falls_back_to_compiling_here_with_a_line(fake_step, monk
 def test_the_child_itself_compiles_in_place(fake_step, monkeypatch):
     fn, calls = fake_step
     monkeypatch.setenv(warm.CHILD_ENV, "1")
-    monkeypatch.setattr(warm, "_compile_in_child", lambda paths, kinds: pytest.fail("a child started a child"))
+    monkeypatch.setattr(warm, "_compile_in_child", lambda *args: pytest.fail("a child started a child"))
     assert warm.warm_up(("fake",), ("hill_simple",)) is True
     assert calls == ["hill_simple"] and fn.overloads
 
@@ -108,7 +108,7 @@ def counted(todo):
 w._compile_here = counted
 children = []
 start_child = w._compile_in_child
-w._compile_in_child = lambda p, k: children.append((p, k)) or start_child(p, k)
+w._compile_in_child = lambda p, k, e=(): children.append((p, k)) or start_child(p, k, e)
 w.warm_up(("simulate",), ("hill_simple",))
 print("RESULT", repr((children, here)))
 """
@@ -132,3 +132,34 @@ def test_a_cold_cache_is_compiled_by_a_child_and_loaded_here(tmp_path):
     assert err.count(compile_notice.MESSAGE) == 1  # the child's; the refusing parent stays quiet
     (children, here), err = got[1]
     assert children == [] and here == [] and "compiling" not in err
+
+
+def test_extra_functions_are_called_and_named_for_the_child(fake_step, monkeypatch):
+    """``extra`` ("module:function" of a layer above sim) goes through the same refuse/child/load steps."""
+    fn, calls = fake_step
+    import types
+
+    mod = types.ModuleType("musclesim_fake_extra")
+    mod.warm = lambda: calls.append("extra") or fn(3.0)
+    monkeypatch.setitem(sys.modules, "musclesim_fake_extra", mod)
+    asked = []
+
+    def child(paths, kinds, extra=()):
+        asked.append((paths, kinds, extra))
+        fn(0.0)
+        return True
+
+    monkeypatch.setattr(warm, "_compile_in_child", child)
+    assert warm.warm_up((), ("hill_simple",), extra=["musclesim_fake_extra:warm"]) is True
+    assert asked == [((), (), ("musclesim_fake_extra:warm",))]
+    assert calls == ["extra", "extra"] and (warm.CALL, "musclesim_fake_extra:warm") in warm._done
+
+
+def test_the_wrist_experiments_name_the_wrist_models_warm_up():
+    from musclesim.experiments import registry
+    from musclesim.wrist import model
+
+    for name in ("wrist", "wrist_validation"):
+        assert registry.protocol(name).WARM == ("musclesim.wrist.model:warm",)
+    model.warm()  # runs (loads or compiles _run)
+    assert model._run.signatures

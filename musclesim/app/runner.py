@@ -248,7 +248,8 @@ def check_parts(name: str, parts: list[str], *, muscle: str, quick: bool, full: 
     # the kernels of every kind the run uses, before the pre-flight calls any: on a cold cache they are
     # compiled in a child process and loaded from the cache here, so that a first run computes with
     # the same machine code as every later one (musclesim.sim.warm)
-    warm.warm_up(kinds=dict.fromkeys(VARIANTS[v].kind for vs in chosen.values() for v in vs))
+    warm.warm_up(kinds=dict.fromkeys(VARIANTS[v].kind for vs in chosen.values() for v in vs),
+                 extra=[f for part in parts for f in registry.protocol(part).WARM])
     for part in parts:  # its runs, muscles, joints: before any part runs
         preflight(registry.protocol(part), copy.deepcopy(cfgs[part]), chosen[part])
     return cfgs

@@ -5,7 +5,10 @@ An experiment is a package under ``musclesim/experiments/`` entered in the one l
 
 * ``SCENARIOS`` -- the scenario names it runs (one ``scenarios/<name>.toml`` each; Exp 2 runs two);
   ``TAKES_SPEC`` -- whether ``--set spec.MUSCLE.PARAM`` reaches its muscles; ``TAKES_MAX_SIMS`` --
-  whether it stops after ``--max-sims`` new simulations (and resumes from its task record).
+  whether it stops after ``--max-sims`` new simulations (and resumes from its task record);
+  ``WARM`` -- the warm-up functions (``"module:function"``) of the layers above ``sim`` whose numba
+  code its runs call, which the runner loads with the kernels before any run
+  (:func:`musclesim.sim.warm.warm_up`: on a cold cache compiled in a child process).
 * ``SCHEMA`` -- its TOML tables (see :mod:`musclesim.experiments.config`); ``THESIS_KEYS``, ``CLAIM_KEYS`` -- the names of
   the published values and conclusions its TOML must give.
 * ``run(cfg, variants, opts) -> Outcome`` -- every simulation of the scenario, on the executor that
@@ -92,6 +95,7 @@ class Protocol(_TypingProtocol):
     SCENARIOS: tuple[str, ...]
     TAKES_SPEC: bool
     TAKES_MAX_SIMS: bool
+    WARM: tuple[str, ...]
     SCHEMA: dict[str, Any]
     THESIS_KEYS: tuple[str, ...]
     CLAIM_KEYS: tuple[str, ...]

@@ -39,11 +39,14 @@ this process with compiling refused (a listener stops the first compilation of a
 function); at a cache miss it runs the same :func:`warm_up` in ``python -c`` (environment
 ``MUSCLESIM_WARM_CHILD=1``: that one compiles in place, printing the progress lines) and loads again,
 now from the cache. A cached run costs nothing more; a cold one ~2 s (the child's import). If the
-child fails, the kernels are compiled here, as before, with a line saying so.
+child fails, the kernels are compiled here, as before, with a line saying so. The layers above
+``sim`` pass their own warm-up functions as ``extra`` (``"module:function"``; an experiment names
+them in its ``WARM``), which go through the same steps.
 """
 
 from __future__ import annotations
 
+import importlib
 import os
 import subprocess
 import sys
@@ -174,27 +177,46 @@ class _Compiles(event.Listener):
         pass
 
 
-def warm_up(paths: Iterable[str] | None = None, kinds: Iterable[str] | None = None) -> bool:
+def warm_up(paths: Iterable[str] | None = None, kinds: Iterable[str] | None = None,
+            extra: Iterable[str] = ()) -> bool:
     """Load the entry points of ``paths`` (default: all of :data:`PATHS`) for ``kinds`` (default: the
     kinds :func:`plan` named, else every kind) in this process; what was loaded before is skipped.
-    On a cold cache they are compiled in a child process first (module docstring). Returns whether
-    this call did any work."""
+    ``extra``: warm-up functions of the layers above, as ``"module:function"`` (called without
+    arguments, here and in the child; e.g. the wrist model's, which an experiment names in its
+    ``WARM``). On a cold cache all of it is compiled in a child process first (module docstring).
+    Returns whether this call did any work."""
     paths = PATHS if paths is None else tuple(paths)
     kinds = tuple(kinds) if kinds is not None else (_kinds if _kinds is not None else KINDS)
+    extra = tuple(dict.fromkeys(extra))
     todo = [(p, k) for p in PATHS if p in paths for k in kinds if (p, k) not in _done]
+    todo += [(CALL, f) for f in extra if (CALL, f) not in _done]
     if not todo:
         return False
     if not os.environ.get(CHILD_ENV) and sys.executable:
         missed = _load_cached(todo)
         if missed is None:
             return True
-        if _compile_in_child(tuple(dict.fromkeys(p for p, _ in todo)), tuple(dict.fromkeys(k for _, k in todo))):
+        if _compile_in_child(tuple(dict.fromkeys(p for p, _ in todo if p != CALL)),
+                             tuple(dict.fromkeys(k for p, k in todo if p != CALL)),
+                             tuple(f for p, f in todo if p == CALL)):
             todo = [t for t in todo if t not in _done]
         else:
             say(f"musclesim: compiling the kernels in a separate process failed; compiling them here "
                 f"(first miss: {missed})")
     _compile_here(todo)
     return True
+
+
+#: the ``todo`` entries of :func:`warm_up`'s ``extra`` functions: ``(CALL, "module:function")``
+CALL = "call"
+
+
+def _do(path: str, arg: str) -> None:
+    if path == CALL:
+        module, _, name = arg.partition(":")
+        getattr(importlib.import_module(module), name)()
+    else:
+        _STEPS[path](arg)
 
 
 def _load_cached(todo: list[tuple[str, str]]) -> str | None:
@@ -206,7 +228,7 @@ def _load_cached(todo: list[tuple[str, str]]) -> str | None:
         for p, k in todo:
             try:
                 with compile_notice.muted():
-                    _STEPS[p](k)
+                    _do(p, k)
             except Exception:
                 if refuse.hit is None:
                     raise
@@ -217,10 +239,10 @@ def _load_cached(todo: list[tuple[str, str]]) -> str | None:
     return None
 
 
-def _compile_in_child(paths: tuple[str, ...], kinds: tuple[str, ...]) -> bool:
-    """:func:`warm_up` of ``paths`` x ``kinds`` in ``python -c``, which compiles and writes numba's
-    cache; its progress lines go to this process's stderr. Returns whether it succeeded."""
-    code = f"from musclesim.sim.warm import warm_up; warm_up({paths!r}, {kinds!r})"
+def _compile_in_child(paths: tuple[str, ...], kinds: tuple[str, ...], extra: tuple[str, ...] = ()) -> bool:
+    """:func:`warm_up` of ``paths`` x ``kinds`` and ``extra`` in ``python -c``, which compiles and
+    writes numba's cache; its progress lines go to this process's stderr. Returns whether it succeeded."""
+    code = f"from musclesim.sim.warm import warm_up; warm_up({paths!r}, {kinds!r}, {extra!r})"
     env = {**os.environ, CHILD_ENV: "1"}
     try:
         done = subprocess.run([sys.executable, "-c", code], env=env, stdin=subprocess.DEVNULL)
@@ -236,7 +258,7 @@ def _compile_here(todo: list[tuple[str, str]]) -> None:
         for i, (p, k) in enumerate(todo, 1):
             before, t0 = counter.n, time.perf_counter()
             with compile_notice.doing(f"{i}/{len(todo)} {p} ({k})"):
-                _STEPS[p](k)
+                _do(p, k)
             _done.add((p, k))
             if counter.n > before:
                 say(f"musclesim: compiling the numba kernels {i}/{len(todo)}: {p} ({k}): "

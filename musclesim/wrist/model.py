@@ -39,7 +39,7 @@ import numpy as np
 from numba import njit
 from scipy.optimize import brentq
 
-from musclesim.muscles import OUT_F_CE, OUT_F_PE, OUT_F_SE, Muscle, create
+from musclesim.muscles import OUT_F_CE, OUT_F_PE, OUT_F_SE, HuxleyParams, Muscle, create
 from musclesim.muscles import kernels as K
 from musclesim.muscles.jitcache import maintain_beside
 from musclesim.sim import MuscleSet, Simulation, load_model, read_spec, rollout, spec_path
@@ -282,6 +282,15 @@ def simulate_reduced(setup: WristSetup, theta: Mapping[str, float], hand: HandPa
     if return_wrist:
         return tau, F, q
     return tau, F
+
+
+def warm() -> None:
+    """Load (on a cold cache: compile) :func:`_run`, the reduced wrist model's compiled loop: 50
+    steps of a ramp (:func:`musclesim.sim.warm.warm_up` calls it where an experiment names it)."""
+    d = HuxleyParams()  # the thesis' table A.1 set
+    t = np.arange(0.0, 0.005, 1e-4)
+    simulate_reduced(load_setup(n_bins=60), {k: float(getattr(d, k)) for k in HUXLEY_NAMES}, mjcf_hand(),
+                     ramp_reference(t, 0.001, 3.25, 0.15), 1e-4, 1.5)
 
 
 def ramp_reference(t: np.ndarray, onset: float, velocity: float, amplitude: float) -> np.ndarray:

@@ -34,7 +34,7 @@ from .protocol import run, task, task_args, identify
 from .analysis import analyse
 from .report import figures, notes
 
-__all__ = ["SCENARIOS", "TAKES_SPEC", "TAKES_MAX_SIMS", "SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "Exp1bDynamicConfig", "of", "run",
+__all__ = ["SCENARIOS", "TAKES_SPEC", "TAKES_MAX_SIMS", "WARM", "SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "Exp1bDynamicConfig", "of", "run",
            "analyse", "figures", "notes", "task", "task_args", "identify", "causes", "tables", "scenes"]
 
 #: the scenario files it runs (``scenarios/<name>.toml``)
@@ -43,6 +43,9 @@ SCENARIOS = ('exp1b_dynamic',)
 TAKES_SPEC = True
 #: it stops after ``--max-sims`` new simulations and resumes from its task record
 TAKES_MAX_SIMS = False
+#: warm-up functions of the layers above ``sim`` that its runs call, loaded before any run
+#: (``"module:function"``: :func:`musclesim.sim.warm.warm_up`, ``extra``)
+WARM: tuple[str, ...] = ()
 causes = no_causes
 tables = no_tables
 scenes = no_scenes

@@ -38,7 +38,7 @@ from .analysis import analyse, causes, implied_percentages, on_bound, below_boun
 from .report import figures, notes, linear_table
 from .scene import scenes
 
-__all__ = ["SCENARIOS", "TAKES_SPEC", "TAKES_MAX_SIMS", "SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "Exp2Config", "of", "run", "analyse",
+__all__ = ["SCENARIOS", "TAKES_SPEC", "TAKES_MAX_SIMS", "WARM", "SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "Exp2Config", "of", "run", "analyse",
            "causes", "figures", "notes", "scenes", "REGION_IDS", "simulate_task", "simulate_series", "task_args",
            "criterion", "search_spec", "region_overrides", "preflight", "fingerprint", "implied_percentages",
            "on_bound", "below_bound", "linear_spec", "stable_thresholds", "linear_table", "tables"]
@@ -49,4 +49,7 @@ SCENARIOS = ('exp2a', 'exp2b')
 TAKES_SPEC = True
 #: it stops after ``--max-sims`` new simulations and resumes from its task record
 TAKES_MAX_SIMS = True
+#: warm-up functions of the layers above ``sim`` that its runs call, loaded before any run
+#: (``"module:function"``: :func:`musclesim.sim.warm.warm_up`, ``extra``)
+WARM: tuple[str, ...] = ()
 tables = no_tables

@@ -45,7 +45,7 @@ from .report import figures, notes, tables
 from .reach_sim import PARAM_NAMES, ReachProblem, problem_for, reach_targets, simulate_reach, objective
 from .optimiser import ExecutorMap, SimulationBudget, optimise, de_task, evaluate, sweep_points
 
-__all__ = ["SCENARIOS", "TAKES_SPEC", "TAKES_MAX_SIMS", "SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "Exp3Config", "of", "run", "analyse",
+__all__ = ["SCENARIOS", "TAKES_SPEC", "TAKES_MAX_SIMS", "WARM", "SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "Exp3Config", "of", "run", "analyse",
            "causes", "figures", "notes", "tables", "PARAM_NAMES", "ReachProblem", "problem_for", "reach_targets",
            "simulate_reach", "objective", "ExecutorMap", "SimulationBudget", "optimise", "de_task", "evaluate",
            "sweep_points", "restart_seed", "fingerprint", "scenes"]
@@ -56,4 +56,7 @@ SCENARIOS = ('exp3',)
 TAKES_SPEC = False
 #: it stops after ``--max-sims`` new simulations and resumes from its task record
 TAKES_MAX_SIMS = True
+#: warm-up functions of the layers above ``sim`` that its runs call, loaded before any run
+#: (``"module:function"``: :func:`musclesim.sim.warm.warm_up`, ``extra``)
+WARM: tuple[str, ...] = ()
 scenes = no_scenes

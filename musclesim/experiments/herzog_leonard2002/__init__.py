@@ -29,7 +29,7 @@ from .protocol import run, stimulation, task, trials
 from .analysis import analyse, causes
 from .report import figures, notes
 
-__all__ = ["SCENARIOS", "TAKES_SPEC", "TAKES_MAX_SIMS", "SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "HerzogLeonard2002Config", "of", "run", "analyse",
+__all__ = ["SCENARIOS", "TAKES_SPEC", "TAKES_MAX_SIMS", "WARM", "SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "HerzogLeonard2002Config", "of", "run", "analyse",
            "causes", "figures", "notes", "stimulation", "task", "trials", "tables", "scenes"]
 
 #: the scenario files it runs (``scenarios/<name>.toml``)
@@ -38,5 +38,8 @@ SCENARIOS = ('herzog_leonard2002',)
 TAKES_SPEC = False
 #: it stops after ``--max-sims`` new simulations and resumes from its task record
 TAKES_MAX_SIMS = False
+#: warm-up functions of the layers above ``sim`` that its runs call, loaded before any run
+#: (``"module:function"``: :func:`musclesim.sim.warm.warm_up`, ``extra``)
+WARM: tuple[str, ...] = ()
 tables = no_tables
 scenes = no_scenes

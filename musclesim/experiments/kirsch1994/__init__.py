@@ -30,7 +30,7 @@ from .protocol import run, preflight, perturbation, identify, task, linear_fit, 
 from .analysis import analyse, causes
 from .report import figures, notes
 
-__all__ = ["SCENARIOS", "TAKES_SPEC", "TAKES_MAX_SIMS", "SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "Kirsch1994Config", "of", "run", "preflight", "analyse",
+__all__ = ["SCENARIOS", "TAKES_SPEC", "TAKES_MAX_SIMS", "WARM", "SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "Kirsch1994Config", "of", "run", "preflight", "analyse",
            "causes", "figures", "notes", "perturbation", "identify", "task", "linear_fit", "data_reference",
            "tables", "scenes"]
 
@@ -40,5 +40,8 @@ SCENARIOS = ('kirsch1994',)
 TAKES_SPEC = False
 #: it stops after ``--max-sims`` new simulations and resumes from its task record
 TAKES_MAX_SIMS = False
+#: warm-up functions of the layers above ``sim`` that its runs call, loaded before any run
+#: (``"module:function"``: :func:`musclesim.sim.warm.warm_up`, ``extra``)
+WARM: tuple[str, ...] = ()
 tables = no_tables
 scenes = no_scenes

@@ -19,7 +19,7 @@ from .protocol import preflight, run
 from .report import figures, notes
 from .scene import scenes
 
-__all__ = ["SCENARIOS", "TAKES_SPEC", "TAKES_MAX_SIMS", "SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "MyoelbowCompareConfig", "of",
+__all__ = ["SCENARIOS", "TAKES_SPEC", "TAKES_MAX_SIMS", "WARM", "SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "MyoelbowCompareConfig", "of",
            "run", "analyse",
            "causes", "figures", "notes", "preflight", "tables", "scenes"]
 
@@ -29,4 +29,7 @@ SCENARIOS = ("myoelbow_compare",)
 TAKES_SPEC = False
 #: it stops after ``--max-sims`` new simulations and resumes from its task record
 TAKES_MAX_SIMS = False
+#: warm-up functions of the layers above ``sim`` that its runs call, loaded before any run
+#: (``"module:function"``: :func:`musclesim.sim.warm.warm_up`, ``extra``)
+WARM: tuple[str, ...] = ()
 tables = no_tables

@@ -31,7 +31,7 @@ from .analysis import analyse, fit_results
 from .report import figures, notes
 from ..wrist_common import synthetic_spec
 
-__all__ = ["SCENARIOS", "TAKES_SPEC", "TAKES_MAX_SIMS", "SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "WristConfig", "of", "run", "analyse",
+__all__ = ["SCENARIOS", "TAKES_SPEC", "TAKES_MAX_SIMS", "WARM", "SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "WristConfig", "of", "run", "analyse",
            "figures", "notes", "fit_results", "synthetic_spec", "causes", "tables", "scenes"]
 
 #: the scenario files it runs (``scenarios/<name>.toml``)
@@ -40,6 +40,9 @@ SCENARIOS = ('wrist',)
 TAKES_SPEC = False
 #: it stops after ``--max-sims`` new simulations and resumes from its task record
 TAKES_MAX_SIMS = True
+#: warm-up functions of the layers above ``sim`` that its runs call, loaded before any run
+#: (``"module:function"``: :func:`musclesim.sim.warm.warm_up`, ``extra``)
+WARM: tuple[str, ...] = ("musclesim.wrist.model:warm",)
 causes = no_causes
 tables = no_tables
 scenes = no_scenes

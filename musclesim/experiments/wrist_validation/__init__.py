@@ -32,7 +32,7 @@ from .protocol import run, crossmodel_spec
 from .analysis import analyse
 from .report import figures, notes, tables
 
-__all__ = ["SCENARIOS", "TAKES_SPEC", "TAKES_MAX_SIMS", "SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "WristValidationConfig", "of", "run", "analyse",
+__all__ = ["SCENARIOS", "TAKES_SPEC", "TAKES_MAX_SIMS", "WARM", "SCHEMA", "THESIS_KEYS", "CLAIM_KEYS", "WristValidationConfig", "of", "run", "analyse",
            "figures", "notes", "tables", "crossmodel_spec", "causes", "scenes"]
 
 #: the scenario files it runs (``scenarios/<name>.toml``)
@@ -41,5 +41,8 @@ SCENARIOS = ('wrist_validation',)
 TAKES_SPEC = False
 #: it stops after ``--max-sims`` new simulations and resumes from its task record
 TAKES_MAX_SIMS = False
+#: warm-up functions of the layers above ``sim`` that its runs call, loaded before any run
+#: (``"module:function"``: :func:`musclesim.sim.warm.warm_up`, ``extra``)
+WARM: tuple[str, ...] = ("musclesim.wrist.model:warm",)
 causes = no_causes
 scenes = no_scenes

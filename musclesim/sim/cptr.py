@@ -89,53 +89,44 @@ def c_memcpy(typingctx, dst, src, nbytes):
     return sig, codegen
 
 
+def _indirect(ret: str, kinds: str):
+    """``(sig, codegen)`` of a call through the C function address ``fn`` (the first argument, int64)
+    with arguments ``kinds``: ``p`` an int64 address passed as ``void*``, ``i`` an int32; ``ret``
+    ``"i32"`` (returns int) or ``"v"`` (void). The ``call_*`` intrinsics are its instances."""
+    nb = {"p": types.int64, "i": types.int32}
+    ll = {"p": _VOIDP, "i": _I32}
+    sig = (types.int32 if ret == "i32" else types.void)(types.int64, *[nb[k] for k in kinds])
+    fnty = llvm_ir.FunctionType(_I32 if ret == "i32" else llvm_ir.VoidType(), [ll[k] for k in kinds])
+
+    def codegen(context, builder, signature, args):
+        f = builder.inttoptr(args[0], fnty.as_pointer())
+        r = builder.call(f, [builder.inttoptr(a, _VOIDP) if k == "p" else a for k, a in zip(kinds, args[1:])])
+        return r if ret == "i32" else context.get_dummy_value()
+    return sig, codegen
+
+
 @intrinsic
 def call_i32_pi(typingctx, fn, p, i):
     """``((int (*)(void*, int)) fn)(p, i)``: ``fn``, ``p`` int64 addresses, ``i`` int32."""
-    sig = types.int32(types.int64, types.int64, types.int32)
-
-    def codegen(context, builder, signature, args):
-        fnty = llvm_ir.FunctionType(_I32, [_VOIDP, _I32])
-        f = builder.inttoptr(args[0], fnty.as_pointer())
-        return builder.call(f, [builder.inttoptr(args[1], _VOIDP), args[2]])
-    return sig, codegen
+    return _indirect("i32", "pi")
 
 
 @intrinsic
 def call_i32_pii(typingctx, fn, p, i, j):
     """``((int (*)(void*, int, int)) fn)(p, i, j)`` (a sensor plugin's ``nsensordata``)."""
-    sig = types.int32(types.int64, types.int64, types.int32, types.int32)
-
-    def codegen(context, builder, signature, args):
-        fnty = llvm_ir.FunctionType(_I32, [_VOIDP, _I32, _I32])
-        f = builder.inttoptr(args[0], fnty.as_pointer())
-        return builder.call(f, [builder.inttoptr(args[1], _VOIDP), args[2], args[3]])
-    return sig, codegen
+    return _indirect("i32", "pii")
 
 
 @intrinsic
 def call_i32_ppi(typingctx, fn, p, q, i):
     """``((int (*)(void*, void*, int)) fn)(p, q, i)``."""
-    sig = types.int32(types.int64, types.int64, types.int64, types.int32)
-
-    def codegen(context, builder, signature, args):
-        fnty = llvm_ir.FunctionType(_I32, [_VOIDP, _VOIDP, _I32])
-        f = builder.inttoptr(args[0], fnty.as_pointer())
-        return builder.call(f, [builder.inttoptr(args[1], _VOIDP), builder.inttoptr(args[2], _VOIDP), args[3]])
-    return sig, codegen
+    return _indirect("i32", "ppi")
 
 
 @intrinsic
 def call_v_p(typingctx, fn, p):
     """``((void (*)(const char*)) fn)(p)`` (e.g. ``mju_error`` with a message without ``%``)."""
-    sig = types.void(types.int64, types.int64)
-
-    def codegen(context, builder, signature, args):
-        fnty = llvm_ir.FunctionType(llvm_ir.VoidType(), [_VOIDP])
-        f = builder.inttoptr(args[0], fnty.as_pointer())
-        builder.call(f, [builder.inttoptr(args[1], _VOIDP)])
-        return context.get_dummy_value()
-    return sig, codegen
+    return _indirect("v", "p")
 
 
 def external_consts(symbol: str, n: int):
@@ -164,24 +155,10 @@ def external_consts(symbol: str, n: int):
 @intrinsic
 def call_v_ppii(typingctx, fn, p, q, i, j):
     """``((void (*)(void*, void*, int, int)) fn)(p, q, i, j)`` (a plugin's ``compute``)."""
-    sig = types.void(types.int64, types.int64, types.int64, types.int32, types.int32)
-
-    def codegen(context, builder, signature, args):
-        fnty = llvm_ir.FunctionType(llvm_ir.VoidType(), [_VOIDP, _VOIDP, _I32, _I32])
-        f = builder.inttoptr(args[0], fnty.as_pointer())
-        builder.call(f, [builder.inttoptr(args[1], _VOIDP), builder.inttoptr(args[2], _VOIDP), args[3], args[4]])
-        return context.get_dummy_value()
-    return sig, codegen
+    return _indirect("v", "ppii")
 
 
 @intrinsic
 def call_v_ppi(typingctx, fn, p, q, i):
     """``((void (*)(void*, void*, int)) fn)(p, q, i)`` (a plugin's ``advance``)."""
-    sig = types.void(types.int64, types.int64, types.int64, types.int32)
-
-    def codegen(context, builder, signature, args):
-        fnty = llvm_ir.FunctionType(llvm_ir.VoidType(), [_VOIDP, _VOIDP, _I32])
-        f = builder.inttoptr(args[0], fnty.as_pointer())
-        builder.call(f, [builder.inttoptr(args[1], _VOIDP), builder.inttoptr(args[2], _VOIDP), args[3]])
-        return context.get_dummy_value()
-    return sig, codegen
+    return _indirect("v", "ppi")

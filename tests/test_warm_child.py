@@ -92,7 +92,7 @@ import musclesim.sim.warm as w
 here = []
 class Count(event.Listener):
     def on_start(self, ev):
-        f = w._musclesim_fn(ev)
+        f = w.musclesim_function(ev)
         if f is not None:
             here.append(f.__qualname__)
     def on_end(self, ev):

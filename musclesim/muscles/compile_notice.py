@@ -23,7 +23,7 @@ import time
 
 from numba.core import event
 
-__all__ = ["install", "MESSAGE", "EVERY", "doing", "muted", "say"]
+__all__ = ["install", "MESSAGE", "EVERY", "doing", "muted", "say", "musclesim_function"]
 
 MESSAGE = "musclesim: compiling the numba kernels (first run only, about a minute; cached for later runs)..."
 
@@ -48,6 +48,12 @@ def _write(text: str) -> None:
         print(text, file=sys.stderr, flush=True)
 
 
+def musclesim_function(ev: event.Event):
+    """The Python function of a ``numba:compile`` event when it is musclesim's, else None."""
+    fn = getattr((ev.data or {}).get("dispatcher"), "py_func", None)
+    return fn if (getattr(fn, "__module__", "") or "").startswith("musclesim.") else None
+
+
 class _Notice(event.Listener):
     def __init__(self) -> None:
         self.shown = False
@@ -61,10 +67,8 @@ class _Notice(event.Listener):
     def on_start(self, ev: event.Event) -> None:
         if self.muted:
             return
-        dispatcher = (ev.data or {}).get("dispatcher")
-        fn = getattr(dispatcher, "py_func", None)
-        module = getattr(fn, "__module__", "") or ""
-        if not module.startswith("musclesim."):
+        fn = musclesim_function(ev)
+        if fn is None:
             return
         now = time.perf_counter()
         if self.t0 is None or now - self.last > EVERY:  # a new run of compiles (none for a while)

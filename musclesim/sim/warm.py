@@ -58,7 +58,7 @@ from numba.core import event
 
 from musclesim.muscles import KINDS, compile_notice, create, simulate
 from musclesim.muscles.kernels import force_length
-from musclesim.muscles.compile_notice import say
+from musclesim.muscles.compile_notice import musclesim_function, say
 
 from .binding import Simulation
 from .rollout import rollout
@@ -141,11 +141,6 @@ class _WouldCompile(Exception):
     """Raised by :class:`_Refuse` at a cache miss (numba may wrap it; the listener keeps the name)."""
 
 
-def _musclesim_fn(ev: event.Event):
-    fn = getattr((ev.data or {}).get("dispatcher"), "py_func", None)
-    return fn if (getattr(fn, "__module__", "") or "").startswith("musclesim.") else None
-
-
 class _Refuse(event.Listener):
     """Stops the first compilation of a musclesim function: :func:`warm_up` compiles in a child."""
 
@@ -153,7 +148,7 @@ class _Refuse(event.Listener):
         self.hit: str | None = None
 
     def on_start(self, ev: event.Event) -> None:
-        fn = _musclesim_fn(ev)
+        fn = musclesim_function(ev)
         if fn is not None:
             self.hit = f"{fn.__module__}.{fn.__qualname__}"
             raise _WouldCompile(self.hit)
@@ -170,7 +165,7 @@ class _Compiles(event.Listener):
         self.n = 0
 
     def on_start(self, ev: event.Event) -> None:
-        if _musclesim_fn(ev) is not None:
+        if musclesim_function(ev) is not None:
             self.n += 1
 
     def on_end(self, ev: event.Event) -> None:

@@ -16,8 +16,8 @@ import numpy as np
 from musclesim.executor import get_executor
 from musclesim.progress import bar
 
-from .fitting import FitOptions, fit_subject_task, group_summary, identifiability, nominal_huxley
-from .model import load_setup, mjcf_hand, simulate_reduced
+from .fitting import FitOptions, fit_subject_task, group_summary, identifiability
+from .model import load_setup, warm
 from .recordings import RecordingSet
 
 __all__ = ["fit_set", "fit_options_from_config", "series_id"]
@@ -61,8 +61,7 @@ def fit_set(recs: RecordingSet, opts: FitOptions, *, workers: int = 1, progress:
     :class:`~musclesim.executor.TaskRecord`; subjects in it are not fitted again, new ones are added."""
     t0 = time.perf_counter()
     subjects = recs.subjects
-    # compile the model once before forking workers
-    setup = load_setup(n_bins=opts.n_bins)
+    load_setup(n_bins=opts.n_bins)  # compile the model once before forking workers (cached)
     results: dict[str, Any] = {}
     if record is not None:
         results = {s: _from_record(record.done[s]) for s in subjects if s in record}
@@ -70,7 +69,7 @@ def fit_set(recs: RecordingSet, opts: FitOptions, *, workers: int = 1, progress:
     if executor == "local" and min(workers, len(tasks)) > 1:
         # and the reduced model's loop: on a cold numba cache each forked worker would compile it
         # (~45 s on 2 cores), all at the same time
-        simulate_reduced(setup, nominal_huxley(), mjcf_hand(), np.zeros(3), 1e-4, 1.0)
+        warm()
     with bar(total=len(subjects), initial=len(results), desc="fit", unit="subject", enabled=progress) as pbar:
         if tasks:
             with get_executor(executor, workers=min(max(1, workers), len(tasks)), address=address) as ex:

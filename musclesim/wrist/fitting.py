@@ -42,10 +42,8 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 from scipy.optimize import least_squares
 
-from musclesim.muscles import HuxleyParams
-
 from .model import (HAND_NAMES, HUXLEY_NAMES, HandParams, WristSetup, activation_for, load_setup, mjcf_hand,
-                    simulate_reduced)
+                    nominal_huxley, simulate_reduced)
 from .recordings import RecordingSet, Trial
 from .sensor import lowpass2
 from .signal import derivative, savgol_samples, smooth
@@ -57,12 +55,6 @@ PARAM_NAMES = HUXLEY_NAMES + HAND_NAMES
 #: ``FitOptions.solver``: scipy trf with the dense SVD ("trf", default) or LSMR ("lsmr") trust-region solver
 SOLVERS = ("trf", "lsmr")
 _BAD_RESIDUAL = 10.0  # N m, returned where the model cannot be evaluated (keeps the optimiser away)
-
-
-def nominal_huxley() -> dict[str, float]:
-    """Starting values: the thesis' table A.1 set ([T], the HuxleyParams defaults)."""
-    d = HuxleyParams()
-    return {k: float(getattr(d, k)) for k in HUXLEY_NAMES}
 
 
 @dataclass(frozen=True)

@@ -51,7 +51,7 @@ from .signal import derivative
 # compiles or loads anything: maintain_beside only records this module).
 maintain_beside(__file__)
 
-__all__ = ["HUXLEY_NAMES", "HAND_NAMES", "HandParams", "WristSetup", "load_setup", "mjcf_hand", "activation_for",
+__all__ = ["HUXLEY_NAMES", "nominal_huxley", "warm", "HAND_NAMES", "HandParams", "WristSetup", "load_setup", "mjcf_hand", "activation_for",
            "equilibrium_state", "simulate_reduced", "simulate_mujoco", "ramp_reference"]
 
 #: the Huxley parameters estimated per condition ([V] II.B; g2 is unused under stretch)
@@ -284,13 +284,17 @@ def simulate_reduced(setup: WristSetup, theta: Mapping[str, float], hand: HandPa
     return tau, F
 
 
+def nominal_huxley() -> dict[str, float]:
+    """Starting values: the thesis' table A.1 set ([T], the HuxleyParams defaults)."""
+    d = HuxleyParams()
+    return {k: float(getattr(d, k)) for k in HUXLEY_NAMES}
+
+
 def warm() -> None:
-    """Load (on a cold cache: compile) :func:`_run`, the reduced wrist model's compiled loop: 50
-    steps of a ramp (:func:`musclesim.sim.warm.warm_up` calls it where an experiment names it)."""
-    d = HuxleyParams()  # the thesis' table A.1 set
-    t = np.arange(0.0, 0.005, 1e-4)
-    simulate_reduced(load_setup(n_bins=60), {k: float(getattr(d, k)) for k in HUXLEY_NAMES}, mjcf_hand(),
-                     ramp_reference(t, 0.001, 3.25, 0.15), 1e-4, 1.5)
+    """Load (on a cold cache: compile) :func:`_run`, the reduced wrist model's compiled loop, with
+    three samples (:func:`musclesim.sim.warm.warm_up` calls it where an experiment names it in its
+    ``WARM``; the fit calls it before it forks workers)."""
+    simulate_reduced(load_setup(n_bins=60), nominal_huxley(), mjcf_hand(), np.zeros(3), 1e-4, 1.0)
 
 
 def ramp_reference(t: np.ndarray, onset: float, velocity: float, amplitude: float) -> np.ndarray:

@@ -149,7 +149,8 @@ def _update(q_addr, rec, alen_l, avel_l, u, dt):
     u = 0.0 if not u > 0.0 else (1.0 if u > 1.0 else u)  # NaN -> 0; MuJoCo's muscles clamp ctrl too
     n = r[P.R_SUB]
     if n <= 0:  # auto: the fewest equal sub-steps no longer than the kind's largest step
-        n = max(1, int(math.ceil(dt / fl[P.F_MAXDT] * (1.0 - 1e-12))))
+        # (dt <= largest step gives 1 without the division: the same n, x/y <= 1 for x <= y)
+        n = 1 if dt <= fl[P.F_MAXDT] else max(1, int(math.ceil(dt / fl[P.F_MAXDT] * (1.0 - 1e-12))))
     if not l1 > fl[P.F_MINL]:
         if math.isfinite(l1):
             s[K.S_ACT] = K.activation_step(p, s[K.S_ACT], u, dt)
@@ -170,6 +171,8 @@ def _update(q_addr, rec, alen_l, avel_l, u, dt):
             predicted = n == 1
         if predicted:  # the one step is the one just predicted: hand it its velocity
             huxley_step_at(p, s, l1, u, dt, v_pred, out)
+        elif n == 1 and r[P.R_INTEG] == P.INTEG_OWN:  # substep's one own step, without its call
+            K.step_any(kind, p, s, l1, avel_l, u, np.bool_(False), dt, out)
         else:
             n = substep(kind, r[P.R_INTEG], r[P.R_SUB] <= 0, p, s, q[P.Q_L], l1, q[P.Q_V], avel_l, u, dt, n, out)
         ok = True

@@ -90,7 +90,7 @@ def mtc_outputs(p, a, l_ce, v_ce, fce, stiffness, l_mtc, out):
     mtc_write(p, a, l_ce, v_ce, fce, stiffness, fpe, fse, out)
 
 
-@kernel
+@kernel(inline="always")
 def mtc_write(p, a, l_ce, v_ce, fce, stiffness, fpe, fse, out):
     """:func:`mtc_outputs` given the parallel element's force ``fpe`` at ``l_ce`` and the tendon's
     ``fse`` at ``l_mtc - l_ce`` (ignored for a rigid tendon), for a kernel that has them already."""

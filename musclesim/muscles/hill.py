@@ -256,7 +256,7 @@ def _hill_init_length(p, a, l_mtc):
     return _hill_solve(p, a, l_mtc, l_start, l_start, 1.0, True, 0.0, NO_SRS, 0.0)
 
 
-@kernel
+@kernel(inline="always")
 def _hill_advance(p, s, l_mtc_next, v_mtc, u, u_is_act, dt, keep):
     """Activation and CE length (and velocity) over dt; ``keep`` as in :func:`_hill_residual`.
     Returns :func:`_hill_root`'s ``at`` and ``ev`` for the new CE length (``at`` False: rigid)."""

@@ -109,8 +109,8 @@ def _phase_cells(p, s, delta, dt, n):
     old = s[K.S_SPLIT:K.S_SPLIT + 8].copy()
     work = s.copy()
     work[K.S_OLD:K.S_OLD + 8] = old  # where the transport puts the splits held at the start
-    a0, e0 = T._special_range(x0, dx, delta, 0.0, nb)
-    ah, eh = T._special_range(x0, dx, delta, p[K.P_H], nb)
+    a0, e0 = T._special_range(x0, dx, 1.0 / dx, delta, 0.0, nb)
+    ah, eh = T._special_range(x0, dx, 1.0 / dx, delta, p[K.P_H], nb)
     for j in range(2):
         kb = int(old[4 * j])
         if kb >= 0:

@@ -116,3 +116,28 @@ def test_the_split_cell_fast_path_equals_the_general_cell(packed, jb, frac):
     # sliver 1e-7 of the cell wide carries a relative rounding of ~1e-9: hence 1e-10 here)
     np.testing.assert_allclose(f_split[1:], g_split[1:], rtol=1e-10, atol=1e-16 * dx)
     assert f_n == pytest.approx(g_n, rel=1e-13, abs=1e-16)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_the_breakpoint_cells_are_those_whose_path_covers_the_breakpoint_whatever_the_first_guess(packed, seed):
+    """``_special_range`` against its definition, cell by cell: cell i is special when the union of
+    its span at the start and at the end of the step holds the breakpoint strictly inside. Its first
+    guess comes from 1/dx (a product); a guess off by a few bins (1/dx scaled here) must give the same range."""
+    p = packed
+    dx, h, nb = p[K.P_DX], p[K.P_H], int(p[K.P_NB])
+    rng = np.random.default_rng(seed)
+    for _ in range(300):
+        x0 = -2 * h + 0.5 * dx + rng.uniform(-0.5, 0.5) * dx
+        delta = rng.normal() * 0.45 * h * 10 ** rng.uniform(-6, 0)
+        lo_shift, hi_shift = min(delta, 0.0), max(delta, 0.0)
+        for b in (0.0, h):
+            left = x0 + (np.arange(nb) - 0.5) * dx
+            covers = (left + lo_shift < b) & (b < left + dx + hi_shift)
+            expect = (int(np.argmax(covers)), int(nb - np.argmax(covers[::-1]))) if covers.any() else None
+            got = {T._special_range.py_func(x0, dx, f / dx, delta, b, nb) for f in (1.0, 0.97, 1.03)}
+            assert len(got) == 1, (x0, delta, b, got)
+            s, e = got.pop()
+            if expect is not None:
+                assert (s, e) == expect, (x0, delta, b, (s, e), expect)
+            else:
+                assert s == e

@@ -97,21 +97,29 @@ def _huxley_tables(p, s, dt):
 
 
 @kernel(inline="always")
-def _special_range(x0, dx, delta, b, nb):
+def _special_range(x0, dx, inv_dx, delta, b, nb):
     """Cells [s, e) whose material touches breakpoint b during the step: the union of the
-    cell's span at the start and at the end of the step contains b strictly inside."""
+    cell's span at the start and at the end of the step contains b strictly inside.
+
+    The first guesses of s and e (``inv_dx`` = 1/dx: a product, not a division) only start the
+    searches; the loops end at the one boundary of each exact test, monotone in the index, so the
+    range is the same whatever the guess."""
     dmax = delta if delta > 0.0 else 0.0
     dmin = delta if delta < 0.0 else 0.0
-    i = int(math.floor((b - x0 - dmax) / dx - 0.5))
+    i = int(math.floor((b - x0 - dmax) * inv_dx - 0.5))
     if i < 0:
         i = 0
+    if i > nb:
+        i = nb
     while i > 0 and x0 + ((i - 1) + 0.5) * dx + dmax > b:
         i -= 1
     while i < nb and not (x0 + (i + 0.5) * dx + dmax > b):
         i += 1
-    e = int(math.floor((b - x0 - dmin) / dx + 0.5))
+    e = int(math.floor((b - x0 - dmin) * inv_dx + 0.5))
     if e < i:
         e = i
+    if e > nb:
+        e = nb
     while e > i and x0 + ((e - 1) - 0.5) * dx + dmin >= b:
         e -= 1
     while e < nb and not (x0 + (e - 0.5) * dx + dmin >= b):
@@ -401,8 +409,9 @@ def transport(p, s, delta, dt):
         _huxley_tables(p, s, dt)
     x0 = s[S_X0]
     # cells touching a breakpoint during the step (and cells holding a split from before)
-    s0, e0 = _special_range(x0, dx, delta, 0.0, nb)
-    sh, eh = _special_range(x0, dx, delta, h, nb)
+    inv_dx = 1.0 / dx
+    s0, e0 = _special_range(x0, dx, inv_dx, delta, 0.0, nb)
+    sh, eh = _special_range(x0, dx, inv_dx, delta, h, nb)
     for j in range(8):  # the splits at the start of the step, into the scratch slots S_OLD
         s[S_OLD + j] = s[S_SPLIT + j]
     for j in range(2):

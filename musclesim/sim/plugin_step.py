@@ -165,9 +165,12 @@ def _update(q_addr, rec, alen_l, avel_l, u, dt):
         if kind == K.KIND_HUXLEY and r[P.R_SUB] <= 0:
             # auto: also enough that the CE moves no more than HUXLEY_REACH cross-bridge reaches per sub-step
             v_pred = huxley_speed(p, s, l1, avel_l, u, dt)
-            nv = abs(v_pred) * dt / (HUXLEY_REACH * p[K.P_LAM] * p[K.P_H])
-            if nv > n:
-                n = min(int(math.ceil(nv)), HUXLEY_MAX_SUB)
+            travel = abs(v_pred) * dt
+            reach = HUXLEY_REACH * p[K.P_LAM] * p[K.P_H]
+            if not travel <= 0.5 * reach:  # else travel / reach <= 0.5 < n: no division needed
+                nv = travel / reach
+                if nv > n:
+                    n = min(int(math.ceil(nv)), HUXLEY_MAX_SUB)
             predicted = n == 1
         if predicted:  # the one step is the one just predicted: hand it its velocity
             huxley_step_at(p, s, l1, u, dt, v_pred, out)

@@ -6,7 +6,11 @@
    plugin muscles (``musclesim.sim.plugin_model``, one shared instance; RK4 0.25 ms): ``--rollouts``
    rollouts of ``--steps`` steps on 1 and on 2 threads, interleaved ``--repeats`` times (best of
    the repeats, so that a busy moment of a shared machine does not decide); speed-up = 1-thread
-   time / 2-thread time. Both are checked to give the same states bit for bit.
+   time / 2-thread time. Both are checked to give the same states bit for bit. The same runs of the
+   arm with MuJoCo's built-in ``<muscle>`` (``bench_coupling.builtin_arm``; no musclesim code),
+   interleaved with them, give what the machine's two cores allow at that moment (the host's
+   ceiling): a shared VM's second core is not always a whole core. ``relative`` = the plugin's
+   speed-up / the built-in arm's.
 2. The first ``import musclesim`` + compile of a plugin model in a fresh process, with numba's cache
    warm; with ``--cold`` also with an empty cache (``NUMBA_CACHE_DIR`` a new folder: every kernel
    compiles, minutes).
@@ -28,6 +32,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _record import markdown_table, save  # noqa: E402
+
+from bench_coupling import builtin_arm  # noqa: E402
 
 from musclesim.sim.plugin_model import load_plugin_model  # noqa: E402
 
@@ -61,44 +67,62 @@ def main(argv=None) -> dict:
     from mujoco import rollout as mrollout
     import mujoco.batch as mbatch
 
-    m = load_plugin_model("arm_2dof_ball", kind="huxley")
+    models = {"plugin": load_plugin_model("arm_2dof_ball", kind="huxley"), "builtin": builtin_arm()}
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
-    d0 = mujoco.MjData(m)
-    mujoco.mj_forward(m, d0)
-    x0 = np.empty(mujoco.mj_stateSize(m, spec))
-    mujoco.mj_getState(m, d0, x0, spec)
-    x0 = np.tile(x0, (args.rollouts, 1))
-    muscles = [i for i in range(m.nu) if m.actuator_plugin[i] >= 0 and i < 6]
-    ctrl = np.zeros((args.rollouts, args.steps, m.nu))
-    ctrl[:, :, muscles] = np.linspace(0.2, 0.8, args.rollouts)[:, None, None]
-    datas = {1: [mujoco.MjData(m)], 2: [mujoco.MjData(m) for _ in range(2)]}
-    batches = {n: mbatch.Batch(m, args.rollouts, nthread=n) for n in (1, 2)}
-    times: dict[str, dict[int, list[float]]] = {"rollout": {1: [], 2: []}, "batch": {1: [], 2: []}}
+    setup = {}
+    for which, m in models.items():
+        d0 = mujoco.MjData(m)
+        mujoco.mj_forward(m, d0)
+        x0 = np.empty(mujoco.mj_stateSize(m, spec))
+        mujoco.mj_getState(m, d0, x0, spec)
+        muscles = list(range(6))  # the six muscles in both (the plugin arm's last two: passive torques)
+        ctrl = np.zeros((args.rollouts, args.steps, m.nu))
+        ctrl[:, :, muscles] = np.linspace(0.2, 0.8, args.rollouts)[:, None, None]
+        setup[which] = (np.tile(x0, (args.rollouts, 1)), ctrl,
+                        {1: [mujoco.MjData(m)], 2: [mujoco.MjData(m) for _ in range(2)]},
+                        {n: mbatch.Batch(m, args.rollouts, nthread=n) for n in (1, 2)})
+    kinds = [(w, k) for w in models for k in ("rollout", "batch")]
+    times: dict = {wk: {1: [], 2: []} for wk in kinds}
     states = {}
     for _ in range(args.repeats):
         for n in (1, 2):
-            t = time.perf_counter()
-            st, _ = mrollout.rollout(m, datas[n], x0, ctrl)
-            times["rollout"][n].append(time.perf_counter() - t)
-            states[("rollout", n)] = st[:, -1]
-            b = batches[n]
-            b.reset()
-            b.bind("ctrl")[:] = ctrl[:, 0]
-            t = time.perf_counter()
-            b.step(nstep=args.steps)
-            times["batch"][n].append(time.perf_counter() - t)
-            states[("batch", n)] = np.array([b.get_data(i).qpos for i in range(args.rollouts)])
-    same = {k: bool(np.array_equal(states[(k, 1)], states[(k, 2)])) for k in ("rollout", "batch")}
+            for which, m in models.items():
+                x0, ctrl, datas, batches = setup[which]
+                t = time.perf_counter()
+                st, _ = mrollout.rollout(m, datas[n], x0, ctrl)
+                times[(which, "rollout")][n].append(time.perf_counter() - t)
+                states[(which, "rollout", n)] = st[:, -1]
+                b = batches[n]
+                b.reset()
+                b.bind("ctrl")[:] = ctrl[:, 0]
+                t = time.perf_counter()
+                b.step(nstep=args.steps)
+                times[(which, "batch")][n].append(time.perf_counter() - t)
+                states[(which, "batch", n)] = np.array([b.get_data(i).qpos for i in range(args.rollouts)])
+    same = {wk: bool(np.array_equal(states[(*wk, 1)], states[(*wk, 2)])) for wk in kinds}
     res: dict = {"model": "arm_2dof_ball, 6 Huxley plugin muscles, RK4 0.25 ms", "rollouts": args.rollouts,
-                 "steps": args.steps, "repeats": args.repeats, "load_before": load0, "bit_identical": same}
+                 "steps": args.steps, "repeats": args.repeats, "load_before": load0,
+                 "bit_identical": {k: same[("plugin", k)] for k in ("rollout", "batch")},
+                 "builtin_bit_identical": {k: same[("builtin", k)] for k in ("rollout", "batch")}}
     rows = []
     for k in ("rollout", "batch"):
-        t1, t2 = min(times[k][1]), min(times[k][2])
-        res[k] = {"s_1thread": t1, "s_2threads": t2, "speedup": t1 / t2,
-                  "us_per_step_1thread": t1 / (args.rollouts * args.steps) * 1e6}
-        print(f"{k:8s} 1 thread {t1:.3f} s, 2 threads {t2:.3f} s: x{t1 / t2:.2f} "
-              f"({res[k]['us_per_step_1thread']:.1f} us/step on 1 thread; bit-identical {same[k]})")
-        rows.append((f"`mujoco.{k}`", f"{t1:.3f}", f"{t2:.3f}", f"{t1 / t2:.2f}", "yes" if same[k] else "NO"))
+        for which in models:
+            t1, t2 = min(times[(which, k)][1]), min(times[(which, k)][2])
+            entry = {"s_1thread": t1, "s_2threads": t2, "speedup": t1 / t2,
+                     "us_per_step_1thread": t1 / (args.rollouts * args.steps) * 1e6}
+            if which == "plugin":
+                res[k] = entry
+            else:
+                res[f"builtin_{k}"] = entry
+        p, c = res[k]["speedup"], res[f"builtin_{k}"]["speedup"]
+        res[k]["relative_to_builtin"] = p / c
+        for which, e, label in (("plugin", res[k], "Huxley plugin"), ("builtin", res[f"builtin_{k}"], "`<muscle>`")):
+            print(f"{k:8s} {label:14s} 1 thread {e['s_1thread']:.3f} s, 2 threads {e['s_2threads']:.3f} s: "
+                  f"x{e['speedup']:.2f} ({e['us_per_step_1thread']:.1f} us/step on 1 thread; bit-identical "
+                  f"{same[(which, k)]})")
+            rows.append((f"`mujoco.{k}`", label, f"{e['s_1thread']:.3f}", f"{e['s_2threads']:.3f}",
+                         f"{e['speedup']:.2f}", "yes" if same[(which, k)] else "NO"))
+        print(f"{k:8s} Huxley plugin's speed-up / the built-in arm's: {p / c:.3f}")
     env = {**os.environ}
     warm = [_first(env) for _ in range(3)]
     res["first_import_s"], res["first_compile_step_s"] = min(w[0] for w in warm), min(w[1] for w in warm)
@@ -111,9 +135,12 @@ def main(argv=None) -> dict:
         res["cold_import_s"], res["cold_compile_step_s"] = a, b
         print(f"fresh process, empty cache: import musclesim {a:.1f} s, compile + first step {b:.1f} s")
         first.append(("empty numba cache", f"{a:.1f}", f"{b:.1f}"))
-    tables = {"threads": markdown_table(("2-DoF arm, 6 Huxley plugin muscles", "1 thread (s)", "2 threads (s)",
+    tables = {"threads": markdown_table(("2-DoF arm", "muscles", "1 thread (s)", "2 threads (s)",
                                          "speed-up", "bit-identical"), rows)
-              + f"\n\n{args.rollouts} rollouts of {args.steps} steps, best of {args.repeats}.",
+              + f"\n\n{args.rollouts} rollouts of {args.steps} steps, best of {args.repeats}, interleaved; the "
+              "`<muscle>` rows (no musclesim code) show what the machine's two cores gave at that moment. "
+              f"Huxley plugin's speed-up / the built-in arm's: rollout {res['rollout']['relative_to_builtin']:.3f}, "
+              f"batch {res['batch']['relative_to_builtin']:.3f}.",
               "first": markdown_table(("fresh process", "`import musclesim` (s)", "model compile + first step (s)"),
                                       first)}
     res["load_after"] = os.getloadavg()[0]

@@ -14,8 +14,9 @@
    same model and round; the tables give the median over rounds.
 2. Cost against the number of muscles (6 / 39 / 63 / 80 / 416): microseconds per step, and per
    muscle per step above the built-in model's.
-3. ``mujoco.rollout.rollout`` on 1 and 2 threads (myoLegs: 4 rollouts of 50 steps), best of
-   ``--rounds``.
+3. ``mujoco.rollout.rollout`` (myoLegs: 4 rollouts of 50 steps, recording every state) and
+   ``mujoco.batch.Batch`` (4 simulations of 500 steps) on 1 and 2 threads, best of ``--rounds``;
+   the built-in model in the same rounds is the control (:func:`_threads`).
 4. Memory per ``MjData``: its buffer (all arrays, the plugin state included) plus the plugins'
    parameter blocks, and its arena (the stack MuJoCo reserves, set by the model).
 
@@ -92,6 +93,71 @@ def _memory(model: mujoco.MjModel) -> tuple[float, float]:
     return float(d.nbuffer + params), float(d.narena)
 
 
+#: the thread measurements on myoLegs: rollouts (recording every step) and batched simulations
+T_ROLL, T_ROLL_STEPS, T_BATCH, T_BATCH_STEPS = 4, 50, 4, 500
+
+
+def _threads(cases: list[Case], rounds: int) -> tuple[dict, str]:
+    """``mujoco.rollout.rollout`` (T_ROLL rollouts of T_ROLL_STEPS steps, recording the full state
+    into preallocated arrays) and ``mujoco.batch.Batch`` (T_BATCH simulations of T_BATCH_STEPS
+    steps, nothing recorded) on 1 and 2 threads from each case's checkpoint, every kind in every
+    round (the built-in model is the control: what the two cores give MuJoCo alone at that moment);
+    best of the rounds, wall clock."""
+    from mujoco import rollout as mrollout
+    import mujoco.batch as mbatch
+
+    full = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    setup = []
+    for c in cases:
+        d = mujoco.MjData(c.m)
+        mujoco.mj_setState(c.m, d, c.x0, STATE)
+        mujoco.mj_forward(c.m, d)
+        x0 = np.empty(mujoco.mj_stateSize(c.m, full))
+        mujoco.mj_getState(c.m, d, x0, full)
+        roll = (np.tile(x0, (T_ROLL, 1)), np.tile(c.ctrl, (T_ROLL, T_ROLL_STEPS, 1)),
+                {1: [mujoco.MjData(c.m)], 2: [mujoco.MjData(c.m) for _ in range(2)]},
+                np.empty((T_ROLL, T_ROLL_STEPS, x0.size)),  # preallocated: no page faults in the timed calls
+                np.empty((T_ROLL, T_ROLL_STEPS, c.m.nsensordata)))
+        batches = {n: mbatch.Batch(c.m, T_BATCH, nthread=n) for n in (1, 2)}
+        setup.append((c, d, roll, batches))
+    best = {(c.kind, tool, n): np.inf for c in cases for tool in ("rollout", "batch") for n in (1, 2)}
+    out = {}
+    for _ in range(rounds):
+        for n in (1, 2):
+            for c, d, (x0s, ctrl, datas, st, sd), batches in setup:
+                t = time.perf_counter()
+                mrollout.rollout(c.m, datas[n], x0s, ctrl, state=st, sensordata=sd)
+                best[(c.kind, "rollout", n)] = min(best[(c.kind, "rollout", n)], time.perf_counter() - t)
+                out[(c.kind, "rollout", n)] = st[:, -1].copy()
+                b = batches[n]
+                b.reset(stage=mujoco.mjtStage.mjSTAGE_NONE)
+                for field in ("qpos", "qvel", "act", "plugin_state", "ctrl"):
+                    if getattr(d, field).size:
+                        b.bind(field)[:] = getattr(d, field)
+                b.forward()
+                t = time.perf_counter()
+                b.step(nstep=T_BATCH_STEPS)
+                best[(c.kind, "batch", n)] = min(best[(c.kind, "batch", n)], time.perf_counter() - t)
+                out[(c.kind, "batch", n)] = np.array([b.get_data(i).qpos for i in range(T_BATCH)])
+    res: dict = {}
+    rows = []
+    for tool in ("rollout", "batch"):
+        control = best[("builtin", tool, 1)] / best[("builtin", tool, 2)]
+        for c in cases:
+            t1, t2 = best[(c.kind, tool, 1)], best[(c.kind, tool, 2)]
+            same = bool(np.array_equal(out[(c.kind, tool, 1)], out[(c.kind, tool, 2)]))
+            res.setdefault(c.kind, {})[tool] = {"1": t1, "2": t2, "speedup": t1 / t2, "identical": same,
+                                                "relative_to_builtin": t1 / t2 / control}
+            rows.append([f"`mujoco.{tool}`", c.kind if c.kind == "builtin" else f"`{c.kind}`", f"{t1:.3f}",
+                         f"{t2:.3f}", f"{t1 / t2:.2f}", f"{t1 / t2 / control:.2f}", "yes" if same else "no"])
+    table = markdown_table(["myoLegs (80 muscles)", "muscles", "1 thread (s)", "2 threads (s)", "speed-up",
+                            "speed-up / built-in's", "bit-identical"], rows) \
+        + (f"\n\n`mujoco.rollout.rollout`: {T_ROLL} rollouts of {T_ROLL_STEPS} steps recording the full state; "
+           f"`mujoco.batch.Batch`: {T_BATCH} simulations of {T_BATCH_STEPS} steps; from the checkpoint, wall clock, "
+           f"best of {rounds} interleaved rounds. The built-in rows (MuJoCo's own muscles) are the control.")
+    return res, table
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--rounds", type=int, default=5)
@@ -165,38 +231,8 @@ def main(argv=None) -> int:
           "blocks, in kB.",
     }
     if not a.no_threads and "myolegs" in models:
-        from mujoco import rollout as mrollout
-
-        trows = []
-        results["threads"] = {}
-        for kind in ["builtin"] + [k for k in ("hill_expanded", "huxley") if k in kinds]:
-            c = cases[("myolegs", kind)]
-            x0 = np.empty(mujoco.mj_stateSize(c.m, mujoco.mjtState.mjSTATE_FULLPHYSICS))
-            d = mujoco.MjData(c.m)
-            mujoco.mj_setState(c.m, d, c.x0, STATE)
-            mujoco.mj_forward(c.m, d)
-            mujoco.mj_getState(c.m, d, x0, mujoco.mjtState.mjSTATE_FULLPHYSICS)
-            nroll, nstep = 4, 50
-            x0s = np.tile(x0, (nroll, 1))
-            ctrl = np.tile(c.ctrl, (nroll, nstep, 1))
-            datas = {1: [mujoco.MjData(c.m)], 2: [mujoco.MjData(c.m) for _ in range(2)]}
-            st = np.empty((nroll, nstep, x0.size))  # preallocated: no page faults in the timed calls
-            sd = np.empty((nroll, nstep, c.m.nsensordata))
-            best = {1: np.inf, 2: np.inf}
-            out = {}
-            for _ in range(a.rounds):
-                for n in (1, 2):
-                    t = time.perf_counter()
-                    mrollout.rollout(c.m, datas[n], x0s, ctrl, state=st, sensordata=sd)
-                    best[n] = min(best[n], time.perf_counter() - t)
-                    out[n] = st[:, -1]
-            same = bool(np.array_equal(out[1], out[2]))
-            results["threads"][kind] = {"1": best[1], "2": best[2], "speedup": best[1] / best[2], "identical": same}
-            trows.append([kind if kind == "builtin" else f"`{kind}`", f"{best[1]:.3f}", f"{best[2]:.3f}",
-                          f"{best[1] / best[2]:.2f}", "yes" if same else "no"])
-        tables["threads"] = markdown_table(["myoLegs (80 muscles)", "1 thread (s)", "2 threads (s)", "speed-up",
-                                            "bit-identical"], trows) \
-            + f"\n\n`mujoco.rollout.rollout`, 4 rollouts of 50 steps (wall clock), best of {a.rounds}."
+        kinds_t = ["builtin"] + [k for k in ("hill_expanded", "huxley") if k in kinds]
+        results["threads"], tables["threads"] = _threads([cases[("myolegs", k)] for k in kinds_t], a.rounds)
     results["load_after"] = list(os.getloadavg())
     for t in tables.values():
         print(t + "\n")

@@ -9,8 +9,8 @@
    time / 2-thread time. Both are checked to give the same states bit for bit. The same runs of the
    arm with MuJoCo's built-in ``<muscle>`` (``bench_coupling.builtin_arm``; no musclesim code),
    interleaved with them, give what the machine's two cores allow at that moment (the host's
-   ceiling): a shared VM's second core is not always a whole core. ``relative`` = the plugin's
-   speed-up / the built-in arm's.
+   ceiling): a shared VM's second core is not always a whole core. ``relative_to_builtin`` = the
+   plugin's speed-up / the built-in arm's.
 2. The first ``import musclesim`` + compile of a plugin model in a fresh process, with numba's cache
    warm; with ``--cold`` also with an empty cache (``NUMBA_CACHE_DIR`` a new folder: every kernel
    compiles, minutes).
@@ -69,20 +69,20 @@ def main(argv=None) -> dict:
 
     models = {"plugin": load_plugin_model("arm_2dof_ball", kind="huxley"), "builtin": builtin_arm()}
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    muscles = list(range(6))  # the six muscles in both (the plugin arm's last two actuators: passive torques)
     setup = {}
     for which, m in models.items():
         d0 = mujoco.MjData(m)
         mujoco.mj_forward(m, d0)
         x0 = np.empty(mujoco.mj_stateSize(m, spec))
         mujoco.mj_getState(m, d0, x0, spec)
-        muscles = list(range(6))  # the six muscles in both (the plugin arm's last two: passive torques)
         ctrl = np.zeros((args.rollouts, args.steps, m.nu))
         ctrl[:, :, muscles] = np.linspace(0.2, 0.8, args.rollouts)[:, None, None]
         setup[which] = (np.tile(x0, (args.rollouts, 1)), ctrl,
                         {1: [mujoco.MjData(m)], 2: [mujoco.MjData(m) for _ in range(2)]},
                         {n: mbatch.Batch(m, args.rollouts, nthread=n) for n in (1, 2)})
-    kinds = [(w, k) for w in models for k in ("rollout", "batch")]
-    times: dict = {wk: {1: [], 2: []} for wk in kinds}
+    series = [(w, k) for w in models for k in ("rollout", "batch")]
+    times: dict = {wk: {1: [], 2: []} for wk in series}
     states = {}
     for _ in range(args.repeats):
         for n in (1, 2):
@@ -99,30 +99,23 @@ def main(argv=None) -> dict:
                 b.step(nstep=args.steps)
                 times[(which, "batch")][n].append(time.perf_counter() - t)
                 states[(which, "batch", n)] = np.array([b.get_data(i).qpos for i in range(args.rollouts)])
-    same = {wk: bool(np.array_equal(states[(*wk, 1)], states[(*wk, 2)])) for wk in kinds}
+    same = {wk: bool(np.array_equal(states[(*wk, 1)], states[(*wk, 2)])) for wk in series}
     res: dict = {"model": "arm_2dof_ball, 6 Huxley plugin muscles, RK4 0.25 ms", "rollouts": args.rollouts,
                  "steps": args.steps, "repeats": args.repeats, "load_before": load0,
                  "bit_identical": {k: same[("plugin", k)] for k in ("rollout", "batch")},
                  "builtin_bit_identical": {k: same[("builtin", k)] for k in ("rollout", "batch")}}
     rows = []
     for k in ("rollout", "batch"):
-        for which in models:
+        for which, key, label in (("plugin", k, "Huxley plugin"), ("builtin", f"builtin_{k}", "`<muscle>`")):
             t1, t2 = min(times[(which, k)][1]), min(times[(which, k)][2])
-            entry = {"s_1thread": t1, "s_2threads": t2, "speedup": t1 / t2,
-                     "us_per_step_1thread": t1 / (args.rollouts * args.steps) * 1e6}
-            if which == "plugin":
-                res[k] = entry
-            else:
-                res[f"builtin_{k}"] = entry
-        p, c = res[k]["speedup"], res[f"builtin_{k}"]["speedup"]
-        res[k]["relative_to_builtin"] = p / c
-        for which, e, label in (("plugin", res[k], "Huxley plugin"), ("builtin", res[f"builtin_{k}"], "`<muscle>`")):
-            print(f"{k:8s} {label:14s} 1 thread {e['s_1thread']:.3f} s, 2 threads {e['s_2threads']:.3f} s: "
-                  f"x{e['speedup']:.2f} ({e['us_per_step_1thread']:.1f} us/step on 1 thread; bit-identical "
-                  f"{same[(which, k)]})")
-            rows.append((f"`mujoco.{k}`", label, f"{e['s_1thread']:.3f}", f"{e['s_2threads']:.3f}",
-                         f"{e['speedup']:.2f}", "yes" if same[(which, k)] else "NO"))
-        print(f"{k:8s} Huxley plugin's speed-up / the built-in arm's: {p / c:.3f}")
+            e = res[key] = {"s_1thread": t1, "s_2threads": t2, "speedup": t1 / t2,
+                            "us_per_step_1thread": t1 / (args.rollouts * args.steps) * 1e6}
+            print(f"{k:8s} {label:14s} 1 thread {t1:.3f} s, 2 threads {t2:.3f} s: x{t1 / t2:.2f} "
+                  f"({e['us_per_step_1thread']:.1f} us/step on 1 thread; bit-identical {same[(which, k)]})")
+            rows.append((f"`mujoco.{k}`", label, f"{t1:.3f}", f"{t2:.3f}", f"{t1 / t2:.2f}",
+                         "yes" if same[(which, k)] else "NO"))
+        rel = res[k]["relative_to_builtin"] = res[k]["speedup"] / res[f"builtin_{k}"]["speedup"]
+        print(f"{k:8s} Huxley plugin's speed-up / the built-in arm's: {rel:.3f}")
     env = {**os.environ}
     warm = [_first(env) for _ in range(3)]
     res["first_import_s"], res["first_compile_step_s"] = min(w[0] for w in warm), min(w[1] for w in warm)

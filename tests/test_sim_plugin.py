@@ -291,6 +291,38 @@ def test_a_too_coarse_explicit_sub_step_is_refused_with_the_numbers():
         hang("huxley", dt=0.002, cfg=cfg(substeps=1))
 
 
+def _many_muscles(n=60):
+    """n MuJoCo muscles with long names on one slide joint, converted into one plugin instance."""
+    tendons = "".join(f'<fixed name="t{i}"><joint joint="x" coef="-1"/></fixed>' for i in range(n))
+    acts = "".join(f'<muscle name="a_rather_long_muscle_name_{i:02d}" tendon="t{i}" lengthrange="0.1 0.3" '
+                   'force="100"/>' for i in range(n))
+    return mujoco.MjSpec.from_string(
+        f'<mujoco><option timestep="0.002"/><worldbody><body><joint name="x" type="slide" range="-0.1 0.1"/>'
+        f'<geom size="0.05" mass="1"/></body></worldbody><tendon>{tendons}</tendon><actuator>{acts}</actuator></mujoco>')
+
+
+def test_an_error_of_an_instance_of_many_muscles_keeps_its_reason():
+    # MuJoCo cuts mju_error's message at 1000 characters: naming all 60 actuators left no reason
+    with pytest.raises(ValueError) as err:
+        musclesim.convert(_many_muscles(), "huxley", substeps=1).compile()
+    text = str(err.value)
+    assert "musclesim.huxley actuators 'a_rather_long_muscle_name_00', 'a_rather_long_muscle_name_01', " \
+           "'a_rather_long_muscle_name_02' and 57 more: substeps = 1 at timestep 2 ms" in text
+    assert text.endswith("use substeps >= 4 or 'auto'") and len(text) < 1000
+
+
+def test_a_bad_value_of_one_muscle_of_many_names_that_muscle():
+    xml = musclesim.convert(_many_muscles(), "hill_expanded").to_xml()
+    key = '<config key="f_max" value="'
+    at = xml.index(key) + len(key)
+    values = xml[at:xml.index('"', at)].split()
+    values[41] = "-3"
+    with pytest.raises(ValueError) as err:
+        mujoco.MjModel.from_xml_string(xml[:at] + " ".join(values) + xml[xml.index('"', at):])
+    assert ("musclesim.hill_expanded actuator 'a_rather_long_muscle_name_41' (value 42 of 60): key f_max = -3.0 N: "
+            "allowed range is (0, inf)") in str(err.value)
+
+
 def test_a_site_transmission_is_refused():
     xml = HANG.replace('tendon="path"', 'site="low"').format(kind="huxley", dt=0.00025, mass=1, cfg="")
     with pytest.raises(ValueError, match="transmission must be a tendon"):

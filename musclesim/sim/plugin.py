@@ -202,7 +202,7 @@ def _entries(kind: str, config: tuple[tuple[str, str], ...], n: int) -> tuple[_E
         try:
             out.append(_entry(kind, tuple(per[i])))
         except ConfigError as exc:
-            raise ConfigError(f"{exc} (value {i + 1} of {n})" if n > 1 else str(exc)) from None
+            raise ConfigError(str(exc), index=i if n > 1 else None) from None
     return tuple(out)
 
 
@@ -250,17 +250,29 @@ def _entry(kind: str, config: tuple[tuple[str, str], ...]) -> _Entry:
     return _Entry(kind, muscle, loff, a0, sub, integ)
 
 
-def _name(m: int, instance: int) -> str:
+#: actuators an error message names before it counts the rest: MuJoCo cuts ``mju_error``'s message
+#: at 1000 characters, and the reason comes after the names (an instance may hold hundreds of muscles)
+NAMES_SHOWN = 3
+
+
+def _name(m: int, instance: int, index: int | None = None) -> str:
+    """The instance's kind and actuators for a message; with ``index``, the one actuator whose
+    config value (``index`` of the per-actuator values) is wrong."""
     try:
         kind = _kind_of(m, instance)
         acts = _actuators_of(m, instance)
-        return f"musclesim.{kind} actuator {', '.join(mem.actuator_name(m, a) for a in acts)}"
+        if index is not None and 0 <= index < len(acts):
+            return (f"musclesim.{kind} actuator {mem.actuator_name(m, acts[index])}"
+                    + (f" (value {index + 1} of {len(acts)})" if len(acts) > 1 else ""))
+        names = ", ".join(mem.actuator_name(m, a) for a in acts[:NAMES_SHOWN])
+        more = f" and {len(acts) - NAMES_SHOWN} more" if len(acts) > NAMES_SHOWN else ""
+        return f"musclesim.{kind} actuator{'s' if len(acts) > 1 else ''} {names}{more}"
     except Exception:
         return f"musclesim plugin instance {instance}"
 
 
-def _fail(m: int, instance: int, message: str) -> int:
-    return mem.fail(f"{_name(m, instance)}: {message}")
+def _fail(m: int, instance: int, message: str, index: int | None = None) -> int:
+    return mem.fail(f"{_name(m, instance, index)}: {message}")
 
 
 def _instance(m: int, instance: int) -> tuple[str, list[int], tuple]:
@@ -332,7 +344,7 @@ def _py_nstate(m: int, instance: int) -> int:
         kind, _, entries = _instance(m, instance)
         return 0 if kind == JOINT_PASSIVE else sum(P.Q_S + e.muscle.state_size for e in entries)
     except ConfigError as exc:
-        return _fail(m, instance, str(exc))
+        return _fail(m, instance, str(exc), exc.index)
     except Exception as exc:  # never let an exception cross into MuJoCo
         return _fail(m, instance, f"internal error: {type(exc).__name__}: {exc}")
 
@@ -352,10 +364,9 @@ def _py_init(m: int, d: int, instance: int) -> int:
                     raise ConfigError(f"actuator {mem.actuator_name(m, act)}: the transmission must be a joint")
             return mem.install(d, instance, _passive_buffer(entries, acts,
                                                             [[_joint_qposadr(m, j) for j in e.joints] for e in entries]))
-        for act, e in zip(acts, entries):
+        for k, (act, e) in enumerate(zip(acts, entries)):
             if int(trn[act]) not in _TRN_OK:
-                raise ConfigError(f"actuator {mem.actuator_name(m, act)}: the transmission must be a tendon "
-                                   "(fixed or spatial) or a joint")
+                raise ConfigError("the transmission must be a tendon (fixed or spatial) or a joint", index=k)
             if e.substeps > 0 and dt / e.substeps > e.max_dt * (1.0 + 1e-9):
                 need = math.ceil(dt / e.max_dt * (1.0 - 1e-12))
                 what = f"{kind} muscle ({e.integrator})" if e.integrator else f"{kind} muscle"
@@ -365,7 +376,7 @@ def _py_init(m: int, d: int, instance: int) -> int:
                     f"{what} (docs/coupling.md, 'Sub-steps'); use substeps >= {need} or 'auto'")
         return mem.install(d, instance, _buffer(entries, acts))
     except ConfigError as exc:
-        return _fail(m, instance, str(exc))
+        return _fail(m, instance, str(exc), exc.index)
     except Exception as exc:
         return _fail(m, instance, f"internal error: {type(exc).__name__}: {exc}")
 

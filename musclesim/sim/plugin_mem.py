@@ -21,7 +21,13 @@ __all__ = ["ConfigError", "MSG", "fail", "i32_array", "count", "name_at", "actua
 
 
 class ConfigError(Exception):
-    """A plugin's config is wrong: the message (one line) fails the compile or the ``MjData``."""
+    """A plugin's config is wrong: the message (one line) fails the compile or the ``MjData``.
+    ``index``: the value (0-based) of a per-actuator config key that is wrong, where one is, so that
+    the message names that actuator."""
+
+    def __init__(self, message: str, index: int | None = None):
+        super().__init__(message)
+        self.index = index
 
 
 #: the message buffer the compiled callbacks pass to ``mju_error`` when a Python callback returns -1

@@ -96,8 +96,9 @@ def _holds(m_addr, d_addr, reg_addr, nrows, ts_off, n):
 @njit(cache=True)
 def _phase_transport(p, s, delta, dt, n):
     pr, sr = _rf(p), _rf(s)
+    key, tab = T.own_tables(pr, sr)
     for _ in range(n):
-        T.transport(pr, sr, delta, dt)
+        T.transport(pr, sr, key, tab, delta, dt)
 
 
 @njit(cache=True)
@@ -121,7 +122,7 @@ def _phase_cells(p, s, delta, dt, n):
                 ah = min(ah, kb)
                 eh = max(eh, kb + 1)
     acc = 0.0
-    r = T.cell_rates(p, s, delta, dt, e0, ah, eh)
+    r = T.cell_rates(p, s, T.own_tables(p, s)[1], delta, dt, e0, ah, eh)
     wr = _rf(work)
     h = p[K.P_H]
     for _ in range(n):

@@ -106,7 +106,7 @@ def test_the_split_cell_fast_path_equals_the_general_cell(packed, jb, frac):
         e0, sh, eh = k + 1, k + 40, k + 41  # any cells: the breakpoint cells use only their rates
         if jb == 1:
             e0, sh, eh = k - 40, k, k + 1
-        r = T.cell_rates(p, s, delta, dt, e0, sh, eh)
+        r = T.cell_rates(p, s, s[K.S_N + int(p[K.P_NB]):], delta, dt, e0, sh, eh)  # the state's own tables
         sums = fn(r, s, k, x0, dx, delta, dt, jb, b)
         results.append((np.array(sums), s[K.S_SPLIT + 4 * jb:K.S_SPLIT + 4 * jb + 4].copy(), s[K.S_N + k]))
     (g_sums, g_split, g_n), (f_sums, f_split, f_n) = results

@@ -19,7 +19,7 @@ import pytest
 from musclesim.muscles import create
 from musclesim.muscles import kernels as K
 from musclesim.muscles.hill import _hill_advance, hill_evaluate, hill_step
-from musclesim.muscles.huxley import huxley_speed, huxley_step, huxley_step_at
+from musclesim.muscles.huxley import huxley_speed, huxley_step, huxley_step_at, huxley_step_with
 from musclesim.muscles.srs import NO_SRS
 
 
@@ -76,9 +76,36 @@ def test_huxley_step_at_with_the_predicted_velocity_is_huxley_step(kw):
         if k == 1:  # and at another dt (the sub-steps' cache holds dt) neither
             huxley_speed(m.p, b, l[k], v[k], u[k], 4 * dt)
             assert np.array_equal(before, b, equal_nan=True)
-        huxley_step_at(m.p, b, l[k], u[k], dt, vp, ob)
+        nb = int(m.p[K.P_NB])  # the state's own tables (huxley_transport.own_tables), as views
+        huxley_step_at(m.p, b, b[K.S_DT:K.S_DT + 1], b[K.S_N + nb:K.S_N + 3 * nb], l[k], u[k], dt, vp, ob)
         assert np.array_equal(a, b, equal_nan=True) and np.array_equal(oa, ob), k
     assert oa[K.OUT_FORCE] > 0.0
+
+
+def test_huxley_muscles_sharing_one_power_table_step_as_with_their_own():
+    """The engine plugin keeps one copy of the transport's power tables (which depend on the rates,
+    the grid and dt only) for all muscles of a rate set: two muscles at different lengths and
+    excitations stepped in turn with one shared table, whose dt changes between them (the table is
+    rebuilt on each change), give their own-table steps bit for bit."""
+    m = create("huxley")
+    nb = int(m.p[K.P_NB])
+    shared = np.zeros(1 + 2 * nb)
+    key, tab = shared[:1], shared[1:]
+    runs = []
+    for l0, scale, dts in ((0.32, 1.0, (2.5e-4, 5e-4)), (0.31, 0.5, (5e-4, 5e-4))):
+        t, l, v, u = _protocol(2.5e-4, l0)
+        runs.append((m.initial_state(l[0], 0.0), l, v, u * scale, dts))
+    own = [(r[0].copy(), np.empty(K.N_OUT)) for r in runs]
+    with_shared = [(r[0].copy(), np.empty(K.N_OUT)) for r in runs]
+    for k in range(1, len(runs[0][1])):
+        for (s0, l, v, u, dts), (a, oa), (b, ob) in zip(runs, own, with_shared):
+            dt = dts[k % 2]
+            huxley_step(m.p, a, l[k], v[k], u[k], False, dt, oa)
+            huxley_step_with(m.p, b, key, tab, l[k], v[k], u[k], False, dt, ob)
+            core = np.r_[0:K.S_DT, K.S_DT + 1:K.S_N + nb]  # the state less its own tables and their key
+            assert np.array_equal(a[core], b[core], equal_nan=True) and np.array_equal(oa, ob), k
+    assert np.array_equal(tab, own[1][0][K.S_N + nb:])  # the last table built, for 5e-4 s
+    assert own[0][1][K.OUT_FORCE] > 0.0
 
 
 @pytest.mark.parametrize("shift", [1, 3, 40, -1, -3, -40])

@@ -53,6 +53,9 @@ def test_state_sizes_are_the_documented_layouts():
     assert create("huxley_dm").state_size == 6
     assert create("hill_expanded").state_size == create("hill_simple").state_size == 3
     assert create("hill_srs").state_size == 4
+    # of which derived tables (the engine plugin keeps them out of plugin_state): Huxley's two power tables
+    assert create("huxley").table_size == 2 * 600 and create("huxley", n_bins=120).table_size == 2 * 120
+    assert all(create(k).table_size == 0 for k in KINDS if k != "huxley")
     for kind in KINDS:  # the state the kernels initialise is exactly that long and finite
         m = create(kind, n_bins=600) if "n_bins" in {f.name for f in kinds.spec(kind).fields()} else create(kind)
         s = m.initial_state(0.32, 0.5)

@@ -323,6 +323,57 @@ def test_a_bad_value_of_one_muscle_of_many_names_that_muscle():
             "allowed range is (0, inf)") in str(err.value)
 
 
+# three Huxley muscles on three prescribed slide joints, in one shared instance or one instance each
+THREE = """<mujoco><option timestep="0.002" gravity="0 0 0"/>
+<extension><plugin plugin="musclesim.huxley">{inst}</plugin></extension>
+<worldbody>{bodies}</worldbody><actuator>{acts}</actuator></mujoco>"""
+
+
+def _three(shared: bool, cfgs: list[dict]):
+    bodies = "".join(f'<body><joint name="x{i}" type="slide"/><geom size=".03" mass="1"/></body>' for i in range(3))
+    if shared:
+        conf = "".join(f'<config key="{k}" value="{" ".join(str(c[k]) for c in cfgs)}"/>' for k in cfgs[0])
+        inst = f'<instance name="all">{conf}</instance>'
+        acts = "".join(f'<plugin name="m{i}" instance="all" joint="x{i}"/>' for i in range(3))
+    else:
+        inst = ""
+        acts = "".join(f'<plugin name="m{i}" plugin="musclesim.huxley" joint="x{i}">{cfg(**c)}</plugin>'
+                       for i, c in enumerate(cfgs))
+    return mujoco.MjModel.from_xml_string(THREE.format(inst=inst, bodies=bodies, acts=acts))
+
+
+def test_huxley_muscles_sharing_their_instances_power_tables_step_as_alone():
+    """A Huxley muscle's power tables (parameters and step length only) are kept once per rate set
+    in its instance's plugin_data, not in its plugin_state: three muscles in one instance, two of
+    one rate set and one with another f1, moving at speeds that give them different sub-steps under
+    ``auto``, step bit for bit as each in an instance of its own; their state blocks hold no tables."""
+    cfgs = [{"length_offset": 0.32, "f1": 275.8722}, {"length_offset": 0.31, "f1": 275.8722},
+            {"length_offset": 0.32, "f1": 200.0}]
+    runs = []
+    for shared in (True, False):
+        m = _three(shared, cfgs)
+        d = mujoco.MjData(m)
+        d.ctrl[:] = [1.0, 0.6, 0.8]
+        t = np.arange(0.0, 0.6, m.opt.timestep)
+        subs = set()
+        forces = []
+        for k in range(t.size):
+            for i, (amp, f) in enumerate(((0.004, 3.0), (0.012, 7.0), (0.002, 2.0))):
+                d.qpos[i] = amp * np.sin(2 * np.pi * f * t[k]) * (t[k] > 0.1)
+                d.qvel[i] = amp * 2 * np.pi * f * np.cos(2 * np.pi * f * t[k]) * (t[k] > 0.1)
+            mujoco.mj_step(m, d)
+            views = plugin.muscles(m, d)
+            forces.append([views[f"m{i}"].force for i in range(3)])
+            subs.update(int(views[f"m{i}"].substeps) for i in (0, 1))
+        plugin.check(m, d)
+        runs.append((np.array(forces), [plugin.muscles(m, d)[f"m{i}"].state.copy() for i in range(3)], subs))
+    (f_shared, s_shared, subs), (f_alone, s_alone, _) = runs
+    assert len(subs) > 1, subs  # the two muscles of one rate set used more than one step length
+    assert np.array_equal(f_shared, f_alone) and f_shared[-1].min() > 0.0
+    for a, b in zip(s_shared, s_alone):
+        assert a.size == 39 + 600 and np.array_equal(a, b, equal_nan=True)
+
+
 def test_a_site_transmission_is_refused():
     xml = HANG.replace('tendon="path"', 'site="low"').format(kind="huxley", dt=0.00025, mass=1, cfg="")
     with pytest.raises(ValueError, match="transmission must be a tendon"):

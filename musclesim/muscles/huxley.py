@@ -9,7 +9,7 @@ import math
 
 from .activation import activation_decays, activation_step, activation_step_with
 from .elements import force_length, mtc_outputs, mtc_write, parallel_element_inline, series_element_inline
-from .huxley_transport import rebase_splits, region_rate, transport
+from .huxley_transport import own_tables, rebase_splits, region_rate, transport
 from .jit import kernel
 from .memops import move, zero
 from .layout import (NEWTON_MAX, P_C, P_C2, P_DX, P_F1, P_FMAX, P_H, P_LAM, P_LOPT, P_LT, P_NB, P_RIGID, P_SE_SLACK,
@@ -273,10 +273,19 @@ def _huxley_activation(p, s, u, u_is_act, dt):
 
 @kernel
 def huxley_step(p, s, l_mtc_next, v_mtc, u, u_is_act, dt, out):
+    key, tab = own_tables(p, s)
+    huxley_step_with(p, s, key, tab, l_mtc_next, v_mtc, u, u_is_act, dt, out)
+
+
+@kernel
+def huxley_step_with(p, s, key, tab, l_mtc_next, v_mtc, u, u_is_act, dt, out):
+    """:func:`huxley_step` with the transport's power tables ``key``, ``tab`` given
+    (:func:`.huxley_transport.transport`; the engine plugin shares them between muscles): the same
+    numbers."""
     a1 = _huxley_activation(p, s, u, u_is_act, dt)
     # ---- predictor: CE velocity from d/dt (F_SE - F_CE - F_PE) = 0 at the start of the step
     v = v_mtc if p[P_RIGID] != 0.0 else _predict(p, s, l_mtc_next, v_mtc, s[S_ACT], a1, dt)
-    _huxley_advance(p, s, l_mtc_next, a1, v, dt, out)
+    _huxley_advance(p, s, key, tab, l_mtc_next, a1, v, dt, out)
 
 
 @kernel
@@ -295,14 +304,14 @@ def huxley_speed(p, s, l_mtc_next, v_mtc, u, dt):
 
 
 @kernel
-def huxley_step_at(p, s, l_mtc_next, u, dt, v, out):
-    """:func:`huxley_step` (excitation ``u``) given its predicted CE velocity ``v``, which
+def huxley_step_at(p, s, key, tab, l_mtc_next, u, dt, v, out):
+    """:func:`huxley_step_with` (excitation ``u``) given its predicted CE velocity ``v``, which
     :func:`huxley_speed` returned for the same state and arguments: the same numbers."""
-    _huxley_advance(p, s, l_mtc_next, _huxley_activation(p, s, u, False, dt), v, dt, out)
+    _huxley_advance(p, s, key, tab, l_mtc_next, _huxley_activation(p, s, u, False, dt), v, dt, out)
 
 
 @kernel
-def _huxley_advance(p, s, l_mtc_next, a1, v, dt, out):
+def _huxley_advance(p, s, key, tab, l_mtc_next, a1, v, dt, out):
     """The step of :func:`huxley_step` after its predictor: activation ``a1`` at the end, CE velocity
     ``v`` over the step."""
     h = p[P_H]
@@ -316,7 +325,7 @@ def _huxley_advance(p, s, l_mtc_next, a1, v, dt, out):
     # equal sub-steps (exact as well: the velocity is constant over the step)
     m_sub = int(math.ceil(abs(delta) / (0.45 * h))) if abs(delta) > 0.45 * h else 1
     for _ in range(m_sub):
-        X, N0 = transport(p, s, delta / m_sub, dt / m_sub)
+        X, N0 = transport(p, s, key, tab, delta / m_sub, dt / m_sub)
         if m_sub > 1:
             _huxley_roll(p, s)
     l_pred = l0 + v * dt

@@ -81,19 +81,28 @@ def _sum_region(nn, pw, i0, x0, dx, delta, ss, fac0, cut):
 
 
 @kernel
-def _huxley_tables(p, s, dt):
-    """(Re)build the power tables q^j of regions [0, h] and x > h for time step dt."""
+def _huxley_tables(p, key, tab, dt):
+    """(Re)build the power tables q^j of regions [0, h] and x > h for time step dt: ``tab[:nb]``
+    and ``tab[nb:2 nb]``, with ``key[0] = dt`` (:func:`transport`)."""
     nb = int(p[P_NB])
     dx = p[P_DX]
     h = p[P_H]
     q1 = math.exp(-dt * (p[P_F1] + p[P_G1]) / h * dx)
     q2 = math.exp(-dt * (p[P_G1] + p[P_G3]) / h * dx)
-    t1 = s[S_N + nb:S_N + 2 * nb]
-    t2 = s[S_N + 2 * nb:S_N + 3 * nb]
+    t1 = tab[0:nb]
+    t2 = tab[nb:2 * nb]
     for j in range(nb):
         t1[j] = q1 ** j
         t2[j] = q2 ** j
-    s[S_DT] = dt
+    key[0] = dt
+
+
+@kernel(inline="always")
+def own_tables(p, s):
+    """The tables a state vector carries itself: (key, tab) for :func:`transport`, the views
+    ``s[S_DT:S_DT + 1]`` and ``s[S_N + nb:S_N + 3 nb]`` (layout: :mod:`.layout`)."""
+    nb = int(p[P_NB])
+    return s[S_DT:S_DT + 1], s[S_N + nb:S_N + 3 * nb]
 
 
 @kernel(inline="always")
@@ -149,11 +158,11 @@ def exp_near(e_ref, y, arg):
 
 
 @kernel(inline="always")
-def cell_rates(p, s, delta, dt, e0, sh, eh):
+def cell_rates(p, s, tab, delta, dt, e0, sh, eh):
     """:func:`rates` plus the decays over dt that the breakpoint cells reuse, for a step whose
     cells [e0, sh) stay in [0, h] and [eh, ...) stay in x > h: exp(-dt g2), and for the first and
     the last cell of [0, h] and the first of x > h the midpoint of its path x_r and its decay
-    exp(-dt (alpha + beta x_r)) (the last one from the power table). A path near one of them
+    exp(-dt (alpha + beta x_r)) (the last one from the power table ``tab``, built for dt). A path near one of them
     decays by that times exp of a small rest (:func:`exp_near`)."""
     h, g2, be1, c, g3, be2 = rates(p)
     nb = int(p[P_NB])
@@ -163,7 +172,7 @@ def cell_rates(p, s, delta, dt, e0, sh, eh):
     j = sh - 1 - e0
     if 0 <= j < nb:
         x1b = x1a + j * dx
-        e1b = e1a * s[S_N + nb + j]
+        e1b = e1a * tab[j]
     else:
         x1b = h
         e1b = 0.0
@@ -398,15 +407,19 @@ def rebase_splits(p, s):
 
 
 @kernel
-def transport(p, s, delta, dt):
+def transport(p, s, key, tab, delta, dt):
     """Move the grid by delta and integrate the binding/unbinding exactly over dt.
 
-    Returns (X, N0) at the end of the step and stores I_H and the active range."""
+    ``tab`` holds the power tables of the regions (:func:`_huxley_tables`) and ``key[0]`` the dt
+    they were built for: rebuilt here where that is not dt. They depend on the rate constants, the
+    grid and dt only, so muscles that share those may share them (the engine plugin does;
+    :func:`own_tables` are those a state vector carries). Returns (X, N0) at the end of the step
+    and stores I_H and the active range."""
     nb = int(p[P_NB])
     dx = p[P_DX]
     h = p[P_H]
-    if abs(s[S_DT] - dt) > 1e-9 * dt:  # tables depend on dt only; tolerate rounding of t
-        _huxley_tables(p, s, dt)
+    if abs(key[0] - dt) > 1e-9 * dt:  # tables depend on dt only; tolerate rounding of t
+        _huxley_tables(p, key, tab, dt)
     x0 = s[S_X0]
     # cells touching a breakpoint during the step (and cells holding a split from before)
     inv_dx = 1.0 / dx
@@ -435,7 +448,7 @@ def transport(p, s, delta, dt):
     hi = int(s[S_HI])
     if eh > hi:
         hi = eh
-    r = cell_rates(p, s, delta, dt, e0, sh, eh)
+    r = cell_rates(p, s, tab, delta, dt, e0, sh, eh)
     _h, g2, be1, c, g3, be2, e0f, _x1a, e1a, _x1b, _e1b, _x2, e2 = r
     cut = 1e-16 * c
     xs = x0 + delta
@@ -451,10 +464,8 @@ def transport(p, s, delta, dt):
         X_0 += x * v
         x += dx
     # region [0, h]: cells [e0, sh); region x > h: cells [eh, hi)
-    N_1, X_1, XX_1 = _sum_region(s[S_N + e0:S_N + sh], s[S_N + nb:S_N + 2 * nb], e0, x0, dx, delta, c, e1a,
-                                 -1.0)
-    N_2, X_2, XX_2 = _sum_region(s[S_N + eh:S_N + hi], s[S_N + 2 * nb:S_N + 3 * nb], eh, x0, dx, delta, 0.0,
-                                 e2, cut)
+    N_1, X_1, XX_1 = _sum_region(s[S_N + e0:S_N + sh], tab[0:nb], e0, x0, dx, delta, c, e1a, -1.0)
+    N_2, X_2, XX_2 = _sum_region(s[S_N + eh:S_N + hi], tab[nb:2 * nb], eh, x0, dx, delta, 0.0, e2, cut)
     d12 = dx * dx / 12.0  # int x^2 over a cell = (x_c^2 + dx^2/12) dx
     X = (X_0 + X_1 + X_2) * dx
     N0 = (N_0 + N_1 + N_2) * dx

@@ -84,7 +84,10 @@ class KindSpec:
     protocol of ``bench/bench_substeps.py``, for its default engine-plugin integrator; the engine
     plugin's ``substeps="auto"`` honours it), ``integrators`` (the engine plugin's ``integrator``
     choices of the kind, the default first, each with its ``max_dt``; empty: the kind has one step
-    and no ``integrator`` key)."""
+    and no ``integrator`` key), ``table_size`` (parameters -> how many of the state vector's last
+    values are tables derived from the parameters and the step length alone, not state: Huxley's
+    power tables; the engine plugin keeps one copy of them per MjData and rate set, outside
+    ``plugin_state``)."""
 
     name: str
     params: type[MuscleParams]
@@ -98,6 +101,7 @@ class KindSpec:
     control: bool = False
     base: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}))
     integrators: tuple[tuple[str, float], ...] = ()
+    table_size: Callable[[Any], int] = field(default_factory=lambda: _no_tables)
 
     @property
     def kernels(self):
@@ -133,11 +137,15 @@ def _bins(prm: Any) -> int:
     return int(prm.n_bins)
 
 
+def _no_tables(prm: Any) -> int:
+    return 0
+
+
 #: the kinds, in the order every listing shows them
 TABLE: tuple[KindSpec, ...] = (
     KindSpec("huxley", HuxleyParams, L.KIND_HUXLEY, pack_huxley, lambda prm: L.S_N + 3 * _bins(prm),
              "Huxley cross-bridge CE (Vardy state space, moving finite-volume grid), Thelen tendon and PE",
-             "Huxley", "tab:red", 0.5e-3),
+             "Huxley", "tab:red", 0.5e-3, table_size=lambda prm: 2 * _bins(prm)),
     KindSpec("hill_expanded", HillParams, L.KIND_HILL, pack_hill, lambda prm: L.N_S_HILL,
              "Hill-type CE (Stroeve / Winters-Stark force-velocity), compliant tendon and PE",
              "Hill_expanded", "tab:blue", 2e-3,

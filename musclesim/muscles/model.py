@@ -29,7 +29,8 @@ class Muscle:
 
     Attributes: ``kind`` (one of :data:`KINDS`), ``params`` (frozen dataclass), ``kind_id``
     (kernel dispatch id), ``kernels`` (the kind's compiled entry points, ``KindSpec.kernels``:
-    ``init``, ``step``, ``evaluate``, ``run``), ``p`` (packed parameters), ``state_size``.
+    ``init``, ``step``, ``evaluate``, ``run``), ``p`` (packed parameters), ``state_size``,
+    ``table_size`` (of which the last values are derived tables, ``KindSpec.table_size``).
     """
 
     def __init__(self, kind: str, params: MuscleParams):
@@ -41,6 +42,7 @@ class Muscle:
         self.kind_id = ks.code
         self.p = ks.pack(params)
         self.state_size = ks.state_size(params)
+        self.table_size = ks.table_size(params)
 
     @property
     def kernels(self) -> EntryPoints:

@@ -45,6 +45,7 @@ from typing import Any
 import numpy as np
 
 from musclesim.muscles import KINDS, create, kinds, params_class
+from musclesim.muscles import layout as L
 
 from . import plugin_abi as abi
 from . import plugin_mem as mem
@@ -342,7 +343,7 @@ def _py_nstate(m: int, instance: int) -> int:
         if _kind_of(m, instance) == SENSOR:
             return 0
         kind, _, entries = _instance(m, instance)
-        return 0 if kind == JOINT_PASSIVE else sum(P.Q_S + e.muscle.state_size for e in entries)
+        return 0 if kind == JOINT_PASSIVE else sum(_block(e) for e in entries)
     except ConfigError as exc:
         return _fail(m, instance, str(exc), exc.index)
     except Exception as exc:  # never let an exception cross into MuJoCo
@@ -401,23 +402,48 @@ def _passive_buffer(entries: tuple[_Passive, ...], acts: list[int], qadrs: list[
     return buf
 
 
+def _block(e: _Entry) -> int:
+    """The length of a muscle's plugin_state block: the ``Q_*`` slots and its state vector without
+    the derived tables at its end (``Muscle.table_size``), which :func:`_buffer` keeps once per
+    rate set in the instance's ``plugin_data``."""
+    return P.Q_S + e.muscle.state_size - e.muscle.table_size
+
+
+def _table_key(e: _Entry) -> tuple[float, ...]:
+    """What a muscle's derived tables depend on besides the step length (Huxley's power tables:
+    ``huxley_transport._huxley_tables``): muscles with the same key share them."""
+    p = e.muscle.p
+    return tuple(float(p[i]) for i in (L.P_NB, L.P_DX, L.P_H, L.P_F1, L.P_G1, L.P_G3))
+
+
 def _offsets_in_state(entries: tuple[_Entry, ...]) -> list[int]:
     """Where each muscle's block starts in its instance's plugin_state."""
     out, at = [], 0
     for e in entries:
         out.append(at)
-        at += P.Q_S + e.muscle.state_size
+        at += _block(e)
     return out
 
 
 def _buffer(entries: tuple[_Entry, ...], acts: list[int]) -> np.ndarray:
     nm = len(entries)
-    words = P.I_N + nm + sum(P.R_N + P.F_N + e.muscle.p.size for e in entries)
+    records = P.I_N + nm + sum(P.R_N + P.F_N + e.muscle.p.size for e in entries)
+    # the table cache: per rate set, a round-robin counter and TAB_SLOTS slots (key = dt, then the tables)
+    groups: dict[tuple[float, ...], int] = {}
+    words = records
+    for e in entries:
+        if e.muscle.table_size and _table_key(e) not in groups:
+            groups[_table_key(e)] = words
+            words += 1 + P.TAB_SLOTS * (1 + e.muscle.table_size)
     buf = np.zeros(words, dtype=np.float64)
+    for e in entries:  # every slot's key -1: no dt matches it (the first step builds the table)
+        if e.muscle.table_size:
+            g = groups[_table_key(e)]
+            buf[g + 1:g + 1 + P.TAB_SLOTS * (1 + e.muscle.table_size):1 + e.muscle.table_size] = -1.0
     ints = buf.view(np.int64)
     ints[P.I_NM] = nm
     ints[P.I_BYTES] = 8 * words
-    ints[P.I_NSTATE] = sum(P.Q_S + e.muscle.state_size for e in entries)
+    ints[P.I_NSTATE] = sum(_block(e) for e in entries)
     at = P.I_N + nm
     for k, (e, act, soff) in enumerate(zip(entries, acts, _offsets_in_state(entries))):
         mus = e.muscle
@@ -426,10 +452,11 @@ def _buffer(entries: tuple[_Entry, ...], acts: list[int]) -> np.ndarray:
         r[P.R_KIND] = mus.kind_id
         r[P.R_ACT] = act
         r[P.R_NP] = mus.p.size
-        r[P.R_NSTATE] = P.Q_S + mus.state_size
+        r[P.R_NSTATE] = _block(e)
         r[P.R_SOFF] = soff
         r[P.R_SUB] = e.substeps
         r[P.R_INTEG] = _INTEG_CODE.get(e.integrator, P.INTEG_OWN)
+        r[P.R_TAB] = groups[_table_key(e)] - at if e.muscle.table_size else 0
         fl = buf[at + P.R_N:at + P.R_N + P.F_N]
         fl[P.F_LOFF] = e.length_offset
         fl[P.F_A0] = e.initial_activation
@@ -499,7 +526,9 @@ class MuscleView:
     (the clamped ctrl of the last step), ``substeps`` (of the last step), ``error`` (0: none),
     ``slack`` (1 while the MTC is no longer than the tendon's slack length: force 0).
     ``view`` is the raw slice of ``plugin_state`` holding them (slots named in
-    :data:`musclesim.sim.plugin_step.QUANTITIES`); ``state`` is the muscle's own state vector;
+    :data:`musclesim.sim.plugin_step.QUANTITIES`); ``state`` is the muscle's own state vector
+    less the derived tables at its end (``Muscle.table_size``: Huxley's power tables, which the
+    instance keeps once per rate set in ``plugin_data``);
     ``params`` its parameter set; ``muscle`` its :class:`musclesim.muscles.Muscle`.
     """
 
@@ -521,7 +550,7 @@ class MuscleView:
         self.params = self.muscle.params
         adr = int(model.plugin_stateadr[inst]) + _offsets_in_state(entries)[k]
         self.view = data.plugin_state[adr:adr + P.Q_S]
-        self.state = data.plugin_state[adr + P.Q_S:adr + P.Q_S + entries[k].muscle.state_size]
+        self.state = data.plugin_state[adr + P.Q_S:adr + _block(entries[k])]
 
     def __getattr__(self, name: str) -> float:
         from .plugin_step import QUANTITIES

@@ -8,9 +8,11 @@ Per plugin instance (= one actuator) MuJoCo keeps two things for us:
   the sub-step setting and the packed parameters (:func:`musclesim.muscles.pack`). Layout: ``I_N``
   header words (``I_*``), a table of record offsets, then per muscle a record of ``R_N`` int64
   words (``R_*``), ``F_N`` float64 (``F_*``) and the packed parameters.
+  Then the table caches (``R_TAB``): tables that depend only on the parameters and the step length
+  (Huxley's power tables), one copy per rate set and step length instead of one per muscle.
 * ``plugin_state[stateadr : stateadr + nstate]``: everything that changes, per muscle a block of
-  ``Q_S`` values (``Q_*``) and the muscle's own state vector, so ``mj_getState``/``mj_setState``,
-  ``mj_copyData``, rollouts and batches carry the muscles exactly.
+  ``Q_S`` values (``Q_*``) and the muscle's own state vector (less its derived tables), so
+  ``mj_getState``/``mj_setState``, ``mj_copyData``, rollouts and batches carry the muscles exactly.
 
 One instance per muscle is the natural MJCF; one shared instance for many muscles costs less
 (MuJoCo's plugin machinery is paid per instance: measured on the 6-muscle arm, 6 instances that
@@ -55,8 +57,13 @@ CONSTS, consts_ptr = external_consts("musclesim_plugin_consts", N_CONSTS)
 I_N = 4            # header words; then I_NM words: the word offset of each muscle's record
 # a record: R_N int64 words, F_N float64, then the packed parameters
 # R_INTEG: the muscle step, INTEG_OWN (the kind's own, as the callback path takes) or INTEG_TRBDF2
-(R_KIND, R_ACT, R_NP, R_NSTATE, R_SOFF, R_SUB, R_INTEG) = range(7)
-R_N = 7
+# R_TAB: for a kind with derived tables (Huxley's power tables, ``Muscle.table_size``), the word offset
+# from the record to its rate set's table cache in this buffer, 0 for none. A cache: one word counting
+# the slots replaced (round robin), then TAB_SLOTS slots of [dt the tables were built for, tables]
+# (the muscles of a rate set taking different sub-steps under ``auto`` use a slot each)
+(R_KIND, R_ACT, R_NP, R_NSTATE, R_SOFF, R_SUB, R_INTEG, R_TAB) = range(8)
+R_N = 8
+TAB_SLOTS = 4
 INTEG_OWN, INTEG_TRBDF2 = 0, 1
 (F_LOFF, F_A0, F_MAXDT, F_MINL) = range(4)
 F_N = 4

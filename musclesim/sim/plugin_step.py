@@ -38,7 +38,7 @@ from numba import carray, cfunc, njit, types
 
 from musclesim.muscles import kernels as K
 from musclesim.muscles.hill import hill_step_trbdf2
-from musclesim.muscles.huxley import huxley_speed, huxley_step_at
+from musclesim.muscles.huxley import huxley_speed, huxley_step_at, huxley_step_with
 from musclesim.muscles.jit import kernel
 from musclesim.muscles.jitcache import maintain_beside
 
@@ -59,10 +59,11 @@ QUANTITIES = {"mtc_length": P.Q_L, "mtc_velocity": P.Q_V, "excitation": P.Q_U, "
 
 
 @kernel
-def substep(kind, integ, adaptive, p, s, l0, l1, v0, v1, u, dt, n, out):
+def substep(kind, integ, adaptive, p, s, key, tab, l0, l1, v0, v1, u, dt, n, out):
     """Advance muscle state ``s`` over ``dt`` in ``n`` equal sub-steps, the MTC length and velocity
     linear from (``l0``, ``v0``) to (``l1``, ``v1``); the last sub-step ends exactly at ``l1``. Each
-    sub-step is the kind's own step (``integ == INTEG_OWN``, the callback path's) or TR-BDF2
+    sub-step is the kind's own step (``integ == INTEG_OWN``, the callback path's; ``own_step``,
+    with the derived tables ``key``, ``tab``) or TR-BDF2
     (``musclesim.muscles.hill.hill_step_trbdf2``, Hill_expanded). With TR-BDF2 and ``adaptive``
     (``substeps = auto``) a step whose local force error estimate exceeds ``TRBDF2_TOL`` F_max is
     taken again from its start with more sub-steps (the local error falls as h^3), until the
@@ -82,9 +83,42 @@ def substep(kind, integ, adaptive, p, s, l0, l1, v0, v1, u, dt, n, out):
     h = dt / n
     for k in range(1, n):
         w = k / n
-        K.step_any(kind, p, s, l0 + (l1 - l0) * w, v0 + (v1 - v0) * w, u, np.bool_(False), h, out)
-    K.step_any(kind, p, s, l1, v1, u, np.bool_(False), h, out)
+        own_step(kind, p, s, key, tab, l0 + (l1 - l0) * w, v0 + (v1 - v0) * w, u, h, out)
+    own_step(kind, p, s, key, tab, l1, v1, u, h, out)
     return n
+
+
+@kernel(inline="always")
+def own_step(kind, p, s, key, tab, l1, v1, u, dt, out):
+    """The kind's own step (``kernels.step_any``, the callback path's), a Huxley muscle's with the
+    power tables ``key``, ``tab`` of its rate set (``_tables``; its state block holds none)."""
+    if kind == K.KIND_HUXLEY:
+        huxley_step_with(p, s, key, tab, l1, v1, u, np.bool_(False), dt, out)
+    else:
+        K.step_any(kind, p, s, l1, v1, u, np.bool_(False), dt, out)
+
+
+@njit(cache=True)
+def _tables(rec, r, p, h):
+    """(key, tables) for a step of ``h`` of the muscle of record ``rec`` (record words ``r``): a slot
+    of its rate set's cache (plugin_native, ``R_TAB``) whose tables were built for ``h`` (the test
+    is the one ``huxley_transport.transport`` rebuilds by), else the next slot in turn, which
+    the transport then rebuilds; empty views for a kind without tables."""
+    if r[P.R_TAB] == 0:
+        return carray(f64p(rec), (0,)), carray(f64p(rec), (0,))
+    size = 1 + 2 * int(p[K.P_NB])
+    g = rec + 8 * r[P.R_TAB]
+    cache = f64p(g)
+    slot = -1
+    for k in range(P.TAB_SLOTS):
+        if not abs(cache[1 + k * size] - h) > 1e-9 * h:
+            slot = k
+            break
+    if slot < 0:
+        slot = int(cache[0]) % P.TAB_SLOTS
+        cache[0] = float(slot + 1)
+    at = g + 8 * (1 + slot * size)
+    return carray(f64p(at), (1,)), carray(f64p(at + 8), (size - 1,))
 
 
 #: TR-BDF2's local force error per MuJoCo step, in F_max, above which ``substeps = auto`` takes the
@@ -172,12 +206,14 @@ def _update(q_addr, rec, alen_l, avel_l, u, dt):
                 if nv > n:
                     n = min(int(math.ceil(nv)), HUXLEY_MAX_SUB)
             predicted = n == 1
+        key, tab = _tables(rec, r, p, dt / n)
         if predicted:  # the one step is the one just predicted: hand it its velocity
-            huxley_step_at(p, s, l1, u, dt, v_pred, out)
+            huxley_step_at(p, s, key, tab, l1, u, dt, v_pred, out)
         elif n == 1 and r[P.R_INTEG] == P.INTEG_OWN:  # substep's one own step, without its call
-            K.step_any(kind, p, s, l1, avel_l, u, np.bool_(False), dt, out)
+            own_step(kind, p, s, key, tab, l1, avel_l, u, dt, out)
         else:
-            n = substep(kind, r[P.R_INTEG], r[P.R_SUB] <= 0, p, s, q[P.Q_L], l1, q[P.Q_V], avel_l, u, dt, n, out)
+            n = substep(kind, r[P.R_INTEG], r[P.R_SUB] <= 0, p, s, key, tab, q[P.Q_L], l1, q[P.Q_V], avel_l, u, dt,
+                        n, out)
         ok = True
         for j in range(K.N_OUT):
             if not math.isfinite(out[j]):

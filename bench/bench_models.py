@@ -19,6 +19,12 @@
    the built-in model in the same rounds is the control (:func:`_threads`).
 4. Memory per ``MjData``: its buffer (all arrays, the plugin state included) plus the plugins'
    parameter blocks, and its arena (the stack MuJoCo reserves, set by the model).
+5. A whole run (:func:`_run`, ``--run-seconds``, default 2; 0: none): each model and each kind of
+   ``--run-kinds`` from ``mj_resetData`` through ``--run-seconds`` of the band-limited excitation
+   of the conversion check (seed 0, new every step), in blocks of 50 steps interleaved between
+   the kinds (the order rotating). CPU seconds per simulated second over the whole run, and each
+   kind's total against the built-in model's; also the median block ratio in the first 0.1 s
+   (the onset from rest, which the checkpoint of 1. sits at the end of) and after 0.5 s.
 
 Results: ``bench/results/bench_models.json`` (``bench/_record.py``).
 """
@@ -158,12 +164,56 @@ def _threads(cases: list[Case], rounds: int) -> tuple[dict, str]:
     return res, table
 
 
+#: the whole run's blocks (steps): the kinds alternate every block
+RUN_BLOCK = 50
+
+
+def _run(name: str, models: dict[str, mujoco.MjModel], seconds: float) -> tuple[dict, list]:
+    """Every model of ``models`` (kind -> compiled model; ``builtin`` first) from reset through
+    ``seconds`` of band-limited excitation, interleaved in blocks of RUN_BLOCK steps."""
+    base = models["builtin"]
+    dt = base.opt.timestep
+    n = int(round(seconds / dt)) // RUN_BLOCK * RUN_BLOCK
+    u = band_limited_excitation(base.nu, n, dt, seed=0)
+    datas = {k: mujoco.MjData(m) for k, m in models.items()}
+    kinds = list(models)
+    times = {k: np.zeros(n // RUN_BLOCK) for k in kinds}
+    for b in range(n // RUN_BLOCK):
+        for k in kinds[b % len(kinds):] + kinds[:b % len(kinds)]:
+            m, d = models[k], datas[k]
+            t = time.thread_time()
+            for j in range(b * RUN_BLOCK, (b + 1) * RUN_BLOCK):
+                d.ctrl[:] = u[j]
+                mujoco.mj_step(m, d)
+            times[k][b] = time.thread_time() - t
+    for k in kinds:
+        if not np.isfinite(datas[k].qpos).all():
+            raise FloatingPointError(f"{name} {k}: non-finite state in the run")
+        plugin.check(models[k], datas[k])
+    sim = n * dt
+    onset = max(1, int(round(0.1 / dt / RUN_BLOCK)))
+    late = int(round(0.5 / dt / RUN_BLOCK))
+    res = {"seconds": sim, "builtin_cpu_per_sim_s": float(times["builtin"].sum() / sim), "kinds": {}}
+    row = [f"`{name}`", f"{sim:g}", f"{times['builtin'].sum() / sim:.3f}"]
+    for k in kinds[1:]:
+        r = times[k] / times["builtin"]
+        total = float(times[k].sum() / times["builtin"].sum())
+        res["kinds"][k] = {"cpu_per_sim_s": float(times[k].sum() / sim), "ratio_to_builtin": total,
+                           "onset_block_ratio": float(np.median(r[:onset])),
+                           "late_block_ratio": float(np.median(r[late:])) if late < r.size else None}
+        row.append(f"{times[k].sum() / sim:.3f} ({total:.2f}×; {np.median(r[:onset]):.1f}× → "
+                   f"{np.median(r[late:]) if late < r.size else float('nan'):.2f}×)")
+    return res, row
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--rounds", type=int, default=5)
     ap.add_argument("--models", default=",".join(MODELS))
     ap.add_argument("--kinds", default=",".join(KINDS))
     ap.add_argument("--no-threads", action="store_true")
+    ap.add_argument("--run-seconds", type=float, default=2.0, help="the whole run (5.); 0: none")
+    ap.add_argument("--run-kinds", default="huxley,hill_expanded,hill_simple")
     ap.add_argument("--no-save", action="store_true")
     a = ap.parse_args(argv)
     import myo_sim
@@ -230,6 +280,20 @@ def main(argv=None) -> int:
           "the buffer of every array (the muscle state in `plugin_state` included) plus musclesim's parameter "
           "blocks, in kB.",
     }
+    if a.run_seconds > 0:
+        run_kinds = [k for k in a.run_kinds.split(",") if k in kinds]
+        results["run"], run_rows = {}, []
+        for name in models:
+            ms = {"builtin": cases[(name, "builtin")].m, **{k: cases[(name, k)].m for k in run_kinds}}
+            results["run"][name], row = _run(name, ms, a.run_seconds)
+            run_rows.append(row)
+            print(f"{name}: whole run done", flush=True)
+        tables["run"] = markdown_table(["model", "run (s)", "MuJoCo `<muscle>`", *[f"`{k}`" for k in run_kinds]],
+                                       run_rows) + (
+            f"\n\nCPU seconds per simulated second over a whole run from reset: {a.run_seconds:g} s of band-limited "
+            f"excitation (the conversion check's, seed 0), the kinds interleaved in blocks of {RUN_BLOCK} steps; in "
+            "brackets the run's total against the built-in model's, and the median block ratio in the first 0.1 s "
+            "→ after 0.5 s.")
     if not a.no_threads and "myolegs" in models:
         kinds_t = ["builtin"] + [k for k in ("hill_expanded", "huxley") if k in kinds]
         results["threads"], tables["threads"] = _threads([cases[("myolegs", k)] for k in kinds_t], a.rounds)

@@ -12,7 +12,7 @@ Huxley adds::
 
     s[3] x0: position of bin 0's centre (m)       s[4] lo, s[5] hi: active bin index range
     s[6] X = sum x n dx   s[7] N0 = sum n dx   s[8] I_f = sum x f dx   s[9] I_H = -sum x (f+g) n dx
-    s[10] dt of the cached power tables
+    s[10] dt of the cached power tables (unused where they are kept apart: the engine plugin)
     s[11 + 4j : 15 + 4j] for breakpoint j (x = 0, x = h): index of the cell that the breakpoint
           splits (-1: none), width of its left part (m), mean n of its left and right parts
     s[19:27] scratch
@@ -22,7 +22,9 @@ Huxley adds::
           s[32] l_ce (NaN: none), s[33:36] F_L, dF_L/dl, dF_PE/dl there (the predictor's);
           s[36:39] the decays over dt/2 at the breakpoints, for dt s[30]: exp(-dt g2 / 2),
           exp(-dt (f1 + g1) / 2), exp(-dt g1 / 2) (x < 0; x = h from below; x = h from above)
-    s[39:39+N] n (mean bound fraction in each bin); s[39+N:39+3N] power tables (cache)
+    s[39:39+N] n (mean bound fraction in each bin); s[39+N:39+3N] power tables (cache; derived
+          from the parameters and dt alone, ``Muscle.table_size``: the engine plugin keeps one copy
+          per rate set in ``plugin_data`` and its ``plugin_state`` block ends at s[39+N])
 
 hill_srs adds ``s[3]``: the state of its short-range stiffness element (in units of l_ce_opt, :mod:`.srs`).
 

@@ -26,6 +26,13 @@
    kind's total against the built-in model's; also the median block ratio in the first 0.1 s
    (the onset from rest, which the checkpoint of 1. sits at the end of) and after 0.5 s.
 
+6. Huxley's cost against its sub-steps (``--substep-fit``, default 4,6,8,12 on myoLegs; empty:
+   none): the whole run of 5. with the built-in model and Huxley at each fixed sub-step count,
+   interleaved, and a straight line through the microseconds per muscle-step above the built-in
+   model against the sub-steps: its intercept is the part that more or fewer sub-steps do not
+   change (mostly the breakpoint cells, whose number grows with the distance the cross-bridges
+   travel), its slope the cost of one sub-step. Beside them the budget a 2x target leaves.
+
 Results: ``bench/results/bench_models.json`` (``bench/_record.py``).
 """
 
@@ -206,6 +213,39 @@ def _run(name: str, models: dict[str, mujoco.MjModel], seconds: float) -> tuple[
     return res, row
 
 
+def _substep_fit(name: str, counts: list[int], seconds: float) -> tuple[dict, str]:
+    """6.: Huxley on model ``name`` at each of ``counts`` fixed sub-steps against the built-in model
+    over the whole run of :func:`_run`, and the line through the cost per muscle-step."""
+    import myo_sim
+
+    base = myo_sim.load_spec(name).compile()
+    models = {"builtin": base, **{str(n): musclesim.convert(myo_sim.load_spec(name), "huxley", substeps=n).compile()
+                                  for n in counts}}
+    res, _row = _run(name, models, seconds)
+    dt = base.opt.timestep
+    builtin_us = res["builtin_cpu_per_sim_s"] * dt * 1e6
+    rows, per = [], []
+    for n in counts:
+        k = res["kinds"][str(n)]
+        us = k["cpu_per_sim_s"] * dt * 1e6
+        per.append((us - builtin_us) / base.nu)
+        rows.append([n, f"{us:.0f}", f"{k['ratio_to_builtin']:.2f}", f"{per[-1]:.2f}"])
+    slope, intercept = np.polyfit(np.array(counts, float), np.array(per), 1)
+    budget = builtin_us / base.nu
+    fit = {"model": name, "muscles": base.nu, "seconds": res["seconds"], "builtin_us_per_step": builtin_us,
+           "substeps": counts, "us_per_muscle_step_above_builtin": per, "intercept_us": float(intercept),
+           "slope_us_per_substep": float(slope), "budget_2x_us": budget,
+           "ratio_at_intercept": float(1.0 + intercept / budget), "ratio_at_1_substep": float(1.0 + (intercept + slope) / budget)}
+    table = markdown_table([f"{name}, `huxley` sub-steps", "µs/step", "× built-in",
+                            "µs per muscle-step above built-in"], rows) + (
+        f"\n\nThe whole run ({res['seconds']:g} s from reset, band-limited excitation), the built-in model at "
+        f"{builtin_us:.0f} µs/step. A line through the last column: {intercept:.2f} µs + {slope:.3f} µs per sub-step "
+        f"per muscle-step. A 2× target leaves {budget:.2f} µs per muscle-step (the built-in model's whole step per "
+        f"muscle); the intercept alone gives {fit['ratio_at_intercept']:.2f}×, one sub-step "
+        f"{fit['ratio_at_1_substep']:.2f}×.")
+    return fit, table
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--rounds", type=int, default=5)
@@ -214,6 +254,7 @@ def main(argv=None) -> int:
     ap.add_argument("--no-threads", action="store_true")
     ap.add_argument("--run-seconds", type=float, default=2.0, help="the whole run (5.); 0: none")
     ap.add_argument("--run-kinds", default="huxley,hill_expanded,hill_simple")
+    ap.add_argument("--substep-fit", default="4,6,8,12", help="6.: Huxley's fixed sub-steps on myoLegs; '': none")
     ap.add_argument("--no-save", action="store_true")
     a = ap.parse_args(argv)
     import myo_sim
@@ -294,6 +335,9 @@ def main(argv=None) -> int:
             f"excitation (the conversion check's, seed 0), the kinds interleaved in blocks of {RUN_BLOCK} steps; in "
             "brackets the run's total against the built-in model's, and the median block ratio in the first 0.1 s "
             "→ after 0.5 s.")
+    if a.substep_fit and a.run_seconds > 0 and "huxley" in kinds:
+        results["substep_fit"], tables["substep_fit"] = _substep_fit(
+            "myolegs", [int(n) for n in a.substep_fit.split(",")], a.run_seconds)
     if not a.no_threads and "myolegs" in models:
         kinds_t = ["builtin"] + [k for k in ("hill_expanded", "huxley") if k in kinds]
         results["threads"], tables["threads"] = _threads([cases[("myolegs", k)] for k in kinds_t], a.rounds)

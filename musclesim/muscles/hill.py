@@ -328,8 +328,10 @@ _TB_C0 = (1.0 - TRBDF2_GAMMA) ** 2 / (TRBDF2_GAMMA * (2.0 - TRBDF2_GAMMA))
 _TB_H = (1.0 - TRBDF2_GAMMA) / (2.0 - TRBDF2_GAMMA)
 # its local error: (-3 g^2 + 4 g - 2) / (12 (2 - g)) h^3 times the third derivative (Hosea & Shampine 1996)
 _TB_ERR = (-3.0 * TRBDF2_GAMMA ** 2 + 4.0 * TRBDF2_GAMMA - 2.0) / (12.0 * (2.0 - TRBDF2_GAMMA))
-# a stage's Newton iteration stops at a step below this many optimal CE lengths (``_hill_solve``)
-TRBDF2_STEP_TOL = 1e-9
+# a stage's Newton iteration stops at a step below this many optimal CE lengths (``_hill_solve``); its
+# error is of the order of that step squared. 1e-9 until 2026-12-25: 2.8 residual evaluations per stage
+# on myoLegs against 2.1 at 1e-7, for a change of at most 1.2e-8 l_opt per step (docs/coupling.md)
+TRBDF2_STEP_TOL = 1e-7
 
 
 @kernel

@@ -83,7 +83,8 @@ def _sum_region(nn, pw, i0, x0, dx, delta, ss, fac0, cut):
 @kernel
 def _huxley_tables(p, key, tab, dt):
     """(Re)build the power tables q^j of regions [0, h] and x > h for time step dt: ``tab[:nb]``
-    and ``tab[nb:2 nb]``, with ``key[0] = dt`` (:func:`transport`)."""
+    and ``tab[nb:2 nb]``, with ``key[0] = dt`` (:func:`transport`). They read the parameter slots
+    ``layout.P_TABLES`` only."""
     nb = int(p[P_NB])
     dx = p[P_DX]
     h = p[P_H]
@@ -95,6 +96,13 @@ def _huxley_tables(p, key, tab, dt):
         t1[j] = q1 ** j
         t2[j] = q2 ** j
     key[0] = dt
+
+
+@kernel(inline="always")
+def tables_fit(built, dt):
+    """Whether power tables built for step ``built`` serve a step of ``dt`` (they depend on dt only;
+    the rounding of t is tolerated): :func:`transport` rebuilds them where not."""
+    return not abs(built - dt) > 1e-9 * dt
 
 
 @kernel(inline="always")
@@ -418,7 +426,7 @@ def transport(p, s, key, tab, delta, dt):
     nb = int(p[P_NB])
     dx = p[P_DX]
     h = p[P_H]
-    if abs(key[0] - dt) > 1e-9 * dt:  # tables depend on dt only; tolerate rounding of t
+    if not tables_fit(key[0], dt):
         _huxley_tables(p, key, tab, dt)
     x0 = s[S_X0]
     # cells touching a breakpoint during the step (and cells holding a split from before)

@@ -54,6 +54,9 @@ N_SHARED = 21
 # Huxley
 P_F1, P_G1, P_G2, P_G3, P_H, P_LAM, P_NB, P_DX, P_C2, P_C = range(N_SHARED, N_SHARED + 10)
 N_P_HUXLEY = N_SHARED + 10
+#: the packed slots the Huxley power tables depend on besides the step length
+#: (``huxley_transport._huxley_tables``): muscles equal in these may share the tables (the engine plugin)
+P_TABLES = (P_NB, P_DX, P_H, P_F1, P_G1, P_G3)
 # Hill
 P_USE_FV, P_VVM, P_VER, P_VML, P_VSH, P_VSHL, P_AMIN = range(N_SHARED, N_SHARED + 7)
 N_P_HILL = N_SHARED + 7

@@ -203,7 +203,7 @@ def _entries(kind: str, config: tuple[tuple[str, str], ...], n: int) -> tuple[_E
         try:
             out.append(_entry(kind, tuple(per[i])))
         except ConfigError as exc:
-            raise ConfigError(str(exc), index=i if n > 1 else None) from None
+            raise ConfigError(str(exc), index=i) from None
     return tuple(out)
 
 
@@ -412,8 +412,7 @@ def _block(e: _Entry) -> int:
 def _table_key(e: _Entry) -> tuple[float, ...]:
     """What a muscle's derived tables depend on besides the step length (Huxley's power tables:
     ``huxley_transport._huxley_tables``): muscles with the same key share them."""
-    p = e.muscle.p
-    return tuple(float(p[i]) for i in (L.P_NB, L.P_DX, L.P_H, L.P_F1, L.P_G1, L.P_G3))
+    return tuple(float(e.muscle.p[i]) for i in L.P_TABLES)
 
 
 def _offsets_in_state(entries: tuple[_Entry, ...]) -> list[int]:
@@ -429,17 +428,17 @@ def _buffer(entries: tuple[_Entry, ...], acts: list[int]) -> np.ndarray:
     nm = len(entries)
     records = P.I_N + nm + sum(P.R_N + P.F_N + e.muscle.p.size for e in entries)
     # the table cache: per rate set, a round-robin counter and TAB_SLOTS slots (key = dt, then the tables)
-    groups: dict[tuple[float, ...], int] = {}
+    groups: dict[tuple[float, ...], int] = {}  # rate set -> its cache's word offset
+    slots = []  # (offset, slot length) of each cache
     words = records
     for e in entries:
         if e.muscle.table_size and _table_key(e) not in groups:
             groups[_table_key(e)] = words
-            words += 1 + P.TAB_SLOTS * (1 + e.muscle.table_size)
+            slots.append((words, 1 + e.muscle.table_size))
+            words += 1 + P.TAB_SLOTS * slots[-1][1]
     buf = np.zeros(words, dtype=np.float64)
-    for e in entries:  # every slot's key -1: no dt matches it (the first step builds the table)
-        if e.muscle.table_size:
-            g = groups[_table_key(e)]
-            buf[g + 1:g + 1 + P.TAB_SLOTS * (1 + e.muscle.table_size):1 + e.muscle.table_size] = -1.0
+    for g, size in slots:  # every slot's key -1: no dt fits it (the first step builds the table)
+        buf[g + 1:g + 1 + P.TAB_SLOTS * size:size] = -1.0
     ints = buf.view(np.int64)
     ints[P.I_NM] = nm
     ints[P.I_BYTES] = 8 * words

@@ -39,6 +39,7 @@ from numba import carray, cfunc, njit, types
 from musclesim.muscles import kernels as K
 from musclesim.muscles.hill import hill_step_trbdf2
 from musclesim.muscles.huxley import huxley_speed, huxley_step_at, huxley_step_with
+from musclesim.muscles.huxley_transport import tables_fit
 from musclesim.muscles.jit import kernel
 from musclesim.muscles.jitcache import maintain_beside
 
@@ -99,19 +100,20 @@ def own_step(kind, p, s, key, tab, l1, v1, u, dt, out):
 
 
 @njit(cache=True)
-def _tables(rec, r, p, h):
-    """(key, tables) for a step of ``h`` of the muscle of record ``rec`` (record words ``r``): a slot
-    of its rate set's cache (plugin_native, ``R_TAB``) whose tables were built for ``h`` (the test
-    is the one ``huxley_transport.transport`` rebuilds by), else the next slot in turn, which
-    the transport then rebuilds; empty views for a kind without tables."""
+def _tables(rec, r, p, dt, n):
+    """(key, tables) for ``n`` sub-steps of ``dt`` of the muscle of record ``rec`` (record words
+    ``r``): a slot of its rate set's cache (plugin_native, ``R_TAB``) whose tables fit the sub-step
+    (``huxley_transport.tables_fit``), else the next slot in turn, which the transport then
+    rebuilds; empty views for a kind without tables."""
     if r[P.R_TAB] == 0:
         return carray(f64p(rec), (0,)), carray(f64p(rec), (0,))
+    h = dt / n  # the sub-step, as substep computes it
     size = 1 + 2 * int(p[K.P_NB])
     g = rec + 8 * r[P.R_TAB]
     cache = f64p(g)
     slot = -1
     for k in range(P.TAB_SLOTS):
-        if not abs(cache[1 + k * size] - h) > 1e-9 * h:
+        if tables_fit(cache[1 + k * size], h):
             slot = k
             break
     if slot < 0:
@@ -206,7 +208,7 @@ def _update(q_addr, rec, alen_l, avel_l, u, dt):
                 if nv > n:
                     n = min(int(math.ceil(nv)), HUXLEY_MAX_SUB)
             predicted = n == 1
-        key, tab = _tables(rec, r, p, dt / n)
+        key, tab = _tables(rec, r, p, dt, n)
         if predicted:  # the one step is the one just predicted: hand it its velocity
             huxley_step_at(p, s, key, tab, l1, u, dt, v_pred, out)
         elif n == 1 and r[P.R_INTEG] == P.INTEG_OWN:  # substep's one own step, without its call
